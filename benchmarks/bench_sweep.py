@@ -3,7 +3,7 @@
 Workload: ``uwsnake sweep paper-case1`` (L1, n = 9, T = 0.01 s), 200 samples of 10 s each
 (and 1000, where a second worker's start-up is amortised), default distribution, run in
 memory (no files). A sweep runs its samples in compiled batches
-(:func:`uwsnake.scenarios.batch.run_scenarios`); for comparison the same samples also run
+(:func:`uwsnake.experiments.batch.run_scenarios`); for comparison the same samples also run
 one by one through :func:`uwsnake.sim.simulate` (the per-step Python loop), and one such run
 is dissected: how much of its wall time is the compiled plant kernel (``rk4_interval`` +
 ``max_abs``) and how much is Python (controller, reference, disturbance, recorder, setup).
@@ -23,8 +23,8 @@ import time
 from threadpoolctl import threadpool_limits
 
 from uwsnake.models import _full_kernel as kernel
-from uwsnake.scenarios import load_scenario, run_scenario, setup_run
-from uwsnake.sweep import Distribution, draw_sample, run_sweep, sample_scenario
+from uwsnake.experiments import load_scenario, run_scenario, setup_run
+from uwsnake.experiments.sweep import Distribution, draw_sample, run_sweep, sample_scenario
 
 SCENARIO = "paper-case1"
 DURATION = 10.0

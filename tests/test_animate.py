@@ -1,4 +1,4 @@
-"""Tests of the run animation (``uwsnake.animate``): files, frames, artists, atomicity."""
+"""Tests of the run animation (``uwsnake.plots.animation``): files, frames, artists, atomicity."""
 
 from __future__ import annotations
 
@@ -15,10 +15,11 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from uwsnake import FullModel, LateralUndulation, Result, SnakeParams, animate, simulate  # noqa: E402
-from uwsnake.animate import SwimAnimation, add_cli, animate_run, frame_indices  # noqa: E402
+from uwsnake import FullModel, LateralUndulation, Result, SnakeParams, simulate  # noqa: E402
+from uwsnake.plots import animation as animate  # noqa: E402
+from uwsnake.plots.animation import SwimAnimation, add_cli, animate_run, frame_indices  # noqa: E402
 from uwsnake.control import JointPD  # noqa: E402
-from uwsnake.rundir import write_run  # noqa: E402
+from uwsnake.io.rundir import write_run  # noqa: E402
 
 PAPER = SnakeParams.paper()
 SMALL = (320, 240)

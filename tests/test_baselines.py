@@ -19,8 +19,8 @@ from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.mrac import ModelReferenceAdaptiveController
 from uwsnake.control.sliding_mode import SlidingModeController
 from uwsnake.models.simplified import SimplifiedModel
-from uwsnake.scenarios import ScenarioError, load_scenario, run_scenario, setup_run
-from uwsnake.sim.metrics import tracking_metrics
+from uwsnake.experiments import ScenarioError, load_scenario, run_scenario, setup_run
+from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.sim.simulator import SimulationDiverged
 
 DURATION = 6.0

@@ -11,11 +11,11 @@ from uwsnake.control import (
     ModelReferenceAdaptiveController,
 )
 from uwsnake.models.simplified import SimplifiedModel
-from uwsnake.scenarios import load_scenario, run_scenario
-from uwsnake.scenarios.batch import run_scenarios
+from uwsnake.experiments import load_scenario, run_scenario
+from uwsnake.experiments.batch import run_scenarios
 from uwsnake.sim.batch import simulate_batch
 from uwsnake.sim.paper_cases import PaperCaseDisturbance
-from uwsnake.sweep import run_sweep
+from uwsnake.experiments.sweep import run_sweep
 
 PARAMS = SnakeParams.paper()
 MODEL = FullModel(PARAMS)

@@ -5,16 +5,16 @@ import os
 
 import pytest
 
-import uwsnake.benchmark as benchmark_module
-from uwsnake.benchmark import (
+import uwsnake.experiments.benchmark as benchmark_module
+from uwsnake.experiments.benchmark import (
     CASES,
     TORQUE_LIMIT,
     benchmark_scenario,
     run_benchmark,
     write_benchmark,
 )
-from uwsnake.scenarios import CONTROLLERS, builders
-from uwsnake.sweep import METRICS, evaluate
+from uwsnake.experiments import CONTROLLERS, builders
+from uwsnake.experiments.sweep import METRICS, evaluate
 
 DURATION = 1.5
 

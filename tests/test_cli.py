@@ -5,8 +5,8 @@ import math
 import pytest
 
 from uwsnake.cli import main
-from uwsnake.scenarios import ScenarioError, builtin_names, load_scenario
-from uwsnake.scenarios.schema import parse_number
+from uwsnake.experiments import ScenarioError, builtin_names, load_scenario
+from uwsnake.experiments.schema import parse_number
 
 
 def test_run_end_to_end_writes_documented_files(tmp_path, capsys):

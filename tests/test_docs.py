@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
-import uwsnake.scenarios  # noqa: F401  (registers every key)
-from uwsnake.scenarios.schema import SCHEMA, schema_markdown
+import uwsnake.experiments  # noqa: F401  (registers every key)
+from uwsnake.experiments.schema import SCHEMA, schema_markdown
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -18,7 +18,7 @@ def test_scenario_keys_doc_is_up_to_date():
     text = (ROOT / "docs" / "scenarios.md").read_text()
     block = re.search(r"<!-- BEGIN KEYS -->\n(.*)<!-- END KEYS -->", text, re.S)
     assert block, "docs/scenarios.md lost its key markers"
-    assert block.group(1) == schema_markdown(), "run `python -m uwsnake.scenarios.docs` to update"
+    assert block.group(1) == schema_markdown(), "run `python -m uwsnake.experiments.docs` to update"
 
 
 def test_every_key_has_unit_and_doc():

@@ -10,16 +10,16 @@ import pytest
 from uwsnake.control.base import check_controller
 from uwsnake.control.heading import HeadingController
 from uwsnake.control.pd import JointPD
-from uwsnake.gaits import LateralUndulation
-from uwsnake.guidance import (
+from uwsnake.references.gaits import LateralUndulation
+from uwsnake.references.guidance import (
     GuidedController,
     StraightLineLOS,
     WaypointLOS,
     integral_step,
     los_heading,
 )
-from uwsnake.scenarios import load_scenario, run_scenario
-from uwsnake.scenarios.direction import extra_metrics, los_metrics
+from uwsnake.experiments import load_scenario, run_scenario
+from uwsnake.experiments.direction import extra_metrics, los_metrics
 
 N = 9
 T = 0.01

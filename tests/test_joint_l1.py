@@ -9,8 +9,8 @@ import pytest
 from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
 from uwsnake.control.joint_l1 import JointL1Controller, low_pass_from_poles
 from uwsnake.models.simplified import SimplifiedModel
-from uwsnake.scenarios import load_scenario, run_scenario, setup_run
-from uwsnake.sim.metrics import tracking_metrics
+from uwsnake.experiments import load_scenario, run_scenario, setup_run
+from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.sim.paper_cases import PaperCaseDisturbance, ideal_signals
 
 DURATION = 6.0

@@ -18,12 +18,12 @@ from uwsnake.control.orientation import (
     wrap_angle,
 )
 from uwsnake.control.pd import JointPD
-from uwsnake.gaits import LateralUndulation, Reference
+from uwsnake.references.gaits import LateralUndulation, Reference
 from uwsnake.models.full import FullModel
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
-from uwsnake.scenarios import load_scenario, run_scenario, setup_run
-from uwsnake.scenarios.direction import running_mean, window_metrics
+from uwsnake.experiments import load_scenario, run_scenario, setup_run
+from uwsnake.experiments.direction import running_mean, window_metrics
 from uwsnake.sim.simulator import simulate
 
 T = 0.01

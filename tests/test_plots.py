@@ -1,4 +1,4 @@
-"""Tests of the run figures (``uwsnake.plots``): structure of the figures and atomic saving."""
+"""Tests of the run figures (``uwsnake.plots.figures``): structure of the figures and atomic saving."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from uwsnake import FullModel, LateralUndulation, Result, SnakeParams, plots, simulate  # noqa: E402
+from uwsnake import FullModel, LateralUndulation, Result, SnakeParams, simulate  # noqa: E402
+from uwsnake.plots import figures as plots  # noqa: E402
 from uwsnake.control import JointPD  # noqa: E402
 
 PAPER = SnakeParams.paper()

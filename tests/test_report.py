@@ -1,4 +1,4 @@
-"""Tests of the self-contained HTML report (``uwsnake.report``), including a real browser."""
+"""Tests of the self-contained HTML report (``uwsnake.plots.report``), including a real browser."""
 
 from __future__ import annotations
 
@@ -18,9 +18,9 @@ matplotlib.use("Agg")
 import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from uwsnake.report import add_cli, render_report, write_report  # noqa: E402
-from uwsnake.rundir import write_run  # noqa: E402
-from uwsnake.scenarios import load_scenario, run_scenario  # noqa: E402
+from uwsnake.plots.report import add_cli, render_report, write_report  # noqa: E402
+from uwsnake.io.rundir import write_run  # noqa: E402
+from uwsnake.experiments import load_scenario, run_scenario  # noqa: E402
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 N_STANDARD_FIGURES = 5
@@ -134,7 +134,7 @@ def test_write_report_is_atomic_and_errors_name_the_path(run_dir, tmp_path, monk
     assert sorted(p.name for p in tmp_path.iterdir()) == ["shared.html"]
     assert not list(run_dir.glob(".*.tmp"))
     # a failure while rendering leaves the previous file and no temporary file
-    import uwsnake.report as report_module
+    import uwsnake.plots.report as report_module
 
     def broken(_run_dir):
         raise RuntimeError("boom")

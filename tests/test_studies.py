@@ -1,8 +1,8 @@
 import numpy as np
 
 from uwsnake.cli import main
-from uwsnake.scenarios import load_scenario
-from uwsnake.studies import sample_time_study
+from uwsnake.experiments import load_scenario
+from uwsnake.experiments.studies import sample_time_study
 
 
 def test_torque_error_shrinks_with_the_sample_time():

@@ -11,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
-import uwsnake.sweep as sweep_module
-from uwsnake.scenarios import ScenarioError, load_scenario
-from uwsnake.sweep import (
+import uwsnake.experiments.sweep as sweep_module
+from uwsnake.experiments import ScenarioError, load_scenario
+from uwsnake.experiments.sweep import (
     JOURNAL,
     METRICS,
     Distribution,
@@ -239,7 +239,7 @@ def test_journal_of_another_sweep_is_refused(tmp_path):
 def _sweep_command(out, *extra):
     code = (
         "import argparse, sys\n"
-        "from uwsnake import sweep\n"
+        "from uwsnake.experiments import sweep\n"
         "parser = argparse.ArgumentParser()\n"
         "sweep.add_cli(parser.add_subparsers())\n"
         "args = parser.parse_args(sys.argv[1:])\n"

@@ -2,7 +2,7 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-from uwsnake.gaits import EelLike, LateralUndulation, Reference
+from uwsnake.references.gaits import EelLike, LateralUndulation, Reference
 from uwsnake.models import FullModel, chain_matrices
 from uwsnake.params import SnakeParams
 from uwsnake.sim import Result, SimulationDiverged, simulate

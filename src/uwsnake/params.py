@@ -14,7 +14,7 @@ from numbers import Integral, Real
 
 __all__ = ["SnakeParams"]
 
-#: The coefficients that default to a formula of the other fields (paper-notes, erratum 5, 7).
+#: The coefficients that default to a formula of the other fields (docs/errata.md, errata 5, 7).
 _DERIVED = ("c_t2", "c_n2", "lambda1", "lambda2", "lambda3")
 
 
@@ -36,7 +36,7 @@ class SnakeParams:
     """Parameters of an n-link planar underwater snake robot, validated on construction.
 
     Defaults are the robot of the paper's Sec. 4 with the printed coefficients
-    (``shared/paper-notes.md``, erratum 6). Coefficients left as ``None`` are derived:
+    (docs/errata.md, erratum 6). Coefficients left as ``None`` are derived:
     ``c_t2 = c_t``, ``c_n2 = c_n`` (erratum 7), ``lambda1 = mu_n l^2 / 3``,
     ``lambda2 = c_n l^2 / 3``, ``lambda3 = c_n2 l^3 / 4`` with ``l = link_length / 2``
     (strip theory, erratum 5).
@@ -185,7 +185,7 @@ class SnakeParams:
         added_inertia_coefficient: float = 1.0,
         current: tuple[float, float] = (0.0, 0.0),
     ) -> SnakeParams:
-        """Build the coefficients from the shape of a cylindrical link (paper-notes erratum 6).
+        """Build the coefficients from the shape of a cylindrical link (docs/errata.md, erratum 6).
 
         Parameters
         ----------
@@ -206,7 +206,7 @@ class SnakeParams:
             ``c_t = 0.5 rho pi C_f R (2l)``, ``c_n = 0.5 rho C_D (2R)(2l)``,
             ``mu_n = rho pi C_a R^2 (2l)``, ``mu_t = 0``,
             ``lambda1 = C_M rho pi R^2 (2l) l^2 / 3``, ``lambda2 = c_n l^2 / 3``,
-            ``lambda3 = c_n l^3 / 4`` (Kelasidi et al. 2014; paper-notes errata 5, 6).
+            ``lambda3 = c_n l^3 / 4`` (Kelasidi et al. 2014; docs/errata.md, errata 5, 6).
         """
         values = {
             "density": density,

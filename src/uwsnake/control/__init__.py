@@ -4,7 +4,7 @@ Generic (know nothing about snakes): :class:`L1AdaptiveController`, :class:`LowP
 Snake joint controllers: :class:`JointPD`, :class:`JointL1Controller`,
 :class:`ComputedTorqueController`, :class:`ModelReferenceAdaptiveController`,
 :class:`SlidingModeController`. Direction of locomotion: :class:`OrientationL1Controller`,
-:class:`HeadingController` (and the guidance in :mod:`uwsnake.guidance`).
+:class:`HeadingController` (and the guidance in :mod:`uwsnake.references.guidance`).
 """
 
 from uwsnake.control.base import Controller, LinearForm, check_controller

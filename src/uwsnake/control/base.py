@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 
 __all__ = ["Controller", "LinearForm", "check_controller"]
 

@@ -7,7 +7,7 @@ impose linear decoupled error dynamics.
 
 References
 ----------
-.. [1] The paper (shared/paper.md), eq. (1) and Sec. 4.2.
+.. [1] The paper, eq. (1) and Sec. 4.2.
 .. [2] A. A. Transeth, N. van de Wouw, A. Pavlov, J. P. Hespanha, K. Y. Pettersen, "Tracking
    control for snake robot joints", Proc. IEEE/RSJ IROS, San Diego, 2007, pp. 3539-3546
    (the paper's ref. [32]; input-output linearisation of the joint angles).
@@ -24,7 +24,7 @@ import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
 from uwsnake.control.joint_design import DEFAULT_BANDWIDTH, DEFAULT_DAMPING
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
 

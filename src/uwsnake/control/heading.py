@@ -15,7 +15,7 @@ import numpy as np
 
 from uwsnake.control.base import Controller
 from uwsnake.control.orientation import wrap_angle
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 
 __all__ = ["DEFAULT_GAMMA_MAX", "DEFAULT_HEADING_GAIN", "HeadingController"]
 
@@ -93,7 +93,7 @@ class HeadingController(Controller):
     def offset(self, x: np.ndarray, reference: Reference) -> float:
         """Return ``gamma`` [rad] for the measured state ``x`` and ``reference.heading``."""
         n = (np.size(x) - 4) // 2
-        varphi = float(np.mean(x[:n]))  # paper-notes: varphi = e^T theta / n (measured)
+        varphi = float(np.mean(x[:n]))  # docs/conventions.md: varphi = e^T theta / n (measured)
         gamma = self.gain * wrap_angle(varphi - self._target(reference))  # Sec. 4.2
         return min(max(gamma, -self.gamma_max), self.gamma_max)
 

@@ -4,7 +4,7 @@ With the joint state ``x = [phi; dphi]`` of :class:`uwsnake.models.simplified.Si
 ``dx = A_p x + b u_bar``, the feedback gives the Hurwitz reference system
 ``dx = A_m x + b u`` with ``A_m = A_p - b K`` that the L1 adaptive controller is built on.
 The paper only says the poles "must be larger than omega" (the gait frequency); the default
-here decouples the joints (``shared/paper-notes.md``, "What the paper leaves open").
+here decouples the joints (docs/open-choices.md).
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ def decoupled_gain(
     bandwidth: float = DEFAULT_BANDWIDTH,
     damping: float = DEFAULT_DAMPING,
 ) -> JointStateFeedback:
-    """Return the decoupling state feedback of paper-notes ("What the paper leaves open").
+    """Return the decoupling state feedback of docs/open-choices.md.
 
     ``K = J1 [w^2 I - M_v1, (2 zeta w - mu) I]`` cancels the coupling ``M_v1`` and places
     every joint at ``s^2 + 2 zeta w s + w^2``:
@@ -166,7 +166,7 @@ def decoupled_gain(
     0.47 s, so the steps of ``varphi_0`` in Figs. 7-8 do not excite oscillation. ``zeta =
     1/sqrt(2)`` would give a flatter magnitude at ``omega = pi`` (0.996) but 4.3 %
     overshoot; the residual attenuation is what the optional inversion of the reference
-    model (paper-notes) removes. ``w`` is kept well below the sampling rate of the L1 law
+    model (docs/open-choices.md) removes. ``w`` is kept well below the sampling rate of the L1 law
     (``w T = 0.094`` for ``T = 0.01`` s) and, since ``K`` scales with ``J1 w^2``, the
     feedback torques stay small (paper robot: eigenvalues of ``J1`` in 5e-4..0.27 kg m^2,
     largest gain entry 6.7 N m/rad). The open loop ``A_p`` is unstable for ``v_ref > 0``
@@ -177,7 +177,7 @@ def decoupled_gain(
     w = _check_positive("bandwidth", bandwidth)
     zeta = _check_positive("damping", damping)
     eye = np.eye(model.n - 1)
-    # paper-notes "What the paper leaves open": K = J1 [w^2 I - M_v1, (2 zeta w - mu) I]
+    # docs/open-choices.md: K = J1 [w^2 I - M_v1, (2 zeta w - mu) I]
     K = model.J1 @ np.hstack([w**2 * eye - model.Mv1, (2.0 * zeta * w - model.mu) * eye])
     return _feedback(model, K)
 

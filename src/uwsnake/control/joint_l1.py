@@ -12,7 +12,7 @@ import numpy as np
 from uwsnake.control.base import Controller, LinearForm
 from uwsnake.control.joint_design import JointStateFeedback, decoupled_gain
 from uwsnake.control.l1 import L1AdaptiveController
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
 
@@ -23,7 +23,7 @@ PAPER_FILTER = ((75.0,), (1.0, 20.0, 75.0))
 
 #: How the gait becomes the L1 reference r: ``"gait"`` feeds the gait itself (the paper's
 #: choice, so y_id = H_m K_g phi_ref lags); ``"inverse"`` inverts the reference model so that
-#: y_id = phi_ref exactly (paper-notes, "What the paper leaves open").
+#: y_id = phi_ref exactly (docs/open-choices.md).
 REFERENCE_MODES = ("gait", "inverse")
 
 

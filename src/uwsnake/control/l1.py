@@ -5,7 +5,7 @@ Nothing here knows about snakes: the controller works for any LTI reference syst
 
 References
 ----------
-.. [1] The paper (shared/paper.md), Sec. 3.1: state predictor, adaptive law, control law.
+.. [1] The paper, Sec. 3.1: state predictor, adaptive law, control law.
 .. [2] N. Hovakimyan and C. Cao, *L1 Adaptive Control Theory*, SIAM, 2010, Sec. 3.3
    (piecewise-constant adaptive law for systems with unmatched uncertainties).
 .. [3] A. Isidori, *Nonlinear Control Systems*, 3rd ed., Springer, 1995, Sec. 5.1
@@ -227,7 +227,7 @@ class L1AdaptiveController:
         Unmatched input directions with ``b_m^T b_um = 0`` and ``[b_m, b_um]`` invertible.
         Default: an orthonormal basis of the null space of ``b_m^T``.
     law : {"exact", "euler"}, optional
-        Piecewise-constant adaptive law (default ``"exact"``, see paper-notes).
+        Piecewise-constant adaptive law (default ``"exact"``, see docs/open-choices.md).
 
     Attributes
     ----------

@@ -8,7 +8,7 @@ adaptation.
 
 References
 ----------
-.. [1] The paper (shared/paper.md), Sec. 1, 3.1 (``A_m = A_p - b K``, ``K_g``) and 4.2.
+.. [1] The paper, Sec. 1, 3.1 (``A_m = A_p - b K``, ``K_g``) and 4.2.
 .. [2] K. S. Narendra and L. S. Valavani, "Direct and indirect model reference adaptive
    control", Automatica 15, 1979, 653-664 (the paper's ref. [17]).
 .. [3] P. A. Ioannou and J. Sun, *Robust Adaptive Control*, Prentice Hall, 1996, Ch. 6
@@ -26,7 +26,7 @@ from uwsnake.control.base import Controller
 from uwsnake.control.computed_torque import _model, _positive
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.joint_design import DEFAULT_BANDWIDTH, DEFAULT_DAMPING, decoupled_gain
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
 

@@ -1,6 +1,6 @@
 """Orientation (heading) control by an auxiliary joint bias on the L1 joint controller.
 
-Paper Sec. 3.2, eqs. (5)-(11), with the corrections of ``shared/paper-notes.md`` (erratum 4,
+Paper Sec. 3.2, eqs. (5)-(11), with the corrections of docs/errata.md (erratum 4,
 erratum 8 and the orientation pitfalls). The joints are steered to ``phi = vartheta + beta nu``
 (eq. 5): a slow common bias ``nu`` along ``beta`` (default ``e``) turns the robot. Eliminating
 the torque between eqs. (1) and (2) (erratum 4) gives
@@ -29,7 +29,7 @@ import scipy.signal
 from uwsnake.control.base import Controller
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.joint_l1 import JointL1Controller
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 
 __all__ = [
     "BIAS_FORMS",
@@ -184,7 +184,7 @@ class HeadingSchedule:
     ----------
     gait : callable
         Joint reference generator ``gait(t) -> Reference`` (e.g.
-        :class:`~uwsnake.gaits.LateralUndulation`); its ``tabulate`` is used when present.
+        :class:`~uwsnake.references.gaits.LateralUndulation`); its ``tabulate`` is used when present.
     times : sequence of float
         Switching instants [s], finite and strictly increasing (may be empty).
     headings : sequence of float
@@ -317,7 +317,7 @@ class OrientationL1Controller(Controller):
 
     Notes
     -----
-    The bound ``mu^2 >= eta1 >= 0`` of the paper is necessary, not sufficient (paper-notes):
+    The bound ``mu^2 >= eta1 >= 0`` of the paper is necessary, not sufficient (docs/open-choices.md):
     the closed loop's characteristic polynomial is checked for the values actually chosen.
     For the eta-law the Routh conditions are ``eta1 > 0``, ``eta2 > 0`` and
     ``(1 + mu eta2) mu > eta2 eta1`` (implied by ``eta1 <= mu^2``). On the full model the
@@ -507,7 +507,7 @@ class OrientationL1Controller(Controller):
         """Return ``(nu, dnu, ddnu)`` for the measured state and advance the bias state."""
         n = self._n
         target = self._check_heading(reference)
-        varphi = float(np.mean(x[:n]))  # paper-notes: varphi = e^T theta / n (measured)
+        varphi = float(np.mean(x[:n]))  # docs/conventions.md: varphi = e^T theta / n (measured)
         dvarphi = float(np.mean(x[n + 2 : 2 * n + 2]))  # measured heading rate
         bb, mode = self.bias_gain, self._mode
         if mode == "static":

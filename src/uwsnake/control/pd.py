@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 from uwsnake.models.chain import chain_matrices
 
 __all__ = ["DEFAULT_PD_GAINS", "JointPD"]

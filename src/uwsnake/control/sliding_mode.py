@@ -7,7 +7,7 @@ boundary layer to avoid chattering.
 
 References
 ----------
-.. [1] The paper (shared/paper.md), eq. (1), Sec. 1 and Sec. 4.2.
+.. [1] The paper, eq. (1), Sec. 1 and Sec. 4.2.
 .. [2] V. I. Utkin, *Sliding Modes in Control and Optimization*, Springer, 1992, Ch. 1-3
    (sliding surface, reaching condition, equivalent control).
 .. [3] J.-J. E. Slotine and W. Li, *Applied Nonlinear Control*, Prentice Hall, 1991, Ch. 7:
@@ -22,7 +22,7 @@ import numpy as np
 
 from uwsnake.control.base import Controller
 from uwsnake.control.computed_torque import _model, _positive
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
 

@@ -17,7 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from uwsnake.control.pd import JointPD
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 from uwsnake.models import _full_kernel as kernel
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.full import FullModel
@@ -117,7 +117,7 @@ class SwimEnv(gymnasium.Env):
 
     ``action_type="gait"``: ``Box([0, 0, -pi/8], [pi/4, 1, pi/8], (3,), float32)``, the
     parameters of the lateral undulation ``phi_ref,i = A sin(psi + (i - 1) pi/4) + gamma``
-    (:class:`uwsnake.gaits.LateralUndulation`) with phase ``dpsi/dt = 2 pi f``. An internal
+    (:class:`uwsnake.references.gaits.LateralUndulation`) with phase ``dpsi/dt = 2 pi f``. An internal
     :class:`uwsnake.control.JointPD` (default gains) tracks it at every RK4 step (the rate
     its gains are designed for); its torques are saturated at ``torque_limit``. The phase is
     integrated, so it is continuous when the frequency changes; it starts at 0 on reset.

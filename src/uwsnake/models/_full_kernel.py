@@ -85,7 +85,7 @@ def accelerations_into(x, u, coef, kt, out, work):
             gy[j, i] = -kt[i, j] * c[j]
 
     # Per-link velocity, g0 (centripetal part of the CM acceleration), added-mass blocks and
-    # residual r_i = M_t,i g0_i - f_i (Kelasidi et al. 2014 fluid forces; paper-notes).
+    # residual r_i = M_t,i g0_i - f_i (Kelasidi et al. 2014 fluid forces; docs/model.md).
     rx = vectors[3]
     ry = vectors[4]
     mxx = vectors[5]
@@ -154,7 +154,7 @@ def accelerations_into(x, u, coef, kt, out, work):
             rj += gx[j, i] * rx[i] + gy[j, i] * ry[i]
         mass[j, n] = ax
         mass[j, n + 1] = ay
-        # D^T u: +u_j on link j, -u_{j-1} on link j (paper-notes conventions)
+        # D^T u: +u_j on link j, -u_{j-1} on link j (docs/conventions.md)
         torque = 0.0
         if j < n - 1:
             torque += u[j]

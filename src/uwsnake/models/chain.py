@@ -1,8 +1,8 @@
-"""Chain matrices of an n-link planar snake (paper App. A, paper-notes conventions).
+"""Chain matrices of an n-link planar snake (paper App. A, docs/conventions.md).
 
 Link 1 is the tail, link n the head; ``theta`` are the absolute link angles, the joint angles
 are ``phi = D theta`` (``phi_i = theta_i - theta_{i+1}``) and the heading is
-``varphi = e^T theta / n`` (paper-notes, erratum 1). The link CMs are
+``varphi = e^T theta / n`` (docs/errata.md, erratum 1). The link CMs are
 ``X = -l K^T cos(theta) + e p_x``, ``Y = -l K^T sin(theta) + e p_y``.
 """
 
@@ -37,7 +37,7 @@ class ChainMatrices(NamedTuple):
     W : ndarray, shape (n, n)
         ``W = [T, e]``; ``theta = T phi + e varphi`` and ``W^{-1} = [D; e^T / n]``.
     W_inv : ndarray, shape (n, n)
-        ``[D; e^T / n]`` (paper-notes, erratum 1).
+        ``[D; e^T / n]`` (docs/errata.md, erratum 1).
     """
 
     n: int
@@ -67,7 +67,7 @@ def _chain(n: int) -> ChainMatrices:
     K = A.T @ np.linalg.solve(DDt, D)  # App. A: K = A^T (D D^T)^{-1} D
     T = np.linalg.solve(DDt, D).T  # App. A: T = D^T (D D^T)^{-1} (D D^T symmetric)
     W = np.hstack([T, e[:, None]])  # App. A: W = [T, e]
-    W_inv = np.vstack([D, e[None, :] / n])  # App. A, erratum 1 (paper-notes): [D; e^T/n]
+    W_inv = np.vstack([D, e[None, :] / n])  # App. A, erratum 1 (docs/errata.md): [D; e^T/n]
     return ChainMatrices(n, *(_read_only(a) for a in (D, A, e, K, T, W, W_inv)))
 
 
@@ -100,7 +100,7 @@ def chain_matrices(n: int) -> ChainMatrices:
 def joint_state_matrix(n_links: int) -> np.ndarray:
     """Return ``S`` with ``[phi; dphi] = S x`` for a full state ``x = [theta, p, dtheta, dp]``.
 
-    ``phi = D theta`` and ``dphi = D dtheta`` (paper-notes conventions): what the joint
+    ``phi = D theta`` and ``dphi = D dtheta`` (docs/conventions.md): what the joint
     encoders measure.
 
     Parameters
@@ -114,7 +114,7 @@ def joint_state_matrix(n_links: int) -> np.ndarray:
     """
     d = chain_matrices(n_links).D
     s = np.zeros((2 * n_links - 2, 2 * n_links + 4))
-    s[: n_links - 1, :n_links] = d  # paper-notes: phi = D theta
-    s[n_links - 1 :, n_links + 2 : 2 * n_links + 2] = d  # paper-notes: dphi = D dtheta
+    s[: n_links - 1, :n_links] = d  # docs/conventions.md: phi = D theta
+    s[n_links - 1 :, n_links + 2 : 2 * n_links + 2] = d  # docs/conventions.md: dphi = D dtheta
     s.flags.writeable = False
     return s

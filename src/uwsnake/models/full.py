@@ -15,7 +15,7 @@ from uwsnake.params import SnakeParams
 
 __all__ = ["CURRENT_ADDED_MASS_FORMS", "FullModel"]
 
-#: Forms of the added-mass force in a current (paper-notes, "Fluid model").
+#: Forms of the added-mass force in a current (docs/model.md, fluid model).
 CURRENT_ADDED_MASS_FORMS = ("kelasidi", "invariant")
 
 
@@ -168,7 +168,7 @@ class FullModel:
         return self._split(x)[2] @ self._D.T
 
     def heading(self, x: np.ndarray) -> np.ndarray | float:
-        """Heading ``varphi = mean(theta)`` [rad] (paper-notes conventions)."""
+        """Heading ``varphi = mean(theta)`` [rad] (docs/conventions.md)."""
         return self._split(x)[0].mean(axis=-1)
 
     def link_positions(self, x: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Simplified (linearised) model of a planar underwater snake robot (paper Sec. 2.2, App. A).
 
 The model is the paper's linearisation about straight swimming along x at the reference speed
-``v_ref = dp_x0``, with the corrections of ``shared/paper-notes.md`` (errata 1-4). In link
+``v_ref = dp_x0``, with the corrections of docs/errata.md (errata 1-4). In link
 angles ``theta`` (n,) it reads (App. A)::
 
     J ddtheta + mu J dtheta + M_v theta = D^T u,
@@ -147,7 +147,7 @@ class SimplifiedModel:
         self.W = W
         J = m_eff * l**2 * (np.eye(n) / 3.0 + K @ K.T)  # App. A: J = (m + mu_n) l^2 (I/3 + K K^T)
         mu = (params.c_t + params.c_n) / m_eff  # App. A: mu = (c_t + c_n) / (m + mu_n)
-        Mv = self.v_ref * (params.c_n - params.c_t) * l * K  # App. A, erratum 3 (paper-notes)
+        Mv = self.v_ref * (params.c_n - params.c_t) * l * K  # App. A, erratum 3 (docs/errata.md)
         WJW = W.T @ J @ W  # App. A: W^T J W = [[J11, J12], [J21, J22]], W = [T, e] (erratum 1)
         WJW = 0.5 * (WJW + WJW.T)
         J11, J12 = WJW[:-1, :-1], WJW[:-1, -1:]
@@ -155,7 +155,7 @@ class SimplifiedModel:
         J11_inv_J12 = np.linalg.solve(J11, J12)
         J12_J22inv = J12 / J22[0, 0]
         U = np.block([[np.eye(n - 1), -J12_J22inv], [-J11_inv_J12.T, np.ones((1, 1))]])
-        # App. A, erratum 2 (paper-notes): U = [[I, -J12 J22^-1], [-J21 J11^-1, 1]] (J11 = J11^T)
+        # App. A, erratum 2 (docs/errata.md): U = [[I, -J12 J22^-1], [-J21 J11^-1, 1]] (J11 = J11^T)
         J1 = J11 - J12_J22inv @ J21  # App. A, erratum 2: J1 = J11 - J12 J22^-1 J21
         J1 = 0.5 * (J1 + J1.T)  # symmetric in exact arithmetic (Schur complement of W^T J W)
         J2 = J22 - J21 @ J11_inv_J12  # App. A, erratum 2: J2 = J22 - J21 J11^-1 J12
@@ -235,7 +235,7 @@ class SimplifiedModel:
         for name, value in (("phi", phi), ("u", u)):
             if value.shape != (self.n - 1,):
                 raise ValueError(f"{name} has shape {value.shape}; expected ({self.n - 1},)")
-        # eq. (2), erratum 4 (paper-notes): ddvarphi + mu dvarphi + M_v2 phi = q_v^T J1^-1 u
+        # eq. (2), erratum 4 (docs/errata.md): ddvarphi + mu dvarphi + M_v2 phi = q_v^T J1^-1 u
         return float(-self.mu * dvarphi - self.p_v @ phi + self.qv @ (self.J1_inv @ u))
 
     def state_space(self) -> control.StateSpace:
@@ -283,7 +283,7 @@ class SimplifiedModel:
         Parameters
         ----------
         beta : ndarray, shape (n - 1,)
-            Direction of the auxiliary bias ``nu`` in joint space (paper-notes, erratum 8).
+            Direction of the auxiliary bias ``nu`` in joint space (docs/errata.md, erratum 8).
 
         Returns
         -------

@@ -213,7 +213,7 @@ def simulate_batch(
         )
     limit = np.zeros(n - 1) if torque_limit is None else np.broadcast_to(torque_limit, (n - 1,))
     w = np.ascontiguousarray(form.reference_vector(reference.tabulate(time)), dtype=float)
-    d = model._D  # the joint encoders of paper-notes: y0 = [D theta0; D dtheta0]
+    d = model._D  # the joint encoders of docs/conventions.md: y0 = [D theta0; D dtheta0]
     z0 = np.array(
         [form.initial_state(np.concatenate([d @ x[:n], d @ x[n + 2 : 2 * n + 2]])) for x in x0]
     ).reshape(n_batch, form.A.shape[0])

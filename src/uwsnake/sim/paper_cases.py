@@ -2,7 +2,7 @@
 
 The paper adds ``noise = [n1; n2]`` (each n - 1) to the joint state equation
 ``dx = A_p x + b u_bar + sigma(t)``, ``x = [phi; dphi]``. A literal co-simulation with a
-separate linear plant diverges (paper-notes, pitfalls), so the plant is the full nonlinear
+separate linear plant diverges (docs/open-choices.md, pitfalls), so the plant is the full nonlinear
 model itself and the noise enters it so that the measured joint state obeys the paper's
 equation:
 

@@ -14,7 +14,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from uwsnake.control.base import Controller
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 from uwsnake.models import _full_kernel as kernel
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.full import FullModel

@@ -2,7 +2,7 @@
 
 ``controller = "computed_torque" | "mrac" | "sliding_mode"`` with the tables
 ``computed_torque.*``, ``mrac.*`` and ``sliding_mode.*``. Every builder designs on the
-NOMINAL simplified model (:func:`uwsnake.scenarios.builders.design_model`: the ``robot``
+NOMINAL simplified model (:func:`uwsnake.experiments.builders.design_model`: the ``robot``
 table at ``design.v_ref``), never on the simulated plant, which may depart from it
 (``plant.*``, ``sensor.*``, ``disturbance.*``).
 """
@@ -24,8 +24,8 @@ from uwsnake.control.sliding_mode import (
     DEFAULT_SLIDING_SLOPE,
     SlidingModeController,
 )
-from uwsnake.scenarios.builders import RunSetup, design_model, register_controller
-from uwsnake.scenarios.schema import Key, ScenarioError, register
+from uwsnake.experiments.builders import RunSetup, design_model, register_controller
+from uwsnake.experiments.schema import Key, ScenarioError, register
 
 __all__ = ["BASELINE_CONTROLLERS"]
 

@@ -225,7 +225,7 @@ _ROBOT_DOCS = {
 register(
     Key("name", "str", "unnamed", "-", "scenario name (results go to results/<name>)"),
     Key("description", "str", "", "-", "one-line description"),
-    Key("controller", "str", "pd", "-", "controller (one of uwsnake.scenarios.CONTROLLERS)"),
+    Key("controller", "str", "pd", "-", "controller (one of uwsnake.experiments.CONTROLLERS)"),
     Key(
         "duration",
         "float",

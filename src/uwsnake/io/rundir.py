@@ -7,8 +7,8 @@ from pathlib import Path
 
 from uwsnake import __version__
 from uwsnake.io import atomic_write, ensure_directory, write_json, write_timeseries
-from uwsnake.scenarios.scenario import Scenario
-from uwsnake.sim.metrics import locomotion_metrics, tracking_metrics
+from uwsnake.experiments.scenario import Scenario
+from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
 from uwsnake.sim.result import Result
 
 __all__ = ["summarise", "write_run"]
@@ -77,7 +77,7 @@ def write_run(
         with atomic_write(out / "scenario.toml") as handle:
             handle.write(scenario.to_toml())
     if plots:
-        from uwsnake import plots as plotting
+        from uwsnake.plots import figures as plotting
 
         all_figures = {**plotting.standard_figures(result), **(figures or {})}
         for name, figure in all_figures.items():

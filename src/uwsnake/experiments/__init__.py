@@ -1,13 +1,13 @@
 """Declarative scenarios: the schema, built-in scenarios, and running them."""
 
-from uwsnake.scenarios.builders import (
+from uwsnake.experiments.builders import (
     CONTROLLERS,
     DISTURBANCES,
     JOINT_CONTROLLERS,
     RunSetup,
     register_controller,
 )
-from uwsnake.scenarios.scenario import (
+from uwsnake.experiments.scenario import (
     Scenario,
     builtin_names,
     load_scenario,
@@ -15,7 +15,7 @@ from uwsnake.scenarios.scenario import (
     setup_run,
     simulate_setup,
 )
-from uwsnake.scenarios.schema import SCHEMA, Key, ScenarioError, register
+from uwsnake.experiments.schema import SCHEMA, Key, ScenarioError, register
 
 __all__ = [
     "CONTROLLERS",

@@ -583,7 +583,7 @@ def _as_result(run_dir_or_result: object) -> Result:
     if isinstance(run_dir_or_result, Result):
         return run_dir_or_result
     if isinstance(run_dir_or_result, str | os.PathLike):
-        from uwsnake.rundir_load import load_run
+        from uwsnake.io.load import load_run
 
         return load_run(run_dir_or_result)
     raise ValueError(f"{run_dir_or_result!r} is neither a run directory nor a Result")
@@ -605,7 +605,7 @@ def animate_run(
     Parameters
     ----------
     run_dir_or_result : str, PathLike or Result
-        A run directory (loaded with :func:`uwsnake.rundir_load.load_run`) or a Result.
+        A run directory (loaded with :func:`uwsnake.io.load.load_run`) or a Result.
     out_path : str or PathLike
         Target file, ending in ``.mp4`` or ``.gif``.
     fps : float

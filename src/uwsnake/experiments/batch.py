@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from uwsnake.scenarios.scenario import Scenario, setup_run, simulate_setup
+from uwsnake.experiments.scenario import Scenario, setup_run, simulate_setup
 from uwsnake.sim.batch import batch_result, simulate_batch
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulator import SimulationDiverged

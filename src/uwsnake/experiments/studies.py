@@ -11,16 +11,16 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from uwsnake.io import atomic_write, ensure_directory, write_json
-from uwsnake.plots import save_figure
-from uwsnake.scenarios.scenario import Scenario, run_scenario
-from uwsnake.sim.metrics import tracking_metrics
+from uwsnake.plots.figures import save_figure
+from uwsnake.experiments.scenario import Scenario, run_scenario
+from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.sim.simulator import SimulationDiverged
 
 __all__ = ["SAMPLE_TIMES", "STUDY_METRICS", "sample_time_study", "write_study"]
 
 #: The sample times of the study [s] (issue: T = 0.02 ... 0.001).
 SAMPLE_TIMES = (0.02, 0.01, 0.005, 0.002, 0.001)
-#: The metrics tabulated (see :func:`uwsnake.sim.metrics.tracking_metrics`).
+#: The metrics tabulated (see :func:`uwsnake.analysis.metrics.tracking_metrics`).
 STUDY_METRICS = ("rms_y_minus_y_id", "max_y_minus_y_id", "rms_u_minus_u_id", "rms_tracking_error")
 
 

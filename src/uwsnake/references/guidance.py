@@ -28,7 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from uwsnake.control.base import Controller
-from uwsnake.gaits import Reference
+from uwsnake.references.gaits import Reference
 
 __all__ = [
     "GuidedController",

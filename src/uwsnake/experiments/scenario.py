@@ -13,11 +13,11 @@ import numpy as np
 import tomli_w
 from threadpoolctl import threadpool_limits
 
-from uwsnake.gaits import EelLike, LateralUndulation
+from uwsnake.references.gaits import EelLike, LateralUndulation
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
-from uwsnake.scenarios.builders import CONTROLLERS, DISTURBANCES, RunSetup
-from uwsnake.scenarios.schema import SCHEMA, ScenarioError, flatten, parse_override
+from uwsnake.experiments.builders import CONTROLLERS, DISTURBANCES, RunSetup
+from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulator import JointSensorNoise, SimulationDiverged, simulate
 
@@ -38,7 +38,7 @@ class Scenario:
     Attributes
     ----------
     values : dict of str to object
-        Value of every key in :data:`uwsnake.scenarios.schema.SCHEMA` by dotted path.
+        Value of every key in :data:`uwsnake.experiments.schema.SCHEMA` by dotted path.
     explicit : frozenset of str
         The keys the scenario (or an override) set explicitly.
     """
@@ -103,7 +103,7 @@ class Scenario:
 
 def builtin_names() -> list[str]:
     """Names of the built-in scenarios."""
-    folder = resources.files("uwsnake.scenarios") / "builtin"
+    folder = resources.files("uwsnake.experiments") / "builtin"
     return sorted(
         p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
     )
@@ -120,7 +120,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     text = None
     candidate = Path(name_or_path)
     if str(name_or_path) in builtin_names():
-        folder = resources.files("uwsnake.scenarios") / "builtin"
+        folder = resources.files("uwsnake.experiments") / "builtin"
         text = (folder / f"{name_or_path}.toml").read_text(encoding="utf-8")
     elif candidate.suffix == ".toml" or candidate.exists():
         try:

@@ -46,9 +46,9 @@ from pathlib import Path
 import numpy as np
 
 from uwsnake.io import atomic_write, ensure_directory, write_json
-from uwsnake.scenarios.batch import run_scenarios
-from uwsnake.scenarios.scenario import Scenario, load_scenario
-from uwsnake.sim.metrics import locomotion_metrics, tracking_metrics
+from uwsnake.experiments.batch import run_scenarios
+from uwsnake.experiments.scenario import Scenario, load_scenario
+from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
 from uwsnake.sim.simulator import SimulationDiverged
 
 __all__ = [
@@ -74,7 +74,7 @@ __all__ = [
 ]
 
 #: Samples per task: a task runs its samples in one compiled batch where the scenario
-#: allows it (:func:`uwsnake.scenarios.batch.run_scenarios`); the results do not depend on it.
+#: allows it (:func:`uwsnake.experiments.batch.run_scenarios`); the results do not depend on it.
 DEFAULT_BATCH_SIZE = 10
 
 #: The metrics of every run (see :func:`evaluate`).
@@ -155,8 +155,8 @@ def evaluate(scenario: Scenario) -> dict:
     dict
         ``diverged`` (bool), ``diverged_at`` [s] (NaN unless diverged), ``simulated`` [s]
         (simulated time reached) and every entry of :data:`METRICS`: from
-        :func:`uwsnake.sim.metrics.tracking_metrics` after ``simulation.transient`` and
-        :func:`uwsnake.sim.metrics.locomotion_metrics` (second half of the run). A diverged
+        :func:`uwsnake.analysis.metrics.tracking_metrics` after ``simulation.transient`` and
+        :func:`uwsnake.analysis.metrics.locomotion_metrics` (second half of the run). A diverged
         run has NaN metrics.
     """
     return _metrics(scenario, run_scenarios([scenario])[0])
@@ -194,7 +194,7 @@ def _context():
         return multiprocessing.get_context("fork")
     if "forkserver" in methods:
         context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["uwsnake.sweep"])
+        context.set_forkserver_preload(["uwsnake.experiments.sweep"])
         return context
     return multiprocessing.get_context("spawn")
 
@@ -902,7 +902,7 @@ def write_sweep(
     with atomic_write(out / "sweep.md") as handle:
         handle.write("\n".join(lines) + "\n")
     if plots:
-        from uwsnake.plots import save_figure
+        from uwsnake.plots.figures import save_figure
 
         save_figure(
             _histograms(result, f"{scenario_name}: {len(result.rows)} samples"), out / "sweep.png"

@@ -1,7 +1,7 @@
 """Gait reference generators: joint-angle references with analytic derivatives.
 
 A reference generator is any callable ``reference(t) -> Reference``. Joints are numbered
-from the tail (joint i connects links i and i + 1; paper-notes conventions).
+from the tail (joint i connects links i and i + 1; docs/conventions.md).
 """
 
 from __future__ import annotations

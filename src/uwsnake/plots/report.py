@@ -19,11 +19,11 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from uwsnake.io import atomic_write
-from uwsnake.rundir_load import load_run, load_summary
+from uwsnake.io.load import load_run, load_summary
 
 __all__ = ["METRIC_UNITS", "PARAMETER_UNITS", "add_cli", "render_report", "write_report"]
 
-#: Units of the metrics in ``summary.json`` (see :mod:`uwsnake.sim.metrics`).
+#: Units of the metrics in ``summary.json`` (see :mod:`uwsnake.analysis.metrics`).
 METRIC_UNITS = {
     "transient": "s",
     "rms_tracking_error": "rad",
@@ -189,7 +189,7 @@ def _png_data_uri(data: bytes) -> str:
 
 def _figures(run_dir: Path) -> list[tuple[str, str, bytes]]:
     """``(name, title, png bytes)``: the standard figures of the run, then its other PNGs."""
-    from uwsnake import plots
+    from uwsnake.plots import figures as plots
 
     result = load_run(run_dir)
     figures = []
@@ -212,7 +212,7 @@ def render_report(run_dir: str | os.PathLike) -> str:
     Parameters
     ----------
     run_dir : str or PathLike
-        A directory written by :func:`uwsnake.rundir.write_run`.
+        A directory written by :func:`uwsnake.io.rundir.write_run`.
 
     Returns
     -------
@@ -223,7 +223,7 @@ def render_report(run_dir: str | os.PathLike) -> str:
     ------
     ValueError
         If the directory, ``summary.json`` or ``timeseries.csv`` is missing or invalid
-        (:class:`uwsnake.rundir_load.RunDirectoryError`, naming the file).
+        (:class:`uwsnake.io.load.RunDirectoryError`, naming the file).
     """
     directory = Path(run_dir)
     summary = load_summary(directory)
@@ -294,7 +294,7 @@ def write_report(run_dir: str | os.PathLike, out_path: str | os.PathLike | None 
     Parameters
     ----------
     run_dir : str or PathLike
-        A directory written by :func:`uwsnake.rundir.write_run`.
+        A directory written by :func:`uwsnake.io.rundir.write_run`.
     out_path : str or PathLike, optional
         Target file (default ``RUN_DIR/report.html``).
 

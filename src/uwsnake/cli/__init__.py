@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from uwsnake.scenarios import (
+from uwsnake.experiments import (
     SCHEMA,
     ScenarioError,
     builtin_names,
@@ -29,7 +29,7 @@ def _load(args: argparse.Namespace):
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from uwsnake.rundir import write_run
+    from uwsnake.io.rundir import write_run
 
     scenario = _load(args)
     out = Path(args.out) if args.out else Path("results") / scenario["name"]
@@ -89,7 +89,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from uwsnake.studies import sample_time_study, write_study
+    from uwsnake.experiments.studies import sample_time_study, write_study
 
     scenario = _load(args)
     periods = args.periods or None
@@ -129,7 +129,9 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--set", action="append", metavar="KEY=VALUE")
     show.add_argument("--keys", action="store_true", help="also list every valid key")
     show.set_defaults(func=_cmd_show)
-    from uwsnake import animate, benchmark, report, sweep
+    from uwsnake.experiments import benchmark, sweep
+    from uwsnake.plots import animation as animate
+    from uwsnake.plots import report
 
     animate.add_cli(sub)
     report.add_cli(sub)

@@ -14,6 +14,7 @@ import numpy as np
 from uwsnake.sim.result import Result
 
 __all__ = [
+    "atomic_path",
     "atomic_write",
     "ensure_directory",
     "timeseries_columns",

@@ -25,7 +25,7 @@ from uwsnake.control.pd import DEFAULT_PD_GAINS, JointPD
 from uwsnake.models.full import FullModel
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
-from uwsnake.scenarios.schema import Key, ScenarioError, register
+from uwsnake.experiments.schema import Key, ScenarioError, register
 from uwsnake.sim.paper_cases import PaperCaseDisturbance, ideal_signals
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulator import Disturbance
@@ -208,5 +208,5 @@ register(
     Key("l1.reference", "str", "gait", "-", "r fed to K_g", choices=REFERENCE_MODES),
 )
 
-from uwsnake.scenarios import baselines as _baselines  # noqa: E402,F401
-from uwsnake.scenarios import direction as _direction  # noqa: E402,F401
+from uwsnake.experiments import baselines as _baselines  # noqa: E402,F401
+from uwsnake.experiments import direction as _direction  # noqa: E402,F401

@@ -23,8 +23,8 @@ The cases (:data:`CASES`) are the paper's Sec. 4.1 Cases 1-3 and harder variants
 ========================  ================================================================
 
 Each (controller, case) run is independent and goes through
-:func:`uwsnake.sweep.run_parallel`, locally or on a Dask cluster. The metrics are those of
-:func:`uwsnake.sweep.evaluate` (:data:`uwsnake.sweep.METRICS`); a diverged run is marked and
+:func:`uwsnake.experiments.sweep.run_parallel`, locally or on a Dask cluster. The metrics are those of
+:func:`uwsnake.experiments.sweep.evaluate` (:data:`uwsnake.experiments.sweep.METRICS`); a diverged run is marked and
 its metrics are NaN.
 """
 
@@ -41,10 +41,10 @@ from pathlib import Path
 import numpy as np
 
 from uwsnake.io import atomic_write, ensure_directory
-from uwsnake.scenarios.builders import CONTROLLERS, JOINT_CONTROLLERS
-from uwsnake.scenarios.scenario import Scenario, load_scenario, robot_params
-from uwsnake.scenarios.schema import ScenarioError
-from uwsnake.sweep import (
+from uwsnake.experiments.builders import CONTROLLERS, JOINT_CONTROLLERS
+from uwsnake.experiments.scenario import Scenario, load_scenario, robot_params
+from uwsnake.experiments.schema import ScenarioError
+from uwsnake.experiments.sweep import (
     DEFAULT_CONNECT_TIMEOUT,
     METRIC_UNITS,
     METRICS,
@@ -169,7 +169,7 @@ def benchmark_scenario(
     case : Case or str
         A case or the name of one in :data:`CASES`.
     controller : str
-        A name in :data:`uwsnake.scenarios.CONTROLLERS`.
+        A name in :data:`uwsnake.experiments.CONTROLLERS`.
     duration : float
         Simulated time [s].
     overrides : list of str or dict, optional
@@ -226,7 +226,7 @@ def run_benchmark(
     ----------
     controllers : sequence of str, optional
         Default: every registered joint controller
-        (:data:`uwsnake.scenarios.builders.JOINT_CONTROLLERS`).
+        (:data:`uwsnake.experiments.builders.JOINT_CONTROLLERS`).
     cases : sequence of str, optional
         Names in :data:`CASES`; default all.
     duration : float
@@ -247,7 +247,7 @@ def run_benchmark(
     list of dict
         One row per (case, controller), cases outer, in the order asked: ``case``,
         ``controller``, ``diverged``, ``diverged_at``, ``simulated`` and
-        :data:`uwsnake.sweep.METRICS`.
+        :data:`uwsnake.experiments.sweep.METRICS`.
     """
     controllers = list(JOINT_CONTROLLERS) if controllers is None else list(controllers)
     cases = list(CASES) if cases is None else list(cases)
@@ -380,7 +380,7 @@ def write_benchmark(
     with atomic_write(out / "benchmark.md") as handle:
         handle.write("\n".join(lines) + "\n")
     if plots:
-        from uwsnake.plots import save_figure
+        from uwsnake.plots.figures import save_figure
 
         save_figure(_figure(rows, cases, controllers), out / "benchmark.png")
     return out

@@ -1,4 +1,4 @@
-"""Regenerate the key table of ``docs/scenarios.md``: ``python -m uwsnake.scenarios.docs``."""
+"""Regenerate the key table of ``docs/scenarios.md``: ``python -m uwsnake.experiments.docs``."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import pathlib
 import re
 import sys
 
-import uwsnake.scenarios  # noqa: F401  (registers every key)
+import uwsnake.experiments  # noqa: F401  (registers every key)
 from uwsnake.io import atomic_write
-from uwsnake.scenarios.schema import schema_markdown
+from uwsnake.experiments.schema import schema_markdown
 
 
 def main(path: str = "docs/scenarios.md") -> None:

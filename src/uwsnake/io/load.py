@@ -1,6 +1,6 @@
 """Load a run directory (``timeseries.csv`` + ``summary.json``) back into a :class:`Result`.
 
-The inverse of :func:`uwsnake.rundir.write_run`: the states, torques, references and logged
+The inverse of :func:`uwsnake.io.rundir.write_run`: the states, torques, references and logged
 signals come from ``timeseries.csv`` (written with 10 significant digits, so values agree to
 about ``1e-9`` relative), the parameters, the sample time and the metadata from
 ``summary.json``. ``scenario.toml``, when present, supplies the transient of the metrics.
@@ -49,7 +49,7 @@ def load_summary(path: str | os.PathLike) -> dict:
     Returns
     -------
     dict
-        The summary as written by :func:`uwsnake.rundir.summarise`.
+        The summary as written by :func:`uwsnake.io.rundir.summarise`.
 
     Raises
     ------
@@ -144,7 +144,7 @@ def load_run(path: str | os.PathLike) -> Result:
     Parameters
     ----------
     path : str or PathLike
-        Directory written by :func:`uwsnake.rundir.write_run` (or ``uwsnake run``).
+        Directory written by :func:`uwsnake.io.rundir.write_run` (or ``uwsnake run``).
 
     Returns
     -------

@@ -7,7 +7,7 @@ Controllers (scenario key ``controller``):
   schedule ``orientation.schedule_times`` / ``orientation.schedule_headings`` (Figs. 7-8);
 * ``"heading_p"``: :class:`~uwsnake.control.heading.HeadingController` (Sec. 4.2) around the
   joint controller ``heading.joint`` (``"pd"`` or ``"l1"``), same schedule;
-* ``"los"``: :class:`~uwsnake.guidance.GuidedController`, (I)LOS guidance (``los.*``) giving
+* ``"los"``: :class:`~uwsnake.references.guidance.GuidedController`, (I)LOS guidance (``los.*``) giving
   the heading reference of the direction controller ``los.direction``.
 
 Metrics (:func:`window_metrics`, :func:`los_metrics`) and figures (:func:`direction_figures`)
@@ -40,9 +40,9 @@ from uwsnake.control.orientation import (
     HeadingSchedule,
     OrientationL1Controller,
 )
-from uwsnake.guidance import GuidedController, StraightLineLOS, WaypointLOS
-from uwsnake.scenarios.builders import CONTROLLERS, RunSetup, register_controller
-from uwsnake.scenarios.schema import Key, ScenarioError, register
+from uwsnake.references.guidance import GuidedController, StraightLineLOS, WaypointLOS
+from uwsnake.experiments.builders import CONTROLLERS, RunSetup, register_controller
+from uwsnake.experiments.schema import Key, ScenarioError, register
 from uwsnake.sim.result import Result
 
 __all__ = [
@@ -403,7 +403,7 @@ def direction_figures(result: Result, scenario) -> dict:
         one gait period) and ``"cm_velocity"``; LOS runs add ``"cross_track_error"``. Empty
         for other controllers.
     """
-    from uwsnake import plots
+    from uwsnake.plots import figures as plots
 
     if scenario["controller"] not in ("orientation_l1", "heading_p", "los"):
         return {}

@@ -1,0 +1,1 @@
+"""Metrics of simulated runs: tracking, locomotion, direction and path following."""

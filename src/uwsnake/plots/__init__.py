@@ -1,0 +1,1 @@
+"""Figures, the robot drawer, animations and the HTML report."""

@@ -1,0 +1,1 @@
+"""Reference generators: gaits, heading schedules, line-of-sight guidance, angles."""
