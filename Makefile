@@ -4,8 +4,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # numba's cache does not notice when a cached function's callees in another file change
-# (batch.py's loop inlines the model kernel): key the cache on both compiled files.
-KERNELS := src/uwsnake/models/_full_kernel.py src/uwsnake/sim/batch.py
+# (the compiled loop inlines the model kernel): key the cache on every compiled file.
+KERNELS := src/uwsnake/models/_full_kernel.py src/uwsnake/sim/compiled_loop.py src/uwsnake/sim/actuators.py
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba-cache/$(shell cat $(KERNELS) | sha1sum | cut -c1-12)
 
 .PHONY: demo test bench lint format clean
@@ -28,6 +28,7 @@ bench: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports
 
 format: $(STAMP)
 	$(BIN)/ruff format .

@@ -22,9 +22,9 @@ import time
 
 from threadpoolctl import threadpool_limits
 
-from uwsnake.models import _full_kernel as kernel
 from uwsnake.experiments import load_scenario, run_scenario, setup_run
 from uwsnake.experiments.sweep import Distribution, draw_sample, run_sweep, sample_scenario
+from uwsnake.models import _full_kernel as kernel
 
 SCENARIO = "paper-case1"
 DURATION = 10.0

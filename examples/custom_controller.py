@@ -44,7 +44,7 @@ params = SnakeParams.paper()
 model = FullModel(params)
 gait = LateralUndulation(8, amplitude=np.pi / 10, frequency=np.pi, phase_shift=np.pi / 4)
 mine = FeedforwardPD(SimplifiedModel(params), 0.01)
-check_controller(mine, params.n_links, gait(0.0))  # raises if a rule is broken
+check_controller(mine, params.n_links, reference=gait(0.0))  # raises if a rule is broken
 
 for name, controller in (("PD", JointPD(9, 0.01)), ("PD + feedforward", mine)):
     result = simulate(model, controller, gait, duration=20.0)

@@ -16,10 +16,11 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from uwsnake import FullModel, LateralUndulation, Result, SnakeParams, simulate  # noqa: E402
-from uwsnake.plots import animation as animate  # noqa: E402
-from uwsnake.plots.animation import SwimAnimation, add_cli, animate_run, frame_indices  # noqa: E402
+from uwsnake.cli.animate import add_parser as add_cli  # noqa: E402
 from uwsnake.control import JointPD  # noqa: E402
 from uwsnake.io.rundir import write_run  # noqa: E402
+from uwsnake.plots import video as animate  # noqa: E402
+from uwsnake.plots.animation import SwimAnimation, animate_run, frame_indices  # noqa: E402
 
 PAPER = SnakeParams.paper()
 SMALL = (320, 240)

@@ -21,7 +21,7 @@ from uwsnake.control.sliding_mode import SlidingModeController
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.experiments import ScenarioError, load_scenario, run_scenario, setup_run
 from uwsnake.analysis.metrics import tracking_metrics
-from uwsnake.sim.simulator import SimulationDiverged
+from uwsnake.sim import SimulationDiverged
 
 DURATION = 6.0
 CONTROLLERS = {
@@ -66,7 +66,7 @@ def full_state(z, n):
 def linear_run(design, controller, gait, duration, disturbance=None, efficiency=None):
     """Sampled-data loop on ``dx = A_p x + b (eff * u + d)``, integrated exactly (ZOH)."""
     period = controller.sample_time
-    a_d, b_d = zoh_discretize(np.asarray(design.A_p), np.asarray(design.b), period)
+    a_d, b_d = zoh_discretize(np.asarray(design.A_p), np.asarray(design.b), sample_time=period)
     n, k = design.n, design.n - 1
     z = np.zeros(2 * k)
     controller.reset(0.0, full_state(z, n), gait(0.0))
@@ -113,7 +113,7 @@ def test_adaptation_and_switching_beat_computed_torque(runs):
 
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_keeps_the_controller_contract(design, gait, name):
-    check_controller(CONTROLLERS[name](design, 0.01), 9, gait(0.3))
+    check_controller(CONTROLLERS[name](design, 0.01), 9, reference=gait(0.3))
 
 
 @pytest.mark.parametrize("name", list(CONTROLLERS))

@@ -5,7 +5,14 @@ import os
 
 import pytest
 
+import uwsnake.cli.benchmark as benchmark_cli
 import uwsnake.experiments.benchmark as benchmark_module
+from uwsnake.experiments import (
+    CONTROLLERS,
+    JOINT_CONTROLLERS,
+    register_controller,
+    unregister_controller,
+)
 from uwsnake.experiments.benchmark import (
     CASES,
     TORQUE_LIMIT,
@@ -13,7 +20,6 @@ from uwsnake.experiments.benchmark import (
     run_benchmark,
     write_benchmark,
 )
-from uwsnake.experiments import CONTROLLERS, builders
 from uwsnake.experiments.sweep import METRICS, evaluate
 
 DURATION = 1.5
@@ -126,13 +132,16 @@ def test_diverged_runs_are_marked(tmp_path):
     assert ",True," in (tmp_path / "benchmark.csv").read_text()
 
 
-def test_default_controllers_are_the_joint_controllers(monkeypatch):
-    monkeypatch.setitem(CONTROLLERS, "pd-copy", CONTROLLERS["pd"])
-    monkeypatch.setattr(builders, "JOINT_CONTROLLERS", [*builders.JOINT_CONTROLLERS, "pd-copy"])
-    monkeypatch.setattr(benchmark_module, "JOINT_CONTROLLERS", builders.JOINT_CONTROLLERS)
-    rows = run_benchmark(cases=["paper-case3"], duration=0.5, workers=1)
-    assert [row["controller"] for row in rows] == builders.JOINT_CONTROLLERS
-    assert "orientation_l1" not in builders.JOINT_CONTROLLERS  # direction controllers wrap one
+def test_default_controllers_are_the_joint_controllers():
+    register_controller("pd-copy", CONTROLLERS["pd"].builder)  # reads the pd.* keys
+    try:
+        joint = list(JOINT_CONTROLLERS)
+        rows = run_benchmark(cases=["paper-case3"], duration=0.5, workers=1)
+    finally:
+        unregister_controller("pd-copy")
+    assert joint[-1] == "pd-copy"
+    assert [row["controller"] for row in rows] == joint
+    assert "orientation_l1" not in joint  # direction controllers wrap one
     by_name = {row.pop("controller"): json.dumps(row) for row in rows}
     assert by_name["pd-copy"] == by_name["pd"]  # same PD, same numbers
 
@@ -154,7 +163,7 @@ def test_bad_inputs(kwargs, match):
 
 def test_cli(tmp_path, capsys):
     parser = argparse.ArgumentParser()
-    benchmark_module.add_cli(parser.add_subparsers())
+    benchmark_cli.add_parser(parser.add_subparsers())
     args = parser.parse_args(
         [
             "benchmark",

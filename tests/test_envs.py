@@ -17,7 +17,8 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 import uwsnake.envs  # noqa: E402, F401  (registers the environment)
 from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate  # noqa: E402
 from uwsnake.control import JointPD  # noqa: E402
-from uwsnake.envs.swim import GAIT_PHASE_SHIFT, SwimEnv  # noqa: E402
+from uwsnake.envs.spaces import GAIT_PHASE_SHIFT  # noqa: E402
+from uwsnake.envs.swim import SwimEnv  # noqa: E402
 
 ENV_ID = "uwsnake.envs:uwsnake/Swim-v0"
 PAPER_GAIT = np.array([math.pi / 8, 0.15, 0.0])  # A = pi/8, omega = 0.3 pi rad/s (Sec. 4)
@@ -145,7 +146,7 @@ def test_torque_steps_reproduce_simulate(control_period, substeps):
     x0 = env.state
     n = env.model.n_links
     steps = 60
-    gait = LateralUndulation(n - 1, math.pi / 8, 0.3 * math.pi)
+    gait = LateralUndulation(n - 1, math.pi / 8, frequency=0.3 * math.pi)
     controller = JointPD(n, control_period)
     result = simulate(
         FullModel(SnakeParams()),
@@ -175,7 +176,13 @@ def test_gait_action_reproduces_simulate_with_pd_at_the_physics_rate():
     n = env.model.n_links
     steps = 40
     amplitude, frequency, offset = 0.3, 0.4, 0.05
-    gait = LateralUndulation(n - 1, amplitude, 2.0 * math.pi * frequency, GAIT_PHASE_SHIFT, offset)
+    gait = LateralUndulation(
+        n - 1,
+        amplitude,
+        frequency=2.0 * math.pi * frequency,
+        phase_shift=GAIT_PHASE_SHIFT,
+        offset=offset,
+    )
     result = simulate(
         FullModel(SnakeParams()),
         JointPD(n, env.physics_step),
@@ -195,13 +202,20 @@ def test_gait_action_reproduces_simulate_with_pd_at_the_physics_rate():
 
 
 def test_gait_phase_is_continuous_when_the_frequency_changes():
-    env = SwimEnv(action_type="gait", reset_noise_scale=0.0)
-    env.reset(seed=0)
-    env.step(np.array([0.3, 0.5, 0.0]))
-    phase_before = env._phase_base + env._omega * env.physics_step * env._phase_count
-    env.step(np.array([0.3, 0.2, 0.0]))
-    assert env._phase_base == pytest.approx(phase_before)
-    assert phase_before == pytest.approx(2 * math.pi * 0.5 * env.dt)
+    from uwsnake.references.commanded import CommandedUndulation
+
+    gait = CommandedUndulation(8, GAIT_PHASE_SHIFT)
+    gait.command(0.0, amplitude=0.3, frequency=2 * math.pi * 0.5, offset=0.0)
+    switch = 0.05
+    before = gait(switch)
+    gait.command(switch, amplitude=0.3, frequency=2 * math.pi * 0.2, offset=0.0)
+    after = gait(switch)
+    # the angle is continuous; the rate jumps by the frequency ratio (same phase, new omega)
+    np.testing.assert_allclose(after.joint_angles, before.joint_angles, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(after.joint_rates, 0.4 * before.joint_rates, rtol=1e-12)
+    # and the phase advanced by omega * t over the first command: psi = 2 pi 0.5 * 0.05
+    expected = 0.3 * np.sin(2 * math.pi * 0.5 * switch + np.arange(8) * GAIT_PHASE_SHIFT)
+    np.testing.assert_allclose(before.joint_angles, expected, rtol=0, atol=1e-15)
 
 
 def test_gait_action_swims_forward_and_forward_reward_matches_its_definition():

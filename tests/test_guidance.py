@@ -8,35 +8,38 @@ import numpy as np
 import pytest
 
 from uwsnake.control.base import check_controller
+from uwsnake.control.guided import GuidedController
 from uwsnake.control.heading import HeadingController
 from uwsnake.control.pd import JointPD
 from uwsnake.references.gaits import LateralUndulation
 from uwsnake.references.guidance import (
-    GuidedController,
     StraightLineLOS,
     WaypointLOS,
     integral_step,
     los_heading,
 )
 from uwsnake.experiments import load_scenario, run_scenario
-from uwsnake.experiments.direction import extra_metrics, los_metrics
+from uwsnake.analysis.direction import los_metrics
+from uwsnake.experiments.direction import extra_metrics
 
 N = 9
 T = 0.01
 
 
 def test_los_heading_hand_values():
-    assert los_heading(1.0, 0.0, 1.0, 0.0) == pytest.approx(-math.pi / 4)
-    assert los_heading(-1.0, 0.0, 1.0, 0.0) == pytest.approx(math.pi / 4)
+    assert los_heading(1.0, 0.0, lookahead=1.0, sigma=0.0) == pytest.approx(-math.pi / 4)
+    assert los_heading(-1.0, 0.0, lookahead=1.0, sigma=0.0) == pytest.approx(math.pi / 4)
     # -atan((0.5 + 0.5 * 1) / 2) = -atan(0.5)
-    assert los_heading(0.5, 1.0, 2.0, 0.5) == pytest.approx(-0.4636476090008061)
-    assert los_heading(0.0, 0.0, 1.0, 0.3) == 0.0
+    assert los_heading(0.5, 1.0, lookahead=2.0, sigma=0.5) == pytest.approx(-0.4636476090008061)
+    assert los_heading(0.0, 0.0, lookahead=1.0, sigma=0.3) == 0.0
 
 
 def test_integral_step_hand_values_and_exactness():
     # sigma = 0: dy/dt = Delta e / (e^2 + Delta^2) = 1 * 1 / 2 -> 0.05 in 0.1 s
-    assert integral_step(0.0, 1.0, 1.0, 0.0, 0.1) == pytest.approx(0.05)
-    assert integral_step(0.2, -2.0, 1.0, 0.0, 0.5) == pytest.approx(0.2 - 0.5 * 2.0 / 5.0)
+    assert integral_step(0.0, 1.0, lookahead=1.0, sigma=0.0, dt=0.1) == pytest.approx(0.05)
+    assert integral_step(0.2, -2.0, lookahead=1.0, sigma=0.0, dt=0.5) == pytest.approx(
+        0.2 - 0.5 * 2.0 / 5.0
+    )
     # sigma > 0 against a fine RK4 integration with e held
     e, delta, sigma, y, dt = 0.8, 1.5, 0.4, -0.7, 2.0
 
@@ -50,7 +53,7 @@ def test_integral_step_hand_values_and_exactness():
         k3 = rate(v + h / 2 * k2)
         k4 = rate(v + h * k3)
         v += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    assert integral_step(y, e, delta, sigma, dt) == pytest.approx(v, abs=1e-10)
+    assert integral_step(y, e, lookahead=delta, sigma=sigma, dt=dt) == pytest.approx(v, abs=1e-10)
 
 
 @pytest.mark.parametrize("y, sign", [(0.7, -1.0), (-0.7, 1.0)])
@@ -62,7 +65,9 @@ def test_straight_los_steers_towards_the_path(y, sign):
 
 
 def test_waypoint_cross_track_and_switching():
-    guidance = WaypointLOS([[0.0, 0.0], [0.0, 10.0], [10.0, 10.0]], 1.0, 0.1, 1.0)
+    guidance = WaypointLOS(
+        [[0.0, 0.0], [0.0, 10.0], [10.0, 10.0]], 1.0, sigma=0.1, acceptance_radius=1.0
+    )
     # path towards +y; x = +1 is right of it: e = -1, heading = pi/2 + pi/4 (turn left)
     heading = guidance.step([1.0, 5.0], T)
     assert guidance.cross_track == pytest.approx(-1.0)
@@ -94,7 +99,7 @@ def test_waypoint_validation():
 
 def test_guided_controller_contract():
     controller = GuidedController(HeadingController(JointPD(N, T)), StraightLineLOS(1.0, 0.1))
-    check_controller(controller, N, LateralUndulation(N - 1)(0.0))
+    check_controller(controller, N, reference=LateralUndulation(N - 1)(0.0))
     assert {"heading_ref", "cross_track_error", "los_integral", "segment", "gamma"} <= set(
         controller.signals()
     )

@@ -178,7 +178,7 @@ def test_filter_zoh_equals_cont2discrete_for_parallel_channels():
     np.testing.assert_array_equal(d_d, np.zeros((3, 3)))
     a, b = np.array([[-1.0, 2.0], [0.0, -3.0]]), np.array([[0.5], [1.0]])
     for got, want in zip(
-        zoh_discretize(a, b, ts),
+        zoh_discretize(a, b, sample_time=ts),
         scipy.signal.cont2discrete((a, b, np.eye(2), np.zeros((2, 1))), ts, method="zoh")[:2],
         strict=True,
     ):
@@ -208,7 +208,9 @@ def test_filter_held_step_equals_continuous_step_response():
 def test_predictor_step_and_adaptive_law_are_exact(law):
     a, b, c = mimo4()
     ts = 0.01
-    ctrl = L1AdaptiveController(a, b, c, ts, PAPER_FILTER, PAPER_FILTER, law=law)
+    ctrl = L1AdaptiveController(
+        a, b, c=c, sample_time=ts, C1=PAPER_FILTER, C2=PAPER_FILTER, law=law
+    )
     big_b = np.hstack([b, ctrl.b_um])
     rng = np.random.default_rng(0)
     x0, r = rng.normal(size=4), np.array([0.3, -0.2])
@@ -241,7 +243,9 @@ def test_controller_filter_output_is_the_sampled_continuous_response():
     u_k = -step_C1((k-1)T) sigma_m - step_F((k-1)T) sigma_um with the continuous filters."""
     a, b, c = mimo4()
     ts, steps = 0.01, 80
-    ctrl = L1AdaptiveController(a, b, c, ts, PAPER_FILTER, ([10.0], [1.0, 10.0]))
+    ctrl = L1AdaptiveController(
+        a, b, c=c, sample_time=ts, C1=PAPER_FILTER, C2=([10.0], [1.0, 10.0])
+    )
     big_b = np.hstack([b, ctrl.b_um])
     sigma = np.array([0.4, -0.3, 0.5, 0.2])
     _, u, est = run(ctrl, constant_plant(a, b, ts, big_b @ sigma), np.zeros(2), steps)
@@ -262,7 +266,7 @@ def test_controller_filter_output_is_the_sampled_continuous_response():
 @pytest.mark.parametrize("c2", [PAPER_FILTER, ([6000.0], [1.0, 60.0, 1100.0, 6000.0])])
 def test_unmatched_filter_matches_direct_evaluation(name, c2):
     a, b, c = SYSTEMS[name]()
-    ctrl = L1AdaptiveController(a, b, c, 0.01, PAPER_FILTER, c2)
+    ctrl = L1AdaptiveController(a, b, c=c, sample_time=0.01, C1=PAPER_FILTER, C2=c2)
     f = ctrl.filter_unmatched
     m, n = b.shape[1], a.shape[0]
     assert (f.noutputs, f.ninputs) == (m, n - m)
@@ -280,7 +284,9 @@ def test_unmatched_filter_matches_direct_evaluation(name, c2):
 def test_unmatched_filter_mechanical_closed_form_and_user_b_um():
     a, b, c = mimo4()
     b_um = np.array([[1.0, 2.0], [-1.0, 0.5], [0.0, 0.0], [0.0, 0.0]])  # [R1; 0], not orthonormal
-    ctrl = L1AdaptiveController(a, b, c, 0.01, PAPER_FILTER, PAPER_FILTER, b_um=b_um)
+    ctrl = L1AdaptiveController(
+        a, b, c=c, sample_time=0.01, C1=PAPER_FILTER, C2=PAPER_FILTER, b_um=b_um
+    )
     np.testing.assert_array_equal(ctrl.b_um, b_um)
     a22, b2, r1 = -a[2:, 2:], b[2:], b_um[:2]
     for w in (0.0, 1.0, 10.0):
@@ -292,7 +298,7 @@ def test_unmatched_filter_mechanical_closed_form_and_user_b_um():
 
 def test_interop_systems_and_static_gain():
     a, b, c = mimo4()
-    ctrl = L1AdaptiveController(a, b, c, 0.01, PAPER_FILTER, None)
+    ctrl = L1AdaptiveController(a, b, c=c, sample_time=0.01, C1=PAPER_FILTER, C2=None)
     assert ctrl.filter_unmatched is None
     assert isinstance(ctrl.H_m, control.StateSpace) and isinstance(ctrl.H_um, control.StateSpace)
     for w in (0.0, 2.0):
@@ -303,7 +309,9 @@ def test_interop_systems_and_static_gain():
     np.testing.assert_allclose(ctrl.b_um.T @ ctrl.b_um, np.eye(2), atol=1e-14)
     np.testing.assert_allclose(b.T @ ctrl.b_um, 0.0, atol=1e-14)
     # full actuation (M = N): nothing unmatched
-    full = L1AdaptiveController(-np.eye(2), np.eye(2), np.eye(2), 0.01, PAPER_FILTER, PAPER_FILTER)
+    full = L1AdaptiveController(
+        -np.eye(2), np.eye(2), c=np.eye(2), sample_time=0.01, C1=PAPER_FILTER, C2=PAPER_FILTER
+    )
     assert full.b_um.shape == (2, 0) and full.filter_unmatched is None and full.H_um is None
     full.reset(np.zeros(2))
     assert full.update(np.zeros(2), np.ones(2)).shape == (2,)
@@ -317,7 +325,7 @@ def test_constant_disturbance_is_compensated(name):
     n, m = b.shape
     ts, steps = 0.01, 3000  # slowest reference mode e^{-1.27 t}: settled to 1e-16
     fast = second_order(30.0)
-    ctrl = L1AdaptiveController(a, b, c, ts, fast, fast)
+    ctrl = L1AdaptiveController(a, b, c=c, sample_time=ts, C1=fast, C2=fast)
     big_b = np.hstack([b, ctrl.b_um])
     sigma = np.linspace(0.5, -0.4, n)  # [sigma_m; sigma_um]
     r = np.linspace(0.2, -0.1, m)
@@ -343,7 +351,7 @@ def test_constant_disturbance_is_compensated(name):
     assert np.abs(u[-1] - u_id).max() < 2 * ts * np.linalg.norm(a, 2) * np.abs(u_id).max()
 
     # ablation: without C2 the unmatched part stays in the output
-    ablated = L1AdaptiveController(a, b, c, ts, fast, None)
+    ablated = L1AdaptiveController(a, b, c=c, sample_time=ts, C1=fast, C2=None)
     y_ab, _, est_ab = run(ablated, constant_plant(a, b, ts, disturbance), r, steps)
     np.testing.assert_allclose(est_ab[-1], est[-1], rtol=1e-9)  # same estimates, not used
     x_ss = -np.linalg.solve(a, b @ (ctrl.K_g @ r - est_ab[-1][:m]) + disturbance)
@@ -356,7 +364,7 @@ def sinusoidal_error(ts, law, tend=10.0, settle=5.0):
     """max |y - y_id| after settle for sigma(t) = s0 + s1 sin(0.3 t), fast filters."""
     a, b, c = mimo4()
     fast = second_order(40.0)
-    ctrl = L1AdaptiveController(a, b, c, ts, fast, fast, law=law)
+    ctrl = L1AdaptiveController(a, b, c=c, sample_time=ts, C1=fast, C2=fast, law=law)
     big_b = np.hstack([b, ctrl.b_um])
     w = 0.3
     s = np.array([[0.0, w, 0.0], [-w, 0.0, 0.0], [0.0, 0.0, 0.0]])  # e = [sin, cos, 1]
@@ -386,7 +394,14 @@ def test_error_bound_shrinks_with_sample_time():
 # -------------------------------------------------------- construction errors
 def _make(**overrides):
     a, b, c = mimo4()
-    kwargs = {"A_m": a, "b_m": b, "c": c, "Ts": 0.01, "C1": PAPER_FILTER, "C2": PAPER_FILTER}
+    kwargs = {
+        "A_m": a,
+        "b_m": b,
+        "c": c,
+        "sample_time": 0.01,
+        "C1": PAPER_FILTER,
+        "C2": PAPER_FILTER,
+    }
     kwargs.update(overrides)
     return L1AdaptiveController(**kwargs)
 
@@ -448,12 +463,12 @@ def _make(**overrides):
             r"C2 has relative degree 1, but C2 H_m\^-1 H_um is proper only if C2 has relative "
             r"degree >= 2",
         ),
-        ({"Ts": 0.0}, r"Ts=0\.0 must be a finite float > 0"),
-        ({"Ts": -0.01}, r"Ts=-0\.01 must be a finite float > 0"),
-        ({"Ts": float("nan")}, r"Ts=nan must be a finite float > 0"),
-        ({"Ts": float("inf")}, r"Ts=inf must be a finite float > 0"),
-        ({"Ts": "0.01"}, r"Ts='0\.01' must be a finite float > 0"),
-        ({"law": "rk4"}, r"law='rk4' is not valid; use one of \('exact', 'euler'\)"),
+        ({"sample_time": 0.0}, r"sample_time=0\.0 is out of range; valid: > 0 \[s\]"),
+        ({"sample_time": -0.01}, r"sample_time=-0\.01 is out of range; valid: > 0 \[s\]"),
+        ({"sample_time": float("nan")}, r"sample_time=nan is not finite; valid: > 0 \[s\]"),
+        ({"sample_time": float("inf")}, r"sample_time=inf is not finite; valid: > 0 \[s\]"),
+        ({"sample_time": "0.01"}, r"sample_time='0\.01' is not a real number; valid: > 0"),
+        ({"law": "rk4"}, r"law='rk4' is not valid; valid: \('exact', 'euler'\)"),
     ],
 )
 def test_construction_errors(overrides, match):
@@ -490,7 +505,7 @@ def test_filter_validation_messages():
         LowPassFilter(([0.0], [1.0, 1.0]))
     with pytest.raises(ValueError, match=r"two non-empty 1-d coefficient lists"):
         LowPassFilter(([[1.0]], [1.0, 1.0]))
-    with pytest.raises(ValueError, match=r"sample_time=0 must be finite and > 0"):
+    with pytest.raises(ValueError, match=r"sample_time=0\.0 is out of range; valid: > 0"):
         LowPassFilter(PAPER_FILTER).discretize_zoh(0)
 
 

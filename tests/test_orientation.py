@@ -11,20 +11,16 @@ import pytest
 from uwsnake.control.base import check_controller
 from uwsnake.control.heading import HeadingController
 from uwsnake.control.joint_l1 import JointL1Controller
-from uwsnake.control.orientation import (
-    HeadingSchedule,
-    OrientationL1Controller,
-    closed_loop_polynomial,
-    wrap_angle,
-)
+from uwsnake.control.orientation import OrientationL1Controller
+from uwsnake.control.orientation_design import closed_loop_polynomial
 from uwsnake.control.pd import JointPD
-from uwsnake.references.gaits import LateralUndulation, Reference
+from uwsnake.references import HeadingSchedule, LateralUndulation, Reference, wrap_angle
 from uwsnake.models.full import FullModel
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
 from uwsnake.experiments import load_scenario, run_scenario, setup_run
-from uwsnake.experiments.direction import running_mean, window_metrics
-from uwsnake.sim.simulator import simulate
+from uwsnake.analysis.direction import running_mean, window_metrics
+from uwsnake.sim import simulate
 
 T = 0.01
 N = 9
@@ -91,7 +87,7 @@ def test_positive_joint_offset_turns_clockwise_on_the_full_model(plant, offset):
 
 
 def run_step(design, plant, controller, duration=40.0, target=math.pi / 6):
-    schedule = HeadingSchedule(LateralUndulation(N - 1), (), (target,))
+    schedule = HeadingSchedule(LateralUndulation(N - 1), (), headings=(target,))
     return simulate(plant, controller, schedule.__call__, duration=duration)
 
 
@@ -202,7 +198,9 @@ def test_closed_loop_injection_static_gain_is_the_reference_shift(design):
 
 
 def test_heading_schedule_values_and_tabulate():
-    schedule = HeadingSchedule(LateralUndulation(N - 1), (40.0, 80.0), (0.0, math.pi / 6, 0.0))
+    schedule = HeadingSchedule(
+        LateralUndulation(N - 1), (40.0, 80.0), headings=(0.0, math.pi / 6, 0.0)
+    )
     assert schedule(39.99).heading == 0.0
     assert schedule(40.0).heading == pytest.approx(math.pi / 6)
     assert schedule(80.0).heading == 0.0
@@ -211,9 +209,9 @@ def test_heading_schedule_values_and_tabulate():
     np.testing.assert_allclose(table.heading, [0.0, math.pi / 6, math.pi / 6, 0.0])
     np.testing.assert_allclose(table.joint_angles[2], schedule(79.0).joint_angles)
     with pytest.raises(ValueError, match="strictly increasing"):
-        HeadingSchedule(LateralUndulation(N - 1), (40.0, 40.0), (0.0, 1.0, 0.0))
+        HeadingSchedule(LateralUndulation(N - 1), (40.0, 40.0), headings=(0.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="3 finite angles"):
-        HeadingSchedule(LateralUndulation(N - 1), (40.0, 80.0), (0.0, 1.0))
+        HeadingSchedule(LateralUndulation(N - 1), (40.0, 80.0), headings=(0.0, 1.0))
 
 
 def test_nan_heading_is_refused(design):
@@ -236,7 +234,7 @@ def test_controller_contract(design, mode):
         controller = orientation(design, beta=np.ones(N - 1) - a)
     else:
         controller = orientation(design, bias_form=mode)
-    check_controller(controller, N, reference_with(0.3))
+    check_controller(controller, N, reference=reference_with(0.3))
 
 
 # -- ill-posed parameters are refused at construction -----------------------------------------
@@ -259,7 +257,7 @@ def test_refuses_eta1_out_of_range(design):
     [
         (np.ones(N), "shape"),
         (np.ones((N - 1, 1)), "shape"),
-        (np.r_[np.ones(N - 2), np.nan], "non-finite"),
+        (np.r_[np.ones(N - 2), np.nan], r"beta=.* out of range at \[7\]; valid: finite"),
         (np.repeat([1.0, -1.0], 4), "no turning authority"),  # b symmetric: b^T beta = 0
         (np.ones(N - 1) + 0.5 * np.repeat([1.0, -1.0], 4), "nu generator .* unstable"),
         (np.ones(N - 1) - 1e-4 * np.repeat([1.0, -1.0], 4), "too stiff"),

@@ -1,4 +1,4 @@
-"""Tests of the run figures (``uwsnake.plots.figures``): structure of the figures and atomic saving."""
+"""Tests of the run figures (``uwsnake.plots.figures``): figure structure, atomic saving."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ import pytest  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from uwsnake import FullModel, LateralUndulation, Result, SnakeParams, simulate  # noqa: E402
-from uwsnake.plots import figures as plots  # noqa: E402
 from uwsnake.control import JointPD  # noqa: E402
+from uwsnake.plots import figures as plots  # noqa: E402
 
 PAPER = SnakeParams.paper()
 N_JOINTS = PAPER.n_links - 1

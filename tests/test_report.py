@@ -18,9 +18,10 @@ matplotlib.use("Agg")
 import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from uwsnake.plots.report import add_cli, render_report, write_report  # noqa: E402
-from uwsnake.io.rundir import write_run  # noqa: E402
+from uwsnake.cli.report import add_parser as add_cli  # noqa: E402
 from uwsnake.experiments import load_scenario, run_scenario  # noqa: E402
+from uwsnake.io.rundir import write_run  # noqa: E402
+from uwsnake.plots.report import render_report, write_report  # noqa: E402
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 N_STANDARD_FIGURES = 5

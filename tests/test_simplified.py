@@ -274,7 +274,7 @@ def test_state_space_matches_matrices():
 @pytest.mark.parametrize("n", (2, 5, 9))
 def test_decoupled_design(n, w, zeta):
     model = SimplifiedModel(SnakeParams.paper().replace(n_links=n))
-    fb = decoupled_gain(model, w, zeta)
+    fb = decoupled_gain(model, w, damping=zeta)
     assert isinstance(fb, JointStateFeedback)
     k = n - 1
     expected = np.block(

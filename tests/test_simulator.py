@@ -96,7 +96,8 @@ class _ConstantPush(Disturbance):
 
 
 def test_disturbance_torque_adds_to_the_actuators():
-    pd = run(controller=JointPD(9, 0.01, 0.0, 0.0), disturbance=_ConstantPush())
+    idle = JointPD(9, 0.01, proportional_gain=0.0, derivative_gain=0.0)
+    pd = run(controller=idle, disturbance=_ConstantPush())
     direct = simulate(MODEL, _ConstantTorque(np.full(8, 0.01)), GAIT, duration=2.0)
     np.testing.assert_allclose(pd.states, direct.states, rtol=0, atol=1e-14)
     assert np.all(pd.torques == 0.0)  # the record is the actuators' torque, not the disturbance
@@ -138,9 +139,9 @@ def test_bad_controller_output_is_reported():
 
 
 def test_check_controller_accepts_pd_and_rejects_broken():
-    check_controller(JointPD(9, 0.01), 9, GAIT(0.0))
+    check_controller(JointPD(9, 0.01), 9, reference=GAIT(0.0))
     with pytest.raises(ValueError, match="rule 3"):
-        check_controller(_ConstantTorque(np.zeros(2)), 9, GAIT(0.0))
+        check_controller(_ConstantTorque(np.zeros(2)), 9, reference=GAIT(0.0))
 
 
 def test_actuator_efficiency_scales_the_delivered_torque():

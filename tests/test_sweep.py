@@ -11,6 +11,7 @@ import time
 import numpy as np
 import pytest
 
+import uwsnake.cli.sweep as sweep_cli
 import uwsnake.experiments.sweep as sweep_module
 from uwsnake.experiments import ScenarioError, load_scenario
 from uwsnake.experiments.sweep import (
@@ -239,9 +240,9 @@ def test_journal_of_another_sweep_is_refused(tmp_path):
 def _sweep_command(out, *extra):
     code = (
         "import argparse, sys\n"
-        "from uwsnake.experiments import sweep\n"
+        "from uwsnake.cli import sweep\n"
         "parser = argparse.ArgumentParser()\n"
-        "sweep.add_cli(parser.add_subparsers())\n"
+        "sweep.add_parser(parser.add_subparsers())\n"
         "args = parser.parse_args(sys.argv[1:])\n"
         "sys.exit(args.func(args))\n"
     )
@@ -400,7 +401,7 @@ def test_bad_scheduler_address_fails_fast_naming_it(address):
 
 def test_cli_reports_errors_and_summary(tmp_path, capsys):
     parser = argparse.ArgumentParser()
-    sweep_module.add_cli(parser.add_subparsers())
+    sweep_cli.add_parser(parser.add_subparsers())
     args = parser.parse_args(["sweep", "paper-case1", "--samples", "0"])
     with pytest.raises(ValueError, match="--samples 0"):
         args.func(args)

@@ -9,26 +9,28 @@ tangential/normal drag [N s/m], ``c_t2``, ``c_n2`` nonlinear drag [N s^2/m^2], `
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
-from numbers import Integral, Real
+from dataclasses import KW_ONLY, dataclass, field, fields
+
+from uwsnake.validation import check_integer, check_real
 
 __all__ = ["SnakeParams"]
 
 #: The coefficients that default to a formula of the other fields (docs/errata.md, errata 5, 7).
 _DERIVED = ("c_t2", "c_n2", "lambda1", "lambda2", "lambda3")
-
-
-def _check_real(name: str, value: object, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ValueError(f"{name}={value!r} is not a real number; give a finite float")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not finite; give a finite float")
-    if positive and value <= 0.0:
-        raise ValueError(f"{name}={value!r} must be > 0")
-    if not positive and value < 0.0:
-        raise ValueError(f"{name}={value!r} must be >= 0")
-    return value
+#: Units of the coefficients, shown in error messages.
+_UNITS = {
+    "link_length": "m",
+    "mass": "kg",
+    "c_t": "N s/m",
+    "c_n": "N s/m",
+    "c_t2": "N s^2/m^2",
+    "c_n2": "N s^2/m^2",
+    "mu_t": "kg",
+    "mu_n": "kg",
+    "lambda1": "kg m^2",
+    "lambda2": "N m s",
+    "lambda3": "N m s^2",
+}
 
 
 @dataclass(frozen=True)
@@ -48,7 +50,7 @@ class SnakeParams:
     link_length : float
         Full length 2l of one link [m].
     mass : float
-        Mass m of one link [kg].
+        Mass m of one link [kg]. This and the following fields are keyword-only.
     c_t, c_n : float
         Linear tangential and normal drag coefficients per link [N s/m].
     c_t2, c_n2 : float, optional
@@ -69,6 +71,7 @@ class SnakeParams:
 
     n_links: int = 9
     link_length: float = 0.125
+    _: KW_ONLY
     mass: float = 6.75 / 9
     c_t: float = 0.2209
     c_n: float = 9.375
@@ -83,15 +86,13 @@ class SnakeParams:
     derived: frozenset[str] = field(default=frozenset(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.n_links, bool) or not isinstance(self.n_links, Integral):
-            raise ValueError(f"n_links={self.n_links!r} is not an integer; give an int >= 2")
-        if self.n_links < 2:
-            raise ValueError(f"n_links={self.n_links!r} must be an int >= 2")
-        object.__setattr__(self, "n_links", int(self.n_links))
+        object.__setattr__(self, "n_links", check_integer("n_links", self.n_links, minimum=2))
         for name in ("link_length", "mass"):
-            object.__setattr__(self, name, _check_real(name, getattr(self, name), positive=True))
+            value = check_real(name, getattr(self, name), positive=True, unit=_UNITS[name])
+            object.__setattr__(self, name, value)
         for name in ("c_t", "c_n", "mu_t", "mu_n"):
-            object.__setattr__(self, name, _check_real(name, getattr(self, name)))
+            value = check_real(name, getattr(self, name), minimum=0.0, unit=_UNITS[name])
+            object.__setattr__(self, name, value)
         derived = set()
         half = self.link_length / 2.0
         for name in _DERIVED:
@@ -105,21 +106,24 @@ class SnakeParams:
                     "lambda3": lambda: self.c_n2 * half**3 / 4.0,  # erratum 5, strip theory
                 }[name]
                 object.__setattr__(self, name, formula())
-            object.__setattr__(self, name, _check_real(name, getattr(self, name)))
+            value = check_real(name, getattr(self, name), minimum=0.0, unit=_UNITS[name])
+            object.__setattr__(self, name, value)
         object.__setattr__(self, "derived", frozenset(derived))
         current = self.current
         try:
             current = tuple(current)
         except TypeError:
             raise ValueError(
-                f"current={self.current!r} is not a pair; give (V_x, V_y) in m/s"
+                f"current={self.current!r} is not a pair; valid: (V_x, V_y) [m/s]"
             ) from None
         if len(current) != 2:
-            raise ValueError(f"current={self.current!r} must have 2 entries (V_x, V_y) in m/s")
+            raise ValueError(
+                f"current={self.current!r} has {len(current)} entries; valid: (V_x, V_y) [m/s]"
+            )
         object.__setattr__(
             self,
             "current",
-            tuple(_check_signed(f"current[{i}]", v) for i, v in enumerate(current)),
+            tuple(check_real(f"current[{i}]", v, unit="m/s") for i, v in enumerate(current)),
         )
 
     @property
@@ -217,8 +221,11 @@ class SnakeParams:
             "added_inertia_coefficient": added_inertia_coefficient,
         }
         for name, value in values.items():
-            values[name] = _check_real(name, value, positive=name in ("density", "radius"))
-        length = _check_real("link_length", link_length, positive=True)
+            positive = name in ("density", "radius")
+            values[name] = check_real(
+                name, value, positive=positive, minimum=None if positive else 0.0
+            )
+        length = check_real("link_length", link_length, positive=True, unit="m")
         rho, r = values["density"], values["radius"]
         half = length / 2.0
         return cls(
@@ -238,12 +245,3 @@ class SnakeParams:
             / 3.0,
             current=current,
         )
-
-
-def _check_signed(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ValueError(f"{name}={value!r} is not a real number; give a finite float [m/s]")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not finite; give a finite float [m/s]")
-    return value

@@ -15,7 +15,7 @@ from uwsnake.experiments import (
     setup_run,
     simulate_setup,
 )
-from uwsnake.sim.simulator import SimulationDiverged
+from uwsnake.sim import SimulationDiverged
 
 __all__ = ["main"]
 
@@ -49,14 +49,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for metric in setup.metrics:
         extra_metrics.update(metric(result))
     figures = {}
-    for figure in setup.figures if not args.no_plots else ():
-        figures.update(figure(result))
+    if not args.no_plots:
+        from uwsnake.plots.figures import standard_figures
+
+        figures = standard_figures(result)
+        for figure in setup.figures:
+            figures.update(figure(result))  # a scenario's own figures replace standard ones
     summary = write_run(
         result,
         out,
         scenario,
         figures=figures,
-        plots=not args.no_plots,
         extra_metrics=extra_metrics,
     )
     metrics = summary["metrics"]
@@ -82,9 +85,11 @@ def _cmd_show(args: argparse.Namespace) -> int:
     print(f"# {scenario['name']}: {scenario['description']}")
     print(scenario.to_toml())
     if args.keys:
-        print("# keys (type, unit, default): description")
+        print("# keys (type, unit, default; range or choices): description")
         for path, key in SCHEMA.items():
-            print(f"# {path} ({key.kind}, {key.unit}, {key.default!r}): {key.doc}")
+            valid = key.bounds() + ([f"one of {list(key.choices)}"] if key.choices else [])
+            valid_text = "; " + ", ".join(valid) if valid else ""
+            print(f"# {path} ({key.kind}, {key.unit}, {key.default!r}{valid_text}): {key.doc}")
     return 0
 
 
@@ -129,14 +134,12 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--set", action="append", metavar="KEY=VALUE")
     show.add_argument("--keys", action="store_true", help="also list every valid key")
     show.set_defaults(func=_cmd_show)
-    from uwsnake.experiments import benchmark, sweep
-    from uwsnake.plots import animation as animate
-    from uwsnake.plots import report
+    from uwsnake.cli import animate, benchmark, report, sweep
 
-    animate.add_cli(sub)
-    report.add_cli(sub)
-    benchmark.add_cli(sub)
-    sweep.add_cli(sub)
+    animate.add_parser(sub)
+    report.add_parser(sub)
+    benchmark.add_parser(sub)
+    sweep.add_parser(sub)
     study = sub.add_parser("study", help="run a parameter study")
     study.add_argument("kind", choices=["sample-time"], help="which study")
     study.add_argument("scenario", help="an L1 scenario, e.g. paper-case1")

@@ -83,7 +83,7 @@ class Controller(ABC):
         return None
 
 
-def check_controller(controller: Controller, n_links: int, reference: Reference) -> None:
+def check_controller(controller: Controller, n_links: int, *, reference: Reference) -> None:
     """Check that ``controller`` keeps the :class:`Controller` contract.
 
     Parameters

@@ -17,35 +17,16 @@ References
 
 from __future__ import annotations
 
-import math
-from numbers import Real
-
 import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
-from uwsnake.control.joint_design import DEFAULT_BANDWIDTH, DEFAULT_DAMPING
-from uwsnake.references.gaits import Reference
+from uwsnake.control.joint_design import DEFAULT_BANDWIDTH, DEFAULT_DAMPING, check_design_model
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
+from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_real
 
 __all__ = ["ComputedTorqueController"]
-
-
-def _positive(name: str, value: object, unit: str, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as a finite float > 0 (>= 0 with ``allow_zero``) or raise ValueError."""
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ValueError(f"{name}={value!r} is not a real number [{unit}]")
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}={value!r} must be finite and {bound} [{unit}]")
-    return value
-
-
-def _model(model: object) -> SimplifiedModel:
-    if not isinstance(model, SimplifiedModel):
-        raise ValueError(f"model={model!r} is not a SimplifiedModel")
-    return model
 
 
 class ComputedTorqueController(Controller):
@@ -103,10 +84,10 @@ class ComputedTorqueController(Controller):
         bandwidth: float = DEFAULT_BANDWIDTH,
         damping: float = DEFAULT_DAMPING,
     ) -> None:
-        self.model = _model(model)
-        self.sample_time = _positive("sample_time", sample_time, "s")
-        self.bandwidth = _positive("bandwidth", bandwidth, "rad/s")
-        self.damping = _positive("damping", damping, "-")
+        self.model = check_design_model(model)
+        self.sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
+        self.bandwidth = check_real("bandwidth", bandwidth, positive=True, unit="rad/s")
+        self.damping = check_real("damping", damping, positive=True)
         self.proportional_gain = self.bandwidth**2  # Spong et al. 2006, Sec. 8.3: K_p = w^2
         self.derivative_gain = 2.0 * self.damping * self.bandwidth  # Sec. 8.3: K_d = 2 zeta w
         self._measure = joint_state_matrix(model.n)

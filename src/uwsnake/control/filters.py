@@ -8,11 +8,11 @@ instants, with no approximation.
 
 from __future__ import annotations
 
-import math
-
 import control
 import numpy as np
 import scipy.linalg
+
+from uwsnake.validation import check_integer, check_real
 
 __all__ = ["LowPassFilter", "zoh_discretize"]
 
@@ -21,7 +21,7 @@ DC_GAIN_TOL = 1e-9
 
 
 def zoh_discretize(
-    a: np.ndarray, b: np.ndarray, sample_time: float
+    a: np.ndarray, b: np.ndarray, *, sample_time: float
 ) -> tuple[np.ndarray, np.ndarray]:
     r"""Return the exact ZOH discretisation ``(e^{a T}, int_0^T e^{a s} ds b)``.
 
@@ -32,7 +32,7 @@ def zoh_discretize(
     b : ndarray, shape (n, m)
         Continuous-time input matrix.
     sample_time : float
-        Hold period T [s], finite and > 0.
+        Hold period T [s], finite and > 0 (keyword-only).
 
     Returns
     -------
@@ -294,14 +294,10 @@ class LowPassFilter:
             ``q_{k+1} = A_d q_k + B_d v_k`` and ``y(kT) = C q_k + D v_k`` (``D = 0``) for inputs
             held on ``[kT, (k+1)T)``; exact at the sample instants.
         """
-        if not (isinstance(sample_time, int | float) and math.isfinite(sample_time)) or (
-            sample_time <= 0
-        ):
-            raise ValueError(f"sample_time={sample_time!r} must be finite and > 0")
-        if isinstance(channels, bool) or not isinstance(channels, int) or channels < 1:
-            raise ValueError(f"channels={channels!r} must be an int >= 1")
+        sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
+        channels = check_integer("channels", channels, minimum=1)
         a, b, c, d = self.controllable_canonical()
-        a_d, b_d = zoh_discretize(a, b, float(sample_time))
+        a_d, b_d = zoh_discretize(a, b, sample_time=sample_time)
         eye = np.eye(channels)
         # parallel identical channels: block-diagonal, exact since expm is per block
         return np.kron(eye, a_d), np.kron(eye, b_d), np.kron(eye, c), np.kron(eye, d)

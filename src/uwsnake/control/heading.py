@@ -14,8 +14,9 @@ import math
 import numpy as np
 
 from uwsnake.control.base import Controller
-from uwsnake.control.orientation import wrap_angle
+from uwsnake.references.angles import wrap_angle
 from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_real
 
 __all__ = ["DEFAULT_GAMMA_MAX", "DEFAULT_HEADING_GAIN", "HeadingController"]
 
@@ -69,14 +70,9 @@ class HeadingController(Controller):
     ) -> None:
         if not isinstance(joint, Controller):
             raise ValueError(f"joint={joint!r} is not a Controller")
-        for name, value in (("gain", gain), ("gamma_max", gamma_max)):
-            if isinstance(value, bool) or not isinstance(value, int | float | np.number):
-                raise ValueError(f"{name}={value!r} is not a number")
-            if not math.isfinite(value) or value <= 0:
-                raise ValueError(f"{name}={value!r} must be finite and > 0")
         self.joint = joint
-        self.gain = float(gain)
-        self.gamma_max = float(gamma_max)
+        self.gain = check_real("gain", gain, positive=True, unit="rad/rad")
+        self.gamma_max = check_real("gamma_max", gamma_max, positive=True, unit="rad")
         self.sample_time = joint.sample_time
         self._signals: dict[str, np.ndarray] = {}
 

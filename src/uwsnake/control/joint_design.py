@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
-from numbers import Real
+from dataclasses import KW_ONLY, dataclass
 
 import control
 import numpy as np
@@ -20,11 +19,13 @@ from scipy.optimize import linear_sum_assignment
 from scipy.signal import place_poles
 
 from uwsnake.models.simplified import SimplifiedModel
+from uwsnake.validation import check_real
 
 __all__ = [
     "DEFAULT_BANDWIDTH",
     "DEFAULT_DAMPING",
     "JointStateFeedback",
+    "check_design_model",
     "decoupled_gain",
     "pole_placement_gain",
 ]
@@ -54,6 +55,7 @@ class JointStateFeedback:
 
     K: np.ndarray
     A_m: np.ndarray
+    _: KW_ONLY
     b_m: np.ndarray
     c: np.ndarray
 
@@ -102,31 +104,32 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def _check_model(model: object) -> SimplifiedModel:
+def check_design_model(model: object) -> SimplifiedModel:
+    """Return ``model`` if it is a :class:`SimplifiedModel` (a controller's design model).
+
+    Raises
+    ------
+    ValueError
+        Naming ``model`` and its value otherwise.
+    """
     if not isinstance(model, SimplifiedModel):
-        raise ValueError(f"model={model!r} is not a SimplifiedModel")
+        raise ValueError(
+            f"model={model!r} is not a SimplifiedModel; valid: the simplified design model"
+        )
     return model
-
-
-def _check_positive(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ValueError(f"{name}={value!r} is not a real number; give a finite float > 0")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name}={value!r} must be finite and > 0")
-    return value
 
 
 def _feedback(model: SimplifiedModel, K: np.ndarray) -> JointStateFeedback:
     A_m = model.A_p - model.b @ K  # Sec. 3.1: A_m = A_p - b K
     return JointStateFeedback(
-        _read_only(K), _read_only(A_m), _read_only(model.b), _read_only(model.c)
+        _read_only(K), _read_only(A_m), b_m=_read_only(model.b), c=_read_only(model.c)
     )
 
 
 def decoupled_gain(
     model: SimplifiedModel,
     bandwidth: float = DEFAULT_BANDWIDTH,
+    *,
     damping: float = DEFAULT_DAMPING,
 ) -> JointStateFeedback:
     """Return the decoupling state feedback of docs/open-choices.md.
@@ -143,7 +146,7 @@ def decoupled_gain(
     bandwidth : float, optional
         Natural frequency ``w`` > 0 [rad/s]. Default ``3 pi``.
     damping : float, optional
-        Damping ratio ``zeta`` > 0 [-]. Default 0.9.
+        Damping ratio ``zeta`` > 0 [-], keyword-only. Default 0.9.
 
     Returns
     -------
@@ -173,9 +176,9 @@ def decoupled_gain(
     (``M_v1`` has imaginary eigenvalues, up to +-18i 1/s^2 for the paper's robot), which the
     feedback removes exactly.
     """
-    model = _check_model(model)
-    w = _check_positive("bandwidth", bandwidth)
-    zeta = _check_positive("damping", damping)
+    model = check_design_model(model)
+    w = check_real("bandwidth", bandwidth, positive=True, unit="rad/s")
+    zeta = check_real("damping", damping, positive=True)
     eye = np.eye(model.n - 1)
     # docs/open-choices.md: K = J1 [w^2 I - M_v1, (2 zeta w - mu) I]
     K = model.J1 @ np.hstack([w**2 * eye - model.Mv1, (2.0 * zeta * w - model.mu) * eye])
@@ -214,7 +217,7 @@ def pole_placement_gain(model: SimplifiedModel, poles: object) -> JointStateFeed
     RuntimeError
         If the placed eigenvalues differ from ``poles`` (relative error > 1e-6).
     """
-    model = _check_model(model)
+    model = check_design_model(model)
     k = model.n - 1
     try:
         p = np.asarray(poles, dtype=complex)

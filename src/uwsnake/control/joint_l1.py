@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
-from uwsnake.control.joint_design import JointStateFeedback, decoupled_gain
+from uwsnake.control.joint_design import JointStateFeedback, check_design_model, decoupled_gain
 from uwsnake.control.l1 import L1AdaptiveController
-from uwsnake.references.gaits import Reference
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
+from uwsnake.references.gaits import Reference
 
 __all__ = ["PAPER_FILTER", "REFERENCE_MODES", "JointL1Controller", "low_pass_from_poles"]
 
@@ -40,10 +40,12 @@ def low_pass_from_poles(poles) -> tuple[tuple[float, ...], tuple[float, ...]]:
     tuple
         Numerator and denominator coefficients, highest power first.
     """
-    poles = np.asarray(poles, dtype=float)
-    if poles.ndim != 1 or poles.size == 0 or not np.all(np.isfinite(poles)) or np.any(poles >= 0):
-        raise ValueError(f"filter poles {poles!r} must be a non-empty list of finite reals < 0")
-    den = np.poly(poles)
+    values = np.asarray(poles, dtype=float)
+    if values.ndim != 1 or values.size == 0 or not np.all(values < 0):  # NaN fails too
+        raise ValueError(
+            f"poles={poles!r} is out of range; valid: a non-empty list of finite reals < 0 [rad/s]"
+        )
+    den = np.poly(values)
     return (float(den[-1]),), tuple(float(v) for v in den)
 
 
@@ -90,16 +92,23 @@ class JointL1Controller(Controller):
         reference_mode: str = "gait",
         b_um: np.ndarray | None = None,
     ) -> None:
-        if not isinstance(model, SimplifiedModel):
-            raise ValueError(f"model={model!r} is not a SimplifiedModel")
+        self.model = check_design_model(model)
         if reference_mode not in REFERENCE_MODES:
-            raise ValueError(f"reference_mode={reference_mode!r}; valid: {REFERENCE_MODES}")
-        self.model = model
+            raise ValueError(
+                f"reference_mode={reference_mode!r} is not valid; valid: {REFERENCE_MODES}"
+            )
         self.feedback = decoupled_gain(model) if feedback is None else feedback
         self.l1 = L1AdaptiveController(
-            self.feedback.A_m, self.feedback.b_m, self.feedback.c, sample_time, C1, C2, b_um, law
+            self.feedback.A_m,
+            self.feedback.b_m,
+            c=self.feedback.c,
+            sample_time=sample_time,
+            C1=C1,
+            C2=C2,
+            b_um=b_um,
+            law=law,
         )
-        self.sample_time = float(sample_time)
+        self.sample_time = self.l1.sample_time
         self.reference_mode = reference_mode
         n = model.n
         # measured joint state x = [phi; dphi] = S x_full (joint encoders)
@@ -191,6 +200,7 @@ class JointL1Controller(Controller):
         t: float,
         x: np.ndarray,
         reference: Reference,
+        *,
         feedforward: np.ndarray | None = None,
     ) -> np.ndarray:
         """Return ``u_bar = -K x + u_L1`` [N m] (paper Sec. 3.1).
@@ -204,9 +214,9 @@ class JointL1Controller(Controller):
         reference : Reference
             Joint reference.
         feedforward : ndarray, shape (n - 1,), optional
-            An extra torque added to the L1 input ``u`` and seen by the state predictor, as
-            ``J1 M_v1 beta nu`` in paper eq. (11); realised exactly as the reference shift
-            ``r + K_g^-1 feedforward`` (``u = K_g r - ...`` is linear in ``r``).
+            Keyword-only. An extra torque added to the L1 input ``u`` and seen by the state
+            predictor, as ``J1 M_v1 beta nu`` in paper eq. (11); realised exactly as the
+            reference shift ``r + K_g^-1 feedforward`` (``u = K_g r - ...`` is linear in ``r``).
         """
         z = self._measure @ x
         r = self.l1_reference(reference)

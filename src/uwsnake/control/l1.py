@@ -10,30 +10,27 @@ References
    (piecewise-constant adaptive law for systems with unmatched uncertainties).
 .. [3] A. Isidori, *Nonlinear Control Systems*, 3rd ed., Springer, 1995, Sec. 5.1
    (normal form and zero dynamics of a square system with uniform vector relative degree;
-   Byrnes and Isidori 1991).
+   Byrnes and Isidori 1991); realised in :mod:`uwsnake.control.normal_form`.
 """
 
 from __future__ import annotations
 
 import math
 from functools import cached_property
-from typing import NamedTuple
 
 import control
 import numpy as np
 import scipy.linalg
 
 from uwsnake.control.filters import LowPassFilter, zoh_discretize
+from uwsnake.control.normal_form import COND_MAX, normal_form, unmatched_filter
+from uwsnake.validation import check_real
 
 __all__ = ["L1AdaptiveController"]
 
 _LAWS = ("exact", "euler")
-#: A Markov-type coefficient whose norm is below this fraction of its natural scale counts as 0.
-_ZERO_RTOL = 1e-10
 #: Relative tolerance of the orthogonality b_m^T b_um = 0.
 _ORTHO_RTOL = 1e-9
-#: Largest accepted condition number of [b_m, b_um] (and of c A^{rho-1} b_m).
-_COND_MAX = 1e12
 
 
 def _matrix(
@@ -59,123 +56,6 @@ def _matrix(
         i, j = bad[0]
         raise ValueError(f"{name} must be finite; {name}[{i}, {j}] = {arr[i, j]}")
     return arr
-
-
-class _NormalForm(NamedTuple):
-    """Byrnes-Isidori normal form data of (A, b_m, c) with uniform vector relative degree."""
-
-    rho: int  # vector relative degree
-    gamma: np.ndarray  # (M, M) high-frequency gain c A^{rho-1} b_m
-    c_powers: list[np.ndarray]  # [c, c A, ..., c A^rho], each (M, N)
-    zero_basis: np.ndarray  # (N - rho M, N) orthonormal rows L with L b_m = 0
-    x_from_xi: np.ndarray  # (N, rho M) columns of T^{-1} for xi = [c; ...; c A^{rho-1}] x
-    x_from_eta: np.ndarray  # (N, N - rho M) columns of T^{-1} for eta = L x
-    zero_dynamics: np.ndarray  # (N - rho M, N - rho M) L A T^{-1}[:, eta]; eig = zeros of H_m
-
-
-def _normal_form(a: np.ndarray, b_m: np.ndarray, c: np.ndarray) -> _NormalForm:
-    """Compute the normal form of the square system (a, b_m, c); raise if not applicable."""
-    n, m = b_m.shape
-    norm_a, norm_b, norm_c = (np.linalg.norm(v, 2) for v in (a, b_m, c))
-    c_powers = [c]
-    rho = None
-    for k in range(1, n + 1):
-        markov = c_powers[-1] @ b_m  # c A^{k-1} b_m
-        scale = norm_c * norm_a ** (k - 1) * norm_b
-        if np.linalg.norm(markov, 2) > _ZERO_RTOL * scale:
-            if np.linalg.cond(markov) > _COND_MAX:
-                raise ValueError(
-                    f"H_m = c (sI - A_m)^-1 b_m has no uniform vector relative degree: the first "
-                    f"nonzero Markov parameter c A_m^{k - 1} b_m is singular (rank "
-                    f"{np.linalg.matrix_rank(markov)} < {m}); it must be invertible"
-                )
-            rho = k
-            break
-        c_powers.append(c_powers[-1] @ a)
-    if rho is None:
-        raise ValueError("H_m = c (sI - A_m)^-1 b_m is identically zero; it must be invertible")
-    c_powers.append(c_powers[-1] @ a)  # now c A^0 .. c A^rho
-    gamma = c_powers[rho - 1] @ b_m
-    # Isidori (1995) Sec. 5.1: eta = L x with L b_m = 0, L orthogonal to c A^j (j < rho - 1)
-    left_null = scipy.linalg.null_space(b_m.T)  # (N, N - M), orthonormal, b_m^T . = 0
-    if rho > 1:
-        lower = np.vstack(c_powers[: rho - 1])  # rows already in the left null space of b_m
-        zero_basis = (left_null @ scipy.linalg.null_space(lower @ left_null)).T
-    else:
-        zero_basis = left_null.T
-    n_eta = n - rho * m
-    if zero_basis.shape[0] != n_eta:
-        raise ValueError(
-            f"normal form of (A_m, b_m, c) failed: expected {n_eta} zero-dynamics states, found "
-            f"{zero_basis.shape[0]} (rows of [c; c A_m; ...] are linearly dependent)"
-        )
-    t = np.vstack([*c_powers[:rho], zero_basis])  # x -> [xi; eta]
-    t_inv = np.linalg.inv(t)
-    x_from_xi, x_from_eta = t_inv[:, : rho * m], t_inv[:, rho * m :]
-    # Isidori (1995) Sec. 5.1: eta' = L A_m x (L b_m = 0); on xi = 0: eta' = L A_m T^-1 eta
-    zero_dynamics = zero_basis @ a @ x_from_eta
-    return _NormalForm(rho, gamma, c_powers, zero_basis, x_from_xi, x_from_eta, zero_dynamics)
-
-
-def _unmatched_filter(
-    a: np.ndarray, b_um: np.ndarray, nf: _NormalForm, c2: LowPassFilter
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Realise ``C2(s) H_m^{-1}(s) H_um(s)`` in state space without any cancellation.
-
-    ``z = H_m^-1 H_um v`` is the input that keeps the output of
-    ``x' = A x + b_m z - b_um v`` at zero. Since ``C2`` is scalar it commutes with the
-    transfer matrix, so the inverse system is driven by ``v_f = C2 v`` whose derivatives up to
-    C2's relative degree are read off C2's controllable canonical state. The realisation has
-    the states ``[q (C2 per channel); eta (zero dynamics)]`` and poles = C2 poles and zeros of
-    ``H_m``, by construction. Without zero dynamics (``N = rho M``) it reduces to the
-    polynomial ``sum_j P_j s^j C2(s)`` read off the states of C2 (Markov-type identities).
-    """
-    m = nf.gamma.shape[0]
-    n_um = b_um.shape[1]
-    rho, cp = nf.rho, nf.c_powers
-    n_der = rho  # derivatives v_f^(0) .. v_f^(rho - 1) can appear
-    # xi_k = c A^k x = sum_{j<k} c A^{k-1-j} b_um v_f^(j) on the zero-output trajectory
-    xi = np.zeros((rho * m, n_der * n_um))
-    for k in range(rho):
-        for j in range(k):
-            xi[k * m : (k + 1) * m, j * n_um : (j + 1) * n_um] = cp[k - 1 - j] @ b_um
-    direct = np.hstack([cp[rho - 1 - j] @ b_um for j in range(n_der)])
-    gamma_inv = np.linalg.inv(nf.gamma)
-    # y^(rho) = c A^rho x + Gamma z - sum_j c A^{rho-1-j} b_um v_f^(j) = 0 -> z (Isidori 5.1)
-    out_v = -gamma_inv @ (cp[rho] @ nf.x_from_xi @ xi - direct)
-    out_eta = -gamma_inv @ cp[rho] @ nf.x_from_eta
-    # eta' = L A x - L b_um v_f  (L b_m = 0)
-    select0 = np.zeros((n_um, n_der * n_um))
-    select0[:, :n_um] = np.eye(n_um)
-    eta_v = nf.zero_basis @ (a @ nf.x_from_xi @ xi - b_um @ select0)
-    # highest derivative of v_f that really appears -> required relative degree of C2
-    coeff = np.vstack([out_v, eta_v])
-    norms = [np.linalg.norm(coeff[:, j * n_um : (j + 1) * n_um]) for j in range(n_der)]
-    top = max(norms)
-    needed = max((j for j in range(n_der) if norms[j] > _ZERO_RTOL * top), default=0)
-    if c2.relative_degree < needed:
-        raise ValueError(
-            f"C2 has relative degree {c2.relative_degree}, but C2 H_m^-1 H_um is proper only if "
-            f"C2 has relative degree >= {needed} (H_m^-1 H_um has polynomial degree {needed})"
-        )
-    width = (needed + 1) * n_um
-    out_v, eta_v = out_v[:, :width], eta_v[:, :width]
-    # v_f^(j) = (I kron H[j]) q + d[j] v  (Markov parameters of C2, filters.py)
-    h, d = c2.output_derivative_maps(needed)
-    eye = np.eye(n_um)
-    der_q = np.vstack([np.kron(eye, h[j]) for j in range(needed + 1)])
-    der_v = np.vstack([d[j] * eye for j in range(needed + 1)])
-    a_c, b_c, _, _ = c2.controllable_canonical()
-    n_q = n_um * c2.order
-    n_eta = nf.zero_dynamics.shape[0]
-    a_f = np.zeros((n_q + n_eta, n_q + n_eta))
-    a_f[:n_q, :n_q] = np.kron(eye, a_c)
-    a_f[n_q:, :n_q] = eta_v @ der_q
-    a_f[n_q:, n_q:] = nf.zero_dynamics
-    b_f = np.vstack([np.kron(eye, b_c), eta_v @ der_v])
-    c_f = np.hstack([out_v @ der_q, out_eta])
-    d_f = out_v @ der_v
-    return a_f, b_f, c_f, d_f
 
 
 class L1AdaptiveController:
@@ -214,8 +94,9 @@ class L1AdaptiveController:
         Input matrix (a 1-d array of length N is taken as one column).
     c : array_like, shape (M, N)
         Output matrix (a 1-d array of length N is taken as one row).
-    Ts : float
+    sample_time : float
         Sample time T [s] of the adaptive law and of the held control, finite and > 0.
+        This and the following parameters are keyword-only.
     C1 : control.TransferFunction or tuple of (array_like, array_like) or LowPassFilter
         SISO low-pass filter applied to each matched estimate (stable, strictly proper,
         C1(0) = 1).
@@ -234,7 +115,7 @@ class L1AdaptiveController:
     A_m, b_m, c, b_um : ndarray
         The validated matrices, shapes (N, N), (N, M), (M, N), (N, N - M). Read-only: the
         step matrices are computed from them once, at construction.
-    Ts : float
+    sample_time : float
         Sample time T [s].
     law : str
         ``"exact"`` or ``"euler"``.
@@ -256,7 +137,7 @@ class L1AdaptiveController:
         is not square, has no uniform vector relative degree or is not minimum phase,
         ``b_um`` is not orthogonal to ``b_m`` or ``[b_m, b_um]`` is singular, a filter is
         invalid (see :class:`~uwsnake.control.filters.LowPassFilter`), C2's relative degree is
-        too low, ``Ts`` is not finite and > 0, or ``law`` is unknown.
+        too low, ``sample_time`` is not finite and > 0, or ``law`` is unknown.
 
     Notes
     -----
@@ -289,22 +170,16 @@ class L1AdaptiveController:
     --------
     >>> import numpy as np
     >>> A = np.array([[0.0, 1.0], [-4.0, -4.0]])
-    >>> ctrl = L1AdaptiveController(A, [0.0, 1.0], [1.0, 0.0], 0.01,
-    ...                             ([100.0], [1.0, 20.0, 100.0]), ([100.0], [1.0, 20.0, 100.0]))
+    >>> C = ([100.0], [1.0, 20.0, 100.0])
+    >>> ctrl = L1AdaptiveController(A, [0.0, 1.0], c=[1.0, 0.0], sample_time=0.01, C1=C, C2=C)
     >>> ctrl.reset(np.zeros(2))
     >>> u = ctrl.update(np.zeros(2), np.array([0.1]))
     """
 
-    def __init__(self, A_m, b_m, c, Ts, C1, C2, b_um=None, law="exact") -> None:
-        if (
-            isinstance(Ts, bool)
-            or not isinstance(Ts, int | float | np.floating | np.integer)
-            or not math.isfinite(Ts)
-            or Ts <= 0
-        ):
-            raise ValueError(f"Ts={Ts!r} must be a finite float > 0 (sample time in s)")
+    def __init__(self, A_m, b_m, *, c, sample_time, C1, C2, b_um=None, law="exact") -> None:
+        ts = check_real("sample_time", sample_time, positive=True, unit="s")
         if law not in _LAWS:
-            raise ValueError(f"law={law!r} is not valid; use one of {_LAWS}")
+            raise ValueError(f"law={law!r} is not valid; valid: {_LAWS}")
         a = _matrix("A_m", A_m, (None, None), "square N x N")
         n = a.shape[0]
         if a.shape != (n, n) or n == 0:
@@ -338,12 +213,12 @@ class L1AdaptiveController:
                 )
         big_b = np.hstack([b_m, b_um])
         cond = np.linalg.cond(big_b)
-        if not cond <= _COND_MAX:
+        if not cond <= COND_MAX:
             raise ValueError(
                 f"[b_m, b_um] must be invertible; its condition number is {cond:.3g} "
-                f"(> {_COND_MAX:.0e}; b_m needs full column rank and b_um full column rank)"
+                f"(> {COND_MAX:.0e}; b_m needs full column rank and b_um full column rank)"
             )
-        nf = _normal_form(a, b_m, c)
+        nf = normal_form(a, b_m, c)
         zeros = np.linalg.eigvals(nf.zero_dynamics)
         if zeros.size and zeros.real.max() >= 0:
             z = zeros[np.argmax(zeros.real)]
@@ -354,9 +229,8 @@ class L1AdaptiveController:
         c1 = LowPassFilter(C1, name="C1")
         c2 = None if C2 is None else LowPassFilter(C2, name="C2")
 
-        ts = float(Ts)
         self.A_m, self.b_m, self.c, self.b_um = a, b_m, c, b_um
-        self.Ts, self.law = ts, law
+        self.sample_time, self.law = ts, law
         self.C1, self.C2 = c1, c2
         self.zeros = zeros
         self.relative_degree = nf.rho
@@ -364,7 +238,7 @@ class L1AdaptiveController:
         self.K_g = -np.linalg.inv(c @ np.linalg.solve(a, b_m))
 
         # predictor step matrices e^{A_m T}, Phi(T) = int_0^T e^{A_m s} ds (Van Loan, one expm)
-        a_d, phi = zoh_discretize(a, np.eye(n), ts)
+        a_d, phi = zoh_discretize(a, np.eye(n), sample_time=ts)
         if law == "exact":
             # Hovakimyan & Cao 2010, Sec. 3.3: sigma_hat = -B^-1 Phi(T)^-1 e^{A_m T} xtilde
             gain = np.linalg.solve(big_b, np.linalg.solve(phi, a_d))
@@ -374,8 +248,8 @@ class L1AdaptiveController:
         self.adaptation_gain = gain
         a1, b1, c1d, d1 = c1.discretize_zoh(ts, m)
         if c2 is not None and n > m:
-            self._unmatched = _unmatched_filter(a, b_um, nf, c2)
-            a2, b2 = zoh_discretize(self._unmatched[0], self._unmatched[1], ts)
+            self._unmatched = unmatched_filter(a, b_um, form=nf, c2=c2)
+            a2, b2 = zoh_discretize(self._unmatched[0], self._unmatched[1], sample_time=ts)
             c2d, d2 = self._unmatched[2], self._unmatched[3]
         else:
             self._unmatched = None
@@ -526,7 +400,7 @@ class L1AdaptiveController:
         return control.ss(*self._unmatched)
 
     def as_state_space(self, with_estimates: bool = False) -> control.StateSpace:
-        """The whole controller as a discrete-time LTI system (``dt = Ts``).
+        """The whole controller as a discrete-time LTI system (``dt = sample_time``).
 
         The predictor, the adaptive law and the filters are linear, so one update is
         ``z+ = A z + B [x; r]``, ``u = C z + D [x; r]`` with ``z`` = (predictor state, filter
@@ -543,7 +417,7 @@ class L1AdaptiveController:
         -------
         control.StateSpace
             Inputs ``x_1..x_N, r_1..r_M``, outputs ``u_1..u_M`` (then the estimates),
-            ``dt = Ts``; starting from the zero state it reproduces :meth:`update` after
+            ``dt = sample_time``; starting from the zero state it reproduces :meth:`update` after
             ``reset(0)``.
         """
         n, m = self._n, self._m
@@ -562,7 +436,7 @@ class L1AdaptiveController:
             on_inputs[m : m + nz],
             on_z[rows],
             on_inputs[rows],
-            self.Ts,
+            self.sample_time,
             inputs=[f"x_{i}" for i in range(1, n + 1)] + [f"r_{i}" for i in range(1, m + 1)],
             outputs=outputs,
             name="l1_controller",
@@ -570,6 +444,7 @@ class L1AdaptiveController:
 
     def __repr__(self) -> str:
         return (
-            f"L1AdaptiveController(N={self._n}, M={self._m}, Ts={self.Ts!r}, law={self.law!r}, "
-            f"relative_degree={self.relative_degree}, C1={self.C1!r}, C2={self.C2!r})"
+            f"L1AdaptiveController(N={self._n}, M={self._m}, sample_time={self.sample_time!r}, "
+            f"law={self.law!r}, relative_degree={self.relative_degree}, C1={self.C1!r}, "
+            f"C2={self.C2!r})"
         )

@@ -23,12 +23,17 @@ import numpy as np
 import scipy.linalg
 
 from uwsnake.control.base import Controller
-from uwsnake.control.computed_torque import _model, _positive
 from uwsnake.control.filters import zoh_discretize
-from uwsnake.control.joint_design import DEFAULT_BANDWIDTH, DEFAULT_DAMPING, decoupled_gain
-from uwsnake.references.gaits import Reference
+from uwsnake.control.joint_design import (
+    DEFAULT_BANDWIDTH,
+    DEFAULT_DAMPING,
+    check_design_model,
+    decoupled_gain,
+)
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
+from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_real
 
 __all__ = [
     "DEFAULT_LEAKAGE",
@@ -170,21 +175,22 @@ class ModelReferenceAdaptiveController(Controller):
         leakage: float = DEFAULT_LEAKAGE,
         reference_mode: str = "inverse",
     ) -> None:
-        self.model = _model(model)
-        self.sample_time = _positive("sample_time", sample_time, "s")
-        w = _positive("bandwidth", bandwidth, "rad/s")
-        zeta = _positive("damping", damping, "-")
-        self.state_rate = _positive("state_rate", state_rate, "SI", allow_zero=True)
-        self.reference_rate = _positive("reference_rate", reference_rate, "SI", allow_zero=True)
-        self.regressor_rate = _positive("regressor_rate", regressor_rate, "SI", allow_zero=True)
-        self.q_scale = _positive("q_scale", q_scale, "-")
-        self.leakage = _positive("leakage", leakage, "1/s", allow_zero=True)
+        self.model = check_design_model(model)
+        self.sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
+        w = check_real("bandwidth", bandwidth, positive=True, unit="rad/s")
+        zeta = check_real("damping", damping, positive=True)
+        self.state_rate = check_real("state_rate", state_rate, minimum=0.0, unit="SI")
+        self.reference_rate = check_real("reference_rate", reference_rate, minimum=0.0, unit="SI")
+        self.regressor_rate = check_real("regressor_rate", regressor_rate, minimum=0.0, unit="SI")
+        self.q_scale = check_real("q_scale", q_scale, positive=True)
+        self.leakage = check_real("leakage", leakage, minimum=0.0, unit="1/s")
         if reference_mode not in MRAC_REFERENCE_MODES:
             raise ValueError(
-                f"reference_mode={reference_mode!r}; valid: {list(MRAC_REFERENCE_MODES)}"
+                f"reference_mode={reference_mode!r} is not valid; valid: "
+                f"{list(MRAC_REFERENCE_MODES)}"
             )
         self.reference_mode = reference_mode
-        self.feedback = decoupled_gain(model, w, zeta)
+        self.feedback = decoupled_gain(model, w, damping=zeta)
         k = model.n - 1
         self._k = k
         a_m, b = np.array(self.feedback.A_m), np.array(model.b)
@@ -198,7 +204,7 @@ class ModelReferenceAdaptiveController(Controller):
         self._pb = self.P @ b  # (2k, k): e^T P b = (P b)^T e
         self.K_x0 = -np.array(self.feedback.K).T  # nominal K_x = -K^T: u = -K x
         self.K_r0 = self.K_g.T.copy()  # nominal K_r = K_g^T: u = K_g r
-        self._a_d, self._b_d = zoh_discretize(a_m, b @ self.K_g, self.sample_time)
+        self._a_d, self._b_d = zoh_discretize(a_m, b @ self.K_g, sample_time=self.sample_time)
         self._a21, self._a22 = -a_m[k:, :k], -a_m[k:, k:]
         # reference-model inversion: ddphi + A22 dphi + A21 phi = B2 K_g r (A_m = [[0, I], ...])
         self._inverse = np.linalg.inv(np.array(model.b)[k:] @ self.K_g)

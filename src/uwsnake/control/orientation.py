@@ -20,26 +20,29 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
-import control
 import numpy as np
 import scipy.signal
 
 from uwsnake.control.base import Controller
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.joint_l1 import JointL1Controller
+from uwsnake.control.orientation_design import (
+    heading_loop_roots,
+    second_order_generator,
+    stable_kappa,
+)
+from uwsnake.references.angles import wrap_angle
 from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_array, check_real
 
 __all__ = [
     "BIAS_FORMS",
     "DEFAULT_ETA1",
     "DEFAULT_ETA2",
     "INJECTIONS",
-    "HeadingSchedule",
+    "REDUCED_TOL",
     "OrientationL1Controller",
-    "closed_loop_polynomial",
-    "wrap_angle",
 ]
 
 #: Default ``eta1`` [1/s^2] of the nu-dynamics (Sec. 3.2), chosen on the full model with the
@@ -70,169 +73,6 @@ INJECTIONS = ("closed_loop", "paper")
 
 #: ``|q_v^T beta| <= REDUCED_TOL |b^T beta|`` selects the reduced (first-order) nu-law.
 REDUCED_TOL = 1e-9
-#: Largest ``|pole| T`` of the second-order nu generator accepted (faster is "too stiff").
-STIFFNESS_LIMIT = 1.0
-
-
-def wrap_angle(angle: float) -> float:
-    """Return ``angle`` wrapped to ``[-pi, pi)`` [rad]."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _positive(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ValueError(f"{name}={value!r} is not a number")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name}={value!r} must be finite and > 0")
-    return value
-
-
-def _kappa_coefficients(kappa) -> tuple[np.ndarray, np.ndarray]:
-    """Return (num, den) of a SISO continuous-time ``kappa(s)``, trimmed, ``den`` monic."""
-    if isinstance(kappa, control.TransferFunction):
-        if kappa.ninputs != 1 or kappa.noutputs != 1:
-            raise ValueError("kappa must be a SISO transfer function")
-        if kappa.isdtime(strict=True):
-            raise ValueError(f"kappa must be continuous-time (dt = 0); got dt={kappa.dt!r}")
-        num = np.asarray(kappa.num[0][0], dtype=float).ravel()
-        den = np.asarray(kappa.den[0][0], dtype=float).ravel()
-    elif isinstance(kappa, tuple | list) and len(kappa) == 2:
-        try:
-            num = np.atleast_1d(np.asarray(kappa[0], dtype=float))
-            den = np.atleast_1d(np.asarray(kappa[1], dtype=float))
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"kappa=(num, den) must be two coefficient lists: {error}") from None
-        if num.ndim != 1 or den.ndim != 1:
-            raise ValueError("kappa=(num, den) must be two 1-d coefficient lists")
-    else:
-        raise ValueError(
-            "kappa must be a control.TransferFunction or a (num, den) tuple of coefficient "
-            f"lists (highest power first); got {type(kappa).__name__}"
-        )
-    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
-        raise ValueError(f"kappa coefficients must be finite; got num={num}, den={den}")
-    num, den = np.trim_zeros(num, "f"), np.trim_zeros(den, "f")
-    if den.size == 0 or num.size == 0:
-        raise ValueError("kappa must have a non-zero numerator and denominator")
-    if num.size > den.size:
-        raise ValueError(
-            f"kappa must be proper: numerator degree {num.size - 1} > denominator degree "
-            f"{den.size - 1}"
-        )
-    return num / den[0], den / den[0]
-
-
-def closed_loop_polynomial(
-    mu: float,
-    bias_gain: float,
-    *,
-    eta1: float | None = None,
-    eta2: float | None = None,
-    kappa=None,
-    bias_form: str = "dynamic",
-) -> np.ndarray:
-    """Return the characteristic polynomial of the heading loop on the simplified model.
-
-    With ``phi = vartheta + beta nu`` (eq. 5) the simplified model gives
-    ``ddxi + mu dxi + b^T beta nu + h = 0`` (Sec. 3.2), closed by ``nu = kappa(s) xi``:
-
-    * ``kappa`` given, ``kappa = N/D``: ``D(s) (s^2 + mu s) + (b^T beta) N(s)`` (Sec. 3.2,
-      ``s^2 + mu s + b^T beta kappa(s) = 0``);
-    * eta-law (``bias_form="dynamic"``): ``kappa = eta1 / (b^T beta (1 + eta2 s))``, i.e.
-      ``eta2 s^3 + (1 + mu eta2) s^2 + mu s + eta1`` whatever ``q_v^T beta`` (the nu-dynamics
-      cancel the plant's ``q_v^T beta (s^2 + mu s) + b^T beta``; those poles stay internal);
-    * static eq. (10) (``bias_form="static"``): ``s^2 + mu s + eta1``.
-
-    Parameters
-    ----------
-    mu : float
-        Damping ``mu`` of the simplified model [1/s].
-    bias_gain : float
-        ``b^T beta`` [1/s^2] (:meth:`~uwsnake.models.simplified.SimplifiedModel.bias_gain`).
-    eta1, eta2 : float, optional
-        Gains of the eta-law [1/s^2, s].
-    kappa : control.TransferFunction or (num, den), optional
-        A user-given ``kappa(s)`` instead of the eta-law.
-    bias_form : {"dynamic", "static"}
-        See :data:`BIAS_FORMS`.
-
-    Returns
-    -------
-    ndarray
-        Coefficients, highest power first.
-    """
-    if kappa is not None:
-        num, den = _kappa_coefficients(kappa)
-        plant = np.array([1.0, mu, 0.0])
-        return np.polyadd(np.polymul(den, plant), bias_gain * num)  # Sec. 3.2 stability cond.
-    if bias_form == "static":
-        return np.array([1.0, mu, eta1])  # eq. (10) in s^2 + mu s + b^T beta nu/xi
-    # Sec. 3.2 eta-law: (s^2 + mu s)(1 + eta2 s) + eta1 = 0
-    return np.array([eta2, 1.0 + mu * eta2, mu, eta1])
-
-
-@dataclass(frozen=True)
-class HeadingSchedule:
-    """A gait with a piecewise-constant heading reference ``varphi_0(t)``.
-
-    ``varphi_0 = headings[i]`` for ``times[i-1] <= t < times[i]`` (``headings[0]`` before
-    ``times[0]``, ``headings[-1]`` from ``times[-1]`` on); paper Sec. 4.1, Fig. 7:
-    ``HeadingSchedule(gait, (40.0, 80.0), (0.0, pi/6, 0.0))``.
-
-    Parameters
-    ----------
-    gait : callable
-        Joint reference generator ``gait(t) -> Reference`` (e.g.
-        :class:`~uwsnake.references.gaits.LateralUndulation`); its ``tabulate`` is used when present.
-    times : sequence of float
-        Switching instants [s], finite and strictly increasing (may be empty).
-    headings : sequence of float
-        ``len(times) + 1`` finite headings [rad].
-    """
-
-    gait: object
-    times: tuple[float, ...]
-    headings: tuple[float, ...]
-    _times: np.ndarray = field(init=False, repr=False, compare=False)
-    _headings: np.ndarray = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        times = np.asarray(self.times, dtype=float).reshape(-1)
-        headings = np.asarray(self.headings, dtype=float).reshape(-1)
-        if not callable(self.gait):
-            raise ValueError(f"gait={self.gait!r} is not a reference generator")
-        if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
-            raise ValueError(f"times={self.times!r} must be finite and strictly increasing")
-        if headings.size != times.size + 1 or not np.all(np.isfinite(headings)):
-            raise ValueError(
-                f"headings={self.headings!r} must be {times.size + 1} finite angles "
-                f"(one per interval of times={self.times!r})"
-            )
-        object.__setattr__(self, "times", tuple(times.tolist()))
-        object.__setattr__(self, "headings", tuple(headings.tolist()))
-        object.__setattr__(self, "_times", times)
-        object.__setattr__(self, "_headings", headings)
-
-    def heading(self, t: float | np.ndarray) -> float | np.ndarray:
-        """Return ``varphi_0(t)`` [rad] (an array for an array ``t``)."""
-        index = np.searchsorted(self._times, t, side="right")
-        value = self._headings[index]
-        return float(value) if np.ndim(value) == 0 else value
-
-    def __call__(self, t: float) -> Reference:
-        """Return the gait reference at ``t`` with ``heading = varphi_0(t)``."""
-        return self.gait(t)._replace(heading=self.heading(t))
-
-    def tabulate(self, times: float | np.ndarray) -> Reference:
-        """Return the references at ``times``; ``heading`` is an array of shape (len(times),)."""
-        times = np.asarray(times, dtype=float)
-        if hasattr(self.gait, "tabulate"):
-            table = self.gait.tabulate(times)
-        else:
-            rows = [self.gait(t) for t in np.atleast_1d(times)]
-            table = Reference(*(np.array([r[i] for r in rows]) for i in range(3)))
-        return table._replace(heading=self.heading(times))
 
 
 class OrientationL1Controller(Controller):
@@ -313,12 +153,14 @@ class OrientationL1Controller(Controller):
         turning authority, an unstable or improper ``kappa``, an unstable or too stiff
         second-order nu generator (poles of ``q^T beta (s^2 + mu s) + b^T beta``,
         ``|s| T <= 1`` required), or an unstable closed loop (roots of
-        :func:`closed_loop_polynomial`); the message names the parameters and the root.
+        :func:`~uwsnake.control.orientation_design.closed_loop_polynomial`); the message
+        names the parameters and the root.
 
     Notes
     -----
-    The bound ``mu^2 >= eta1 >= 0`` of the paper is necessary, not sufficient (docs/open-choices.md):
-    the closed loop's characteristic polynomial is checked for the values actually chosen.
+    The bound ``mu^2 >= eta1 >= 0`` of the paper is necessary, not sufficient
+    (docs/open-choices.md): the closed loop's characteristic polynomial is checked for the
+    values actually chosen.
     For the eta-law the Routh conditions are ``eta1 > 0``, ``eta2 > 0`` and
     ``(1 + mu eta2) mu > eta2 eta1`` (implied by ``eta1 <= mu^2``). On the full model the
     effective turning gain is about 0.58 of the design model's ``b^T e / mu`` (the robot swims
@@ -345,22 +187,18 @@ class OrientationL1Controller(Controller):
         if not isinstance(joint, JointL1Controller):
             raise ValueError(f"joint={joint!r} is not a JointL1Controller")
         if bias_form not in BIAS_FORMS:
-            raise ValueError(f"bias_form={bias_form!r}; valid: {BIAS_FORMS}")
+            raise ValueError(f"bias_form={bias_form!r} is not valid; valid: {BIAS_FORMS}")
         if injection not in INJECTIONS:
-            raise ValueError(f"injection={injection!r}; valid: {INJECTIONS}")
+            raise ValueError(f"injection={injection!r} is not valid; valid: {INJECTIONS}")
         model = joint.model
         self.joint = joint
         self.sample_time = joint.sample_time
         self.bias_form = bias_form
         self.injection = injection
-        self.nu_max = None if nu_max is None else _positive("nu_max", nu_max)
+        self.nu_max = None if nu_max is None else check_real("nu_max", nu_max, positive=True)
         n, k = model.n, model.n - 1
         self._n = n
-        beta = np.ones(k) if beta is None else np.asarray(beta, dtype=float)
-        if beta.shape != (k,) or not np.all(np.isfinite(beta)):
-            raise ValueError(
-                f"beta has shape {beta.shape} or non-finite entries; expected finite ({k},)"
-            )
+        beta = np.ones(k) if beta is None else check_array("beta", beta, (k,))
         self.beta = beta
         mu = model.mu
         self.mu = mu
@@ -379,27 +217,15 @@ class OrientationL1Controller(Controller):
                 raise ValueError("give either kappa or eta1/eta2, not both")
             if bias_form != "dynamic":
                 raise ValueError(f"kappa needs bias_form='dynamic'; got {bias_form!r}")
-            num, den = _kappa_coefficients(kappa)
-            poles = np.roots(den)
-            if poles.size and np.max(poles.real) >= 0:
-                worst = poles[np.argmax(poles.real)]
-                raise ValueError(
-                    f"kappa must be stable (Sec. 3.2): pole {complex(worst):.6g} has real part "
-                    f">= 0 (num={num.tolist()}, den={den.tolist()})"
-                )
-            self.kappa = (num, den)
+            self.kappa = stable_kappa(kappa)
             self.eta1 = self.eta2 = None
             self._mode = "kappa"
         else:
-            eta1 = DEFAULT_ETA1 if eta1 is None else eta1
-            eta2 = DEFAULT_ETA2 if eta2 is None else eta2
-            if isinstance(eta1, bool) or not isinstance(eta1, int | float | np.number):
-                raise ValueError(f"eta1={eta1!r} is not a number")
-            eta1 = float(eta1)
-            if not math.isfinite(eta1) or not 0.0 <= eta1 <= mu * mu:
+            eta1 = check_real("eta1", DEFAULT_ETA1 if eta1 is None else eta1, unit="1/s^2")
+            if not 0.0 <= eta1 <= mu * mu:
                 raise ValueError(
-                    f"eta1={eta1!r} must satisfy mu^2 >= eta1 >= 0 (Sec. 3.2); "
-                    f"mu^2 = {mu * mu:.6g}"
+                    f"eta1={eta1!r} is out of range; valid: mu^2 >= eta1 >= 0 (Sec. 3.2), "
+                    f"mu^2 = {mu * mu:.6g} [1/s^2]"
                 )
             if eta1 == 0.0:
                 raise ValueError(
@@ -407,31 +233,19 @@ class OrientationL1Controller(Controller):
                     "mu s + eta1): the heading is not controlled; choose eta1 > 0"
                 )
             self.eta1 = eta1
-            self.eta2 = _positive("eta2", eta2)
+            self.eta2 = check_real(
+                "eta2", DEFAULT_ETA2 if eta2 is None else eta2, positive=True, unit="s"
+            )
             if bias_form == "static":
                 self._mode = "static"
             elif abs(qb) <= REDUCED_TOL * abs(bb):
                 self._mode = "reduced"
             else:
                 self._mode = "second_order"
-        poly = closed_loop_polynomial(
+        self.closed_loop_roots = heading_loop_roots(
             mu, bb, eta1=self.eta1, eta2=self.eta2, kappa=self.kappa, bias_form=bias_form
         )
-        roots = np.roots(poly)
-        if roots.size and np.max(roots.real) >= 0:
-            worst = roots[np.argmax(roots.real)]
-            what = (
-                f"kappa num={self.kappa[0].tolist()}, den={self.kappa[1].tolist()}"
-                if self.kappa is not None
-                else f"eta1={self.eta1!r}, eta2={self.eta2!r} (bias_form={bias_form!r})"
-            )
-            raise ValueError(
-                f"the heading loop is unstable for {what}: closed-loop root "
-                f"{complex(worst):.6g} (characteristic polynomial {np.round(poly, 6).tolist()}, "
-                f"Sec. 3.2: s^2 + mu s + b^T beta kappa(s) = 0)"
-            )
-        self.closed_loop_roots = roots
-        self._setup_generator(qb, bb, mu, model)
+        self._setup_generator()
         # injection maps u_nu = g0 nu + g1 dnu + g2 ddnu
         j1 = model.J1
         a_m = joint.feedback.A_m
@@ -449,29 +263,16 @@ class OrientationL1Controller(Controller):
         self._vh = 0.0
         self._z = np.zeros(0)
 
-    def _setup_generator(self, qb: float, bb: float, mu: float, model) -> None:
+    def _setup_generator(self) -> None:
         """Discretise the nu generator (second-order nu-dynamics or kappa) exactly for T."""
         period = self.sample_time
         # heading filter eta2 dvarphi_hat/dt = varphi - varphi_hat, exact for varphi held
         self._a = math.exp(-period / self.eta2) if self.eta2 is not None else 0.0
         if self._mode == "second_order":
             # Sec. 3.2: q^T beta (ddnu + mu dnu) + b^T beta nu = -eta1 (varphi_hat - varphi_0)
-            poles = np.roots([qb, qb * mu, bb])
-            if np.max(poles.real) >= 0:
-                raise ValueError(
-                    f"the nu generator q_v^T beta (s^2 + mu s) + b^T beta is unstable for "
-                    f"beta={self.beta.tolist()}: pole {complex(poles[np.argmax(poles.real)]):.6g}"
-                    f" (q_v^T beta = {qb:.3g}, b^T beta = {bb:.3g}); use beta = e"
-                )
-            fastest = float(np.max(np.abs(poles)))
-            if fastest * period > STIFFNESS_LIMIT:
-                raise ValueError(
-                    f"the nu generator is too stiff for T = {period:g} s: pole "
-                    f"{fastest:.3g} 1/s (|s| T > {STIFFNESS_LIMIT:g}; q_v^T beta = {qb:.3g}, "
-                    f"b^T beta = {bb:.3g}); use beta = e (reduced form) or a smaller T"
-                )
-            self._gen_a = np.array([[0.0, 1.0], [-bb / qb, -mu]])
-            self._gen_b = np.array([[0.0], [-1.0 / qb]])
+            self._gen_a, self._gen_b = second_order_generator(
+                self.qv_beta, self.bias_gain, mu=self.mu, sample_time=period
+            )
             self._gen_c = np.eye(2)
         elif self._mode == "kappa":
             num, den = self.kappa
@@ -480,7 +281,7 @@ class OrientationL1Controller(Controller):
             self._gen_d = float(np.ravel(dd)[0]) if np.size(dd) else 0.0
         else:
             return
-        self._ad, self._bd = zoh_discretize(self._gen_a, self._gen_b, period)
+        self._ad, self._bd = zoh_discretize(self._gen_a, self._gen_b, sample_time=period)
 
     # ------------------------------------------------------------------ Controller contract
     def reset(self, t0: float, x0: np.ndarray, reference: Reference) -> None:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
-from uwsnake.references.gaits import Reference
 from uwsnake.models.chain import chain_matrices
+from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_integer, check_real
 
 __all__ = ["DEFAULT_PD_GAINS", "JointPD"]
 
@@ -31,31 +32,26 @@ class JointPD(Controller):
     sample_time : float
         Period T [s].
     proportional_gain, derivative_gain : float
-        k_p [N m/rad] and k_d [N m s/rad], each >= 0; default :data:`DEFAULT_PD_GAINS`.
+        k_p [N m/rad] and k_d [N m s/rad], each >= 0, keyword-only; default
+        :data:`DEFAULT_PD_GAINS`.
     """
 
     def __init__(
         self,
         n_links: int,
         sample_time: float,
+        *,
         proportional_gain: float = DEFAULT_PD_GAINS[0],
         derivative_gain: float = DEFAULT_PD_GAINS[1],
     ) -> None:
-        if isinstance(n_links, bool) or not isinstance(n_links, int) or n_links < 2:
-            raise ValueError(f"n_links={n_links!r} must be an int >= 2")
-        for name, value, positive in (
-            ("sample_time", sample_time, True),
-            ("proportional_gain", proportional_gain, False),
-            ("derivative_gain", derivative_gain, False),
-        ):
-            if not np.isfinite(value) or value < 0 or (positive and value == 0):
-                raise ValueError(
-                    f"{name}={value!r} must be finite and {'>' if positive else '>='} 0"
-                )
-        self.n_links = n_links
-        self.sample_time = float(sample_time)
-        self.proportional_gain = float(proportional_gain)
-        self.derivative_gain = float(derivative_gain)
+        self.n_links = check_integer("n_links", n_links, minimum=2)
+        self.sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
+        self.proportional_gain = check_real(
+            "proportional_gain", proportional_gain, minimum=0.0, unit="N m/rad"
+        )
+        self.derivative_gain = check_real(
+            "derivative_gain", derivative_gain, minimum=0.0, unit="N m s/rad"
+        )
         d = chain_matrices(n_links).D
         # u = k_p (phi_ref - D theta) + k_d (dphi_ref - D dtheta) = gain x + k_p phi_ref + ...
         self._state_gain = np.zeros((n_links - 1, 2 * n_links + 4))

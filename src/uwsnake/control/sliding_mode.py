@@ -21,10 +21,11 @@ from __future__ import annotations
 import numpy as np
 
 from uwsnake.control.base import Controller
-from uwsnake.control.computed_torque import _model, _positive
-from uwsnake.references.gaits import Reference
+from uwsnake.control.joint_design import check_design_model
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
+from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_real
 
 __all__ = [
     "DEFAULT_BOUNDARY_LAYER",
@@ -115,11 +116,13 @@ class SlidingModeController(Controller):
         gain: float = DEFAULT_SLIDING_GAIN,
         boundary_layer: float = DEFAULT_BOUNDARY_LAYER,
     ) -> None:
-        self.model = _model(model)
-        self.sample_time = _positive("sample_time", sample_time, "s")
-        self.slope = _positive("slope", slope, "1/s")
-        self.gain = _positive("gain", gain, "rad/s^2")
-        self.boundary_layer = _positive("boundary_layer", boundary_layer, "rad/s")
+        self.model = check_design_model(model)
+        self.sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
+        self.slope = check_real("slope", slope, positive=True, unit="1/s")
+        self.gain = check_real("gain", gain, positive=True, unit="rad/s^2")
+        self.boundary_layer = check_real(
+            "boundary_layer", boundary_layer, positive=True, unit="rad/s"
+        )
         self._measure = joint_state_matrix(model.n)
         self._k = model.n - 1
         self._signals: dict[str, np.ndarray] = {}

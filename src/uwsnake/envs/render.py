@@ -1,7 +1,9 @@
 """Off-screen RGB rendering of a swimming snake robot with matplotlib's Agg canvas.
 
 Uses :class:`matplotlib.figure.Figure` with :class:`matplotlib.backends.backend_agg.
-FigureCanvasAgg` directly (no pyplot, no GUI backend), so it runs headless.
+FigureCanvasAgg` directly (no pyplot, no GUI backend), so it runs headless. The robot, its
+CM and CM trail are drawn by :class:`uwsnake.plots.robot.RobotDrawer`, like the run figures
+and the animation, in the env's own colours.
 """
 
 from __future__ import annotations
@@ -9,13 +11,30 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MultipleLocator
 
-from uwsnake.models.full import FullModel
+from uwsnake.models import FullModel
+from uwsnake.plots.robot import (
+    CurrentArrowStyle,
+    RobotDrawer,
+    RobotStyle,
+    draw_current,
+    robot_pose,
+)
+from uwsnake.validation import check_integer, check_real
 
-__all__ = ["SwimRenderer"]
+__all__ = ["GRID_SPACING", "SwimRenderer"]
 
 #: Spacing of the world-fixed grid [m] (it shows the motion under the following camera).
 GRID_SPACING = 0.25
+
+_WATER = "#dcecf5"
+_CURRENT_ARROW = CurrentArrowStyle(
+    anchor=(0.88, 0.9), length=28.0, linewidth=1.5, fontsize=7, colour="#00798c", label_below=True
+)
+_DPI = 100
 
 
 class SwimRenderer:
@@ -38,31 +57,24 @@ class SwimRenderer:
     def __init__(
         self,
         model: FullModel,
+        *,
         width: int = 480,
         height: int = 480,
         view_scale: float = 1.6,
         path_heading: float | None = None,
     ) -> None:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-        from matplotlib.ticker import MultipleLocator
-
-        for name, value in (("width", width), ("height", height)):
-            if not isinstance(value, int) or value < 16:
-                raise ValueError(f"{name}={value!r} must be an int >= 16 [pixels]")
-        if not math.isfinite(view_scale) or view_scale <= 0:
-            raise ValueError(f"view_scale={view_scale!r} must be finite and > 0")
         self.model = model
-        self.width, self.height = width, height
+        self.width = width = check_integer("width", width, minimum=16)
+        self.height = height = check_integer("height", height, minimum=16)
+        view_scale = check_real("view_scale", view_scale, positive=True)
         params = model.params
         body = params.n_links * params.link_length
         self._half_x = 0.5 * view_scale * body
         self._half_y = self._half_x * height / width
-        dpi = 100
-        self._figure = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor="#dcecf5")
+        self._figure = Figure(figsize=(width / _DPI, height / _DPI), dpi=_DPI, facecolor=_WATER)
         self._canvas = FigureCanvasAgg(self._figure)
         ax = self._figure.add_axes((0.0, 0.0, 1.0, 1.0))
-        ax.set_facecolor("#dcecf5")
+        ax.set_facecolor(_WATER)
         ax.set_aspect("equal")
         ax.xaxis.set_major_locator(MultipleLocator(GRID_SPACING))
         ax.yaxis.set_major_locator(MultipleLocator(GRID_SPACING))
@@ -79,41 +91,28 @@ class SwimRenderer:
                 linestyle="--",
                 linewidth=1.2,
             )
-        (self._trail,) = ax.plot([], [], color="#6a8caf", linewidth=1.0)
         # line width ~ the drawn link diameter: about 1/25 of the body length on screen
-        body_width = max(2.0, 0.04 * body / (2 * self._half_x) * width * 72 / dpi)
-        (self._body,) = ax.plot(
-            [], [], color="#2f3b45", linewidth=body_width, solid_capstyle="round", zorder=3
+        body_width = max(2.0, 0.04 * body / (2 * self._half_x) * width * 72 / _DPI)
+        style = RobotStyle(
+            body_colour="#2f3b45",
+            body_width=body_width,
+            link_end_size=0.0,
+            joint_colour="#c9d3da",
+            joint_size=2.5,
+            head_colour="#d1495b",
+            head_link_width=None,
+            head_size=body_width,
+            head_edge_width=None,
+            cm_colour="#edae49",
+            cm_size=6.0,
+            trail_colour="#6a8caf",
+            trail_width=1.0,
         )
-        (self._joints,) = ax.plot(
-            [], [], linestyle="none", marker="o", markersize=2.5, color="#c9d3da", zorder=4
-        )
-        (self._head,) = ax.plot(
-            [], [], linestyle="none", marker="o", markersize=body_width, color="#d1495b", zorder=5
-        )
-        (self._cm,) = ax.plot([], [], linestyle="none", marker="+", color="#edae49", zorder=6)
+        self._robot = RobotDrawer(ax, style, labels=False)
         self._text = ax.text(
             0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left", fontsize=8
         )
-        vx, vy = params.current
-        speed = math.hypot(vx, vy)
-        if speed > 0:
-            ax.annotate(
-                "",
-                xy=(0.88 + 0.08 * vx / speed, 0.9 + 0.08 * vy / speed),
-                xytext=(0.88, 0.9),
-                xycoords="axes fraction",
-                arrowprops={"arrowstyle": "-|>", "color": "#00798c", "linewidth": 1.5},
-            )
-            ax.text(
-                0.88,
-                0.8,
-                f"current {speed:.2g} m/s",
-                transform=ax.transAxes,
-                ha="center",
-                fontsize=7,
-                color="#00798c",
-            )
+        draw_current(ax, params.current, _CURRENT_ARROW)
 
     def render(self, state: np.ndarray, trail: np.ndarray, time: float) -> np.ndarray:
         """Return the image of ``state`` with the CM ``trail`` (N, 2) at ``time`` [s].
@@ -131,21 +130,14 @@ class SwimRenderer:
         -------
         ndarray, shape (height, width, 3), uint8
         """
-        n = self.model.n_links
-        points = self.model.link_endpoints(state)
-        cx, cy = state[n], state[n + 1]
-        self._body.set_data(points[:, 0], points[:, 1])
-        self._joints.set_data(points[1:-1, 0], points[1:-1, 1])
-        self._head.set_data(points[-1:, 0], points[-1:, 1])
-        self._cm.set_data([cx], [cy])
-        trail = np.asarray(trail, dtype=float).reshape(-1, 2)
-        self._trail.set_data(trail[:, 0], trail[:, 1])
+        pose = robot_pose(self.model, state)
+        self._robot.draw(pose.body, cm=pose.cm, trail=trail)
+        cx, cy = pose.cm
         self._axes.set_xlim(cx - self._half_x, cx + self._half_x)
         self._axes.set_ylim(cy - self._half_y, cy + self._half_y)
         self._text.set_text(f"t = {time:.2f} s   grid {GRID_SPACING:g} m")
         self._canvas.draw()
-        image = np.asarray(self._canvas.buffer_rgba())[..., :3]
-        return np.ascontiguousarray(image, dtype=np.uint8).copy()
+        return np.array(np.asarray(self._canvas.buffer_rgba())[..., :3], dtype=np.uint8)
 
     def close(self) -> None:
         """Drop the figure."""

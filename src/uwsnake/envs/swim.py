@@ -1,15 +1,14 @@
 """``uwsnake/Swim-v0``: a Gymnasium environment of the full nonlinear underwater snake model.
 
-The plant is :class:`uwsnake.models.FullModel` integrated with the same compiled fixed-step
-RK4 kernel as :func:`uwsnake.simulate`, so an agent trains on exactly the plant the
-controllers of this package are simulated on (``tests/test_envs.py`` checks this to 1e-12).
+A step is one period of the pipeline's sampled-data loop (:class:`uwsnake.sim.SampledLoop`):
+an agent trains on exactly the loop and plant the controllers are simulated on.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
-from numbers import Integral, Real
 from typing import Any
 
 import gymnasium
@@ -17,63 +16,31 @@ import numpy as np
 from gymnasium import spaces
 
 from uwsnake.control.pd import JointPD
-from uwsnake.references.gaits import Reference
-from uwsnake.models import _full_kernel as kernel
+from uwsnake.envs.spaces import (
+    ACTION_TYPES,
+    GAIT_PHASE_SHIFT,
+    JOINT_NOISE_FRACTION,
+    MAX_CONTROL_PERIOD,
+    MAX_RATE,
+    REWARD_TYPES,
+    HeldTorque,
+    action_bounds,
+    observation,
+    observation_bound,
+    physics_substeps,
+    plant_params,
+    state_info,
+)
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
+from uwsnake.references.commanded import CommandedUndulation
+from uwsnake.sim import Actuators, SampledLoop, Simulation
+from uwsnake.validation import check_real
 
-__all__ = [
-    "ACTION_TYPES",
-    "GAIT_AMPLITUDE_MAX",
-    "GAIT_FREQUENCY_MAX",
-    "GAIT_OFFSET_MAX",
-    "GAIT_PHASE_SHIFT",
-    "JOINT_NOISE_FRACTION",
-    "MAX_PHYSICS_STEP",
-    "MAX_RATE",
-    "POSITION_BOUND",
-    "REWARD_TYPES",
-    "SwimEnv",
-]
+__all__ = ["SwimEnv"]
 
-#: Action types: joint torques, or the parameters of a PD-tracked lateral undulation gait.
-ACTION_TYPES = ("torque", "gait")
-#: Reward types: speed along a direction, or progress along a straight path.
-REWARD_TYPES = ("forward", "path")
-#: Largest RK4 step [s] (the step at which the simulator and the PD gains are designed).
-MAX_PHYSICS_STEP = 0.01
-#: Divergence bound on every link rate [rad/s] and CM velocity component [m/s] (as simulate).
-MAX_RATE = 1e3
-#: Largest control period [s] (keeps ``metadata["render_fps"]`` >= 1).
-MAX_CONTROL_PERIOD = 1.0
-#: Upper bound of the gait amplitude A [rad].
-GAIT_AMPLITUDE_MAX = math.pi / 4
-#: Upper bound of the gait frequency f [Hz] (omega = 2 pi f <= 2 pi rad/s).
-GAIT_FREQUENCY_MAX = 1.0
-#: Bound of the gait offset |gamma| [rad].
-GAIT_OFFSET_MAX = math.pi / 8
-#: Phase shift between consecutive joints of the gait [rad] (the paper's beta_ref, Sec. 4).
-GAIT_PHASE_SHIFT = math.pi / 4
-#: Initial joint-angle noise as a fraction of ``reset_noise_scale``.
-JOINT_NOISE_FRACTION = 0.1
-#: Bound of the CM position entries of the observation [m] (the observation is clipped there).
-POSITION_BOUND = 1e4
-#: Number of CM positions kept for the rendered trail.
-TRAIL_LENGTH = 4000
-
-
-def _wrap(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap an angle to (-pi, pi]."""
-    return math.pi - np.mod(math.pi - angle, 2.0 * math.pi)
-
-
-def _real(name: str, value: object, valid: str, ok) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not a finite real number; valid: {valid}")
-    if not ok(float(value)):
-        raise ValueError(f"{name}={value!r} is out of range; valid: {valid}")
-    return float(value)
+TRAIL_LENGTH = 4000  #: Number of CM positions kept for the rendered trail.
 
 
 class SwimEnv(gymnasium.Env):
@@ -117,7 +84,8 @@ class SwimEnv(gymnasium.Env):
 
     ``action_type="gait"``: ``Box([0, 0, -pi/8], [pi/4, 1, pi/8], (3,), float32)``, the
     parameters of the lateral undulation ``phi_ref,i = A sin(psi + (i - 1) pi/4) + gamma``
-    (:class:`uwsnake.references.gaits.LateralUndulation`) with phase ``dpsi/dt = 2 pi f``. An internal
+    (:class:`uwsnake.references.commanded.CommandedUndulation`) with phase
+    ``dpsi/dt = 2 pi f``. An internal
     :class:`uwsnake.control.JointPD` (default gains) tracks it at every RK4 step (the rate
     its gains are designed for); its torques are saturated at ``torque_limit``. The phase is
     integrated, so it is continuous when the frequency changes; it starts at 0 on reset.
@@ -276,35 +244,12 @@ class SwimEnv(gymnasium.Env):
         joint_limit: float | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if params is None:
-            params = SnakeParams()
-        if not isinstance(params, SnakeParams):
-            raise ValueError(f"params={params!r} is not a SnakeParams")
-        if current is not None:
-            try:
-                params = params.replace(current=current)
-            except ValueError as error:
-                raise ValueError(
-                    f"current={current!r} is invalid ({error}); give (V_x, V_y) in m/s"
-                ) from None
-        self.control_period = _real(
-            "control_period",
-            control_period,
-            f"0 < control_period <= {MAX_CONTROL_PERIOD} s",
-            lambda v: 0.0 < v <= MAX_CONTROL_PERIOD,
+        params = plant_params(params, current)
+        self.control_period = check_real(
+            "control_period", control_period, positive=True, maximum=MAX_CONTROL_PERIOD, unit="s"
         )
-        minimum = max(1, math.ceil(self.control_period / MAX_PHYSICS_STEP - 1e-9))
-        if substeps is None:
-            substeps = minimum
-        if isinstance(substeps, bool) or not isinstance(substeps, Integral) or substeps < minimum:
-            raise ValueError(
-                f"substeps={substeps!r}; valid: an int >= {minimum}, so that the RK4 step "
-                f"control_period / substeps <= {MAX_PHYSICS_STEP} s"
-            )
-        self.substeps = int(substeps)
-        self.torque_limit = _real(
-            "torque_limit", torque_limit, "finite and > 0 [N m]", lambda v: v > 0.0
-        )
+        self.substeps = physics_substeps(self.control_period, substeps)
+        self.torque_limit = check_real("torque_limit", torque_limit, positive=True, unit="N m")
         if action_type not in ACTION_TYPES:
             raise ValueError(f"action_type={action_type!r}; valid: {ACTION_TYPES}")
         if reward_type not in REWARD_TYPES:
@@ -316,22 +261,14 @@ class SwimEnv(gymnasium.Env):
             ("ctrl_cost_weight", ctrl_cost_weight),
             ("cross_track_weight", cross_track_weight),
         ):
-            setattr(self, name, _real(name, value, "finite and >= 0", lambda v: v >= 0.0))
-        self.target_heading = _real(
-            "target_heading", target_heading, "a finite angle [rad]", lambda v: True
-        )
-        self.reset_noise_scale = _real(
-            "reset_noise_scale",
-            reset_noise_scale,
-            "0 <= reset_noise_scale <= pi [rad]",
-            lambda v: 0.0 <= v <= math.pi,
+            setattr(self, name, check_real(name, value, minimum=0.0))
+        self.target_heading = check_real("target_heading", target_heading, unit="rad")
+        self.reset_noise_scale = check_real(
+            "reset_noise_scale", reset_noise_scale, minimum=0.0, maximum=math.pi, unit="rad"
         )
         if joint_limit is not None:
-            joint_limit = _real(
-                "joint_limit",
-                joint_limit,
-                "None or 0 < joint_limit <= pi [rad]",
-                lambda v: 0.0 < v <= math.pi,
+            joint_limit = check_real(
+                "joint_limit", joint_limit, positive=True, maximum=math.pi, unit="rad"
             )
         self.joint_limit = joint_limit
         if not isinstance(include_position, bool | np.bool_):
@@ -348,44 +285,39 @@ class SwimEnv(gymnasium.Env):
         n = params.n_links
         self._n = n
         self._h = self.control_period / self.substeps
-        self._coef, self._lkt = self.model._coef, self.model._lkt
-        self._no_rate = np.zeros(self.model.state_size)
-        chain = chain_matrices(n)
-        self._D = np.array(chain.D)
-        self._T = np.array(chain.T)
+        self._layout = self.model.layout
+        self._lift = np.array(chain_matrices(n).T)
         self._direction = np.array([math.cos(self.target_heading), math.sin(self.target_heading)])
 
+        low, high = action_bounds(action_type, n, self.torque_limit)
+        self._gait_low, self._gait_high = low, high
+        self.action_space = spaces.Box(low.astype(np.float32), high.astype(np.float32))
+        # one step of the loop: the agent's torque held over the period, or a PD at the
+        # physics rate tracking the commanded gait (one RK4 step per PD sample)
         if action_type == "torque":
-            self.action_space = spaces.Box(
-                -self.torque_limit, self.torque_limit, (n - 1,), dtype=np.float32
-            )
+            self._controller = HeldTorque(n, self.control_period)
+            self._gait = CommandedUndulation(n - 1, 0.0)
+            sample_time, substeps = self.control_period, self.substeps
         else:
-            self._gait_low = np.array([0.0, 0.0, -GAIT_OFFSET_MAX])
-            self._gait_high = np.array([GAIT_AMPLITUDE_MAX, GAIT_FREQUENCY_MAX, GAIT_OFFSET_MAX])
-            self.action_space = spaces.Box(
-                self._gait_low.astype(np.float32),
-                self._gait_high.astype(np.float32),
-                dtype=np.float32,
-            )
-            self._pd = JointPD(n, self._h)
-            self._joint_phases = np.arange(n - 1) * GAIT_PHASE_SHIFT
-
-        speed = math.sqrt(2.0) * MAX_RATE
-        high = np.concatenate(
-            [
-                np.full(n - 1, math.pi),
-                np.full(n - 1, 2.0 * MAX_RATE),
-                [math.pi, MAX_RATE, speed, speed],
-                [POSITION_BOUND, POSITION_BOUND] if self.include_position else [],
-            ]
+            self._controller = JointPD(n, self._h)
+            self._gait = CommandedUndulation(n - 1, GAIT_PHASE_SHIFT)
+            sample_time, substeps = self._h, 1
+        self._simulation = Simulation(
+            model=self.model,
+            controller=self._controller,
+            reference=self._gait,
+            duration=sample_time,
+            actuators=Actuators(torque_limit=self.torque_limit),
+            substeps=substeps,
+            max_rate=MAX_RATE,
         )
+        self._loop = SampledLoop(self._simulation, record=False)
+
+        high = observation_bound(n, include_position=self.include_position)
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
 
         self._state = np.zeros(self.model.state_size)
         self._steps = 0
-        self._phase_base = 0.0
-        self._phase_count = 0
-        self._omega = 0.0
         self._trail: deque = deque(maxlen=TRAIL_LENGTH)
         self._renderer = None
 
@@ -433,12 +365,11 @@ class SwimEnv(gymnasium.Env):
             -JOINT_NOISE_FRACTION * scale, JOINT_NOISE_FRACTION * scale, n - 1
         )
         state = np.zeros(self.model.state_size)
-        state[:n] = self._T @ joints + heading
+        state[:n] = self._lift @ joints + heading
         self._state = state
         self._steps = 0
-        self._phase_base = 0.0
-        self._phase_count = 0
-        self._omega = 0.0
+        self._gait.reset()
+        self._loop = SampledLoop(dataclasses.replace(self._simulation, x0=state), record=False)
         self._trail.clear()
         if self.render_mode is not None:
             self._trail.append(state[n : n + 2].copy())
@@ -472,20 +403,24 @@ class SwimEnv(gymnasium.Env):
         n = self._n
         before = self._state
         if self.action_type == "torque":
-            u = np.clip(action, -self.torque_limit, self.torque_limit)
-            after = kernel.rk4_interval(
-                before, u, self._no_rate, self._h, self.substeps, self._coef, self._lkt
-            )
-            diverged = not kernel.max_abs(after, n + 2) <= MAX_RATE  # also catches NaN
-            effort = float(np.sum(u * u))
+            self._controller.torque = action
+            diverged, effort = self._advance(1)
         else:
-            after, effort, diverged = self._gait_period(action)
+            amplitude, frequency, offset = np.clip(action, self._gait_low, self._gait_high)
+            self._gait.command(
+                self._loop.time,
+                amplitude=amplitude,
+                frequency=2.0 * math.pi * frequency,
+                offset=offset,
+            )
+            diverged, effort = self._advance(self.substeps)
+        after = self._loop.state
         if diverged:
-            after = before
+            after = self._loop.state = before
         folded = (
             self.joint_limit is not None
             and not diverged
-            and float(np.max(np.abs(self._D @ after[:n]))) > self.joint_limit
+            and float(np.max(np.abs(self._layout.joint_angles(after)))) > self.joint_limit
         )
         self._state = after
         self._steps += 1
@@ -543,66 +478,23 @@ class SwimEnv(gymnasium.Env):
 
     # -- internals --------------------------------------------------------------------------
 
-    def _gait_period(self, action: np.ndarray) -> tuple[np.ndarray, float, bool]:
-        """Integrate one period under the PD-tracked gait; return (state, effort, diverged)."""
-        amplitude, frequency, offset = np.clip(action, self._gait_low, self._gait_high)
-        omega = 2.0 * math.pi * frequency
-        if omega != self._omega:  # keep the phase continuous: restart the count from here
-            self._phase_base = self._phase_base + self._omega * (self._h * self._phase_count)
-            self._phase_count = 0
-            self._omega = omega
-        x = self._state
-        h = self._h
+    def _advance(self, samples: int) -> tuple[bool, float]:
+        """Step the loop ``samples`` periods; return (diverged, mean squared torque norm)."""
         effort = 0.0
-        t0 = self._steps * self.control_period
-        for j in range(self.substeps):
-            arg = self._phase_base + omega * (h * self._phase_count) + self._joint_phases
-            sin, cos = np.sin(arg), np.cos(arg)
-            reference = Reference(
-                amplitude * sin + offset,
-                amplitude * omega * cos,
-                -amplitude * omega * omega * sin,
-            )
-            u = self._pd.update(t0 + j * h, x, reference)
-            u = np.clip(u, -self.torque_limit, self.torque_limit)
-            effort += float(np.sum(u * u))
-            x = kernel.rk4_interval(x, u, self._no_rate, h, 1, self._coef, self._lkt)
-            self._phase_count += 1
-            if not kernel.max_abs(x, self._n + 2) <= MAX_RATE:
-                return x, effort / (j + 1), True
-        return x, effort / self.substeps, False
+        for j in range(samples):
+            diverged = self._loop.step() is not None
+            effort += float(np.sum(self._loop.torque**2))
+            if diverged:
+                return True, effort / (j + 1)
+        return False, effort / samples
 
     def _observation(self) -> np.ndarray:
-        n = self._n
-        x = self._state
-        theta, dtheta, dp = x[:n], x[n + 2 : 2 * n + 2], x[2 * n + 2 :]
-        heading = float(np.mean(theta))
-        cos, sin = math.cos(heading), math.sin(heading)
-        parts = [
-            _wrap(self._D @ theta),
-            self._D @ dtheta,
-            [_wrap(heading), float(np.mean(dtheta)), cos * dp[0] + sin * dp[1]],
-            [-sin * dp[0] + cos * dp[1]],
-        ]
-        if self.include_position:
-            parts.append(np.clip(x[n : n + 2], -POSITION_BOUND, POSITION_BOUND))
-        return np.concatenate(parts).astype(np.float64)
+        return observation(self._layout, self._state, include_position=self.include_position)
 
     def _cross_track(self, x: np.ndarray) -> float:
-        n = self._n
-        return float(-self._direction[1] * x[n] + self._direction[0] * x[n + 1])
+        p = x[self._layout.position]
+        return float(-self._direction[1] * p[0] + self._direction[0] * p[1])
 
     def _state_info(self, x: np.ndarray, *, diverged: bool) -> dict[str, Any]:
-        n = self._n
-        heading = float(np.mean(x[:n]))
-        dp = x[2 * n + 2 :]
-        return {
-            "x_position": float(x[n]),
-            "y_position": float(x[n + 1]),
-            "distance_from_origin": float(math.hypot(x[n], x[n + 1])),
-            "forward_speed": float(math.cos(heading) * dp[0] + math.sin(heading) * dp[1]),
-            "lateral_speed": float(-math.sin(heading) * dp[0] + math.cos(heading) * dp[1]),
-            "heading": float(_wrap(heading)),
-            "time": self._steps * self.control_period,
-            "diverged": bool(diverged),
-        }
+        time = self._steps * self.control_period
+        return state_info(self._layout, x, time=time, diverged=diverged)

@@ -1,11 +1,13 @@
-"""Declarative scenarios: the schema, built-in scenarios, and running them."""
+"""Declarative scenarios: the schema, the registry, built-in scenarios, and running them."""
 
-from uwsnake.experiments.builders import (
+from uwsnake.experiments.parts import BuildContext, ControllerParts, RunSetup
+from uwsnake.experiments.registry import (
     CONTROLLERS,
     DISTURBANCES,
+    GAITS,
     JOINT_CONTROLLERS,
-    RunSetup,
     register_controller,
+    unregister_controller,
 )
 from uwsnake.experiments.scenario import (
     Scenario,
@@ -15,22 +17,27 @@ from uwsnake.experiments.scenario import (
     setup_run,
     simulate_setup,
 )
-from uwsnake.experiments.schema import SCHEMA, Key, ScenarioError, register
+from uwsnake.experiments.schema import SCHEMA, Key, ScenarioError
+from uwsnake.experiments.settings import setting
 
 __all__ = [
     "CONTROLLERS",
     "DISTURBANCES",
+    "GAITS",
     "JOINT_CONTROLLERS",
     "SCHEMA",
+    "BuildContext",
+    "ControllerParts",
     "Key",
     "RunSetup",
     "Scenario",
     "ScenarioError",
     "builtin_names",
     "load_scenario",
-    "register",
     "register_controller",
     "run_scenario",
+    "setting",
     "setup_run",
     "simulate_setup",
+    "unregister_controller",
 ]

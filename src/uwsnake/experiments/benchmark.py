@@ -23,35 +23,28 @@ The cases (:data:`CASES`) are the paper's Sec. 4.1 Cases 1-3 and harder variants
 ========================  ================================================================
 
 Each (controller, case) run is independent and goes through
-:func:`uwsnake.experiments.sweep.run_parallel`, locally or on a Dask cluster. The metrics are those of
-:func:`uwsnake.experiments.sweep.evaluate` (:data:`uwsnake.experiments.sweep.METRICS`); a diverged run is marked and
-its metrics are NaN.
+:func:`uwsnake.experiments.parallel.run_parallel`, locally or on a Dask cluster. The metrics
+are those of :func:`uwsnake.experiments.sweep.evaluate`
+(:data:`uwsnake.experiments.sweep.METRICS`); a diverged run is marked and its metrics are NaN.
 """
 
 from __future__ import annotations
 
-import argparse
-import math
 import os
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from uwsnake.io import atomic_write, ensure_directory
-from uwsnake.experiments.builders import CONTROLLERS, JOINT_CONTROLLERS
+from uwsnake.experiments.registry import CONTROLLERS, JOINT_CONTROLLERS
+from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, run_parallel
 from uwsnake.experiments.scenario import Scenario, load_scenario, robot_params
 from uwsnake.experiments.schema import ScenarioError
-from uwsnake.experiments.sweep import (
-    DEFAULT_CONNECT_TIMEOUT,
-    METRIC_UNITS,
-    METRICS,
-    evaluate,
-    run_parallel,
-    write_csv,
-)
+from uwsnake.experiments.sweep.evaluation import METRIC_UNITS, METRICS, evaluate
+from uwsnake.experiments.sweep.writers import format_number, write_csv
+from uwsnake.io import atomic_write, ensure_directory
+from uwsnake.validation import check_real
 
 __all__ = [
     "CASES",
@@ -59,7 +52,6 @@ __all__ = [
     "TORQUE_LIMIT",
     "WEAK_JOINT",
     "Case",
-    "add_cli",
     "benchmark_scenario",
     "run_benchmark",
     "write_benchmark",
@@ -256,8 +248,7 @@ def run_benchmark(
             raise ValueError(f"{label} is empty")
         if len(set(chosen)) != len(chosen):
             raise ValueError(f"{label} has duplicates: {chosen}")
-    if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration={duration!r} must be a finite number > 0 [s]")
+    check_real("duration", duration, positive=True, unit="s")
     tasks = [
         (case, controller, benchmark_scenario(case, controller, duration, overrides))
         for case in cases
@@ -271,12 +262,6 @@ def run_benchmark(
         on_result=None if progress is None else (lambda _position, row: progress(row)),
         connect_timeout=connect_timeout,
     )
-
-
-def _short(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}" if math.isfinite(value) else "nan"
-    return str(value)
 
 
 def _figure(rows: list[dict], cases: list[str], controllers: list[str]):
@@ -346,7 +331,7 @@ def write_benchmark(
             return ""
         if row["diverged"]:
             return f"diverged at {row['diverged_at']:.3g} s"
-        return _short(row["rms_tracking_error"])
+        return format_number(row["rms_tracking_error"])
 
     lines = ["# Joint-controller benchmark", ""]
     if duration is not None:
@@ -376,7 +361,9 @@ def write_benchmark(
         "| " + " | ".join(long_columns) + " |",
         "|" + "---|" * len(long_columns),
     ]
-    lines += ["| " + " | ".join(_short(row[c]) for c in long_columns) + " |" for row in rows]
+    lines += [
+        "| " + " | ".join(format_number(row[c]) for c in long_columns) + " |" for row in rows
+    ]
     with atomic_write(out / "benchmark.md") as handle:
         handle.write("\n".join(lines) + "\n")
     if plots:
@@ -384,65 +371,3 @@ def write_benchmark(
 
         save_figure(_figure(rows, cases, controllers), out / "benchmark.png")
     return out
-
-
-def _cmd_benchmark(args: argparse.Namespace) -> int:
-    out = Path(args.out) if args.out else Path("results") / "benchmark"
-    ensure_directory(out)  # fail before the runs, not after
-    controllers = args.controllers or list(JOINT_CONTROLLERS)
-    cases = args.cases or list(CASES)
-    total = len(controllers) * len(cases)
-    done = []
-
-    def progress(row: dict) -> None:
-        done.append(row)
-        status = (
-            "diverged" if row["diverged"] else f"rms error {row['rms_tracking_error']:.4g} rad"
-        )
-        print(f"[{len(done):3d}/{total}] {row['controller']:>14s} on {row['case']:18s} {status}")
-
-    try:
-        rows = run_benchmark(
-            controllers,
-            cases,
-            duration=args.duration,
-            overrides=args.set,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            progress=progress,
-            connect_timeout=args.connect_timeout,
-        )
-    except KeyboardInterrupt:
-        print(f"interrupted after {len(done)} of {total} runs; nothing written", file=sys.stderr)
-        return 130
-    write_benchmark(rows, out, duration=args.duration, plots=not args.no_plots)
-    print(f"results written to {out.resolve()}")
-    return 0
-
-
-def add_cli(subparsers) -> argparse.ArgumentParser:
-    """Add the ``benchmark`` subcommand to ``subparsers`` (of ``uwsnake.cli``)."""
-    bench = subparsers.add_parser(
-        "benchmark",
-        help="run every joint controller on every tracking case",
-        description="The joint-controller benchmark: " + ", ".join(CASES) + ".",
-    )
-    bench.add_argument(
-        "--controllers", nargs="+", help="default: every registered joint controller"
-    )
-    bench.add_argument("--cases", nargs="+", choices=list(CASES), help="default: all")
-    bench.add_argument("--duration", type=float, default=20.0, help="simulated time [s]")
-    bench.add_argument("--out", help="results directory (default results/benchmark)")
-    bench.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    bench.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port")
-    bench.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=DEFAULT_CONNECT_TIMEOUT,
-        metavar="SECONDS",
-        help=f"wait this long for the scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})",
-    )
-    bench.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
-    bench.add_argument("--no-plots", action="store_true", help="skip benchmark.png")
-    bench.set_defaults(func=_cmd_benchmark)
-    return bench

@@ -1,11 +1,19 @@
-"""Scenarios: load and validate, build the plant, controller and reference, and run."""
+"""Scenarios: load and validate, build the plant, controller and reference, and run.
+
+A :class:`Scenario` holds every key by dotted path (``scenario["gait.amplitude"]``, what
+overrides and sweeps address) and the same values as typed, frozen sections
+(``scenario.gait.amplitude``, ``scenario.section("l1")``), which the builders read.
+:func:`setup_run` composes the parts of a run in one place and returns a frozen
+:class:`~uwsnake.experiments.parts.RunSetup`.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -13,13 +21,14 @@ import numpy as np
 import tomli_w
 from threadpoolctl import threadpool_limits
 
-from uwsnake.references.gaits import EelLike, LateralUndulation
+from uwsnake.experiments.parts import BuildContext, RunSetup
+from uwsnake.experiments.registry import CONTROLLERS, DISTURBANCES, GAITS, sections
+from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
+from uwsnake.experiments.settings import section_config
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
-from uwsnake.experiments.builders import CONTROLLERS, DISTURBANCES, RunSetup
-from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
+from uwsnake.sim import JointSensorNoise, SimulationDiverged, simulate
 from uwsnake.sim.result import Result
-from uwsnake.sim.simulator import JointSensorNoise, SimulationDiverged, simulate
 
 __all__ = [
     "Scenario",
@@ -41,10 +50,24 @@ class Scenario:
         Value of every key in :data:`uwsnake.experiments.schema.SCHEMA` by dotted path.
     explicit : frozenset of str
         The keys the scenario (or an override) set explicitly.
+
+    Notes
+    -----
+    ``scenario.<section>`` is the frozen config of a table (``scenario.gait``,
+    ``scenario.l1``; vectors as tuples) and ``scenario.<key>`` a top-level key
+    (``scenario.duration``); :meth:`section` gives the same by name.
     """
 
     values: dict
     explicit: frozenset
+    _sections: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        typed = {
+            name: section_config(config, name, self.values)
+            for name, config in sections().items()
+        }
+        object.__setattr__(self, "_sections", typed)
 
     @classmethod
     def from_dict(cls, table: dict) -> Scenario:
@@ -53,18 +76,36 @@ class Scenario:
         values = {path: key.default for path, key in SCHEMA.items()}
         for path, value in flat.items():
             values[path] = SCHEMA[path].validate(value)
-        controller = values["controller"]
-        if controller not in CONTROLLERS:
-            close = difflib.get_close_matches(controller, list(CONTROLLERS), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ScenarioError(
-                f"controller={controller!r} is not one of {sorted(CONTROLLERS)}{hint}"
-            )
         return cls(values, frozenset(flat))
 
     def __getitem__(self, path: str) -> object:
         """Value of the key ``path``."""
         return self.values[path]
+
+    def section(self, name: str) -> object:
+        """The typed config of the table ``name`` (``""``: the top-level keys).
+
+        Raises
+        ------
+        ScenarioError
+            If ``name`` is not a table of the schema.
+        """
+        if name not in self._sections:
+            raise ScenarioError(f"no scenario table {name!r}; valid: {sorted(self._sections)}")
+        return self._sections[name]
+
+    def __getattr__(self, name: str) -> object:
+        typed = self.__dict__.get("_sections")
+        if typed is None or name.startswith("_"):  # during unpickling, or a private name
+            raise AttributeError(name)
+        if name in typed:
+            return typed[name]
+        try:
+            return getattr(typed[""], name)
+        except AttributeError:
+            raise AttributeError(
+                f"Scenario has no table or top-level key {name!r}; tables: {sorted(typed)}"
+            ) from None
 
     def with_overrides(self, overrides: list[str] | dict) -> Scenario:
         """Return a copy with ``key=value`` strings (or a dict of paths) applied."""
@@ -147,39 +188,39 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 
 
 def robot_params(scenario: Scenario) -> SnakeParams:
-    """Return the plant's :class:`SnakeParams` from the ``robot`` table."""
+    """Return the design robot's :class:`SnakeParams` from the ``robot`` table."""
+    robot = scenario.robot
     fields = {
-        path.split(".", 1)[1]: value
-        for path, value in scenario.values.items()
-        if path.startswith("robot.") and value is not None
+        item.name: getattr(robot, item.name)
+        for item in dataclasses.fields(robot)
+        if item.name not in ("preset", "current_added_mass")
+        and getattr(robot, item.name) is not None
     }
-    fields.pop("preset")
-    fields.pop("current_added_mass")
-    fields["current"] = tuple(fields["current"])
     try:
         return SnakeParams(**fields)
     except ValueError as error:
         raise ScenarioError(f"robot: {error}") from None
 
 
-def gait(scenario: Scenario, n_links: int) -> LateralUndulation:
-    """Return the gait reference from the ``gait`` table."""
-    kind = {"lateral_undulation": LateralUndulation, "eel_like": EelLike}[scenario["gait.kind"]]
-    return kind(
+def gait(scenario: Scenario, n_links: int):
+    """Return the gait reference of ``gait.kind`` from the ``gait`` table."""
+    config = scenario.gait
+    return GAITS[config.kind](
         n_links - 1,
-        amplitude=scenario["gait.amplitude"],
-        frequency=scenario["gait.frequency"],
-        phase_shift=scenario["gait.phase_shift"],
-        offset=scenario["gait.offset"],
+        amplitude=config.amplitude,
+        frequency=config.frequency,
+        phase_shift=config.phase_shift,
+        offset=config.offset,
     )
 
 
 def initial_state(scenario: Scenario, n_links: int) -> np.ndarray:
     """Straight robot at ``initial.heading``, ``initial.position``, ``initial.velocity``."""
+    initial = scenario.initial
     x0 = np.zeros(2 * n_links + 4)
-    x0[:n_links] = scenario["initial.heading"]
-    x0[n_links : n_links + 2] = scenario["initial.position"]
-    x0[2 * n_links + 2 :] = scenario["initial.velocity"]
+    x0[:n_links] = initial.heading
+    x0[n_links : n_links + 2] = initial.position
+    x0[2 * n_links + 2 :] = initial.velocity
     return x0
 
 
@@ -189,14 +230,15 @@ def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:
     ``plant.drag_scale`` multiplies c_t, c_n, c_t2, c_n2, lambda2, lambda3;
     ``plant.added_mass_scale`` multiplies mu_t, mu_n, lambda1.
     """
-    scales = {
-        "plant.drag_scale": ("c_t", "c_n", "c_t2", "c_n2", "lambda2", "lambda3"),
-        "plant.added_mass_scale": ("mu_t", "mu_n", "lambda1"),
-    }
+    plant = scenario.plant
+    scales = (
+        (plant.drag_scale, ("c_t", "c_n", "c_t2", "c_n2", "lambda2", "lambda3")),
+        (plant.added_mass_scale, ("mu_t", "mu_n", "lambda1")),
+    )
     changes = {
-        name: scenario[key] * getattr(nominal, name)
-        for key, names in scales.items()
-        if scenario[key] != 1.0
+        name: scale * getattr(nominal, name)
+        for scale, names in scales
+        if scale != 1.0
         for name in names
     }
     return nominal.replace(**changes) if changes else nominal
@@ -208,10 +250,10 @@ def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
     ``a = plant.normal_drag_oscillation``, ``f = plant.normal_drag_oscillation_frequency``; the
     coefficients are held over each sample period. ``None`` when ``a = 0``.
     """
-    amplitude = scenario["plant.normal_drag_oscillation"]
+    amplitude = scenario.plant.normal_drag_oscillation
     if amplitude == 0.0:
         return None
-    frequency = scenario["plant.normal_drag_oscillation_frequency"]
+    frequency = scenario.plant.normal_drag_oscillation_frequency
     names = ("c_n", "c_n2", "lambda2", "lambda3")  # lambda2, lambda3 are normal drag (erratum 5)
 
     def schedule(t: float) -> SnakeParams:
@@ -221,41 +263,73 @@ def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
     return schedule
 
 
+def actuator_efficiency(scenario: Scenario, n_links: int) -> np.ndarray | None:
+    """Return ``plant.actuator_efficiency`` as an array of n - 1 entries (``None``: all 1)."""
+    efficiency = scenario.plant.actuator_efficiency
+    if efficiency is None:
+        return None
+    if len(efficiency) != n_links - 1:
+        raise ScenarioError(
+            f"plant.actuator_efficiency has {len(efficiency)} entries; "
+            f"expected n - 1 = {n_links - 1}"
+        )
+    return np.asarray(efficiency)
+
+
+def joint_sensor(scenario: Scenario, n_links: int) -> JointSensorNoise | None:
+    """Return the joint-reading noise of the ``sensor`` table (``None``: exact readings)."""
+    sensor = scenario.sensor
+    if not (sensor.joint_angle_noise or sensor.joint_rate_noise):
+        return None
+    return JointSensorNoise(n_links, sensor.joint_angle_noise, sensor.joint_rate_noise)
+
+
 def setup_run(scenario: Scenario) -> RunSetup:
     """Build the model, controller, reference and initial state of ``scenario``.
 
     The ``robot`` table is what the controllers are designed with; the simulated plant is
     that robot with the ``plant`` table's departures (drag scale, drag oscillation, actuator
-    efficiency) and is measured through the ``sensor`` table's noise.
+    efficiency) and is measured through the ``sensor`` table's noise. In order: the design
+    robot and the plant, the gait, the disturbance (``disturbance.kind``), then the
+    controller (``controller``), whose parts may replace the reference and add
+    post-processing, figures and metrics.
+
+    Raises
+    ------
+    ScenarioError
+        If a table is inconsistent with the robot or a builder refuses its keys.
     """
     nominal = robot_params(scenario)
     plant = plant_params(scenario, nominal)
-    model = FullModel(plant, current_added_mass=scenario["robot.current_added_mass"])
+    model = FullModel(plant, current_added_mass=scenario.robot.current_added_mass)
     n = nominal.n_links
-    efficiency = scenario["plant.actuator_efficiency"]
-    if efficiency is not None and len(efficiency) != n - 1:
+    efficiency = actuator_efficiency(scenario, n)
+    reference = gait(scenario, n)
+    disturbance = DISTURBANCES[scenario.disturbance.kind](scenario, nominal)
+    if scenario.controller not in CONTROLLERS:  # unregistered since the scenario was loaded
         raise ScenarioError(
-            f"plant.actuator_efficiency has {len(efficiency)} entries; expected n - 1 = {n - 1}"
+            f"controller={scenario.controller!r} is not one of {list(CONTROLLERS)}"
         )
-    angle_noise, rate_noise = (
-        scenario["sensor.joint_angle_noise"],
-        scenario["sensor.joint_rate_noise"],
+    context = BuildContext(
+        model=model, nominal=nominal, reference=reference, disturbance=disturbance
     )
-    setup = RunSetup(
+    parts = CONTROLLERS[scenario.controller].builder(scenario, context)
+    return RunSetup(
         scenario=scenario,
         model=model,
-        controller=None,
-        reference=gait(scenario, n),
+        controller=parts.controller,
+        reference=reference if parts.reference is None else parts.reference,
         x0=initial_state(scenario, n),
-        transient=scenario["simulation.transient"],
-        nominal=nominal,
-        sensor=JointSensorNoise(n, angle_noise, rate_noise) if angle_noise or rate_noise else None,
-        actuator_efficiency=None if efficiency is None else np.asarray(efficiency),
+        disturbance=disturbance,
+        sensor=joint_sensor(scenario, n),
+        actuator_efficiency=efficiency,
         plant_schedule=normal_drag_schedule(scenario, plant),
+        transient=scenario.simulation.transient,
+        nominal=nominal,
+        post=parts.post,
+        figures=parts.figures,
+        metrics=parts.metrics,
     )
-    setup.disturbance = DISTURBANCES[scenario["disturbance.kind"]](scenario, setup)
-    setup.controller = CONTROLLERS[scenario["controller"]](scenario, setup)
-    return setup
 
 
 def run_scenario(

@@ -3,18 +3,38 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Protocol
 
 from uwsnake import __version__
-from uwsnake.io import atomic_write, ensure_directory, write_json, write_timeseries
-from uwsnake.experiments.scenario import Scenario
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
+from uwsnake.io.files import atomic_write, ensure_directory, write_json, write_timeseries
+from uwsnake.io.png import save_figure
 from uwsnake.sim.result import Result
 
-__all__ = ["summarise", "write_run"]
+__all__ = ["ScenarioRecord", "summarise", "write_run"]
 
 
-def summarise(result: Result, scenario: Scenario | None = None, **extra_metrics: float) -> dict:
+class ScenarioRecord(Protocol):
+    """What a run directory records of a scenario (``uwsnake.experiments.Scenario`` is one).
+
+    ``record["name"]`` and ``record["description"]`` go into ``summary.json``,
+    ``record.to_toml()`` becomes ``scenario.toml``.
+    """
+
+    def __getitem__(self, key: str) -> object:
+        """The value of the scenario key ``key``."""
+        ...
+
+    def to_toml(self) -> str:
+        """The scenario as a TOML document, every key as run."""
+        ...
+
+
+def summarise(
+    result: Result, scenario: ScenarioRecord | None = None, **extra_metrics: float
+) -> dict:
     """Return the content of ``summary.json``: scenario, parameters, seed, version, metrics."""
     transient = result.metadata.get("transient", 2.0)
     metrics = {
@@ -41,11 +61,11 @@ def summarise(result: Result, scenario: Scenario | None = None, **extra_metrics:
 def write_run(
     result: Result,
     out_dir: str | Path,
-    scenario: Scenario | None = None,
+    scenario: ScenarioRecord | None = None,
     *,
-    figures: dict | None = None,
+    figures: Mapping[str, object] | None = None,
     plots: bool = True,
-    extra_metrics: dict | None = None,
+    extra_metrics: Mapping[str, float] | None = None,
 ) -> dict:
     """Write the run directory of ``result`` into ``out_dir`` (every file atomically).
 
@@ -55,12 +75,14 @@ def write_run(
         The run.
     out_dir : str or Path
         Directory (created if needed).
-    scenario : Scenario, optional
-        Written as ``scenario.toml`` (every key as run).
-    figures : dict of str to Figure, optional
-        Figures to write in addition to the standard ones, as ``<key>.png``.
+    scenario : ScenarioRecord, optional
+        Written as ``scenario.toml`` (every key as run); its name and description go into
+        ``summary.json``.
+    figures : dict of str to matplotlib.figure.Figure, optional
+        The figures, each written as ``<key>.png`` (:func:`uwsnake.io.png.save_figure`); the
+        standard ones are :func:`uwsnake.plots.figures.standard_figures`.
     plots : bool
-        Write the PNG figures.
+        Write ``figures``; False writes none (the data files only).
     extra_metrics : dict, optional
         Added to ``summary.json``'s metrics.
 
@@ -77,9 +99,6 @@ def write_run(
         with atomic_write(out / "scenario.toml") as handle:
             handle.write(scenario.to_toml())
     if plots:
-        from uwsnake.plots import figures as plotting
-
-        all_figures = {**plotting.standard_figures(result), **(figures or {})}
-        for name, figure in all_figures.items():
-            plotting.save_figure(figure, out / f"{name}.png")
+        for name, figure in (figures or {}).items():
+            save_figure(figure, out / f"{name}.png")
     return summary

@@ -11,6 +11,7 @@ import numpy as np
 
 from uwsnake.models import _full_kernel as kernel
 from uwsnake.models.chain import chain_matrices
+from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
 
 __all__ = ["CURRENT_ADDED_MASS_FORMS", "FullModel"]
@@ -62,10 +63,57 @@ class FullModel:
         self.n_links = n
         self.state_size = 2 * n + 4
         chain = chain_matrices(n)
+        self.layout = StateLayout(n)
         self._D = chain.D
         self._lkt = np.ascontiguousarray(params.half_length * chain.K.T)
         self._coef = self.coefficients(params)
         self._no_disturbance = np.zeros(self.state_size)
+
+    @property
+    def coefficient_vector(self) -> np.ndarray:
+        """The plant's packed coefficients for :mod:`uwsnake.models.compiled` (a copy)."""
+        return self._coef.copy()
+
+    @property
+    def geometry(self) -> np.ndarray:
+        """The link geometry ``l K^T`` (n, n) the compiled kernel takes (a copy)."""
+        return self._lkt.copy()
+
+    def advance(
+        self,
+        x: np.ndarray,
+        torque: np.ndarray,
+        *,
+        step: float,
+        n_steps: int = 1,
+        state_rate: np.ndarray | None = None,
+        coefficients: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Integrate ``n_steps`` classical RK4 steps of size ``step`` with the inputs held.
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            State.
+        torque : ndarray, shape (n - 1,)
+            Joint torques [N m], held.
+        step : float
+            RK4 step [s].
+        n_steps : int
+            Number of steps.
+        state_rate : ndarray, shape (2n + 4,), optional
+            Term added to ``dx/dt`` (a disturbance), held.
+        coefficients : ndarray, shape (N_COEF,), optional
+            Packed coefficients of another parameter set (:meth:`coefficients`).
+
+        Returns
+        -------
+        ndarray, shape (2n + 4,)
+            The new state (non-finite entries if the integration blew up).
+        """
+        rate = self._no_disturbance if state_rate is None else state_rate
+        coef = self._coef if coefficients is None else coefficients
+        return kernel.rk4_interval(x, torque, rate, step, n_steps, coef, self._lkt)
 
     def coefficients(self, params: SnakeParams) -> np.ndarray:
         """Pack ``params``' coefficients for the compiled kernel (same n and link length).

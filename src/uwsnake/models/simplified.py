@@ -29,8 +29,6 @@ extra factor, since ``T^T D^T = (D T)^T = I``; the heading row gives
 
 from __future__ import annotations
 
-import math
-from numbers import Real
 from typing import NamedTuple
 
 import control
@@ -38,6 +36,7 @@ import numpy as np
 
 from uwsnake.models.chain import chain_matrices
 from uwsnake.params import SnakeParams
+from uwsnake.validation import check_real
 
 __all__ = ["OrientationRows", "SimplifiedModel"]
 
@@ -68,15 +67,6 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     array = np.array(array, dtype=float)
     array.flags.writeable = False
     return array
-
-
-def _check_v_ref(v_ref: object) -> float:
-    if isinstance(v_ref, bool) or not isinstance(v_ref, Real):
-        raise ValueError(f"v_ref={v_ref!r} is not a real number; give a finite float >= 0 [m/s]")
-    v_ref = float(v_ref)
-    if not math.isfinite(v_ref) or v_ref < 0.0:
-        raise ValueError(f"v_ref={v_ref!r} must be finite and >= 0 [m/s]")
-    return v_ref
 
 
 class SimplifiedModel:
@@ -134,9 +124,9 @@ class SimplifiedModel:
 
     def __init__(self, params: SnakeParams, v_ref: float = 0.2) -> None:
         if not isinstance(params, SnakeParams):
-            raise ValueError(f"params={params!r} is not a SnakeParams")
+            raise ValueError(f"params={params!r} is not a SnakeParams; valid: a SnakeParams")
         self.params = params
-        self.v_ref = _check_v_ref(v_ref)
+        self.v_ref = check_real("v_ref", v_ref, minimum=0.0, unit="m/s")
         n = params.n_links
         self.n = n
         chain = chain_matrices(n)
@@ -155,7 +145,7 @@ class SimplifiedModel:
         J11_inv_J12 = np.linalg.solve(J11, J12)
         J12_J22inv = J12 / J22[0, 0]
         U = np.block([[np.eye(n - 1), -J12_J22inv], [-J11_inv_J12.T, np.ones((1, 1))]])
-        # App. A, erratum 2 (docs/errata.md): U = [[I, -J12 J22^-1], [-J21 J11^-1, 1]] (J11 = J11^T)
+        # App. A, erratum 2 (docs/errata.md): U = [[I, -J12 J22^-1], [-J21 J11^-1, 1]], J11 sym.
         J1 = J11 - J12_J22inv @ J21  # App. A, erratum 2: J1 = J11 - J12 J22^-1 J21
         J1 = 0.5 * (J1 + J1.T)  # symmetric in exact arithmetic (Schur complement of W^T J W)
         J2 = J22 - J21 @ J11_inv_J12  # App. A, erratum 2: J2 = J22 - J21 J11^-1 J12

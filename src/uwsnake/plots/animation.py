@@ -1,16 +1,14 @@
 """Animate a run: the swimming robot as an MP4 video or an animated GIF.
 
-Each frame shows the body as a polyline through the ``n + 1`` link end points (tail to head)
-with the head link and the head end in red, the CM trail, the CM, a time stamp, and an arrow
-for the ocean current when it is nonzero. The axes either follow the robot (``view="follow"``)
-or are fixed to the whole path (``view="fixed"``).
+Each frame shows the robot as :class:`uwsnake.plots.robot.RobotDrawer` draws it (the body
+through the ``n + 1`` link end points, tail to head, with the head link and the head end in
+red), its CM and CM trail, a time stamp, and an arrow for the ocean current when it is
+nonzero. The axes either follow the robot (``view="follow"``) or are fixed to the whole path
+(``view="fixed"``).
 
-Frames are rendered with matplotlib's Agg canvas (no pyplot, nothing shown) and streamed to
-the ``ffmpeg`` executable bundled with the ``imageio-ffmpeg`` package
-(:func:`imageio_ffmpeg.get_ffmpeg_exe`), so memory stays constant however long the run: H.264
-in an MP4 container for ``.mp4``, an animated GIF (one fixed 256-colour palette taken from the
-first and last frames) for ``.gif``. The output is written to a temporary file in the target's
-directory and renamed onto the target only when complete.
+Frames are rendered with matplotlib's Agg canvas (no pyplot, nothing shown) and encoded by
+:func:`uwsnake.plots.video.write_video` (ffmpeg; H.264 MP4, or a GIF with one fixed
+256-colour palette taken from the first and last frames), atomically.
 
 Frame ``k`` shows the sample nearest to ``t0 + k speed / fps``: a video of ``fps`` frames per
 second playing ``speed`` times faster than real time has ``floor(duration fps / speed) + 1``
@@ -19,56 +17,48 @@ frames.
 
 from __future__ import annotations
 
-import argparse
-import contextlib
 import math
 import os
-import subprocess
-import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
-from numbers import Real
 from pathlib import Path
 
 import numpy as np
 from matplotlib.artist import Artist
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from uwsnake.io import atomic_path
-from uwsnake.models.full import FullModel
+from uwsnake.io.load import load_run
+from uwsnake.models import FullModel
+from uwsnake.plots.robot import (
+    CurrentArrowStyle,
+    RobotDrawer,
+    RobotStyle,
+    draw_current,
+    robot_pose,
+)
+from uwsnake.plots.style import check_result, style_axes
+from uwsnake.plots.video import check_video_path, write_video
 from uwsnake.sim.result import Result
+from uwsnake.validation import check_real
 
 __all__ = [
-    "FORMATS",
     "VIEWS",
     "FrameData",
     "SwimAnimation",
-    "add_cli",
     "animate_run",
     "frame_indices",
 ]
 
-#: Output formats by file suffix.
-FORMATS = (".mp4", ".gif")
 #: Axes modes: follow the robot's CM, or fixed to the whole path.
 VIEWS = ("follow", "fixed")
 
-_BODY_COLOUR = "0.25"
-_HEAD_COLOUR = "tab:red"
-_TRAIL_COLOUR = "C0"
-_CURRENT_COLOUR = "C2"
 _MOVING = ("trail", "body", "head_link", "head", "cm", "time")  # redrawn at every frame
 _AXES_RECT = (0.1, 0.09, 0.86, 0.82)  # left, bottom, width, height (figure fraction)
-_GIF_MAX_FPS = 50.0  # GIF delays are in 1/100 s; browsers slow down delays below 2/100 s
-
-
-def _check_positive(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not a finite number")
-    if value <= 0:
-        raise ValueError(f"{name}={value!r} must be > 0")
-    return float(value)
+_CURRENT_ARROW = CurrentArrowStyle(
+    anchor=(0.08, 0.80), length=30.0, linewidth=2.0, fontsize=9, zorder=7
+)
 
 
 def frame_indices(time: np.ndarray, fps: float = 25.0, speed: float = 1.0) -> np.ndarray:
@@ -94,8 +84,8 @@ def frame_indices(time: np.ndarray, fps: float = 25.0, speed: float = 1.0) -> np
     ValueError
         For ``fps`` or ``speed`` not finite and > 0, or an empty ``time``.
     """
-    fps = _check_positive("fps", fps)
-    speed = _check_positive("speed", speed)
+    fps = check_real("fps", fps, positive=True)
+    speed = check_real("speed", speed, positive=True)
     time = np.asarray(time, dtype=float)
     if time.ndim != 1 or time.size == 0:
         raise ValueError(f"time has shape {time.shape}; expected a non-empty 1-d array")
@@ -187,16 +177,11 @@ class SwimAnimation:
         size: tuple[int, int] = (800, 600),
         dpi: float | None = None,
     ) -> None:
-        if not isinstance(result, Result):
-            raise ValueError(f"result={result!r} is not a uwsnake Result")
-        if result.time.size == 0:
-            raise ValueError("result has no samples; nothing to animate")
+        check_result(result, purpose="animate")
         if view not in VIEWS:
             raise ValueError(f"view={view!r}; valid: {VIEWS}")
         if trail is not None:
-            if isinstance(trail, bool) or not isinstance(trail, Real) or not trail >= 0:
-                raise ValueError(f"trail={trail!r} must be None or a time >= 0 [s]")
-            trail = float(trail)
+            trail = check_real("trail", trail, minimum=0.0, unit="s")
         try:
             width, height = (int(v) for v in size)
         except (TypeError, ValueError):
@@ -204,18 +189,18 @@ class SwimAnimation:
         if width < 64 or height < 64 or width % 2 or height % 2:
             raise ValueError(f"size={size!r} must be two even numbers of pixels >= 64")
         self.result = result
-        self.fps = _check_positive("fps", fps)
-        self.speed = _check_positive("speed", speed)
+        self.fps = check_real("fps", fps, positive=True)
+        self.speed = check_real("speed", speed, positive=True)
         self.trail = trail
         self.view = view
         self.size = (width, height)
-        self.dpi = width / 8.0 if dpi is None else _check_positive("dpi", dpi)
+        self.dpi = width / 8.0 if dpi is None else check_real("dpi", dpi, positive=True)
         self.indices = frame_indices(result.time, self.fps, self.speed)
-        self._bodies = FullModel(result.params).link_endpoints(result.states[self.indices])
+        self._bodies = robot_pose(FullModel(result.params), result.states[self.indices]).body
         self._cm = result.cm_position
         self._box_aspect = (_AXES_RECT[2] * width) / (_AXES_RECT[3] * height)
         self._fixed_limits = self._limits_fixed() if view == "fixed" else None
-        self.figure, self.axes, self._artists = self._build()
+        self.figure, self.axes, self._robot, self._artists = self._build()
         self._canvas = FigureCanvasAgg(self.figure)
         self._background = None
 
@@ -286,48 +271,18 @@ class SwimAnimation:
 
     # -- artists ------------------------------------------------------------------------------
 
-    def _build(self) -> tuple[Figure, object, dict[str, Artist]]:
+    def _build(self) -> tuple[Figure, Axes, RobotDrawer, dict[str, Artist]]:
         width, height = self.size
         fig = Figure(figsize=(width / self.dpi, height / self.dpi), dpi=self.dpi)
         ax = fig.add_axes(_AXES_RECT)
         ax.set_xlabel("$x$ [m]")
         ax.set_ylabel("$y$ [m]")
-        ax.grid(True, linewidth=0.4, alpha=0.5)
-        ax.tick_params(labelsize=9)
+        style_axes(ax, tight_x=False)
         ax.set_autoscale_on(False)
         name = self.result.metadata.get("scenario")
         # a fixed title position spares matplotlib re-placing it at every frame
         ax.set_title(str(name) if name else "uwsnake run", fontsize=11, loc="left", y=1.0, pad=6)
-        (trail,) = ax.plot([], [], color=_TRAIL_COLOUR, linewidth=1.3, label="CM trail")
-        (body,) = ax.plot(
-            [],
-            [],
-            color=_BODY_COLOUR,
-            linewidth=2.6,
-            marker="o",
-            markersize=3.5,
-            solid_capstyle="round",
-            label="body",
-            zorder=3,
-        )
-        (head_link,) = ax.plot(
-            [], [], color=_HEAD_COLOUR, linewidth=3.2, solid_capstyle="round", zorder=4
-        )
-        (head,) = ax.plot(
-            [],
-            [],
-            linestyle="none",
-            marker="o",
-            markersize=8,
-            color=_HEAD_COLOUR,
-            markeredgecolor="k",
-            markeredgewidth=0.6,
-            label="head",
-            zorder=5,
-        )
-        (cm,) = ax.plot(
-            [], [], linestyle="none", marker="+", markersize=9, color="k", label="CM", zorder=6
-        )
+        robot = RobotDrawer(ax, RobotStyle())
         stamp = ax.text(
             0.02,
             0.97,
@@ -340,41 +295,10 @@ class SwimAnimation:
             bbox={"boxstyle": "round,pad=0.25", "facecolor": "white", "alpha": 0.8, "lw": 0},
             zorder=7,
         )
-        artists: dict[str, Artist] = {
-            "trail": trail,
-            "body": body,
-            "head_link": head_link,
-            "head": head,
-            "cm": cm,
-            "time": stamp,
-        }
-        current = np.asarray(self.result.params.current, dtype=float)
-        speed = float(np.hypot(*current))
-        if speed > 0:
-            direction = current / speed
-            length = 30.0  # [pt]
-            anchor = (0.08, 0.80)
-            artists["current"] = ax.annotate(
-                "",
-                xy=anchor,
-                xycoords="axes fraction",
-                xytext=(-direction[0] * length, -direction[1] * length),
-                textcoords="offset points",
-                arrowprops={"arrowstyle": "-|>", "color": _CURRENT_COLOUR, "linewidth": 2.0},
-                zorder=7,
-            )
-            ax.annotate(
-                f"current {speed:.3g} m/s",
-                xy=anchor,
-                xycoords="axes fraction",
-                xytext=(length * 0.5 + 6, 0),
-                textcoords="offset points",
-                va="center",
-                ha="left",
-                fontsize=9,
-                color=_CURRENT_COLOUR,
-                zorder=7,
-            )
+        artists: dict[str, Artist] = {**robot.artists, "time": stamp}
+        arrow = draw_current(ax, self.result.params.current, _CURRENT_ARROW)
+        if arrow is not None:
+            artists["current"] = arrow
         # the legend sits above the axes, where it cannot hide the robot
         ax.legend(
             loc="lower right",
@@ -391,7 +315,7 @@ class SwimAnimation:
             ax.set_ylim(*self._fixed_limits[1])
             for name in _MOVING:
                 artists[name].set_animated(True)
-        return fig, ax, artists
+        return fig, ax, robot, artists
 
     def draw(self, k: int) -> dict[str, Artist]:
         """Update the artists to frame ``k`` and return them by name.
@@ -404,11 +328,7 @@ class SwimAnimation:
         """
         data = self.frame_data(k)
         a = self._artists
-        a["trail"].set_data(data.trail[:, 0], data.trail[:, 1])
-        a["body"].set_data(data.body[:, 0], data.body[:, 1])
-        a["head_link"].set_data(data.body[-2:, 0], data.body[-2:, 1])
-        a["head"].set_data([data.head[0]], [data.head[1]])
-        a["cm"].set_data([data.cm[0]], [data.cm[1]])
+        self._robot.draw(data.body, cm=data.cm, trail=data.trail)
         label = f"t = {data.time:7.2f} s"
         if self.speed != 1.0:
             label += f"  ({self.speed:g}x)"
@@ -480,111 +400,19 @@ class SwimAnimation:
         RuntimeError
             If ffmpeg fails (with its error output).
         """
-        path = _check_output(out_path)
-        if path.suffix.lower() == ".gif" and self.fps > _GIF_MAX_FPS:
-            raise ValueError(
-                f"fps={self.fps:g} is too high for a GIF ({str(path)!r}): GIF frame delays are "
-                f"in 1/100 s and browsers slow down those below 2/100 s; use fps <= 50 or .mp4"
-            )
-        with atomic_path(path) as tmp:
-            if path.suffix.lower() == ".mp4":
-                self._write_ffmpeg(tmp, _mp4_options())
-            else:
-                with tempfile.TemporaryDirectory(prefix="uwsnake-gif-") as scratch:
-                    palette = Path(scratch) / "palette.png"
-                    self._write_palette(palette)
-                    self._write_ffmpeg(tmp, _gif_options(), palette=palette)
-        return path
-
-    def _write_palette(self, path: Path) -> None:
-        """A 16 x 16 PNG of the 256 colours of the first and last frames (for ffmpeg)."""
-        from PIL import Image
-
-        sample = np.concatenate([self.render(0), self.render(len(self) - 1)], axis=0)
-        quantised = Image.fromarray(sample).quantize(
-            colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+        path = check_video_path(out_path, fps=self.fps)
+        sample = None
+        if path.suffix.lower() == ".gif":  # the palette: the colours of the first and last frames
+            sample = np.concatenate([self.render(0), self.render(len(self) - 1)], axis=0)
+        return write_video(
+            path, self.frames(), size=self.size, fps=self.fps, palette_sample=sample
         )
-        colours = np.array(quantised.getpalette()[: 3 * 256], dtype=np.uint8)
-        colours = np.resize(colours, 3 * 256).reshape(16, 16, 3)
-        Image.fromarray(colours, "RGB").save(path, format="PNG")
-
-    def _write_ffmpeg(self, path: Path, options: list[str], palette: Path | None = None) -> None:
-        try:
-            import imageio_ffmpeg
-        except ImportError:
-            raise RuntimeError(
-                "writing animations needs the imageio-ffmpeg package (pip install imageio-ffmpeg)"
-            ) from None
-
-        width, height = self.size
-        command = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y"]
-        command += ["-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}"]
-        command += ["-framerate", f"{self.fps:.10g}", "-i", "pipe:0"]
-        if palette is not None:
-            command += ["-i", str(palette), "-lavfi", "[0:v][1:v]paletteuse=dither=none"]
-        command += [*options, str(path)]
-        with tempfile.TemporaryFile() as log:
-            process = subprocess.Popen(
-                command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=log
-            )
-            try:
-                try:
-                    for frame in self.frames():
-                        process.stdin.write(frame.tobytes())
-                    process.stdin.close()
-                except BrokenPipeError:
-                    pass
-                status = process.wait()
-            except BaseException:
-                process.kill()
-                with contextlib.suppress(OSError):
-                    process.stdin.close()
-                process.wait()
-                raise
-            if status != 0:
-                log.seek(0)
-                message = log.read().decode(errors="replace").strip()
-                raise RuntimeError(f"ffmpeg failed (exit status {status}): {message}")
-
-
-def _mp4_options() -> list[str]:
-    return ["-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "20"] + [
-        "-preset",
-        "medium",
-        "-movflags",
-        "+faststart",
-        "-f",
-        "mp4",
-    ]
-
-
-def _gif_options() -> list[str]:
-    return ["-loop", "0", "-f", "gif"]
-
-
-def _check_output(out_path: str | os.PathLike) -> Path:
-    path = Path(out_path)
-    if path.suffix.lower() not in FORMATS:
-        raise ValueError(
-            f"cannot write animation {str(path)!r}: unknown suffix {path.suffix!r}; "
-            f"valid: {', '.join(FORMATS)}"
-        )
-    parent = path.parent
-    if not parent.is_dir():
-        raise ValueError(f"cannot write animation {str(path)!r}: {str(parent)!r} is no directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"cannot write animation {str(path)!r}: {str(parent)!r} is not writable")
-    if path.is_dir():
-        raise ValueError(f"cannot write animation {str(path)!r}: it is a directory")
-    return path
 
 
 def _as_result(run_dir_or_result: object) -> Result:
     if isinstance(run_dir_or_result, Result):
         return run_dir_or_result
     if isinstance(run_dir_or_result, str | os.PathLike):
-        from uwsnake.io.load import load_run
-
         return load_run(run_dir_or_result)
     raise ValueError(f"{run_dir_or_result!r} is neither a run directory nor a Result")
 
@@ -592,10 +420,10 @@ def _as_result(run_dir_or_result: object) -> Result:
 def animate_run(
     run_dir_or_result: str | os.PathLike | Result,
     out_path: str | os.PathLike,
-    fps: float = 25,
+    *,
+    fps: float = 25.0,
     speed: float = 1.0,
     trail: float | None = None,
-    *,
     view: str = "follow",
     size: tuple[int, int] = (800, 600),
     dpi: float | None = None,
@@ -635,53 +463,9 @@ def animate_run(
     RuntimeError
         If ffmpeg fails.
     """
-    path = _check_output(out_path)  # fail before loading or rendering anything
+    path = check_video_path(out_path, fps=fps)  # fail before loading or rendering anything
     result = _as_result(run_dir_or_result)
     animation = SwimAnimation(
         result, fps=fps, speed=speed, trail=trail, view=view, size=size, dpi=dpi
     )
     return animation.save(path)
-
-
-def _cmd_animate(args: argparse.Namespace) -> int:
-    out = Path(args.out) if args.out else Path(args.run_dir) / "animation.mp4"
-    path = animate_run(
-        args.run_dir, out, fps=args.fps, speed=args.speed, trail=args.trail, view=args.view
-    )
-    print(f"animation written to {path.resolve()}")
-    return 0
-
-
-def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add ``uwsnake animate RUN_DIR [--out FILE] [--fps N] [--speed X]`` to ``subparsers``.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        What :meth:`argparse.ArgumentParser.add_subparsers` returned.
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The new sub-command's parser; its ``func`` default runs it and returns the exit
-        status (errors are raised as ValueError, which ``uwsnake``'s ``main`` reports).
-    """
-    parser = subparsers.add_parser(
-        "animate", help="render a run directory's swimming robot to MP4 or GIF"
-    )
-    parser.add_argument("run_dir", metavar="RUN_DIR", help="run directory (uwsnake run --out)")
-    parser.add_argument(
-        "--out", metavar="FILE", help="output .mp4 or .gif (default RUN_DIR/animation.mp4)"
-    )
-    parser.add_argument("--fps", type=float, default=25.0, help="frames per second (default 25)")
-    parser.add_argument(
-        "--speed", type=float, default=1.0, help="playback speed vs real time (default 1)"
-    )
-    parser.add_argument(
-        "--trail", type=float, default=None, help="CM trail length [s] (default: whole path)"
-    )
-    parser.add_argument(
-        "--view", choices=VIEWS, default="follow", help="axes follow the robot or fit the path"
-    )
-    parser.set_defaults(func=_cmd_animate)
-    return parser

@@ -1,13 +1,12 @@
-"""Figures of one simulation run (matplotlib, written as PNG).
+"""Figures of one simulation run: the time series, and the set a run directory holds.
 
 Every function takes a :class:`~uwsnake.sim.Result` and returns a new
 :class:`matplotlib.figure.Figure` built directly (no pyplot, nothing registered globally,
 nothing shown), so figures can be made from worker threads and never leak. Write them with
-:func:`save_figure`, which replaces the target file atomically.
-
-Colour scheme, used throughout: measured signals in ``C0`` (solid), references in black
-dashed, the first overlay (e.g. the ideal response of an L1 controller's reference system)
-in ``C1`` dotted, further overlays in ``C2``, ``C3``, ... with other dash patterns.
+:func:`save_figure` (:func:`uwsnake.io.png.save_figure`, here for convenience), which
+replaces the target file atomically at :data:`DPI`. :func:`standard_figures` adds the
+trajectory (:func:`uwsnake.plots.trajectory.plot_trajectory`, also importable from here).
+Line styles are those of :mod:`uwsnake.plots.style`.
 
 Joints are numbered 1..n-1 from the tail (joint i connects links i and i + 1); link n is the
 head.
@@ -16,17 +15,29 @@ head.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from uwsnake.io import atomic_write
-from uwsnake.models.full import FullModel
+from uwsnake.io.png import DPI, save_figure
+from uwsnake.plots.style import (
+    MEAN,
+    MEASURED,
+    OVERLAY_STYLES,
+    REFERENCE,
+    RUNNING_MEAN,
+    WIDTH,
+    axes_legend,
+    check_result,
+    figure_legend,
+    new_figure,
+    style_axes,
+)
+from uwsnake.plots.trajectory import plot_trajectory
 from uwsnake.sim.result import Result
+from uwsnake.validation import check_real
 
 __all__ = [
     "DPI",
@@ -40,46 +51,12 @@ __all__ = [
     "standard_figures",
 ]
 
-#: Resolution of the PNG files written by :func:`save_figure` [dots per inch].
-DPI = 120
-
-_WIDTH = 7.2  # [in], a double-column journal figure
-_MEASURED = {"color": "C0", "linestyle": "-", "linewidth": 1.2}
-_REFERENCE = {"color": "k", "linestyle": "--", "linewidth": 1.0}
-_OVERLAY_STYLES = (
-    {"color": "C1", "linestyle": ":", "linewidth": 1.6},
-    {"color": "C2", "linestyle": "-.", "linewidth": 1.1},
-    {"color": "C3", "linestyle": (0, (5, 1, 1, 1, 1, 1)), "linewidth": 1.1},
-    {"color": "C4", "linestyle": (0, (1, 2)), "linewidth": 1.3},
-)
-_MEAN = {"color": "C3", "linestyle": "-", "linewidth": 1.4}
-_RUNNING_MEAN = {"color": "C2", "linestyle": "-", "linewidth": 1.6}
-_BODY_COLOUR = "0.25"
-_HEAD_COLOUR = "tab:red"
 #: Signals shown as overlays by default: name in ``Result.signals`` -> legend label.
 _DEFAULT_ANGLE_OVERLAYS = {"y_id": "ideal"}
 _DEFAULT_TORQUE_OVERLAYS = {"u_id": "ideal"}
 
 
 # -- helpers --------------------------------------------------------------------------------
-
-
-def _new_figure(height: float, width: float = _WIDTH) -> Figure:
-    return Figure(figsize=(width, height), layout="constrained")
-
-
-def _style_axes(ax: Axes) -> None:
-    ax.grid(True, linewidth=0.4, alpha=0.5)
-    ax.tick_params(labelsize=9)
-    ax.margins(x=0)
-
-
-def _check_result(result: object) -> Result:
-    if not isinstance(result, Result):
-        raise ValueError(f"result={result!r} is not a uwsnake Result")
-    if result.time.size == 0:
-        raise ValueError("result has no samples; nothing to plot")
-    return result
 
 
 def _select_joints(result: Result, joints: int | Iterable[int] | None) -> list[int]:
@@ -115,8 +92,8 @@ def _overlays(
         if array.shape != shape:
             raise ValueError(f"overlay {label!r} has shape {array.shape}; expected {shape}")
         checked[str(label)] = array
-    if len(checked) > len(_OVERLAY_STYLES):
-        raise ValueError(f"at most {len(_OVERLAY_STYLES)} overlays; got {len(checked)}")
+    if len(checked) > len(OVERLAY_STYLES):
+        raise ValueError(f"at most {len(OVERLAY_STYLES)} overlays; got {len(checked)}")
     return checked
 
 
@@ -124,7 +101,7 @@ def _grid(fig: Figure, count: int) -> list[Axes]:
     """``count`` panels sharing both axes, on a grid of up to 2 columns (3 for many)."""
     ncols = 1 if count == 1 else 2 if count <= 8 else 3
     nrows = math.ceil(count / ncols)
-    fig.set_size_inches(_WIDTH, 1.0 + 1.45 * nrows)
+    fig.set_size_inches(WIDTH, 1.0 + 1.45 * nrows)
     axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
     for ax in axes[count:]:
         ax.remove()
@@ -135,35 +112,6 @@ def _grid(fig: Figure, count: int) -> list[Axes]:
             ax.xaxis.set_tick_params(labelbottom=True)
             ax.set_xlabel("time $t$ [s]", fontsize=10)
     return panels
-
-
-def _figure_legend(fig: Figure, ax: Axes) -> None:
-    """Draw one legend for the figure, below the panels, if there is more than one series."""
-    handles, labels = ax.get_legend_handles_labels()
-    if len(handles) > 1:
-        fig.legend(
-            handles,
-            labels,
-            loc="outside lower center",
-            ncols=len(handles),
-            fontsize=9,
-            frameon=False,
-        )
-
-
-def _axes_legend(ax: Axes) -> None:
-    """Draw the axes' legend in one row just above it, right-aligned, if it has > 1 series."""
-    handles, labels = ax.get_legend_handles_labels()
-    if len(handles) > 1:
-        ax.legend(
-            loc="lower right",
-            bbox_to_anchor=(1.0, 1.0),
-            ncols=len(handles),
-            fontsize=8,
-            frameon=False,
-            borderaxespad=0.1,
-            handlelength=2.5,
-        )
 
 
 def _joint_panels(
@@ -178,20 +126,20 @@ def _joint_panels(
     unit: str,
     measured_label: str,
 ) -> Figure:
-    fig = _new_figure(4.0)
+    fig = new_figure(4.0)
     panels = _grid(fig, len(joints))
     t = result.time
     for ax, j in zip(panels, joints, strict=True):
-        ax.plot(t, values[:, j - 1], label=measured_label, gid="measured", **_MEASURED)
+        ax.plot(t, values[:, j - 1], label=measured_label, gid="measured", **MEASURED)
         if references is not None:
-            ax.plot(t, references[:, j - 1], label="reference", gid="reference", **_REFERENCE)
-        for (label, overlay), style in zip(overlays.items(), _OVERLAY_STYLES, strict=False):
+            ax.plot(t, references[:, j - 1], label="reference", gid="reference", **REFERENCE)
+        for (label, overlay), style in zip(overlays.items(), OVERLAY_STYLES, strict=False):
             ax.plot(t, overlay[:, j - 1], label=label, gid=f"overlay:{label}", **style)
         ax.set_title(f"joint {j}", fontsize=9, pad=3)
-        _style_axes(ax)
+        style_axes(ax)
     fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
     fig.suptitle(title, fontsize=11)
-    _figure_legend(fig, panels[0])
+    figure_legend(fig, panels[0])
     return fig
 
 
@@ -227,7 +175,7 @@ def plot_joint_angles(
     ValueError
         For a joint number out of range or an overlay of the wrong shape.
     """
-    result = _check_result(result)
+    result = check_result(result)
     return _joint_panels(
         result,
         result.joint_angles,
@@ -269,7 +217,7 @@ def plot_torques(
     ValueError
         For a joint number out of range or an overlay of the wrong shape.
     """
-    result = _check_result(result)
+    result = check_result(result)
     return _joint_panels(
         result,
         result.torques,
@@ -313,24 +261,24 @@ def plot_joint_detail(
     ValueError
         For a joint number out of range or an overlay of the wrong shape.
     """
-    result = _check_result(result)
+    result = check_result(result)
     if isinstance(joint, bool) or not isinstance(joint, int | np.integer):
         raise ValueError(f"joint={joint!r} is not a 1-based joint number")
     (j,) = _select_joints(result, int(joint))
     angle_overlays = _overlays(result, overlays, _DEFAULT_ANGLE_OVERLAYS)
     u_overlays = _overlays(result, torque_overlays, _DEFAULT_TORQUE_OVERLAYS)
-    fig = _new_figure(4.6)
+    fig = new_figure(4.6)
     top, bottom = fig.subplots(2, 1, sharex=True)
     t = result.time
-    top.plot(t, result.joint_angles[:, j - 1], label="measured", gid="measured", **_MEASURED)
+    top.plot(t, result.joint_angles[:, j - 1], label="measured", gid="measured", **MEASURED)
     if result.joint_references is not None:
         top.plot(
-            t, result.joint_references[:, j - 1], label="reference", gid="reference", **_REFERENCE
+            t, result.joint_references[:, j - 1], label="reference", gid="reference", **REFERENCE
         )
-    for (label, values), style in zip(angle_overlays.items(), _OVERLAY_STYLES, strict=False):
+    for (label, values), style in zip(angle_overlays.items(), OVERLAY_STYLES, strict=False):
         top.plot(t, values[:, j - 1], label=label, gid=f"overlay:{label}", **style)
-    bottom.plot(t, result.torques[:, j - 1], label="applied", gid="measured", **_MEASURED)
-    for (label, values), style in zip(u_overlays.items(), _OVERLAY_STYLES, strict=False):
+    bottom.plot(t, result.torques[:, j - 1], label="applied", gid="measured", **MEASURED)
+    for (label, values), style in zip(u_overlays.items(), OVERLAY_STYLES, strict=False):
         bottom.plot(t, values[:, j - 1], label=label, gid=f"overlay:{label}", **style)
     top.set_ylabel(rf"$\phi_{{{j}}}$ [rad]")
     bottom.set_ylabel(f"$u_{{{j}}}$ [N m]")
@@ -338,162 +286,8 @@ def plot_joint_detail(
     top.set_title(f"Joint {j}: angle", fontsize=10, loc="left")
     bottom.set_title(f"Joint {j}: torque", fontsize=10, loc="left")
     for ax in (top, bottom):
-        _style_axes(ax)
-        _axes_legend(ax)
-    return fig
-
-
-def _body_indices(result: Result, body_every: float | None, n_bodies: int) -> np.ndarray:
-    t = result.time
-    if body_every is not None:
-        if isinstance(body_every, bool) or not np.isfinite(body_every) or body_every <= 0:
-            raise ValueError(f"body_every={body_every!r} must be a finite time > 0 [s]")
-        span = t[-1] - t[0]
-        instants = t[0] + body_every * np.arange(math.floor(span / body_every + 1e-9) + 1)
-        indices = np.clip(np.searchsorted(t, instants - 1e-9 * max(1.0, span)), 0, t.size - 1)
-    else:
-        if isinstance(n_bodies, bool) or not isinstance(n_bodies, int | np.integer):
-            raise ValueError(f"n_bodies={n_bodies!r} is not an integer >= 1")
-        if n_bodies < 1:
-            raise ValueError(f"n_bodies={n_bodies!r} must be >= 1")
-        indices = np.rint(np.linspace(0, t.size - 1, int(n_bodies))).astype(int)
-    return np.unique(indices)
-
-
-def plot_trajectory(result: Result, body_every: float | None = None, n_bodies: int = 6) -> Figure:
-    """CM path in the plane with the robot's body drawn at regular instants.
-
-    Parameters
-    ----------
-    result : Result
-        The run.
-    body_every : float, optional
-        Draw the body every ``body_every`` seconds from the first sample on [s].
-    n_bodies : int
-        Otherwise draw it at this many evenly spaced samples, first and last included.
-
-    Returns
-    -------
-    Figure
-        One axes, equal aspect, [m]: the CM path (``C0``), its start (white circle), each
-        sampled body as a grey polyline through the ``n + 1`` link end points (tail to head),
-        the head link in red with a red dot at the head end, the time of each body, and an
-        arrow showing the ocean current if it is nonzero.
-
-    Raises
-    ------
-    ValueError
-        For ``body_every <= 0`` or ``n_bodies < 1``.
-    """
-    result = _check_result(result)
-    indices = _body_indices(result, body_every, n_bodies)
-    bodies = FullModel(result.params).link_endpoints(result.states[indices])  # (B, n + 1, 2)
-    cm = result.cm_position
-    points = np.concatenate([cm, bodies.reshape(-1, 2)])
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    pad = 0.1 * result.params.n_links * result.params.link_length
-    lo, hi = lo - pad, hi + pad
-    extent = hi - lo
-    # size the figure to the data so equal axes fill it: axes ~ (WIDTH - 0.9) in wide
-    height = float(np.clip((_WIDTH - 0.9) * extent[1] / extent[0] + 1.3, 2.4, 7.5))
-    fig = _new_figure(height)
-    ax = fig.subplots()
-    ax.plot(cm[:, 0], cm[:, 1], label="CM path", gid="cm_path", **_MEASURED)
-    shades = np.linspace(0.65, 0.15, len(indices)) if len(indices) > 1 else [0.25]
-    for k, (index, body) in enumerate(zip(indices, bodies, strict=True)):
-        first = k == 0
-        ax.plot(
-            body[:, 0],
-            body[:, 1],
-            color=str(shades[k]),
-            linewidth=1.8,
-            marker="o",
-            markersize=2.5,
-            solid_capstyle="round",
-            label="body" if first else None,
-            gid="body",
-            zorder=3,
-        )
-        ax.plot(
-            body[-2:, 0],
-            body[-2:, 1],
-            color=_HEAD_COLOUR,
-            linewidth=2.4,
-            solid_capstyle="round",
-            gid="head_link",
-            zorder=4,
-        )
-        ax.plot(
-            body[-1, 0],
-            body[-1, 1],
-            linestyle="none",
-            marker="o",
-            markersize=5,
-            color=_HEAD_COLOUR,
-            markeredgecolor="k",
-            markeredgewidth=0.5,
-            label="head" if first else None,
-            gid="head",
-            zorder=5,
-        )
-        centre = body.mean(axis=0)
-        top = body[:, 1].max()
-        ax.annotate(
-            f"{result.time[index]:.4g} s",
-            (centre[0], top),
-            xytext=(0, 6),
-            textcoords="offset points",
-            ha="center",
-            va="bottom",
-            fontsize=8,
-            color="0.2",
-        )
-    ax.plot(
-        cm[0, 0],
-        cm[0, 1],
-        linestyle="none",
-        marker="o",
-        markersize=7,
-        markerfacecolor="w",
-        markeredgecolor="k",
-        label="start",
-        gid="start",
-        zorder=6,
-    )
-    current = np.asarray(result.params.current, dtype=float)
-    speed = float(np.hypot(*current))
-    if speed > 0:
-        direction = current / speed
-        length = 28.0  # [pt]
-        ax.annotate(
-            "",
-            xy=(0.06, 0.9),
-            xycoords="axes fraction",
-            xytext=(-direction[0] * length, -direction[1] * length),
-            textcoords="offset points",
-            arrowprops={"arrowstyle": "-|>", "color": "C2", "linewidth": 1.8},
-            gid="current",
-        )
-        ax.annotate(
-            f"current {speed:.3g} m/s",
-            xy=(0.06, 0.9),
-            xycoords="axes fraction",
-            xytext=(length * 0.5 + 6, 0),
-            textcoords="offset points",
-            va="center",
-            ha="left",
-            fontsize=8,
-            color="C2",
-        )
-    ax.update_datalim([lo, hi])
-    ax.autoscale_view()
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("$x$ [m]")
-    ax.set_ylabel("$y$ [m]")
-    ax.set_title("Trajectory", fontsize=11)
-    ax.grid(True, linewidth=0.4, alpha=0.5)
-    ax.tick_params(labelsize=9)
-    fig.legend(loc="outside upper center", ncols=4, fontsize=9, frameon=False)
+        style_axes(ax)
+        axes_legend(ax)
     return fig
 
 
@@ -504,8 +298,7 @@ def _running_mean(time: np.ndarray, values: np.ndarray, period: float) -> tuple[
     period of a signal sampled ``w`` times per period); its mean is placed at the mean time
     of the window. Only complete windows are returned.
     """
-    if isinstance(period, bool) or not np.isfinite(period) or period <= 0:
-        raise ValueError(f"running_mean_period={period!r} must be a finite time > 0 [s]")
+    period = check_real("running_mean_period", period, positive=True, unit="s")
     dt = float(np.median(np.diff(time))) if time.size > 1 else 0.0
     if dt <= 0:
         raise ValueError("a running mean needs at least two increasing sample instants")
@@ -544,15 +337,15 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
     ValueError
         For a non-positive period or one longer than the run.
     """
-    result = _check_result(result)
-    fig = _new_figure(3.0)
+    result = check_result(result)
+    fig = new_figure(3.0)
     ax = fig.subplots()
     t = result.time
     heading = result.heading
-    ax.plot(t, heading, label=r"heading $\varphi$", gid="measured", **_MEASURED)
+    ax.plot(t, heading, label=r"heading $\varphi$", gid="measured", **MEASURED)
     refs = result.heading_references
     if refs is not None and np.any(np.isfinite(refs)):
-        ax.plot(t, refs, drawstyle="steps-post", label="reference", gid="reference", **_REFERENCE)
+        ax.plot(t, refs, drawstyle="steps-post", label="reference", gid="reference", **REFERENCE)
     if running_mean_period is not None:
         centre, mean = _running_mean(t, heading, running_mean_period)
         ax.plot(
@@ -560,13 +353,13 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
             mean,
             label=f"running mean ({running_mean_period:.3g} s)",
             gid="running_mean",
-            **_RUNNING_MEAN,
+            **RUNNING_MEAN,
         )
     ax.set_xlabel("time $t$ [s]")
     ax.set_ylabel(r"$\varphi$ [rad]")
     ax.set_title("Heading", fontsize=11, loc="left")
-    _style_axes(ax)
-    _axes_legend(ax)
+    style_axes(ax)
+    axes_legend(ax)
     return fig
 
 
@@ -585,8 +378,8 @@ def plot_cm_velocity(result: Result) -> Figure:
         over the second half of the run drawn across that half (``C3``) and given in the
         legend.
     """
-    result = _check_result(result)
-    fig = _new_figure(4.2)
+    result = check_result(result)
+    fig = new_figure(4.2)
     axes = fig.subplots(2, 1, sharex=True)
     t = result.time
     half = result.after(t[0] + 0.5 * (t[-1] - t[0]))
@@ -594,56 +387,20 @@ def plot_cm_velocity(result: Result) -> Figure:
     for ax, k, name in zip(axes, (0, 1), ("x", "y"), strict=True):
         v = result.cm_velocity[:, k]
         mean = float(v[half].mean())
-        ax.plot(t, v, label=rf"$\dot p_{name}$", gid="measured", **_MEASURED)
+        ax.plot(t, v, label=rf"$\dot p_{name}$", gid="measured", **MEASURED)
         ax.plot(
             [t_half[0], t_half[-1]],
             [mean, mean],
             label=f"mean, 2nd half: {mean:.4f} m/s",
             gid="mean",
-            **_MEAN,
+            **MEAN,
         )
         ax.set_ylabel(rf"$\dot p_{name}$ [m/s]")
-        _style_axes(ax)
-        _axes_legend(ax)
+        style_axes(ax)
+        axes_legend(ax)
     axes[0].set_title("CM velocity", fontsize=11, loc="left")
     axes[1].set_xlabel("time $t$ [s]")
     return fig
-
-
-def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
-    """Write ``fig`` as a PNG at :data:`DPI`, atomically.
-
-    The image goes to a temporary file in the target's directory, which then replaces the
-    target (:func:`os.replace`), so readers never see a partial file; on any error the
-    temporary file is removed. Nothing is closed or registered globally.
-
-    Parameters
-    ----------
-    fig : Figure
-        The figure.
-    path : str or path-like
-        Target file; its suffix must be ``.png``.
-
-    Returns
-    -------
-    Path
-        The path written.
-
-    Raises
-    ------
-    ValueError
-        For a suffix other than ``.png`` or a ``fig`` that is not a Figure.
-    OSError
-        If the directory does not exist or cannot be written; the message names ``path``.
-    """
-    if not isinstance(fig, Figure):
-        raise ValueError(f"fig={fig!r} is not a matplotlib Figure")
-    path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise ValueError(f"cannot save figure to {str(path)!r}: the file name must end in .png")
-    with atomic_write(path, "wb") as stream:
-        fig.savefig(stream, format="png", dpi=DPI)
-    return path
 
 
 def standard_figures(
@@ -665,7 +422,7 @@ def standard_figures(
         ``"cm_velocity"``, with the default overlays (``y_id``, ``u_id``) where logged; and,
         where the ideal signals are logged, ``"joint2_detail"`` (paper Figs. 4-6).
     """
-    result = _check_result(result)
+    result = check_result(result)
     figures = {
         "joint_angles": plot_joint_angles(result),
         "torques": plot_torques(result),

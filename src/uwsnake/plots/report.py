@@ -2,14 +2,13 @@
 
 :func:`write_report` writes ONE HTML file that opens offline and fetches nothing: the
 scenario's name and description, the run's settings, the metrics and parameters (with units),
-the figures of :func:`uwsnake.plots.standard_figures` (plus any other PNG figure in the run
+the figures of :func:`uwsnake.plots.figures.standard_figures` (plus any other PNG figure in the run
 directory) embedded as base64 ``data:`` URIs, and the scenario TOML as run. A
 Content-Security-Policy ``<meta>`` tag forbids the page any network access or script.
 """
 
 from __future__ import annotations
 
-import argparse
 import base64
 import html
 import io
@@ -20,8 +19,10 @@ from pathlib import Path
 
 from uwsnake.io import atomic_write
 from uwsnake.io.load import load_run, load_summary
+from uwsnake.io.png import DPI
+from uwsnake.plots.figures import standard_figures
 
-__all__ = ["METRIC_UNITS", "PARAMETER_UNITS", "add_cli", "render_report", "write_report"]
+__all__ = ["METRIC_UNITS", "PARAMETER_UNITS", "render_report", "write_report"]
 
 #: Units of the metrics in ``summary.json`` (see :mod:`uwsnake.analysis.metrics`).
 METRIC_UNITS = {
@@ -189,13 +190,11 @@ def _png_data_uri(data: bytes) -> str:
 
 def _figures(run_dir: Path) -> list[tuple[str, str, bytes]]:
     """``(name, title, png bytes)``: the standard figures of the run, then its other PNGs."""
-    from uwsnake.plots import figures as plots
-
     result = load_run(run_dir)
     figures = []
-    for name, figure in plots.standard_figures(result).items():
+    for name, figure in standard_figures(result).items():
         buffer = io.BytesIO()
-        figure.savefig(buffer, format="png", dpi=plots.DPI)
+        figure.savefig(buffer, format="png", dpi=DPI)
         figures.append((name, _FIGURE_TITLES.get(name, name), buffer.getvalue()))
     standard = {name for name, _, _ in figures}
     for file in sorted(run_dir.glob("*.png")):
@@ -328,32 +327,3 @@ def write_report(run_dir: str | os.PathLike, out_path: str | os.PathLike | None 
     except OSError as error:
         raise ValueError(f"cannot write report {str(path)!r}: {error}") from error
     return path
-
-
-def _cmd_report(args: argparse.Namespace) -> int:
-    path = write_report(args.run_dir, args.out)
-    print(f"report written to {path.resolve()}")
-    return 0
-
-
-def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add ``uwsnake report RUN_DIR [--out FILE]`` to ``subparsers``.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        What :meth:`argparse.ArgumentParser.add_subparsers` returned.
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The new sub-command's parser; its ``func`` default runs it and returns the exit
-        status (errors are raised as ValueError, which ``uwsnake``'s ``main`` reports).
-    """
-    parser = subparsers.add_parser(
-        "report", help="write a self-contained HTML report of a run directory"
-    )
-    parser.add_argument("run_dir", metavar="RUN_DIR", help="run directory (uwsnake run --out)")
-    parser.add_argument("--out", metavar="FILE", help="output file (default RUN_DIR/report.html)")
-    parser.set_defaults(func=_cmd_report)
-    return parser

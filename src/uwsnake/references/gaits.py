@@ -7,10 +7,12 @@ from the tail (joint i connects links i and i + 1; docs/conventions.md).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+
+from uwsnake.validation import check_integer, check_real
 
 __all__ = ["EelLike", "LateralUndulation", "Reference"]
 
@@ -33,21 +35,6 @@ class Reference(NamedTuple):
     heading: float = math.nan
 
 
-def _check(name: str, value: object, *, positive: bool = False, integer: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ValueError(f"{name}={value!r} is not a number")
-    if integer:
-        if int(value) != value or value < 1:
-            raise ValueError(f"{name}={value!r} must be an integer >= 1")
-        return int(value)
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not finite")
-    if positive and value <= 0:
-        raise ValueError(f"{name}={value!r} must be > 0")
-    return value
-
-
 @dataclass(frozen=True)
 class LateralUndulation:
     """Lateral undulation ``phi_ref,i = A g_i sin(omega t + (i - 1) delta) + gamma``.
@@ -62,7 +49,7 @@ class LateralUndulation:
     amplitude : float
         A [rad] (>= 0).
     frequency : float
-        Angular frequency omega [rad/s] (> 0).
+        Angular frequency omega [rad/s] (> 0). This and the following are keyword-only.
     phase_shift : float
         Phase shift delta between consecutive joints [rad] (the paper's beta_ref).
     offset : float
@@ -71,6 +58,7 @@ class LateralUndulation:
 
     n_joints: int
     amplitude: float = math.pi / 8
+    _: KW_ONLY
     frequency: float = 0.3 * math.pi
     phase_shift: float = math.pi / 4
     offset: float = 0.0
@@ -78,13 +66,15 @@ class LateralUndulation:
     _phases: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "n_joints", _check("n_joints", self.n_joints, integer=True))
-        object.__setattr__(self, "amplitude", _check("amplitude", self.amplitude))
-        if self.amplitude < 0:
-            raise ValueError(f"amplitude={self.amplitude!r} must be >= 0 rad")
-        object.__setattr__(self, "frequency", _check("frequency", self.frequency, positive=True))
-        object.__setattr__(self, "phase_shift", _check("phase_shift", self.phase_shift))
-        object.__setattr__(self, "offset", _check("offset", self.offset))
+        object.__setattr__(self, "n_joints", check_integer("n_joints", self.n_joints, minimum=1))
+        bounds = {
+            "amplitude": {"minimum": 0.0, "unit": "rad"},
+            "frequency": {"positive": True, "unit": "rad/s"},
+            "phase_shift": {"unit": "rad"},
+            "offset": {"unit": "rad"},
+        }
+        for name, bound in bounds.items():
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **bound))
         object.__setattr__(self, "_profile", self.amplitude * self.amplitude_profile())
         object.__setattr__(self, "_phases", np.arange(self.n_joints) * self.phase_shift)
 

@@ -17,7 +17,8 @@ Sensor: the guidance uses the **measured CM position** ``p = (p_x, p_y)`` of the
 given to the controller (assumed available, e.g. from acoustic positioning), sampled with the
 controller's period T. The guidance supplies ``reference.heading`` to a direction controller
 (:class:`~uwsnake.control.orientation.OrientationL1Controller` or
-:class:`~uwsnake.control.heading.HeadingController`) through :class:`GuidedController`.
+:class:`~uwsnake.control.heading.HeadingController`) through
+:class:`~uwsnake.control.guided.GuidedController`.
 """
 
 from __future__ import annotations
@@ -27,11 +28,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from uwsnake.control.base import Controller
-from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_array, check_real
 
 __all__ = [
-    "GuidedController",
     "StraightLineLOS",
     "WaypointLOS",
     "integral_step",
@@ -39,16 +38,7 @@ __all__ = [
 ]
 
 
-def _number(name: str, value: object, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
-        raise ValueError(f"{name}={value!r} is not a number")
-    value = float(value)
-    if not math.isfinite(value) or value < 0 or (positive and value == 0):
-        raise ValueError(f"{name}={value!r} must be finite and {'>' if positive else '>='} 0")
-    return value
-
-
-def los_heading(cross_track: float, integral: float, lookahead: float, sigma: float) -> float:
+def los_heading(cross_track: float, integral: float, *, lookahead: float, sigma: float) -> float:
     """Return the (I)LOS heading relative to the path, ``-arctan((e + sigma y_int)/Delta)``.
 
     Parameters
@@ -71,7 +61,7 @@ def los_heading(cross_track: float, integral: float, lookahead: float, sigma: fl
 
 
 def integral_step(
-    integral: float, cross_track: float, lookahead: float, sigma: float, dt: float
+    integral: float, cross_track: float, *, lookahead: float, sigma: float, dt: float
 ) -> float:
     """Advance ``dy_int/dt = Delta e / ((e + sigma y_int)^2 + Delta^2)`` by ``dt``, exactly.
 
@@ -136,21 +126,28 @@ class WaypointLOS:
         self,
         waypoints: Sequence[Sequence[float]] | np.ndarray,
         lookahead: float,
+        *,
         sigma: float = 0.0,
         acceptance_radius: float = 0.5,
     ) -> None:
-        points = np.asarray(waypoints, dtype=float)
-        if points.ndim != 2 or points.shape[1] != 2 or points.shape[0] < 2:
-            raise ValueError(f"waypoints must have shape (m >= 2, 2); got {points.shape}")
-        if not np.all(np.isfinite(points)):
-            raise ValueError("waypoints must be finite")
+        shape = np.shape(waypoints)
+        if len(shape) != 2 or shape[1] != 2 or shape[0] < 2:
+            raise ValueError(
+                f"waypoints={waypoints!r} has shape {shape}; valid: shape (m >= 2, 2) [m]"
+            )
+        points = check_array("waypoints", waypoints, shape, unit="m")
         steps = np.diff(points, axis=0)
         if np.any(np.hypot(steps[:, 0], steps[:, 1]) == 0):
-            raise ValueError("consecutive waypoints must be distinct")
+            raise ValueError(
+                f"waypoints={points.tolist()!r} repeats a point; valid: consecutive waypoints "
+                "distinct"
+            )
         self.waypoints = points
-        self.lookahead = _number("lookahead", lookahead, positive=True)
-        self.sigma = _number("sigma", sigma)
-        self.acceptance_radius = _number("acceptance_radius", acceptance_radius, positive=True)
+        self.lookahead = check_real("lookahead", lookahead, positive=True, unit="m")
+        self.sigma = check_real("sigma", sigma, minimum=0.0)
+        self.acceptance_radius = check_real(
+            "acceptance_radius", acceptance_radius, positive=True, unit="m"
+        )
         self.path_angles = np.arctan2(steps[:, 1], steps[:, 0])
         self.reset()
 
@@ -183,8 +180,10 @@ class WaypointLOS:
         self.cross_track = e
         alpha = float(self.path_angles[self.segment])
         self.integral_used = self.integral
-        heading = alpha + los_heading(e, self.integral, self.lookahead, self.sigma)
-        self.integral = integral_step(self.integral, e, self.lookahead, self.sigma, dt)
+        heading = alpha + los_heading(e, self.integral, lookahead=self.lookahead, sigma=self.sigma)
+        self.integral = integral_step(
+            self.integral, e, lookahead=self.lookahead, sigma=self.sigma, dt=dt
+        )
         return heading
 
 
@@ -203,78 +202,15 @@ class StraightLineLOS(WaypointLOS):
     """
 
     def __init__(self, lookahead: float, sigma: float = 0.0) -> None:
-        super().__init__([[0.0, 0.0], [1.0, 0.0]], lookahead, sigma, acceptance_radius=1.0)
+        super().__init__([[0.0, 0.0], [1.0, 0.0]], lookahead, sigma=sigma, acceptance_radius=1.0)
 
     def step(self, position: Sequence[float], dt: float) -> float:
         """Return ``varphi_ref`` [rad] for ``position``; advance ``y_int`` by ``dt``."""
         e = float(position[1])  # cross-track error of the x axis
         self.cross_track = e
         self.integral_used = self.integral
-        heading = los_heading(e, self.integral, self.lookahead, self.sigma)
-        self.integral = integral_step(self.integral, e, self.lookahead, self.sigma, dt)
+        heading = los_heading(e, self.integral, lookahead=self.lookahead, sigma=self.sigma)
+        self.integral = integral_step(
+            self.integral, e, lookahead=self.lookahead, sigma=self.sigma, dt=dt
+        )
         return heading
-
-
-class GuidedController(Controller):
-    """A direction controller whose heading reference comes from LOS guidance.
-
-    Parameters
-    ----------
-    direction : Controller
-        Uses ``reference.heading`` (e.g. OrientationL1Controller or HeadingController).
-    guidance : WaypointLOS or StraightLineLOS
-        The guidance law; stepped once per sample with the measured CM position.
-
-    Notes
-    -----
-    Logged signals: the direction controller's, plus ``heading_ref`` (1,) [rad] (the LOS
-    heading passed on), ``cross_track_error`` (1,) [m], ``los_integral`` (1,) [m] and
-    ``segment`` (1,) (active segment index; ``+0.5`` once the last waypoint is reached).
-    """
-
-    def __init__(self, direction: Controller, guidance: WaypointLOS) -> None:
-        if not isinstance(direction, Controller):
-            raise ValueError(f"direction={direction!r} is not a Controller")
-        if not isinstance(guidance, WaypointLOS):
-            raise ValueError(f"guidance={guidance!r} is not a WaypointLOS / StraightLineLOS")
-        self.direction = direction
-        self.guidance = guidance
-        self.sample_time = direction.sample_time
-        self._signals: dict[str, np.ndarray] = {}
-        self._heading = 0.0
-
-    @staticmethod
-    def _position(x: np.ndarray) -> np.ndarray:
-        n = (np.size(x) - 4) // 2
-        return np.asarray(x[n : n + 2], dtype=float)  # measured CM position (assumed sensor)
-
-    def _peek(self, x: np.ndarray) -> float:
-        """LOS heading at ``x`` without advancing the guidance state."""
-        saved = (self.guidance.segment, self.guidance.integral, self.guidance.finished)
-        heading = self.guidance.step(self._position(x), 0.0)
-        self.guidance.segment, self.guidance.integral, self.guidance.finished = saved
-        return heading
-
-    def reset(self, t0: float, x0: np.ndarray, reference: Reference) -> None:
-        """Reset the guidance and the direction controller (at the initial LOS heading)."""
-        self.guidance.reset(self._position(x0))
-        self.direction.reset(t0, x0, reference._replace(heading=self._peek(x0)))
-        self._signals = {}
-
-    def update(self, t: float, x: np.ndarray, reference: Reference) -> np.ndarray:
-        """Return the direction controller's torques for the LOS heading [N m]."""
-        heading = self.guidance.step(self._position(x), self.sample_time)
-        u = self.direction.update(t, x, reference._replace(heading=heading))
-        g = self.guidance
-        self._signals = {
-            **self.direction.signals(),
-            "heading_ref": np.array([heading]),
-            "cross_track_error": np.array([g.cross_track]),
-            "los_integral": np.array([g.integral_used]),
-            "segment": np.array([g.segment + (0.5 if g.finished else 0.0)]),
-        }
-        return u
-
-    def signals(self) -> dict[str, np.ndarray]:
-        """The direction controller's signals plus the guidance signals."""
-        return self._signals

@@ -22,12 +22,12 @@ import numpy as np
 
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.joint_l1 import JointL1Controller
-from uwsnake.models import _full_kernel as kernel
 from uwsnake.models.chain import chain_matrices
+from uwsnake.models.compiled import accelerations_along
 from uwsnake.models.full import FullModel
 from uwsnake.models.simplified import SimplifiedModel
+from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.result import Result
-from uwsnake.sim.simulator import Disturbance
 
 __all__ = ["PAPER_CASES", "PaperCaseDisturbance", "ideal_signals"]
 
@@ -130,8 +130,12 @@ class PaperCaseDisturbance(Disturbance):
         n, k = self._n, self._n - 1
         torque, _ = self.inputs(noise)
         acceleration = np.empty((len(states), n + 2))
-        kernel.accelerations_along(
-            states, torques + torque, self.model._coef, self.model._lkt, acceleration
+        accelerations_along(
+            states,
+            torques + torque,
+            self.model.coefficient_vector,
+            self.model.geometry,
+            acceleration,
         )
         d = self._measure_d
         phi, dphi = states[:, :n] @ d.T, states[:, n + 2 : 2 * n + 2] @ d.T
@@ -184,7 +188,7 @@ def ideal_signals(controller: JointL1Controller, result: Result) -> dict[str, np
             raise ValueError(f"result has no signal {name!r}; signals: {sorted(result.signals)}")
     l1 = controller.l1
     k = l1.b_m.shape[1]
-    a_d, b_d = zoh_discretize(l1.A_m, l1.b_m @ l1.K_g, result.sample_time)
+    a_d, b_d = zoh_discretize(l1.A_m, l1.b_m @ l1.K_g, sample_time=result.sample_time)
     r = result.signals["r"]
     x_id = np.empty((len(result.time), 2 * k))
     x_id[0] = controller.joint_state(result.states[0])

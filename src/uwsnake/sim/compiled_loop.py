@@ -1,12 +1,12 @@
-"""Many runs in one compiled loop: the batch simulator for linear controllers.
+"""The compiled executor: many runs of one linear controller in one compiled loop.
 
 Per-run Python overhead dominates a short simulation (the compiled plant is about 20 % of a
 10 s paper-case run). A controller that is linear time-invariant in the joint state and the
-reference (:class:`uwsnake.control.LinearForm`: PD, the L1 controllers, computed torque)
-can run inside the compiled loop with the plant, so a batch of runs that share the
-controller and the reference costs one kernel call. The loop is the same as
-:func:`uwsnake.sim.simulate`'s (reference, measurement, controller, saturation, disturbance
-held, RK4 between samples); tests check that both give the same trajectories.
+reference (:class:`uwsnake.control.LinearForm`: PD, the L1 controllers, computed torque) runs
+inside the compiled loop with the plant, so a batch of runs that share the controller, the
+reference and the actuators costs one kernel call. The loop keeps the order of
+:class:`~uwsnake.sim.Simulation` and calls the same actuator stage as the Python executor;
+tests check both against the same specification.
 """
 
 from __future__ import annotations
@@ -17,10 +17,12 @@ import numpy as np
 from numba import njit
 
 from uwsnake.control.base import Controller
-from uwsnake.models import _full_kernel as kernel
+from uwsnake.models.compiled import N_COEF, max_abs, rk4_interval
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
+from uwsnake.sim.actuators import Actuators, actuator_stage
 from uwsnake.sim.result import Result
+from uwsnake.validation import check_integer, check_sample_count
 
 __all__ = ["BatchResult", "batch_result", "simulate_batch"]
 
@@ -36,7 +38,7 @@ class BatchResult:
     states : ndarray, shape (B, N, 2n + 4)
         True plant states (NaN after a divergence).
     torques : ndarray, shape (B, N, n - 1)
-        Torques applied from each sample to the next (after saturation) [N m].
+        The recorded torques (after saturation and rate limit) [N m].
     signals : ndarray, shape (B, N, p)
         The controller's logged outputs (:attr:`LinearForm.logged` slices them).
     reference_vector : ndarray, shape (N, m_w)
@@ -57,7 +59,7 @@ class BatchResult:
 def _run_batch(
     x0,
     coefs,
-    lkt,
+    geometry,
     a,
     b,
     c,
@@ -69,30 +71,37 @@ def _run_batch(
     h,
     substeps,
     limit,
+    rate_step,
+    efficiency,
+    delay,
     max_rate,
     states,
     outputs,
     diverged,
 ):
-    """The sampled-data loop of :func:`uwsnake.sim.simulate` for an LTI controller.
+    """The sampled-data loop of :class:`~uwsnake.sim.Simulation` for an LTI controller.
 
-    ``outputs`` rows are ``[u; s]``: the torque (saturated) and the logged signals.
+    ``outputs`` rows are ``[u; s]``: the recorded torque and the logged signals.
     """
     n_batch, n_rows, size = states.shape
-    n = lkt.shape[0]
+    n = geometry.shape[0]
     k = n - 1
     q = a.shape[0]
     n_out = c.shape[0]
     width = 2 * k + w.shape[1]
     v = np.empty(width)
     y = np.empty(n_out)
-    applied = np.empty(k)
+    command = np.empty(k)
+    limited = np.empty(k)
+    delivered = np.empty(k)
     no_rate = np.zeros(size)
     disturbed = torque_d.shape[1] > 0
     for j in range(n_batch):
         x = x0[j].copy()
         z = z0[j].copy()
         z_next = np.empty(q)
+        previous = np.zeros(k)
+        queue = np.zeros((delay, k))
         diverged[j] = -1
         for r in range(n_rows):
             # 1-2. reference and measured joint state [phi; dphi] = [D theta; D dtheta]
@@ -101,16 +110,23 @@ def _run_batch(
                 v[k + i] = x[n + 2 + i] - x[n + 3 + i]
             for i in range(w.shape[1]):
                 v[2 * k + i] = w[r, i]
-            # 3-4. [u; s] = C z + D v, the torque saturated
+            # 3. [u; s] = C z + D v
             for i in range(n_out):
                 acc = 0.0
                 for m in range(q):
                     acc += c[i, m] * z[m]
                 for m in range(width):
                     acc += d[i, m] * v[m]
-                if i < k and limit[i] > 0.0:
-                    acc = min(max(acc, -limit[i]), limit[i])
                 y[i] = acc
+            # 4. the actuator stage (shared with the Python executor)
+            for i in range(k):
+                command[i] = y[i]
+            actuator_stage(
+                command, limit, rate_step, efficiency, previous, queue, r, limited, delivered
+            )
+            for i in range(k):
+                y[i] = limited[i]
+            # 6. record
             states[j, r] = x
             outputs[j, r] = y
             if r == n_rows - 1:
@@ -123,12 +139,13 @@ def _run_batch(
                     acc += b[i, m] * v[m]
                 z_next[i] = acc
             z[:] = z_next
-            # 5-6. disturbance held, plant integrated to the next sample
-            for i in range(k):
-                applied[i] = y[i] + (torque_d[j, r, i] if disturbed else 0.0)
+            # 5, 7. disturbance held, plant integrated to the next sample
+            if disturbed:
+                for i in range(k):
+                    delivered[i] += torque_d[j, r, i]
             rate = rate_d[j, r] if disturbed else no_rate
-            x = kernel.rk4_interval(x, applied, rate, h, substeps, coefs[j], lkt)
-            if not kernel.max_abs(x, n + 2) <= max_rate:
+            x = rk4_interval(x, delivered, rate, h, substeps, coefs[j], geometry)
+            if not max_abs(x, n + 2) <= max_rate:
                 diverged[j] = r
                 states[j, r + 1 :] = np.nan
                 outputs[j, r + 1 :] = np.nan
@@ -147,7 +164,7 @@ def simulate_batch(
     torque_disturbance: np.ndarray | None = None,
     rate_disturbance: np.ndarray | None = None,
     substeps: int = 1,
-    torque_limit: float | np.ndarray | None = None,
+    actuators: Actuators | None = None,
     max_rate: float = 1e3,
 ) -> BatchResult:
     """Simulate B runs of one linear controller and reference in one compiled loop.
@@ -166,17 +183,17 @@ def simulate_batch(
         Initial states.
     t0 : float
         Initial time [s].
-    coefficients : ndarray, shape (B, kernel.N_COEF), optional
+    coefficients : ndarray, shape (B, N_COEF), optional
         Per-run plant coefficients (``model.coefficients(params)``), e.g. perturbed drag.
     torque_disturbance : ndarray, shape (B, N, n - 1), optional
-        Torque added to the actuators' over each sample period (held).
+        Torque added to the delivered one over each sample period (held).
     rate_disturbance : ndarray, shape (B, N, 2n + 4), optional
         State-derivative term added over each sample period (held); needs
         ``torque_disturbance`` (zeros if there is none).
     substeps : int
         RK4 steps per period.
-    torque_limit : float or ndarray, optional
-        Symmetric saturation [N m].
+    actuators : Actuators, optional
+        The actuator stage (ideal by default).
     max_rate : float
         Divergence bound on the rates [rad/s, m/s].
 
@@ -187,20 +204,21 @@ def simulate_batch(
     form = controller.linear_form()
     if form is None:
         raise ValueError(f"controller {type(controller).__name__} has no linear form")
-    from uwsnake.sim.simulator import _check_period
-
-    period = controller.sample_time
-    n_samples = _check_period(duration, period)
-    time = t0 + period * np.arange(n_samples + 1)
+    sample_time = controller.sample_time
+    n_samples = check_sample_count(duration, sample_time)
+    check_integer("substeps", substeps, minimum=1)
+    time = t0 + sample_time * np.arange(n_samples + 1)
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     n, size = model.n_links, model.state_size
     if x0.ndim != 2 or x0.shape[1] != size or not np.all(np.isfinite(x0)):
         raise ValueError(f"x0 must be finite with shape (B, {size}); got {x0.shape}")
     n_batch = x0.shape[0]
-    coefs = np.tile(model._coef, (n_batch, 1)) if coefficients is None else coefficients
+    coefs = (
+        np.tile(model.coefficient_vector, (n_batch, 1)) if coefficients is None else coefficients
+    )
     coefs = np.ascontiguousarray(coefs, dtype=float)
-    if coefs.shape != (n_batch, kernel.N_COEF):
-        raise ValueError(f"coefficients must have shape ({n_batch}, {kernel.N_COEF})")
+    if coefs.shape != (n_batch, N_COEF):
+        raise ValueError(f"coefficients must have shape ({n_batch}, {N_COEF}); got {coefs.shape}")
     rows = n_samples + 1
     torque_d = np.zeros((n_batch, 0, n - 1)) if torque_disturbance is None else torque_disturbance
     rate_d = np.zeros((n_batch, 0, size)) if rate_disturbance is None else rate_disturbance
@@ -211,27 +229,42 @@ def simulate_batch(
             f"torque_disturbance and rate_disturbance must have shapes ({n_batch}, {rows}, "
             f"{n - 1}) and ({n_batch}, {rows}, {size}); got {torque_d.shape}, {rate_d.shape}"
         )
-    limit = np.zeros(n - 1) if torque_limit is None else np.broadcast_to(torque_limit, (n - 1,))
-    w = np.ascontiguousarray(form.reference_vector(reference.tabulate(time)), dtype=float)
-    d = model._D  # the joint encoders of docs/conventions.md: y0 = [D theta0; D dtheta0]
-    z0 = np.array(
-        [form.initial_state(np.concatenate([d @ x[:n], d @ x[n + 2 : 2 * n + 2]])) for x in x0]
-    ).reshape(n_batch, form.A.shape[0])
+    table = reference.tabulate(time)
+    if np.shape(table.joint_angles) != (rows, n - 1):
+        raise ValueError(
+            f"reference {type(reference).__name__} gives joint angles of shape "
+            f"{np.shape(table.joint_angles)[1:]}; the plant with n_links={n} has {n - 1} joints"
+        )
+    w = np.ascontiguousarray(form.reference_vector(table), dtype=float)
+    if form.B.shape[1] != 2 * (n - 1) + w.shape[1] or form.C.shape[0] < n - 1:
+        raise ValueError(
+            f"controller {type(controller).__name__} takes {form.B.shape[1]} inputs and gives "
+            f"{form.C.shape[0]} outputs; the plant with n_links={n} and this reference give "
+            f"{2 * (n - 1) + w.shape[1]} inputs and need {n - 1} torques"
+        )
+    stage = (actuators or Actuators()).bind(n - 1, sample_time)
+    joint_states = model.layout.joint_state(x0)  # the encoders: y0 = [D theta0; D dtheta0]
+    z0 = np.array([form.initial_state(y0) for y0 in joint_states]).reshape(
+        n_batch, form.A.shape[0]
+    )
     states = np.empty((n_batch, rows, size))
     outputs = np.empty((n_batch, rows, form.C.shape[0]))
     diverged = np.empty(n_batch, dtype=np.int64)
     _run_batch(
         x0,
         coefs,
-        model._lkt,
+        model.geometry,
         *(np.ascontiguousarray(m, dtype=float) for m in form[:4]),
         z0,
         w,
         np.ascontiguousarray(torque_d, dtype=float),
         np.ascontiguousarray(rate_d, dtype=float),
-        period / substeps,
+        sample_time / substeps,
         substeps,
-        np.ascontiguousarray(limit, dtype=float),
+        stage.limit,
+        stage.rate_step,
+        stage.efficiency,
+        stage.delay_samples,
         max_rate,
         states,
         outputs,

@@ -1,0 +1,77 @@
+"""``uwsnake benchmark``: every joint controller on every tracking case."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from uwsnake.experiments.benchmark import CASES, run_benchmark, write_benchmark
+from uwsnake.experiments.registry import JOINT_CONTROLLERS
+from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT
+from uwsnake.io import ensure_directory
+
+__all__ = ["add_parser", "command"]
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run the benchmark ``args`` describe, printing each run; return the exit status."""
+    out = Path(args.out) if args.out else Path("results") / "benchmark"
+    ensure_directory(out)  # fail before the runs, not after
+    controllers = args.controllers or list(JOINT_CONTROLLERS)
+    cases = args.cases or list(CASES)
+    total = len(controllers) * len(cases)
+    done = []
+
+    def progress(row: dict) -> None:
+        done.append(row)
+        status = (
+            "diverged" if row["diverged"] else f"rms error {row['rms_tracking_error']:.4g} rad"
+        )
+        print(f"[{len(done):3d}/{total}] {row['controller']:>14s} on {row['case']:18s} {status}")
+
+    try:
+        rows = run_benchmark(
+            controllers,
+            cases,
+            duration=args.duration,
+            overrides=args.set,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+            connect_timeout=args.connect_timeout,
+        )
+    except KeyboardInterrupt:
+        print(f"interrupted after {len(done)} of {total} runs; nothing written", file=sys.stderr)
+        return 130
+    write_benchmark(rows, out, duration=args.duration, plots=not args.no_plots)
+    print(f"results written to {out.resolve()}")
+    return 0
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``benchmark`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`)."""
+    bench = subparsers.add_parser(
+        "benchmark",
+        help="run every joint controller on every tracking case",
+        description="The joint-controller benchmark: " + ", ".join(CASES) + ".",
+    )
+    bench.add_argument(
+        "--controllers", nargs="+", help="default: every registered joint controller"
+    )
+    bench.add_argument("--cases", nargs="+", choices=list(CASES), help="default: all")
+    bench.add_argument("--duration", type=float, default=20.0, help="simulated time [s]")
+    bench.add_argument("--out", help="results directory (default results/benchmark)")
+    bench.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    bench.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port")
+    bench.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=DEFAULT_CONNECT_TIMEOUT,
+        metavar="SECONDS",
+        help=f"wait this long for the scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})",
+    )
+    bench.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+    bench.add_argument("--no-plots", action="store_true", help="skip benchmark.png")
+    bench.set_defaults(func=command)
+    return bench

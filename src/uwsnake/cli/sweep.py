@@ -1,0 +1,114 @@
+"""``uwsnake sweep``: a Monte Carlo robustness sweep of a scenario."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from uwsnake.experiments.scenario import load_scenario
+from uwsnake.experiments.sweep import (
+    DEFAULT_CONNECT_TIMEOUT,
+    METRIC_UNITS,
+    Distribution,
+    SweepInterrupted,
+    run_sweep,
+)
+from uwsnake.experiments.sweep.writers import format_number
+
+__all__ = ["add_parser", "command"]
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run the sweep ``args`` describe, print its summary; return the exit status."""
+    scenario = load_scenario(args.scenario)
+    if args.set:
+        scenario = scenario.with_overrides(list(args.set))
+    if args.samples < 1:
+        raise ValueError(f"--samples {args.samples} must be >= 1")
+    out = Path(args.out) if args.out else Path("results") / f"sweep-{scenario['name']}"
+    distribution = Distribution(
+        drag_sigma=args.drag_sigma,
+        added_mass_sigma=args.added_mass_sigma,
+        current_speed=args.current_speed,
+    )
+    from tqdm import tqdm
+
+    bars = []  # made at the first sample: its monitor thread would keep workers from forking
+
+    def progress(row: dict, done: int, total: int) -> None:
+        if not bars:
+            bars.append(tqdm(total=total, unit="sample", disable=None, leave=False))
+        bars[0].n = done
+        bars[0].refresh()
+
+    try:
+        try:
+            result = run_sweep(
+                scenario,
+                args.samples,
+                seed=args.seed,
+                distribution=distribution,
+                out_dir=out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                resume=True if args.resume else None,
+                fresh=args.fresh,
+                plots=not args.no_plots,
+                on_sample=progress,
+                connect_timeout=args.connect_timeout,
+            )
+        finally:  # before any message, so that it does not land on the bar's line
+            for bar in bars:
+                bar.close()
+    except SweepInterrupted as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 130 if isinstance(error.__cause__, KeyboardInterrupt) else 1
+    summary = result.summary
+    print(
+        f"sweep of {scenario['name']!r}: {summary['samples']} samples "
+        f"({result.resumed} from the journal), diverged {summary['diverged_fraction']:.1%}"
+    )
+    for name, stats in summary["metrics"].items():
+        p5, p50, p95 = (format_number(stats[p]) for p in ("p5", "p50", "p95"))
+        print(f"  {name:24s} p5 {p5:>10s}  p50 {p50:>10s}  p95 {p95:>10s} [{METRIC_UNITS[name]}]")
+    print(f"results written to {out.resolve()}")
+    return 0
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``sweep`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`)."""
+    sweep = subparsers.add_parser(
+        "sweep",
+        help="Monte Carlo robustness sweep of a scenario",
+        description="Run N perturbed copies of a scenario (plant drag and added mass "
+        "log-normal, sigma 0.1; run seed drawn per sample) and report the metrics' spread.",
+    )
+    sweep.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    sweep.add_argument("--samples", type=int, required=True, help="number of samples N")
+    sweep.add_argument("--seed", type=int, default=0, help="the sweep's seed (default 0)")
+    sweep.add_argument("--out", help="results directory (default results/sweep-<name>)")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port")
+    sweep.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=DEFAULT_CONNECT_TIMEOUT,
+        metavar="SECONDS",
+        help=f"wait this long for the scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})",
+    )
+    sweep.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+    sweep.add_argument(
+        "--resume", action="store_true", help="complete the sweep journalled in --out"
+    )
+    sweep.add_argument("--fresh", action="store_true", help="discard a journal in --out")
+    sweep.add_argument("--no-plots", action="store_true", help="skip sweep.png")
+    sweep.add_argument("--drag-sigma", type=float, default=0.1, help="log-sd of the drag factor")
+    sweep.add_argument(
+        "--added-mass-sigma", type=float, default=0.1, help="log-sd of the added-mass factor"
+    )
+    sweep.add_argument(
+        "--current-speed", type=float, default=0.0, help="largest random current [m/s]"
+    )
+    sweep.set_defaults(func=command)
+    return sweep

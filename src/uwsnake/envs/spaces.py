@@ -1,0 +1,162 @@
+"""What the agent of ``uwsnake/Swim-v0`` sees and does: observation, state info, held torque."""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral
+from typing import Any
+
+import numpy as np
+
+from uwsnake.control.base import Controller
+from uwsnake.models.layout import StateLayout
+from uwsnake.params import SnakeParams
+from uwsnake.references.angles import wrap_angle
+
+__all__ = [
+    "ACTION_TYPES",
+    "GAIT_AMPLITUDE_MAX",
+    "GAIT_FREQUENCY_MAX",
+    "GAIT_OFFSET_MAX",
+    "GAIT_PHASE_SHIFT",
+    "JOINT_NOISE_FRACTION",
+    "MAX_CONTROL_PERIOD",
+    "MAX_PHYSICS_STEP",
+    "REWARD_TYPES",
+    "action_bounds",
+    "MAX_RATE",
+    "POSITION_BOUND",
+    "HeldTorque",
+    "observation",
+    "observation_bound",
+    "physics_substeps",
+    "plant_params",
+    "state_info",
+]
+
+#: Action types: joint torques, or the parameters of a PD-tracked lateral undulation gait.
+ACTION_TYPES = ("torque", "gait")
+#: Reward types: speed along a direction, or progress along a straight path.
+REWARD_TYPES = ("forward", "path")
+#: Largest RK4 step [s] (the step at which the simulator and the PD gains are designed).
+MAX_PHYSICS_STEP = 0.01
+#: Largest control period [s] (keeps ``metadata["render_fps"]`` >= 1).
+MAX_CONTROL_PERIOD = 1.0
+#: Upper bound of the gait amplitude A [rad].
+GAIT_AMPLITUDE_MAX = math.pi / 4
+#: Upper bound of the gait frequency f [Hz] (omega = 2 pi f <= 2 pi rad/s).
+GAIT_FREQUENCY_MAX = 1.0
+#: Bound of the gait offset |gamma| [rad].
+GAIT_OFFSET_MAX = math.pi / 8
+#: Phase shift between consecutive joints of the gait [rad] (the paper's beta_ref, Sec. 4).
+GAIT_PHASE_SHIFT = math.pi / 4
+#: Initial joint-angle noise as a fraction of ``reset_noise_scale``.
+JOINT_NOISE_FRACTION = 0.1
+#: Divergence bound on every link rate [rad/s] and CM velocity component [m/s] (as simulate).
+MAX_RATE = 1e3
+#: Bound of the CM position entries of the observation [m] (the observation is clipped there).
+POSITION_BOUND = 1e4
+
+
+class HeldTorque(Controller):
+    """The agent as a controller: returns the torque it was last given (``torque``, [N m])."""
+
+    def __init__(self, n_links: int, sample_time: float) -> None:
+        self.n_links, self.sample_time = n_links, sample_time
+        self.torque = np.zeros(n_links - 1)
+
+    def reset(self, t0, x0, reference) -> None:
+        """Nothing to clear: the agent holds the state."""
+
+    def update(self, t, x, reference) -> np.ndarray:
+        """Return the held torque."""
+        return self.torque
+
+
+def _body_frame(layout: StateLayout, x: np.ndarray) -> tuple[float, float, float]:
+    """Heading [rad] and the CM velocity's forward and lateral parts [m/s]."""
+    heading = float(layout.heading(x))
+    dp = x[layout.velocity]
+    cos, sin = math.cos(heading), math.sin(heading)
+    return heading, cos * dp[0] + sin * dp[1], -sin * dp[0] + cos * dp[1]
+
+
+def plant_params(params: SnakeParams | None, current) -> SnakeParams:
+    """The env's robot: ``params`` (the paper's by default) with ``current`` (V_x, V_y) [m/s]."""
+    if params is None:
+        params = SnakeParams()
+    if not isinstance(params, SnakeParams):
+        raise ValueError(f"params={params!r} is not a SnakeParams")
+    if current is None:
+        return params
+    try:
+        return params.replace(current=current)
+    except ValueError as error:
+        raise ValueError(
+            f"current={current!r} is invalid ({error}); give (V_x, V_y) in m/s"
+        ) from None
+
+
+def physics_substeps(control_period: float, substeps: int | None) -> int:
+    """RK4 steps per control period: the fewest with a step <= MAX_PHYSICS_STEP by default."""
+    minimum = max(1, math.ceil(control_period / MAX_PHYSICS_STEP - 1e-9))
+    if substeps is None:
+        return minimum
+    if isinstance(substeps, bool) or not isinstance(substeps, Integral) or substeps < minimum:
+        raise ValueError(
+            f"substeps={substeps!r}; valid: an int >= {minimum}, so that the RK4 step "
+            f"control_period / substeps <= {MAX_PHYSICS_STEP} s"
+        )
+    return int(substeps)
+
+
+def action_bounds(action_type: str, n_links: int, torque_limit: float):
+    """``(low, high)`` of the action: joint torques [N m], or (A [rad], f [Hz], gamma [rad])."""
+    if action_type == "torque":
+        return np.full(n_links - 1, -torque_limit), np.full(n_links - 1, torque_limit)
+    low = np.array([0.0, 0.0, -GAIT_OFFSET_MAX])
+    return low, np.array([GAIT_AMPLITUDE_MAX, GAIT_FREQUENCY_MAX, GAIT_OFFSET_MAX])
+
+
+def observation_bound(n_links: int, *, include_position: bool) -> np.ndarray:
+    """Symmetric bound of every observation entry (the Box's ``high``)."""
+    speed = math.sqrt(2.0) * MAX_RATE
+    return np.concatenate(
+        [
+            np.full(n_links - 1, math.pi),
+            np.full(n_links - 1, 2.0 * MAX_RATE),
+            [math.pi, MAX_RATE, speed, speed],
+            [POSITION_BOUND, POSITION_BOUND] if include_position else [],
+        ]
+    )
+
+
+def observation(layout: StateLayout, x: np.ndarray, *, include_position: bool) -> np.ndarray:
+    """Joint angles (wrapped), joint rates, heading (wrapped), its rate, body-frame velocity."""
+    heading, forward, lateral = _body_frame(layout, x)
+    parts = [
+        wrap_angle(layout.joint_angles(x)),
+        layout.joint_rates(x),
+        [wrap_angle(heading), float(np.mean(x[layout.link_rates])), forward, lateral],
+    ]
+    if include_position:
+        parts.append(np.clip(x[layout.position], -POSITION_BOUND, POSITION_BOUND))
+    return np.concatenate(parts).astype(np.float64)
+
+
+def state_info(
+    layout: StateLayout, x: np.ndarray, *, time: float, diverged: bool
+) -> dict[str, Any]:
+    """The ``info`` entries describing the state (position, speeds, heading, time)."""
+    heading, forward, lateral = _body_frame(layout, x)
+    px, py = x[layout.position]
+    return {
+        "x_position": float(px),
+        "y_position": float(py),
+        "distance_from_origin": float(math.hypot(px, py)),
+        "forward_speed": float(forward),
+        "lateral_speed": float(lateral),
+        "heading": wrap_angle(heading),
+        "time": time,
+        "diverged": bool(diverged),
+    }

@@ -1,0 +1,171 @@
+"""The scenario-wide sections: one frozen, typed dataclass per TOML table.
+
+Each field is declared with :func:`~uwsnake.experiments.settings.setting`; the schema
+(:data:`uwsnake.experiments.schema.SCHEMA`) is derived from these classes and from the
+controllers' own sections (next to their builders). The top-level keys are
+:class:`RunConfig`. The ``robot`` table is the robot the controllers are designed with; the
+``plant`` table says how the simulated plant departs from it and ``sensor`` adds measurement
+noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from uwsnake.experiments.settings import setting
+
+__all__ = [
+    "DesignConfig",
+    "DisturbanceConfig",
+    "GaitConfig",
+    "InitialConfig",
+    "PlantConfig",
+    "RobotConfig",
+    "RunConfig",
+    "SensorConfig",
+    "SimulationConfig",
+]
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The top-level keys: what is run, for how long, at which sample time."""
+
+    name: str = setting("unnamed", "-", "scenario name (results go to results/<name>)")
+    description: str = setting("", "-", "one-line description")
+    controller: str = setting("pd", "-", "controller (see uwsnake.experiments.registry)")
+    duration: float = setting(
+        120.0, "s", "simulated time (a multiple of sample_time)", positive=True
+    )
+    sample_time: float = setting(0.01, "s", "controller period T", positive=True)
+    seed: int = setting(0, "-", "seed of the run's random generator", minimum=0)
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """``robot.*``: the design robot (:class:`uwsnake.params.SnakeParams`; unset: the preset)."""
+
+    preset: str = setting("paper", "-", "base parameter set", choices=("paper",))
+    current: tuple[float, ...] = setting((0.0, 0.0), "m/s", "ocean current (V_x, V_y)", size=2)
+    current_added_mass: str = setting(
+        "kelasidi",
+        "-",
+        "added-mass form in a current (kelasidi: published; invariant: Galilean invariant)",
+        choices=("kelasidi", "invariant"),
+    )
+    n_links: int | None = setting(None, "-", "number of links n (link 1 the tail)", minimum=2)
+    link_length: float | None = setting(None, "m", "full length 2l of one link", positive=True)
+    mass: float | None = setting(None, "kg", "mass of one link", positive=True)
+    c_t: float | None = setting(None, "N s/m", "linear tangential drag per link", minimum=0.0)
+    c_n: float | None = setting(None, "N s/m", "linear normal drag per link", minimum=0.0)
+    c_t2: float | None = setting(
+        None, "N s^2/m^2", "nonlinear tangential drag (default c_t)", minimum=0.0
+    )
+    c_n2: float | None = setting(
+        None, "N s^2/m^2", "nonlinear normal drag (default c_n)", minimum=0.0
+    )
+    mu_t: float | None = setting(None, "kg", "tangential added mass per link", minimum=0.0)
+    mu_n: float | None = setting(None, "kg", "normal added mass per link", minimum=0.0)
+    lambda1: float | None = setting(
+        None, "kg m^2", "added inertia (default mu_n l^2/3)", minimum=0.0
+    )
+    lambda2: float | None = setting(
+        None, "N m s", "linear fluid torque (default c_n l^2/3)", minimum=0.0
+    )
+    lambda3: float | None = setting(
+        None, "N m s^2", "quadratic fluid torque (default c_n2 l^3/4)", minimum=0.0
+    )
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    """``gait.*``: the joint reference (paper eq. (13); kinds in the registry)."""
+
+    kind: str = setting("lateral_undulation", "-", "gait pattern")
+    amplitude: float = setting(math.pi / 8, "rad", "joint amplitude A", minimum=0.0)
+    frequency: float = setting(0.3 * math.pi, "rad/s", "angular frequency omega", positive=True)
+    phase_shift: float = setting(math.pi / 4, "rad", "phase shift delta between joints")
+    offset: float = setting(0.0, "rad", "joint offset gamma")
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """``simulation.*``: how the plant is integrated and what the metrics leave out."""
+
+    integrator: str = setting(
+        "rk4",
+        "-",
+        "plant integrator (rk4: compiled fixed step; solve_ivp: DOP853 for verification)",
+        choices=("rk4", "solve_ivp"),
+    )
+    substeps: int = setting(1, "-", "RK4 steps per sample period", minimum=1)
+    torque_limit: float | None = setting(None, "N m", "actuator saturation", positive=True)
+    transient: float = setting(2.0, "s", "left out of the tracking metrics", minimum=0.0)
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """``plant.*``: how the simulated plant departs from the design robot."""
+
+    drag_scale: float = setting(
+        1.0,
+        "-",
+        "plant drag / design drag (c_t, c_n, c_t2, c_n2, lambda2, lambda3)",
+        positive=True,
+    )
+    added_mass_scale: float = setting(
+        1.0, "-", "plant added mass / design added mass (mu_t, mu_n, lambda1)", positive=True
+    )
+    normal_drag_oscillation: float = setting(
+        0.0,
+        "-",
+        "relative amplitude a of c_n(t) = c_n (1 + a sin 2 pi f t)",
+        minimum=0.0,
+        maximum=0.99,
+    )
+    normal_drag_oscillation_frequency: float = setting(
+        0.1, "Hz", "frequency f of the normal-drag oscillation", positive=True
+    )
+    actuator_efficiency: tuple[float, ...] | None = setting(
+        None, "-", "fraction (0, 1] of the commanded torque each joint delivers"
+    )
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """``sensor.*``: white noise on the joint readings the controller sees."""
+
+    joint_angle_noise: float = setting(
+        0.0, "rad", "std of the joint-angle readings", minimum=0.0
+    )
+    joint_rate_noise: float = setting(0.0, "rad/s", "std of the joint-rate readings", minimum=0.0)
+
+
+@dataclass(frozen=True)
+class InitialConfig:
+    """``initial.*``: the initial state (a straight robot)."""
+
+    heading: float = setting(0.0, "rad", "initial heading (all links at this angle)")
+    position: tuple[float, ...] = setting((0.0, 0.0), "m", "initial CM position", size=2)
+    velocity: tuple[float, ...] = setting((0.0, 0.0), "m/s", "initial CM velocity", size=2)
+
+
+@dataclass(frozen=True)
+class DisturbanceConfig:
+    """``disturbance.*``: the plant disturbance (kinds in the registry)."""
+
+    kind: str = setting(
+        "none",
+        "-",
+        "plant disturbance: none, or the paper's Sec. 4.1 Case 1/2/3 noise on the joints",
+    )
+
+
+@dataclass(frozen=True)
+class DesignConfig:
+    """``design.*``: the simplified design model every model-based controller uses."""
+
+    v_ref: float = setting(
+        0.2, "m/s", "forward speed of the simplified design model", minimum=0.0
+    )

@@ -1,0 +1,190 @@
+"""The parallel executor of the sweep and the benchmark: local processes or a Dask cluster.
+
+:func:`run_parallel` returns ``[function(task) for task in tasks]`` computed in this
+process (one worker), on a local :class:`concurrent.futures.ProcessPoolExecutor`, or on a
+Dask distributed cluster (``scheduler="tcp://host:port"``). The values come back in the
+order of the tasks whatever the order they finish in, so a caller whose tasks are
+deterministic gets the same list on one core, on all cores and on a cluster.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+import os
+import sys
+import threading
+from collections.abc import Callable, Sequence
+
+from uwsnake.validation import check_integer
+
+__all__ = ["DEFAULT_CONNECT_TIMEOUT", "SchedulerError", "check_workers", "run_parallel"]
+
+#: Seconds to wait for a Dask scheduler before giving up.
+DEFAULT_CONNECT_TIMEOUT = 10.0
+
+
+class SchedulerError(ValueError):
+    """The Dask scheduler cannot be reached (the message names its address)."""
+
+
+def check_workers(workers: int | None) -> int:
+    """Return the number of local workers: ``workers``, or :func:`os.cpu_count` for None.
+
+    Raises
+    ------
+    ValueError
+        Unless ``workers`` is None or an integer >= 1.
+    """
+    if workers is None:
+        return os.cpu_count() or 1
+    return check_integer("workers", workers, minimum=1)
+
+
+def _context(function: Callable):
+    # fork (Linux, no other Python thread): workers start at once with uwsnake imported and
+    # the kernel loaded. Otherwise forkserver: workers fork from a clean server that imported
+    # the function's module once, safe when this process runs threads (a Dask client, ...);
+    # else spawn.
+    methods = multiprocessing.get_all_start_methods()
+    if sys.platform == "linux" and "fork" in methods and threading.active_count() == 1:
+        return multiprocessing.get_context("fork")
+    if "forkserver" in methods:
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload([function.__module__])
+        return context
+    return multiprocessing.get_context("spawn")
+
+
+_BLAS_LIMITED = False
+
+
+def _limit_blas_threads() -> None:
+    # One worker per core: OpenBLAS's own threads would only spin against the other workers
+    # (measured: twice the CPU time of a run for no gain in wall time).
+    global _BLAS_LIMITED
+    if not _BLAS_LIMITED:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+        _BLAS_LIMITED = True
+
+
+def _in_worker(function: Callable, task: object) -> object:
+    _limit_blas_threads()
+    return function(task)
+
+
+def _connect(scheduler: str, timeout: float):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SchedulerError(
+            f"--scheduler {scheduler!r} needs dask.distributed: pip install 'uwsnake[distributed]'"
+        ) from None
+    try:
+        return Client(scheduler, timeout=timeout, set_as_default=False)
+    except Exception as error:  # OSError, TimeoutError, ValueError of a bad address, ...
+        raise SchedulerError(
+            f"cannot connect to the Dask scheduler {scheduler!r} within {timeout:g} s: "
+            f"{type(error).__name__}: {error}"
+        ) from None
+
+
+def run_parallel(
+    function: Callable,
+    tasks: Sequence,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    on_result: Callable[[int, object], None] | None = None,
+    connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
+) -> list:
+    """Return ``[function(task) for task in tasks]``, computed in parallel.
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function (it is pickled by reference).
+    tasks : sequence
+        Its arguments (picklable).
+    workers : int, optional
+        Local worker processes; default :func:`os.cpu_count`. With 1, the tasks run in this
+        process, one after the other.
+    scheduler : str, optional
+        Address of a Dask distributed scheduler (``tcp://host:port``); the tasks then run on
+        its cluster and ``workers`` is ignored.
+    on_result : callable, optional
+        ``on_result(position, value)``, called in this process as each task finishes (in
+        completion order). If it raises, the remaining tasks are cancelled and the
+        exception propagates.
+    connect_timeout : float
+        Seconds to wait for the scheduler.
+
+    Returns
+    -------
+    list
+        The values in the order of ``tasks``.
+
+    Raises
+    ------
+    ValueError
+        For bad ``workers``.
+    SchedulerError
+        For a scheduler that cannot be reached (naming its address).
+
+    Notes
+    -----
+    Every worker (and this process while it runs the tasks itself) limits BLAS to one thread
+    (:mod:`threadpoolctl`): the workers are the parallelism. Local workers are forked
+    (Linux, when this process runs no other thread), else started by a fork server or
+    spawned; in the latter cases a script that calls this must guard its entry point with
+    ``if __name__ == "__main__":``, as for any process pool.
+    """
+    tasks = list(tasks)
+    values: list = [None] * len(tasks)
+
+    def finished(position: int, value: object) -> None:
+        values[position] = value
+        if on_result is not None:
+            on_result(position, value)
+
+    if not tasks:
+        return values
+    if scheduler is not None:
+        _run_dask(function, tasks, scheduler, connect_timeout, finished)
+        return values
+    workers = min(check_workers(workers), len(tasks))
+    if workers == 1:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(1):
+            for position, task in enumerate(tasks):
+                finished(position, function(task))
+        return values
+    pool = concurrent.futures.ProcessPoolExecutor(
+        max_workers=workers, mp_context=_context(function), initializer=_limit_blas_threads
+    )
+    try:
+        futures = {pool.submit(function, task): position for position, task in enumerate(tasks)}
+        for future in concurrent.futures.as_completed(futures):
+            finished(futures[future], future.result())
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return values
+
+
+def _run_dask(function, tasks, scheduler, timeout, finished) -> None:
+    from distributed import as_completed
+
+    client = _connect(scheduler, timeout)
+    futures = []
+    try:
+        futures = [client.submit(_in_worker, function, task, pure=False) for task in tasks]
+        positions = {future.key: position for position, future in enumerate(futures)}
+        for future in as_completed(futures, loop=client.loop):
+            finished(positions[future.key], future.result())
+    finally:
+        if futures:
+            client.cancel(futures)
+        client.close()

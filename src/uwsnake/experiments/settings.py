@@ -1,0 +1,296 @@
+"""Declaring scenario settings: typed config fields and the schema keys derived from them.
+
+A scenario section is a frozen dataclass whose fields are declared with :func:`setting`
+(default, unit, one-line doc, bounds, choices). :func:`section_keys` turns such a class into
+the :class:`Key` entries of the schema (dotted path, type, default, unit, range) that validate
+TOML values, ``--set`` overrides and sweeps; :func:`section_config` builds the typed section
+from validated values. Numbers may be written as arithmetic on ``pi`` (``"pi/8"``,
+``"0.3*pi"``). A wrong type or a value out of range is a :class:`ScenarioError` naming the key.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import difflib
+import math
+import operator
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+__all__ = ["Key", "ScenarioError", "parse_number", "section_config", "section_keys", "setting"]
+
+
+class ScenarioError(ValueError):
+    """A scenario key is unknown, of the wrong type, or out of range."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scenario key.
+
+    Attributes
+    ----------
+    path : str
+        Dotted path, e.g. ``"gait.amplitude"``.
+    kind : {"float", "int", "str", "bool", "vector"}
+        Value type; ``"vector"`` is a list of floats (``size`` entries, or any length if 0).
+    default : object
+        Value when the scenario omits the key (``None``: not set).
+    unit : str
+        SI unit, or ``"-"``.
+    doc : str
+        One line for ``docs/scenarios.md`` and ``uwsnake show``.
+    minimum, maximum : float, optional
+        Inclusive bounds; ``positive`` makes the lower bound exclusive at 0.
+    choices : tuple of str, optional
+        Valid values of a ``"str"`` key.
+    size : int
+        Length of a ``"vector"`` (0: any).
+    """
+
+    path: str
+    kind: str
+    default: object
+    unit: str
+    doc: str
+    minimum: float | None = None
+    maximum: float | None = None
+    positive: bool = False
+    choices: tuple[str, ...] | None = None
+    size: int = 0
+
+    def validate(self, value: object) -> object:
+        """Return ``value`` converted to this key's type, or raise :class:`ScenarioError`."""
+        if value is None:
+            return None
+        if self.kind == "vector":
+            if not isinstance(value, list | tuple):
+                raise ScenarioError(
+                    f"{self.path}={value!r} must be a list of numbers [{self.unit}]"
+                )
+            if self.size and len(value) != self.size:
+                raise ScenarioError(f"{self.path}={value!r} must have {self.size} entries")
+            return [self._number(v, f"{self.path}[{i}]") for i, v in enumerate(value)]
+        if self.kind == "float":
+            return self._number(value, self.path)
+        if self.kind == "int":
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ScenarioError(f"{self.path}={value!r} must be an integer")
+            self._check_range(value, self.path)
+            return value
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise ScenarioError(f"{self.path}={value!r} must be true or false")
+            return value
+        if not isinstance(value, str):
+            raise ScenarioError(f"{self.path}={value!r} must be a string")
+        if self.choices is not None and value not in self.choices:
+            close = difflib.get_close_matches(value, self.choices, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ScenarioError(f"{self.path}={value!r} is not one of {list(self.choices)}{hint}")
+        return value
+
+    def bounds(self) -> list[str]:
+        """The key's range as text (``["> 0", "<= 0.99"]``; empty when unbounded)."""
+        text = ["> 0"] if self.positive else []
+        if self.minimum is not None:
+            text.append(f">= {self.minimum:g}")
+        if self.maximum is not None:
+            text.append(f"<= {self.maximum:g}")
+        return text
+
+    def _number(self, value: object, name: str) -> float:
+        if isinstance(value, str):
+            try:
+                value = parse_number(value)
+            except ValueError as error:
+                raise ScenarioError(f"{name}={value!r}: {error}") from None
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ScenarioError(f"{name}={value!r} must be a number [{self.unit}]")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ScenarioError(f"{name}={value!r} must be finite [{self.unit}]")
+        self._check_range(value, name)
+        return value
+
+    def _check_range(self, value: float, name: str) -> None:
+        if self.positive and value <= 0:
+            raise ScenarioError(f"{name}={value!r} must be > 0 [{self.unit}]")
+        if self.minimum is not None and value < self.minimum:
+            raise ScenarioError(f"{name}={value!r} must be >= {self.minimum} [{self.unit}]")
+        if self.maximum is not None and value > self.maximum:
+            raise ScenarioError(f"{name}={value!r} must be <= {self.maximum} [{self.unit}]")
+
+
+_OPERATORS = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
+    ast.USub: operator.neg,
+    ast.UAdd: operator.pos,
+}
+
+
+def parse_number(text: str) -> float:
+    """Evaluate arithmetic on numbers and ``pi`` (``"pi/8"``, ``"0.3*pi"``, ``"-1e-3"``)."""
+
+    def evaluate(node: ast.AST) -> float:
+        if isinstance(node, ast.Expression):
+            return evaluate(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id == "pi":
+            return math.pi
+        if isinstance(node, ast.BinOp) and type(node.op) in _OPERATORS:
+            return _OPERATORS[type(node.op)](evaluate(node.left), evaluate(node.right))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _OPERATORS:
+            return _OPERATORS[type(node.op)](evaluate(node.operand))
+        raise ValueError("only numbers, pi and + - * / ** are allowed")
+
+    try:
+        return evaluate(ast.parse(text.strip(), mode="eval"))
+    except (SyntaxError, ZeroDivisionError, OverflowError) as error:
+        raise ValueError(f"not a number expression ({error})") from None
+
+
+def setting(
+    default: object,
+    unit: str,
+    doc: str,
+    *,
+    key: str | None = None,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    positive: bool = False,
+    choices: tuple[str, ...] | None = None,
+    size: int = 0,
+) -> dataclasses.Field:
+    """Declare one field of a config section (the arguments are those of :class:`Key`).
+
+    Parameters
+    ----------
+    default : object
+        Value when the scenario omits the key; a tuple for a vector, ``None`` for "not set".
+    unit : str
+        SI unit, or ``"-"``.
+    doc : str
+        One line for ``docs/scenarios.md`` and ``uwsnake show``.
+    key : str, optional
+        The TOML key when it differs from the field name (``lambda`` is a Python keyword).
+    minimum, maximum : float, optional
+        Inclusive bounds; ``positive`` makes the lower bound exclusive at 0.
+    choices : tuple of str, optional
+        Valid values of a string field.
+    size : int
+        Length of a vector field (0: any).
+
+    Returns
+    -------
+    dataclasses.Field
+    """
+    metadata = {
+        "unit": unit,
+        "doc": doc,
+        "key": key,
+        "minimum": minimum,
+        "maximum": maximum,
+        "positive": positive,
+        "choices": choices,
+        "size": size,
+    }
+    return dataclasses.field(default=default, metadata=metadata)
+
+
+_KINDS = {float: "float", int: "int", str: "str", bool: "bool", tuple: "vector"}
+
+
+def _kind(config: type, name: str, annotation: object) -> str:
+    options = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if isinstance(annotation, types.UnionType) and len(options) == 1:
+        annotation = options[0]
+    kind = _KINDS.get(typing.get_origin(annotation) or annotation)
+    if kind is None:
+        raise TypeError(
+            f"{config.__name__}.{name}: {annotation!r} is not a setting type "
+            "(float, int, str, bool or tuple[float, ...], optionally | None)"
+        )
+    return kind
+
+
+def _path(section: str, item: dataclasses.Field) -> str:
+    name = item.metadata["key"] or item.name
+    return f"{section}.{name}" if section else name
+
+
+def _settings(config: type) -> tuple[dataclasses.Field, ...]:
+    items = dataclasses.fields(config)
+    for item in items:
+        if "unit" not in item.metadata:
+            raise TypeError(f"{config.__name__}.{item.name} is not declared with setting()")
+    return items
+
+
+def section_keys(
+    config: type, section: str, *, choices: Mapping[str, Sequence[str]] | None = None
+) -> list[Key]:
+    """Return the schema keys of the config dataclass ``config`` under ``section``.
+
+    Parameters
+    ----------
+    config : type
+        A dataclass whose fields are declared with :func:`setting`.
+    section : str
+        The TOML table (``"gait"``); ``""`` for top-level keys.
+    choices : mapping of str to sequence of str, optional
+        Valid values by dotted path that replace the declared ones (the names of a registry
+        table: controllers, disturbances, gaits).
+
+    Returns
+    -------
+    list of Key
+        In field order.
+    """
+    hints = typing.get_type_hints(config)
+    keys = []
+    for item in _settings(config):
+        meta = item.metadata
+        path = _path(section, item)
+        kind = _kind(config, item.name, hints[item.name])
+        default = item.default
+        if kind == "vector" and default is not None:
+            default = list(default)
+        valid = meta["choices"]
+        if choices is not None and path in choices:
+            valid = tuple(choices[path])
+        keys.append(
+            Key(
+                path,
+                kind,
+                default,
+                meta["unit"],
+                meta["doc"],
+                minimum=meta["minimum"],
+                maximum=meta["maximum"],
+                positive=meta["positive"],
+                choices=valid,
+                size=meta["size"],
+            )
+        )
+    return keys
+
+
+def section_config(config: type, section: str, values: Mapping[str, object]) -> object:
+    """Build the frozen ``config`` section from validated ``values`` (by dotted path).
+
+    Vectors become tuples; the values are not checked again (:meth:`Key.validate` did).
+    """
+    fields = {}
+    for item in _settings(config):
+        value = values[_path(section, item)]
+        fields[item.name] = tuple(value) if isinstance(value, list) else value
+    return config(**fields)

@@ -1,0 +1,64 @@
+"""Monte Carlo robustness sweeps of a scenario.
+
+A sweep runs ``N`` perturbed copies of one scenario and reports the spread of the metrics
+of :data:`METRICS`. Sample ``i`` depends only on ``(seed, i)`` and on the distribution,
+never on ``N``, on the number of workers or on where it runs, so a sweep gives identical
+results on one core, on all cores and on a Dask distributed cluster
+(``scheduler="tcp://host:port"``; the executor is :mod:`uwsnake.experiments.parallel`).
+
+The distribution
+----------------
+Sample ``i`` of a sweep with seed ``S`` draws from
+``numpy.random.default_rng(numpy.random.SeedSequence(S, spawn_key=(i,)))`` (the same stream
+as ``numpy.random.SeedSequence(S).spawn(N)[i]`` for every ``N > i``), always in this order
+and whatever is enabled:
+
+1. ``z_d, z_a ~ N(0, 1)``: the plant's drag family (``c_t``, ``c_n``, ``c_t2``, ``c_n2``,
+   ``lambda2``, ``lambda3``) is scaled by the log-normal factor ``exp(drag_sigma z_d)``,
+   applied as ``plant.drag_scale`` (times the scenario's own value); the plant's added
+   mass (``mu_t``, ``mu_n``, ``lambda1``) by ``exp(added_mass_sigma z_a)`` as
+   ``plant.added_mass_scale``. Median 1, ``sigma = 0.1`` by default: about +-10 % at one
+   standard deviation. The design model (the ``robot`` table) is not perturbed.
+2. ``u_s, u_d ~ U[0, 1)``: with ``current_speed > 0`` an ocean current of speed
+   ``current_speed u_s`` [m/s] towards the direction ``2 pi u_d`` [rad] replaces
+   ``robot.current`` (off by default).
+3. The run's ``seed`` (sensor noise, paper-case disturbances): an integer in ``[0, 2**32)``.
+
+Every finished sample is appended to ``journal.jsonl`` in the output directory
+(:class:`uwsnake.io.journal.Journal`: one line, one ``write``, then ``fsync``); a sweep
+interrupted by Ctrl-C or a crash keeps them, and running it again into the same directory
+(``resume``) runs only the missing samples.
+
+Modules: :mod:`~.distributions` (the draws), :mod:`~.evaluation` (the metrics of one run),
+:mod:`~.statistics` (their spread), :mod:`~.run` (:func:`run_sweep`), :mod:`~.result` and
+:mod:`~.writers` (the files).
+"""
+
+from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, SchedulerError, run_parallel
+from uwsnake.experiments.sweep.distributions import Distribution, draw_sample, sample_scenario
+from uwsnake.experiments.sweep.evaluation import METRIC_UNITS, METRICS, evaluate
+from uwsnake.experiments.sweep.result import SweepInterrupted, SweepResult
+from uwsnake.experiments.sweep.run import DEFAULT_BATCH_SIZE, JOURNAL, run_sweep
+from uwsnake.experiments.sweep.statistics import PERCENTILES, summarise_samples
+from uwsnake.experiments.sweep.writers import write_csv, write_sweep
+
+__all__ = [
+    "DEFAULT_BATCH_SIZE",
+    "DEFAULT_CONNECT_TIMEOUT",
+    "JOURNAL",
+    "METRICS",
+    "METRIC_UNITS",
+    "PERCENTILES",
+    "Distribution",
+    "SchedulerError",
+    "SweepInterrupted",
+    "SweepResult",
+    "draw_sample",
+    "evaluate",
+    "run_parallel",
+    "run_sweep",
+    "sample_scenario",
+    "summarise_samples",
+    "write_csv",
+    "write_sweep",
+]

@@ -1,0 +1,86 @@
+"""The metrics of one run of a sweep or of the benchmark."""
+
+from __future__ import annotations
+
+import math
+
+from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
+from uwsnake.experiments.batch import run_scenarios
+from uwsnake.experiments.scenario import Scenario
+from uwsnake.sim.result import Result
+from uwsnake.sim import SimulationDiverged
+
+__all__ = ["METRICS", "METRIC_UNITS", "evaluate", "outcome_metrics"]
+
+#: The metrics of every run (see :func:`evaluate`).
+METRICS = (
+    "rms_tracking_error",
+    "max_tracking_error",
+    "rms_torque",
+    "torque_total_variation",
+    "energy",
+    "mean_forward_speed",
+)
+#: Units of :data:`METRICS`.
+METRIC_UNITS = {
+    "rms_tracking_error": "rad",
+    "max_tracking_error": "rad",
+    "rms_torque": "N m",
+    "torque_total_variation": "N m",
+    "energy": "J",
+    "mean_forward_speed": "m/s",
+}
+
+
+def evaluate(scenario: Scenario) -> dict:
+    """Run ``scenario`` and return its metrics.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    dict
+        ``diverged`` (bool), ``diverged_at`` [s] (NaN unless diverged), ``simulated`` [s]
+        (simulated time reached) and every entry of :data:`METRICS`: from
+        :func:`uwsnake.analysis.metrics.tracking_metrics` after ``simulation.transient`` and
+        :func:`uwsnake.analysis.metrics.locomotion_metrics` (second half of the run). A diverged
+        run has NaN metrics.
+    """
+    return outcome_metrics(scenario, run_scenarios([scenario])[0])
+
+
+def outcome_metrics(scenario: Scenario, outcome: Result | SimulationDiverged) -> dict:
+    """Return the metrics of :func:`evaluate` of ``scenario``'s finished run ``outcome``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run (for ``simulation.transient``).
+    outcome : Result or SimulationDiverged
+        What :func:`uwsnake.experiments.batch.run_scenarios` returned for it.
+
+    Returns
+    -------
+    dict
+        As :func:`evaluate`.
+    """
+    if isinstance(outcome, SimulationDiverged):
+        return {
+            "diverged": True,
+            "diverged_at": float(outcome.time),
+            "simulated": float(outcome.time),
+            **dict.fromkeys(METRICS, math.nan),
+        }
+    metrics = {
+        **tracking_metrics(outcome, scenario["simulation.transient"]),
+        **locomotion_metrics(outcome),
+    }
+    return {
+        "diverged": False,
+        "diverged_at": math.nan,
+        "simulated": float(outcome.time[-1] - outcome.time[0]),
+        **{name: float(metrics.get(name, math.nan)) for name in METRICS},
+    }

@@ -1,0 +1,212 @@
+"""Running a sweep: the samples in parallel batches, journalled, resumable."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+
+from uwsnake.experiments.batch import run_scenarios
+from uwsnake.experiments.parallel import (
+    DEFAULT_CONNECT_TIMEOUT,
+    SchedulerError,
+    check_workers,
+    run_parallel,
+)
+from uwsnake.experiments.scenario import Scenario, load_scenario
+from uwsnake.experiments.sweep.distributions import (
+    ADDED_MASS_KEY,
+    Distribution,
+    draw_sample,
+    sample_scenario,
+)
+from uwsnake.experiments.sweep.evaluation import METRICS, outcome_metrics
+from uwsnake.experiments.sweep.result import SweepInterrupted, SweepResult
+from uwsnake.experiments.sweep.statistics import summarise_samples
+from uwsnake.experiments.sweep.writers import write_sweep
+from uwsnake.io import ensure_directory
+from uwsnake.io.journal import Journal, JournalMismatch
+from uwsnake.validation import check_integer
+
+__all__ = ["DEFAULT_BATCH_SIZE", "JOURNAL", "run_sweep"]
+
+#: Samples per task: a task runs its samples in one compiled batch where the scenario
+#: allows it (:func:`uwsnake.experiments.batch.run_scenarios`); the results do not depend on it.
+DEFAULT_BATCH_SIZE = 10
+#: The journal of finished samples in a sweep's output directory.
+JOURNAL = "journal.jsonl"
+
+
+def _task(chunk: list[tuple[int, Scenario]]) -> list[tuple[int, dict]]:
+    outcomes = run_scenarios([scenario for _, scenario in chunk])
+    return [
+        (index, outcome_metrics(scenario, outcome))
+        for (index, scenario), outcome in zip(chunk, outcomes, strict=True)
+    ]
+
+
+def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
+    current = scenario["robot.current"]
+    return {
+        "index": index,
+        "seed": scenario["seed"],
+        "drag_scale": scenario["plant.drag_scale"],
+        "added_mass_scale": scenario[ADDED_MASS_KEY],
+        "current_x": current[0],
+        "current_y": current[1],
+        **metrics,
+    }
+
+
+def _config(scenario: Scenario, seed: int, distribution: Distribution) -> dict:
+    return {
+        "scenario": scenario.to_toml(),
+        "seed": seed,
+        "distribution": asdict(distribution),
+        "added_mass_perturbed": distribution.perturbs_added_mass,
+        "metrics": list(METRICS),
+    }
+
+
+def _open_journal(out: Path, config: dict, resume: bool | None, fresh: bool) -> Journal:
+    path = out / JOURNAL
+    if fresh and path.exists():
+        path.unlink()
+    if resume is True and not path.exists():
+        raise ValueError(f"--resume: {str(out)!r} has no {JOURNAL} to resume")
+    if resume is False and path.exists():
+        raise ValueError(f"{str(out)!r} already holds a sweep; use --resume or --fresh")
+    try:
+        return Journal(path, config)
+    except JournalMismatch as error:
+        raise ValueError(
+            f"{str(out)!r} holds a different sweep (differs in {error.differs}); "
+            "use another --out directory, or --fresh to discard it"
+        ) from None
+
+
+def run_sweep(
+    scenario: Scenario | str,
+    samples: int,
+    *,
+    seed: int = 0,
+    distribution: Distribution | None = None,
+    out_dir: str | os.PathLike | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool | None = None,
+    fresh: bool = False,
+    plots: bool = True,
+    on_sample: Callable[[dict, int, int], None] | None = None,
+    connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
+    batch_size: int = DEFAULT_BATCH_SIZE,
+) -> SweepResult:
+    """Run a Monte Carlo sweep of ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        The scenario (or a built-in name / TOML path), overrides applied.
+    samples : int
+        Number of samples N (>= 1).
+    seed : int
+        The sweep's seed (>= 0); the runs' seeds are drawn from it.
+    distribution : Distribution, optional
+        Default ``Distribution()`` (log-normal sigma 0.1 on drag and added mass).
+    out_dir : str or PathLike, optional
+        Write the journal, ``samples.csv``, ``sweep.json``, ``sweep.md`` and ``sweep.png``
+        here; without it nothing is written and nothing resumed.
+    workers : int, optional
+        Local worker processes (default: all cores).
+    scheduler : str, optional
+        Dask distributed scheduler address; the runs go to its cluster.
+    resume : bool, optional
+        None (default): take the finished samples of a journal in ``out_dir`` if there is
+        one; True: require one; False: refuse to run into a directory that has one.
+    fresh : bool
+        Discard a journal in ``out_dir`` first.
+    plots : bool
+        Write ``sweep.png``.
+    on_sample : callable, optional
+        ``on_sample(row, done, samples)`` after each new sample is journalled; if it raises,
+        the sweep stops (the journal keeps what finished).
+    connect_timeout : float
+        Seconds to wait for the scheduler.
+    batch_size : int
+        Samples per parallel task (run as one compiled batch where possible; >= 1).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ValueError
+        For bad arguments, an unknown scenario, an unwritable ``out_dir`` or a journal of a
+        different sweep; :class:`~uwsnake.experiments.parallel.SchedulerError` for a
+        scheduler that cannot be reached.
+    SweepInterrupted
+        On Ctrl-C (``KeyboardInterrupt``) or when ``on_sample`` raises; chained to the cause.
+    """
+    samples = check_integer("samples", samples, minimum=1)
+    seed = check_integer("seed", seed, minimum=0)
+    batch_size = check_integer("batch_size", batch_size, minimum=1)
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    distribution = Distribution() if distribution is None else distribution
+    if workers is not None:
+        check_workers(workers)
+    config = _config(scenario, seed, distribution)
+    journal = None
+    if out_dir is not None:
+        journal = _open_journal(ensure_directory(out_dir), config, resume, fresh)
+    try:
+        journalled = journal.records if journal is not None else {}
+        done = {i: row for i, row in journalled.items() if i < samples}
+        resumed = len(done)
+        tasks = [
+            (i, sample_scenario(scenario, draw_sample(distribution, seed, i)))
+            for i in range(samples)
+            if i not in done
+        ]
+        scenarios = dict(tasks)
+        chunks = [tasks[i : i + batch_size] for i in range(0, len(tasks), batch_size)]
+
+        def finished(_position: int, values: list[tuple[int, dict]]) -> None:
+            for index, metrics in values:
+                row = _row(index, scenarios[index], metrics)
+                if journal is not None:
+                    journal.add(row)
+                done[index] = row
+                if on_sample is not None:
+                    on_sample(row, len(done), samples)
+
+        try:
+            run_parallel(
+                _task,
+                chunks,
+                workers=workers,
+                scheduler=scheduler,
+                on_result=finished,
+                connect_timeout=connect_timeout,
+            )
+        except SchedulerError:
+            raise
+        except (KeyboardInterrupt, Exception) as error:
+            where = journal.path if journal is not None else None
+            raise SweepInterrupted(len(done), samples, where, error) from error
+    finally:
+        if journal is not None:
+            journal.close()
+    rows = [done[i] for i in range(samples)]
+    result = SweepResult(
+        rows=rows,
+        summary=summarise_samples(rows),
+        config=config,
+        resumed=resumed,
+        out_dir=None if out_dir is None else Path(out_dir),
+    )
+    if out_dir is not None:
+        write_sweep(result, out_dir, distribution, plots=plots)
+    return result

@@ -1,0 +1,163 @@
+"""A sweep's files: ``samples.csv``, ``sweep.json``, ``sweep.md`` and ``sweep.png``."""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from uwsnake.experiments.sweep.distributions import Distribution
+from uwsnake.experiments.sweep.evaluation import METRIC_UNITS, METRICS
+from uwsnake.experiments.sweep.result import SweepResult
+from uwsnake.experiments.sweep.statistics import PERCENTILES
+from uwsnake.io import atomic_write, ensure_directory, write_json
+
+__all__ = ["SAMPLE_COLUMNS", "format_number", "write_csv", "write_sweep"]
+
+#: The columns of ``samples.csv`` (the keys of :attr:`SweepResult.rows`).
+SAMPLE_COLUMNS = (
+    "index",
+    "seed",
+    "drag_scale",
+    "added_mass_scale",
+    "current_x",
+    "current_y",
+    "diverged",
+    "diverged_at",
+    "simulated",
+    *METRICS,
+)
+
+
+def _cell(value) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else "nan"
+    return str(value)
+
+
+def format_number(value) -> str:
+    """Return ``value`` for a report: floats to 4 significant digits (``nan`` if not finite)."""
+    if isinstance(value, float):
+        return f"{value:.4g}" if math.isfinite(value) else "nan"
+    return str(value)
+
+
+def write_csv(path: Path, rows: Sequence[dict], columns: Sequence[str]) -> None:
+    """Write ``rows`` as CSV atomically (floats exactly, as Python's ``repr``)."""
+    with atomic_write(path) as handle:
+        handle.write(",".join(columns) + "\n")
+        for row in rows:
+            handle.write(",".join(_cell(row.get(name)) for name in columns) + "\n")
+
+
+def _histograms(result: SweepResult, title: str):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 5.6), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    for ax, name in zip(axes, METRICS, strict=True):
+        values = np.array([row[name] for row in result.rows if not row["diverged"]], dtype=float)
+        values = values[np.isfinite(values)]
+        stats = result.summary["metrics"][name]
+        if values.size:
+            ax.hist(values, bins=max(5, min(40, int(np.sqrt(values.size)) * 2)), color="C0")
+            for p, style in (("p5", ":"), ("p50", "-"), ("p95", ":")):
+                ax.axvline(stats[p], color="C3", linestyle=style, linewidth=1.2)
+        else:
+            ax.text(0.5, 0.5, "no finite values", ha="center", transform=ax.transAxes)
+        ax.set_xlabel(f"{name} [{METRIC_UNITS[name]}]", fontsize=9)
+        ax.tick_params(labelsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("samples")
+    axes[3].set_ylabel("samples")
+    fig.suptitle(title + " (red: 5th, 50th, 95th percentiles)", fontsize=10)
+    return fig
+
+
+def _report(result: SweepResult, scenario_name: str, distribution: Distribution) -> list[str]:
+    summary = result.summary
+    lines = [
+        f"# Monte Carlo sweep of {scenario_name}",
+        "",
+        f"{summary['samples']} samples, seed {result.config['seed']}; diverged: "
+        f"{summary['diverged']} ({100 * summary['diverged_fraction']:.1f} %).",
+        "",
+        "Distribution:",
+        "",
+        *distribution.describe(),
+        "",
+        "Statistics over the runs that did not diverge (percentiles: linear interpolation):",
+        "",
+        "| metric | unit | n | mean | std | p5 | p25 | p50 | p75 | p95 |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, stats in summary["metrics"].items():
+        cells = [stats[k] for k in ("mean", "std", *(f"p{p}" for p in PERCENTILES))]
+        lines.append(
+            f"| {name} | {METRIC_UNITS[name]} | {stats['count']} | "
+            + " | ".join(format_number(v) for v in cells)
+            + " |"
+        )
+    return lines
+
+
+def write_sweep(
+    result: SweepResult,
+    out_dir: str | os.PathLike,
+    distribution: Distribution | None = None,
+    *,
+    plots: bool = True,
+) -> Path:
+    """Write ``samples.csv``, ``sweep.json``, ``sweep.md`` (and ``sweep.png``), atomically.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep.
+    out_dir : str or PathLike
+        Directory (created if needed).
+    distribution : Distribution, optional
+        Described in ``sweep.md``; default the one in ``result.config``.
+    plots : bool
+        Write the histograms.
+
+    Returns
+    -------
+    Path
+        The directory.
+    """
+    out = ensure_directory(out_dir)
+    distribution = distribution or Distribution(**result.config["distribution"])
+    scenario_name = str(tomllib.loads(result.config["scenario"]).get("name", "scenario"))
+    write_csv(out / "samples.csv", result.rows, SAMPLE_COLUMNS)
+    write_json(
+        out / "sweep.json",
+        {
+            "scenario": scenario_name,
+            "seed": result.config["seed"],
+            "samples": len(result.rows),
+            "distribution": {
+                **result.config["distribution"],
+                "added_mass_perturbed": distribution.perturbs_added_mass,
+                "description": [line[2:] for line in distribution.describe()],
+            },
+            "percentile_method": "linear (numpy default), runs that did not diverge",
+            "units": METRIC_UNITS,
+            **result.summary,
+        },
+    )
+    with atomic_write(out / "sweep.md") as handle:
+        handle.write("\n".join(_report(result, scenario_name, distribution)) + "\n")
+    if plots:
+        from uwsnake.plots.figures import save_figure
+
+        save_figure(
+            _histograms(result, f"{scenario_name}: {len(result.rows)} samples"), out / "sweep.png"
+        )
+    return out

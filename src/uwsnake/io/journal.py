@@ -1,0 +1,121 @@
+"""An append-only journal of finished work, so that a long job killed midway can resume.
+
+The file is JSON lines: a header ``{"format": 1, "config": {...}}`` that identifies the job,
+then one record per finished item, each a JSON object with an integer ``"index"``. Every
+record is appended with one ``write`` (``O_APPEND`` puts it whole at the end) followed by
+``fsync``, so a crash loses at most the line being written, which the next opening drops.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+__all__ = ["Journal", "JournalMismatch"]
+
+_FORMAT = 1
+
+
+class JournalMismatch(ValueError):
+    """The journal at ``path`` belongs to another job: its config differs in ``differs``.
+
+    Attributes
+    ----------
+    path : Path
+        The journal.
+    differs : list of str
+        The config keys whose values differ, sorted.
+    """
+
+    def __init__(self, path: Path, differs: list[str]) -> None:
+        self.path, self.differs = path, differs
+        super().__init__(f"{str(path)!r} journals a different job (differs in {differs})")
+
+
+class Journal:
+    """Open (or create) the journal at ``path`` of the job identified by ``config``.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file; created with the header if missing.
+    config : dict
+        JSON-serialisable description of the job; an existing journal must hold the same.
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    records : dict
+        The records journalled so far by their ``index`` (the first one of an index wins).
+
+    Raises
+    ------
+    ValueError
+        If the file is not a journal or cannot be written (naming the path);
+        :class:`JournalMismatch` if it journals another config.
+    """
+
+    def __init__(self, path: str | os.PathLike, config: dict) -> None:
+        self.path = Path(path)
+        self.records: dict[int, dict] = {}
+        existed = self.path.exists()
+        if existed:
+            self._load(config)
+        self._fd = self._open()
+        if not existed:
+            self._append({"format": _FORMAT, "config": config})
+
+    def __enter__(self) -> Journal:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def _open(self) -> int:
+        try:
+            return os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        except OSError as error:
+            raise ValueError(f"journal {str(self.path)!r} cannot be written: {error}") from None
+
+    def _load(self, config: dict) -> None:
+        data = self.path.read_bytes()
+        end = data.rfind(b"\n") + 1
+        if end < len(data):  # a crash mid-line: drop the partial line
+            os.truncate(self.path, end)
+        lines = data[:end].splitlines()
+        try:
+            header = json.loads(lines[0]) if lines else None
+        except json.JSONDecodeError:
+            header = None
+        if not isinstance(header, dict) or header.get("format") != _FORMAT:
+            raise ValueError(
+                f"{str(self.path)!r} is not a uwsnake journal (format {_FORMAT}); "
+                "use another directory or remove it"
+            )
+        if header["config"] != config:
+            old = header["config"]
+            differs = sorted(
+                key for key in set(config) | set(old) if config.get(key) != old.get(key)
+            )
+            raise JournalMismatch(self.path, differs)
+        for line in lines[1:]:
+            record = json.loads(line)
+            self.records.setdefault(record["index"], record)
+
+    def _append(self, record: dict) -> None:
+        data = (json.dumps(record, allow_nan=True) + "\n").encode()
+        written = os.write(self._fd, data)  # one write: O_APPEND puts it whole at the end
+        while written < len(data):  # only on a full disk or a signal
+            written += os.write(self._fd, data[written:])
+        os.fsync(self._fd)
+
+    def add(self, record: dict) -> None:
+        """Append ``record`` (a JSON-serialisable dict with an integer ``index``)."""
+        self._append(record)
+        self.records[record["index"]] = record
+
+    def close(self) -> None:
+        """Close the file (the records stay readable)."""
+        os.close(self._fd)

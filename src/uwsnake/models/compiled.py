@@ -1,0 +1,27 @@
+"""The public door to the compiled model, for loops compiled with numba in other packages.
+
+A compiled closed loop (``uwsnake.sim``) calls these functions from inside its own ``@njit``
+code, with the packed coefficients :attr:`uwsnake.models.FullModel.coefficient_vector` (or
+:meth:`~uwsnake.models.FullModel.coefficients` of another parameter set) and the geometry
+:attr:`~uwsnake.models.FullModel.geometry`. Their arguments are plain arrays:
+
+``rk4_interval(x, u, w, h, n_steps, coef, geometry) -> x_next``
+    ``n_steps`` classical RK4 steps of size ``h`` with torque ``u`` (n - 1) and
+    state-rate term ``w`` (2n + 4) held.
+``state_derivative(x, u, w, coef, geometry, out)``
+    ``dx/dt`` into ``out`` (paper App. A; Kelasidi et al. 2014).
+``accelerations_along(states, torques, coef, geometry, out)``
+    The accelerations of every row of a recorded run.
+``max_abs(x, start) -> float``
+    ``max |x[start:]|`` (NaN if any entry is NaN): the divergence check.
+"""
+
+from uwsnake.models._full_kernel import (
+    N_COEF,
+    accelerations_along,
+    max_abs,
+    rk4_interval,
+    state_derivative,
+)
+
+__all__ = ["N_COEF", "accelerations_along", "max_abs", "rk4_interval", "state_derivative"]

@@ -1,0 +1,96 @@
+"""The look shared by the run figures: line styles, figure size, axes and legends.
+
+Colour scheme, used throughout: measured signals in ``C0`` (solid), references in black
+dashed, the first overlay (e.g. the ideal response of an L1 controller's reference system)
+in ``C1`` dotted, further overlays in ``C2``, ``C3``, ... with other dash patterns.
+"""
+
+from __future__ import annotations
+
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from uwsnake.sim.result import Result
+
+__all__ = [
+    "MEAN",
+    "MEASURED",
+    "OVERLAY_STYLES",
+    "REFERENCE",
+    "RUNNING_MEAN",
+    "WIDTH",
+    "axes_legend",
+    "check_result",
+    "figure_legend",
+    "new_figure",
+    "style_axes",
+]
+
+#: Width of every run figure [in]: a double-column journal figure.
+WIDTH = 7.2
+#: Line of a measured signal.
+MEASURED = {"color": "C0", "linestyle": "-", "linewidth": 1.2}
+#: Line of a reference.
+REFERENCE = {"color": "k", "linestyle": "--", "linewidth": 1.0}
+#: Lines of the overlays, in order.
+OVERLAY_STYLES = (
+    {"color": "C1", "linestyle": ":", "linewidth": 1.6},
+    {"color": "C2", "linestyle": "-.", "linewidth": 1.1},
+    {"color": "C3", "linestyle": (0, (5, 1, 1, 1, 1, 1)), "linewidth": 1.1},
+    {"color": "C4", "linestyle": (0, (1, 2)), "linewidth": 1.3},
+)
+#: Line of a mean over a window.
+MEAN = {"color": "C3", "linestyle": "-", "linewidth": 1.4}
+#: Line of a running mean.
+RUNNING_MEAN = {"color": "C2", "linestyle": "-", "linewidth": 1.6}
+
+
+def new_figure(height: float, width: float = WIDTH) -> Figure:
+    """A new figure of ``width`` x ``height`` [in] with constrained layout (no pyplot)."""
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def style_axes(ax: Axes, *, tight_x: bool = True) -> None:
+    """Light grid and small tick labels; ``tight_x`` fits the x axis to the data."""
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    ax.tick_params(labelsize=9)
+    if tight_x:
+        ax.margins(x=0)
+
+
+def check_result(result: object, *, purpose: str = "plot") -> Result:
+    """Return ``result`` if it is a Result with samples, else raise ValueError."""
+    if not isinstance(result, Result):
+        raise ValueError(f"result={result!r} is not a uwsnake Result")
+    if result.time.size == 0:
+        raise ValueError(f"result has no samples; nothing to {purpose}")
+    return result
+
+
+def figure_legend(fig: Figure, ax: Axes) -> None:
+    """Draw one legend for the figure, below the panels, if ``ax`` has more than one series."""
+    handles, labels = ax.get_legend_handles_labels()
+    if len(handles) > 1:
+        fig.legend(
+            handles,
+            labels,
+            loc="outside lower center",
+            ncols=len(handles),
+            fontsize=9,
+            frameon=False,
+        )
+
+
+def axes_legend(ax: Axes) -> None:
+    """Draw the axes' legend in one row just above it, right-aligned, if it has > 1 series."""
+    handles, labels = ax.get_legend_handles_labels()
+    if len(handles) > 1:
+        ax.legend(
+            loc="lower right",
+            bbox_to_anchor=(1.0, 1.0),
+            ncols=len(handles),
+            fontsize=8,
+            frameon=False,
+            borderaxespad=0.1,
+            handlelength=2.5,
+        )

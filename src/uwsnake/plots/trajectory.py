@@ -1,0 +1,130 @@
+"""The trajectory figure of a run: the CM path in the plane with the body drawn along it.
+
+Like every run figure it is a new :class:`matplotlib.figure.Figure` built without pyplot.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from uwsnake.models import FullModel
+from uwsnake.plots.robot import (
+    CurrentArrowStyle,
+    RobotDrawer,
+    RobotStyle,
+    draw_current,
+    robot_pose,
+)
+from uwsnake.plots.style import MEASURED, WIDTH, check_result, new_figure, style_axes
+from uwsnake.sim.result import Result
+from uwsnake.validation import check_integer, check_real
+
+__all__ = ["plot_trajectory"]
+
+#: The bodies of the trajectory figure (the body colour is set per instant, light to dark).
+_BODY_STYLE = RobotStyle(
+    body_width=1.8,
+    link_end_size=2.5,
+    head_link_width=2.4,
+    head_size=5.0,
+    head_edge_width=0.5,
+    cm_colour=None,
+    trail_colour=None,
+)
+_CURRENT_ARROW = CurrentArrowStyle(anchor=(0.06, 0.9), length=28.0, linewidth=1.8, fontsize=8)
+
+
+def _body_indices(result: Result, body_every: float | None, n_bodies: int) -> np.ndarray:
+    t = result.time
+    if body_every is not None:
+        body_every = check_real("body_every", body_every, positive=True, unit="s")
+        span = t[-1] - t[0]
+        instants = t[0] + body_every * np.arange(math.floor(span / body_every + 1e-9) + 1)
+        indices = np.clip(np.searchsorted(t, instants - 1e-9 * max(1.0, span)), 0, t.size - 1)
+    else:
+        n_bodies = check_integer("n_bodies", n_bodies, minimum=1)
+        indices = np.rint(np.linspace(0, t.size - 1, n_bodies)).astype(int)
+    return np.unique(indices)
+
+
+def plot_trajectory(
+    result: Result, *, body_every: float | None = None, n_bodies: int = 6
+) -> Figure:
+    """CM path in the plane with the robot's body drawn at regular instants.
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+    body_every : float, optional
+        Draw the body every ``body_every`` seconds from the first sample on [s].
+    n_bodies : int
+        Otherwise draw it at this many evenly spaced samples, first and last included.
+
+    Returns
+    -------
+    Figure
+        One axes, equal aspect, [m]: the CM path (``C0``), its start (white circle), each
+        sampled body as a grey polyline through the ``n + 1`` link end points (tail to head),
+        the head link in red with a red dot at the head end, the time of each body, and an
+        arrow showing the ocean current if it is nonzero.
+
+    Raises
+    ------
+    ValueError
+        For ``body_every <= 0`` or ``n_bodies < 1``.
+    """
+    result = check_result(result)
+    indices = _body_indices(result, body_every, n_bodies)
+    bodies = robot_pose(FullModel(result.params), result.states[indices]).body  # (B, n + 1, 2)
+    cm = result.cm_position
+    points = np.concatenate([cm, bodies.reshape(-1, 2)])
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    pad = 0.1 * result.params.n_links * result.params.link_length
+    lo, hi = lo - pad, hi + pad
+    extent = hi - lo
+    # size the figure to the data so equal axes fill it: axes ~ (WIDTH - 0.9) in wide
+    height = float(np.clip((WIDTH - 0.9) * extent[1] / extent[0] + 1.3, 2.4, 7.5))
+    fig = new_figure(height)
+    ax = fig.subplots()
+    ax.plot(cm[:, 0], cm[:, 1], label="CM path", gid="cm_path", **MEASURED)
+    shades = np.linspace(0.65, 0.15, len(indices)) if len(indices) > 1 else [0.25]
+    for k, (index, body) in enumerate(zip(indices, bodies, strict=True)):
+        style = dataclasses.replace(_BODY_STYLE, body_colour=str(shades[k]))
+        RobotDrawer(ax, style, labels=k == 0).draw(body)
+        ax.annotate(
+            f"{result.time[index]:.4g} s",
+            (body.mean(axis=0)[0], body[:, 1].max()),
+            xytext=(0, 6),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            color="0.2",
+        )
+    ax.plot(
+        cm[0, 0],
+        cm[0, 1],
+        linestyle="none",
+        marker="o",
+        markersize=7,
+        markerfacecolor="w",
+        markeredgecolor="k",
+        label="start",
+        gid="start",
+        zorder=6,
+    )
+    draw_current(ax, result.params.current, _CURRENT_ARROW)
+    ax.update_datalim([lo, hi])
+    ax.autoscale_view()
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("$x$ [m]")
+    ax.set_ylabel("$y$ [m]")
+    ax.set_title("Trajectory", fontsize=11)
+    style_axes(ax, tight_x=False)
+    fig.legend(loc="outside upper center", ncols=4, fontsize=9, frameon=False)
+    return fig

@@ -1,0 +1,156 @@
+"""The actuator stage: saturation, rate limit, transport delay and per-joint efficiency.
+
+Order of one sample (the same in every executor, because every executor calls
+:func:`actuator_stage`): the controller's command is saturated at ``torque_limit``, then
+limited to change by at most ``rate_limit * sample_time`` from the previous sample (the
+actuators start at zero torque); that is the torque *recorded* (``Result.torques``). The plant
+receives it ``delay`` later (whole samples; zero torque before), scaled by ``efficiency``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from uwsnake.validation import check_array, check_real
+
+__all__ = ["ActuatorState", "Actuators", "actuator_stage"]
+
+
+@njit(cache=True)
+def actuator_stage(command, limit, rate_step, efficiency, previous, queue, k, limited, delivered):
+    """One sample of the actuator stage (module docstring): fill ``limited`` and ``delivered``.
+
+    ``limit`` and ``rate_step`` hold ``inf`` where there is no bound; ``previous`` (n - 1) is
+    the last limited torque and ``queue`` (d, n - 1) the torques in transit (d = delay in
+    samples), both updated in place; ``k`` is the sample index.
+    """
+    depth = queue.shape[0]
+    for i in range(command.shape[0]):
+        u = min(max(command[i], -limit[i]), limit[i])
+        u = min(max(u, previous[i] - rate_step[i]), previous[i] + rate_step[i])
+        previous[i] = u
+        limited[i] = u
+        out = u
+        if depth > 0:
+            slot = k % depth
+            out = queue[slot, i]
+            queue[slot, i] = u
+        delivered[i] = efficiency[i] * out
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """The joint actuators between the controller and the plant.
+
+    Parameters
+    ----------
+    torque_limit : float or ndarray, shape (n - 1,), optional
+        Symmetric saturation [N m] (> 0); none by default.
+    rate_limit : float or ndarray, shape (n - 1,), optional
+        Largest torque rate [N m/s] (> 0); none by default.
+    delay : float
+        Transport delay [s] (>= 0), a whole number of sample periods.
+    efficiency : float or ndarray, shape (n - 1,), optional
+        Fraction (0, 1] of the torque each joint delivers; 1 by default.
+    """
+
+    torque_limit: float | np.ndarray | None = None
+    rate_limit: float | np.ndarray | None = None
+    delay: float = 0.0
+    efficiency: float | np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        check_real("delay", self.delay, minimum=0.0, unit="s")
+
+    @property
+    def ideal(self) -> bool:
+        """True when the stage passes the command through unchanged."""
+        return (
+            self.torque_limit is None
+            and self.rate_limit is None
+            and self.delay == 0.0
+            and self.efficiency is None
+        )
+
+    def bind(self, n_joints: int, sample_time: float) -> ActuatorState:
+        """Return the stage's arrays for ``n_joints`` joints at ``sample_time`` [s].
+
+        Raises
+        ------
+        ValueError
+            Naming the entry whose shape or range does not fit, or a delay that is not a
+            whole number of sample periods.
+        """
+        shape = (n_joints,)
+        inf = np.full(shape, math.inf)
+        limit = inf
+        if self.torque_limit is not None:
+            limit = check_array(
+                "torque_limit", self.torque_limit, shape, positive=True, unit="N m"
+            )
+        rate_step = inf
+        if self.rate_limit is not None:
+            rate = check_array("rate_limit", self.rate_limit, shape, positive=True, unit="N m/s")
+            rate_step = rate * sample_time
+        efficiency = np.ones(shape)
+        if self.efficiency is not None:
+            efficiency = check_array(
+                "actuator_efficiency", self.efficiency, shape, positive=True, maximum=1.0
+            )
+        samples = round(self.delay / sample_time)
+        if abs(samples * sample_time - self.delay) > 1e-9 * max(self.delay, sample_time):
+            raise ValueError(
+                f"delay={self.delay!r} s is not a whole number of sample periods "
+                f"sample_time={sample_time!r} s; valid: a multiple of sample_time"
+            )
+        return ActuatorState(limit, rate_step, efficiency, samples)
+
+
+class ActuatorState:
+    """The bound stage of one run: its parameters as arrays and its memory.
+
+    Attributes
+    ----------
+    limit, rate_step, efficiency : ndarray, shape (n - 1,)
+        Saturation [N m], largest change per sample [N m] (``inf``: none), efficiency.
+    delay_samples : int
+        Transport delay in samples.
+    """
+
+    def __init__(self, limit, rate_step, efficiency, delay_samples: int) -> None:
+        self.limit, self.rate_step, self.efficiency = limit, rate_step, efficiency
+        self.delay_samples = delay_samples
+        self.reset()
+
+    def reset(self) -> None:
+        """Actuators at rest: zero torque, nothing in transit."""
+        size = self.limit.shape[0]
+        self.previous = np.zeros(size)
+        self.queue = np.zeros((self.delay_samples, size))
+        self.limited = np.zeros(size)
+        self.delivered = np.zeros(size)
+
+    def step(self, k: int, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(limited, delivered)`` torques of sample ``k`` (views, overwritten next)."""
+        actuator_stage(
+            command,
+            self.limit,
+            self.rate_step,
+            self.efficiency,
+            self.previous,
+            self.queue,
+            k,
+            self.limited,
+            self.delivered,
+        )
+        return self.limited, self.delivered
+
+    def delivered_along(self, limited: np.ndarray) -> np.ndarray:
+        """The torques the plant received, from a recorded run's limited torques (N, n - 1)."""
+        d = self.delay_samples
+        shifted = np.vstack([np.zeros((d, limited.shape[1])), limited])[: len(limited)]
+        return shifted * self.efficiency

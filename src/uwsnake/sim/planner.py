@@ -1,0 +1,324 @@
+"""The planner: which executor runs a simulation; the front doors ``simulate``, ``run_many``.
+
+A simulation runs compiled (:mod:`uwsnake.sim.compiled_loop`) when its components declare
+that they can: the controller has a :meth:`~uwsnake.control.Controller.linear_form`, the
+reference and the disturbance (if any) can ``tabulate``, the integrator is RK4, there are no
+sensors and the plant does not vary in time. Otherwise the Python executor
+(:mod:`uwsnake.sim.python_loop`) runs it. Runs that share the controller's linear form, the
+reference, the timing and the actuators run as one compiled batch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from uwsnake.control.base import Controller
+from uwsnake.models.full import FullModel
+from uwsnake.params import SnakeParams
+from uwsnake.sim.actuators import Actuators
+from uwsnake.sim.compiled_loop import batch_result, simulate_batch
+from uwsnake.sim.disturbance import Disturbance
+from uwsnake.sim.python_loop import run_python, with_disturbance_post
+from uwsnake.sim.result import Result
+from uwsnake.sim.simulation import Simulation, SimulationDiverged
+
+__all__ = ["compiled_obstacles", "run_many", "run_simulation", "simulate"]
+
+
+def compiled_obstacles(simulation: Simulation) -> list[str]:
+    """What keeps ``simulation`` out of the compiled executor (empty: it can run there)."""
+    reasons = []
+    if simulation.controller.linear_form() is None:
+        reasons.append(f"controller {type(simulation.controller).__name__} is not linear")
+    if simulation.integrator != "rk4":
+        reasons.append(f"integrator={simulation.integrator!r} (needs 'rk4')")
+    if not hasattr(simulation.reference, "tabulate"):
+        reasons.append("the reference cannot tabulate")
+    if simulation.disturbance is not None and not hasattr(simulation.disturbance, "tabulate"):
+        reasons.append("the disturbance cannot tabulate")
+    if simulation.sensors:
+        reasons.append("sensors are set")
+    if simulation.plant_schedule is not None:
+        reasons.append("the plant varies in time (plant_schedule)")
+    return reasons
+
+
+def run_simulation(
+    simulation: Simulation, *, compiled: bool | None = None, progress: bool | None = None
+) -> Result:
+    """Run one simulation in the executor the planner picks (``compiled`` forces a choice).
+
+    Raises
+    ------
+    ValueError
+        ``compiled=True`` for a simulation the compiled executor cannot run (naming why).
+    SimulationDiverged
+        With the time, the last state and the partial result.
+    """
+    obstacles = compiled_obstacles(simulation) if compiled is not False else ["compiled=False"]
+    if compiled and obstacles:
+        raise ValueError(f"compiled=True cannot run this simulation: {'; '.join(obstacles)}")
+    # the loop's matrices are small: BLAS threads only spin (measured 1.33x the CPU time)
+    with threadpool_limits(limits=1, user_api="blas"):
+        if obstacles:
+            return run_python(simulation, progress=progress)
+        outcome = _run_compiled([simulation])[0]
+    if isinstance(outcome, SimulationDiverged):
+        raise outcome
+    return outcome
+
+
+def run_many(simulations: Sequence[Simulation]) -> list[Result | SimulationDiverged]:
+    """Run ``simulations``: compiled in batches where they allow it, the rest one by one.
+
+    Returns
+    -------
+    list
+        Per simulation, in order, its :class:`Result` or the :class:`SimulationDiverged`
+        carrying the partial result.
+    """
+    outcomes: list = [None] * len(simulations)
+    groups: dict[int, list[int]] = {}
+    keys: list[tuple] = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for i, simulation in enumerate(simulations):
+            if compiled_obstacles(simulation):
+                try:
+                    outcomes[i] = run_python(simulation, progress=False)
+                except SimulationDiverged as error:
+                    outcomes[i] = error
+                continue
+            key = _batch_key(simulation)
+            for g, other in enumerate(keys):
+                if _same_batch(key, other):
+                    groups[g].append(i)
+                    break
+            else:
+                keys.append(key)
+                groups[len(keys) - 1] = [i]
+        for members in groups.values():
+            batch = _run_compiled([simulations[i] for i in members])
+            for i, outcome in zip(members, batch, strict=True):
+                outcomes[i] = outcome
+    return outcomes
+
+
+def _batch_key(simulation: Simulation) -> tuple:
+    form = simulation.controller.linear_form()
+    table = simulation.reference.tabulate(simulation.time)
+    return (
+        simulation.sample_time,
+        simulation.n_samples,
+        simulation.t0,
+        simulation.substeps,
+        simulation.max_rate,
+        simulation.actuators,
+        simulation.model.n_links,
+        simulation.model.params.link_length,
+        simulation.disturbance is None,
+        tuple(form[:4]),
+        tuple(form.logged.items()),
+        (table.joint_angles, np.broadcast_to(table.heading, simulation.time.shape)),
+    )
+
+
+def _same_batch(a: tuple, b: tuple) -> bool:
+    """Two batch keys agree (arrays compared by value, the actuator stages by their arrays)."""
+    for x, y in zip(a, b, strict=True):
+        if isinstance(x, tuple):
+            if len(x) != len(y) or not all(_equal(p, q) for p, q in zip(x, y, strict=True)):
+                return False
+        elif isinstance(x, Actuators):
+            if any(not _equal(getattr(x, f.name), getattr(y, f.name)) for f in _ACTUATOR_FIELDS):
+                return False
+        elif x != y:
+            return False
+    return True
+
+
+_ACTUATOR_FIELDS = dataclasses.fields(Actuators)
+
+
+def _equal(a, b) -> bool:
+    if a is None or b is None:
+        return a is b
+    if isinstance(a, tuple):
+        return a == b
+    return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
+
+
+def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDiverged]:
+    """One compiled batch of simulations that share a batch key."""
+    first = simulations[0]
+    time = first.time
+    torque_d = rate_d = None
+    tabulated = []
+    if first.disturbance is not None:
+        for simulation in simulations:
+            simulation.disturbance.reset(simulation.model, np.random.default_rng(simulation.seed))
+            tabulated.append(simulation.disturbance.tabulate(time))
+        torque_d = np.stack([torque for torque, _, _ in tabulated])
+        rate_d = np.stack([rate for _, rate, _ in tabulated])
+    batch = simulate_batch(
+        first.model,
+        first.controller,
+        first.reference,
+        duration=first.duration,
+        x0=np.stack([simulation.x0 for simulation in simulations]),
+        t0=first.t0,
+        coefficients=np.stack([s.model.coefficient_vector for s in simulations]),
+        torque_disturbance=torque_d,
+        rate_disturbance=rate_d,
+        substeps=first.substeps,
+        actuators=first.actuators,
+        max_rate=first.max_rate,
+    )
+    logged = first.controller.linear_form().logged
+    stage = first.actuator_state()
+    outcomes = []
+    for j, simulation in enumerate(simulations):
+        result = batch_result(
+            batch,
+            j,
+            simulation.model.params,
+            first.reference,
+            logged,
+            simulation.run_metadata("compiled"),
+        )
+        if tabulated:
+            rows = len(result.time)
+            signals = {name: value[:rows] for name, value in tabulated[j][2].items()}
+            result = dataclasses.replace(result, signals={**result.signals, **signals})
+            delivered = stage.delivered_along(result.torques)
+            result = with_disturbance_post(result, simulation, delivered)
+        if np.isfinite(batch.diverged_at[j]):
+            outcomes.append(
+                SimulationDiverged(
+                    float(batch.diverged_at[j]),
+                    result.states[-1],
+                    result,
+                    f"a rate exceeded max_rate={simulation.max_rate:g} or the state became "
+                    "non-finite",
+                )
+            )
+        else:
+            outcomes.append(result)
+    return outcomes
+
+
+def simulate(
+    model: FullModel,
+    controller: Controller,
+    reference: Callable,
+    *,
+    duration: float,
+    x0: np.ndarray | None = None,
+    t0: float = 0.0,
+    integrator: str = "rk4",
+    substeps: int = 1,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    torque_limit: float | np.ndarray | None = None,
+    actuator_efficiency: np.ndarray | None = None,
+    actuators: Actuators | None = None,
+    disturbance: Disturbance | None = None,
+    sensor: Callable | Sequence[Callable] | None = None,
+    plant_schedule: Callable[[float], SnakeParams] | None = None,
+    seed: int = 0,
+    max_rate: float = 1e3,
+    progress: bool | None = None,
+    metadata: dict | None = None,
+    compiled: bool | None = None,
+) -> Result:
+    """Run the sampled-data closed loop of ``controller`` on the full model.
+
+    The simple front door to :class:`~uwsnake.sim.Simulation` (whose docstring gives the
+    order of one sample period) and the planner.
+
+    Parameters
+    ----------
+    model : FullModel
+        The plant.
+    controller : Controller
+        The controller; its ``sample_time`` is the period T.
+    reference : callable
+        ``reference(t) -> Reference``.
+    duration : float
+        Simulated time [s], a whole number of periods T.
+    x0 : ndarray, shape (2n + 4,), optional
+        Initial state; default all zeros (straight, at rest, at the origin).
+    t0 : float
+        Initial time [s].
+    integrator : {"rk4", "solve_ivp"}
+        Fixed-step RK4 (compiled) or scipy's DOP853 restarted every period (verification).
+    substeps : int
+        RK4 steps per sample period (>= 1).
+    rtol, atol : float
+        Tolerances of the ``"solve_ivp"`` integrator.
+    torque_limit : float or ndarray, shape (n - 1,), optional
+        Symmetric actuator saturation [N m] (shorthand for ``actuators``).
+    actuator_efficiency : ndarray, shape (n - 1,), optional
+        Fraction (0, 1] of the torque each joint delivers (shorthand for ``actuators``).
+    actuators : Actuators, optional
+        The whole actuator stage (saturation, rate limit, delay, efficiency).
+    disturbance : Disturbance, optional
+        Additive plant disturbance.
+    sensor : callable or sequence of callable, optional
+        ``sensor(t, x, rng) -> measured x`` (e.g. :class:`~uwsnake.sim.JointSensorNoise`).
+    plant_schedule : callable, optional
+        ``plant_schedule(t) -> SnakeParams``: a time-varying plant.
+    seed : int
+        Seed of the run's ``numpy.random.Generator``.
+    max_rate : float
+        Divergence bound on every link rate [rad/s] and CM speed component [m/s].
+    progress : bool, optional
+        Show a progress bar (Python executor); default: on a terminal for long runs.
+    metadata : dict, optional
+        Copied into ``Result.metadata``.
+    compiled : bool, optional
+        ``True`` demands the compiled executor (ValueError naming what prevents it),
+        ``False`` the Python one; default: the planner's choice.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    SimulationDiverged
+        With the time, the last state and the partial result.
+    """
+    if actuators is not None and (torque_limit is not None or actuator_efficiency is not None):
+        raise ValueError("give torque_limit and actuator_efficiency inside actuators, not beside")
+    if actuators is None:
+        actuators = Actuators(torque_limit=torque_limit, efficiency=actuator_efficiency)
+    if sensor is None:
+        sensors = ()
+    elif callable(sensor):
+        sensors = (sensor,)
+    else:
+        sensors = tuple(sensor)
+    simulation = Simulation(
+        model=model,
+        controller=controller,
+        reference=reference,
+        duration=duration,
+        x0=x0,
+        t0=t0,
+        actuators=actuators,
+        sensors=sensors,
+        disturbance=disturbance,
+        plant_schedule=plant_schedule,
+        integrator=integrator,
+        substeps=substeps,
+        rtol=rtol,
+        atol=atol,
+        seed=seed,
+        max_rate=max_rate,
+        metadata=metadata or {},
+    )
+    return run_simulation(simulation, compiled=compiled, progress=progress)

@@ -1,0 +1,220 @@
+"""A simulation assembled from components, validated once at construction.
+
+The components and their contracts: the plant (:class:`~uwsnake.models.FullModel`, possibly
+time-varying through ``plant_schedule``), the actuator stage (:class:`Actuators`), the sensor
+stage (callables ``sensor(t, x, rng)``), an additive :class:`Disturbance`, the controller
+(:class:`~uwsnake.control.Controller`) and the reference (``reference(t) -> Reference``).
+The executors (:mod:`uwsnake.sim.python_loop`, :mod:`uwsnake.sim.compiled_loop`) run a
+:class:`Simulation`; :mod:`uwsnake.sim.planner` chooses between them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uwsnake.control.base import Controller
+from uwsnake.models.compiled import max_abs
+from uwsnake.models.full import FullModel
+from uwsnake.params import SnakeParams
+from uwsnake.sim.actuators import Actuators, ActuatorState
+from uwsnake.sim.disturbance import Disturbance
+from uwsnake.sim.result import Result
+from uwsnake.validation import check_integer, check_real, check_sample_count
+
+__all__ = ["INTEGRATORS", "Simulation", "SimulationDiverged"]
+
+#: Plant integrators: fixed-step classical RK4 (compiled) or scipy's DOP853 for verification.
+INTEGRATORS = ("rk4", "solve_ivp")
+
+
+class SimulationDiverged(RuntimeError):
+    """The plant state became non-finite or exceeded the divergence bound.
+
+    Attributes
+    ----------
+    time : float
+        Start of the sample interval over which it diverged [s].
+    state : ndarray
+        The last state before divergence.
+    result : Result
+        Everything computed up to ``time``.
+    """
+
+    def __init__(self, time: float, state: np.ndarray, result: Result, reason: str) -> None:
+        self.time = time
+        self.state = state
+        self.result = result
+        with np.printoptions(precision=4, threshold=64):
+            super().__init__(
+                f"simulation diverged in the sample interval starting at t = {time:.6g} s "
+                f"({reason}); last finite state x = {state}"
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Simulation:
+    """One closed-loop run: its components and settings (validated on construction).
+
+    Order of one sample period ``[t_k, t_k + T)``, ``T = controller.sample_time``, in every
+    executor:
+
+    1. the reference is evaluated at ``t_k``;
+    2. the sensors measure the true state, in order;
+    3. the controller updates from the measurement and returns the torque command;
+    4. the actuator stage (:mod:`uwsnake.sim.actuators`) turns it into the recorded torque
+       and the torque delivered to the plant;
+    5. the disturbance is sampled at ``t_k`` (it sees the true state and the delivered torque);
+    6. the state, the recorded torque, the reference and the signals are recorded;
+    7. the plant is integrated to ``t_k + T`` with the torque and the disturbance held.
+
+    Parameters
+    ----------
+    model : FullModel
+        The plant.
+    controller : Controller
+        The controller; its ``sample_time`` is the period T.
+    reference : callable
+        ``reference(t) -> Reference`` with ``n - 1`` joint angles.
+    duration : float
+        Simulated time [s], a whole number of periods T.
+    x0 : ndarray, shape (2n + 4,), optional
+        Initial state; default straight, at rest, at the origin.
+    t0 : float
+        Initial time [s].
+    actuators : Actuators
+        The actuator stage (ideal by default).
+    sensors : sequence of callable
+        ``sensor(t, x, rng) -> measured x``, applied in order (none: exact measurement).
+    disturbance : Disturbance, optional
+        Additive plant disturbance.
+    plant_schedule : callable, optional
+        ``plant_schedule(t) -> SnakeParams`` held over ``[t, t + T)`` (same n and link
+        length): a time-varying plant.
+    integrator : {"rk4", "solve_ivp"}
+        Fixed-step RK4 with ``substeps`` steps per period (compiled), or scipy's DOP853 with
+        ``rtol``, ``atol`` restarted every period (for verification).
+    substeps : int
+        RK4 steps per period (>= 1); the step divides T exactly by construction.
+    rtol, atol : float
+        Tolerances of ``"solve_ivp"``.
+    seed : int
+        Seed of the run's ``numpy.random.Generator`` (sensor and disturbance draws).
+    max_rate : float
+        Divergence bound on every link rate [rad/s] and CM speed component [m/s].
+    metadata : dict
+        Copied into ``Result.metadata``.
+    """
+
+    model: FullModel
+    controller: Controller
+    reference: Callable
+    duration: float
+    x0: np.ndarray | None = None
+    t0: float = 0.0
+    actuators: Actuators = field(default_factory=Actuators)
+    sensors: Sequence[Callable] = ()
+    disturbance: Disturbance | None = None
+    plant_schedule: Callable[[float], SnakeParams] | None = None
+    integrator: str = "rk4"
+    substeps: int = 1
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    seed: int = 0
+    max_rate: float = 1e3
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, FullModel):
+            raise ValueError(f"model={self.model!r} is not a FullModel")
+        if not isinstance(self.actuators, Actuators):
+            raise ValueError(f"actuators={self.actuators!r} is not an Actuators")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator={self.integrator!r}; valid: {INTEGRATORS}")
+        check_integer("substeps", self.substeps, minimum=1)
+        check_integer("seed", self.seed, minimum=0)
+        check_real("max_rate", self.max_rate, positive=True)
+        check_real("t0", self.t0, unit="s")
+        sample_time = getattr(self.controller, "sample_time", None)
+        check_real("controller.sample_time", sample_time, positive=True, unit="s")
+        check_sample_count(self.duration, sample_time)
+        n, size = self.model.n_links, self.model.state_size
+        x0 = np.zeros(size) if self.x0 is None else np.array(self.x0, dtype=float)
+        if x0.shape != (size,) or not np.all(np.isfinite(x0)):
+            raise ValueError(
+                f"x0 has shape {x0.shape} (finite: {bool(np.all(np.isfinite(x0)))}); "
+                f"the plant with n_links={n} needs a finite state of shape ({size},)"
+            )
+        object.__setattr__(self, "x0", x0)
+        object.__setattr__(self, "sensors", tuple(self.sensors))
+        object.__setattr__(self, "metadata", dict(self.metadata))
+        self._check_sizes(n)
+        self.actuator_state()  # validates shapes and the delay
+
+    def _check_sizes(self, n: int) -> None:
+        """Reference, controller and sensors agree with the plant's n_links (else ValueError)."""
+        joints = np.shape(self.reference(self.t0).joint_angles)
+        if joints != (n - 1,):
+            raise ValueError(
+                f"reference {type(self.reference).__name__} gives joint angles of shape "
+                f"{joints}; the plant with n_links={n} has {n - 1} joints"
+            )
+        for name, part in (
+            ("controller", self.controller),
+            *(("sensor", s) for s in self.sensors),
+        ):
+            links = getattr(part, "n_links", None)
+            if links is not None and links != n:
+                raise ValueError(
+                    f"{name} {type(part).__name__} has n_links={links}; the plant has n_links={n}"
+                )
+        form = self.controller.linear_form()
+        if form is not None:
+            inputs = 2 * (n - 1) + np.shape(form.reference_vector(self.reference(self.t0)))[-1]
+            if form.B.shape[1] != inputs or form.C.shape[0] < n - 1:
+                raise ValueError(
+                    f"controller {type(self.controller).__name__} takes {form.B.shape[1]} inputs "
+                    f"and gives {form.C.shape[0]} outputs; the plant with n_links={n} and "
+                    f"this reference give {inputs} inputs and need {n - 1} torques"
+                )
+
+    @property
+    def sample_time(self) -> float:
+        """The controller's period T [s]."""
+        return float(self.controller.sample_time)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of sample periods in ``duration``."""
+        return check_sample_count(self.duration, self.sample_time)
+
+    @property
+    def time(self) -> np.ndarray:
+        """The sample instants ``t0 + k T``, k = 0..n_samples, shape (N,)."""
+        return self.t0 + self.sample_time * np.arange(self.n_samples + 1)
+
+    def actuator_state(self) -> ActuatorState:
+        """A fresh actuator stage bound to this plant and sample time."""
+        return self.actuators.bind(self.model.n_links - 1, self.sample_time)
+
+    def run_metadata(self, loop: str) -> dict:
+        """The Result's metadata: seed, integrator, substeps, the executor and the caller's."""
+        return {
+            "seed": self.seed,
+            "integrator": self.integrator,
+            "substeps": self.substeps,
+            **self.metadata,
+            "loop": loop,
+        }
+
+    def diverged(self, x: np.ndarray) -> str | None:
+        """Why ``x`` counts as diverged (non-finite, or a rate beyond ``max_rate``), or None."""
+        fastest = max_abs(x, self.model.n_links + 2)
+        if fastest <= self.max_rate:  # False for NaN
+            return None
+        if not math.isfinite(fastest) or not np.all(np.isfinite(x)):
+            return "non-finite state"
+        return f"a rate exceeded max_rate={self.max_rate:g}"
