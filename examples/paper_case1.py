@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from uwsnake.plots.figures import plot_joint_detail, save_figure
 from uwsnake.experiments import load_scenario, run_scenario
+from uwsnake.plots.figures import plot_joint_detail, save_figure
 
 scenario = load_scenario("paper-case1").with_overrides({"duration": 10.0})
 result = run_scenario(scenario)  # full model + Case 1 noise; logs y_id, u_id (eq. (12))

@@ -15,5 +15,5 @@ result = simulate(model, JointPD(params.n_links, sample_time=0.01), gait, durati
 late = result.after(30.0)
 error = result.joint_angles[late] - result.joint_references[late]
 print(f"RMS joint tracking error: {np.sqrt(np.mean(error**2)):.4f} rad")
-print(f"mean CM velocity over the last 30 s: {result.cm_velocity[late].mean(axis=0)} m/s")
+print(f"mean forward speed over the last 30 s: {result.cm_velocity[late, 0].mean():.3f} m/s")
 print(f"final CM position: {result.cm_position[-1]} m, heading {result.heading[-1]:.3f} rad")

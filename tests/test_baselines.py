@@ -13,14 +13,14 @@ import pytest
 import scipy.linalg
 
 from uwsnake import LateralUndulation, SnakeParams, chain_matrices
+from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.control import check_controller
 from uwsnake.control.computed_torque import ComputedTorqueController
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.mrac import ModelReferenceAdaptiveController
 from uwsnake.control.sliding_mode import SlidingModeController
-from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.experiments import ScenarioError, load_scenario, run_scenario, setup_run
-from uwsnake.analysis.metrics import tracking_metrics
+from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import SimulationDiverged
 
 DURATION = 6.0
@@ -212,14 +212,16 @@ def test_mrac_nominal_gains_reproduce_the_reference_model(design, gait):
     assert 7.0 < worst[1e-2] / worst[1e-3] < 13.0
 
 
-def test_mrac_fast_adaptation_oscillates(runs):
+def test_mrac_fast_adaptation_oscillates():
     # paper Sec. 4.2: fast adaptation turns the torque oscillatory (Case 1's white noise goes
     # straight into the gains; 6 s runs: total variation 71 -> 1257 N m) ...
     slow, _ = case_run(1, "mrac")
     fast_rates = {f"mrac.{name}_rate": 1e4 for name in ("state", "reference", "regressor")}
     fast, _ = case_run(1, "mrac", **fast_rates)
     assert fast["torque_total_variation"] > 5 * slow["torque_total_variation"]
-    assert fast["rms_tracking_error"] > 0.5 * slow["rms_tracking_error"]  # for no gain
+    # ... for no gain in tracking: 100x faster adaptation improves the RMS error by 1.5 %
+    # (measured 0.0604 -> 0.0595 rad); the bound allows at most 5 %
+    assert fast["rms_tracking_error"] > 0.95 * slow["rms_tracking_error"]
     # ... and beyond about 4e4 the Euler-discretised adaptive loop is unstable (0.12 s)
     with pytest.raises(SimulationDiverged):
         case_run(3, "mrac", 1.0, **{key: 1e5 for key in fast_rates})

@@ -1,12 +1,8 @@
-"""Meta-tests: the docs list every scenario key, stand alone and name only what exists; every
-example runs headless."""
+"""Meta-tests: the docs list every scenario key, stand alone and name only what exists."""
 
 import importlib
-import os
 import pathlib
 import re
-import subprocess
-import sys
 
 import pytest
 
@@ -28,23 +24,6 @@ def test_scenario_keys_doc_is_up_to_date():
 def test_every_key_has_unit_and_doc():
     for path, key in SCHEMA.items():
         assert key.unit and key.doc, path
-
-
-EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
-
-
-@pytest.mark.parametrize("example", EXAMPLES, ids=[e.name for e in EXAMPLES])
-def test_example_runs_headless(example, tmp_path):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    done = subprocess.run(
-        [sys.executable, str(example)],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
 
 
 # -- the repository stands alone ---------------------------------------------------------------

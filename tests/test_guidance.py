@@ -7,10 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from uwsnake.analysis.direction import los_metrics
 from uwsnake.control.base import check_controller
 from uwsnake.control.guided import GuidedController
 from uwsnake.control.heading import HeadingController
 from uwsnake.control.pd import JointPD
+from uwsnake.experiments import load_scenario, run_scenario
+from uwsnake.experiments.direction import extra_metrics
 from uwsnake.references.gaits import LateralUndulation
 from uwsnake.references.guidance import (
     StraightLineLOS,
@@ -18,9 +21,6 @@ from uwsnake.references.guidance import (
     integral_step,
     los_heading,
 )
-from uwsnake.experiments import load_scenario, run_scenario
-from uwsnake.analysis.direction import los_metrics
-from uwsnake.experiments.direction import extra_metrics
 
 N = 9
 T = 0.01
@@ -116,6 +116,7 @@ def test_los_closed_loop_approaches_the_path_from_either_side(y0):
     assert np.all(np.sign(result.signals["heading_ref"][:50, 0]) == -np.sign(y0))
 
 
+@pytest.mark.slow
 def test_integral_term_removes_the_current_offset():
     base = load_scenario("los-straight-current").with_overrides({"duration": 120.0})
     ilos = los_metrics(run_scenario(base), period=2 / 0.6)
@@ -128,6 +129,7 @@ def test_integral_term_removes_the_current_offset():
     assert math.isinf(los["cross_track_settling_time"])
 
 
+@pytest.mark.slow
 def test_waypoint_scenario_reaches_every_waypoint():
     scenario = load_scenario("los-waypoints").with_overrides({"duration": 140.0})
     result = run_scenario(scenario)

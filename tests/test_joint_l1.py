@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
-from uwsnake.control.joint_l1 import JointL1Controller, low_pass_from_poles
-from uwsnake.models.simplified import SimplifiedModel
-from uwsnake.experiments import load_scenario, run_scenario, setup_run
 from uwsnake.analysis.metrics import tracking_metrics
+from uwsnake.control.joint_l1 import JointL1Controller, low_pass_from_poles
+from uwsnake.experiments import load_scenario, run_scenario, setup_run
+from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim.paper_cases import PaperCaseDisturbance, ideal_signals
 
 DURATION = 6.0

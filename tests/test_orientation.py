@@ -8,18 +8,18 @@ import control
 import numpy as np
 import pytest
 
+from uwsnake.analysis.direction import running_mean, window_metrics
 from uwsnake.control.base import check_controller
 from uwsnake.control.heading import HeadingController
 from uwsnake.control.joint_l1 import JointL1Controller
 from uwsnake.control.orientation import OrientationL1Controller
 from uwsnake.control.orientation_design import closed_loop_polynomial
 from uwsnake.control.pd import JointPD
-from uwsnake.references import HeadingSchedule, LateralUndulation, Reference, wrap_angle
+from uwsnake.experiments import load_scenario, run_scenario, setup_run
 from uwsnake.models.full import FullModel
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
-from uwsnake.experiments import load_scenario, run_scenario, setup_run
-from uwsnake.analysis.direction import running_mean, window_metrics
+from uwsnake.references import HeadingSchedule, LateralUndulation, Reference, wrap_angle
 from uwsnake.sim import simulate
 
 T = 0.01
@@ -53,6 +53,14 @@ def reference_with(heading: float) -> Reference:
 
 def tail_mean_heading(result, periods: float = 2.0) -> float:
     return float(result.heading[result.after(result.time[-1] - periods * PERIOD)].mean())
+
+
+def first_bias(controller, heading_error: float = 0.2) -> tuple[float, float, float]:
+    """``(nu, dnu, ddnu)`` at the first sample after reset, straight robot, given error."""
+    x = np.zeros(2 * N + 4)  # measured heading 0
+    reference = reference_with(-heading_error)
+    controller.reset(0.0, x, reference)
+    return controller.bias(x, reference)
 
 
 # -- sign conventions -------------------------------------------------------------------------
@@ -103,7 +111,10 @@ def run_step(design, plant, controller, duration=40.0, target=math.pi / 6):
 def test_heading_average_converges_to_varphi0(design, plant, kwargs):
     controller = orientation(design, **kwargs)
     if "beta" in kwargs:
-        assert controller._mode == "second_order"
+        # q_v^T beta != 0: the second-order nu generator starts at rest (nu = dnu = 0) and is
+        # driven by the error, where the reduced law would jump to -eta1 error / b^T beta
+        nu, dnu, ddnu = first_bias(controller)
+        assert nu == dnu == 0.0 and ddnu != 0.0
     result = run_step(design, plant, controller)
     assert abs(tail_mean_heading(result) - math.pi / 6) < HEADING_TOL
 
@@ -122,9 +133,17 @@ def test_user_kappa_equivalent_to_the_eta_law(design, plant):
 
 def test_paper_injection_does_not_steer(design, plant):
     # measured finding (docs): eq. (8) behind the state feedback holds phi at A21^-1 M_v1 e nu,
-    # antisymmetric, so the heading does not follow varphi_0
-    result = run_step(design, plant, orientation(design, injection="paper"))
-    assert abs(tail_mean_heading(result) - math.pi / 6) > 0.3
+    # antisymmetric, so the bias has no turning effect. For the whole 40 s after the pi/6 step
+    # the heading stays with the un-steered robot's (joint L1 alone, same gait): measured
+    # deviation at most 0.0039 rad (< 1 % of the step; the closed-loop injection turns the
+    # full 0.52 rad), although the bias is applied (|nu| up to 0.19 rad). HEADING_TOL
+    # (0.02 rad, 4 % of the step) leaves a 5x margin.
+    steered = run_step(design, plant, orientation(design, injection="paper"))
+    unsteered = simulate(
+        plant, JointL1Controller(design, T), LateralUndulation(N - 1), duration=40.0
+    )
+    assert np.abs(steered.signals["nu"]).max() > 0.1
+    assert np.abs(steered.heading - unsteered.heading).max() < HEADING_TOL
 
 
 @pytest.mark.parametrize("joint", ["pd", "l1"])
@@ -271,7 +290,12 @@ def test_refuses_bad_beta(design, beta, message):
 
 def test_tiny_qv_beta_uses_the_reduced_form(design):
     beta = np.ones(N - 1) - 1e-12 * np.repeat([1.0, -1.0], 4)
-    assert orientation(design, beta=beta)._mode == "reduced"
+    controller = orientation(design, beta=beta)
+    # reduced law: nu = -eta1 (varphi_hat - varphi_0) / b^T beta at once, as for beta = e
+    # (a second-order generator would start at nu = 0)
+    nu, _, _ = first_bias(controller)
+    assert nu == pytest.approx(-controller.eta1 * 0.2 / controller.bias_gain, rel=1e-12)
+    np.testing.assert_allclose(first_bias(controller), first_bias(orientation(design)), rtol=1e-9)
 
 
 def test_refuses_unstable_or_improper_kappa(design):

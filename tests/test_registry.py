@@ -47,9 +47,7 @@ class ToyP(Controller):
 
 
 def build_toy(scenario, context):
-    return ControllerParts(
-        ToyP(context.nominal.n_links, scenario.sample_time, scenario.toy.gain)
-    )
+    return ControllerParts(ToyP(context.nominal.n_links, scenario.sample_time, scenario.toy.gain))
 
 
 @pytest.fixture

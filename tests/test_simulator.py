@@ -61,8 +61,30 @@ def test_same_seed_bit_identical_and_seed_matters():
     assert not np.array_equal(a.torques, c.torques)
 
 
+class _HandSaturatedPD(Controller):
+    """Joint PD whose torque the test itself clips: what a saturating actuator must deliver."""
+
+    sample_time = 0.01
+
+    def __init__(self, limit):
+        self.pd, self.limit = JointPD(9, 0.01), limit
+
+    def reset(self, t0, x0, reference):
+        self.pd.reset(t0, x0, reference)
+
+    def update(self, t, x, reference):
+        return np.clip(self.pd.update(t, x, reference), -self.limit, self.limit)
+
+
 def test_torque_saturation_is_applied_and_recorded():
     result = run(torque_limit=0.01)
+    # the plant receives the saturated torque: the trajectory is the one of a PD clipped by
+    # hand (run through the Python loop, the limited PD through the compiled one); measured
+    # difference 1.2e-15 over 2 s, while the limit (active 69 % of the time) changes the
+    # trajectory by 2.1 against the unlimited PD
+    by_hand = run(controller=_HandSaturatedPD(0.01))
+    np.testing.assert_allclose(result.states, by_hand.states, rtol=0, atol=1e-12)
+    assert np.max(np.abs(run().states - result.states)) > 0.5
     assert np.max(np.abs(result.torques)) <= 0.01 + 1e-15
     assert np.isclose(np.max(np.abs(result.torques)), 0.01)
 

@@ -103,7 +103,7 @@ def check_array(
     if np.any(bad):
         raise ValueError(
             f"{name}={value!r} has entries out of range at {np.flatnonzero(bad).tolist()}; "
-            f"valid: finite, {bounds}{_unit(unit)}"
+            f"valid: finite{'' if bounds == _ANY else ' and ' + bounds}{_unit(unit)}"
         )
     return array
 
@@ -133,4 +133,7 @@ def _describe(positive: bool, minimum: float | None, maximum: float | None) -> s
         parts.append(f">= {minimum:g}")
     if maximum is not None:
         parts.append(f"<= {maximum:g}")
-    return " and ".join(parts) if parts else "any finite number"
+    return " and ".join(parts) if parts else _ANY
+
+
+_ANY = "any finite number"

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 from uwsnake.experiments.benchmark import CASES, run_benchmark, write_benchmark
-from uwsnake.experiments.registry import JOINT_CONTROLLERS
 from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT
+from uwsnake.experiments.registry import JOINT_CONTROLLERS
 from uwsnake.io import ensure_directory
 
 __all__ = ["add_parser", "command"]

@@ -4,12 +4,14 @@ Generic (know nothing about snakes): :class:`L1AdaptiveController`, :class:`LowP
 Snake joint controllers: :class:`JointPD`, :class:`JointL1Controller`,
 :class:`ComputedTorqueController`, :class:`ModelReferenceAdaptiveController`,
 :class:`SlidingModeController`. Direction of locomotion: :class:`OrientationL1Controller`,
-:class:`HeadingController` (and the guidance in :mod:`uwsnake.references.guidance`).
+:class:`HeadingController`, and :class:`GuidedController`, which steers either by the
+line-of-sight guidance of :mod:`uwsnake.references.guidance`.
 """
 
 from uwsnake.control.base import Controller, LinearForm, check_controller
 from uwsnake.control.computed_torque import ComputedTorqueController
 from uwsnake.control.filters import LowPassFilter
+from uwsnake.control.guided import GuidedController
 from uwsnake.control.heading import HeadingController
 from uwsnake.control.joint_l1 import JointL1Controller
 from uwsnake.control.l1 import L1AdaptiveController
@@ -22,6 +24,7 @@ __all__ = [
     "DEFAULT_PD_GAINS",
     "ComputedTorqueController",
     "Controller",
+    "GuidedController",
     "HeadingController",
     "JointL1Controller",
     "JointPD",

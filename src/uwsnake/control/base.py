@@ -93,7 +93,7 @@ def check_controller(controller: Controller, n_links: int, *, reference: Referen
     n_links : int
         Number of links of the robot it will drive.
     reference : Reference
-        A representative reference.
+        A representative reference (keyword-only).
 
     Raises
     ------

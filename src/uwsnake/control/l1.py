@@ -218,7 +218,7 @@ class L1AdaptiveController:
                 f"[b_m, b_um] must be invertible; its condition number is {cond:.3g} "
                 f"(> {COND_MAX:.0e}; b_m needs full column rank and b_um full column rank)"
             )
-        nf = normal_form(a, b_m, c)
+        nf = normal_form(a, b_m, c=c)
         zeros = np.linalg.eigvals(nf.zero_dynamics)
         if zeros.size and zeros.real.max() >= 0:
             z = zeros[np.argmax(zeros.real)]

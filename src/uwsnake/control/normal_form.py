@@ -42,7 +42,7 @@ class NormalForm(NamedTuple):
     zero_dynamics: np.ndarray  # (N - rho M, N - rho M) L A T^{-1}[:, eta]; eig = zeros of H_m
 
 
-def normal_form(a: np.ndarray, b_m: np.ndarray, c: np.ndarray) -> NormalForm:
+def normal_form(a: np.ndarray, b_m: np.ndarray, *, c: np.ndarray) -> NormalForm:
     """Return the normal form of the square system ``(a, b_m, c)`` (Isidori 1995, Sec. 5.1).
 
     Parameters
@@ -52,7 +52,7 @@ def normal_form(a: np.ndarray, b_m: np.ndarray, c: np.ndarray) -> NormalForm:
     b_m : ndarray, shape (N, M)
         Input matrix.
     c : ndarray, shape (M, N)
-        Output matrix.
+        Output matrix (keyword-only).
 
     Returns
     -------

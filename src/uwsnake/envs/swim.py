@@ -114,7 +114,7 @@ class SwimEnv(gymnasium.Env):
     | 2n+1         | lateral speed: CM velocity 90 deg left of heading | -1414 | 1414 | m/s   |
     | 2n+2, 2n+3   | CM position p_x, p_y (``include_position`` only)  | -1e4  | 1e4  | m     |
 
-    Angles are wrapped to (-pi, pi]. The body-frame velocity is the CM velocity ``dp``
+    Angles are wrapped to [-pi, pi). The body-frame velocity is the CM velocity ``dp``
     rotated by ``-varphi``. The CM position is always in ``info`` (unclipped).
 
     ## Rewards

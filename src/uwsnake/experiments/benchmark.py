@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from uwsnake.experiments.registry import CONTROLLERS, JOINT_CONTROLLERS
 from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, run_parallel
+from uwsnake.experiments.registry import CONTROLLERS, JOINT_CONTROLLERS
 from uwsnake.experiments.scenario import Scenario, load_scenario, robot_params
 from uwsnake.experiments.schema import ScenarioError
 from uwsnake.experiments.sweep.evaluation import METRIC_UNITS, METRICS, evaluate

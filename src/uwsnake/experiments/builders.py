@@ -42,9 +42,7 @@ __all__ = [
 class PDConfig:
     """``pd.*``: decentralised PD joint control (:class:`~uwsnake.control.pd.JointPD`)."""
 
-    proportional_gain: float = setting(
-        DEFAULT_PD_GAINS[0], "N m/rad", "PD gain k_p", minimum=0.0
-    )
+    proportional_gain: float = setting(DEFAULT_PD_GAINS[0], "N m/rad", "PD gain k_p", minimum=0.0)
     derivative_gain: float = setting(DEFAULT_PD_GAINS[1], "N m s/rad", "PD gain k_d", minimum=0.0)
 
 

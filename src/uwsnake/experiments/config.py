@@ -101,6 +101,12 @@ class SimulationConfig:
     )
     substeps: int = setting(1, "-", "RK4 steps per sample period", minimum=1)
     torque_limit: float | None = setting(None, "N m", "actuator saturation", positive=True)
+    torque_rate_limit: float | None = setting(
+        None, "N m/s", "largest rate of change of each actuator's torque", positive=True
+    )
+    actuator_delay: float = setting(
+        0.0, "s", "actuator transport delay (a multiple of sample_time)", minimum=0.0
+    )
     transient: float = setting(2.0, "s", "left out of the tracking metrics", minimum=0.0)
 
 
@@ -136,10 +142,14 @@ class PlantConfig:
 class SensorConfig:
     """``sensor.*``: white noise on the joint readings the controller sees."""
 
-    joint_angle_noise: float = setting(
-        0.0, "rad", "std of the joint-angle readings", minimum=0.0
-    )
+    joint_angle_noise: float = setting(0.0, "rad", "std of the joint-angle readings", minimum=0.0)
     joint_rate_noise: float = setting(0.0, "rad/s", "std of the joint-rate readings", minimum=0.0)
+    joint_angle_resolution: float | None = setting(
+        None, "rad", "encoder resolution of the joint angles (unset: exact)", positive=True
+    )
+    joint_rate_resolution: float | None = setting(
+        None, "rad/s", "resolution of the joint-rate readings (unset: exact)", positive=True
+    )
 
 
 @dataclass(frozen=True)
@@ -166,6 +176,4 @@ class DisturbanceConfig:
 class DesignConfig:
     """``design.*``: the simplified design model every model-based controller uses."""
 
-    v_ref: float = setting(
-        0.2, "m/s", "forward speed of the simplified design model", minimum=0.0
-    )
+    v_ref: float = setting(0.2, "m/s", "forward speed of the simplified design model", minimum=0.0)

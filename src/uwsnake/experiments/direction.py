@@ -66,9 +66,7 @@ class OrientationConfig:
 
     eta1: float = setting(DEFAULT_ETA1, "1/s^2", "nu-dynamics gain eta1 (Sec. 3.2)", positive=True)
     eta2: float = setting(DEFAULT_ETA2, "s", "heading filter time constant eta2", positive=True)
-    beta: tuple[float, ...] | None = setting(
-        None, "-", "bias direction beta (n - 1); default e"
-    )
+    beta: tuple[float, ...] | None = setting(None, "-", "bias direction beta (n - 1); default e")
     kappa_num: tuple[float, ...] | None = setting(
         None, "-", "numerator of kappa(s) (instead of eta)"
     )
@@ -100,9 +98,7 @@ class HeadingConfig:
         positive=True,
     )
     gamma_max: float = setting(DEFAULT_GAMMA_MAX, "rad", "clip |gamma|", positive=True)
-    joint: str = setting(
-        "pd", "-", "joint controller under the heading law", choices=("pd", "l1")
-    )
+    joint: str = setting("pd", "-", "joint controller under the heading law", choices=("pd", "l1"))
 
 
 @dataclass(frozen=True)
@@ -135,9 +131,7 @@ _HEADING_JOINTS = {"pd": build_pd, "l1": build_l1}
 def _schedule(scenario, gait) -> HeadingSchedule:
     config = scenario.orientation
     try:
-        return HeadingSchedule(
-            gait, config.schedule_times, headings=config.schedule_headings
-        )
+        return HeadingSchedule(gait, config.schedule_times, headings=config.schedule_headings)
     except ValueError as error:
         raise ScenarioError(f"orientation.schedule_*: {error}") from None
 
@@ -202,7 +196,7 @@ def build_heading(scenario, context: BuildContext) -> ControllerParts:
 
 
 def build_los(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "los"``: ``los.*`` around the direction controller ``los.direction``."""
+    """Build ``controller = "los"``: ``los.*`` guidance over ``los.direction``."""
     config = scenario.los
     build = {"orientation_l1": _orientation, "heading_p": _heading}[config.direction]
     direction = build(scenario, context)

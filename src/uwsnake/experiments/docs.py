@@ -6,9 +6,8 @@ import pathlib
 import re
 import sys
 
-import uwsnake.experiments  # noqa: F401  (registers every key)
-from uwsnake.io import atomic_write
 from uwsnake.experiments.schema import schema_markdown
+from uwsnake.io import atomic_write
 
 
 def main(path: str = "docs/scenarios.md") -> None:

@@ -19,6 +19,7 @@ from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.result import Result
+from uwsnake.sim.simulation import Simulation
 
 __all__ = ["BuildContext", "ControllerParts", "RunSetup"]
 
@@ -72,50 +73,54 @@ class ControllerParts:
 
 @dataclass(frozen=True)
 class RunSetup:
-    """Everything :func:`uwsnake.sim.simulate` needs for one scenario.
+    """One built scenario: its :class:`~uwsnake.sim.Simulation` and what the run adds.
 
     Attributes
     ----------
     scenario : Scenario
         The scenario it was built from.
-    model : FullModel
-        The simulated plant.
-    controller : Controller
-        The controller.
-    reference : callable
-        ``reference(t) -> Reference``: the gait, or what the controller builder put instead.
-    x0 : ndarray, shape (2n + 4,)
-        Initial state.
-    disturbance : Disturbance or None
-        The plant disturbance.
-    sensor : callable or None
-        Measurement noise of the joint readings.
-    actuator_efficiency : ndarray, shape (n - 1,), or None
-        Fraction of the commanded torque each joint delivers.
-    plant_schedule : callable or None
-        ``t -> SnakeParams`` of a time-varying plant.
-    transient : float
-        Left out of the tracking metrics [s].
+    simulation : Simulation
+        Plant, actuators, sensors, disturbance, controller, reference and settings.
     nominal : SnakeParams
         The robot the controllers are designed with (the plant may depart from it).
+    transient : float
+        Left out of the tracking metrics [s].
     post, figures, metrics : tuple of callable
         As in :class:`ControllerParts`.
     """
 
     scenario: object
-    model: FullModel
-    controller: Controller
-    reference: Callable
-    x0: np.ndarray
-    disturbance: Disturbance | None
-    sensor: Callable | None
-    actuator_efficiency: np.ndarray | None
-    plant_schedule: Callable | None
-    transient: float
+    simulation: Simulation
     nominal: SnakeParams
+    transient: float
     post: tuple[Callable, ...] = ()
     figures: tuple[Callable, ...] = ()
     metrics: tuple[Callable, ...] = ()
+
+    @property
+    def model(self) -> FullModel:
+        """The simulated plant."""
+        return self.simulation.model
+
+    @property
+    def controller(self) -> Controller:
+        """The controller."""
+        return self.simulation.controller
+
+    @property
+    def reference(self) -> Callable:
+        """``reference(t) -> Reference``: the gait, or what the controller builder put instead."""
+        return self.simulation.reference
+
+    @property
+    def x0(self) -> np.ndarray:
+        """Initial state, shape (2n + 4,)."""
+        return self.simulation.x0
+
+    @property
+    def disturbance(self) -> Disturbance | None:
+        """The plant disturbance."""
+        return self.simulation.disturbance
 
     def finish(self, result: Result) -> Result:
         """Return ``result`` with the post-processed signals added."""

@@ -27,7 +27,14 @@ from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_ove
 from uwsnake.experiments.settings import section_config
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
-from uwsnake.sim import JointSensorNoise, SimulationDiverged, simulate
+from uwsnake.sim import (
+    Actuators,
+    JointQuantiser,
+    JointSensorNoise,
+    Simulation,
+    SimulationDiverged,
+    run_simulation,
+)
 from uwsnake.sim.result import Result
 
 __all__ = [
@@ -64,8 +71,7 @@ class Scenario:
 
     def __post_init__(self) -> None:
         typed = {
-            name: section_config(config, name, self.values)
-            for name, config in sections().items()
+            name: section_config(config, name, self.values) for name, config in sections().items()
         }
         object.__setattr__(self, "_sections", typed)
 
@@ -276,12 +282,29 @@ def actuator_efficiency(scenario: Scenario, n_links: int) -> np.ndarray | None:
     return np.asarray(efficiency)
 
 
-def joint_sensor(scenario: Scenario, n_links: int) -> JointSensorNoise | None:
-    """Return the joint-reading noise of the ``sensor`` table (``None``: exact readings)."""
-    sensor = scenario.sensor
-    if not (sensor.joint_angle_noise or sensor.joint_rate_noise):
-        return None
-    return JointSensorNoise(n_links, sensor.joint_angle_noise, sensor.joint_rate_noise)
+def joint_sensors(scenario: Scenario, n_links: int) -> tuple:
+    """The sensor stage of the ``sensor`` table: encoder noise, then quantisation."""
+    sensor, stages = scenario.sensor, []
+    if sensor.joint_angle_noise or sensor.joint_rate_noise:
+        stages.append(JointSensorNoise(n_links, sensor.joint_angle_noise, sensor.joint_rate_noise))
+    if sensor.joint_angle_resolution is not None:
+        stages.append(
+            JointQuantiser(n_links, sensor.joint_angle_resolution, sensor.joint_rate_resolution)
+        )
+    elif sensor.joint_rate_resolution is not None:
+        raise ScenarioError("sensor.joint_rate_resolution needs sensor.joint_angle_resolution")
+    return tuple(stages)
+
+
+def actuators(scenario: Scenario, n_links: int) -> Actuators:
+    """The actuator stage of the ``simulation`` table and ``plant.actuator_efficiency``."""
+    simulation = scenario.simulation
+    return Actuators(
+        torque_limit=simulation.torque_limit,
+        rate_limit=simulation.torque_rate_limit,
+        delay=simulation.actuator_delay,
+        efficiency=actuator_efficiency(scenario, n_links),
+    )
 
 
 def setup_run(scenario: Scenario) -> RunSetup:
@@ -303,7 +326,6 @@ def setup_run(scenario: Scenario) -> RunSetup:
     plant = plant_params(scenario, nominal)
     model = FullModel(plant, current_added_mass=scenario.robot.current_added_mass)
     n = nominal.n_links
-    efficiency = actuator_efficiency(scenario, n)
     reference = gait(scenario, n)
     disturbance = DISTURBANCES[scenario.disturbance.kind](scenario, nominal)
     if scenario.controller not in CONTROLLERS:  # unregistered since the scenario was loaded
@@ -314,18 +336,29 @@ def setup_run(scenario: Scenario) -> RunSetup:
         model=model, nominal=nominal, reference=reference, disturbance=disturbance
     )
     parts = CONTROLLERS[scenario.controller].builder(scenario, context)
+    try:
+        simulation = Simulation(
+            model=model,
+            controller=parts.controller,
+            reference=reference if parts.reference is None else parts.reference,
+            duration=scenario.duration,
+            x0=initial_state(scenario, n),
+            actuators=actuators(scenario, n),
+            sensors=joint_sensors(scenario, n),
+            disturbance=disturbance,
+            plant_schedule=normal_drag_schedule(scenario, plant),
+            integrator=scenario.simulation.integrator,
+            substeps=scenario.simulation.substeps,
+            seed=scenario.seed,
+            metadata={"scenario": scenario.name, "transient": scenario.simulation.transient},
+        )
+    except ValueError as error:
+        raise ScenarioError(f"scenario {scenario.name!r}: {error}") from None
     return RunSetup(
         scenario=scenario,
-        model=model,
-        controller=parts.controller,
-        reference=reference if parts.reference is None else parts.reference,
-        x0=initial_state(scenario, n),
-        disturbance=disturbance,
-        sensor=joint_sensor(scenario, n),
-        actuator_efficiency=efficiency,
-        plant_schedule=normal_drag_schedule(scenario, plant),
-        transient=scenario.simulation.transient,
+        simulation=simulation,
         nominal=nominal,
+        transient=scenario.simulation.transient,
         post=parts.post,
         figures=parts.figures,
         metrics=parts.metrics,
@@ -356,26 +389,8 @@ def simulate_setup(
     uwsnake.sim.SimulationDiverged
         With the time, the state and the partial (post-processed) result.
     """
-    scenario = setup.scenario
     try:
-        result = simulate(
-            setup.model,
-            setup.controller,
-            setup.reference,
-            duration=scenario["duration"],
-            x0=setup.x0,
-            integrator=scenario["simulation.integrator"],
-            substeps=scenario["simulation.substeps"],
-            torque_limit=scenario["simulation.torque_limit"],
-            disturbance=setup.disturbance,
-            sensor=setup.sensor,
-            actuator_efficiency=setup.actuator_efficiency,
-            plant_schedule=setup.plant_schedule,
-            seed=scenario["seed"],
-            progress=progress,
-            metadata={"scenario": scenario["name"], "transient": setup.transient},
-            compiled=compiled,
-        )
+        result = run_simulation(setup.simulation, compiled=compiled, progress=progress)
     except SimulationDiverged as error:
         error.result = setup.finish(error.result)
         raise

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from uwsnake.analysis.metrics import tracking_metrics
+from uwsnake.experiments.scenario import Scenario, run_scenario
 from uwsnake.io import atomic_write, ensure_directory, write_json
 from uwsnake.plots.figures import save_figure
-from uwsnake.experiments.scenario import Scenario, run_scenario
-from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.sim import SimulationDiverged
 
 __all__ = ["SAMPLE_TIMES", "STUDY_METRICS", "sample_time_study", "write_study"]

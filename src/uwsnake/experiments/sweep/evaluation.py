@@ -7,8 +7,8 @@ import math
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
 from uwsnake.experiments.batch import run_scenarios
 from uwsnake.experiments.scenario import Scenario
-from uwsnake.sim.result import Result
 from uwsnake.sim import SimulationDiverged
+from uwsnake.sim.result import Result
 
 __all__ = ["METRICS", "METRIC_UNITS", "evaluate", "outcome_metrics"]
 
