@@ -10,12 +10,12 @@ from uwsnake.control import (
     JointPD,
     ModelReferenceAdaptiveController,
 )
-from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.experiments import load_scenario, run_scenario
 from uwsnake.experiments.batch import run_scenarios
+from uwsnake.experiments.sweep import run_sweep
+from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim.compiled_loop import simulate_batch
 from uwsnake.sim.paper_cases import PaperCaseDisturbance
-from uwsnake.experiments.sweep import run_sweep
 
 PARAMS = SnakeParams.paper()
 MODEL = FullModel(PARAMS)

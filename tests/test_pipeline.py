@@ -1,4 +1,4 @@
-"""The simulation pipeline: one specification of the sampled-data loop, every executor held to it."""
+"""The simulation pipeline: one specification of the sampled-data loop; executors kept to it."""
 
 import numpy as np
 import pytest

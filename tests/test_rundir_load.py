@@ -10,9 +10,9 @@ import pytest
 
 from uwsnake import FullModel, LateralUndulation, Result, SnakeParams, simulate
 from uwsnake.control import JointPD
-from uwsnake.io.rundir import write_run
-from uwsnake.io.load import RunDirectoryError, load_run, load_summary
 from uwsnake.experiments import load_scenario
+from uwsnake.io.load import RunDirectoryError, load_run, load_summary
+from uwsnake.io.rundir import write_run
 
 # explicit lambda1 (not derived), a current, fewer links than the paper's robot
 PARAMS = SnakeParams(n_links=6, lambda1=0.002, current=(0.05, -0.02))

@@ -2,9 +2,9 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-from uwsnake.references.gaits import EelLike, LateralUndulation, Reference
 from uwsnake.models import FullModel, chain_matrices
 from uwsnake.params import SnakeParams
+from uwsnake.references.gaits import EelLike, LateralUndulation, Reference
 from uwsnake.sim import Result, SimulationDiverged, simulate
 
 try:
