@@ -6,8 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from uwsnake.cli._common import add_parallel_options
 from uwsnake.experiments.benchmark import CASES, run_benchmark, write_benchmark
-from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT
 from uwsnake.experiments.registry import JOINT_CONTROLLERS
 from uwsnake.io import ensure_directory
 
@@ -62,16 +62,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     bench.add_argument("--cases", nargs="+", choices=list(CASES), help="default: all")
     bench.add_argument("--duration", type=float, default=20.0, help="simulated time [s]")
     bench.add_argument("--out", help="results directory (default results/benchmark)")
-    bench.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    bench.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port")
-    bench.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=DEFAULT_CONNECT_TIMEOUT,
-        metavar="SECONDS",
-        help=f"wait this long for the scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})",
-    )
-    bench.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+    add_parallel_options(bench)
     bench.add_argument("--no-plots", action="store_true", help="skip benchmark.png")
     bench.set_defaults(func=command)
     return bench

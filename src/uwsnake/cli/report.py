@@ -22,13 +22,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        What :meth:`argparse.ArgumentParser.add_subparsers` returned.
+        The subcommand collection of the ``uwsnake`` parser.
 
     Returns
     -------
     argparse.ArgumentParser
-        The new subcommand's parser; its ``func`` default is :func:`command` (errors are
-        raised as ValueError, which ``uwsnake``'s ``main`` reports).
+        The ``report`` parser, which calls :func:`command`; a missing or incomplete run
+        directory raises ValueError, reported by ``uwsnake``'s ``main``.
     """
     parser = subparsers.add_parser(
         "report", help="write a self-contained HTML report of a run directory"

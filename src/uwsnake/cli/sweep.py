@@ -6,9 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from uwsnake.cli._common import add_parallel_options
 from uwsnake.experiments.scenario import load_scenario
 from uwsnake.experiments.sweep import (
-    DEFAULT_CONNECT_TIMEOUT,
     METRIC_UNITS,
     Distribution,
     SweepInterrupted,
@@ -88,16 +88,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     sweep.add_argument("--samples", type=int, required=True, help="number of samples N")
     sweep.add_argument("--seed", type=int, default=0, help="the sweep's seed (default 0)")
     sweep.add_argument("--out", help="results directory (default results/sweep-<name>)")
-    sweep.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    sweep.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port")
-    sweep.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=DEFAULT_CONNECT_TIMEOUT,
-        metavar="SECONDS",
-        help=f"wait this long for the scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})",
-    )
-    sweep.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+    add_parallel_options(sweep)
     sweep.add_argument(
         "--resume", action="store_true", help="complete the sweep journalled in --out"
     )

@@ -18,7 +18,7 @@ from uwsnake.references.angles import wrap_angle
 from uwsnake.references.gaits import Reference
 from uwsnake.validation import check_real
 
-__all__ = ["DEFAULT_GAMMA_MAX", "DEFAULT_HEADING_GAIN", "HeadingController"]
+__all__ = ["DEFAULT_GAMMA_MAX", "DEFAULT_HEADING_GAIN", "HeadingController", "finite_heading"]
 
 #: Default ``K_phi`` [rad/rad], chosen on the full model with the paper's Fig. 7 set-up
 #: (A = pi/8, omega = 0.3 pi, varphi_0 = 0 -> pi/6 -> 0, T = 0.01 s): the turn rate is about
@@ -34,6 +34,35 @@ DEFAULT_HEADING_GAIN = 0.4
 #: robot (8 joints x 0.4 rad is more than a half circle), the turn rate saturates near 0.8 rad
 #: and the forward speed drops (0.10 m/s at 0, 0.035 m/s at 0.5 rad under PD).
 DEFAULT_GAMMA_MAX = 0.4
+
+
+def finite_heading(reference: Reference, *, controller: str) -> float:
+    """Return ``reference.heading`` [rad] as a float, checked to be finite.
+
+    Parameters
+    ----------
+    reference : Reference
+        The reference sample.
+    controller : str
+        Name of the heading controller asking, for the error message.
+
+    Returns
+    -------
+    float
+        The heading reference ``varphi_0`` [rad].
+
+    Raises
+    ------
+    ValueError
+        If the heading is not finite (a gait without a heading schedule or guidance).
+    """
+    heading = float(reference.heading)
+    if not math.isfinite(heading):
+        raise ValueError(
+            f"reference.heading={reference.heading!r}: {controller} needs a finite heading "
+            "reference varphi_0; wrap the gait in HeadingSchedule or use LOS guidance"
+        )
+    return heading
 
 
 class HeadingController(Controller):
@@ -78,13 +107,7 @@ class HeadingController(Controller):
 
     @staticmethod
     def _target(reference: Reference) -> float:
-        target = float(reference.heading)
-        if not math.isfinite(target):
-            raise ValueError(
-                f"reference.heading={reference.heading!r}: HeadingController needs a finite "
-                "heading reference; wrap the gait in HeadingSchedule or use LOS guidance"
-            )
-        return target
+        return finite_heading(reference, controller="HeadingController")
 
     def offset(self, x: np.ndarray, reference: Reference) -> float:
         """Return ``gamma`` [rad] for the measured state ``x`` and ``reference.heading``."""

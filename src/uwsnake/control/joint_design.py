@@ -151,6 +151,7 @@ def decoupled_gain(
     Returns
     -------
     JointStateFeedback
+        The gain ``K`` and the reference model ``A_m = A_p - b K`` it gives.
 
     Raises
     ------
@@ -201,7 +202,7 @@ def pole_placement_gain(model: SimplifiedModel, poles: object) -> JointStateFeed
     Parameters
     ----------
     model : SimplifiedModel
-        The joint dynamics (``A_p``, ``b``).
+        The design model whose ``A_p`` and ``b`` the feedback is computed for.
     poles : array_like, shape (2n - 2,)
         Desired closed-loop poles [rad/s]: finite, in the open left half plane, complex poles
         in conjugate pairs, no pole repeated more than ``rank(b) = n - 1`` times.

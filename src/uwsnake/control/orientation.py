@@ -26,6 +26,7 @@ import scipy.signal
 
 from uwsnake.control.base import Controller
 from uwsnake.control.filters import zoh_discretize
+from uwsnake.control.heading import finite_heading
 from uwsnake.control.joint_l1 import JointL1Controller
 from uwsnake.control.orientation_design import (
     heading_loop_roots,
@@ -296,13 +297,7 @@ class OrientationL1Controller(Controller):
 
     @staticmethod
     def _check_heading(reference: Reference) -> float:
-        heading = float(reference.heading)
-        if not math.isfinite(heading):
-            raise ValueError(
-                f"reference.heading={reference.heading!r}: OrientationL1Controller needs a finite "
-                "heading reference varphi_0; wrap the gait in HeadingSchedule or use LOS guidance"
-            )
-        return heading
+        return finite_heading(reference, controller="OrientationL1Controller")
 
     def bias(self, x: np.ndarray, reference: Reference) -> tuple[float, float, float]:
         """Return ``(nu, dnu, ddnu)`` for the measured state and advance the bias state."""

@@ -124,53 +124,59 @@ class SlidingModeConfig:
     )
 
 
+def _build_joint_controller(
+    name: str, controller_class: type, scenario, context: BuildContext, **options: object
+) -> ControllerParts:
+    """``controller_class(model, sample_time, **options)`` on the design model, errors named."""
+    model = design_model(scenario, context.nominal)
+    try:
+        controller = controller_class(model, scenario.sample_time, **options)
+    except ValueError as error:
+        raise ScenarioError(f"{name}: {error}") from None
+    return ControllerParts(controller)
+
+
 def build_computed_torque(scenario, context: BuildContext) -> ControllerParts:
     """Build ``controller = "computed_torque"`` from ``computed_torque.*``."""
     config = scenario.computed_torque
-    model = design_model(scenario, context.nominal)
-    try:
-        controller = ComputedTorqueController(
-            model, scenario.sample_time, bandwidth=config.bandwidth, damping=config.damping
-        )
-    except ValueError as error:
-        raise ScenarioError(f"computed_torque: {error}") from None
-    return ControllerParts(controller)
+    return _build_joint_controller(
+        "computed_torque",
+        ComputedTorqueController,
+        scenario,
+        context,
+        bandwidth=config.bandwidth,
+        damping=config.damping,
+    )
 
 
 def build_mrac(scenario, context: BuildContext) -> ControllerParts:
     """Build ``controller = "mrac"`` from ``mrac.*``."""
     config = scenario.mrac
-    model = design_model(scenario, context.nominal)
-    try:
-        controller = ModelReferenceAdaptiveController(
-            model,
-            scenario.sample_time,
-            bandwidth=config.bandwidth,
-            damping=config.damping,
-            state_rate=config.state_rate,
-            reference_rate=config.reference_rate,
-            regressor_rate=config.regressor_rate,
-            q_scale=config.q_scale,
-            leakage=config.leakage,
-            reference_mode=config.reference,
-        )
-    except ValueError as error:
-        raise ScenarioError(f"mrac: {error}") from None
-    return ControllerParts(controller)
+    return _build_joint_controller(
+        "mrac",
+        ModelReferenceAdaptiveController,
+        scenario,
+        context,
+        bandwidth=config.bandwidth,
+        damping=config.damping,
+        state_rate=config.state_rate,
+        reference_rate=config.reference_rate,
+        regressor_rate=config.regressor_rate,
+        q_scale=config.q_scale,
+        leakage=config.leakage,
+        reference_mode=config.reference,
+    )
 
 
 def build_sliding_mode(scenario, context: BuildContext) -> ControllerParts:
     """Build ``controller = "sliding_mode"`` from ``sliding_mode.*``."""
     config = scenario.sliding_mode
-    model = design_model(scenario, context.nominal)
-    try:
-        controller = SlidingModeController(
-            model,
-            scenario.sample_time,
-            slope=config.slope,
-            gain=config.gain,
-            boundary_layer=config.boundary_layer,
-        )
-    except ValueError as error:
-        raise ScenarioError(f"sliding_mode: {error}") from None
-    return ControllerParts(controller)
+    return _build_joint_controller(
+        "sliding_mode",
+        SlidingModeController,
+        scenario,
+        context,
+        slope=config.slope,
+        gain=config.gain,
+        boundary_layer=config.boundary_layer,
+    )

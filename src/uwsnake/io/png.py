@@ -34,7 +34,7 @@ def save_figure(fig: object, path: str | os.PathLike) -> Path:
     Returns
     -------
     Path
-        The path written.
+        The PNG file written (``path`` as a Path).
 
     Raises
     ------

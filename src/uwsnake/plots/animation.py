@@ -390,7 +390,7 @@ class SwimAnimation:
         Returns
         -------
         Path
-            The path written.
+            The MP4 or GIF file written, ``out_path`` as a Path.
 
         Raises
         ------
@@ -453,7 +453,7 @@ def animate_run(
     Returns
     -------
     Path
-        The file written.
+        The video of the run, at ``out_path``.
 
     Raises
     ------

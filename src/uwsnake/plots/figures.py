@@ -156,7 +156,7 @@ def plot_joint_angles(
     Parameters
     ----------
     result : Result
-        The run.
+        The run whose joint angles and references are shown.
     joints : int or iterable of int, optional
         1-based joint numbers to show (tail = 1); all by default.
     overlays : dict of str to ndarray, shape (N, n - 1), optional
@@ -199,9 +199,9 @@ def plot_torques(
     Parameters
     ----------
     result : Result
-        The run.
+        The run whose torques are shown.
     joints : int or iterable of int, optional
-        1-based joint numbers to show (tail = 1); all by default.
+        1-based numbers of the joints whose torque to show (tail = 1); all by default.
     overlays : dict of str to ndarray, shape (N, n - 1), optional
         Further torque series by legend label. By default the signal ``u_id`` (the ideal
         control input), if logged, as ``"ideal"``; pass ``{}`` for none.

@@ -300,7 +300,7 @@ def write_report(run_dir: str | os.PathLike, out_path: str | os.PathLike | None 
     Returns
     -------
     Path
-        The file written.
+        The HTML report, at ``out_path`` or ``RUN_DIR/report.html``.
 
     Raises
     ------

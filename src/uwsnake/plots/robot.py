@@ -124,6 +124,23 @@ class RobotStyle:
     zorder: float = 3.0
 
 
+def _markers(
+    ax: Axes, marker: str, *, size: float, colour: str, zorder: float, **kwargs: object
+) -> Line2D:
+    """An empty line of unconnected ``marker`` markers on ``ax`` (data set when drawn)."""
+    (line,) = ax.plot(
+        [],
+        [],
+        linestyle="none",
+        marker=marker,
+        markersize=size,
+        color=colour,
+        zorder=zorder,
+        **kwargs,
+    )
+    return line
+
+
 class RobotDrawer:
     """The artists of one robot pose in ``ax``, updated by :meth:`draw`.
 
@@ -170,14 +187,8 @@ class RobotDrawer:
             zorder=z,
         )
         if style.joint_colour is not None:
-            (artists["joints"],) = ax.plot(
-                [],
-                [],
-                linestyle="none",
-                marker="o",
-                markersize=style.joint_size,
-                color=style.joint_colour,
-                zorder=z + 1,
+            artists["joints"] = _markers(
+                ax, "o", size=style.joint_size, colour=style.joint_colour, zorder=z + 1
             )
         if style.head_link_width is not None:
             (artists["head_link"],) = ax.plot(
@@ -191,27 +202,23 @@ class RobotDrawer:
         rim = {}
         if style.head_edge_width is not None:
             rim = {"markeredgecolor": "k", "markeredgewidth": style.head_edge_width}
-        (artists["head"],) = ax.plot(
-            [],
-            [],
-            linestyle="none",
-            marker="o",
-            markersize=style.head_size,
-            color=style.head_colour,
-            label=label("head"),
+        artists["head"] = _markers(
+            ax,
+            "o",
+            size=style.head_size,
+            colour=style.head_colour,
             zorder=z + 2,
+            label=label("head"),
             **rim,
         )
         if style.cm_colour is not None:
-            (artists["cm"],) = ax.plot(
-                [],
-                [],
-                linestyle="none",
-                marker="+",
-                markersize=style.cm_size,
-                color=style.cm_colour,
-                label=label("CM"),
+            artists["cm"] = _markers(
+                ax,
+                "+",
+                size=style.cm_size,
+                colour=style.cm_colour,
                 zorder=z + 3,
+                label=label("CM"),
             )
         for name, artist in artists.items():
             artist.set_gid(name)

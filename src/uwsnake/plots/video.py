@@ -101,7 +101,7 @@ def write_video(
     Returns
     -------
     Path
-        The path written.
+        The encoded video, ``out_path`` as a Path.
 
     Raises
     ------
