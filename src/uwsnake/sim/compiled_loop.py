@@ -56,6 +56,18 @@ class BatchResult:
 
 
 @njit(cache=True)
+def _affine_into(out, m, z, n, v):
+    """``out = M z + N v`` (the controller's state-space update, in the loop's sum order)."""
+    for i in range(out.shape[0]):
+        acc = 0.0
+        for j in range(z.shape[0]):
+            acc += m[i, j] * z[j]
+        for j in range(v.shape[0]):
+            acc += n[i, j] * v[j]
+        out[i] = acc
+
+
+@njit(cache=True)
 def _run_batch(
     x0,
     coefs,
@@ -87,10 +99,9 @@ def _run_batch(
     n = geometry.shape[0]
     k = n - 1
     q = a.shape[0]
-    n_out = c.shape[0]
     width = 2 * k + w.shape[1]
     v = np.empty(width)
-    y = np.empty(n_out)
+    y = np.empty(c.shape[0])
     command = np.empty(k)
     limited = np.empty(k)
     delivered = np.empty(k)
@@ -110,14 +121,7 @@ def _run_batch(
                 v[k + i] = x[n + 2 + i] - x[n + 3 + i]
             for i in range(w.shape[1]):
                 v[2 * k + i] = w[r, i]
-            # 3. [u; s] = C z + D v
-            for i in range(n_out):
-                acc = 0.0
-                for m in range(q):
-                    acc += c[i, m] * z[m]
-                for m in range(width):
-                    acc += d[i, m] * v[m]
-                y[i] = acc
+            _affine_into(y, c, z, d, v)  # 3. [u; s] = C z + D v
             # 4. the actuator stage (shared with the Python executor)
             for i in range(k):
                 command[i] = y[i]
@@ -131,13 +135,7 @@ def _run_batch(
             outputs[j, r] = y
             if r == n_rows - 1:
                 break
-            for i in range(q):  # z+ = A z + B v
-                acc = 0.0
-                for m in range(q):
-                    acc += a[i, m] * z[m]
-                for m in range(width):
-                    acc += b[i, m] * v[m]
-                z_next[i] = acc
+            _affine_into(z_next, a, z, b, v)  # z+ = A z + B v
             z[:] = z_next
             # 5, 7. disturbance held, plant integrated to the next sample
             if disturbed:

@@ -241,44 +241,20 @@ def simulate(
 
     Parameters
     ----------
-    model : FullModel
-        The plant.
-    controller : Controller
-        The controller; its ``sample_time`` is the period T.
-    reference : callable
-        ``reference(t) -> Reference``.
-    duration : float
-        Simulated time [s], a whole number of periods T.
-    x0 : ndarray, shape (2n + 4,), optional
-        Initial state; default all zeros (straight, at rest, at the origin).
-    t0 : float
-        Initial time [s].
-    integrator : {"rk4", "solve_ivp"}
-        Fixed-step RK4 (compiled) or scipy's DOP853 restarted every period (verification).
-    substeps : int
-        RK4 steps per sample period (>= 1).
-    rtol, atol : float
-        Tolerances of the ``"solve_ivp"`` integrator.
+    model, controller, reference, duration, x0, t0, integrator, substeps, rtol, atol
+        As in :class:`~uwsnake.sim.Simulation`.
     torque_limit : float or ndarray, shape (n - 1,), optional
         Symmetric actuator saturation [N m] (shorthand for ``actuators``).
     actuator_efficiency : ndarray, shape (n - 1,), optional
         Fraction (0, 1] of the torque each joint delivers (shorthand for ``actuators``).
     actuators : Actuators, optional
         The whole actuator stage (saturation, rate limit, delay, efficiency).
-    disturbance : Disturbance, optional
-        Additive plant disturbance.
     sensor : callable or sequence of callable, optional
         ``sensor(t, x, rng) -> measured x`` (e.g. :class:`~uwsnake.sim.JointSensorNoise`).
-    plant_schedule : callable, optional
-        ``plant_schedule(t) -> SnakeParams``: a time-varying plant.
-    seed : int
-        Seed of the run's ``numpy.random.Generator``.
-    max_rate : float
-        Divergence bound on every link rate [rad/s] and CM speed component [m/s].
+    disturbance, plant_schedule, seed, max_rate, metadata
+        As in :class:`~uwsnake.sim.Simulation`.
     progress : bool, optional
         Show a progress bar (Python executor); default: on a terminal for long runs.
-    metadata : dict, optional
-        Copied into ``Result.metadata``.
     compiled : bool, optional
         ``True`` demands the compiled executor (ValueError naming what prevents it),
         ``False`` the Python one; default: the planner's choice.
