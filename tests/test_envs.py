@@ -50,7 +50,7 @@ def test_make_registers_once_and_dt_is_the_control_period():
     assert env.unwrapped.substeps == 5
     assert env.unwrapped.physics_step == pytest.approx(0.01)
     assert env.unwrapped.metadata["render_fps"] == 20
-    other = make(control_period=0.1)
+    other = make(sample_time=0.1)
     assert other.unwrapped.dt == 0.1 and other.unwrapped.substeps == 10
     assert other.unwrapped.metadata["render_fps"] == 10
     # re-running the registration code does not register twice (gymnasium would warn)
@@ -138,21 +138,21 @@ def test_starting_state_is_a_nearly_straight_robot_at_rest_at_the_origin():
 # -- physics ----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("control_period", "substeps"), [(0.02, 2), (0.05, 5), (0.01, 1)])
-def test_torque_steps_reproduce_simulate(control_period, substeps):
+@pytest.mark.parametrize(("sample_time", "substeps"), [(0.02, 2), (0.05, 5), (0.01, 1)])
+def test_torque_steps_reproduce_simulate(sample_time, substeps):
     """The env is the simulator's plant: JointPD torques give simulate's states to 1e-12."""
-    env = SwimEnv(control_period=control_period, substeps=substeps)
+    env = SwimEnv(sample_time=sample_time, substeps=substeps)
     env.reset(seed=3)
     x0 = env.state
     n = env.model.n_links
     steps = 60
     gait = LateralUndulation(n - 1, math.pi / 8, frequency=0.3 * math.pi)
-    controller = JointPD(n, control_period)
+    controller = JointPD(n, sample_time)
     result = simulate(
         FullModel(SnakeParams()),
         controller,
         gait,
-        duration=steps * control_period,
+        duration=steps * sample_time,
         x0=x0,
         substeps=substeps,
         torque_limit=env.torque_limit,
@@ -160,7 +160,7 @@ def test_torque_steps_reproduce_simulate(control_period, substeps):
     )
     states = [x0]
     for k in range(steps):
-        t = k * control_period
+        t = k * sample_time
         u = controller.update(t, env.state, gait(t))
         env.step(u)
         states.append(env.state)
@@ -390,9 +390,9 @@ def test_render_without_mode_returns_none():
     ("name", "value"),
     [
         ("params", "paper"),
-        ("control_period", 0.0),
-        ("control_period", 2.0),
-        ("control_period", float("nan")),
+        ("sample_time", 0.0),
+        ("sample_time", 2.0),
+        ("sample_time", float("nan")),
         ("substeps", 2),
         ("substeps", 5.0),
         ("torque_limit", -1.0),

@@ -100,9 +100,13 @@ def check_controller(controller: Controller, n_links: int, *, reference: Referen
     ValueError
         Naming the rule that is broken.
     """
-    period = getattr(controller, "sample_time", None)
-    if not isinstance(period, int | float) or not math.isfinite(period) or period <= 0:
-        raise ValueError(f"rule 1: sample_time={period!r} must be a finite float > 0")
+    sample_time = getattr(controller, "sample_time", None)
+    if (
+        not isinstance(sample_time, int | float)
+        or not math.isfinite(sample_time)
+        or sample_time <= 0
+    ):
+        raise ValueError(f"rule 1: sample_time={sample_time!r} must be a finite float > 0")
     x0 = np.zeros(2 * n_links + 4)
     controller.reset(0.0, x0, reference)
     first = np.asarray(controller.update(0.0, x0, reference), dtype=float)
@@ -112,7 +116,7 @@ def check_controller(controller: Controller, n_links: int, *, reference: Referen
             f"{bool(np.all(np.isfinite(first)))}); expected finite ({n_links - 1},)"
         )
     keys = {k: np.shape(v) for k, v in controller.signals().items()}
-    controller.update(period, x0, reference)
+    controller.update(sample_time, x0, reference)
     again = {k: np.shape(v) for k, v in controller.signals().items()}
     if keys != again:
         raise ValueError(f"rule 4: signals changed from {keys} to {again} between updates")

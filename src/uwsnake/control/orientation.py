@@ -266,13 +266,13 @@ class OrientationL1Controller(Controller):
 
     def _setup_generator(self) -> None:
         """Discretise the nu generator (second-order nu-dynamics or kappa) exactly for T."""
-        period = self.sample_time
+        sample_time = self.sample_time
         # heading filter eta2 dvarphi_hat/dt = varphi - varphi_hat, exact for varphi held
-        self._a = math.exp(-period / self.eta2) if self.eta2 is not None else 0.0
+        self._a = math.exp(-sample_time / self.eta2) if self.eta2 is not None else 0.0
         if self._mode == "second_order":
             # Sec. 3.2: q^T beta (ddnu + mu dnu) + b^T beta nu = -eta1 (varphi_hat - varphi_0)
             self._gen_a, self._gen_b = second_order_generator(
-                self.qv_beta, self.bias_gain, mu=self.mu, sample_time=period
+                self.qv_beta, self.bias_gain, mu=self.mu, sample_time=sample_time
             )
             self._gen_c = np.eye(2)
         elif self._mode == "kappa":
@@ -282,7 +282,7 @@ class OrientationL1Controller(Controller):
             self._gen_d = float(np.ravel(dd)[0]) if np.size(dd) else 0.0
         else:
             return
-        self._ad, self._bd = zoh_discretize(self._gen_a, self._gen_b, sample_time=period)
+        self._ad, self._bd = zoh_discretize(self._gen_a, self._gen_b, sample_time=sample_time)
 
     # ------------------------------------------------------------------ Controller contract
     def reset(self, t0: float, x0: np.ndarray, reference: Reference) -> None:

@@ -16,11 +16,11 @@ from uwsnake.references.angles import wrap_angle
 __all__ = [
     "ACTION_TYPES",
     "GAIT_AMPLITUDE_MAX",
-    "GAIT_FREQUENCY_MAX",
+    "GAIT_FREQUENCY_MAX_HZ",
     "GAIT_OFFSET_MAX",
     "GAIT_PHASE_SHIFT",
     "JOINT_NOISE_FRACTION",
-    "MAX_CONTROL_PERIOD",
+    "MAX_SAMPLE_TIME",
     "MAX_PHYSICS_STEP",
     "REWARD_TYPES",
     "action_bounds",
@@ -41,11 +41,11 @@ REWARD_TYPES = ("forward", "path")
 #: Largest RK4 step [s] (the step at which the simulator and the PD gains are designed).
 MAX_PHYSICS_STEP = 0.01
 #: Largest control period [s] (keeps ``metadata["render_fps"]`` >= 1).
-MAX_CONTROL_PERIOD = 1.0
+MAX_SAMPLE_TIME = 1.0
 #: Upper bound of the gait amplitude A [rad].
 GAIT_AMPLITUDE_MAX = math.pi / 4
 #: Upper bound of the gait frequency f [Hz] (omega = 2 pi f <= 2 pi rad/s).
-GAIT_FREQUENCY_MAX = 1.0
+GAIT_FREQUENCY_MAX_HZ = 1.0
 #: Bound of the gait offset |gamma| [rad].
 GAIT_OFFSET_MAX = math.pi / 8
 #: Phase shift between consecutive joints of the gait [rad] (the paper's beta_ref, Sec. 4).
@@ -97,15 +97,15 @@ def plant_params(params: SnakeParams | None, current) -> SnakeParams:
         ) from None
 
 
-def physics_substeps(control_period: float, substeps: int | None) -> int:
+def physics_substeps(sample_time: float, substeps: int | None) -> int:
     """RK4 steps per control period: the fewest with a step <= MAX_PHYSICS_STEP by default."""
-    minimum = max(1, math.ceil(control_period / MAX_PHYSICS_STEP - 1e-9))
+    minimum = max(1, math.ceil(sample_time / MAX_PHYSICS_STEP - 1e-9))
     if substeps is None:
         return minimum
     if isinstance(substeps, bool) or not isinstance(substeps, Integral) or substeps < minimum:
         raise ValueError(
             f"substeps={substeps!r}; valid: an int >= {minimum}, so that the RK4 step "
-            f"control_period / substeps <= {MAX_PHYSICS_STEP} s"
+            f"sample_time / substeps <= {MAX_PHYSICS_STEP} s"
         )
     return int(substeps)
 
@@ -115,7 +115,7 @@ def action_bounds(action_type: str, n_links: int, torque_limit: float):
     if action_type == "torque":
         return np.full(n_links - 1, -torque_limit), np.full(n_links - 1, torque_limit)
     low = np.array([0.0, 0.0, -GAIT_OFFSET_MAX])
-    return low, np.array([GAIT_AMPLITUDE_MAX, GAIT_FREQUENCY_MAX, GAIT_OFFSET_MAX])
+    return low, np.array([GAIT_AMPLITUDE_MAX, GAIT_FREQUENCY_MAX_HZ, GAIT_OFFSET_MAX])
 
 
 def observation_bound(n_links: int, *, include_position: bool) -> np.ndarray:

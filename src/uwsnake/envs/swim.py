@@ -20,8 +20,8 @@ from uwsnake.envs.spaces import (
     ACTION_TYPES,
     GAIT_PHASE_SHIFT,
     JOINT_NOISE_FRACTION,
-    MAX_CONTROL_PERIOD,
     MAX_RATE,
+    MAX_SAMPLE_TIME,
     REWARD_TYPES,
     HeldTorque,
     action_bounds,
@@ -60,7 +60,7 @@ class SwimEnv(gymnasium.Env):
     possible along the target direction (``reward_type="forward"``), or to follow the
     straight line through the origin along that direction (``reward_type="path"``).
 
-    One environment step is one control period ``dt = control_period`` (default 0.05 s,
+    One environment step is one control period ``dt = sample_time`` (default 0.05 s,
     20 Hz): the action is held while the model is integrated with ``substeps`` classical
     RK4 steps of ``dt / substeps`` <= 0.01 s by the compiled kernel that
     :func:`uwsnake.simulate` uses, so the environment is the simulator's plant.
@@ -185,10 +185,10 @@ class SwimEnv(gymnasium.Env):
     ----------
     params : SnakeParams, optional
         Robot and fluid parameters; default the paper's robot, ``SnakeParams()``.
-    control_period : float
-        Duration dt of one step [s], in (0, 1]; default 0.05.
+    sample_time : float
+        Duration dt of one step, the control period [s], in (0, 1]; default 0.05.
     substeps : int, optional
-        RK4 steps per control period, such that ``control_period / substeps <= 0.01`` s;
+        RK4 steps per control period, such that ``sample_time / substeps <= 0.01`` s;
         default the smallest such number (5 for dt = 0.05 s).
     torque_limit : float
         Joint torque bound [N m], finite and > 0; default 0.5.
@@ -229,7 +229,7 @@ class SwimEnv(gymnasium.Env):
     def __init__(
         self,
         params: SnakeParams | None = None,
-        control_period: float = 0.05,
+        sample_time: float = 0.05,
         substeps: int | None = None,
         torque_limit: float = 0.5,
         action_type: str = "torque",
@@ -245,10 +245,10 @@ class SwimEnv(gymnasium.Env):
         render_mode: str | None = None,
     ) -> None:
         params = plant_params(params, current)
-        self.control_period = check_real(
-            "control_period", control_period, positive=True, maximum=MAX_CONTROL_PERIOD, unit="s"
+        self.sample_time = check_real(
+            "sample_time", sample_time, positive=True, maximum=MAX_SAMPLE_TIME, unit="s"
         )
-        self.substeps = physics_substeps(self.control_period, substeps)
+        self.substeps = physics_substeps(self.sample_time, substeps)
         self.torque_limit = check_real("torque_limit", torque_limit, positive=True, unit="N m")
         if action_type not in ACTION_TYPES:
             raise ValueError(f"action_type={action_type!r}; valid: {ACTION_TYPES}")
@@ -279,12 +279,12 @@ class SwimEnv(gymnasium.Env):
                 f"render_mode={render_mode!r}; valid: None or {self.metadata['render_modes']}"
             )
         self.render_mode = render_mode
-        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.control_period))}
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.sample_time))}
 
         self.model = FullModel(params)
         n = params.n_links
         self._n = n
-        self._h = self.control_period / self.substeps
+        self._h = self.sample_time / self.substeps
         self._layout = self.model.layout
         self._lift = np.array(chain_matrices(n).T)
         self._direction = np.array([math.cos(self.target_heading), math.sin(self.target_heading)])
@@ -295,20 +295,20 @@ class SwimEnv(gymnasium.Env):
         # one step of the loop: the agent's torque held over the period, or a PD at the
         # physics rate tracking the commanded gait (one RK4 step per PD sample)
         if action_type == "torque":
-            self._controller = HeldTorque(n, self.control_period)
+            self._controller = HeldTorque(n, self.sample_time)
             self._gait = CommandedUndulation(n - 1, 0.0)
-            sample_time, substeps = self.control_period, self.substeps
+            loop_substeps = self.substeps
         else:
             self._controller = JointPD(n, self._h)
             self._gait = CommandedUndulation(n - 1, GAIT_PHASE_SHIFT)
-            sample_time, substeps = self._h, 1
+            loop_substeps = 1
         self._simulation = Simulation(
             model=self.model,
             controller=self._controller,
             reference=self._gait,
-            duration=sample_time,
+            duration=self._controller.sample_time,
             actuators=Actuators(torque_limit=self.torque_limit),
-            substeps=substeps,
+            substeps=loop_substeps,
             max_rate=MAX_RATE,
         )
         self._loop = SampledLoop(self._simulation, record=False)
@@ -326,11 +326,11 @@ class SwimEnv(gymnasium.Env):
     @property
     def dt(self) -> float:
         """Duration of one step, the control period [s]."""
-        return self.control_period
+        return self.sample_time
 
     @property
     def physics_step(self) -> float:
-        """RK4 step ``control_period / substeps`` [s]."""
+        """RK4 step ``sample_time / substeps`` [s]."""
         return self._h
 
     @property
@@ -428,7 +428,7 @@ class SwimEnv(gymnasium.Env):
             self._trail.append(after[n : n + 2].copy())
 
         displacement = after[n : n + 2] - before[n : n + 2]
-        velocity = displacement / self.control_period
+        velocity = displacement / self.sample_time
         reward_forward = self.forward_reward_weight * float(self._direction @ velocity)
         reward_ctrl = -self.ctrl_cost_weight * effort
         info = self._state_info(after, diverged=diverged)
@@ -467,7 +467,7 @@ class SwimEnv(gymnasium.Env):
                 path_heading=self.target_heading if self.reward_type == "path" else None,
             )
         return self._renderer.render(
-            self._state, np.array(self._trail), self._steps * self.control_period
+            self._state, np.array(self._trail), self._steps * self.sample_time
         )
 
     def close(self) -> None:
@@ -496,5 +496,5 @@ class SwimEnv(gymnasium.Env):
         return float(-self._direction[1] * p[0] + self._direction[0] * p[1])
 
     def _state_info(self, x: np.ndarray, *, diverged: bool) -> dict[str, Any]:
-        time = self._steps * self.control_period
+        time = self._steps * self.sample_time
         return state_info(self._layout, x, time=time, diverged=diverged)

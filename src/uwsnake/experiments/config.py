@@ -130,7 +130,7 @@ class PlantConfig:
         minimum=0.0,
         maximum=0.99,
     )
-    normal_drag_oscillation_frequency: float = setting(
+    normal_drag_oscillation_frequency_hz: float = setting(
         0.1, "Hz", "frequency f of the normal-drag oscillation", positive=True
     )
     actuator_efficiency: tuple[float, ...] | None = setting(

@@ -253,13 +253,13 @@ def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:
 def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
     """Return ``t -> params`` with c_n, c_n2 (and their torques) scaled by ``1 + a sin(2 pi f t)``.
 
-    ``a = plant.normal_drag_oscillation``, ``f = plant.normal_drag_oscillation_frequency``; the
+    ``a = plant.normal_drag_oscillation``, ``f = plant.normal_drag_oscillation_frequency_hz``; the
     coefficients are held over each sample period. ``None`` when ``a = 0``.
     """
     amplitude = scenario.plant.normal_drag_oscillation
     if amplitude == 0.0:
         return None
-    frequency = scenario.plant.normal_drag_oscillation_frequency
+    frequency = scenario.plant.normal_drag_oscillation_frequency_hz
     names = ("c_n", "c_n2", "lambda2", "lambda3")  # lambda2, lambda3 are normal drag (erratum 5)
 
     def schedule(t: float) -> SnakeParams:

@@ -16,15 +16,16 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from uwsnake.control.base import Controller
+from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.compiled import N_COEF, max_abs, rk4_interval
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
+from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators, actuator_stage
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer, check_sample_count
 
-__all__ = ["BatchResult", "batch_result", "simulate_batch"]
+__all__ = ["BatchResult", "batch_result", "run_linear_form", "simulate_batch"]
 
 
 @dataclass(frozen=True)
@@ -202,7 +203,47 @@ def simulate_batch(
     form = controller.linear_form()
     if form is None:
         raise ValueError(f"controller {type(controller).__name__} has no linear form")
-    sample_time = controller.sample_time
+    return run_linear_form(
+        model,
+        form,
+        reference,
+        sample_time=controller.sample_time,
+        duration=duration,
+        x0=x0,
+        t0=t0,
+        coefficients=coefficients,
+        torque_disturbance=torque_disturbance,
+        rate_disturbance=rate_disturbance,
+        substeps=substeps,
+        actuators=actuators,
+        max_rate=max_rate,
+        name=type(controller).__name__,
+    )
+
+
+def run_linear_form(
+    model: FullModel,
+    form: LinearForm,
+    reference,
+    *,
+    sample_time: float,
+    duration: float,
+    x0: np.ndarray,
+    t0: float = 0.0,
+    coefficients: np.ndarray | None = None,
+    torque_disturbance: np.ndarray | None = None,
+    rate_disturbance: np.ndarray | None = None,
+    substeps: int = 1,
+    actuators: Actuators | None = None,
+    max_rate: float = 1e3,
+    name: str = "controller",
+    table=None,
+) -> BatchResult:
+    """:func:`simulate_batch` for a controller given by its linear form ``form``.
+
+    ``sample_time`` is the controller's period, ``name`` names it in errors and ``table``
+    is the reference tabulated at the sample instants, if the caller has it already.
+    """
     n_samples = check_sample_count(duration, sample_time)
     check_integer("substeps", substeps, minimum=1)
     time = t0 + sample_time * np.arange(n_samples + 1)
@@ -227,7 +268,7 @@ def simulate_batch(
             f"torque_disturbance and rate_disturbance must have shapes ({n_batch}, {rows}, "
             f"{n - 1}) and ({n_batch}, {rows}, {size}); got {torque_d.shape}, {rate_d.shape}"
         )
-    table = reference.tabulate(time)
+    table = reference.tabulate(time) if table is None else table
     if np.shape(table.joint_angles) != (rows, n - 1):
         raise ValueError(
             f"reference {type(reference).__name__} gives joint angles of shape "
@@ -236,7 +277,7 @@ def simulate_batch(
     w = np.ascontiguousarray(form.reference_vector(table), dtype=float)
     if form.B.shape[1] != 2 * (n - 1) + w.shape[1] or form.C.shape[0] < n - 1:
         raise ValueError(
-            f"controller {type(controller).__name__} takes {form.B.shape[1]} inputs and gives "
+            f"controller {name} takes {form.B.shape[1]} inputs and gives "
             f"{form.C.shape[0]} outputs; the plant with n_links={n} and this reference give "
             f"{2 * (n - 1) + w.shape[1]} inputs and need {n - 1} torques"
         )
@@ -280,6 +321,8 @@ def batch_result(
     reference,
     logged: dict,
     metadata: dict | None = None,
+    *,
+    table: Reference | None = None,
 ) -> Result:
     """Run ``index`` of ``batch`` as a :class:`~uwsnake.sim.Result` (rows up to a divergence).
 
@@ -297,17 +340,20 @@ def batch_result(
         The controller's :attr:`LinearForm.logged`.
     metadata : dict, optional
         For the Result.
+    table : Reference, optional
+        The reference already tabulated at ``batch.time`` (else tabulated here).
     """
     rows = len(batch.time)
     if np.isfinite(batch.diverged_at[index]):
         rows = int(np.searchsorted(batch.time, batch.diverged_at[index])) + 1
-    table = reference.tabulate(batch.time[:rows])
-    heading = np.broadcast_to(table.heading, (rows,))
+    if table is None:
+        table = reference.tabulate(batch.time)
+    heading = np.broadcast_to(table.heading, batch.time.shape)[:rows]
     return Result(
         time=batch.time[:rows].copy(),
         states=batch.states[index, :rows].copy(),
         torques=batch.torques[index, :rows].copy(),
-        joint_references=np.array(table.joint_angles),
+        joint_references=np.array(table.joint_angles[:rows]),
         heading_references=None if np.all(np.isnan(heading)) else heading.copy(),
         signals={name: batch.signals[index, :rows, part].copy() for name, part in logged.items()},
         params=params,

@@ -20,7 +20,7 @@ from uwsnake.control.base import Controller
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.sim.actuators import Actuators
-from uwsnake.sim.compiled_loop import batch_result, simulate_batch
+from uwsnake.sim.compiled_loop import batch_result, run_linear_form
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.python_loop import run_python, with_disturbance_post
 from uwsnake.sim.result import Result
@@ -32,7 +32,7 @@ __all__ = ["compiled_obstacles", "run_many", "run_simulation", "simulate"]
 def compiled_obstacles(simulation: Simulation) -> list[str]:
     """What keeps ``simulation`` out of the compiled executor (empty: it can run there)."""
     reasons = []
-    if simulation.controller.linear_form() is None:
+    if simulation.linear_form is None:
         reasons.append(f"controller {type(simulation.controller).__name__} is not linear")
     if simulation.integrator != "rk4":
         reasons.append(f"integrator={simulation.integrator!r} (needs 'rk4')")
@@ -82,8 +82,7 @@ def run_many(simulations: Sequence[Simulation]) -> list[Result | SimulationDiver
         carrying the partial result.
     """
     outcomes: list = [None] * len(simulations)
-    groups: dict[int, list[int]] = {}
-    keys: list[tuple] = []
+    batches: list[list[int]] = []
     with threadpool_limits(limits=1, user_api="blas"):
         for i, simulation in enumerate(simulations):
             if compiled_obstacles(simulation):
@@ -92,62 +91,71 @@ def run_many(simulations: Sequence[Simulation]) -> list[Result | SimulationDiver
                 except SimulationDiverged as error:
                     outcomes[i] = error
                 continue
-            key = _batch_key(simulation)
-            for g, other in enumerate(keys):
-                if _same_batch(key, other):
-                    groups[g].append(i)
+            for members in batches:
+                if _same_batch(simulations[members[0]], simulation):
+                    members.append(i)
                     break
             else:
-                keys.append(key)
-                groups[len(keys) - 1] = [i]
-        for members in groups.values():
+                batches.append([i])
+        for members in batches:
             batch = _run_compiled([simulations[i] for i in members])
             for i, outcome in zip(members, batch, strict=True):
                 outcomes[i] = outcome
     return outcomes
 
 
-def _batch_key(simulation: Simulation) -> tuple:
-    form = simulation.controller.linear_form()
-    table = simulation.reference.tabulate(simulation.time)
-    return (
-        simulation.sample_time,
-        simulation.n_samples,
-        simulation.t0,
-        simulation.substeps,
-        simulation.max_rate,
-        simulation.actuators,
-        simulation.model.n_links,
-        simulation.model.params.link_length,
-        simulation.disturbance is None,
-        tuple(form[:4]),
-        tuple(form.logged.items()),
-        (table.joint_angles, np.broadcast_to(table.heading, simulation.time.shape)),
+def _same_batch(a: Simulation, b: Simulation) -> bool:
+    """Whether ``b`` can run in one compiled batch with ``a`` (cheapest checks first)."""
+    if (
+        a.sample_time,
+        a.n_samples,
+        a.t0,
+        a.substeps,
+        a.max_rate,
+        a.model.n_links,
+        a.model.params.link_length,
+        a.disturbance is None,
+    ) != (
+        b.sample_time,
+        b.n_samples,
+        b.t0,
+        b.substeps,
+        b.max_rate,
+        b.model.n_links,
+        b.model.params.link_length,
+        b.disturbance is None,
+    ):
+        return False
+    if not all(_equal(getattr(a.actuators, f), getattr(b.actuators, f)) for f in _ACTUATOR_FIELDS):
+        return False
+    form_a, form_b = a.linear_form, b.linear_form
+    if form_a.logged != form_b.logged or not all(
+        _equal(p, q) for p, q in zip(form_a[:4], form_b[:4], strict=True)
+    ):
+        return False
+    if a.reference is b.reference or _references_equal(a.reference, b.reference):
+        return True
+    table_a, table_b = a.reference_table, b.reference_table
+    return _equal(table_a.joint_angles, table_b.joint_angles) and _equal(
+        np.broadcast_to(table_a.heading, a.time.shape),
+        np.broadcast_to(table_b.heading, b.time.shape),
     )
 
 
-def _same_batch(a: tuple, b: tuple) -> bool:
-    """Two batch keys agree (arrays compared by value, the actuator stages by their arrays)."""
-    for x, y in zip(a, b, strict=True):
-        if isinstance(x, tuple):
-            if len(x) != len(y) or not all(_equal(p, q) for p, q in zip(x, y, strict=True)):
-                return False
-        elif isinstance(x, Actuators):
-            if any(not _equal(getattr(x, f.name), getattr(y, f.name)) for f in _ACTUATOR_FIELDS):
-                return False
-        elif x != y:
-            return False
-    return True
+def _references_equal(a, b) -> bool:
+    """Equal reference generators (frozen dataclasses such as gaits compare by value)."""
+    try:
+        return type(a) is type(b) and bool(a == b)
+    except (TypeError, ValueError):
+        return False
 
 
-_ACTUATOR_FIELDS = dataclasses.fields(Actuators)
+_ACTUATOR_FIELDS = [f.name for f in dataclasses.fields(Actuators)]
 
 
 def _equal(a, b) -> bool:
     if a is None or b is None:
         return a is b
-    if isinstance(a, tuple):
-        return a == b
     return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
 
 
@@ -163,10 +171,11 @@ def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDive
             tabulated.append(simulation.disturbance.tabulate(time))
         torque_d = np.stack([torque for torque, _, _ in tabulated])
         rate_d = np.stack([rate for _, rate, _ in tabulated])
-    batch = simulate_batch(
+    batch = run_linear_form(
         first.model,
-        first.controller,
+        first.linear_form,
         first.reference,
+        sample_time=first.sample_time,
         duration=first.duration,
         x0=np.stack([simulation.x0 for simulation in simulations]),
         t0=first.t0,
@@ -176,8 +185,10 @@ def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDive
         substeps=first.substeps,
         actuators=first.actuators,
         max_rate=first.max_rate,
+        name=type(first.controller).__name__,
+        table=first.reference_table,
     )
-    logged = first.controller.linear_form().logged
+    logged = first.linear_form.logged
     stage = first.actuator_state()
     outcomes = []
     for j, simulation in enumerate(simulations):
@@ -188,6 +199,7 @@ def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDive
             first.reference,
             logged,
             simulation.run_metadata("compiled"),
+            table=first.reference_table,
         )
         if tabulated:
             rows = len(result.time)

@@ -13,13 +13,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-from uwsnake.control.base import Controller
+from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.compiled import max_abs
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
+from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators, ActuatorState
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.result import Result
@@ -171,7 +173,7 @@ class Simulation:
                 raise ValueError(
                     f"{name} {type(part).__name__} has n_links={links}; the plant has n_links={n}"
                 )
-        form = self.controller.linear_form()
+        form = self.linear_form
         if form is not None:
             inputs = 2 * (n - 1) + np.shape(form.reference_vector(self.reference(self.t0)))[-1]
             if form.B.shape[1] != inputs or form.C.shape[0] < n - 1:
@@ -180,6 +182,16 @@ class Simulation:
                     f"and gives {form.C.shape[0]} outputs; the plant with n_links={n} and "
                     f"this reference give {inputs} inputs and need {n - 1} torques"
                 )
+
+    @cached_property
+    def linear_form(self) -> LinearForm | None:
+        """The controller's :class:`~uwsnake.control.LinearForm` (computed once), or None."""
+        return self.controller.linear_form()
+
+    @cached_property
+    def reference_table(self) -> Reference:
+        """The reference tabulated at :attr:`time` (computed once; needs ``tabulate``)."""
+        return self.reference.tabulate(self.time)
 
     @property
     def sample_time(self) -> float:
