@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from uwsnake.control.base import Controller
+from uwsnake.models.layout import StateLayout
 from uwsnake.references.gaits import Reference
 from uwsnake.references.guidance import WaypointLOS
 
@@ -49,8 +50,8 @@ class GuidedController(Controller):
 
     @staticmethod
     def _position(x: np.ndarray) -> np.ndarray:
-        n = (np.size(x) - 4) // 2
-        return np.asarray(x[n : n + 2], dtype=float)  # measured CM position (assumed sensor)
+        layout = StateLayout((np.size(x) - 4) // 2)
+        return np.asarray(x[layout.position], dtype=float)  # measured CM position (a sensor)
 
     def _peek(self, x: np.ndarray) -> float:
         """LOS heading at ``x`` without advancing the guidance state."""

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from uwsnake.control.base import Controller
+from uwsnake.models.layout import StateLayout
 from uwsnake.references.angles import wrap_angle
 from uwsnake.references.gaits import Reference
 from uwsnake.validation import check_real
@@ -111,8 +112,7 @@ class HeadingController(Controller):
 
     def offset(self, x: np.ndarray, reference: Reference) -> float:
         """Return ``gamma`` [rad] for the measured state ``x`` and ``reference.heading``."""
-        n = (np.size(x) - 4) // 2
-        varphi = float(np.mean(x[:n]))  # docs/conventions.md: varphi = e^T theta / n (measured)
+        varphi = float(StateLayout((np.size(x) - 4) // 2).heading(x))  # e^T theta / n, measured
         gamma = self.gain * wrap_angle(varphi - self._target(reference))  # Sec. 4.2
         return min(max(gamma, -self.gamma_max), self.gamma_max)
 

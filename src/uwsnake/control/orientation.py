@@ -33,6 +33,7 @@ from uwsnake.control.orientation_design import (
     second_order_generator,
     stable_kappa,
 )
+from uwsnake.models.layout import StateLayout
 from uwsnake.references.angles import wrap_angle
 from uwsnake.references.gaits import Reference
 from uwsnake.validation import check_array, check_real
@@ -198,7 +199,7 @@ class OrientationL1Controller(Controller):
         self.injection = injection
         self.nu_max = None if nu_max is None else check_real("nu_max", nu_max, positive=True)
         n, k = model.n, model.n - 1
-        self._n = n
+        self._layout = StateLayout(n)
         beta = np.ones(k) if beta is None else check_array("beta", beta, (k,))
         self.beta = beta
         mu = model.mu
@@ -289,8 +290,7 @@ class OrientationL1Controller(Controller):
         """Clear the bias state; start the heading filter at the measured heading."""
         self._check_heading(reference)
         self.joint.reset(t0, x0, reference)
-        n = self._n
-        self._vh = float(np.mean(x0[:n]))
+        self._vh = float(self._layout.heading(x0))
         stateful = self._mode in ("second_order", "kappa")
         self._z = np.zeros(self._gen_a.shape[0] if stateful else 0)
         self._signals = {}
@@ -301,18 +301,17 @@ class OrientationL1Controller(Controller):
 
     def bias(self, x: np.ndarray, reference: Reference) -> tuple[float, float, float]:
         """Return ``(nu, dnu, ddnu)`` for the measured state and advance the bias state."""
-        n = self._n
+        layout = self._layout
         target = self._check_heading(reference)
-        varphi = float(np.mean(x[:n]))  # docs/conventions.md: varphi = e^T theta / n (measured)
-        dvarphi = float(np.mean(x[n + 2 : 2 * n + 2]))  # measured heading rate
+        varphi = float(layout.heading(x))  # docs/conventions.md: varphi = e^T theta / n (measured)
+        dvarphi = float(np.mean(x[layout.link_rates]))  # measured heading rate
         bb, mode = self.bias_gain, self._mode
         if mode == "static":
             nu = -self.eta1 * wrap_angle(varphi - target) / bb  # eq. (10), denominator b^T beta
             self._filtered = varphi
             return nu, 0.0, 0.0
         if mode == "kappa":
-            phi = x[: n - 1] - x[1:n]  # phi = D theta (measured)
-            dphi = x[n + 2 : 2 * n + 1] - x[n + 3 : 2 * n + 2]
+            phi, dphi = layout.joint_angles(x), layout.joint_rates(x)  # measured
             q = self.joint.model.qv
             xi = q @ (phi - reference.joint_angles) - wrap_angle(varphi - target)  # eq. (6)
             dxi = q @ (dphi - reference.joint_rates) - dvarphi

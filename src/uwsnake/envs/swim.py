@@ -365,14 +365,14 @@ class SwimEnv(gymnasium.Env):
             -JOINT_NOISE_FRACTION * scale, JOINT_NOISE_FRACTION * scale, n - 1
         )
         state = np.zeros(self.model.state_size)
-        state[:n] = self._lift @ joints + heading
+        state[self._layout.link_angles] = self._lift @ joints + heading
         self._state = state
         self._steps = 0
         self._gait.reset()
         self._loop = SampledLoop(dataclasses.replace(self._simulation, x0=state), record=False)
         self._trail.clear()
         if self.render_mode is not None:
-            self._trail.append(state[n : n + 2].copy())
+            self._trail.append(state[self._layout.position].copy())
         return self._observation(), self._state_info(state, diverged=False)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -400,7 +400,6 @@ class SwimEnv(gymnasium.Env):
             raise ValueError(
                 f"action={action!r} must be finite with shape {self.action_space.shape}"
             )
-        n = self._n
         before = self._state
         if self.action_type == "torque":
             self._controller.torque = action
@@ -425,9 +424,9 @@ class SwimEnv(gymnasium.Env):
         self._state = after
         self._steps += 1
         if self.render_mode is not None and not diverged:
-            self._trail.append(after[n : n + 2].copy())
+            self._trail.append(after[self._layout.position].copy())
 
-        displacement = after[n : n + 2] - before[n : n + 2]
+        displacement = after[self._layout.position] - before[self._layout.position]
         velocity = displacement / self.sample_time
         reward_forward = self.forward_reward_weight * float(self._direction @ velocity)
         reward_ctrl = -self.ctrl_cost_weight * effort

@@ -26,6 +26,7 @@ from uwsnake.experiments.registry import CONTROLLERS, DISTURBANCES, GAITS, secti
 from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
 from uwsnake.experiments.settings import section_config
 from uwsnake.models.full import FullModel
+from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
 from uwsnake.sim import (
     Actuators,
@@ -223,11 +224,7 @@ def gait(scenario: Scenario, n_links: int):
 def initial_state(scenario: Scenario, n_links: int) -> np.ndarray:
     """Straight robot at ``initial.heading``, ``initial.position``, ``initial.velocity``."""
     initial = scenario.initial
-    x0 = np.zeros(2 * n_links + 4)
-    x0[:n_links] = initial.heading
-    x0[n_links : n_links + 2] = initial.position
-    x0[2 * n_links + 2 :] = initial.velocity
-    return x0
+    return StateLayout(n_links).straight(initial.heading, initial.position, initial.velocity)
 
 
 def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:

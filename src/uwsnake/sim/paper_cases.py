@@ -138,7 +138,7 @@ class PaperCaseDisturbance(Disturbance):
             acceleration,
         )
         d = self._measure_d
-        phi, dphi = states[:, :n] @ d.T, states[:, n + 2 : 2 * n + 2] @ d.T
+        phi, dphi = self.model.layout.joint_angles(states), self.model.layout.joint_rates(states)
         # paper Sec. 3.1: the joint model's prediction ddphi = -M_v1 phi - mu dphi + J1^-1 u
         model = -phi @ self.design.Mv1.T - self.design.mu * dphi + torques @ self.design.J1_inv.T
         return np.hstack([noise[:, :k], acceleration[:, :n] @ d.T - model])

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from uwsnake.models.chain import chain_matrices
+from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
 
 __all__ = ["Result"]
@@ -59,15 +59,19 @@ class Result:
         return self.states[:, : self.n_links]
 
     @property
+    def layout(self) -> StateLayout:
+        """The named slices of :attr:`states`."""
+        return StateLayout(self.n_links)
+
+    @property
     def joint_angles(self) -> np.ndarray:
         """Joint angles ``phi = D theta`` [rad], shape (N, n - 1)."""
-        return self.link_angles @ chain_matrices(self.n_links).D.T
+        return self.layout.joint_angles(self.states)
 
     @property
     def joint_rates(self) -> np.ndarray:
         """Joint rates ``dphi = D dtheta`` [rad/s], shape (N, n - 1)."""
-        n = self.n_links
-        return self.states[:, n + 2 : 2 * n + 2] @ chain_matrices(n).D.T
+        return self.layout.joint_rates(self.states)
 
     @property
     def heading(self) -> np.ndarray:
@@ -77,14 +81,12 @@ class Result:
     @property
     def cm_position(self) -> np.ndarray:
         """CM position p [m], shape (N, 2)."""
-        n = self.n_links
-        return self.states[:, n : n + 2]
+        return self.states[:, self.layout.position]
 
     @property
     def cm_velocity(self) -> np.ndarray:
         """CM velocity dp [m/s], shape (N, 2)."""
-        n = self.n_links
-        return self.states[:, 2 * n + 2 :]
+        return self.states[:, self.layout.velocity]
 
     def after(self, t_start: float) -> np.ndarray:
         """Boolean mask of the samples with ``time >= t_start``."""
