@@ -159,3 +159,17 @@ def test_the_stepped_loop_is_the_executors_loop():
         assert loop.step() is None
     whole = simulate(MODEL, JointPD(9, 0.01), GAIT, duration=1.0, compiled=False)
     np.testing.assert_array_equal(loop.state, whole.states[-1])
+
+
+def test_the_compiled_executor_gives_the_same_numbers_in_any_chunking(monkeypatch):
+    import uwsnake.sim.compiled_loop as compiled_loop
+
+    design = SimplifiedModel(PARAMS)
+    whole = simulate(MODEL, JointL1Controller(design, 0.01), GAIT, duration=1.0, actuators=STAGE)
+    monkeypatch.setattr(compiled_loop, "CHUNK_WORK", 7)  # 7 rows per compiled call
+    assert compiled_loop.chunk_rows(9, 1, 1) == 7
+    chunked = simulate(MODEL, JointL1Controller(design, 0.01), GAIT, duration=1.0, actuators=STAGE)
+    np.testing.assert_array_equal(chunked.states, whole.states)
+    np.testing.assert_array_equal(chunked.torques, whole.torques)
+    for name, values in whole.signals.items():
+        np.testing.assert_array_equal(chunked.signals[name], values)

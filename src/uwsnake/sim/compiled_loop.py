@@ -25,7 +25,14 @@ from uwsnake.sim.actuators import Actuators, actuator_stage
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer, check_sample_count
 
-__all__ = ["BatchResult", "batch_result", "run_linear_form", "simulate_batch"]
+__all__ = [
+    "CHUNK_WORK",
+    "BatchResult",
+    "batch_result",
+    "chunk_rows",
+    "run_linear_form",
+    "simulate_batch",
+]
 
 
 @dataclass(frozen=True)
@@ -70,14 +77,18 @@ def _affine_into(out, m, z, n, v):
 
 @njit(cache=True)
 def _run_batch(
-    x0,
+    x_now,
+    z_now,
+    previous,
+    queue,
+    start,
+    stop,
     coefs,
     geometry,
     a,
     b,
     c,
     d,
-    z0,
     w,
     torque_d,
     rate_d,
@@ -86,36 +97,36 @@ def _run_batch(
     limit,
     rate_step,
     efficiency,
-    delay,
     max_rate,
     states,
     outputs,
     diverged,
 ):
-    """The sampled-data loop of :class:`~uwsnake.sim.Simulation` for an LTI controller.
+    """Rows ``start..stop - 1`` of the sampled-data loop of :class:`~uwsnake.sim.Simulation`.
 
-    ``outputs`` rows are ``[u; s]``: the recorded torque and the logged signals.
+    ``x_now``, ``z_now`` (controller state), ``previous`` and ``queue`` (actuator memory) hold
+    each run's loop state at row ``start`` and are advanced to row ``stop`` in place;
+    ``diverged[j] >= 0`` marks a run that diverged (it is skipped). ``outputs`` rows are
+    ``[u; s]``: the recorded torque and the logged signals.
     """
     n_batch, n_rows, size = states.shape
     n = geometry.shape[0]
     k = n - 1
-    q = a.shape[0]
     width = 2 * k + w.shape[1]
     v = np.empty(width)
     y = np.empty(c.shape[0])
     command = np.empty(k)
     limited = np.empty(k)
     delivered = np.empty(k)
+    z_next = np.empty(a.shape[0])
     no_rate = np.zeros(size)
     disturbed = torque_d.shape[1] > 0
     for j in range(n_batch):
-        x = x0[j].copy()
-        z = z0[j].copy()
-        z_next = np.empty(q)
-        previous = np.zeros(k)
-        queue = np.zeros((delay, k))
-        diverged[j] = -1
-        for r in range(n_rows):
+        if diverged[j] >= 0:
+            continue
+        x = x_now[j].copy()
+        z = z_now[j]
+        for r in range(start, stop):
             # 1-2. reference and measured joint state [phi; dphi] = [D theta; D dtheta]
             for i in range(k):
                 v[i] = x[i] - x[i + 1]
@@ -127,7 +138,7 @@ def _run_batch(
             for i in range(k):
                 command[i] = y[i]
             actuator_stage(
-                command, limit, rate_step, efficiency, previous, queue, r, limited, delivered
+                command, limit, rate_step, efficiency, previous[j], queue[j], r, limited, delivered
             )
             for i in range(k):
                 y[i] = limited[i]
@@ -149,6 +160,17 @@ def _run_batch(
                 states[j, r + 1 :] = np.nan
                 outputs[j, r + 1 :] = np.nan
                 break
+        x_now[j] = x
+
+
+#: Work of one compiled chunk, in RK4 steps of a 9-link robot (~0.2 s of wall time).
+CHUNK_WORK = 30_000
+
+
+def chunk_rows(n_links: int, n_batch: int, substeps: int) -> int:
+    """Rows per compiled call: about :data:`CHUNK_WORK` 9-link RK4 steps (the rhs is ~O(n^2))."""
+    per_row = n_batch * substeps * max(1.0, (n_links / 9.0) ** 2)
+    return max(1, int(CHUNK_WORK / per_row))
 
 
 def simulate_batch(
@@ -288,27 +310,39 @@ def run_linear_form(
     )
     states = np.empty((n_batch, rows, size))
     outputs = np.empty((n_batch, rows, form.C.shape[0]))
-    diverged = np.empty(n_batch, dtype=np.int64)
-    _run_batch(
-        x0,
-        coefs,
-        model.geometry,
-        *(np.ascontiguousarray(m, dtype=float) for m in form[:4]),
-        z0,
-        w,
+    diverged = np.full(n_batch, -1, dtype=np.int64)
+    loop_state = (
+        x0.copy(),
+        np.ascontiguousarray(z0, dtype=float),
+        np.zeros((n_batch, n - 1)),
+        np.zeros((n_batch, stage.delay_samples, n - 1)),
+    )
+    matrices = tuple(np.ascontiguousarray(m, dtype=float) for m in form[:4])
+    disturbances = (
         np.ascontiguousarray(torque_d, dtype=float),
         np.ascontiguousarray(rate_d, dtype=float),
-        sample_time / substeps,
-        substeps,
-        stage.limit,
-        stage.rate_step,
-        stage.efficiency,
-        stage.delay_samples,
-        max_rate,
-        states,
-        outputs,
-        diverged,
     )
+    chunk = chunk_rows(n, n_batch, substeps)
+    for start in range(0, rows, chunk):  # Python sees Ctrl-C between chunks
+        _run_batch(
+            *loop_state,
+            start,
+            min(start + chunk, rows),
+            coefs,
+            model.geometry,
+            *matrices,
+            w,
+            *disturbances,
+            sample_time / substeps,
+            substeps,
+            stage.limit,
+            stage.rate_step,
+            stage.efficiency,
+            max_rate,
+            states,
+            outputs,
+            diverged,
+        )
     diverged_at = np.where(diverged >= 0, time[np.maximum(diverged, 0)], np.nan)
     k = n - 1
     return BatchResult(time, states, outputs[..., :k], outputs[..., k:], w, diverged_at)
