@@ -77,8 +77,17 @@ def main() -> dict:
     _, wall_python = _timed(
         simulate, model, JointPD(9, PERIOD), gait, duration=DURATION, compiled=False
     )
+    rk4, wall_rk4 = _timed(
+        simulate, model, JointPD(9, PERIOD), gait, duration=DURATION, integrator="rk4"
+    )
     fine, wall_fine = _timed(
-        simulate, model, JointPD(9, PERIOD), gait, duration=DURATION, substeps=2
+        simulate,
+        model,
+        JointPD(9, PERIOD),
+        gait,
+        duration=DURATION,
+        integrator="rk4",
+        substeps=2,
     )
     hand, wall_hand = _timed(by_hand, model, gait, DURATION)
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
@@ -99,6 +108,7 @@ def main() -> dict:
     )
     d = model.joint_angles(exact.states)
     error_fast = np.max(np.abs(model.joint_angles(fast.states) - d))
+    error_rk4 = np.max(np.abs(model.joint_angles(rk4.states) - d))
     error_fine = np.max(np.abs(model.joint_angles(fine.states) - d))
     error_hand = np.max(np.abs(model.joint_angles(hand) - d))
     error_numpy = np.max(np.abs(model.joint_angles(hand_numpy) - d))
@@ -113,6 +123,8 @@ def main() -> dict:
         "speedup_vs_by_hand_numpy": wall_numpy / wall_fast,
         "by_hand_numpy_max_joint_error_rad": error_numpy,
         "uwsnake_max_joint_error_rad": error_fast,
+        "rk4_wall_s": wall_rk4,
+        "rk4_max_joint_error_rad": error_rk4,
         "substeps2_wall_s": wall_fine,
         "substeps2_max_joint_error_rad": error_fine,
         "substeps2_speedup_vs_by_hand": wall_hand / wall_fine,
@@ -121,7 +133,11 @@ def main() -> dict:
     }
     print(f"PD lateral undulation, n = 9, {DURATION:g} s simulated, T = {PERIOD} s")
     factor = DURATION / wall_fast
-    print(f"  uwsnake (RK4, 1 step per T): {wall_fast:7.3f} s wall, {factor:6.0f}x real time")
+    print(
+        f"  uwsnake (default: adaptive Dormand-Prince 5(4)): {wall_fast:7.3f} s wall, "
+        f"{factor:6.0f}x real time"
+    )
+    print(f"  uwsnake with RK4, 1 step per T: {wall_rk4:.3f} s wall, {DURATION / wall_rk4:.0f}x")
     print(
         f"  the same through the Python loop (compiled=False): {wall_python:.3f} s wall, "
         f"{DURATION / wall_python:.0f}x real time"
@@ -131,8 +147,8 @@ def main() -> dict:
         print(f"    with {label:22s}: {wall:7.2f} s wall, {wall / wall_fast:6.1f}x slower")
     print(
         f"  max joint-angle error vs DOP853 rtol 1e-11 ({wall_exact:.1f} s): "
-        f"uwsnake {error_fast:.2e} rad, by hand {error_hand:.2e} (compiled rhs) and "
-        f"{error_numpy:.2e} rad (numpy rhs)"
+        f"uwsnake (default) {error_fast:.2e} rad, RK4 1 step {error_rk4:.2e}, by hand "
+        f"{error_hand:.2e} (compiled rhs) and {error_numpy:.2e} rad (numpy rhs)"
     )
     print(
         f"  uwsnake with 2 RK4 steps per T: {wall_fine:.3f} s wall, error {error_fine:.2e} rad, "

@@ -75,8 +75,10 @@ def test_batch_reproduces_simulate_with_noise_and_perturbed_plants(name):
 
 def test_a_diverging_run_is_reported_and_the_others_finish():
     x0 = np.zeros((2, 22))
-    x0[1, 20] = 5e3  # beyond the divergence bound on the rates after one step
-    batch = simulate_batch(MODEL, JointPD(9, 0.01), GAIT, duration=1.0, x0=x0, max_rate=1e3)
+    x0[1, 20] = 5e3  # beyond the divergence bound on the rates after one RK4 step
+    batch = simulate_batch(
+        MODEL, JointPD(9, 0.01), GAIT, duration=1.0, x0=x0, max_rate=1e3, integrator="rk4"
+    )
     assert np.isnan(batch.diverged_at[0]) and batch.diverged_at[1] == 0.0
     assert np.all(np.isfinite(batch.states[0])) and np.all(np.isnan(batch.states[1, 1:]))
 
@@ -94,7 +96,8 @@ def test_nonlinear_controllers_are_refused():
 
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_compiled_loop_matches_the_python_loop_signals_included(name):
-    kwargs = {"duration": 3.0, "seed": 4, "torque_limit": 0.3}
+    # fixed steps: the two loops do the same arithmetic in another order (round-off only)
+    kwargs = {"duration": 3.0, "seed": 4, "torque_limit": 0.3, "integrator": "rk4"}
     python = simulate(
         MODEL,
         CONTROLLERS[name](),
@@ -172,5 +175,30 @@ def test_compiled_divergence_raises_with_the_partial_result():
     x0 = np.zeros(22)
     x0[20] = 5e3
     with pytest.raises(SimulationDiverged) as info:
-        simulate(MODEL, JointPD(9, 0.01), GAIT, duration=1.0, x0=x0, compiled=True)
+        simulate(
+            MODEL, JointPD(9, 0.01), GAIT, duration=1.0, x0=x0, compiled=True, integrator="rk4"
+        )
     assert info.value.time == 0.0 and len(info.value.result.time) == 1
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_compiled_and_python_loops_agree_with_the_adaptive_integrator(name):
+    # The step sequence is decided by comparing an error norm with 1, so round-off can flip
+    # one acceptance and the loops then agree to the integration tolerance, not to round-off:
+    # measured up to 1.6e-9 in the signals (L1) with rtol = 1e-9.
+    kwargs = {"duration": 3.0, "seed": 4, "torque_limit": 0.3}
+    runs = [
+        simulate(
+            MODEL,
+            CONTROLLERS[name](),
+            GAIT,
+            compiled=compiled,
+            disturbance=PaperCaseDisturbance(1, DESIGN),
+            **kwargs,
+        )
+        for compiled in (False, True)
+    ]
+    np.testing.assert_allclose(runs[1].states, runs[0].states, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(runs[1].torques, runs[0].torques, rtol=0, atol=1e-8)
+    for signal, values in runs[0].signals.items():
+        np.testing.assert_allclose(runs[1].signals[signal], values, rtol=1e-8, atol=1e-8)

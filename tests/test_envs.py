@@ -154,6 +154,7 @@ def test_torque_steps_reproduce_simulate(sample_time, substeps):
         gait,
         duration=steps * sample_time,
         x0=x0,
+        integrator="rk4",
         substeps=substeps,
         torque_limit=env.torque_limit,
         compiled=False,  # the Python loop: the same update() calls as the env's stepping
@@ -189,6 +190,7 @@ def test_gait_action_reproduces_simulate_with_pd_at_the_physics_rate():
         gait,
         duration=steps * env.dt,
         x0=x0,
+        integrator="rk4",
         substeps=1,
         torque_limit=env.torque_limit,
     )

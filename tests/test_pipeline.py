@@ -37,7 +37,13 @@ def independent_replay(result, actuators: Actuators, sample_time: float) -> np.n
 @pytest.mark.parametrize("compiled", [False, True])
 def test_each_executor_keeps_the_actuator_specification(compiled):
     result = simulate(
-        MODEL, JointPD(9, 0.01), GAIT, duration=2.0, actuators=STAGE, compiled=compiled
+        MODEL,
+        JointPD(9, 0.01),
+        GAIT,
+        duration=2.0,
+        actuators=STAGE,
+        integrator="rk4",
+        compiled=compiled,
     )
     assert result.metadata["loop"] == ("compiled" if compiled else "python")
     u = result.torques

@@ -33,7 +33,9 @@ def test_substeps_converge_with_fourth_order():
         [
             np.max(
                 np.abs(
-                    simulate(model, JointPD(9, 0.01), GAIT, duration=1.0, substeps=s).states
+                    simulate(
+                        model, JointPD(9, 0.01), GAIT, duration=1.0, integrator="rk4", substeps=s
+                    ).states
                     - exact.states
                 )
             )

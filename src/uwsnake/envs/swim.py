@@ -308,6 +308,7 @@ class SwimEnv(gymnasium.Env):
             reference=self._gait,
             duration=self._controller.sample_time,
             actuators=Actuators(torque_limit=self.torque_limit),
+            integrator="rk4",  # the physics step of the env's contract
             substeps=loop_substeps,
             max_rate=MAX_RATE,
         )

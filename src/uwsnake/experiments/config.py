@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 from uwsnake.experiments.settings import setting
+from uwsnake.io.paths import name_problem
 
 __all__ = [
     "DesignConfig",
@@ -32,7 +33,12 @@ __all__ = [
 class RunConfig:
     """The top-level keys: what is run, for how long, at which sample time."""
 
-    name: str = setting("unnamed", "-", "scenario name (results go to results/<name>)")
+    name: str = setting(
+        "unnamed",
+        "-",
+        "scenario name, one path component (results go to results/<name>)",
+        check=name_problem,
+    )
     description: str = setting("", "-", "one-line description")
     controller: str = setting("pd", "-", "controller (see uwsnake.experiments.registry)")
     duration: float = setting(
@@ -94,12 +100,25 @@ class SimulationConfig:
     """``simulation.*``: how the plant is integrated and what the metrics leave out."""
 
     integrator: str = setting(
-        "rk4",
+        "adaptive",
         "-",
-        "plant integrator (rk4: compiled fixed step; solve_ivp: DOP853 for verification)",
-        choices=("rk4", "solve_ivp"),
+        "plant integrator (adaptive: compiled Dormand-Prince 5(4) with error control; "
+        "rk4: compiled fixed step; solve_ivp: DOP853 for verification)",
+        choices=("adaptive", "rk4", "solve_ivp"),
     )
-    substeps: int = setting(1, "-", "RK4 steps per sample period", minimum=1)
+    substeps: int = setting(1, "-", "RK4 steps per sample period (rk4 only)", minimum=1)
+    rtol: float | None = setting(
+        None,
+        "-",
+        "relative local error tolerance (adaptive: 1e-9, solve_ivp: 1e-10)",
+        positive=True,
+    )
+    atol: float | None = setting(
+        None,
+        "SI",
+        "absolute local error tolerance (adaptive: 1e-11, solve_ivp: 1e-12)",
+        positive=True,
+    )
     torque_limit: float | None = setting(None, "N m", "actuator saturation", positive=True)
     torque_rate_limit: float | None = setting(
         None, "N m/s", "largest rate of change of each actuator's torque", positive=True

@@ -345,6 +345,8 @@ def setup_run(scenario: Scenario) -> RunSetup:
             disturbance=disturbance,
             plant_schedule=normal_drag_schedule(scenario, plant),
             integrator=scenario.simulation.integrator,
+            rtol=scenario.simulation.rtol,
+            atol=scenario.simulation.atol,
             substeps=scenario.simulation.substeps,
             seed=scenario.seed,
             metadata={"scenario": scenario.name, "transient": scenario.simulation.transient},

@@ -287,3 +287,107 @@ def accelerations_along(states, torques, coef, kt, out):
     work = workspace(kt.shape[0])
     for r in range(states.shape[0]):
         accelerations_into(states[r], torques[r], coef, kt, out[r], work)
+
+
+# Dormand-Prince 5(4) (Dormand & Prince 1980; Hairer, Norsett & Wanner, "Solving ODEs I",
+# Table 5.2): nodes, stage weights, 5th-order weights (= last stage, FSAL) and error weights.
+_DP_C = (0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0)
+_DP_A = (
+    (1.0 / 5.0, 0.0, 0.0, 0.0, 0.0),
+    (3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0),
+    (44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0),
+    (19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0),
+    (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0),
+)
+_DP_B = (35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0)
+_DP_E = (
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+)
+#: Most Dormand-Prince steps in one sample interval before the integration gives up (stiff).
+MAX_ADAPTIVE_STEPS = 20_000
+
+
+@njit(cache=True)
+def dopri_interval(x, u, w, duration, h, rtol, atol, coef, kt):
+    """Integrate over ``duration`` with ``u``, ``w`` held, by Dormand-Prince 5(4) steps.
+
+    The step is controlled so that the local error of each step, in the norm
+    ``sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2))``, is <= 1 (Hairer et al.,
+    Sec. II.4, with safety factor 0.9 and step ratios in [0.2, 5]); the last step is clipped to
+    end on ``duration``. ``h`` is the first trial step.
+
+    Returns
+    -------
+    y : ndarray
+        The state at ``duration`` (NaN if the integration failed).
+    h_next : float
+        The step to try first in the next interval.
+    steps : int
+        Accepted steps; ``-1`` when more than :data:`MAX_ADAPTIVE_STEPS` were needed.
+    """
+    size = x.shape[0]
+    n = kt.shape[0]
+    work = workspace(n)
+    acc = np.empty(n + 2)
+    k = np.empty((7, size))
+    y = x.copy()
+    y_new = np.empty(size)
+    tmp = np.empty(size)
+    t = 0.0
+    steps = 0
+    tries = 0
+    _derivative_into(y, u, w, coef, kt, k[0], work, acc)  # u changed: no FSAL across intervals
+    while t < duration:
+        tries += 1
+        if tries > MAX_ADAPTIVE_STEPS:
+            y[:] = np.nan
+            return y, h, -1
+        step = h
+        last = t + step >= duration * (1.0 - 1e-12)
+        if last:
+            step = duration - t
+        for s in range(5):
+            for i in range(size):
+                total = 0.0
+                for j in range(s + 1):
+                    total += _DP_A[s][j] * k[j, i]
+                tmp[i] = y[i] + step * total
+            _derivative_into(tmp, u, w, coef, kt, k[s + 1], work, acc)
+        for i in range(size):
+            total = 0.0
+            for j in range(6):
+                total += _DP_B[j] * k[j, i]
+            y_new[i] = y[i] + step * total
+        _derivative_into(y_new, u, w, coef, kt, k[6], work, acc)
+        norm = 0.0
+        for i in range(size):
+            err = 0.0
+            for j in range(7):
+                err += _DP_E[j] * k[j, i]
+            scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+            ratio = step * err / scale
+            norm += ratio * ratio
+        norm = np.sqrt(norm / size)
+        if not np.isfinite(norm):
+            if step < 1e-14 * max(duration, 1.0):
+                y[:] = np.nan
+                return y, h, -1
+            h = 0.2 * step
+            continue
+        factor = 5.0 if norm == 0.0 else min(5.0, max(0.2, 0.9 * norm**-0.2))
+        if norm <= 1.0:
+            t = duration if last else t + step
+            y[:] = y_new
+            k[0, :] = k[6]  # FSAL within the interval
+            steps += 1
+            if not last or factor < 1.0:
+                h = step * factor
+        else:
+            h = step * min(1.0, factor)
+    return y, h, steps

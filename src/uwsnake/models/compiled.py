@@ -12,16 +12,29 @@ code, with the packed coefficients :attr:`uwsnake.models.FullModel.coefficient_v
     ``dx/dt`` into ``out`` (paper App. A; Kelasidi et al. 2014).
 ``accelerations_along(states, torques, coef, geometry, out)``
     The accelerations of every row of a recorded run.
+``dopri_interval(x, u, w, duration, h, rtol, atol, coef, geometry) -> (x_next, h_next, steps)``
+    Dormand-Prince 5(4) with error control over ``duration`` (``steps = -1``: it needed more
+    than ``MAX_ADAPTIVE_STEPS``, a stiff plant).
 ``max_abs(x, start) -> float``
     ``max |x[start:]|`` (NaN if any entry is NaN): the divergence check.
 """
 
 from uwsnake.models._full_kernel import (
+    MAX_ADAPTIVE_STEPS,
     N_COEF,
     accelerations_along,
+    dopri_interval,
     max_abs,
     rk4_interval,
     state_derivative,
 )
 
-__all__ = ["N_COEF", "accelerations_along", "max_abs", "rk4_interval", "state_derivative"]
+__all__ = [
+    "MAX_ADAPTIVE_STEPS",
+    "N_COEF",
+    "accelerations_along",
+    "dopri_interval",
+    "max_abs",
+    "rk4_interval",
+    "state_derivative",
+]

@@ -115,6 +115,37 @@ class FullModel:
         coef = self._coef if coefficients is None else coefficients
         return kernel.rk4_interval(x, torque, rate, step, n_steps, coef, self._lkt)
 
+    def advance_adaptive(
+        self,
+        x: np.ndarray,
+        torque: np.ndarray,
+        *,
+        duration: float,
+        step: float,
+        rtol: float,
+        atol: float,
+        state_rate: np.ndarray | None = None,
+        coefficients: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, float, int]:
+        """Integrate over ``duration`` [s] by Dormand-Prince 5(4) with error control.
+
+        Parameters are those of :meth:`advance`, with ``step`` the first trial step [s] and
+        ``rtol``, ``atol`` the local error tolerances
+        (:func:`uwsnake.models.compiled.dopri_interval`).
+
+        Returns
+        -------
+        x : ndarray, shape (2n + 4,)
+            The new state (NaN when the integration failed).
+        next_step : float
+            The step to try first over the next interval [s].
+        steps : int
+            Accepted steps; -1 when more than ``MAX_ADAPTIVE_STEPS`` were needed (stiff).
+        """
+        rate = self._no_disturbance if state_rate is None else state_rate
+        coef = self._coef if coefficients is None else coefficients
+        return kernel.dopri_interval(x, torque, rate, duration, step, rtol, atol, coef, self._lkt)
+
     def coefficients(self, params: SnakeParams) -> np.ndarray:
         """Pack ``params``' coefficients for the compiled kernel (same n and link length).
 

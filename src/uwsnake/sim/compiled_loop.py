@@ -17,12 +17,13 @@ import numpy as np
 from numba import njit
 
 from uwsnake.control.base import Controller, LinearForm
-from uwsnake.models.compiled import N_COEF, max_abs, rk4_interval
+from uwsnake.models.compiled import N_COEF, dopri_interval, max_abs, rk4_interval
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators, actuator_stage
 from uwsnake.sim.result import Result
+from uwsnake.sim.simulation import ADAPTIVE_ATOL, ADAPTIVE_RTOL
 from uwsnake.validation import check_integer, check_sample_count
 
 __all__ = [
@@ -53,6 +54,8 @@ class BatchResult:
         The controller's reference inputs.
     diverged_at : ndarray, shape (B,)
         Start of the sample interval over which each run diverged [s]; NaN if it did not.
+    stiff : ndarray of bool, shape (B,)
+        The run stopped because the adaptive integrator needed too many steps (a stiff plant).
     """
 
     time: np.ndarray
@@ -61,6 +64,7 @@ class BatchResult:
     signals: np.ndarray
     reference_vector: np.ndarray
     diverged_at: np.ndarray
+    stiff: np.ndarray
 
 
 @njit(cache=True)
@@ -81,6 +85,7 @@ def _run_batch(
     z_now,
     previous,
     queue,
+    h_now,
     start,
     stop,
     coefs,
@@ -92,8 +97,11 @@ def _run_batch(
     w,
     torque_d,
     rate_d,
-    h,
+    sample_time,
     substeps,
+    adaptive,
+    rtol,
+    atol,
     limit,
     rate_step,
     efficiency,
@@ -101,11 +109,14 @@ def _run_batch(
     states,
     outputs,
     diverged,
+    stiff,
 ):
     """Rows ``start..stop - 1`` of the sampled-data loop of :class:`~uwsnake.sim.Simulation`.
 
-    ``x_now``, ``z_now`` (controller state), ``previous`` and ``queue`` (actuator memory) hold
-    each run's loop state at row ``start`` and are advanced to row ``stop`` in place;
+    ``x_now``, ``z_now`` (controller state), ``previous`` and ``queue`` (actuator memory) and
+    ``h_now`` (the adaptive integrator's next trial step) hold each run's loop state at row
+    ``start`` and are advanced to row ``stop`` in place; the plant is integrated by
+    Dormand-Prince 5(4) to ``rtol``, ``atol`` (``adaptive``) or ``substeps`` RK4 steps;
     ``diverged[j] >= 0`` marks a run that diverged (it is skipped). ``outputs`` rows are
     ``[u; s]``: the recorded torque and the logged signals.
     """
@@ -154,7 +165,14 @@ def _run_batch(
                 for i in range(k):
                     delivered[i] += torque_d[j, r, i]
             rate = rate_d[j, r] if disturbed else no_rate
-            x = rk4_interval(x, delivered, rate, h, substeps, coefs[j], geometry)
+            if adaptive:
+                x, h_now[j], steps = dopri_interval(
+                    x, delivered, rate, sample_time, h_now[j], rtol, atol, coefs[j], geometry
+                )
+                stiff[j] = steps < 0
+            else:
+                h = sample_time / substeps
+                x = rk4_interval(x, delivered, rate, h, substeps, coefs[j], geometry)
             if not max_abs(x, n + 2) <= max_rate:
                 diverged[j] = r
                 states[j, r + 1 :] = np.nan
@@ -184,7 +202,10 @@ def simulate_batch(
     coefficients: np.ndarray | None = None,
     torque_disturbance: np.ndarray | None = None,
     rate_disturbance: np.ndarray | None = None,
+    integrator: str = "adaptive",
     substeps: int = 1,
+    rtol: float = ADAPTIVE_RTOL,
+    atol: float = ADAPTIVE_ATOL,
     actuators: Actuators | None = None,
     max_rate: float = 1e3,
 ) -> BatchResult:
@@ -211,8 +232,13 @@ def simulate_batch(
     rate_disturbance : ndarray, shape (B, N, 2n + 4), optional
         State-derivative term added over each sample period (held); needs
         ``torque_disturbance`` (zeros if there is none).
+    integrator : {"adaptive", "rk4"}
+        Dormand-Prince 5(4) with error control (``rtol``, ``atol``) or fixed-step RK4
+        (``substeps`` steps per period), as in :class:`~uwsnake.sim.Simulation`.
     substeps : int
         RK4 steps per period.
+    rtol, atol : float
+        Local error tolerances of ``"adaptive"``.
     actuators : Actuators, optional
         The actuator stage (ideal by default).
     max_rate : float
@@ -236,7 +262,10 @@ def simulate_batch(
         coefficients=coefficients,
         torque_disturbance=torque_disturbance,
         rate_disturbance=rate_disturbance,
+        integrator=integrator,
         substeps=substeps,
+        rtol=rtol,
+        atol=atol,
         actuators=actuators,
         max_rate=max_rate,
         name=type(controller).__name__,
@@ -255,7 +284,10 @@ def run_linear_form(
     coefficients: np.ndarray | None = None,
     torque_disturbance: np.ndarray | None = None,
     rate_disturbance: np.ndarray | None = None,
+    integrator: str = "adaptive",
     substeps: int = 1,
+    rtol: float = ADAPTIVE_RTOL,
+    atol: float = ADAPTIVE_ATOL,
     actuators: Actuators | None = None,
     max_rate: float = 1e3,
     name: str = "controller",
@@ -268,6 +300,8 @@ def run_linear_form(
     """
     n_samples = check_sample_count(duration, sample_time)
     check_integer("substeps", substeps, minimum=1)
+    if integrator not in ("adaptive", "rk4"):
+        raise ValueError(f"integrator={integrator!r}; valid for the compiled loop: adaptive, rk4")
     time = t0 + sample_time * np.arange(n_samples + 1)
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     n, size = model.n_links, model.state_size
@@ -311,11 +345,13 @@ def run_linear_form(
     states = np.empty((n_batch, rows, size))
     outputs = np.empty((n_batch, rows, form.C.shape[0]))
     diverged = np.full(n_batch, -1, dtype=np.int64)
+    stiff = np.zeros(n_batch, dtype=np.bool_)
     loop_state = (
         x0.copy(),
         np.ascontiguousarray(z0, dtype=float),
         np.zeros((n_batch, n - 1)),
         np.zeros((n_batch, stage.delay_samples, n - 1)),
+        np.full(n_batch, sample_time),
     )
     matrices = tuple(np.ascontiguousarray(m, dtype=float) for m in form[:4])
     disturbances = (
@@ -333,8 +369,11 @@ def run_linear_form(
             *matrices,
             w,
             *disturbances,
-            sample_time / substeps,
+            sample_time,
             substeps,
+            integrator == "adaptive",
+            rtol,
+            atol,
             stage.limit,
             stage.rate_step,
             stage.efficiency,
@@ -342,10 +381,11 @@ def run_linear_form(
             states,
             outputs,
             diverged,
+            stiff,
         )
     diverged_at = np.where(diverged >= 0, time[np.maximum(diverged, 0)], np.nan)
     k = n - 1
-    return BatchResult(time, states, outputs[..., :k], outputs[..., k:], w, diverged_at)
+    return BatchResult(time, states, outputs[..., :k], outputs[..., k:], w, diverged_at, stiff)
 
 
 def batch_result(

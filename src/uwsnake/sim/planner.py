@@ -34,8 +34,8 @@ def compiled_obstacles(simulation: Simulation) -> list[str]:
     reasons = []
     if simulation.linear_form is None:
         reasons.append(f"controller {type(simulation.controller).__name__} is not linear")
-    if simulation.integrator != "rk4":
-        reasons.append(f"integrator={simulation.integrator!r} (needs 'rk4')")
+    if simulation.integrator == "solve_ivp":
+        reasons.append("integrator='solve_ivp' (needs 'adaptive' or 'rk4')")
     if not hasattr(simulation.reference, "tabulate"):
         reasons.append("the reference cannot tabulate")
     if simulation.disturbance is not None and not hasattr(simulation.disturbance, "tabulate"):
@@ -110,7 +110,10 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         a.sample_time,
         a.n_samples,
         a.t0,
+        a.integrator,
         a.substeps,
+        a.rtol,
+        a.atol,
         a.max_rate,
         a.model.n_links,
         a.model.params.link_length,
@@ -119,7 +122,10 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         b.sample_time,
         b.n_samples,
         b.t0,
+        b.integrator,
         b.substeps,
+        b.rtol,
+        b.atol,
         b.max_rate,
         b.model.n_links,
         b.model.params.link_length,
@@ -182,7 +188,10 @@ def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDive
         coefficients=np.stack([s.model.coefficient_vector for s in simulations]),
         torque_disturbance=torque_d,
         rate_disturbance=rate_d,
+        integrator=first.integrator,
         substeps=first.substeps,
+        rtol=first.rtol,
+        atol=first.atol,
         actuators=first.actuators,
         max_rate=first.max_rate,
         name=type(first.controller).__name__,
@@ -213,7 +222,9 @@ def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDive
                     float(batch.diverged_at[j]),
                     result.states[-1],
                     result,
-                    f"a rate exceeded max_rate={simulation.max_rate:g} or the state became "
+                    simulation.stiff_reason()
+                    if batch.stiff[j]
+                    else f"a rate exceeded max_rate={simulation.max_rate:g} or the state became "
                     "non-finite",
                 )
             )
@@ -230,10 +241,10 @@ def simulate(
     duration: float,
     x0: np.ndarray | None = None,
     t0: float = 0.0,
-    integrator: str = "rk4",
+    integrator: str = "adaptive",
     substeps: int = 1,
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
+    rtol: float | None = None,
+    atol: float | None = None,
     torque_limit: float | np.ndarray | None = None,
     actuator_efficiency: np.ndarray | None = None,
     actuators: Actuators | None = None,

@@ -49,6 +49,7 @@ class PlantSide:
         self._params = self.model.params
         self._coefficients = None  # the model's own unless the schedule changes them
         self.step_size = simulation.sample_time / simulation.substeps
+        self.failure: str | None = None  # why the last integration failed, if it did
 
     def apply(self, k: int, t: float, x: np.ndarray, command: np.ndarray):
         """Steps 4-5: return ``(recorded torque, applied torque, state rate, signals)``."""
@@ -63,14 +64,30 @@ class PlantSide:
         return limited, delivered + torque, rate, self.disturbance.signals()
 
     def integrate(self, t: float, x: np.ndarray, applied: np.ndarray, rate: np.ndarray):
-        """Step 7: the state at ``t + T``, or None if it diverged (non-finite or too fast)."""
+        """Step 7: the state at ``t + T`` (non-finite if the integration failed).
+
+        A failure of the adaptive integrator (too many steps) is kept in :attr:`failure`.
+        """
         simulation = self.simulation
         schedule = simulation.plant_schedule
         if schedule is not None:
             params = schedule(t)
             if params is not self._params:
                 self._params, self._coefficients = params, self.model.coefficients(params)
-        if simulation.integrator == "rk4":
+        if simulation.integrator == "adaptive":
+            x_next, self.step_size, steps = self.model.advance_adaptive(
+                x,
+                applied,
+                duration=simulation.sample_time,
+                step=self.step_size,
+                rtol=simulation.rtol,
+                atol=simulation.atol,
+                state_rate=rate,
+                coefficients=self._coefficients,
+            )
+            if steps < 0:
+                self.failure = simulation.stiff_reason()
+        elif simulation.integrator == "rk4":
             x_next = self.model.advance(
                 x,
                 applied,
@@ -238,7 +255,7 @@ class SampledLoop:
         """
         applied, rate = self.sample()
         x_next = self.plant.integrate(self.time, self.state, applied, rate)  # 7
-        reason = self.simulation.diverged(x_next)
+        reason = self.plant.failure or self.simulation.diverged(x_next)
         if reason is None:
             self.state = x_next
             self.count += 1

@@ -18,7 +18,7 @@ from functools import cached_property
 import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
-from uwsnake.models.compiled import max_abs
+from uwsnake.models.compiled import MAX_ADAPTIVE_STEPS, max_abs
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.references.gaits import Reference
@@ -27,10 +27,13 @@ from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer, check_real, check_sample_count
 
-__all__ = ["INTEGRATORS", "Simulation", "SimulationDiverged"]
+__all__ = ["ADAPTIVE_ATOL", "ADAPTIVE_RTOL", "INTEGRATORS", "Simulation", "SimulationDiverged"]
 
-#: Plant integrators: fixed-step classical RK4 (compiled) or scipy's DOP853 for verification.
-INTEGRATORS = ("rk4", "solve_ivp")
+#: Plant integrators: Dormand-Prince 5(4) with error control in every sample interval (the
+#: default), fixed-step classical RK4 (both compiled), or scipy's DOP853 for verification.
+INTEGRATORS = ("adaptive", "rk4", "solve_ivp")
+#: Default local error tolerances of the ``"adaptive"`` integrator (docs/performance.md).
+ADAPTIVE_RTOL, ADAPTIVE_ATOL = 1e-9, 1e-11
 
 
 class SimulationDiverged(RuntimeError):
@@ -96,13 +99,17 @@ class Simulation:
     plant_schedule : callable, optional
         ``plant_schedule(t) -> SnakeParams`` held over ``[t, t + T)`` (same n and link
         length): a time-varying plant.
-    integrator : {"rk4", "solve_ivp"}
-        Fixed-step RK4 with ``substeps`` steps per period (compiled), or scipy's DOP853 with
-        ``rtol``, ``atol`` restarted every period (for verification).
+    integrator : {"adaptive", "rk4", "solve_ivp"}
+        ``"adaptive"`` (default): compiled Dormand-Prince 5(4) steps controlled to ``rtol``,
+        ``atol`` inside each sample interval (the inputs are held, so the steps restart at
+        every sample); ``"rk4"``: compiled fixed-step RK4 with ``substeps`` steps per period;
+        ``"solve_ivp"``: scipy's DOP853 with ``rtol``, ``atol`` restarted every period (for
+        verification).
     substeps : int
-        RK4 steps per period (>= 1); the step divides T exactly by construction.
-    rtol, atol : float
-        Tolerances of ``"solve_ivp"``.
+        RK4 steps per period (>= 1; ``"rk4"`` only); the step divides T exactly.
+    rtol, atol : float, optional
+        Local error tolerances of ``"adaptive"`` (default :data:`ADAPTIVE_RTOL`,
+        :data:`ADAPTIVE_ATOL`) and ``"solve_ivp"`` (default 1e-10, 1e-12).
     seed : int
         Seed of the run's ``numpy.random.Generator`` (sensor and disturbance draws).
     max_rate : float
@@ -121,10 +128,10 @@ class Simulation:
     sensors: Sequence[Callable] = ()
     disturbance: Disturbance | None = None
     plant_schedule: Callable[[float], SnakeParams] | None = None
-    integrator: str = "rk4"
+    integrator: str = "adaptive"
     substeps: int = 1
-    rtol: float = 1e-10
-    atol: float = 1e-12
+    rtol: float | None = None
+    atol: float | None = None
     seed: int = 0
     max_rate: float = 1e3
     metadata: dict = field(default_factory=dict)
@@ -137,6 +144,17 @@ class Simulation:
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator={self.integrator!r}; valid: {INTEGRATORS}")
         check_integer("substeps", self.substeps, minimum=1)
+        if self.substeps != 1 and self.integrator != "rk4":
+            raise ValueError(
+                f"substeps={self.substeps!r} is for integrator='rk4'; the "
+                f"{self.integrator!r} integrator chooses its own steps (set rtol, atol)"
+            )
+        adaptive = self.integrator == "adaptive"
+        defaults = (ADAPTIVE_RTOL, ADAPTIVE_ATOL) if adaptive else (1e-10, 1e-12)
+        for name, default in zip(("rtol", "atol"), defaults, strict=True):
+            value = getattr(self, name)
+            value = default if value is None else check_real(name, value, positive=True)
+            object.__setattr__(self, name, value)
         check_integer("seed", self.seed, minimum=0)
         check_real("max_rate", self.max_rate, positive=True)
         check_real("t0", self.t0, unit="s")
@@ -213,14 +231,25 @@ class Simulation:
         return self.actuators.bind(self.model.n_links - 1, self.sample_time)
 
     def run_metadata(self, loop: str) -> dict:
-        """The Result's metadata: seed, integrator, substeps, the executor and the caller's."""
+        """The Result's metadata: seed, integrator settings, the executor and the caller's."""
         return {
             "seed": self.seed,
             "integrator": self.integrator,
             "substeps": self.substeps,
+            "rtol": self.rtol,
+            "atol": self.atol,
             **self.metadata,
             "loop": loop,
         }
+
+    def stiff_reason(self) -> str:
+        """Why an adaptive interval failed: too many steps (a stiff plant), and what to change."""
+        return (
+            f"the adaptive integrator needed more than {MAX_ADAPTIVE_STEPS} steps in one sample "
+            f"interval at rtol={self.rtol:g}, atol={self.atol:g}: the plant is stiff (large drag "
+            "or fluid-torque coefficients such as robot.lambda2, robot.c_n); loosen rtol/atol, "
+            "or use integrator='solve_ivp'"
+        )
 
     def diverged(self, x: np.ndarray) -> str | None:
         """Why ``x`` counts as diverged (non-finite, or a rate beyond ``max_rate``), or None."""
