@@ -29,7 +29,7 @@ def joint_error(model, gains, duration, **kwargs):
 @pytest.mark.parametrize("gains", [{}, STIFF_PD], ids=["default-pd", "kp10-kd0.07"])
 def test_the_default_is_as_accurate_as_the_naive_way(gains):
     # the naive way (solve_ivp RK45 at rtol 1e-6 restarted every sample) is 7.5e-9 (default
-    # PD) and 2.9e-7 rad (Kp = 10) off over 120 s; the default integrator measured 3e-10, 1e-9
+    # PD) and 2.9e-7 rad (Kp = 10) off over 120 s; the default integrator measured 2.5e-9, 8.4e-9
     model = FullModel(PARAMS)
     assert joint_error(model, gains, 20.0) <= 5e-8
     # fixed-step RK4 with one step per sample is the explicit fast option, and it is not
@@ -78,3 +78,22 @@ def test_an_integration_it_cannot_do_stops_and_names_what_to_change(compiled):
 def test_substeps_belong_to_rk4():
     with pytest.raises(ValueError, match="substeps=4 is for integrator='rk4'"):
         simulate(FullModel(PARAMS), JointPD(9, 0.01), GAIT, duration=1.0, substeps=4)
+
+
+@pytest.mark.slow
+def test_the_default_is_accurate_on_the_paper_l1_case():
+    from uwsnake.experiments import load_scenario, run_scenario
+
+    base = load_scenario("paper-case1").with_overrides({"duration": 10.0})
+    exact = run_scenario(
+        base.with_overrides(
+            {
+                "simulation.integrator": "solve_ivp",
+                "simulation.rtol": 1e-10,
+                "simulation.atol": 1e-12,
+            }
+        )
+    )
+    default = run_scenario(base)
+    # measured 1.2e-8 rad over 20 s (RK4 with one step per sample: 7.9e-8)
+    assert np.max(np.abs(default.joint_angles - exact.joint_angles)) <= 5e-8

@@ -110,13 +110,13 @@ class SimulationConfig:
     rtol: float | None = setting(
         None,
         "-",
-        "relative local error tolerance (adaptive: 1e-9, solve_ivp: 1e-10)",
+        "relative local error tolerance (adaptive: 1e-8, solve_ivp: 1e-10)",
         positive=True,
     )
     atol: float | None = setting(
         None,
         "SI",
-        "absolute local error tolerance (adaptive: 1e-11, solve_ivp: 1e-12)",
+        "absolute local error tolerance (adaptive: 1e-10, solve_ivp: 1e-12)",
         positive=True,
     )
     torque_limit: float | None = setting(None, "N m", "actuator saturation", positive=True)

@@ -33,7 +33,7 @@ __all__ = ["ADAPTIVE_ATOL", "ADAPTIVE_RTOL", "INTEGRATORS", "Simulation", "Simul
 #: default), fixed-step classical RK4 (both compiled), or scipy's DOP853 for verification.
 INTEGRATORS = ("adaptive", "rk4", "solve_ivp")
 #: Default local error tolerances of the ``"adaptive"`` integrator (docs/performance.md).
-ADAPTIVE_RTOL, ADAPTIVE_ATOL = 1e-9, 1e-11
+ADAPTIVE_RTOL, ADAPTIVE_ATOL = 1e-8, 1e-10
 
 
 class SimulationDiverged(RuntimeError):
