@@ -31,6 +31,7 @@ __all__ = [
     "BatchResult",
     "batch_result",
     "chunk_rows",
+    "sparse_rows",
     "run_linear_form",
     "simulate_batch",
 ]
@@ -67,15 +68,32 @@ class BatchResult:
     stiff: np.ndarray
 
 
+def sparse_rows(matrix: np.ndarray, other: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The nonzero pattern of ``[M N]`` row by row: ``(row_starts, columns)``.
+
+    For :func:`_affine_into`; the L1 controller's matrices are about half zeros.
+    """
+    both = np.hstack([matrix, other])
+    rows, columns = np.nonzero(both)
+    starts = np.searchsorted(rows, np.arange(both.shape[0] + 1))
+    return starts.astype(np.int64), columns.astype(np.int64)
+
+
 @njit(cache=True)
-def _affine_into(out, m, z, n, v):
-    """``out = M z + N v`` (the controller's state-space update, in the loop's sum order)."""
+def _affine_into(out, m, z, n, v, starts, columns):
+    """``out = M z + N v`` over the nonzeros of ``[M N]`` (:func:`sparse_rows`), in column order.
+
+    Skipping exact zeros leaves every sum bit-identical to the dense one for finite inputs.
+    """
+    q = z.shape[0]
     for i in range(out.shape[0]):
         acc = 0.0
-        for j in range(z.shape[0]):
-            acc += m[i, j] * z[j]
-        for j in range(v.shape[0]):
-            acc += n[i, j] * v[j]
+        for p in range(starts[i], starts[i + 1]):
+            j = columns[p]
+            if j < q:
+                acc += m[i, j] * z[j]
+            else:
+                acc += n[i, j - q] * v[j - q]
         out[i] = acc
 
 
@@ -95,6 +113,8 @@ def _run_batch(
     c,
     d,
     w,
+    state_pattern,
+    output_pattern,
     torque_d,
     rate_d,
     sample_time,
@@ -144,7 +164,7 @@ def _run_batch(
                 v[k + i] = x[n + 2 + i] - x[n + 3 + i]
             for i in range(w.shape[1]):
                 v[2 * k + i] = w[r, i]
-            _affine_into(y, c, z, d, v)  # 3. [u; s] = C z + D v
+            _affine_into(y, c, z, d, v, *output_pattern)  # 3. [u; s] = C z + D v
             # 4. the actuator stage (shared with the Python executor)
             for i in range(k):
                 command[i] = y[i]
@@ -158,7 +178,7 @@ def _run_batch(
             outputs[j, r] = y
             if r == n_rows - 1:
                 break
-            _affine_into(z_next, a, z, b, v)  # z+ = A z + B v
+            _affine_into(z_next, a, z, b, v, *state_pattern)  # z+ = A z + B v
             z[:] = z_next
             # 5, 7. disturbance held, plant integrated to the next sample
             if disturbed:
@@ -354,6 +374,7 @@ def run_linear_form(
         np.full(n_batch, sample_time),
     )
     matrices = tuple(np.ascontiguousarray(m, dtype=float) for m in form[:4])
+    patterns = (sparse_rows(*matrices[:2]), sparse_rows(*matrices[2:]))
     disturbances = (
         np.ascontiguousarray(torque_d, dtype=float),
         np.ascontiguousarray(rate_d, dtype=float),
@@ -368,6 +389,7 @@ def run_linear_form(
             model.geometry,
             *matrices,
             w,
+            *patterns,
             *disturbances,
             sample_time,
             substeps,
