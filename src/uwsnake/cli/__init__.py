@@ -28,14 +28,22 @@ def _load(args: argparse.Namespace):
     return scenario.with_overrides(overrides) if overrides else scenario
 
 
+def _mat_file(result) -> dict:
+    """``uwsnake run --mat``: timeseries.mat in the run directory (uwsnake.io.mat)."""
+    from uwsnake.io.mat import write_mat
+
+    return {"timeseries.mat": lambda path: write_mat(result, path)}
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from uwsnake.io.rundir import write_run
+    from uwsnake.io.paths import name_problem
+    from uwsnake.io.rundir import check_run_target, write_run
 
     scenario = _load(args)
+    if not args.out and (problem := name_problem(scenario["name"])):
+        raise ScenarioError(f"name={scenario['name']!r} {problem}")
     out = Path(args.out) if args.out else Path("results") / scenario["name"]
-    from uwsnake.io import ensure_directory
-
-    ensure_directory(out)  # fail before a long run, not after
+    check_run_target(out, force=args.force)  # fail before a long run, not after
     start = time.perf_counter()
     setup = setup_run(scenario)
     try:
@@ -61,6 +69,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario,
         figures=figures,
         extra_metrics=extra_metrics,
+        extra_files=_mat_file(result) if getattr(args, "mat", False) else None,
+        force=args.force,
     )
     metrics = summary["metrics"]
     print(f"scenario {scenario['name']!r}: {result.time[-1]:.6g} s simulated in {wall:.2f} s")
@@ -126,6 +136,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="random seed (overrides the scenario's)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="replace --out even if it is a non-empty directory that is not a run directory "
+        "(deleting what it holds)",
+    )
+    run.add_argument("--mat", action="store_true", help="also write timeseries.mat (MATLAB)")
     run.set_defaults(func=_cmd_run)
     listing = sub.add_parser("list", help="list the built-in scenarios")
     listing.set_defaults(func=_cmd_list)
@@ -134,12 +151,14 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--set", action="append", metavar="KEY=VALUE")
     show.add_argument("--keys", action="store_true", help="also list every valid key")
     show.set_defaults(func=_cmd_show)
-    from uwsnake.cli import animate, benchmark, report, sweep
+    from uwsnake.cli import animate, benchmark, export, export_c, report, sweep
 
     animate.add_parser(sub)
     report.add_parser(sub)
     benchmark.add_parser(sub)
     sweep.add_parser(sub)
+    export.add_parser(sub)
+    export_c.add_parser(sub)
     study = sub.add_parser("study", help="run a parameter study")
     study.add_argument("kind", choices=["sample-time"], help="which study")
     study.add_argument("scenario", help="an L1 scenario, e.g. paper-case1")
