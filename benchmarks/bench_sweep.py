@@ -5,8 +5,8 @@ Workload: ``uwsnake sweep paper-case1`` (L1, n = 9, T = 0.01 s), 200 samples of 
 memory (no files). A sweep runs its samples in compiled batches
 (:func:`uwsnake.experiments.batch.run_scenarios`); for comparison the same samples also run
 one by one through :func:`uwsnake.sim.simulate` (the per-step Python loop), and one such run
-is dissected: how much of its wall time is the compiled plant kernel (``rk4_interval`` +
-``max_abs``) and how much is Python (controller, reference, disturbance, recorder, setup).
+is dissected: how much of its wall time is the compiled plant integration (``dopri_interval``,
+the default, or ``rk4_interval``) and how much is Python (controller, reference, disturbance, recorder, setup).
 
 The machine is shared: the figures include ``os.getloadavg()`` at the start so a loaded
 run can be told from a slow one.
@@ -98,7 +98,10 @@ def _dissect(repeats: int) -> dict:
     run_scenario(scenario, compiled=False)  # compile / load the numba cache
     best = None
     for _ in range(repeats):
-        timers = {name: _Timed(getattr(kernel, name)) for name in ("rk4_interval", "max_abs")}
+        # FullModel looks the integrators up on the kernel module at each call
+        timers = {
+            name: _Timed(getattr(kernel, name)) for name in ("dopri_interval", "rk4_interval")
+        }
         originals = {name: getattr(kernel, name) for name in timers}
         try:
             for name, timer in timers.items():
