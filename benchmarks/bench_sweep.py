@@ -6,7 +6,8 @@ memory (no files). A sweep runs its samples in compiled batches
 (:func:`uwsnake.experiments.batch.run_scenarios`); for comparison the same samples also run
 one by one through :func:`uwsnake.sim.simulate` (the per-step Python loop), and one such run
 is dissected: how much of its wall time is the compiled plant integration (``dopri_interval``,
-the default, or ``rk4_interval``) and how much is Python (controller, reference, disturbance, recorder, setup).
+the default, or ``rk4_interval``) and how much is Python (controller, reference,
+disturbance, recorder, setup).
 
 The machine is shared: the figures include ``os.getloadavg()`` at the start so a loaded
 run can be told from a slow one.
