@@ -3,11 +3,6 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-# numba's cache does not notice when a cached function's callees in another file change
-# (the compiled loop inlines the model kernel): key the cache on every compiled file.
-KERNELS := src/uwsnake/models/_full_kernel.py src/uwsnake/sim/compiled_loop.py src/uwsnake/sim/actuators.py
-export NUMBA_CACHE_DIR := $(CURDIR)/.numba-cache/$(shell cat $(KERNELS) | sha1sum | cut -c1-12)
-
 .PHONY: demo test bench lint format clean
 
 $(STAMP): pyproject.toml

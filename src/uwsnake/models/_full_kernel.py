@@ -17,7 +17,8 @@ force without its acceleration term.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from uwsnake._compiled import njit
 
 COEF_MASS = 0
 COEF_INERTIA = 1  # m l^2 / 3 + lambda1 (link inertia plus added inertia)

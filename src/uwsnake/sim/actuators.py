@@ -13,8 +13,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from uwsnake._compiled import njit
 from uwsnake.validation import check_array, check_real
 
 __all__ = ["ActuatorState", "Actuators", "actuator_stage"]

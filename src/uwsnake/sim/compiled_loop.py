@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from uwsnake._compiled import njit
 from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.compiled import N_COEF, dopri_interval, max_abs, rk4_interval
 from uwsnake.models.full import FullModel

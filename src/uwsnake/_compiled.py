@@ -1,0 +1,66 @@
+"""numba compilation for uwsnake: one on-disk cache, chosen by the package, keyed on its sources.
+
+numba's own cache sits next to each source file and does not notice when a cached function's
+callees in another file change (the compiled loop inlines the model kernel and the actuator
+stage), so an edited kernel could silently run stale code. uwsnake therefore compiles every
+kernel through :func:`njit`, which caches in one directory per version of the compiled
+sources: ``<base>/numba-<hash>``, where ``<base>`` is ``$NUMBA_CACHE_DIR/uwsnake`` if set,
+else ``$XDG_CACHE_HOME/uwsnake`` or ``~/.cache/uwsnake``, and ``<hash>`` covers every module of
+the package that compiles with :func:`njit`. The same cache serves the CLI, ``make`` and
+``python -c``; other numba users' caches are left where they were.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+from functools import cache
+from pathlib import Path
+
+import numba
+
+__all__ = ["cache_directory", "njit"]
+
+_PACKAGE = Path(__file__).resolve().parent
+_MARKER = "from uwsnake._compiled import njit"
+
+
+@cache
+def cache_directory() -> Path:
+    """The package's numba cache directory for the current compiled sources (module doc)."""
+    digest = hashlib.sha256()
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        text = path.read_bytes()
+        if _MARKER.encode() in text:
+            digest.update(path.relative_to(_PACKAGE).as_posix().encode() + b"\0" + text)
+    base = os.environ.get("NUMBA_CACHE_DIR")
+    if base:
+        root = Path(base) / "uwsnake"
+    else:
+        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "uwsnake"
+    return root / f"numba-{digest.hexdigest()[:16]}"
+
+
+@contextlib.contextmanager
+def _cache_in(directory: Path):
+    previous = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(directory)
+    try:
+        yield
+    finally:
+        numba.config.CACHE_DIR = previous
+
+
+def njit(*args, **kwargs):
+    """``numba.njit`` with ``cache=True`` in :func:`cache_directory` (same arguments)."""
+    kwargs.setdefault("cache", True)
+    decorator = numba.njit(**kwargs)
+
+    def compile_cached(function):
+        with _cache_in(cache_directory()):  # numba picks the cache location here
+            return decorator(function)
+
+    if args and callable(args[0]):
+        return compile_cached(args[0])
+    return compile_cached
