@@ -20,6 +20,7 @@ from PIL import Image  # noqa: E402
 
 from uwsnake.cli.report import add_parser as add_cli  # noqa: E402
 from uwsnake.experiments import load_scenario, run_scenario  # noqa: E402
+from uwsnake.io.manifest import write_manifest  # noqa: E402
 from uwsnake.io.rundir import write_run  # noqa: E402
 from uwsnake.plots.report import render_report, write_report  # noqa: E402
 
@@ -123,6 +124,7 @@ def test_extra_png_figures_are_embedded_and_diverged_runs_flagged(run_dir, tmp_p
     summary = json.loads((copy / "summary.json").read_text())
     summary["diverged"] = True
     (copy / "summary.json").write_text(json.dumps(summary))
+    write_manifest(copy)  # a deliberate edit: list the changed files again
     text = render_report(copy)
     assert len([1 for tag, _ in _tags(text) if tag == "img"]) == N_STANDARD_FIGURES + 1
     assert 'id="figure-custom_plot"' in text

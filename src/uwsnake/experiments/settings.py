@@ -17,8 +17,8 @@ import math
 import operator
 import types
 import typing
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 
 __all__ = ["Key", "ScenarioError", "parse_number", "section_config", "section_keys", "setting"]
 
@@ -49,6 +49,9 @@ class Key:
         Valid values of a ``"str"`` key.
     size : int
         Length of a ``"vector"`` (0: any).
+    check : callable, optional
+        ``check(value) -> str | None``: what is wrong with a ``"str"`` value (None if
+        nothing), e.g. :func:`uwsnake.io.paths.name_problem` for a name that becomes a path.
     """
 
     path: str
@@ -61,6 +64,7 @@ class Key:
     positive: bool = False
     choices: tuple[str, ...] | None = None
     size: int = 0
+    check: Callable[[str], str | None] | None = field(default=None, compare=False, repr=False)
 
     def validate(self, value: object) -> object:
         """Return ``value`` converted to this key's type, or raise :class:`ScenarioError`."""
@@ -91,6 +95,9 @@ class Key:
             close = difflib.get_close_matches(value, self.choices, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ScenarioError(f"{self.path}={value!r} is not one of {list(self.choices)}{hint}")
+        problem = self.check(value) if self.check is not None else None
+        if problem:
+            raise ScenarioError(f"{self.path}={value!r} {problem}")
         return value
 
     def bounds(self) -> list[str]:
@@ -169,6 +176,7 @@ def setting(
     positive: bool = False,
     choices: tuple[str, ...] | None = None,
     size: int = 0,
+    check: Callable[[str], str | None] | None = None,
 ) -> dataclasses.Field:
     """Declare one field of a config section (the arguments are those of :class:`Key`).
 
@@ -188,6 +196,8 @@ def setting(
         Valid values of a string field.
     size : int
         Length of a vector field (0: any).
+    check : callable, optional
+        ``check(value) -> str | None`` for a string field: what is wrong, or None.
 
     Returns
     -------
@@ -202,6 +212,7 @@ def setting(
         "positive": positive,
         "choices": choices,
         "size": size,
+        "check": check,
     }
     return dataclasses.field(default=default, metadata=metadata)
 
@@ -279,6 +290,7 @@ def section_keys(
                 positive=meta["positive"],
                 choices=valid,
                 size=meta["size"],
+                check=meta.get("check"),
             )
         )
     return keys

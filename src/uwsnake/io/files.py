@@ -5,18 +5,22 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
+from uwsnake.io.leftovers import TAG_PATTERN, is_stale, log_leftover, writer_tag
 from uwsnake.sim.result import Result
 
 __all__ = [
     "atomic_path",
     "atomic_write",
     "ensure_directory",
+    "remove_stale_temporaries",
     "timeseries_columns",
     "write_json",
     "write_timeseries",
@@ -41,12 +45,59 @@ def ensure_directory(path: str | os.PathLike) -> Path:
     return path
 
 
+def _temporary_name(path: Path) -> re.Pattern:
+    """The names :func:`atomic_path` gives its temporary files for ``path``."""
+    suffix = re.escape(f".tmp{path.suffix}")
+    return re.compile(rf"\.{re.escape(path.name)}\.(?:{TAG_PATTERN}-)?[^.]+{suffix}")
+
+
+def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
+    """Remove the temporary files of killed writers of ``path`` (see :mod:`uwsnake.io.leftovers`).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A target file of :func:`atomic_path`.
+
+    Returns
+    -------
+    list of Path
+        The temporary files of ``path`` left in place (their writer may still run); each is
+        logged on the ``uwsnake.io`` logger.
+    """
+    path = Path(path)
+    pattern, kept = _temporary_name(path), []
+    start = f".{path.name}."
+    try:
+        entries = [e for e in os.scandir(path.parent) if e.name.startswith(start)]
+    except OSError:
+        return kept
+    for entry in entries:
+        match = pattern.fullmatch(entry.name)
+        if match is None:
+            continue
+        leftover = Path(entry.path)
+        tagged = match if match["pid"] is not None else None
+        if is_stale(leftover, tagged):
+            with contextlib.suppress(FileNotFoundError):
+                if leftover.is_dir() and not leftover.is_symlink():
+                    shutil.rmtree(leftover)
+                else:
+                    leftover.unlink()
+        else:
+            log_leftover(leftover, tagged)
+            kept.append(leftover)
+    return kept
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success only.
 
     For writers that want a file name (ffmpeg, savefig); the temporary file keeps ``path``'s
-    suffix and is removed if the block raises.
+    suffix, names the writing process (``.<name>.<host>-<pid>-<random>.tmp<suffix>``) and is
+    removed if the block raises. The temporary files of killed writers of ``path`` are removed
+    first (:func:`remove_stale_temporaries`).
 
     Raises
     ------
@@ -54,9 +105,10 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         If the directory does not exist or is not writable (the message names ``path``).
     """
     path = Path(path)
+    remove_stale_temporaries(path)
     try:
         fd, name = tempfile.mkstemp(
-            prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent
+            prefix=f".{path.name}.{writer_tag()}-", suffix=f".tmp{path.suffix}", dir=path.parent
         )
     except OSError as error:
         raise OSError(error.errno, f"cannot write {str(path)!r}: {error.strerror}") from error

@@ -3,7 +3,10 @@
 The file is JSON lines: a header ``{"format": 1, "config": {...}}`` that identifies the job,
 then one record per finished item, each a JSON object with an integer ``"index"``. Every
 record is appended with one ``write`` (``O_APPEND`` puts it whole at the end) followed by
-``fsync``, so a crash loses at most the line being written, which the next opening drops.
+``fsync``, so a crash loses at most the line being written, which the next opening drops (an
+empty file, left by a crash before the header was written, is started afresh). Every other
+line must be a JSON object with an integer ``"index"`` (>= 0): a line that is not is a
+:class:`ValueError` naming the file and the line number, never silently skipped.
 """
 
 from __future__ import annotations
@@ -15,6 +18,22 @@ from pathlib import Path
 __all__ = ["Journal", "JournalMismatch"]
 
 _FORMAT = 1
+_REMEDY = "the journal is damaged: remove the line (its item is then run again) or the file"
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _record_problem(record: object) -> str | None:
+    """What keeps ``record`` from being a journal record, or None."""
+    if not isinstance(record, dict):
+        return f"is not a JSON object but {_short(record)}"
+    index = record.get("index")
+    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+        return f"has no integer 'index' >= 0 (index={index!r})"
+    return None
 
 
 class JournalMismatch(ValueError):
@@ -53,18 +72,17 @@ class Journal:
     Raises
     ------
     ValueError
-        If the file is not a journal or cannot be written (naming the path);
-        :class:`JournalMismatch` if it journals another config.
+        If the file is not a journal, holds a line that is not a record (naming the line),
+        or cannot be read or written (naming the path); :class:`JournalMismatch` if it
+        journals another config.
     """
 
     def __init__(self, path: str | os.PathLike, config: dict) -> None:
         self.path = Path(path)
         self.records: dict[int, dict] = {}
-        existed = self.path.exists()
-        if existed:
-            self._load(config)
+        fresh = not self.path.exists() or self._load(config)
         self._fd = self._open()
-        if not existed:
+        if fresh:
             self._append({"format": _FORMAT, "config": config})
 
     def __enter__(self) -> Journal:
@@ -79,17 +97,36 @@ class Journal:
         except OSError as error:
             raise ValueError(f"journal {str(self.path)!r} cannot be written: {error}") from None
 
-    def _load(self, config: dict) -> None:
-        data = self.path.read_bytes()
+    def _line(self, number: int, line: bytes) -> object:
+        try:
+            return json.loads(line.decode("utf-8"))
+        except UnicodeDecodeError as error:
+            problem = f"is not UTF-8 text (byte {line[error.start]:#04x})"
+        except json.JSONDecodeError as error:
+            problem = f"is not JSON ({error})"
+        raise ValueError(f"{str(self.path)!r} line {number} {problem}; {_REMEDY}")
+
+    def _load(self, config: dict) -> bool:
+        """Read the journal; True if it is empty (to be started afresh)."""
+        try:
+            data = self.path.read_bytes()
+        except OSError as error:
+            raise ValueError(f"journal {str(self.path)!r} cannot be read: {error}") from None
         end = data.rfind(b"\n") + 1
         if end < len(data):  # a crash mid-line: drop the partial line
             os.truncate(self.path, end)
         lines = data[:end].splitlines()
+        if not lines:  # a crash before the header was complete
+            return True
         try:
-            header = json.loads(lines[0]) if lines else None
-        except json.JSONDecodeError:
+            header = self._line(1, lines[0])
+        except ValueError:
             header = None
-        if not isinstance(header, dict) or header.get("format") != _FORMAT:
+        if (
+            not isinstance(header, dict)
+            or header.get("format") != _FORMAT
+            or not isinstance(header.get("config"), dict)
+        ):
             raise ValueError(
                 f"{str(self.path)!r} is not a uwsnake journal (format {_FORMAT}); "
                 "use another directory or remove it"
@@ -100,9 +137,13 @@ class Journal:
                 key for key in set(config) | set(old) if config.get(key) != old.get(key)
             )
             raise JournalMismatch(self.path, differs)
-        for line in lines[1:]:
-            record = json.loads(line)
+        for number, line in enumerate(lines[1:], start=2):
+            record = self._line(number, line)
+            problem = _record_problem(record)
+            if problem:
+                raise ValueError(f"{str(self.path)!r} line {number} {problem}; {_REMEDY}")
             self.records.setdefault(record["index"], record)
+        return False
 
     def _append(self, record: dict) -> None:
         data = (json.dumps(record, allow_nan=True) + "\n").encode()
@@ -112,7 +153,16 @@ class Journal:
         os.fsync(self._fd)
 
     def add(self, record: dict) -> None:
-        """Append ``record`` (a JSON-serialisable dict with an integer ``index``)."""
+        """Append ``record`` (a JSON-serialisable dict with an integer ``index`` >= 0).
+
+        Raises
+        ------
+        ValueError
+            If ``record`` has no such ``index``.
+        """
+        problem = _record_problem(record)
+        if problem:
+            raise ValueError(f"journal record {_short(record)} {problem}")
         self._append(record)
         self.records[record["index"]] = record
 

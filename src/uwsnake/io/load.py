@@ -4,19 +4,32 @@ The inverse of :func:`uwsnake.io.rundir.write_run`: the states, torques, referen
 signals come from ``timeseries.csv`` (written with 10 significant digits, so values agree to
 about ``1e-9`` relative), the parameters, the sample time and the metadata from
 ``summary.json``. ``scenario.toml``, when present, supplies the transient of the metrics.
+
+What is read is checked: each file against ``manifest.json`` (size and SHA-256, when the
+directory has one: directories written before uwsnake wrote manifests have none), the types
+in ``summary.json`` and the table against the summary (number of links, rows, span and
+spacing of the time, finite values where they are required)
+(:mod:`uwsnake.io.consistency`). Files the manifest does not list and that the loaders do not
+read (an animation, a report) are ignored.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import os
 import re
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from uwsnake.io.consistency import check_summary, check_table
+from uwsnake.io.errors import RunDirectoryError
+from uwsnake.io.manifest import read_manifest, read_verified, verify
+from uwsnake.io.replace import sibling_pattern
 from uwsnake.params import SnakeParams
 from uwsnake.sim.result import Result
 
@@ -25,17 +38,54 @@ __all__ = ["RunDirectoryError", "load_run", "load_summary"]
 _SIGNAL_COLUMN = re.compile(r"^(?P<name>.+)_(?P<index>[1-9][0-9]*)$")
 
 
-class RunDirectoryError(ValueError):
-    """A run directory is missing, incomplete or inconsistent (the message names the file)."""
-
-
 def _run_dir(path: str | os.PathLike) -> Path:
     path = Path(path)
     if not path.exists():
-        raise RunDirectoryError(f"run directory {str(path)!r} does not exist")
+        hint = ""
+        with_old = sibling_pattern(Path(os.path.abspath(path)), "old")
+        if path.parent.is_dir() and any(with_old.fullmatch(p.name) for p in path.parent.iterdir()):
+            hint = (
+                f"; a write into it was interrupted and the previous run is in the hidden "
+                f"directory .{path.name}.old-*, which the next write into {str(path)!r} "
+                "restores first"
+            )
+        raise RunDirectoryError(f"run directory {str(path)!r} does not exist{hint}")
     if not path.is_dir():
         raise RunDirectoryError(f"run directory {str(path)!r} is not a directory")
     return path
+
+
+def _text(file: Path, data: bytes) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise RunDirectoryError(
+            f"{str(file)!r} is not UTF-8 text (byte {data[error.start]:#04x} at offset "
+            f"{error.start})"
+        ) from None
+
+
+def _read(directory: Path, name: str, manifest: dict | None) -> str:
+    """The text of the run file ``name``, checked against the manifest."""
+    file = directory / name
+    try:
+        data = read_verified(directory, name, manifest)
+    except FileNotFoundError:
+        raise RunDirectoryError(
+            f"{str(file)!r} is missing (not a uwsnake run directory?)"
+        ) from None
+    except IsADirectoryError:
+        raise RunDirectoryError(f"{str(file)!r} is a directory, not a file") from None
+    return _text(file, data)
+
+
+def _summary(directory: Path, manifest: dict | None) -> dict:
+    file = directory / "summary.json"
+    try:
+        summary = json.loads(_read(directory, "summary.json", manifest))
+    except json.JSONDecodeError as error:
+        raise RunDirectoryError(f"{str(file)!r} is not valid JSON: {error}") from error
+    return check_summary(summary, file)
 
 
 def load_summary(path: str | os.PathLike) -> dict:
@@ -54,25 +104,12 @@ def load_summary(path: str | os.PathLike) -> dict:
     Raises
     ------
     RunDirectoryError
-        If the directory or the file is missing or the file is not a JSON object; the
-        message names the path.
+        If the directory or the file is missing, differs from ``manifest.json``, is not UTF-8
+        JSON, or holds a value of the wrong type (:func:`uwsnake.io.consistency.check_summary`);
+        the message names the path.
     """
-    file = _run_dir(path) / "summary.json"
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RunDirectoryError(
-            f"{str(file)!r} is missing (not a uwsnake run directory?)"
-        ) from None
-    except OSError as error:
-        raise RunDirectoryError(f"{str(file)!r} cannot be read: {error}") from error
-    try:
-        summary = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise RunDirectoryError(f"{str(file)!r} is not valid JSON: {error}") from error
-    if not isinstance(summary, dict):
-        raise RunDirectoryError(f"{str(file)!r} does not hold a JSON object")
-    return summary
+    directory = _run_dir(path)
+    return _summary(directory, read_manifest(directory))
 
 
 def _params(summary: dict, file: Path) -> SnakeParams:
@@ -87,6 +124,11 @@ def _params(summary: dict, file: Path) -> SnakeParams:
     # derived coefficients are passed as None so that SnakeParams derives (and marks) them
     values = {k: (None if k in derived else v) for k, v in raw.items() if k != "derived"}
     if "current" in values and values["current"] is not None:
+        if not isinstance(values["current"], list):
+            raise RunDirectoryError(
+                f"{str(file)!r}: 'parameters.current' must be a list [V_x, V_y] [m/s], "
+                f"not {values['current']!r}"
+            )
         values["current"] = tuple(values["current"])
     try:
         return SnakeParams(**values)
@@ -94,15 +136,14 @@ def _params(summary: dict, file: Path) -> SnakeParams:
         raise RunDirectoryError(f"{str(file)!r}: invalid parameters: {error}") from error
 
 
-def _read_table(file: Path) -> tuple[list[str], np.ndarray]:
+def _read_table(directory: Path, manifest: dict | None) -> tuple[list[str], np.ndarray]:
+    file = directory / "timeseries.csv"
+    header, _, body = _read(directory, "timeseries.csv", manifest).partition("\n")
+    header = header.strip()
     try:
-        with open(file, encoding="utf-8") as handle:
-            header = handle.readline().strip()
-            table = np.loadtxt(handle, delimiter=",", ndmin=2)
-    except FileNotFoundError:
-        raise RunDirectoryError(
-            f"{str(file)!r} is missing (not a uwsnake run directory?)"
-        ) from None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
+            table = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)
     except ValueError as error:
         raise RunDirectoryError(f"{str(file)!r} is not a numeric CSV table: {error}") from error
     names = header.split(",") if header else []
@@ -110,13 +151,34 @@ def _read_table(file: Path) -> tuple[list[str], np.ndarray]:
         raise RunDirectoryError(f"{str(file)!r}: the header must start with column 't'")
     if len(set(names)) != len(names):
         raise RunDirectoryError(f"{str(file)!r}: duplicate column names in the header")
-    if table.shape[0] == 0:
+    if table.size == 0:
         raise RunDirectoryError(f"{str(file)!r} has no samples")
     if table.shape[1] != len(names):
         raise RunDirectoryError(
             f"{str(file)!r}: {table.shape[1]} values per row but {len(names)} column names"
         )
     return names, table
+
+
+def _transient(directory: Path, manifest: dict | None, transient: object) -> object:
+    """The transient of ``scenario.toml`` if there is one, else ``transient``."""
+    file = directory / "scenario.toml"
+    listed = manifest is not None and "scenario.toml" in manifest["files"]
+    if not listed and not file.is_file():
+        return transient
+    try:
+        scenario = tomllib.loads(_read(directory, "scenario.toml", manifest))
+    except tomllib.TOMLDecodeError as error:
+        raise RunDirectoryError(f"{str(file)!r} is not valid TOML: {error}") from error
+    simulation = scenario.get("simulation", {})
+    if not isinstance(simulation, dict):
+        raise RunDirectoryError(f"{str(file)!r}: 'simulation' must be a table")
+    value = simulation.get("transient", transient)
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+        raise RunDirectoryError(
+            f"{str(file)!r}: 'simulation.transient' must be a number [s], not {value!r}"
+        )
+    return value
 
 
 def _group_signals(names: list[str]) -> list[tuple[str, list[str]]]:
@@ -157,17 +219,19 @@ def load_run(path: str | os.PathLike) -> Result:
     Raises
     ------
     RunDirectoryError
-        A :class:`ValueError` naming the missing directory, file or column, or the
-        inconsistency found.
+        A :class:`ValueError` naming the missing directory, file or column, the file that
+        differs from ``manifest.json``, or the inconsistency found.
     """
     directory = _run_dir(path)
-    summary = load_summary(directory)
+    manifest = read_manifest(directory)
+    summary = _summary(directory, manifest)
     summary_file = directory / "summary.json"
     params = _params(summary, summary_file)
     csv_file = directory / "timeseries.csv"
-    names, table = _read_table(csv_file)
-    column = {name: j for j, name in enumerate(names)}
+    names, table = _read_table(directory, manifest)
     n = params.n_links
+    check_table(names, table, summary, n_links=n, files=(csv_file, summary_file))
+    column = {name: j for j, name in enumerate(names)}
 
     def take(wanted: list[str]) -> np.ndarray:
         missing = [name for name in wanted if name not in column]
@@ -205,14 +269,9 @@ def load_run(path: str | os.PathLike) -> Result:
             raise RunDirectoryError(f"{str(summary_file)!r} has no 'sample_time'")
         sample_time = float(np.median(np.diff(time)))
 
-    transient = summary.get("metrics", {}).get("transient")
-    scenario_file = directory / "scenario.toml"
-    if scenario_file.is_file():
-        try:
-            scenario = tomllib.loads(scenario_file.read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError) as error:
-            raise RunDirectoryError(f"{str(scenario_file)!r} cannot be read: {error}") from error
-        transient = scenario.get("simulation", {}).get("transient", transient)
+    transient = _transient(directory, manifest, (summary.get("metrics") or {}).get("transient"))
+    if manifest is not None:
+        verify(directory, manifest, skip=("summary.json", "timeseries.csv", "scenario.toml"))
 
     metadata = {
         key: summary.get(key)

@@ -1,19 +1,31 @@
-"""Write a run directory: timeseries.csv, summary.json, scenario.toml and the figures."""
+"""Write a run directory: timeseries.csv, summary.json, scenario.toml, figures, manifest.json.
+
+The directory is written as a whole: every file goes into a hidden sibling, ``manifest.json``
+(names, sizes, SHA-256 digests) last, and the sibling then replaces the target in one step
+(:mod:`uwsnake.io.replace`). A reader sees the previous complete run or the new one; nothing
+of a previous run (its figures, animation, report) survives the new one.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import shutil
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Protocol
 
 from uwsnake import __version__
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
-from uwsnake.io.files import atomic_write, ensure_directory, write_json, write_timeseries
+from uwsnake.io.files import atomic_write, write_json, write_timeseries
+from uwsnake.io.manifest import MANIFEST, write_manifest
 from uwsnake.io.png import save_figure
+from uwsnake.io.replace import clean_siblings, install, new_partial, resolve_target
 from uwsnake.sim.result import Result
 
-__all__ = ["ScenarioRecord", "summarise", "write_run"]
+__all__ = ["RUN_FILES", "ScenarioRecord", "check_run_target", "summarise", "write_run"]
+
+#: The data files of every run directory (the figures and ``scenario.toml`` come on top).
+RUN_FILES = ("timeseries.csv", "summary.json", MANIFEST)
 
 
 class ScenarioRecord(Protocol):
@@ -58,6 +70,29 @@ def summarise(
     }
 
 
+def check_run_target(out_dir: str | Path, *, force: bool = False) -> Path:
+    """Check, before a long run, that :func:`write_run` may write ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The run directory: missing, empty, or a run directory (which is replaced).
+    force : bool
+        Also accept a non-empty directory that is not a run directory.
+
+    Returns
+    -------
+    Path
+        ``out_dir`` as an absolute path, symbolic links resolved.
+
+    Raises
+    ------
+    ValueError
+        Naming the directory and what is wrong (:func:`uwsnake.io.replace.resolve_target`).
+    """
+    return resolve_target(out_dir, force=force)
+
+
 def write_run(
     result: Result,
     out_dir: str | Path,
@@ -66,15 +101,24 @@ def write_run(
     figures: Mapping[str, object] | None = None,
     plots: bool = True,
     extra_metrics: Mapping[str, float] | None = None,
+    extra_files: Mapping[str, Callable[[Path], object]] | None = None,
+    force: bool = False,
 ) -> dict:
-    """Write the run directory of ``result`` into ``out_dir`` (every file atomically).
+    """Write the run directory of ``result`` at ``out_dir``, replacing it as a whole.
+
+    Every file is written into a hidden sibling ``.<name>.partial-<tag>-<hex>``,
+    ``manifest.json`` last; the sibling then takes the place of ``out_dir`` in one step, and
+    the previous directory (a run, or an empty directory) is deleted with everything in it.
+    Leftovers of killed writers of ``out_dir`` are cleaned first (see
+    :func:`uwsnake.io.replace.clean_siblings`).
 
     Parameters
     ----------
     result : Result
         The run.
     out_dir : str or Path
-        Directory (created if needed).
+        The run directory (its parents are created if needed): missing, empty, or a run
+        directory; any other directory only with ``force``.
     scenario : ScenarioRecord, optional
         Written as ``scenario.toml`` (every key as run); its name and description go into
         ``summary.json``.
@@ -85,20 +129,50 @@ def write_run(
         Write ``figures``; False writes none (the data files only).
     extra_metrics : dict, optional
         Added to ``summary.json``'s metrics.
+    extra_files : dict of str to callable, optional
+        More files of the run, by file name: ``writer(path)`` writes the file ``path`` (inside
+        the temporary directory); they are listed in ``manifest.json`` like the others.
+    force : bool
+        Replace ``out_dir`` even when it is a non-empty directory that is not a run
+        directory, deleting what it holds.
 
     Returns
     -------
     dict
         The summary written to ``summary.json``.
+
+    Raises
+    ------
+    ValueError
+        If ``out_dir`` may not be replaced (:func:`check_run_target`), an extra file name
+        is not a plain file name, or a file cannot be written (a full disk: the
+        :class:`OSError` is chained); ``out_dir`` is then unchanged.
     """
-    out = ensure_directory(out_dir)
-    write_timeseries(out / "timeseries.csv", result)
-    summary = summarise(result, scenario, **(extra_metrics or {}))
-    write_json(out / "summary.json", summary)
-    if scenario is not None:
-        with atomic_write(out / "scenario.toml") as handle:
-            handle.write(scenario.to_toml())
-    if plots:
-        for name, figure in (figures or {}).items():
-            save_figure(figure, out / f"{name}.png")
+    target = resolve_target(out_dir, force=force)
+    extra_files = dict(extra_files or {})
+    reserved = {*RUN_FILES, "scenario.toml"} | {f"{name}.png" for name in (figures or {})}
+    for name in extra_files:
+        if name in reserved or Path(name).name != name or name.startswith(".") or not name:
+            raise ValueError(f"extra_files: {name!r} is not a free, plain file name")
+    clean_siblings(target)
+    partial = new_partial(target)
+    try:
+        write_timeseries(partial / "timeseries.csv", result)
+        summary = summarise(result, scenario, **(extra_metrics or {}))
+        write_json(partial / "summary.json", summary)
+        if scenario is not None:
+            with atomic_write(partial / "scenario.toml") as handle:
+                handle.write(scenario.to_toml())
+        if plots:
+            for name, figure in (figures or {}).items():
+                save_figure(figure, partial / f"{name}.png")
+        for name, writer in extra_files.items():
+            writer(partial / name)
+        write_manifest(partial)
+        install(partial, target)
+    except BaseException as error:
+        shutil.rmtree(partial, ignore_errors=True)
+        if isinstance(error, OSError):
+            raise ValueError(f"cannot write the run directory {str(target)!r}: {error}") from error
+        raise
     return summary
