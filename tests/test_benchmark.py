@@ -85,8 +85,9 @@ def test_table_shape_and_values(tiny):
     ]
     for row in rows:  # the parallel rows are the in-process runs, exactly
         direct = evaluate(benchmark_scenario(row["case"], row["controller"], DURATION))
+        label = {"pd": "pd", "l1": "l1 (r = gait, paper)"}[row["controller"]]
         assert json.dumps(row) == json.dumps(
-            {"case": row["case"], "controller": row["controller"], **direct}
+            {"case": row["case"], "controller": row["controller"], "label": label, **direct}
         )
         assert not row["diverged"] and all(math.isfinite(row[name]) for name in METRICS)
     # saturation: the PD never commands more than the limit, so its RMS torque is below it
@@ -97,7 +98,7 @@ def test_table_shape_and_values(tiny):
     rms_table = (
         md.split("## RMS joint tracking error [rad]")[1].split("##")[0].strip().splitlines()
     )
-    assert rms_table[0] == "| case | pd | l1 |" and len(rms_table) == 4
+    assert rms_table[0] == "| case | pd | l1 (r = gait, paper) |" and len(rms_table) == 4
     assert rms_table[2].startswith("| paper-case3 | ") and rms_table[3].startswith(
         "| torque-limit"
     )
@@ -142,6 +143,10 @@ def test_default_controllers_are_the_joint_controllers():
     assert joint[-1] == "pd-copy"
     assert [row["controller"] for row in rows] == joint
     assert "orientation_l1" not in joint  # direction controllers wrap one
+    assert [row.pop("label") for row in rows] == joint[:1] + [
+        "l1 (r = gait, paper)",
+        *joint[2:],
+    ]
     by_name = {row.pop("controller"): json.dumps(row) for row in rows}
     assert by_name["pd-copy"] == by_name["pd"]  # same PD, same numbers
 
@@ -187,3 +192,25 @@ def test_cli(tmp_path, capsys):
     args = parser.parse_args(["benchmark", "--out", str(blocked), "--duration", "0.5"])
     with pytest.raises(ValueError, match="cannot be created"):
         args.func(args)
+
+
+def test_l1_columns_are_labelled_by_their_reference(tmp_path):
+    label = benchmark_module.controller_label
+    assert label(benchmark_scenario("paper-case3", "l1")) == "l1 (r = gait, paper)"
+    inverse = benchmark_scenario("paper-case3", "l1", overrides=["l1.reference='inverse'"])
+    assert label(inverse) == "l1 (r = inverse)"
+    assert label(benchmark_scenario("paper-case3", "mrac")) == "mrac"
+    # rows of the two configurations (two runs) merged: one column each
+    metrics = {"diverged": False, "diverged_at": math.nan, "simulated": 1.0}
+    rows = [
+        {"case": "paper-case3", "controller": "l1", "label": name, **metrics, **values}
+        for name, values in (
+            ("l1 (r = gait, paper)", dict.fromkeys(METRICS, 0.125)),
+            ("l1 (r = inverse)", dict.fromkeys(METRICS, 0.0093)),
+        )
+    ]
+    write_benchmark(rows, tmp_path, plots=False)
+    md = (tmp_path / "benchmark.md").read_text()
+    assert "| case | l1 (r = gait, paper) | l1 (r = inverse) |" in md
+    assert "| paper-case3 | 0.125 | 0.0093 |" in md
+    assert "| paper-case3 | l1 (r = inverse) | False |" in md

@@ -138,7 +138,7 @@ def values(messages, topic, extract):
 def test_channels_schemas_and_message_counts(mcap_content, csv_columns):
     summary, schemas, messages, _ = mcap_content
     signals = signal_stems(csv_columns)
-    assert len(signals) == 8 and "sigma_hat_m" in signals and "noise" in signals
+    assert len(signals) == 10 and "sigma_hat_m" in signals and "sigma_true_m" in signals
     expected = FIXED_TOPICS | {f"/signals/{name}": "uwsnake_msgs/Signal" for name in signals}
     assert {channel.topic for channel in summary.channels.values()} == set(expected)
     for channel_id, channel in summary.channels.items():

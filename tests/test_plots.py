@@ -125,7 +125,8 @@ def test_bad_overlay_shape_is_rejected(run):
 def test_torques_panels_and_overlay(run, run_with_ideal):
     fig = plots.plot_torques(run)
     assert len(fig.axes) == N_JOINTS
-    assert all(len(ax.get_lines()) == 1 for ax in fig.axes)
+    # one series (the start-up peaks beyond the steady band are marked, gid "clipped")
+    assert all(len(ax.get_lines()) - len(_lines(ax, "clipped")) == 1 for ax in fig.axes)
     assert not fig.legends  # one series: no legend needed
     np.testing.assert_array_equal(fig.axes[3].get_lines()[0].get_ydata(), run.torques[:, 3])
     fig = plots.plot_torques(run_with_ideal, joints=[4])
@@ -144,7 +145,8 @@ def test_joint_detail(run_with_ideal):
         "reference",
         "overlay:ideal",
     ]
-    assert [line.get_gid() for line in bottom.get_lines()] == ["measured", "overlay:ideal"]
+    drawn = [line.get_gid() for line in bottom.get_lines() if line.get_gid() != "clipped"]
+    assert drawn == ["measured", "overlay:ideal"]
     np.testing.assert_array_equal(top.get_lines()[0].get_ydata(), r.joint_angles[:, 1])
     np.testing.assert_array_equal(top.get_lines()[2].get_ydata(), r.signals["y_id"][:, 1])
     np.testing.assert_array_equal(bottom.get_lines()[0].get_ydata(), r.torques[:, 1])
@@ -313,7 +315,7 @@ def test_save_figure_rejects_other_formats(run, tmp_path):
 def test_standard_figures(run_with_ideal, tmp_path):
     figures = plots.standard_figures(run_with_ideal)
     standard = {"joint_angles", "torques", "trajectory", "heading", "cm_velocity"}
-    assert set(figures) == standard | {"joint2_detail"}  # the run logs y_id
+    assert set(figures) == standard | {"joint2_detail", "ideal_deviation"}  # it logs y_id
     assert len(figures["joint2_detail"].axes) == 2
     assert all(isinstance(fig, Figure) for fig in figures.values())
     assert len(figures["joint_angles"].axes) == N_JOINTS
@@ -322,3 +324,181 @@ def test_standard_figures(run_with_ideal, tmp_path):
         plots.save_figure(fig, tmp_path / f"{name}.png")
     assert sorted(os.listdir(tmp_path)) == sorted(f"{name}.png" for name in figures)
     assert all((tmp_path / f"{n}.png").read_bytes().startswith(PNG_MAGIC) for n in figures)
+
+
+# -- robust torque axes ---------------------------------------------------------------------
+
+
+def _spiky(run: Result, *, spikes: bool = True) -> Result:
+    """The run with torques 0.1 sin(2 pi t) (+ joint offset) and two 5 N m heading-step spikes."""
+    t = run.time
+    offsets = np.linspace(-0.02, 0.02, N_JOINTS)
+    torques = 0.1 * np.sin(2 * math.pi * t)[:, None] + offsets
+    if spikes:
+        torques[(t >= 2.0) & (t < 2.1)] = 5.0  # 10 samples, every joint
+        torques[(t >= 4.0) & (t < 4.05)] = -4.0
+    return dataclasses.replace(run, torques=torques)
+
+
+def test_torque_axis_shows_the_steady_band_and_marks_the_spikes(run):
+    r = _spiky(run)
+    fig = plots.plot_torques(r)
+    low, high = fig.axes[0].get_ylim()
+    steady = r.torques[(r.time < 1.9) | (r.time > 4.2)]
+    assert low < steady.min() and high > steady.max()  # the steady band is inside
+    assert high < 5.0 and low > -4.0  # the spikes are not
+    assert high - low < 3 * np.ptp(steady)  # and they no longer set the scale
+    for ax in fig.axes:
+        assert ax.get_ylim() == (low, high)  # shared
+        up, down = _lines(ax, "clipped")  # one marker line per side
+        np.testing.assert_allclose(up.get_ydata(), [high])
+        np.testing.assert_allclose(up.get_xdata(), [2.0])  # first sample of the excursion
+        np.testing.assert_allclose(down.get_ydata(), [low])
+        (note,) = [text for text in ax.texts if text.get_gid() == "clip_note"]
+        assert note.get_text() == "beyond axis: 5 / -4 N m"
+    assert not fig.legends  # the markers are no series of the legend
+
+
+def test_torque_axis_without_spikes_shows_everything(run):
+    r = _spiky(run, spikes=False)
+    fig = plots.plot_torques(r)
+    low, high = fig.axes[0].get_ylim()
+    assert low < r.torques.min() and high > r.torques.max()
+    assert all(not _lines(ax, "clipped") and not ax.texts for ax in fig.axes)
+
+
+def test_joint_detail_torque_axis_is_robust(run):
+    (_top, bottom) = plots.plot_joint_detail(_spiky(run), 3).axes
+    low, high = bottom.get_ylim()
+    assert 0.12 < high < 5.0 and -4.0 < low < -0.12
+    assert len(_lines(bottom, "clipped")) == 2
+
+
+# -- running mean split at heading switches -------------------------------------------------
+
+
+def _stepped(switches=(10.0, 20.0), headings=(0.0, 0.5, -0.2), period=2.0) -> Result:
+    t = np.arange(0.0, 30.0 + 1e-9, 0.01)
+    refs = np.full(t.size, headings[0])
+    for instant, value in zip(switches, headings[1:], strict=True):
+        refs[t >= instant - 1e-9] = value
+    heading = refs + 0.1 * np.sin(2 * math.pi * t / period)
+    return _synthetic(heading, t, heading_references=refs)
+
+
+def test_heading_switches_are_the_steps_of_a_held_reference():
+    r = _stepped()
+    np.testing.assert_array_equal(plots.heading_switches(r, 1.0), [1000, 2000])
+    # a reference that moves at every sample (LOS guidance) has no steps
+    moving = dataclasses.replace(r, heading_references=0.01 * r.time)
+    assert plots.heading_switches(moving, 1.0).size == 0
+    assert plots.heading_switches(dataclasses.replace(r, heading_references=None), 1.0).size == 0
+    # a step between stretches shorter than ``hold`` is not one
+    assert plots.heading_switches(r, 10.5).size == 0
+
+
+def test_running_mean_restarts_at_each_heading_switch():
+    period, dt = 2.0, 0.01
+    r = _stepped(period=period)
+    (ax,) = plots.plot_heading(r, running_mean_period=period).axes
+    segments = _lines(ax, "running_mean")
+    assert len(segments) == 3
+    half = (round(period / dt) - 1) * dt / 2  # a window reaches this far from its centre
+    for line, (start, stop), value in zip(
+        segments, [(0.0, 10.0), (10.0, 20.0), (20.0, 30.0 + dt)], (0.0, 0.5, -0.2), strict=True
+    ):
+        centre = line.get_xdata()
+        assert centre.min() - half >= start - 1e-9 and centre.max() + half < stop - 1e-9
+        # every window lies in one stretch, so it averages the sine out exactly
+        np.testing.assert_allclose(line.get_ydata(), value, atol=1e-9)
+    assert [t.get_text() for t in ax.get_legend().get_texts()].count("running mean (2 s)") == 1
+
+
+# -- L1 figures -----------------------------------------------------------------------------
+
+
+def _with_signals(run: Result, names) -> Result:
+    rng = np.random.default_rng(1)
+    shape = run.joint_angles.shape
+    signals = {name: rng.normal(size=shape) for name in names}
+    if "y_id" in signals:
+        signals["y_id"] = run.joint_references + 0.01 * signals["y_id"]
+    return dataclasses.replace(run, signals=signals)
+
+
+@pytest.mark.parametrize(
+    ("signals", "expected"),
+    [
+        ((), set()),
+        (("u_id",), set()),
+        (("y_id",), {"ideal_deviation", "joint2_detail"}),
+        (("sigma_hat_m",), {"uncertainty_matched"}),
+        (("sigma_hat_um", "sigma_true_um"), {"uncertainty_unmatched"}),
+        (
+            ("y_id", "sigma_hat_m", "sigma_hat_um", "sigma_true_m", "sigma_true_um"),
+            {"ideal_deviation", "joint2_detail", "uncertainty_matched", "uncertainty_unmatched"},
+        ),
+    ],
+)
+def test_l1_figures_exist_exactly_when_their_signals_do(run, signals, expected):
+    figures = plots.standard_figures(_with_signals(run, signals))
+    standard = {"joint_angles", "torques", "trajectory", "heading", "cm_velocity"}
+    assert set(figures) == standard | expected
+
+
+def test_l1_figure_of_a_signal_of_the_wrong_shape_is_left_out(run):
+    r = dataclasses.replace(run, signals={"sigma_hat_m": np.zeros((run.time.size, 3))})
+    assert "uncertainty_matched" not in plots.standard_figures(r)
+    with pytest.raises(ValueError, match="sigma_hat_m"):
+        plots.plot_uncertainty_estimates(r, "matched")
+    with pytest.raises(ValueError, match="part"):
+        plots.plot_uncertainty_estimates(r, "both")
+    with pytest.raises(ValueError, match="y_id"):
+        plots.plot_ideal_deviation(run)
+
+
+def test_ideal_deviation_shows_both_errors_and_their_rms(run):
+    from uwsnake.analysis.metrics import tracking_metrics
+
+    r = _with_signals(run, ("y_id",))
+    fig = plots.plot_ideal_deviation(r)
+    assert len(fig.axes) == N_JOINTS
+    for j, ax in enumerate(fig.axes, start=1):
+        (deviation,) = _lines(ax, "measured")
+        np.testing.assert_allclose(
+            deviation.get_ydata(), r.joint_angles[:, j - 1] - r.signals["y_id"][:, j - 1]
+        )
+        (gait,) = _lines(ax, "reference")
+        np.testing.assert_allclose(
+            gait.get_ydata(), r.joint_angles[:, j - 1] - r.joint_references[:, j - 1]
+        )
+    metrics = tracking_metrics(r, r.metadata.get("transient", 2.0))
+    title = fig.get_suptitle()
+    assert f"{metrics['rms_y_minus_y_id']:.3g} rad" in title
+    assert f"{metrics['rms_tracking_error']:.3g} rad" in title
+    assert "rad" in fig.get_supylabel()
+
+
+@pytest.mark.parametrize(("part", "unit"), [("matched", "N m"), ("unmatched", "rad/s")])
+def test_uncertainty_estimates_against_the_truth(run, part, unit):
+    suffix = "m" if part == "matched" else "um"
+    r = _with_signals(run, (f"sigma_hat_{suffix}", f"sigma_true_{suffix}"))
+    fig = plots.plot_uncertainty_estimates(r, part, joints=[2, 5])
+    assert len(fig.axes) == 2
+    for j, ax in zip((2, 5), fig.axes, strict=True):
+        (estimate,) = _lines(ax, "measured")
+        np.testing.assert_array_equal(
+            estimate.get_ydata(), r.signals[f"sigma_hat_{suffix}"][:, j - 1]
+        )
+        (truth,) = _lines(ax, "overlay:true")
+        np.testing.assert_array_equal(
+            truth.get_ydata(), r.signals[f"sigma_true_{suffix}"][:, j - 1]
+        )
+    assert f"[{unit}]" in fig.get_supylabel()
+    # without the truth: the estimate alone
+    alone = dataclasses.replace(
+        r, signals={f"sigma_hat_{suffix}": r.signals[f"sigma_hat_{suffix}"]}
+    )
+    assert all(
+        not _lines(ax, "overlay:true") for ax in plots.plot_uncertainty_estimates(alone, part).axes
+    )

@@ -18,6 +18,12 @@ matplotlib.use("Agg")
 import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
+from uwsnake.analysis.descriptions import (  # noqa: E402
+    METRIC_DESCRIPTIONS,
+    describe,
+    metrics_markdown,
+    summary_lines,
+)
 from uwsnake.cli.report import add_parser as add_cli  # noqa: E402
 from uwsnake.experiments import load_scenario, run_scenario  # noqa: E402
 from uwsnake.io.manifest import write_manifest  # noqa: E402
@@ -165,6 +171,140 @@ def test_cli_writes_the_default_report(run_dir, capsys):
     args = parser.parse_args(["report", str(run_dir)])
     assert args.func(args) == 0
     assert str((run_dir / "report.html").resolve()) in capsys.readouterr().out
+
+
+# -- words: metric meanings and figure captions ---------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+L1_FIGURES = ("ideal_deviation", "uncertainty_matched", "uncertainty_unmatched")
+
+
+@pytest.fixture(scope="module")
+def l1_run_dir(tmp_path_factory) -> Path:
+    """A short paper Case 1 run (L1 with the ideal signals), figures written by the run."""
+    from uwsnake.plots.figures import standard_figures
+
+    scenario = load_scenario("paper-case1").with_overrides(["duration=3"])
+    result = run_scenario(scenario)
+    out = tmp_path_factory.mktemp("l1-run")
+    write_run(result, out, scenario, figures=standard_figures(result))
+    return out
+
+
+def _captions(text: str) -> dict[str, str]:
+    found = re.findall(
+        r'<figure id="figure-([^"]+)">.*?<figcaption>(.*?)</figcaption>', text, re.S
+    )
+    return {key: html.unescape(re.sub(r"<[^>]+>", "", caption)) for key, caption in found}
+
+
+def test_captions_are_words_with_units(report, l1_run_dir):
+    for text in (report.read_text(encoding="utf-8"), render_report(l1_run_dir)):
+        captions = _captions(text)
+        assert captions
+        for key, caption in captions.items():
+            assert re.search(r"\[(rad|N m|m|m/s|rad/s|s)\]", caption), (key, caption)
+            assert f"{key}.png" not in caption and len(caption.split()) > 12, (key, caption)
+    captions = _captions(render_report(l1_run_dir))
+    assert set(L1_FIGURES) <= set(captions)
+    assert (
+        "[N m]" in captions["uncertainty_matched"]
+        and "[rad/s]" in captions["uncertainty_unmatched"]
+    )
+
+
+def test_l1_report_shows_both_tracking_errors_with_their_meaning(l1_run_dir, report):
+    text, pd_text = render_report(l1_run_dir), report.read_text(encoding="utf-8")
+    metrics = json.loads((l1_run_dir / "summary.json").read_text())["metrics"]
+    pair = re.search(r'<div id="tracking-pair">(.*?)</div>', text, re.S).group(1)
+    for name in ("rms_y_minus_y_id", "rms_tracking_error"):
+        item = re.search(rf'<li id="tracking-{name}">(.*?)</li>', pair, re.S).group(1)
+        value = float(re.search(r"<strong>([^ ]+) rad</strong>", item).group(1))
+        assert value == pytest.approx(metrics[name], rel=1e-5)
+        assert html.unescape(item).endswith(METRIC_DESCRIPTIONS[name].text())
+    assert "designed lag of y_id" in METRIC_DESCRIPTIONS["rms_tracking_error"].text()
+    assert metrics["rms_y_minus_y_id"] < 0.5 * metrics["rms_tracking_error"]  # the lag
+    assert 'id="tracking-pair"' not in pd_text  # a PD run has no ideal response
+    assert "designed lag" not in pd_text  # nor a word about its lag
+
+
+def test_metrics_table_gives_unit_and_meaning_of_every_metric(l1_run_dir):
+    text = render_report(l1_run_dir)
+    table = re.search(r'<table id="metrics">(.*?)</table>', text, re.S).group(1)
+    rows = re.findall(
+        r"<tr><td><code>([^<]+)</code></td><td[^>]*>[^<]*</td><td>([^<]*)</td>"
+        r'<td class="note">([^<]*)</td>',
+        table,
+    )
+    metrics = json.loads((l1_run_dir / "summary.json").read_text())["metrics"]
+    assert [name for name, _, _ in rows] == list(metrics)
+    for name, unit, meaning in rows:
+        assert (unit, html.unescape(meaning)) == (describe(name).unit, describe(name).text())
+
+
+def test_report_embeds_the_run_directorys_own_figures(l1_run_dir):
+    text = render_report(l1_run_dir)
+    for name in ("torques", *L1_FIGURES):
+        figure = re.search(rf'<figure id="figure-{name}">\s*<img src="([^"]+)"', text).group(1)
+        data = base64.b64decode(figure.split(",", 1)[1])
+        assert data == (l1_run_dir / f"{name}.png").read_bytes(), name
+
+
+def test_every_metric_has_a_description(l1_run_dir):
+    import numpy as np
+
+    from uwsnake import Result, SnakeParams
+    from uwsnake.analysis.direction import los_metrics, window_metrics
+
+    metrics = json.loads((l1_run_dir / "summary.json").read_text())["metrics"]
+    assert {"rms_y_minus_y_id", "max_y_minus_y_id", "rms_u_minus_u_id"} <= set(metrics)
+    params = SnakeParams.paper()
+    n, t = params.n_links, np.arange(0.0, 20.0, 0.05)
+    states = np.zeros((t.size, 2 * n + 4))
+    states[:, n] = 0.1 * t  # swims along x
+    refs = np.where(t < 10.0, 0.0, 0.3)
+    result = Result(
+        time=t,
+        states=states,
+        torques=np.zeros((t.size, n - 1)),
+        joint_references=np.sin(t)[:, None] * np.ones(n - 1),
+        heading_references=refs,
+        signals={
+            "cross_track_error": (0.5 * np.exp(-t))[:, None],
+            "segment": np.where(t < 12.0, 0.0, 1.0)[:, None],
+        },
+        params=params,
+        sample_time=0.05,
+    )
+    names = {
+        *metrics,
+        *window_metrics(result, [10.0], period=2.0),
+        *los_metrics(result, period=2.0),
+        *los_metrics(result, period=2.0, path_angle=None),
+    }
+    assert {"window1_settling_time", "waypoint1_time", "mean_speed"} <= names
+    assert [name for name in sorted(names) if describe(name) is None] == []
+    assert describe("window1x_mean_heading") is None and describe("no_such_metric") is None
+
+
+def test_run_summary_lines_pair_the_tracking_errors():
+    metrics = {"rms_tracking_error": 0.1254, "rms_y_minus_y_id": 0.02086, "energy": 3.0}
+    lines = summary_lines(metrics)
+    assert [line.split()[0] for line in lines] == ["rms_y_minus_y_id", "rms_tracking_error"]
+    assert lines[0].startswith("rms_y_minus_y_id   = 0.02086 rad  rms(y - y_id)")
+    assert lines[1].endswith("includes the designed lag of y_id behind the gait")
+    # a run without the ideal signals (PD) is not told about y_id
+    (line,) = summary_lines({"rms_tracking_error": 0.08})
+    assert (
+        line
+        == "rms_tracking_error = 0.08 rad  rms(phi - phi_ref), all joints: gait tracking error"
+    )
+    assert summary_lines({"rms_torque": 0.5}) == ["rms_torque = 0.5 N m  rms of all joint torques"]
+
+
+def test_docs_metric_table_is_the_description_table():
+    text = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
+    assert metrics_markdown() in text, "docs/results.md: paste metrics_markdown() again"
 
 
 # -- a real browser ------------------------------------------------------------------------

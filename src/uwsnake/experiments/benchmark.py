@@ -53,6 +53,7 @@ __all__ = [
     "WEAK_JOINT",
     "Case",
     "benchmark_scenario",
+    "controller_label",
     "run_benchmark",
     "write_benchmark",
 ]
@@ -192,13 +193,27 @@ def benchmark_scenario(
     )
 
 
+def controller_label(scenario: Scenario) -> str:
+    """The column label of ``scenario``'s controller in the benchmark tables and chart.
+
+    The controller's name; for ``l1`` with its reference choice (``l1.reference``), since the
+    two answer different questions: ``"l1 (r = gait, paper)"`` tracks the gait through the
+    lagging ideal response y_id, ``"l1 (r = inverse)"`` the gait itself
+    (:mod:`uwsnake.analysis.descriptions`).
+    """
+    if scenario.controller == "l1":
+        reference = scenario.l1.reference
+        return f"l1 (r = {reference}{', paper' if reference == 'gait' else ''})"
+    return scenario.controller
+
+
 def _task(task: tuple[str, str, Scenario]) -> dict:
     case, controller, scenario = task
     try:
         metrics = evaluate(scenario)
     except Exception as error:
         raise RuntimeError(f"benchmark {controller!r} on {case!r}: {error}") from error
-    return {"case": case, "controller": controller, **metrics}
+    return {"case": case, "controller": controller, "label": controller_label(scenario), **metrics}
 
 
 def run_benchmark(
@@ -238,8 +253,8 @@ def run_benchmark(
     -------
     list of dict
         One row per (case, controller), cases outer, in the order asked: ``case``,
-        ``controller``, ``diverged``, ``diverged_at``, ``simulated`` and
-        :data:`uwsnake.experiments.sweep.METRICS`.
+        ``controller``, ``label`` (:func:`controller_label`), ``diverged``, ``diverged_at``,
+        ``simulated`` and :data:`uwsnake.experiments.sweep.METRICS`.
     """
     controllers = list(JOINT_CONTROLLERS) if controllers is None else list(controllers)
     cases = list(CASES) if cases is None else list(cases)
@@ -264,13 +279,18 @@ def run_benchmark(
     )
 
 
+def _label(row: dict) -> str:
+    """A row's column label (rows of an older run have none: the controller's name)."""
+    return row.get("label") or row["controller"]
+
+
 def _figure(rows: list[dict], cases: list[str], controllers: list[str]):
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(max(7.2, 0.9 * len(cases) + 2.5), 4.4), layout="constrained")
     ax = fig.subplots()
     width = 0.8 / len(controllers)
-    table = {(row["case"], row["controller"]): row for row in rows}
+    table = {(row["case"], _label(row)): row for row in rows}
     finite = [
         row["rms_tracking_error"]
         for row in rows
@@ -320,10 +340,10 @@ def write_benchmark(
     """
     out = ensure_directory(out_dir)
     cases = list(dict.fromkeys(row["case"] for row in rows))
-    controllers = list(dict.fromkeys(row["controller"] for row in rows))
+    controllers = list(dict.fromkeys(_label(row) for row in rows))  # columns, by label
     columns = ["case", "controller", "diverged", "diverged_at", "simulated", *METRICS]
     write_csv(out / "benchmark.csv", rows, columns)
-    table = {(row["case"], row["controller"]): row for row in rows}
+    table = {(row["case"], _label(row)): row for row in rows}
 
     def rms(case: str, controller: str) -> str:
         row = table.get((case, controller))
@@ -362,7 +382,12 @@ def write_benchmark(
         "|" + "---|" * len(long_columns),
     ]
     lines += [
-        "| " + " | ".join(format_number(row[c]) for c in long_columns) + " |" for row in rows
+        "| "
+        + " | ".join(
+            format_number(_label(row) if c == "controller" else row[c]) for c in long_columns
+        )
+        + " |"
+        for row in rows
     ]
     with atomic_write(out / "benchmark.md") as handle:
         handle.write("\n".join(lines) + "\n")

@@ -22,7 +22,7 @@ import tomli_w
 from threadpoolctl import threadpool_limits
 
 from uwsnake.experiments.parts import BuildContext, RunSetup
-from uwsnake.experiments.registry import CONTROLLERS, DISTURBANCES, GAITS, sections
+from uwsnake.experiments.registry import CONTROLLERS, DISTURBANCES, GAITS, SECTIONS, sections
 from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
 from uwsnake.experiments.settings import section_config
 from uwsnake.models.full import FullModel
@@ -144,9 +144,60 @@ class Scenario:
             node[leaf] = value
         return table
 
-    def to_toml(self) -> str:
-        """Return the scenario as run: every key with its resolved value (unset ones omitted)."""
-        return tomli_w.dumps(self.to_dict(explicit_only=False))
+    def used_sections(self) -> frozenset[str]:
+        """The tables this scenario's run reads: the scenario-wide ones and its controllers'.
+
+        The scenario-wide tables (:data:`~uwsnake.experiments.registry.SECTIONS`, ``""`` for
+        the top-level keys) always; then the table of ``controller``
+        (:data:`~uwsnake.experiments.registry.CONTROLLERS`) and the tables of the controllers
+        it wraps (:data:`_WRAPPED`): ``orientation_l1`` reads ``l1``; ``heading_p`` the
+        ``orientation`` schedule and ``heading.joint``'s; ``los`` ``los.direction``'s.
+        """
+        used = set(SECTIONS)
+        name, outermost = self.controller, True
+        while name in CONTROLLERS:
+            entry = CONTROLLERS[name]
+            if entry.config is not None:
+                used.add(entry.section)
+            wrapped = _WRAPPED.get(name)
+            if wrapped is None:
+                break
+            name, extra = wrapped(self, outermost)
+            used.update(extra)
+            outermost = False
+        return frozenset(used)
+
+    def to_toml(self, *, every_section: bool = False) -> str:
+        """Return the scenario as run: every key of :meth:`used_sections`, resolved.
+
+        Unset keys (``None``) are omitted. Loading the text gives back the same values: the
+        tables left out are those of controllers the run does not use, at their defaults
+        unless the scenario set them. ``every_section=True`` writes every table (``uwsnake
+        show``, the identity of a sweep).
+        """
+        table = self.to_dict(explicit_only=False)
+        if not every_section:
+            used = self.used_sections()
+            table = {
+                key: value
+                for key, value in table.items()
+                if (key if isinstance(value, dict) else "") in used
+            }
+        return tomli_w.dumps(table)
+
+
+def _heading_wraps(scenario: Scenario, outermost: bool) -> tuple[str, tuple[str, ...]]:
+    # build_heading reads the orientation schedule; under LOS (_heading) it does not
+    return scenario.heading.joint, ("orientation",) if outermost else ()
+
+
+#: ``name -> wraps(scenario, outermost) -> (wrapped controller, further tables read)``: the
+#: direction controllers of :mod:`uwsnake.experiments.direction` and what they build on.
+_WRAPPED = {
+    "orientation_l1": lambda scenario, outermost: ("l1", ()),
+    "heading_p": _heading_wraps,
+    "los": lambda scenario, outermost: (scenario.los.direction, ()),
+}
 
 
 def builtin_names() -> list[str]:

@@ -5,8 +5,15 @@ Every function takes a :class:`~uwsnake.sim.Result` and returns a new
 nothing shown), so figures can be made from worker threads and never leak. Write them with
 :func:`save_figure` (:func:`uwsnake.io.png.save_figure`, here for convenience), which
 replaces the target file atomically at :data:`DPI`. :func:`standard_figures` adds the
-trajectory (:func:`uwsnake.plots.trajectory.plot_trajectory`, also importable from here).
-Line styles are those of :mod:`uwsnake.plots.style`.
+trajectory (:func:`uwsnake.plots.trajectory.plot_trajectory`) and, for L1 runs, the figures
+of :mod:`uwsnake.plots.l1` (also importable from here). Line styles are those of
+:mod:`uwsnake.plots.style`.
+
+Torque axes show the steady torque: their y-limits come from the band it keeps to in most
+stretches of the run, with a margin (:func:`uwsnake.plots.scale.robust_limits`), and the
+rare peaks beyond (a heading step, the first samples) are marked at the axis edge with
+their extreme value written in the panel. The heading's running mean is split at the steps
+of its reference, so that no average mixes two headings (:func:`heading_switches`).
 
 Joints are numbered 1..n-1 from the tail (joint i connects links i and i + 1); link n is the
 head.
@@ -14,24 +21,23 @@ head.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
 
 import numpy as np
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from uwsnake.io.png import DPI, save_figure
+from uwsnake.plots.l1 import l1_figures, plot_ideal_deviation, plot_uncertainty_estimates
+from uwsnake.plots.panels import check_overlays, joint_panels, select_joints
+from uwsnake.plots.scale import mark_clipped, robust_limits
 from uwsnake.plots.style import (
     MEAN,
     MEASURED,
     OVERLAY_STYLES,
     REFERENCE,
     RUNNING_MEAN,
-    WIDTH,
     axes_legend,
     check_result,
-    figure_legend,
     new_figure,
     style_axes,
 )
@@ -42,10 +48,13 @@ from uwsnake.validation import check_real
 __all__ = [
     "DPI",
     "plot_cm_velocity",
+    "heading_switches",
     "plot_heading",
+    "plot_ideal_deviation",
     "plot_joint_angles",
     "plot_joint_detail",
     "plot_torques",
+    "plot_uncertainty_estimates",
     "plot_trajectory",
     "save_figure",
     "standard_figures",
@@ -54,93 +63,6 @@ __all__ = [
 #: Signals shown as overlays by default: name in ``Result.signals`` -> legend label.
 _DEFAULT_ANGLE_OVERLAYS = {"y_id": "ideal"}
 _DEFAULT_TORQUE_OVERLAYS = {"u_id": "ideal"}
-
-
-# -- helpers --------------------------------------------------------------------------------
-
-
-def _select_joints(result: Result, joints: int | Iterable[int] | None) -> list[int]:
-    """1-based joint numbers to draw, validated against the robot."""
-    n_joints = result.n_links - 1
-    if joints is None:
-        return list(range(1, n_joints + 1))
-    selected = [joints] if isinstance(joints, int | np.integer) else list(joints)
-    if not selected:
-        raise ValueError("joints is empty; give 1-based joint numbers or None for all")
-    for j in selected:
-        if isinstance(j, bool) or not isinstance(j, int | np.integer) or not 1 <= j <= n_joints:
-            raise ValueError(f"joint {j!r} is not a joint number in 1..{n_joints} (tail = 1)")
-    return [int(j) for j in selected]
-
-
-def _overlays(
-    result: Result,
-    overlays: Mapping[str, np.ndarray] | None,
-    defaults: Mapping[str, str],
-) -> dict[str, np.ndarray]:
-    """Check the ``label -> (N, n - 1)`` overlays; ``None`` picks the default signals."""
-    shape = (result.time.size, result.n_links - 1)
-    if overlays is None:
-        overlays = {
-            label: result.signals[name]
-            for name, label in defaults.items()
-            if name in result.signals and np.shape(result.signals[name]) == shape
-        }
-    checked = {}
-    for label, values in overlays.items():
-        array = np.asarray(values, dtype=float)
-        if array.shape != shape:
-            raise ValueError(f"overlay {label!r} has shape {array.shape}; expected {shape}")
-        checked[str(label)] = array
-    if len(checked) > len(OVERLAY_STYLES):
-        raise ValueError(f"at most {len(OVERLAY_STYLES)} overlays; got {len(checked)}")
-    return checked
-
-
-def _grid(fig: Figure, count: int) -> list[Axes]:
-    """``count`` panels sharing both axes, on a grid of up to 2 columns (3 for many)."""
-    ncols = 1 if count == 1 else 2 if count <= 8 else 3
-    nrows = math.ceil(count / ncols)
-    fig.set_size_inches(WIDTH, 1.0 + 1.45 * nrows)
-    axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
-    for ax in axes[count:]:
-        ax.remove()
-    panels = list(axes[:count])
-    # the x tick labels of a panel without one below it (removed cell) must stay visible
-    for k, ax in enumerate(panels):
-        if k + ncols >= count:
-            ax.xaxis.set_tick_params(labelbottom=True)
-            ax.set_xlabel("time $t$ [s]", fontsize=10)
-    return panels
-
-
-def _joint_panels(
-    result: Result,
-    values: np.ndarray,
-    references: np.ndarray | None,
-    overlays: dict[str, np.ndarray],
-    joints: list[int],
-    *,
-    title: str,
-    symbol: str,
-    unit: str,
-    measured_label: str,
-) -> Figure:
-    fig = new_figure(4.0)
-    panels = _grid(fig, len(joints))
-    t = result.time
-    for ax, j in zip(panels, joints, strict=True):
-        ax.plot(t, values[:, j - 1], label=measured_label, gid="measured", **MEASURED)
-        if references is not None:
-            ax.plot(t, references[:, j - 1], label="reference", gid="reference", **REFERENCE)
-        for (label, overlay), style in zip(overlays.items(), OVERLAY_STYLES, strict=False):
-            ax.plot(t, overlay[:, j - 1], label=label, gid=f"overlay:{label}", **style)
-        ax.set_title(f"joint {j}", fontsize=9, pad=3)
-        style_axes(ax)
-    fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
-    fig.suptitle(title, fontsize=11)
-    figure_legend(fig, panels[0])
-    return fig
 
 
 # -- public API -----------------------------------------------------------------------------
@@ -176,12 +98,12 @@ def plot_joint_angles(
         For a joint number out of range or an overlay of the wrong shape.
     """
     result = check_result(result)
-    return _joint_panels(
+    return joint_panels(
         result,
         result.joint_angles,
         result.joint_references,
-        _overlays(result, overlays, _DEFAULT_ANGLE_OVERLAYS),
-        _select_joints(result, joints),
+        check_overlays(result, overlays, _DEFAULT_ANGLE_OVERLAYS),
+        select_joints(result, joints),
         title="Joint angles",
         symbol=r"joint angle $\phi_i$",
         unit="rad",
@@ -210,7 +132,9 @@ def plot_torques(
     -------
     Figure
         One axes per joint: applied torque ``u_i`` [N m] (``C0``) and overlays against
-        time [s].
+        time [s]. The shared y-axis covers the steady band of every series drawn; where
+        the applied torque goes beyond it, a triangle (gid ``"clipped"``) marks each
+        excursion at the edge and a note (gid ``"clip_note"``) gives the extreme values.
 
     Raises
     ------
@@ -218,16 +142,17 @@ def plot_torques(
         For a joint number out of range or an overlay of the wrong shape.
     """
     result = check_result(result)
-    return _joint_panels(
+    return joint_panels(
         result,
         result.torques,
         None,
-        _overlays(result, overlays, _DEFAULT_TORQUE_OVERLAYS),
-        _select_joints(result, joints),
+        check_overlays(result, overlays, _DEFAULT_TORQUE_OVERLAYS),
+        select_joints(result, joints),
         title="Joint torques",
         symbol="joint torque $u_i$",
         unit="N m",
         measured_label="applied",
+        robust=True,
     )
 
 
@@ -254,7 +179,7 @@ def plot_joint_detail(
     -------
     Figure
         Two axes sharing time [s]: angle [rad] with reference and overlays, torque [N m]
-        with torque overlays.
+        with torque overlays, its y-axis on the steady band as in :func:`plot_torques`.
 
     Raises
     ------
@@ -264,9 +189,9 @@ def plot_joint_detail(
     result = check_result(result)
     if isinstance(joint, bool) or not isinstance(joint, int | np.integer):
         raise ValueError(f"joint={joint!r} is not a 1-based joint number")
-    (j,) = _select_joints(result, int(joint))
-    angle_overlays = _overlays(result, overlays, _DEFAULT_ANGLE_OVERLAYS)
-    u_overlays = _overlays(result, torque_overlays, _DEFAULT_TORQUE_OVERLAYS)
+    (j,) = select_joints(result, int(joint))
+    angle_overlays = check_overlays(result, overlays, _DEFAULT_ANGLE_OVERLAYS)
+    u_overlays = check_overlays(result, torque_overlays, _DEFAULT_TORQUE_OVERLAYS)
     fig = new_figure(4.6)
     top, bottom = fig.subplots(2, 1, sharex=True)
     t = result.time
@@ -285,19 +210,19 @@ def plot_joint_detail(
     bottom.set_xlabel("time $t$ [s]")
     top.set_title(f"Joint {j}: angle", fontsize=10, loc="left")
     bottom.set_title(f"Joint {j}: torque", fontsize=10, loc="left")
+    drawn = [result.torques[:, j - 1], *(values[:, j - 1] for values in u_overlays.values())]
+    low, high, clipped = robust_limits(drawn)
+    bottom.set_ylim(low, high)
+    if clipped:
+        mark_clipped(bottom, t, result.torques[:, j - 1], (low, high), unit="N m")
     for ax in (top, bottom):
         style_axes(ax)
         axes_legend(ax)
     return fig
 
 
-def _running_mean(time: np.ndarray, values: np.ndarray, period: float) -> tuple[np.ndarray, ...]:
-    """Centred moving average of ``values`` over windows of ``period`` [s].
-
-    Each window holds ``w = round(period / dt)`` consecutive samples (so it spans exactly one
-    period of a signal sampled ``w`` times per period); its mean is placed at the mean time
-    of the window. Only complete windows are returned.
-    """
+def _window(time: np.ndarray, period: float) -> int:
+    """Samples in one running-mean window of ``period`` [s] (checked against the run)."""
     period = check_real("running_mean_period", period, positive=True, unit="s")
     dt = float(np.median(np.diff(time))) if time.size > 1 else 0.0
     if dt <= 0:
@@ -307,11 +232,52 @@ def _running_mean(time: np.ndarray, values: np.ndarray, period: float) -> tuple[
         raise ValueError(
             f"running_mean_period={period!r} s spans {window} samples; the run has {time.size}"
         )
+    return window
+
+
+def _running_mean(time: np.ndarray, values: np.ndarray, window: int) -> tuple[np.ndarray, ...]:
+    """Centred moving average of ``values`` over ``window`` consecutive samples.
+
+    A window of ``w = round(period / dt)`` samples spans exactly one period of a signal
+    sampled ``w`` times per period; its mean is placed at the mean time of the window. Only
+    complete windows are returned (none if ``window`` exceeds the samples).
+    """
+    if window > time.size:
+        return np.empty(0), np.empty(0)
     csum_v = np.concatenate([[0.0], np.cumsum(values)])
     csum_t = np.concatenate([[0.0], np.cumsum(time)])
     mean = (csum_v[window:] - csum_v[:-window]) / window
     centre = (csum_t[window:] - csum_t[:-window]) / window
     return centre, mean
+
+
+def heading_switches(result: Result, hold: float) -> np.ndarray:
+    """Sample indices where the heading reference steps from one held value to another.
+
+    Parameters
+    ----------
+    result : Result
+        The run; its ``heading_references`` (none: no switches).
+    hold : float
+        A change counts as a step only if the reference is constant for at least ``hold``
+        [s] before and after it, so a reference that moves every sample (LOS guidance) has
+        none, and a heading schedule has one per switching instant.
+
+    Returns
+    -------
+    ndarray of int
+        The index of the first sample at each new value, increasing.
+    """
+    hold = check_real("hold", hold, minimum=0.0, unit="s")
+    refs = result.heading_references
+    if refs is None or result.time.size < 2:
+        return np.empty(0, dtype=int)
+    refs = np.asarray(refs, dtype=float)
+    same = (refs[1:] == refs[:-1]) | (np.isnan(refs[1:]) & np.isnan(refs[:-1]))
+    edges = np.concatenate([[0], np.flatnonzero(~same) + 1, [refs.size]])
+    held = np.diff(edges) * result.sample_time >= hold - 1e-9  # each constant stretch
+    steps = [edges[k] for k in range(1, edges.size - 1) if held[k - 1] and held[k]]
+    return np.asarray(steps, dtype=int)
 
 
 def plot_heading(result: Result, running_mean_period: float | None = None) -> Figure:
@@ -324,13 +290,15 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
     running_mean_period : float, optional
         Also draw the centred moving average of the heading over windows of this length [s]
         (typically one gait period ``2 pi / omega``), which removes the oscillation at the
-        gait frequency.
+        gait frequency. The average restarts at every step of the heading reference
+        (:func:`heading_switches` with ``hold`` half the period): no window spans a step.
 
     Returns
     -------
     Figure
         One axes: heading ``varphi`` [rad] (``C0``), ``heading_references`` as a black dashed
-        step line where the run has them, the running mean (``C2``), against time [s].
+        step line where the run has them, the running mean (``C2``, one line per stretch
+        between steps, each gid ``"running_mean"``), against time [s].
 
     Raises
     ------
@@ -347,14 +315,14 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
     if refs is not None and np.any(np.isfinite(refs)):
         ax.plot(t, refs, drawstyle="steps-post", label="reference", gid="reference", **REFERENCE)
     if running_mean_period is not None:
-        centre, mean = _running_mean(t, heading, running_mean_period)
-        ax.plot(
-            centre,
-            mean,
-            label=f"running mean ({running_mean_period:.3g} s)",
-            gid="running_mean",
-            **RUNNING_MEAN,
-        )
+        window = _window(t, running_mean_period)
+        bounds = [0, *heading_switches(result, 0.5 * running_mean_period), t.size]
+        label = f"running mean ({running_mean_period:.3g} s)"
+        for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
+            centre, mean = _running_mean(t[start:stop], heading[start:stop], window)
+            if centre.size:
+                ax.plot(centre, mean, label=label, gid="running_mean", **RUNNING_MEAN)
+                label = "_nolegend_"
     ax.set_xlabel("time $t$ [s]")
     ax.set_ylabel(r"$\varphi$ [rad]")
     ax.set_title("Heading", fontsize=11, loc="left")
@@ -420,7 +388,10 @@ def standard_figures(
     dict of str to Figure
         ``"joint_angles"``, ``"torques"``, ``"trajectory"``, ``"heading"`` and
         ``"cm_velocity"``, with the default overlays (``y_id``, ``u_id``) where logged; and,
-        where the ideal signals are logged, ``"joint2_detail"`` (paper Figs. 4-6).
+        where the ideal signals are logged, ``"joint2_detail"`` (paper Figs. 4-6); and the
+        figures of :func:`uwsnake.plots.l1.l1_figures` whose signals the run logs
+        (``"ideal_deviation"``, ``"uncertainty_matched"``, ``"uncertainty_unmatched"``).
+        Their captions in words are :data:`uwsnake.plots.captions.FIGURE_CAPTIONS`.
     """
     result = check_result(result)
     figures = {
@@ -432,4 +403,5 @@ def standard_figures(
     }
     if "y_id" in result.signals and result.n_links > 2:
         figures["joint2_detail"] = plot_joint_detail(result, 2)
+    figures.update(l1_figures(result))
     return figures

@@ -1,9 +1,12 @@
 """A shareable, self-contained HTML report of a run directory.
 
 :func:`write_report` writes ONE HTML file that opens offline and fetches nothing: the
-scenario's name and description, the run's settings, the metrics and parameters (with units),
-the figures of :func:`uwsnake.plots.figures.standard_figures` (plus any other PNG figure in the run
-directory) embedded as base64 ``data:`` URIs, and the scenario TOML as run. A
+scenario's name and description, the run's settings, the metrics (each with its unit and
+meaning, :mod:`uwsnake.analysis.descriptions`; for an L1 run the two tracking errors side by
+side) and parameters (with units), the figures of
+:func:`uwsnake.plots.figures.standard_figures` (the run directory's own PNG where it has one;
+plus any other PNG figure in it) embedded as base64 ``data:`` URIs, each captioned in words
+with units (:mod:`uwsnake.plots.captions`), and the scenario TOML as run. A
 Content-Security-Policy ``<meta>`` tag forbids the page any network access or script.
 """
 
@@ -17,45 +20,24 @@ import os
 from datetime import UTC, datetime
 from pathlib import Path
 
+from uwsnake.analysis.descriptions import METRIC_DESCRIPTIONS, describe
 from uwsnake.io import atomic_write
 from uwsnake.io.load import load_run, load_summary
 from uwsnake.io.png import DPI
+from uwsnake.plots.captions import FIGURE_TITLES, figure_caption
 from uwsnake.plots.figures import standard_figures
 
 __all__ = ["METRIC_UNITS", "PARAMETER_UNITS", "render_report", "write_report"]
 
-#: Units of the metrics in ``summary.json`` (see :mod:`uwsnake.analysis.metrics`).
+#: Units of the metrics in ``summary.json``, from
+#: :data:`uwsnake.analysis.descriptions.METRIC_DESCRIPTIONS` (numbered families such as
+#: ``window{k}_settling_time`` are found by :func:`~uwsnake.analysis.descriptions.describe`).
 METRIC_UNITS = {
-    "transient": "s",
-    "rms_tracking_error": "rad",
-    "max_tracking_error": "rad",
-    "rms_torque": "N m",
-    "torque_total_variation": "N m",
-    "energy": "J",
-    "window_start": "s",
-    "window_end": "s",
-    "mean_forward_speed": "m/s",
-    "mean_velocity_x": "m/s",
-    "mean_velocity_y": "m/s",
-    "mean_heading": "rad",
-    "distance_travelled": "m",
+    name: description.unit for name, description in METRIC_DESCRIPTIONS.items() if "{" not in name
 }
 
-_METRIC_NOTES = {
-    "transient": "left out of the tracking and torque metrics",
-    "rms_tracking_error": "all joints, phi - phi_ref, after the transient",
-    "max_tracking_error": "all joints, |phi - phi_ref|, after the transient",
-    "rms_torque": "after the transient",
-    "torque_total_variation": "sum over joints of sum_k |u_k+1 - u_k|",
-    "energy": "actuator work, int sum_i |u_i dphi_i| dt",
-    "window_start": "start of the locomotion window",
-    "window_end": "end of the locomotion window",
-    "mean_forward_speed": "net CM displacement over the window / its length",
-    "mean_velocity_x": "over the window",
-    "mean_velocity_y": "over the window",
-    "mean_heading": "over the window",
-    "distance_travelled": "along the CM path, whole run",
-}
+#: The two tracking errors of an L1 run, shown side by side above the metrics table.
+_TRACKING_PAIR = ("rms_y_minus_y_id", "rms_tracking_error")
 
 #: Units of the :class:`~uwsnake.params.SnakeParams` fields (SI).
 PARAMETER_UNITS = {
@@ -72,14 +54,6 @@ PARAMETER_UNITS = {
     "lambda2": "N m s",
     "lambda3": "N m s\u00b2",
     "current": "m/s",
-}
-
-_FIGURE_TITLES = {
-    "joint_angles": "Joint angles",
-    "torques": "Joint torques",
-    "trajectory": "Trajectory",
-    "heading": "Heading",
-    "cm_velocity": "CM velocity",
 }
 
 _CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; base-uri 'none'"
@@ -139,16 +113,37 @@ def _table(header: list[str], rows: list[list[tuple[str, str]]], table_id: str) 
 
 
 def _metrics_table(metrics: dict) -> str:
-    rows = [
-        [
-            ("", f"<code>{_esc(name)}</code>"),
-            ("num", _esc(_number(value))),
-            ("", _esc(METRIC_UNITS.get(name, ""))),
-            ("note", _esc(_METRIC_NOTES.get(name, ""))),
-        ]
-        for name, value in metrics.items()
-    ]
-    return _table(["metric", "value", "unit", "note"], rows, "metrics")
+    rows = []
+    ideal = _TRACKING_PAIR[0] in metrics  # the run has the ideal signals of eq. (12)
+    for name, value in metrics.items():
+        description = describe(name)
+        unit = "" if description is None else description.unit
+        meaning = "" if description is None else description.text(ideal=ideal)
+        rows.append(
+            [
+                ("", f"<code>{_esc(name)}</code>"),
+                ("num", _esc(_number(value))),
+                ("", _esc(unit)),
+                ("note", _esc(meaning)),
+            ]
+        )
+    return _table(["metric", "value", "unit", "meaning"], rows, "metrics")
+
+
+def _tracking_pair(metrics: dict) -> str:
+    """For an L1 run with the ideal signals: the two tracking errors, each with its meaning."""
+    if not all(name in metrics for name in _TRACKING_PAIR):
+        return ""
+    items = "\n".join(
+        f'<li id="tracking-{_esc(name)}"><code>{_esc(name)}</code> = '
+        f"<strong>{_esc(_number(metrics[name]))} {_esc(METRIC_DESCRIPTIONS[name].unit)}</strong>"
+        f": {_esc(METRIC_DESCRIPTIONS[name].text())}</li>"
+        for name in _TRACKING_PAIR
+    )
+    return (
+        '<div id="tracking-pair"><p>Two tracking errors of this L1 run, after the transient:'
+        f"</p>\n<ul>\n{items}\n</ul></div>"
+    )
 
 
 def _parameters_table(parameters: dict) -> str:
@@ -189,19 +184,29 @@ def _png_data_uri(data: bytes) -> str:
 
 
 def _figures(run_dir: Path) -> list[tuple[str, str, bytes]]:
-    """``(name, title, png bytes)``: the standard figures of the run, then its other PNGs."""
+    """``(name, title, png bytes)``: the standard figures, then the run's other PNGs.
+
+    A standard figure is the run directory's own PNG of that name where there is one (what
+    the run wrote, e.g. a direction run's heading with its running mean), else drawn from the
+    run's data (a run written with ``--no-plots``, or by an older uwsnake).
+    """
     result = load_run(run_dir)
     figures = []
     for name, figure in standard_figures(result).items():
-        buffer = io.BytesIO()
-        figure.savefig(buffer, format="png", dpi=DPI)
-        figures.append((name, _FIGURE_TITLES.get(name, name), buffer.getvalue()))
+        file = run_dir / f"{name}.png"
+        data = file.read_bytes() if file.is_file() else b""
+        if not data.startswith(b"\x89PNG\r\n\x1a\n"):
+            buffer = io.BytesIO()
+            figure.savefig(buffer, format="png", dpi=DPI)
+            data = buffer.getvalue()
+        figures.append((name, FIGURE_TITLES.get(name, name), data))
     standard = {name for name, _, _ in figures}
     for file in sorted(run_dir.glob("*.png")):
         if file.stem not in standard and not file.name.startswith("."):
             data = file.read_bytes()
             if data.startswith(b"\x89PNG\r\n\x1a\n"):
-                figures.append((file.stem, file.stem.replace("_", " "), data))
+                title = FIGURE_TITLES.get(file.stem, file.stem.replace("_", " "))
+                figures.append((file.stem, title, data))
     return figures
 
 
@@ -243,7 +248,8 @@ def render_report(run_dir: str | os.PathLike) -> str:
     figure_html = "\n".join(
         f'<figure id="figure-{_esc(key)}">\n'
         f'<img src="{_png_data_uri(data)}" alt="{_esc(title)}">\n'
-        f"<figcaption>{_esc(title)}</figcaption>\n</figure>"
+        f"<figcaption><strong>{_esc(title)}.</strong> {_esc(figure_caption(key))}"
+        "</figcaption>\n</figure>"
         for key, title, data in figures
     )
     created = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
@@ -270,6 +276,7 @@ def render_report(run_dir: str | os.PathLike) -> str:
 {_run_table(summary, directory)}
 </section>
 <section id="section-metrics"><h2>Metrics</h2>
+{_tracking_pair(summary.get("metrics") or {})}
 {_metrics_table(summary.get("metrics") or {})}
 </section>
 <section id="section-figures"><h2>Figures</h2>

@@ -181,7 +181,10 @@ def ideal_signals(controller: JointL1Controller, result: Result) -> dict[str, np
     Returns
     -------
     dict
-        ``y_id`` (N, n - 1) [rad] and ``u_id`` (N, n - 1) [N m] (the ideal total torque).
+        ``y_id`` (N, n - 1) [rad] and ``u_id`` (N, n - 1) [N m] (the ideal total torque);
+        ``sigma_true_m`` [N m] and ``sigma_true_um`` [rad/s] (N, n - 1 each): ``delta_m``,
+        ``delta_um``, the true uncertainty in the coordinates of the estimates
+        ``sigma_hat_m``, ``sigma_hat_um``.
     """
     for name in ("r", "sigma_true"):
         if name not in result.signals:
@@ -202,4 +205,9 @@ def ideal_signals(controller: JointL1Controller, result: Result) -> dict[str, np
     u_id = r @ l1.K_g.T - delta_m - (delta_um @ big_r.T @ a22.T) @ b2_inv.T
     state = x_id.copy()
     state[:, k:] -= delta_um @ big_r.T
-    return {"y_id": x_id[:, :k], "u_id": u_id - state @ controller.K.T}
+    return {
+        "y_id": x_id[:, :k],
+        "u_id": u_id - state @ controller.K.T,
+        "sigma_true_m": delta_m,
+        "sigma_true_um": delta_um,
+    }

@@ -1,0 +1,164 @@
+"""Panels of per-joint series shared by the run figures: joint selection, overlays, grid.
+
+Each figure with one panel per joint (joint angles, torques, tracking errors, uncertainty
+estimates) is made by :func:`joint_panels`: a grid of up to 2 columns (3 for many joints)
+sharing both axes, the measured series in ``C0``, the reference in black dashed, overlays in
+the styles of :mod:`uwsnake.plots.style`, and, with ``robust=True``, the y-axis scaled to
+the steady band with the peaks beyond it marked (:mod:`uwsnake.plots.scale`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from uwsnake.plots.scale import mark_clipped, robust_limits
+from uwsnake.plots.style import (
+    MEASURED,
+    OVERLAY_STYLES,
+    REFERENCE,
+    WIDTH,
+    figure_legend,
+    new_figure,
+    style_axes,
+)
+from uwsnake.sim.result import Result
+
+__all__ = ["check_overlays", "grid", "joint_panels", "select_joints"]
+
+
+def select_joints(result: Result, joints: int | Iterable[int] | None) -> list[int]:
+    """1-based joint numbers to draw, validated against the robot (``None``: all)."""
+    n_joints = result.n_links - 1
+    if joints is None:
+        return list(range(1, n_joints + 1))
+    selected = [joints] if isinstance(joints, int | np.integer) else list(joints)
+    if not selected:
+        raise ValueError("joints is empty; give 1-based joint numbers or None for all")
+    for j in selected:
+        if isinstance(j, bool) or not isinstance(j, int | np.integer) or not 1 <= j <= n_joints:
+            raise ValueError(f"joint {j!r} is not a joint number in 1..{n_joints} (tail = 1)")
+    return [int(j) for j in selected]
+
+
+def check_overlays(
+    result: Result,
+    overlays: Mapping[str, np.ndarray] | None,
+    defaults: Mapping[str, str],
+) -> dict[str, np.ndarray]:
+    """Check the ``label -> (N, n - 1)`` overlays; ``None`` picks the default signals.
+
+    ``defaults`` maps a signal name of ``result.signals`` to its legend label; a default
+    signal of another shape is left out.
+    """
+    shape = (result.time.size, result.n_links - 1)
+    if overlays is None:
+        overlays = {
+            label: result.signals[name]
+            for name, label in defaults.items()
+            if name in result.signals and np.shape(result.signals[name]) == shape
+        }
+    checked = {}
+    for label, values in overlays.items():
+        array = np.asarray(values, dtype=float)
+        if array.shape != shape:
+            raise ValueError(f"overlay {label!r} has shape {array.shape}; expected {shape}")
+        checked[str(label)] = array
+    if len(checked) > len(OVERLAY_STYLES):
+        raise ValueError(f"at most {len(OVERLAY_STYLES)} overlays; got {len(checked)}")
+    return checked
+
+
+def grid(fig: Figure, count: int) -> list[Axes]:
+    """``count`` panels sharing both axes, on a grid of up to 2 columns (3 for many)."""
+    ncols = 1 if count == 1 else 2 if count <= 8 else 3
+    nrows = math.ceil(count / ncols)
+    fig.set_size_inches(WIDTH, 1.0 + 1.45 * nrows)
+    axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
+    for ax in axes[count:]:
+        ax.remove()
+    panels = list(axes[:count])
+    # the x tick labels of a panel without one below it (removed cell) must stay visible
+    for k, ax in enumerate(panels):
+        if k + ncols >= count:
+            ax.xaxis.set_tick_params(labelbottom=True)
+            ax.set_xlabel("time $t$ [s]", fontsize=10)
+    return panels
+
+
+def joint_panels(
+    result: Result,
+    values: np.ndarray,
+    references: np.ndarray | None,
+    overlays: dict[str, np.ndarray],
+    joints: list[int],
+    *,
+    title: str,
+    symbol: str,
+    unit: str,
+    measured_label: str,
+    panel_title: str = "joint {j}",
+    reference_style: Mapping | None = None,
+    reference_label: str = "reference",
+    robust: bool = False,
+) -> Figure:
+    """One panel per joint of ``joints``: ``values`` (C0), ``references``, ``overlays``.
+
+    Parameters
+    ----------
+    result : Result
+        The run (its time axis).
+    values : ndarray, shape (N, n - 1)
+        The measured series (gid ``"measured"``).
+    references : ndarray, shape (N, n - 1), or None
+        Drawn black dashed (gid ``"reference"``), or in ``reference_style``.
+    overlays : dict of str to ndarray
+        Checked overlays (:func:`check_overlays`), gid ``"overlay:<label>"``.
+    joints : list of int
+        1-based joint numbers.
+    title, symbol, unit, measured_label : str
+        Figure title, y-axis quantity and unit, legend label of ``values``.
+    panel_title : str
+        Title of each panel, ``{j}`` the joint number.
+    reference_style : dict, optional
+        Line style of ``references`` (default :data:`~uwsnake.plots.style.REFERENCE`).
+    reference_label : str
+        Legend label of ``references``.
+    robust : bool
+        Scale the shared y-axis to the steady band of every series drawn and mark the
+        excursions of ``values`` beyond it (:func:`~uwsnake.plots.scale.robust_limits`).
+
+    Returns
+    -------
+    Figure
+    """
+    fig = new_figure(4.0)
+    panels = grid(fig, len(joints))
+    t = result.time
+    style = REFERENCE if reference_style is None else reference_style
+    for ax, j in zip(panels, joints, strict=True):
+        ax.plot(t, values[:, j - 1], label=measured_label, gid="measured", **MEASURED)
+        if references is not None:
+            ax.plot(t, references[:, j - 1], label=reference_label, gid="reference", **style)
+        for (label, overlay), line_style in zip(overlays.items(), OVERLAY_STYLES, strict=False):
+            ax.plot(t, overlay[:, j - 1], label=label, gid=f"overlay:{label}", **line_style)
+        ax.set_title(panel_title.format(j=j), fontsize=9, pad=3)
+        style_axes(ax)
+    if robust:
+        columns = [j - 1 for j in joints]
+        drawn = [values[:, columns], *(o[:, columns] for o in overlays.values())]
+        if references is not None:
+            drawn.append(references[:, columns])
+        low, high, clipped = robust_limits(drawn)
+        panels[0].set_ylim(low, high)  # shared by every panel
+        if clipped:
+            for ax, j in zip(panels, joints, strict=True):
+                mark_clipped(ax, t, values[:, j - 1], (low, high), unit=unit)
+    fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
+    fig.suptitle(title, fontsize=11)
+    figure_legend(fig, panels[0])
+    return fig
