@@ -9,34 +9,34 @@ import control
 import numpy as np
 from matplotlib.figure import Figure
 
-from uwsnake import SnakeParams
+from uwsnake import SimplifiedModel, SnakeParams
 from uwsnake.control.joint_l1 import JointL1Controller
-from uwsnake.models.simplified import SimplifiedModel
 
 design = SimplifiedModel(SnakeParams.paper(), v_ref=0.2)
 controller = JointL1Controller(design, sample_time=0.01)
 
-plant = design.state_space()  # dx = A_p x + b u, y = phi
+plant = design.state_space()  # dx = A_p x + b u, outputs phi and dphi (signals phi[i], dphi[i])
 reference = controller.feedback.closed_loop()  # A_m = A_p - b K
 c1 = controller.l1.C1.as_transfer_function()  # the paper's C(s)
 unmatched = controller.l1.filter_unmatched  # C2 H_m^-1 H_um (8 x 8)
-l1 = controller.as_state_space()  # [phi; dphi; r] -> u_bar, dt = T
+l1 = controller.as_state_space()  # [phi; dphi; phi_ref] -> u_bar = -K x + u_L1, dt = T
 
-# the plant seen by the controller: sampled with a zero-order hold, full joint state out
-full_state_plant = control.ss(plant.A, plant.B, np.eye(16), np.zeros((16, 8)))
-sampled = control.c2d(full_state_plant, controller.sample_time, method="zoh")
-# loop broken at joint 4's input (r = 0, the other joints' inputs held at zero):
-# u4 -> sampled plant -> joint state -> controller -> u4, with the negative feedback sign
-feedback_part = l1[:, :16]
-joint = 3
-loop = -(feedback_part * sampled)[joint, joint]
-
-# the whole sampled MIMO loop: its poles must lie inside the unit circle
-closed = control.feedback(sampled, feedback_part, sign=1)
+# the plant seen by the controller: sampled with a zero-order hold
+sampled = control.c2d(plant, controller.sample_time, method="zoh")
+# the whole sampled MIMO loop, connected by signal name (u, phi, dphi); its poles must lie
+# inside the unit circle
+closed = control.interconnect([sampled, l1], inputs="phi_ref", outputs="phi")
 radius = np.max(np.abs(control.poles(closed)))
 print(
     f"sampled closed loop (plant + L1 + state feedback): max |pole| = {radius:.4f} (< 1: stable)"
 )
+print(f"static gain phi_ref -> phi: identity to {np.abs(closed.dcgain() - np.eye(8)).max():.1e}")
+# loop broken at joint 4's input (phi_ref = 0, the other joints' inputs held at zero):
+# u4 -> sampled plant -> joint state -> controller -> u4, with the negative feedback sign
+feedback_part = l1[:, : 2 * design.n_joints]  # the inputs phi[i], dphi[i]
+joint = 3
+loop = -(feedback_part * sampled)[joint, joint]
+
 # A_p is open-loop unstable (Re up to +0.56 1/s), so read the SISO margins with the Nyquist
 # criterion in mind: a gain margin below 0 dB here means the loop tolerates a gain *reduction*
 # only down to that factor.

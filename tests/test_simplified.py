@@ -254,11 +254,12 @@ def test_state_space_matches_matrices():
     sys = model.state_space()
     np.testing.assert_array_equal(sys.A, model.A_p)
     np.testing.assert_array_equal(sys.B, model.b)
-    np.testing.assert_array_equal(sys.C, model.c)
+    np.testing.assert_array_equal(sys.C, np.eye(6))  # y = [phi; dphi] (docs/interop.md)
+    np.testing.assert_array_equal(sys[:3, :].C, model.c)  # the paper's y = c x = phi
     np.testing.assert_array_equal(sys.D, 0.0)
-    assert sys.input_labels == ["u_1", "u_2", "u_3"]
-    assert sys.output_labels == ["phi_1", "phi_2", "phi_3"]
-    assert sys.state_labels == ["phi_1", "phi_2", "phi_3", "dphi_1", "dphi_2", "dphi_3"]
+    assert sys.input_labels == ["u[0]", "u[1]", "u[2]"]
+    assert sys.output_labels == ["phi[0]", "phi[1]", "phi[2]", "dphi[0]", "dphi[1]", "dphi[2]"]
+    assert sys.state_labels == sys.output_labels
     k = 3
     np.testing.assert_array_equal(model.A_p[:k, k:], np.eye(k))
     np.testing.assert_array_equal(model.A_p[k:, :k], -model.Mv1)
@@ -288,7 +289,7 @@ def test_decoupled_design(n, w, zeta):
     assert fb.poles.real.max() < 0.0
     sys = fb.closed_loop()
     np.testing.assert_array_equal(sys.A, fb.A_m)
-    assert sys.output_labels == [f"phi_{i}" for i in range(1, n)]
+    assert sys.output_labels == [f"phi[{i}]" for i in range(n - 1)]
     # K_g = -(c A_m^{-1} b)^{-1} gives unit static gain (= w^2 J1 for this design)
     Kg = fb.reference_gain()
     np.testing.assert_allclose(Kg, w**2 * model.J1, rtol=1e-8, atol=1e-12)

@@ -3,6 +3,7 @@
 from importlib.metadata import PackageNotFoundError, version
 
 from uwsnake.models import FullModel, chain_matrices
+from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
 from uwsnake.references.gaits import EelLike, LateralUndulation, Reference
 from uwsnake.sim import Result, SimulationDiverged, simulate
@@ -18,6 +19,7 @@ __all__ = [
     "LateralUndulation",
     "Reference",
     "Result",
+    "SimplifiedModel",
     "SimulationDiverged",
     "SnakeParams",
     "__version__",

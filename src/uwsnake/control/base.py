@@ -7,11 +7,12 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import NamedTuple
 
+import control
 import numpy as np
 
 from uwsnake.references.gaits import Reference
 
-__all__ = ["Controller", "LinearForm", "check_controller"]
+__all__ = ["Controller", "LinearForm", "check_controller", "linear_form_system", "signal_names"]
 
 
 class LinearForm(NamedTuple):
@@ -46,6 +47,84 @@ class LinearForm(NamedTuple):
     initial_state: Callable[[np.ndarray], np.ndarray]
 
 
+def signal_names(base: str, count: int) -> list[str]:
+    """Return python-control's names of a vector signal: ``base[0] .. base[count - 1]``.
+
+    ``interconnect`` accepts the base name (``"phi"``) for all of them and slices
+    (``"phi[0:3]"``). Index ``i`` is joint ``i + 1`` of docs/conventions.md.
+    """
+    return [f"{base}[{i}]" for i in range(count)]
+
+
+def linear_form_system(
+    form: LinearForm,
+    sample_time: float,
+    *,
+    reference_signals: tuple[str, ...] = (),
+    reference_map: np.ndarray | None = None,
+    name: str | None = None,
+) -> control.StateSpace:
+    """Return the torque part of a :class:`LinearForm` as a discrete python-control system.
+
+    Signal names (docs/interop.md): inputs ``phi[i]``, ``dphi[i]`` (the measured joint state,
+    the names of :meth:`uwsnake.models.simplified.SimplifiedModel.state_space`'s outputs),
+    then the reference; outputs ``u[i]`` (the joint torques, the plant's input names).
+
+    Parameters
+    ----------
+    form : LinearForm
+        The controller's linear form.
+    sample_time : float
+        Its period T [s], the system's ``dt``.
+    reference_signals : tuple of str
+        Keyword-only. Base names of the reference inputs, each ``n - 1`` long (e.g.
+        ``("phi_ref", "dphi_ref")``); empty: the reference vector itself, named ``w[i]``.
+    reference_map : ndarray, shape (m_w, len(reference_signals) (n - 1)), optional
+        ``w = reference_map @ [named references]`` when the named references are not ``w``
+        itself (default: identity).
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.StateSpace
+        ``z+ = A z + B [phi; dphi; ref]``, ``u = C z + D [phi; dphi; ref]``.
+    """
+    logged = max((s.stop for s in form.logged.values()), default=0)
+    k = form.C.shape[0] - logged
+    b, d = np.asarray(form.B, dtype=float), np.asarray(form.D, dtype=float)[:k]
+    m_w = b.shape[1] - 2 * k
+    if reference_map is not None:
+        reference_map = np.asarray(reference_map, dtype=float)
+        if reference_map.ndim != 2 or reference_map.shape[0] != m_w:
+            raise ValueError(
+                f"reference_map has shape {reference_map.shape}; expected ({m_w}, any): one "
+                "row per entry of the reference vector w"
+            )
+        b = np.hstack([b[:, : 2 * k], b[:, 2 * k :] @ reference_map])
+        d = np.hstack([d[:, : 2 * k], d[:, 2 * k :] @ reference_map])
+    n_reference = b.shape[1] - 2 * k
+    if reference_signals:
+        if len(reference_signals) * k != n_reference:
+            raise ValueError(
+                f"reference_signals={reference_signals!r} name {len(reference_signals)} x {k} "
+                f"inputs; the reference has {n_reference} entries"
+            )
+        reference = [label for base in reference_signals for label in signal_names(base, k)]
+    else:
+        reference = signal_names("w", n_reference)
+    return control.ss(
+        np.asarray(form.A, dtype=float),
+        b,
+        np.asarray(form.C, dtype=float)[:k],
+        d,
+        sample_time,
+        inputs=signal_names("phi", k) + signal_names("dphi", k) + reference,
+        outputs=signal_names("u", k),
+        name=name,
+    )
+
+
 class Controller(ABC):
     """A discrete-time controller run once per sample period (sample-and-hold).
 
@@ -62,9 +141,22 @@ class Controller(ABC):
     5. A controller uses only its arguments: never the simulator's hidden truth.
     6. A controller that is linear time-invariant may say so in :meth:`linear_form`; its
        :meth:`update` must then agree with that form.
+
+    Attributes
+    ----------
+    sample_time : float
+        Period T [s].
+    reference_signals : tuple of str
+        Base names of the blocks of the linear form's reference vector ``w``, each ``n - 1``
+        long (e.g. ``("phi_ref", "dphi_ref")``): the reference input names of
+        :meth:`as_state_space` (empty: ``w[i]``).
+    system_name : str or None
+        The python-control name of :meth:`as_state_space` (None: the class name).
     """
 
     sample_time: float
+    reference_signals: tuple[str, ...] = ()
+    system_name: str | None = None
 
     @abstractmethod
     def reset(self, t0: float, x0: np.ndarray, reference: Reference) -> None:
@@ -81,6 +173,38 @@ class Controller(ABC):
     def linear_form(self) -> LinearForm | None:
         """Return the controller's :class:`LinearForm`, or None if it is not LTI (default)."""
         return None
+
+    def as_state_space(self, *, name: str | None = None) -> control.StateSpace:
+        """Return the controller as a discrete python-control system (its linear form).
+
+        Inputs ``phi[i]``, ``dphi[i]`` and the reference signals (:attr:`reference_signals`),
+        outputs the torques ``u[i]``, ``dt = sample_time``: ``control.interconnect`` connects
+        it by name to :meth:`uwsnake.models.simplified.SimplifiedModel.state_space`
+        (docs/interop.md).
+
+        Parameters
+        ----------
+        name : str, optional
+            Keyword-only. The system's name (default :attr:`system_name`, else the class
+            name).
+
+        Raises
+        ------
+        ValueError
+            If the controller is not linear time-invariant (:meth:`linear_form` is None).
+        """
+        form = self.linear_form()
+        if form is None:
+            raise ValueError(
+                f"{type(self).__name__} is not linear time-invariant (linear_form() is None); "
+                "only a controller with a linear form has a state-space form"
+            )
+        return linear_form_system(
+            form,
+            self.sample_time,
+            reference_signals=self.reference_signals,
+            name=name or self.system_name or type(self).__name__,
+        )
 
 
 def check_controller(controller: Controller, n_links: int, *, reference: Reference) -> None:

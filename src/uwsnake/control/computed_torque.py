@@ -76,6 +76,9 @@ class ComputedTorqueController(Controller):
     ``acceleration_command`` (the ``v`` of ``ddphi = v`` the linearisation imposes).
     """
 
+    reference_signals = ("phi_ref", "dphi_ref", "ddphi_ref")  # as_state_space input names
+    system_name = "computed_torque"
+
     def __init__(
         self,
         model: SimplifiedModel,

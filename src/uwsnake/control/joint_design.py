@@ -83,7 +83,8 @@ class JointStateFeedback:
         Returns
         -------
         control.StateSpace
-            Inputs ``u_1..u_{n-1}``, states ``phi_i``, ``dphi_i``, outputs ``phi_i``.
+            Inputs ``u[i]``, states ``phi[i]``, ``dphi[i]``, outputs ``phi[i]`` (the names
+            of :meth:`SimplifiedModel.state_space`, docs/interop.md).
         """
         k = self.b_m.shape[1]
         return control.ss(
@@ -91,9 +92,9 @@ class JointStateFeedback:
             np.array(self.b_m),
             np.array(self.c),
             np.zeros((k, k)),
-            inputs=[f"u_{i}" for i in range(1, k + 1)],
-            states=[f"phi_{i}" for i in range(1, k + 1)] + [f"dphi_{i}" for i in range(1, k + 1)],
-            outputs=[f"phi_{i}" for i in range(1, k + 1)],
+            inputs=[f"u[{i}]" for i in range(k)],
+            states=[f"phi[{i}]" for i in range(k)] + [f"dphi[{i}]" for i in range(k)],
+            outputs=[f"phi[{i}]" for i in range(k)],
             name="snake_joints_closed_loop",
         )
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uwsnake.control.base import Controller, LinearForm
+from uwsnake.control.base import Controller, LinearForm, linear_form_system
 from uwsnake.control.joint_design import JointStateFeedback, check_design_model, decoupled_gain
 from uwsnake.control.l1 import L1AdaptiveController
 from uwsnake.models.chain import joint_state_matrix
@@ -80,6 +80,8 @@ class JointL1Controller(Controller):
     ``u`` of the torque ``u_bar = -K x + u``).
     """
 
+    system_name = "joint_l1"
+
     def __init__(
         self,
         model: SimplifiedModel,
@@ -128,28 +130,39 @@ class JointL1Controller(Controller):
         """State-feedback gain ``K``, shape (n - 1, 2n - 2)."""
         return self.feedback.K
 
-    def as_state_space(self):
-        """The joint controller ``[phi; dphi; r] -> u_bar = -K x + u_L1`` as a discrete LTI system.
+    def as_state_space(self, *, name: str | None = None):
+        """The joint controller ``u_bar = -K x + u_L1`` as a discrete LTI system (its linear form).
+
+        Parameters
+        ----------
+        name : str, optional
+            Keyword-only. The system's name (default ``"joint_l1"``).
 
         Returns
         -------
         control.StateSpace
-            ``dt = sample_time``; inputs ``x_1..x_{2n-2}`` (the joint state), ``r_1..r_{n-1}``;
-            outputs ``u_1..u_{n-1}`` (the total joint torque).
+            ``dt = sample_time``; inputs ``phi[i]``, ``dphi[i]`` (the measured joint state),
+            then the reference: ``phi_ref[i]`` for ``reference_mode="gait"`` (``r =
+            phi_ref``), ``phi_ref[i]``, ``dphi_ref[i]``, ``ddphi_ref[i]`` for ``"inverse"``
+            (``r`` of :meth:`l1_reference` folded in); outputs ``u[i]``, the total joint
+            torque. Around the design model the static gain from ``phi_ref`` to ``phi`` is
+            the identity in both modes (``K_g`` in ``"gait"``; ``K_g^-1 B2^-1 A21 = I`` in
+            ``"inverse"``).
         """
-        l1 = self.l1.as_state_space()
+        name = name or self.system_name
+        if self.reference_mode == "gait":
+            return linear_form_system(
+                self.linear_form(), self.sample_time, reference_signals=("phi_ref",), name=name
+            )
         k = self.model.n - 1
-        feedthrough = np.array(l1.D)
-        feedthrough[:, : 2 * k] -= self.feedback.K
-        return type(l1)(
-            l1.A,
-            l1.B,
-            l1.C,
-            feedthrough,
-            l1.dt,
-            inputs=l1.input_labels,
-            outputs=l1.output_labels,
-            name="snake_joint_l1",
+        # r = K_g^-1 B2^-1 (A21 phi_ref + A22 dphi_ref + ddphi_ref), as in l1_reference
+        reference_map = self._inverse @ np.hstack([self._a21, self._a22, np.eye(k)])
+        return linear_form_system(
+            self.linear_form(),
+            self.sample_time,
+            reference_signals=("phi_ref", "dphi_ref", "ddphi_ref"),
+            reference_map=reference_map,
+            name=name,
         )
 
     def joint_state(self, x: np.ndarray) -> np.ndarray:

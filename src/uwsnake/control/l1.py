@@ -416,7 +416,9 @@ class L1AdaptiveController:
         Returns
         -------
         control.StateSpace
-            Inputs ``x_1..x_N, r_1..r_M``, outputs ``u_1..u_M`` (then the estimates),
+            Inputs ``x[0..N-1]``, ``r[0..M-1]``, outputs ``u[0..M-1]`` (then
+            ``sigma_hat_m[i]``, ``sigma_hat_um[i]``), python-control's vector-signal names
+            (``interconnect`` takes the base name ``"r"`` for all ``r[i]``);
             ``dt = sample_time``; starting from the zero state it reproduces :meth:`update` after
             ``reset(0)``.
         """
@@ -427,17 +429,17 @@ class L1AdaptiveController:
         on_z[:, :n] += big[:, nz : nz + n]  # xtilde = xhat - x, xhat = z[:n]
         on_inputs = np.hstack([-big[:, nz : nz + n], big[:, nz + n :]])
         rows = np.r_[0:m, m + nz : m + nz + n] if with_estimates else np.r_[0:m]
-        outputs = [f"u_{i}" for i in range(1, m + 1)]
+        outputs = [f"u[{i}]" for i in range(m)]
         if with_estimates:
-            outputs += [f"sigma_hat_m_{i}" for i in range(1, m + 1)]
-            outputs += [f"sigma_hat_um_{i}" for i in range(1, n - m + 1)]
+            outputs += [f"sigma_hat_m[{i}]" for i in range(m)]
+            outputs += [f"sigma_hat_um[{i}]" for i in range(n - m)]
         return control.ss(
             on_z[m : m + nz],
             on_inputs[m : m + nz],
             on_z[rows],
             on_inputs[rows],
             self.sample_time,
-            inputs=[f"x_{i}" for i in range(1, n + 1)] + [f"r_{i}" for i in range(1, m + 1)],
+            inputs=[f"x[{i}]" for i in range(n)] + [f"r[{i}]" for i in range(m)],
             outputs=outputs,
             name="l1_controller",
         )

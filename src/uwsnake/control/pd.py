@@ -34,7 +34,17 @@ class JointPD(Controller):
     proportional_gain, derivative_gain : float
         k_p [N m/rad] and k_d [N m s/rad], each >= 0, keyword-only; default
         :data:`DEFAULT_PD_GAINS`.
+
+    Notes
+    -----
+    :meth:`as_state_space` is the static system ``[phi; dphi; phi_ref; dphi_ref] -> u``
+    (inputs ``phi[i]``, ``dphi[i]``, ``phi_ref[i]``, ``dphi_ref[i]``, outputs ``u[i]``).
+    Around the simplified model the static gain from ``phi_ref`` to ``phi`` is
+    ``k_p (k_p I + J1 M_v1)^-1``, the identity only at ``v_ref = 0`` (docs/interop.md).
     """
+
+    reference_signals = ("phi_ref", "dphi_ref")
+    system_name = "joint_pd"
 
     def __init__(
         self,

@@ -231,21 +231,28 @@ class SimplifiedModel:
     def state_space(self) -> control.StateSpace:
         """Return the joint state-space form (Sec. 3.1) as a python-control system.
 
+        Its outputs are the whole joint state, what the joint encoders measure and what the
+        joint controllers' ``as_state_space()`` take, so ``control.interconnect`` closes the
+        loop by signal name (docs/interop.md). The paper's output ``y = c x = phi`` is the
+        first ``n - 1`` outputs: ``state_space()[:n - 1, :]``.
+
         Returns
         -------
         control.StateSpace
-            ``(A_p, b, c, 0)`` with inputs ``u_1..u_{n-1}``, states ``phi_1..phi_{n-1},
-            dphi_1..dphi_{n-1}`` and outputs ``phi_1..phi_{n-1}``.
+            ``(A_p, b, I, 0)``, named ``"snake_joints"``, with python-control's vector-signal
+            names (index ``i`` is joint ``i + 1``): inputs ``u[i]`` (the joint torques
+            [N m]), states and outputs ``phi[i]``, ``dphi[i]`` [rad, rad/s].
         """
         k = self.n - 1
+        joint_state = [f"phi[{i}]" for i in range(k)] + [f"dphi[{i}]" for i in range(k)]
         return control.ss(
             np.array(self.A_p),
             np.array(self.b),
-            np.array(self.c),
-            np.zeros((k, k)),
-            inputs=[f"u_{i}" for i in range(1, k + 1)],
-            states=[f"phi_{i}" for i in range(1, k + 1)] + [f"dphi_{i}" for i in range(1, k + 1)],
-            outputs=[f"phi_{i}" for i in range(1, k + 1)],
+            np.eye(2 * k),  # y = [phi; dphi]; the paper's c = [I, 0] is the first k rows
+            np.zeros((2 * k, k)),
+            inputs=[f"u[{i}]" for i in range(k)],
+            states=joint_state,
+            outputs=joint_state,
             name="snake_joints",
         )
 
