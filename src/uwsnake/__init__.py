@@ -1,28 +1,46 @@
-"""uwsnake: simulation and L1 adaptive control of planar underwater snake robots."""
+"""uwsnake: simulation and L1 adaptive control of planar underwater snake robots.
 
-from importlib.metadata import PackageNotFoundError, version
+The names below are loaded on first use (PEP 562), so ``import uwsnake`` stays cheap: numba,
+python-control, scipy.signal and matplotlib load only when something needs them.
+"""
 
-from uwsnake.models import FullModel, chain_matrices
-from uwsnake.models.simplified import SimplifiedModel
-from uwsnake.params import SnakeParams
-from uwsnake.references.gaits import EelLike, LateralUndulation, Reference
-from uwsnake.sim import Result, SimulationDiverged, simulate
+from __future__ import annotations
 
-try:
-    __version__ = version("uwsnake")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.0.0+unknown"
+import importlib
 
-__all__ = [
-    "EelLike",
-    "FullModel",
-    "LateralUndulation",
-    "Reference",
-    "Result",
-    "SimplifiedModel",
-    "SimulationDiverged",
-    "SnakeParams",
-    "__version__",
-    "chain_matrices",
-    "simulate",
-]
+#: Public name -> the module that defines it.
+_EXPORTS = {
+    "EelLike": "uwsnake.references.gaits",
+    "FullModel": "uwsnake.models.full",
+    "LateralUndulation": "uwsnake.references.gaits",
+    "Reference": "uwsnake.references.gaits",
+    "Result": "uwsnake.sim.result",
+    "SimplifiedModel": "uwsnake.models.simplified",
+    "SimulationDiverged": "uwsnake.sim.simulation",
+    "SnakeParams": "uwsnake.params",
+    "chain_matrices": "uwsnake.models.chain",
+    "simulate": "uwsnake.sim.planner",
+}
+
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+
+def __getattr__(name: str):
+    """Load a public name (or ``__version__``) on first use."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("uwsnake")
+        except PackageNotFoundError:  # running from a source tree without installation
+            value = "0.0.0+unknown"
+    elif name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    else:
+        raise AttributeError(f"module 'uwsnake' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
