@@ -112,3 +112,85 @@ def test_number_expressions():
     assert parse_number("0.3*pi") == pytest.approx(0.3 * math.pi)
     with pytest.raises(ValueError):
         parse_number("__import__('os')")
+
+
+# -- every message names its cause ------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("scenario", "override", "names"),
+    [
+        # derived constraint: the keys that set mu are named, with their values
+        (
+            "paper-orientation",
+            "robot.c_n=0.5",
+            ["orientation.eta1=4 needs mu^2 >= eta1", "robot.c_n=0.5", "robot.c_t=", "mu_n="],
+        ),
+        ("paper-orientation", "seed=-1", ["seed=-1"]),
+        ("paper-case1", "l1.c1_poles=[1.0, -2.0]", ["l1.c1_poles=[1.0, -2.0]"]),
+        ("paper-case1", "l1.c2_poles=[]", ["l1.c2_poles=[]"]),
+        ("paper-case1", "l1.poles=[-1.0, -2.0]", ["l1.poles has shape (2,)"]),
+        ("paper-orientation", "orientation.beta=[1.0, 2.0]", ["orientation.beta=(1.0, 2.0)"]),
+        (
+            "paper-orientation",
+            "orientation.schedule_times=[5.0, 1.0]",
+            ["orientation.schedule_times=(5.0, 1.0)"],
+        ),
+        ("los-waypoints", "los.waypoints_y=[0.0]", ["los.waypoints_x=", "los.waypoints_y=(0.0,)"]),
+        # a derived failure without a single key: the keys the scenario sets are listed
+        ("paper-case1", "l1.bandwidth=1e6", ["l1: ", "l1.bandwidth=1000000.0"]),
+    ],
+)
+def test_messages_name_the_scenario_keys(tmp_path, capsys, scenario, override, names):
+    status = main(["run", scenario, "--set", override, "--out", str(tmp_path / "out")])
+    assert status == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    for name in names:
+        assert name in err, err
+    assert not (tmp_path / "out").exists()
+
+
+# -- Ctrl-C: one line, exit 130 (the signal itself: tests/test_interrupts.py) ------------------
+
+
+class _Interrupt(KeyboardInterrupt):
+    time = 1.5  # where an executor that knows it says it stopped
+
+
+def test_interrupted_run_writes_nothing_and_says_where(tmp_path, capsys, monkeypatch):
+    import uwsnake.cli as cli
+
+    def interrupted(setup, **_kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "simulate_setup", interrupted)
+    out = tmp_path / "run"
+    args = ["run", "pd-lateral-undulation", "--out", str(out), "--set", "duration=2"]
+    assert main(args) == 130
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("interrupted after ") and err.endswith(
+        "of the 2 s run; no results written"
+    )
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+    def interrupted_at(setup, **_kwargs):
+        raise _Interrupt
+
+    monkeypatch.setattr(cli, "simulate_setup", interrupted_at)
+    assert main(args) == 130
+    assert capsys.readouterr().err.strip() == (
+        "interrupted at t = 1.5 s of the 2 s run; no results written"
+    )
+
+
+def test_any_command_interrupted_is_one_line_and_130(capsys, monkeypatch):
+    import uwsnake.cli as cli
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "builtin_names", interrupted)
+    assert main(["list"]) == 130
+    captured = capsys.readouterr()
+    assert captured.err == "interrupted: uwsnake list stopped before it finished\n"

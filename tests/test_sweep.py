@@ -237,7 +237,7 @@ def test_journal_of_another_sweep_is_refused(tmp_path):
     assert fresh.resumed == 0
 
 
-def _sweep_command(out, *extra):
+def _sweep_command(out, *extra, samples=40):
     code = (
         "import argparse, sys\n"
         "from uwsnake.cli import sweep\n"
@@ -253,7 +253,7 @@ def _sweep_command(out, *extra):
         "sweep",
         "paper-case1",
         "--samples",
-        "40",
+        str(samples),
         "--seed",
         "7",
         "--workers",
@@ -268,9 +268,10 @@ def _sweep_command(out, *extra):
 
 
 def test_sigint_keeps_finished_samples_and_resume_completes(tmp_path):
+    # 2000 samples (~10 s of work): the signal lands after the first ones, long before the end
     env = {**os.environ, "MPLBACKEND": "Agg"}
     process = subprocess.Popen(
-        _sweep_command(tmp_path),
+        _sweep_command(tmp_path, samples=2000),
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -280,8 +281,8 @@ def test_sigint_keeps_finished_samples_and_resume_completes(tmp_path):
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline:
-            if journal.exists() and len(journal.read_bytes().splitlines()) >= 4:
-                break
+            if journal.exists() and len(journal.read_bytes().splitlines()) >= 2:
+                break  # the header and the first sample
             assert process.poll() is None, process.communicate()
             time.sleep(0.05)
         process.send_signal(signal.SIGINT)
@@ -293,9 +294,11 @@ def test_sigint_keeps_finished_samples_and_resume_completes(tmp_path):
     assert process.returncode == 130, err
     assert "interrupted" in err and "--resume" in err
     kept = [json.loads(line) for line in journal.read_text().splitlines()[1:]]
-    assert 3 <= len(kept) < 40
-    result = run_sweep(short_scenario(), 40, seed=7, out_dir=tmp_path, workers=2, resume=True)
-    assert result.resumed == len(kept)
+    assert 1 <= len(kept) < 2000
+    assert [row["index"] for row in kept] == list(range(len(kept)))  # one worker: in order
+    total = len(kept) + 15  # resume runs the 15 missing samples on two workers
+    result = run_sweep(short_scenario(), total, seed=7, out_dir=tmp_path, workers=2, resume=True)
+    assert result.resumed == len(kept) and len(result.rows) == total
     head = run_sweep(short_scenario(), 8, seed=7, workers=1).rows
     assert same(result.rows[:8], head)
     assert same([row for row in result.rows if row["index"] in {r["index"] for r in kept}], kept)

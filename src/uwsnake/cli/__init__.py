@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from uwsnake.cli._common import add_budget_options, budget_limits
 from uwsnake.experiments import (
     SCHEMA,
     ScenarioError,
@@ -15,6 +16,7 @@ from uwsnake.experiments import (
     setup_run,
     simulate_setup,
 )
+from uwsnake.experiments.budget import check_budget
 from uwsnake.sim import SimulationDiverged
 
 __all__ = ["main"]
@@ -43,14 +45,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.out and (problem := name_problem(scenario["name"])):
         raise ScenarioError(f"name={scenario['name']!r} {problem}")
     out = Path(args.out) if args.out else Path("results") / scenario["name"]
+    check_budget(scenario, **budget_limits(args))  # refuse a run that cannot fit, by key
     check_run_target(out, force=args.force)  # fail before a long run, not after
     start = time.perf_counter()
-    setup = setup_run(scenario)
     try:
+        setup = setup_run(scenario)
         result = simulate_setup(setup)
         diverged = None
     except SimulationDiverged as error:
         result, diverged = error.result, error
+    except KeyboardInterrupt as error:
+        print(_interrupted(error, scenario, time.perf_counter() - start), file=sys.stderr)
+        return 130
     wall = time.perf_counter() - start
     result.metadata["diverged"] = diverged is not None
     extra_metrics = {}
@@ -74,14 +80,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     metrics = summary["metrics"]
     print(f"scenario {scenario['name']!r}: {result.time[-1]:.6g} s simulated in {wall:.2f} s")
-    for name in ("rms_tracking_error", "max_tracking_error", "rms_torque", "mean_forward_speed"):
-        if name in metrics:
-            print(f"  {name} = {metrics[name]:.6g}")
+    from uwsnake.analysis.descriptions import summary_lines  # value, unit, meaning
+
+    for line in summary_lines(metrics):
+        print(f"  {line}")
     print(f"results written to {out.resolve()}")
     if diverged is not None:
         print(f"error: {diverged}", file=sys.stderr)
         return 3
     return 0
+
+
+def _interrupted(error: KeyboardInterrupt, scenario, wall: float) -> str:
+    # the simulated time where the executor stopped, if it says (attribute ``time``)
+    at = getattr(error, "time", None)
+    where = f"at t = {at:.4g} s" if at is not None else f"after {wall:.1f} s of wall time"
+    return f"interrupted {where} of the {scenario.duration:g} s run; no results written"
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -93,7 +107,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 def _cmd_show(args: argparse.Namespace) -> int:
     scenario = _load(args)
     print(f"# {scenario['name']}: {scenario['description']}")
-    print(scenario.to_toml())
+    print(scenario.to_toml(every_section=True))
     if args.keys:
         print("# keys (type, unit, default; range or choices): description")
         for path, key in SCHEMA.items():
@@ -143,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(deleting what it holds)",
     )
     run.add_argument("--mat", action="store_true", help="also write timeseries.mat (MATLAB)")
+    add_budget_options(run)
     run.set_defaults(func=_cmd_run)
     listing = sub.add_parser("list", help="list the built-in scenarios")
     listing.set_defaults(func=_cmd_list)
@@ -157,6 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_parser(sub)
     benchmark.add_parser(sub)
     sweep.add_parser(sub)
+    from uwsnake.cli import identify as identify_command
+
+    identify_command.add_parser(sub)
     export.add_parser(sub)
     export_c.add_parser(sub)
     study = sub.add_parser("study", help="run a parameter study")
@@ -177,6 +195,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, ValueError, RuntimeError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # a command without its own message: one line, no traceback
+        print(f"interrupted: uwsnake {args.command} stopped before it finished", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -4,9 +4,43 @@ from __future__ import annotations
 
 import argparse
 
+from uwsnake.experiments.budget import DEFAULT_MAX_TIME, MEMORY_ENV, TIME_ENV, resolve_limits
 from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT
 
-__all__ = ["add_parallel_options"]
+__all__ = ["add_budget_options", "add_parallel_options", "budget_limits"]
+
+
+def add_budget_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--max-memory`` and ``--max-time`` (:mod:`uwsnake.experiments.budget`) to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of a subcommand that runs simulations.
+    """
+    parser.add_argument(
+        "--max-memory",
+        metavar="SIZE",
+        help=f"refuse a run estimated to need more memory (512M, 8G, none; default ${MEMORY_ENV} "
+        "or half the physical memory)",
+    )
+    parser.add_argument(
+        "--max-time",
+        metavar="SECONDS",
+        help=f"refuse a run estimated to take longer (none: no limit; default ${TIME_ENV} or "
+        f"{DEFAULT_MAX_TIME:g})",
+    )
+
+
+def budget_limits(args: argparse.Namespace) -> dict:
+    """The keywords ``memory_bytes``, ``seconds`` of ``check_budget`` from ``args``.
+
+    Raises
+    ------
+    ValueError
+        Naming the option (or environment variable) whose value is not a size or a time.
+    """
+    return resolve_limits(args.max_memory, args.max_time)
 
 
 def add_parallel_options(parser: argparse.ArgumentParser) -> None:

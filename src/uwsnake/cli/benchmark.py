@@ -6,8 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from uwsnake.cli._common import add_parallel_options
-from uwsnake.experiments.benchmark import CASES, run_benchmark, write_benchmark
+from uwsnake.cli._common import add_budget_options, add_parallel_options, budget_limits
+from uwsnake.experiments.benchmark import CASES, benchmark_scenario, run_benchmark, write_benchmark
+from uwsnake.experiments.budget import check_budget
+from uwsnake.experiments.parallel import check_workers
 from uwsnake.experiments.registry import JOINT_CONTROLLERS
 from uwsnake.io import ensure_directory
 
@@ -17,10 +19,16 @@ __all__ = ["add_parser", "command"]
 def command(args: argparse.Namespace) -> int:
     """Run the benchmark ``args`` describe, printing each run; return the exit status."""
     out = Path(args.out) if args.out else Path("results") / "benchmark"
-    ensure_directory(out)  # fail before the runs, not after
     controllers = args.controllers or list(JOINT_CONTROLLERS)
     cases = args.cases or list(CASES)
     total = len(controllers) * len(cases)
+    limits = budget_limits(args)
+    workers = 1 if args.scheduler else min(check_workers(args.workers), total)
+    for case in cases:  # every run within the budget, before the first starts
+        for controller in controllers:
+            scenario = benchmark_scenario(case, controller, args.duration, args.set)
+            check_budget(scenario, copies=workers, **limits)
+    ensure_directory(out)  # fail before the runs, not after
     done = []
 
     def progress(row: dict) -> None:
@@ -63,6 +71,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     bench.add_argument("--duration", type=float, default=20.0, help="simulated time [s]")
     bench.add_argument("--out", help="results directory (default results/benchmark)")
     add_parallel_options(bench)
+    add_budget_options(bench)
     bench.add_argument("--no-plots", action="store_true", help="skip benchmark.png")
     bench.set_defaults(func=command)
     return bench

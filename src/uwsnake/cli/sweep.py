@@ -6,7 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from uwsnake.cli._common import add_parallel_options
+from uwsnake.cli._common import add_budget_options, add_parallel_options, budget_limits
+from uwsnake.experiments.budget import check_budget
+from uwsnake.experiments.parallel import check_workers
 from uwsnake.experiments.scenario import load_scenario
 from uwsnake.experiments.sweep import (
     METRIC_UNITS,
@@ -14,6 +16,7 @@ from uwsnake.experiments.sweep import (
     SweepInterrupted,
     run_sweep,
 )
+from uwsnake.experiments.sweep.run import DEFAULT_BATCH_SIZE
 from uwsnake.experiments.sweep.writers import format_number
 
 __all__ = ["add_parser", "command"]
@@ -26,6 +29,10 @@ def command(args: argparse.Namespace) -> int:
         scenario = scenario.with_overrides(list(args.set))
     if args.samples < 1:
         raise ValueError(f"--samples {args.samples} must be >= 1")
+    # every sample has the scenario's sizes; a worker holds one batch of them at once
+    batch = min(DEFAULT_BATCH_SIZE, args.samples)
+    workers = 1 if args.scheduler else min(check_workers(args.workers), -(-args.samples // batch))
+    check_budget(scenario, copies=workers * batch, **budget_limits(args))
     out = Path(args.out) if args.out else Path("results") / f"sweep-{scenario['name']}"
     distribution = Distribution(
         drag_sigma=args.drag_sigma,
@@ -89,6 +96,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     sweep.add_argument("--seed", type=int, default=0, help="the sweep's seed (default 0)")
     sweep.add_argument("--out", help="results directory (default results/sweep-<name>)")
     add_parallel_options(sweep)
+    add_budget_options(sweep)
     sweep.add_argument(
         "--resume", action="store_true", help="complete the sweep journalled in --out"
     )

@@ -25,9 +25,9 @@ from uwsnake.control.sliding_mode import (
     DEFAULT_SLIDING_SLOPE,
     SlidingModeController,
 )
-from uwsnake.experiments.builders import design_model
+from uwsnake.experiments.builders import DESIGN_KEYS, component_error, design_model
 from uwsnake.experiments.parts import BuildContext, ControllerParts
-from uwsnake.experiments.settings import ScenarioError, setting
+from uwsnake.experiments.settings import setting
 
 __all__ = [
     "ComputedTorqueConfig",
@@ -124,6 +124,10 @@ class SlidingModeConfig:
     )
 
 
+#: Constructor arguments whose scenario key is not ``<table>.<argument>``.
+_KEYS = {"slope": "lambda", "reference_mode": "reference"}
+
+
 def _build_joint_controller(
     name: str, controller_class: type, scenario, context: BuildContext, **options: object
 ) -> ControllerParts:
@@ -132,7 +136,14 @@ def _build_joint_controller(
     try:
         controller = controller_class(model, scenario.sample_time, **options)
     except ValueError as error:
-        raise ScenarioError(f"{name}: {error}") from None
+        keys = {option: f"{name}.{_KEYS.get(option, option)}" for option in options}
+        raise component_error(
+            scenario,
+            error,
+            section=name,
+            keys={**keys, "sample_time": "sample_time"},
+            feeds=(f"{name}.", *DESIGN_KEYS),
+        ) from None
     return ControllerParts(controller)
 
 

@@ -10,6 +10,8 @@ never on the simulated plant, which may depart from it.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import partial
 
@@ -32,6 +34,7 @@ __all__ = [
     "PDConfig",
     "build_l1",
     "build_pd",
+    "component_error",
     "design_model",
     "no_disturbance",
     "paper_case_disturbance",
@@ -70,47 +73,118 @@ class L1Config:
     reference: str = setting("gait", "-", "r fed to K_g", choices=REFERENCE_MODES)
 
 
+#: The keys every model-based design depends on (prefixes of dotted paths).
+DESIGN_KEYS = ("robot.", "design.", "sample_time")
+
+
+def component_error(
+    scenario,
+    error: ValueError,
+    *,
+    section: str,
+    keys: Mapping[str, str] | None = None,
+    feeds: tuple[str, ...] = (),
+) -> ScenarioError:
+    """Return ``error`` of a component built from ``scenario`` in the scenario's terms.
+
+    A message that starts with a constructor argument (``"poles=..."`` or ``"poles has
+    ..."``, the format of :mod:`uwsnake.validation`) that ``keys`` maps to a scenario key
+    starts with that key instead (``"l1.c1_poles=..."``). Any other message (a derived
+    constraint) is prefixed with ``section`` and followed by the keys the scenario sets
+    among ``feeds`` (dotted-path prefixes), the candidates for its cause.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario the component was built from.
+    error : ValueError
+        What the constructor raised.
+    section : str
+        The table (or key) the component is configured by, e.g. ``"l1"``.
+    keys : mapping of str to str, optional
+        Constructor argument -> scenario key (e.g. ``{"poles": "l1.c1_poles"}``).
+    feeds : tuple of str
+        Prefixes of the keys the component depends on, e.g. ``("l1.", "robot.")``.
+
+    Returns
+    -------
+    ScenarioError
+    """
+    text = str(error)
+    name = re.match(r"[A-Za-z_]\w*", text)
+    after = text[name.end() : name.end() + 1] if name else ""
+    if keys and name and name.group() in keys and after in ("=", " "):
+        return ScenarioError(keys[name.group()] + text[name.end() :])
+    given = [
+        f"{path}={scenario[path]!r}"
+        for path in sorted(scenario.explicit)
+        if path.startswith(feeds)
+    ]
+    cause = f" (it depends on the scenario's {', '.join(given)})" if given else ""
+    return ScenarioError(f"{section}: {text}{cause}")
+
+
 def design_model(scenario, nominal: SnakeParams) -> SimplifiedModel:
     """Return the simplified design model: the nominal robot at ``design.v_ref``."""
     try:
         return SimplifiedModel(nominal, v_ref=scenario.design.v_ref)
     except ValueError as error:
-        raise ScenarioError(f"design: {error}") from None
+        raise component_error(
+            scenario, error, section="design", keys={"v_ref": "design.v_ref"}, feeds=DESIGN_KEYS
+        ) from None
 
 
 def build_pd(scenario, context: BuildContext) -> ControllerParts:
     """Build ``controller = "pd"`` from ``pd.*``."""
     config = scenario.pd
-    controller = JointPD(
-        context.nominal.n_links,
-        scenario.sample_time,
-        proportional_gain=config.proportional_gain,
-        derivative_gain=config.derivative_gain,
-    )
+    try:
+        controller = JointPD(
+            context.nominal.n_links,
+            scenario.sample_time,
+            proportional_gain=config.proportional_gain,
+            derivative_gain=config.derivative_gain,
+        )
+    except ValueError as error:
+        keys = {name: f"pd.{name}" for name in ("proportional_gain", "derivative_gain")}
+        raise component_error(
+            scenario, error, section="pd", keys={**keys, "sample_time": "sample_time"}
+        ) from None
     return ControllerParts(controller)
+
+
+def _low_pass(scenario, key: str):
+    try:
+        return low_pass_from_poles(scenario[key])
+    except ValueError as error:
+        raise component_error(scenario, error, section="l1", keys={"poles": key}) from None
 
 
 def build_l1(scenario, context: BuildContext) -> ControllerParts:
     """Build ``controller = "l1"`` from ``l1.*``; a paper-case run adds eq. (12)'s signals."""
     config = scenario.l1
     model = design_model(scenario, context.nominal)
+    c1 = _low_pass(scenario, "l1.c1_poles")
+    c2 = _low_pass(scenario, "l1.c2_poles") if config.unmatched else None
     try:
         if config.poles is None:
             feedback = decoupled_gain(model, config.bandwidth, damping=config.damping)
         else:
             feedback = pole_placement_gain(model, config.poles)
-        c2 = low_pass_from_poles(config.c2_poles) if config.unmatched else None
         controller = JointL1Controller(
             model,
             scenario.sample_time,
             feedback=feedback,
-            C1=low_pass_from_poles(config.c1_poles),
+            C1=c1,
             C2=c2,
             law=config.law,
             reference_mode=config.reference,
         )
     except ValueError as error:
-        raise ScenarioError(f"l1: {error}") from None
+        keys = {name: f"l1.{name}" for name in ("bandwidth", "damping", "poles", "law")}
+        keys.update(reference_mode="l1.reference", sample_time="sample_time")
+        raise component_error(
+            scenario, error, section="l1", keys=keys, feeds=("l1.", *DESIGN_KEYS)
+        ) from None
     if isinstance(context.disturbance, PaperCaseDisturbance):
         return ControllerParts(controller, post=(partial(ideal_signals, controller),))
     return ControllerParts(controller)

@@ -41,7 +41,7 @@ from uwsnake.control.orientation import (
     INJECTIONS,
     OrientationL1Controller,
 )
-from uwsnake.experiments.builders import build_l1, build_pd
+from uwsnake.experiments.builders import DESIGN_KEYS, build_l1, build_pd, component_error
 from uwsnake.experiments.parts import BuildContext, ControllerParts
 from uwsnake.experiments.settings import ScenarioError, setting
 from uwsnake.references.guidance import StraightLineLOS, WaypointLOS
@@ -133,7 +133,32 @@ def _schedule(scenario, gait) -> HeadingSchedule:
     try:
         return HeadingSchedule(gait, config.schedule_times, headings=config.schedule_headings)
     except ValueError as error:
-        raise ScenarioError(f"orientation.schedule_*: {error}") from None
+        keys = {"times": "orientation.schedule_times", "headings": "orientation.schedule_headings"}
+        raise component_error(scenario, error, section="orientation", keys=keys) from None
+
+
+#: Arguments of the orientation controller -> scenario keys.
+_ORIENTATION_KEYS = {
+    **{name: f"orientation.{name}" for name in ("eta1", "eta2", "beta", "bias_form", "nu_max")},
+    "injection": "orientation.injection",
+    "kappa": "orientation.kappa_num/kappa_den",
+}
+
+
+def _check_eta1(scenario, nominal, mu: float) -> None:
+    # Sec. 3.2: mu^2 >= eta1; say which keys set mu (App. A: mu = (c_t + c_n) / (m + mu_n))
+    eta1 = scenario.orientation.eta1
+    if eta1 <= mu * mu:
+        return
+    inputs = ", ".join(
+        f"robot.{name}={getattr(nominal, name):g}" for name in ("c_t", "c_n", "mass", "mu_n")
+    )
+    raise ScenarioError(
+        f"orientation.eta1={eta1:g} needs mu^2 >= eta1 (Sec. 3.2), but mu^2 = {mu * mu:.4g} "
+        f"1/s^2, where mu = (c_t + c_n) / (mass + mu_n) = {mu:.4g} 1/s (App. A) comes from "
+        f"the design robot's {inputs}; lower orientation.eta1 to at most {mu * mu:.4g} or "
+        "raise robot.c_t / robot.c_n"
+    )
 
 
 def _orientation(scenario, context: BuildContext) -> ControllerParts:
@@ -143,8 +168,14 @@ def _orientation(scenario, context: BuildContext) -> ControllerParts:
     if (num is None) != (den is None):
         raise ScenarioError("orientation.kappa_num and orientation.kappa_den go together")
     kappa = None if num is None else (num, den)
-    if kappa is not None and scenario.explicit & {"orientation.eta1", "orientation.eta2"}:
-        raise ScenarioError("give orientation.kappa_* or orientation.eta1/eta2, not both")
+    both = sorted(scenario.explicit & {"orientation.eta1", "orientation.eta2"})
+    if kappa is not None and both:
+        raise ScenarioError(
+            f"give orientation.kappa_* or orientation.eta1/eta2, not both (the scenario sets "
+            f"{' and '.join(both)} as well as orientation.kappa_num/kappa_den)"
+        )
+    if kappa is None:
+        _check_eta1(scenario, context.nominal, joint.controller.model.mu)
     try:
         controller = OrientationL1Controller(
             joint.controller,
@@ -157,7 +188,13 @@ def _orientation(scenario, context: BuildContext) -> ControllerParts:
             nu_max=config.nu_max,
         )
     except ValueError as error:
-        raise ScenarioError(f"orientation: {error}") from None
+        raise component_error(
+            scenario,
+            error,
+            section="orientation",
+            keys=_ORIENTATION_KEYS,
+            feeds=("orientation.", "l1.", *DESIGN_KEYS),
+        ) from None
     return dataclasses.replace(joint, controller=controller)
 
 
@@ -169,7 +206,8 @@ def _heading(scenario, context: BuildContext) -> ControllerParts:
             joint.controller, gain=config.gain, gamma_max=config.gamma_max
         )
     except ValueError as error:
-        raise ScenarioError(f"heading: {error}") from None
+        keys = {"gain": "heading.gain", "gamma_max": "heading.gamma_max"}
+        raise component_error(scenario, error, section="heading", keys=keys) from None
     return dataclasses.replace(joint, controller=controller)
 
 
@@ -200,13 +238,16 @@ def build_los(scenario, context: BuildContext) -> ControllerParts:
     config = scenario.los
     build = {"orientation_l1": _orientation, "heading_p": _heading}[config.direction]
     direction = build(scenario, context)
+    xs, ys = config.waypoints_x, config.waypoints_y
+    if config.path == "waypoints" and (xs is None or ys is None or len(xs) != len(ys)):
+        raise ScenarioError(
+            f"los.path='waypoints' needs los.waypoints_x={xs} and los.waypoints_y={ys} "
+            "of equal lengths (>= 2)"
+        )
     try:
         if config.path == "straight":
             guidance = StraightLineLOS(config.lookahead, config.sigma)
         else:
-            xs, ys = config.waypoints_x, config.waypoints_y
-            if xs is None or ys is None or len(xs) != len(ys):
-                raise ValueError("los.waypoints_x and los.waypoints_y must have equal lengths")
             guidance = WaypointLOS(
                 np.column_stack([xs, ys]),
                 config.lookahead,
@@ -214,7 +255,9 @@ def build_los(scenario, context: BuildContext) -> ControllerParts:
                 acceptance_radius=config.acceptance_radius,
             )
     except ValueError as error:
-        raise ScenarioError(f"los: {error}") from None
+        keys = {name: f"los.{name}" for name in ("lookahead", "sigma", "acceptance_radius")}
+        keys["waypoints"] = "los.waypoints_x/waypoints_y"
+        raise component_error(scenario, error, section="los", keys=keys) from None
     controller = GuidedController(direction.controller, guidance)
     return _run_outputs(scenario, direction, controller=controller)
 

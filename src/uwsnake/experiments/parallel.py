@@ -5,15 +5,25 @@ process (one worker), on a local :class:`concurrent.futures.ProcessPoolExecutor`
 Dask distributed cluster (``scheduler="tcp://host:port"``). The values come back in the
 order of the tasks whatever the order they finish in, so a caller whose tasks are
 deterministic gets the same list on one core, on all cores and on a cluster.
+
+Local workers never outlive the process that started them: each ends itself when its parent
+does (on Linux at once, through ``prctl(PR_SET_PDEATHSIG)``; everywhere, within
+:data:`PARENT_POLL` seconds, through a thread that polls :func:`os.getppid`), so a ``kill -9``
+of a sweep leaves no worker behind. They ignore Ctrl-C (SIGINT goes to the whole process
+group): the parent handles it, and when the tasks stop early (Ctrl-C, an exception, a
+raising ``on_result``) it terminates the workers instead of waiting for their tasks.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import ctypes
 import multiprocessing
 import os
+import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 
 from uwsnake.validation import check_integer
@@ -22,6 +32,11 @@ __all__ = ["DEFAULT_CONNECT_TIMEOUT", "SchedulerError", "check_workers", "run_pa
 
 #: Seconds to wait for a Dask scheduler before giving up.
 DEFAULT_CONNECT_TIMEOUT = 10.0
+#: Seconds between a worker's checks that its parent still runs.
+PARENT_POLL = 0.5
+#: Seconds to wait for terminated workers to exit.
+STOP_TIMEOUT = 5.0
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 class SchedulerError(ValueError):
@@ -68,6 +83,44 @@ def _limit_blas_threads() -> None:
 
         threadpool_limits(1)
         _BLAS_LIMITED = True
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(PARENT_POLL)
+        if os.getppid() != parent:  # reparented: the parent is gone
+            os._exit(1)
+
+
+def _exit_with_parent(parent: int | None) -> None:
+    """End this process when its parent ends (``parent``: its expected pid, if known)."""
+    if sys.platform == "linux":
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # no libc prctl: the watchdog thread remains
+            pass
+    current = os.getppid()
+    if parent is not None and current != parent:  # the parent died before the prctl
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(current,), daemon=True).start()
+
+
+def _init_worker(parent: int | None) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    _exit_with_parent(parent)
+    _limit_blas_threads()
+
+
+def _stop(pool: concurrent.futures.ProcessPoolExecutor) -> None:
+    """Cancel what has not started and terminate the workers (not waiting for their tasks)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    deadline = time.monotonic() + STOP_TIMEOUT
+    for process in processes:
+        process.join(max(0.0, deadline - time.monotonic()))
 
 
 def _in_worker(function: Callable, task: object) -> object:
@@ -162,15 +215,19 @@ def run_parallel(
             for position, task in enumerate(tasks):
                 finished(position, function(task))
         return values
+    context = _context(function)
+    parent = None if context.get_start_method() == "forkserver" else os.getpid()
     pool = concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=_context(function), initializer=_limit_blas_threads
+        max_workers=workers, mp_context=context, initializer=_init_worker, initargs=(parent,)
     )
     try:
         futures = {pool.submit(function, task): position for position, task in enumerate(tasks)}
         for future in concurrent.futures.as_completed(futures):
             finished(futures[future], future.result())
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:
+        _stop(pool)
+        raise
+    pool.shutdown(wait=True)
     return values
 
 

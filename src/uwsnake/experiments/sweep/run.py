@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from uwsnake.experiments.sweep.distributions import (
     sample_scenario,
 )
 from uwsnake.experiments.sweep.evaluation import METRICS, outcome_metrics
+from uwsnake.experiments.sweep.lock import DirectoryLock
 from uwsnake.experiments.sweep.result import SweepInterrupted, SweepResult
 from uwsnake.experiments.sweep.statistics import summarise_samples
 from uwsnake.experiments.sweep.writers import write_sweep
@@ -61,7 +63,7 @@ def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
 
 def _config(scenario: Scenario, seed: int, distribution: Distribution) -> dict:
     return {
-        "scenario": scenario.to_toml(),
+        "scenario": scenario.to_toml(every_section=True),
         "seed": seed,
         "distribution": asdict(distribution),
         "added_mass_perturbed": distribution.perturbs_added_mass,
@@ -145,7 +147,8 @@ def run_sweep(
     ValueError
         For bad arguments, an unknown scenario, an unwritable ``out_dir`` or a journal of a
         different sweep; :class:`~uwsnake.experiments.parallel.SchedulerError` for a
-        scheduler that cannot be reached.
+        scheduler that cannot be reached; :class:`~uwsnake.experiments.sweep.lock.DirectoryBusy`
+        when another running sweep writes into ``out_dir`` (its lock file ``sweep.lock``).
     SweepInterrupted
         On Ctrl-C (``KeyboardInterrupt``) or when ``on_sample`` raises; chained to the cause.
     """
@@ -158,55 +161,58 @@ def run_sweep(
     if workers is not None:
         check_workers(workers)
     config = _config(scenario, seed, distribution)
-    journal = None
-    if out_dir is not None:
-        journal = _open_journal(ensure_directory(out_dir), config, resume, fresh)
-    try:
-        journalled = journal.records if journal is not None else {}
-        done = {i: row for i, row in journalled.items() if i < samples}
-        resumed = len(done)
-        tasks = [
-            (i, sample_scenario(scenario, draw_sample(distribution, seed, i)))
-            for i in range(samples)
-            if i not in done
-        ]
-        scenarios = dict(tasks)
-        chunks = [tasks[i : i + batch_size] for i in range(0, len(tasks), batch_size)]
-
-        def finished(_position: int, values: list[tuple[int, dict]]) -> None:
-            for index, metrics in values:
-                row = _row(index, scenarios[index], metrics)
-                if journal is not None:
-                    journal.add(row)
-                done[index] = row
-                if on_sample is not None:
-                    on_sample(row, len(done), samples)
-
+    # one sweep per directory, from before the journal is opened to the last file written
+    lock = nullcontext() if out_dir is None else DirectoryLock(ensure_directory(out_dir))
+    with lock:
+        journal = None
+        if out_dir is not None:
+            journal = _open_journal(Path(out_dir), config, resume, fresh)
         try:
-            run_parallel(
-                _task,
-                chunks,
-                workers=workers,
-                scheduler=scheduler,
-                on_result=finished,
-                connect_timeout=connect_timeout,
-            )
-        except SchedulerError:
-            raise
-        except (KeyboardInterrupt, Exception) as error:
-            where = journal.path if journal is not None else None
-            raise SweepInterrupted(len(done), samples, where, error) from error
-    finally:
-        if journal is not None:
-            journal.close()
-    rows = [done[i] for i in range(samples)]
-    result = SweepResult(
-        rows=rows,
-        summary=summarise_samples(rows),
-        config=config,
-        resumed=resumed,
-        out_dir=None if out_dir is None else Path(out_dir),
-    )
-    if out_dir is not None:
-        write_sweep(result, out_dir, distribution, plots=plots)
-    return result
+            journalled = journal.records if journal is not None else {}
+            done = {i: row for i, row in journalled.items() if i < samples}
+            resumed = len(done)
+            tasks = [
+                (i, sample_scenario(scenario, draw_sample(distribution, seed, i)))
+                for i in range(samples)
+                if i not in done
+            ]
+            scenarios = dict(tasks)
+            chunks = [tasks[i : i + batch_size] for i in range(0, len(tasks), batch_size)]
+
+            def finished(_position: int, values: list[tuple[int, dict]]) -> None:
+                for index, metrics in values:
+                    row = _row(index, scenarios[index], metrics)
+                    if journal is not None:
+                        journal.add(row)
+                    done[index] = row
+                    if on_sample is not None:
+                        on_sample(row, len(done), samples)
+
+            try:
+                run_parallel(
+                    _task,
+                    chunks,
+                    workers=workers,
+                    scheduler=scheduler,
+                    on_result=finished,
+                    connect_timeout=connect_timeout,
+                )
+            except SchedulerError:
+                raise
+            except (KeyboardInterrupt, Exception) as error:
+                where = journal.path if journal is not None else None
+                raise SweepInterrupted(len(done), samples, where, error) from error
+        finally:
+            if journal is not None:
+                journal.close()
+        rows = [done[i] for i in range(samples)]
+        result = SweepResult(
+            rows=rows,
+            summary=summarise_samples(rows),
+            config=config,
+            resumed=resumed,
+            out_dir=None if out_dir is None else Path(out_dir),
+        )
+        if out_dir is not None:
+            write_sweep(result, out_dir, distribution, plots=plots)
+        return result

@@ -1,0 +1,322 @@
+"""The memory and wall time a run will take, estimated from its scenario before it starts.
+
+:func:`estimate_run` reads only the sizes of a scenario (``duration``, ``sample_time``,
+``robot.n_links``, ``simulation.substeps``, ``simulation.integrator``), so it is cheap even
+when building the run would not be (the model and controller design alone take O(n^2)
+memory). :func:`check_budget` refuses a run whose estimate exceeds a budget with a
+:class:`ScenarioError` that names the keys to change. The command line calls it before
+every run (``uwsnake run``, each sample of ``uwsnake sweep``, each run of ``uwsnake
+benchmark``); the limits come from ``--max-memory`` / ``--max-time`` or the environment
+variables :data:`MEMORY_ENV` / :data:`TIME_ENV`.
+
+The cost model, measured on the development machine (2 cores; a faster one shifts the time
+by a small factor, not the scaling):
+
+* one RK4 step of the compiled model: ``1 us + 0.45 us n + 1.1 ns n^3`` (2.2 us at n = 3,
+  5.6 us at 9, 0.98 ms at 100, 77 ms at 400; the mass-matrix Cholesky solve is O(n^3));
+* per sample, the plant: ``simulation.substeps`` RK4 steps (``"rk4"``); two RK4 steps'
+  worth for the default ``"adaptive"`` integrator (measured 1.8-2.5 on the paper's gait at
+  n = 9-100: about one Dormand-Prince step of six stages per sample); 1.5 ms + 60 RK4
+  steps for ``"solve_ivp"`` (0.2-1.3 ms measured at n = 9);
+* per sample, the controller update and the loop: ``50 us + 0.1 us n^2`` (measured 40-90
+  us at n = 9 to 0.2-0.8 ms at n = 100 for the PD, L1 and orientation L1 controllers; an
+  upper estimate for the compiled executor's linear controllers at small n);
+* the controller design on the simplified model: ``0.16 ms n^2`` (3.5 s at n = 150, 16 s at
+  300, 49 s at 600 for the joint L1);
+* memory: ``8 * 82 n`` bytes per recorded sample: the result (``22 n`` floats of state,
+  torques and references, up to ``10 (n - 1) + 8`` of controller signals), its
+  post-processing, metrics, files and figures; the growth of the peak resident memory per
+  sample, measured at n = 9 with figures, is 1.6 kB for the PD, 2.8 kB for orientation L1
+  and 5.5 kB for the L1 on paper Case 1 (3.0 kB without figures), the estimate 5.8 kB. Plus
+  ``8 * 450 n^2`` bytes for the model and the design (400-470 n^2 floats measured for the L1
+  at n = 150-600). The interpreter and libraries (about 0.3 GB) are not counted.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+from uwsnake.experiments.scenario import robot_params
+from uwsnake.experiments.schema import ScenarioError
+
+__all__ = [
+    "DEFAULT_MAX_TIME",
+    "MEMORY_ENV",
+    "TIME_ENV",
+    "RunEstimate",
+    "check_budget",
+    "default_memory_budget",
+    "estimate_run",
+    "format_bytes",
+    "format_seconds",
+    "parse_memory",
+    "parse_seconds",
+    "resolve_limits",
+]
+
+#: Default wall-time budget of one run [s].
+DEFAULT_MAX_TIME = 3600.0
+#: Environment variable holding the memory budget (e.g. ``8G``; ``none``: no limit).
+MEMORY_ENV = "UWSNAKE_MAX_MEMORY"
+#: Environment variable holding the wall-time budget of one run (seconds, or ``none``).
+TIME_ENV = "UWSNAKE_MAX_TIME"
+#: Fraction of the physical memory a run may take by default.
+MEMORY_FRACTION = 0.5
+
+_RK4_SECONDS = (1.0e-6, 0.45e-6, 1.1e-9)  # a + b n + c n^3 (module docstring)
+_CONTROL_SECONDS = (50e-6, 0.1e-6)  # a + b n^2 per sample
+_ADAPTIVE_STEPS = 2.0  # RK4 steps' worth of work per sample
+_SOLVE_IVP_SECONDS, _SOLVE_IVP_STEPS = 1.5e-3, 60.0
+_DESIGN_SECONDS = 0.16e-3  # times n^2
+_FLOATS_PER_ROW = 82.0  # times n
+_MODEL_FLOATS = 450.0  # times n^2
+_UNITS = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+
+
+@dataclass(frozen=True)
+class RunEstimate:
+    """What a run will take.
+
+    Attributes
+    ----------
+    rows : float
+        Recorded samples, ``duration / sample_time + 1`` (``inf`` when that overflows).
+    n_links : int
+        Links of the robot.
+    row_bytes : float
+        Memory per recorded sample [B].
+    model_bytes : float
+        Memory of the model and the controller design [B].
+    step_seconds : float
+        Wall time of one sample period [s].
+    design_seconds : float
+        Wall time of building the run [s].
+    """
+
+    rows: float
+    n_links: int
+    row_bytes: float
+    model_bytes: float
+    step_seconds: float
+    design_seconds: float
+
+    @property
+    def memory_bytes(self) -> float:
+        """Memory of the run [B]: model and design plus the recording."""
+        # every recorded row is held in memory; a recording streamed to disk changes this line
+        return self.model_bytes + self.rows * self.row_bytes
+
+    @property
+    def seconds(self) -> float:
+        """Wall time of the run [s]: design plus every sample period."""
+        return self.design_seconds + self.rows * self.step_seconds
+
+
+def estimate_run(scenario) -> RunEstimate:
+    """Estimate the memory and wall time of ``scenario`` from its sizes (module docstring)."""
+    n = robot_params(scenario).n_links
+    rows = scenario.duration / scenario.sample_time + 1.0  # inf when it overflows
+    a, b, c = _RK4_SECONDS
+    rk4 = a + b * n + c * n**3
+    integrator = scenario.simulation.integrator
+    if integrator == "solve_ivp":
+        plant = _SOLVE_IVP_SECONDS + _SOLVE_IVP_STEPS * rk4
+    elif integrator == "rk4":
+        plant = scenario.simulation.substeps * rk4
+    else:
+        plant = _ADAPTIVE_STEPS * rk4
+    step = plant + _CONTROL_SECONDS[0] + _CONTROL_SECONDS[1] * n**2
+    return RunEstimate(
+        rows=rows,
+        n_links=n,
+        row_bytes=8.0 * _FLOATS_PER_ROW * n,
+        model_bytes=8.0 * _MODEL_FLOATS * n**2,
+        step_seconds=step,
+        design_seconds=_DESIGN_SECONDS * n**2,
+    )
+
+
+def default_memory_budget() -> float:
+    """Half the physical memory (or of a lower cgroup limit), 4 GiB where it is unknown."""
+    total = None
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max", encoding="ascii") as limit:
+            text = limit.read().strip()
+        if text.isdigit():
+            total = min(total or math.inf, int(text))
+    except OSError:
+        pass
+    return MEMORY_FRACTION * (total if total else 8 * 2**30)
+
+
+def check_budget(
+    scenario,
+    *,
+    memory_bytes: float | None = None,
+    seconds: float | None = None,
+    copies: int = 1,
+) -> RunEstimate:
+    """Raise :class:`ScenarioError` if ``scenario`` would exceed the memory or time budget.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run, overrides applied.
+    memory_bytes : float, optional
+        Memory budget [B]; default :func:`default_memory_budget`; ``math.inf``: none.
+    seconds : float, optional
+        Wall-time budget of the run [s]; default :data:`DEFAULT_MAX_TIME`; ``math.inf``: none.
+    copies : int
+        Runs held in memory at once (a sweep's workers times its batch size).
+
+    Returns
+    -------
+    RunEstimate
+        The estimate of one run.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the estimate, the budget and the scenario keys that set it
+        (``duration``, ``sample_time``, ``robot.n_links``, ``simulation.substeps``).
+    """
+    memory_bytes = default_memory_budget() if memory_bytes is None else memory_bytes
+    seconds = DEFAULT_MAX_TIME if seconds is None else seconds
+    estimate = estimate_run(scenario)
+    n, rows = estimate.n_links, estimate.rows
+    samples = (
+        f"duration={scenario.duration:g} s / sample_time={scenario.sample_time:g} s gives "
+        f"{rows:.3g} samples"
+    )
+    memory = copies * estimate.memory_bytes
+    if not memory <= memory_bytes:
+        held = f" for the {copies} runs held at once" if copies > 1 else ""
+        if copies * estimate.model_bytes > memory / 2:
+            cause = f"robot.n_links={n} needs {format_bytes(estimate.model_bytes)} for the model"
+            advice = "lower robot.n_links"
+        else:
+            each = format_bytes(estimate.row_bytes)
+            cause = f"{samples}, {each} each at robot.n_links={n}"
+            advice = "shorten duration or raise sample_time"
+        raise ScenarioError(
+            f"the run needs about {format_bytes(memory)} of memory{held} ({cause}), more than "
+            f"the budget of {format_bytes(memory_bytes)} (--max-memory or {MEMORY_ENV}); "
+            f"{advice}"
+        )
+    if not estimate.seconds <= seconds:
+        if estimate.design_seconds > estimate.seconds / 2:
+            cause = f"robot.n_links={n}: the controller design alone takes that long"
+        else:
+            per = format_seconds(estimate.step_seconds)
+            integrator = scenario.simulation.integrator
+            if integrator == "rk4":
+                integrator += f", simulation.substeps={scenario.simulation.substeps}"
+            cause = (
+                f"{samples}, {per} each at robot.n_links={n} (simulation.integrator={integrator})"
+            )
+        raise ScenarioError(
+            f"the run would take about {format_seconds(estimate.seconds)} ({cause}), more "
+            f"than the budget of {format_seconds(seconds)} (--max-time or {TIME_ENV}); "
+            "shorten duration, raise sample_time or lower robot.n_links"
+        )
+    return estimate
+
+
+def format_bytes(value: float) -> str:
+    """``value`` bytes as ``12.3 MiB`` (``inf B`` for infinity)."""
+    if not math.isfinite(value):
+        return f"{value} B"
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if abs(value) < 1024.0 or unit == "PiB":
+            break
+        value /= 1024.0
+    return f"{value:.3g} {unit}"
+
+
+def format_seconds(value: float) -> str:
+    """``value`` seconds as ``45 us``, ``2.5 s``, ``3.2 h`` or ``1e+10 years``."""
+    if not math.isfinite(value):
+        return f"{value} s"
+    for limit, scale, unit in (
+        (1e-3, 1e-6, "us"),
+        (1.0, 1e-3, "ms"),
+        (120.0, 1.0, "s"),
+        (7200.0, 60.0, "min"),
+        (172800.0, 3600.0, "h"),
+        (3.15e7, 86400.0, "days"),
+    ):
+        if value < limit:
+            return f"{value / scale:.3g} {unit}"
+    return f"{value / 3.156e7:.3g} years"
+
+
+def parse_memory(text: str, *, name: str = "--max-memory") -> float:
+    """``"512M"``, ``"8G"``, ``"1.5T"``, ``"100000"`` (bytes) or ``"none"`` -> bytes.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the value, for anything else or a size <= 0.
+    """
+    clean = str(text).strip().upper().removesuffix("IB").removesuffix("B")
+    if clean in ("NONE", "INF"):
+        return math.inf
+    unit = clean[-1:] if clean[-1:] in _UNITS else ""
+    try:
+        value = float(clean[: len(clean) - len(unit)]) * _UNITS[unit]
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(
+            f"{name}={text!r} is not a memory size; valid: a number > 0 of bytes with an "
+            "optional K, M, G or T suffix (512M, 8G), or none"
+        )
+    return value
+
+
+def parse_seconds(text: str, *, name: str = "--max-time") -> float:
+    """``"600"`` (seconds) or ``"none"`` -> seconds.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the value, for anything else or a time <= 0.
+    """
+    clean = str(text).strip().lower()
+    if clean in ("none", "inf"):
+        return math.inf
+    try:
+        value = float(clean)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name}={text!r} is not a time; valid: seconds > 0, or none")
+    return value
+
+
+def resolve_limits(max_memory: str | None = None, max_time: str | None = None) -> dict:
+    """The budgets: the arguments, else :data:`MEMORY_ENV` / :data:`TIME_ENV`, else defaults.
+
+    Returns
+    -------
+    dict
+        ``memory_bytes`` and ``seconds``, the keywords of :func:`check_budget`.
+    """
+    if max_memory is None and os.environ.get(MEMORY_ENV):
+        max_memory, memory_name = os.environ[MEMORY_ENV], MEMORY_ENV
+    else:
+        memory_name = "--max-memory"
+    if max_time is None and os.environ.get(TIME_ENV):
+        max_time, time_name = os.environ[TIME_ENV], TIME_ENV
+    else:
+        time_name = "--max-time"
+    return {
+        "memory_bytes": None if max_memory is None else parse_memory(max_memory, name=memory_name),
+        "seconds": None if max_time is None else parse_seconds(max_time, name=time_name),
+    }
