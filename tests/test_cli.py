@@ -159,12 +159,12 @@ class _Interrupt(KeyboardInterrupt):
 
 
 def test_interrupted_run_writes_nothing_and_says_where(tmp_path, capsys, monkeypatch):
-    import uwsnake.cli as cli
+    import uwsnake.experiments as experiments
 
     def interrupted(setup, **_kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "simulate_setup", interrupted)
+    monkeypatch.setattr(experiments, "simulate_setup", interrupted)  # what `uwsnake run` calls
     out = tmp_path / "run"
     args = ["run", "pd-lateral-undulation", "--out", str(out), "--set", "duration=2"]
     assert main(args) == 130
@@ -177,7 +177,7 @@ def test_interrupted_run_writes_nothing_and_says_where(tmp_path, capsys, monkeyp
     def interrupted_at(setup, **_kwargs):
         raise _Interrupt
 
-    monkeypatch.setattr(cli, "simulate_setup", interrupted_at)
+    monkeypatch.setattr(experiments, "simulate_setup", interrupted_at)
     assert main(args) == 130
     assert capsys.readouterr().err.strip() == (
         "interrupted at t = 1.5 s of the 2 s run; no results written"
@@ -185,12 +185,12 @@ def test_interrupted_run_writes_nothing_and_says_where(tmp_path, capsys, monkeyp
 
 
 def test_any_command_interrupted_is_one_line_and_130(capsys, monkeypatch):
-    import uwsnake.cli as cli
+    import uwsnake.experiments.builtin as builtin
 
     def interrupted():
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "builtin_names", interrupted)
+    monkeypatch.setattr(builtin, "builtin_names", interrupted)  # what `uwsnake list` calls
     assert main(["list"]) == 130
     captured = capsys.readouterr()
     assert captured.err == "interrupted: uwsnake list stopped before it finished\n"

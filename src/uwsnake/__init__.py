@@ -6,41 +6,35 @@ python-control, scipy.signal and matplotlib load only when something needs them.
 
 from __future__ import annotations
 
-import importlib
+from uwsnake._lazy import lazy_exports
 
-#: Public name -> the module that defines it.
-_EXPORTS = {
-    "EelLike": "uwsnake.references.gaits",
-    "FullModel": "uwsnake.models.full",
-    "LateralUndulation": "uwsnake.references.gaits",
-    "Reference": "uwsnake.references.gaits",
-    "Result": "uwsnake.sim.result",
-    "SimplifiedModel": "uwsnake.models.simplified",
-    "SimulationDiverged": "uwsnake.sim.simulation",
-    "SnakeParams": "uwsnake.params",
-    "chain_matrices": "uwsnake.models.chain",
-    "simulate": "uwsnake.sim.planner",
-}
-
-__all__ = sorted([*_EXPORTS, "__version__"])
+_load, __dir__, _NAMES = lazy_exports(
+    __name__,
+    {
+        "EelLike": "uwsnake.references.gaits",
+        "FullModel": "uwsnake.models.full",
+        "LateralUndulation": "uwsnake.references.gaits",
+        "Reference": "uwsnake.references.gaits",
+        "Result": "uwsnake.sim.result",
+        "SimplifiedModel": "uwsnake.models.simplified",
+        "SimulationDiverged": "uwsnake.sim.simulation",
+        "SnakeParams": "uwsnake.params",
+        "chain_matrices": "uwsnake.models.chain",
+        "simulate": "uwsnake.sim.planner",
+    },
+)
+__all__ = [*_NAMES, "__version__"]
 
 
 def __getattr__(name: str):
-    """Load a public name (or ``__version__``) on first use."""
-    if name == "__version__":
-        from importlib.metadata import PackageNotFoundError, version
+    """Load a public name, or ``__version__``, on first use."""
+    if name != "__version__":
+        return _load(name)
+    from importlib.metadata import PackageNotFoundError, version
 
-        try:
-            value = version("uwsnake")
-        except PackageNotFoundError:  # running from a source tree without installation
-            value = "0.0.0+unknown"
-    elif name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-    else:
-        raise AttributeError(f"module 'uwsnake' has no attribute {name!r}")
-    globals()[name] = value
+    try:
+        value = version("uwsnake")
+    except PackageNotFoundError:  # running from a source tree without installation
+        value = "0.0.0+unknown"
+    globals()["__version__"] = value
     return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})

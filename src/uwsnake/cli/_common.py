@@ -61,3 +61,14 @@ def add_parallel_options(parser: argparse.ArgumentParser) -> None:
         help=f"wait this long for the scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})",
     )
     parser.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+
+
+def load_scenario_args(args: argparse.Namespace):
+    """The scenario of ``args.scenario`` with ``--set`` (and ``--seed``) applied."""
+    from uwsnake.experiments.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    overrides = list(args.set or [])
+    if getattr(args, "seed", None) is not None:
+        overrides.append(f"seed={args.seed}")
+    return scenario.with_overrides(overrides) if overrides else scenario

@@ -8,31 +8,24 @@ Snake joint controllers: :class:`JointPD`, :class:`JointL1Controller`,
 line-of-sight guidance of :mod:`uwsnake.references.guidance`.
 """
 
-from uwsnake.control.base import Controller, LinearForm, check_controller
-from uwsnake.control.computed_torque import ComputedTorqueController
-from uwsnake.control.filters import LowPassFilter
-from uwsnake.control.guided import GuidedController
-from uwsnake.control.heading import HeadingController
-from uwsnake.control.joint_l1 import JointL1Controller
-from uwsnake.control.l1 import L1AdaptiveController
-from uwsnake.control.mrac import ModelReferenceAdaptiveController
-from uwsnake.control.orientation import OrientationL1Controller
-from uwsnake.control.pd import DEFAULT_PD_GAINS, JointPD
-from uwsnake.control.sliding_mode import SlidingModeController
+from uwsnake._lazy import lazy_exports
 
-__all__ = [
-    "DEFAULT_PD_GAINS",
-    "ComputedTorqueController",
-    "Controller",
-    "GuidedController",
-    "HeadingController",
-    "JointL1Controller",
-    "JointPD",
-    "L1AdaptiveController",
-    "LinearForm",
-    "LowPassFilter",
-    "ModelReferenceAdaptiveController",
-    "OrientationL1Controller",
-    "SlidingModeController",
-    "check_controller",
-]
+__getattr__, __dir__, __all__ = lazy_exports(
+    __name__,
+    {
+        "ComputedTorqueController": "uwsnake.control.computed_torque",
+        "Controller": "uwsnake.control.base",
+        "DEFAULT_PD_GAINS": "uwsnake.control.pd",
+        "GuidedController": "uwsnake.control.guided",
+        "HeadingController": "uwsnake.control.heading",
+        "JointL1Controller": "uwsnake.control.joint_l1",
+        "JointPD": "uwsnake.control.pd",
+        "L1AdaptiveController": "uwsnake.control.l1",
+        "LinearForm": "uwsnake.control.base",
+        "LowPassFilter": "uwsnake.control.filters",
+        "ModelReferenceAdaptiveController": "uwsnake.control.mrac",
+        "OrientationL1Controller": "uwsnake.control.orientation",
+        "SlidingModeController": "uwsnake.control.sliding_mode",
+        "check_controller": "uwsnake.control.base",
+    },
+)

@@ -1,43 +1,28 @@
 """Declarative scenarios: the schema, the registry, built-in scenarios, and running them."""
 
-from uwsnake.experiments.parts import BuildContext, ControllerParts, RunSetup
-from uwsnake.experiments.registry import (
-    CONTROLLERS,
-    DISTURBANCES,
-    GAITS,
-    JOINT_CONTROLLERS,
-    register_controller,
-    unregister_controller,
-)
-from uwsnake.experiments.scenario import (
-    Scenario,
-    builtin_names,
-    load_scenario,
-    run_scenario,
-    setup_run,
-    simulate_setup,
-)
-from uwsnake.experiments.schema import SCHEMA, Key, ScenarioError
-from uwsnake.experiments.settings import setting
+from uwsnake._lazy import lazy_exports
 
-__all__ = [
-    "CONTROLLERS",
-    "DISTURBANCES",
-    "GAITS",
-    "JOINT_CONTROLLERS",
-    "SCHEMA",
-    "BuildContext",
-    "ControllerParts",
-    "Key",
-    "RunSetup",
-    "Scenario",
-    "ScenarioError",
-    "builtin_names",
-    "load_scenario",
-    "register_controller",
-    "run_scenario",
-    "setting",
-    "setup_run",
-    "simulate_setup",
-    "unregister_controller",
-]
+__getattr__, __dir__, __all__ = lazy_exports(
+    __name__,
+    {
+        "BuildContext": "uwsnake.experiments.parts",
+        "CONTROLLERS": "uwsnake.experiments.registry",
+        "ControllerParts": "uwsnake.experiments.parts",
+        "DISTURBANCES": "uwsnake.experiments.registry",
+        "GAITS": "uwsnake.experiments.registry",
+        "JOINT_CONTROLLERS": "uwsnake.experiments.registry",
+        "Key": "uwsnake.experiments.schema",
+        "RunSetup": "uwsnake.experiments.parts",
+        "SCHEMA": "uwsnake.experiments.schema",
+        "Scenario": "uwsnake.experiments.scenario",
+        "ScenarioError": "uwsnake.experiments.schema",
+        "builtin_names": "uwsnake.experiments.builtin",
+        "load_scenario": "uwsnake.experiments.scenario",
+        "register_controller": "uwsnake.experiments.registry",
+        "run_scenario": "uwsnake.experiments.scenario",
+        "setting": "uwsnake.experiments.settings",
+        "setup_run": "uwsnake.experiments.scenario",
+        "simulate_setup": "uwsnake.experiments.scenario",
+        "unregister_controller": "uwsnake.experiments.registry",
+    },
+)

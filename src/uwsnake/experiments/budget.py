@@ -38,8 +38,7 @@ import math
 import os
 from dataclasses import dataclass
 
-from uwsnake.experiments.scenario import robot_params
-from uwsnake.experiments.schema import ScenarioError
+from uwsnake.experiments.settings import ScenarioError
 
 __all__ = [
     "DEFAULT_MAX_TIME",
@@ -116,6 +115,8 @@ class RunEstimate:
 
 def estimate_run(scenario) -> RunEstimate:
     """Estimate the memory and wall time of ``scenario`` from its sizes (module docstring)."""
+    from uwsnake.experiments.scenario import robot_params  # loaded with the scenario, not the CLI
+
     n = robot_params(scenario).n_links
     rows = scenario.duration / scenario.sample_time + 1.0  # inf when it overflows
     a, b, c = _RK4_SECONDS

@@ -14,13 +14,13 @@ import difflib
 import math
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import tomli_w
 from threadpoolctl import threadpool_limits
 
+from uwsnake.experiments.builtin import builtin_names, builtin_text
 from uwsnake.experiments.parts import BuildContext, RunSetup
 from uwsnake.experiments.registry import CONTROLLERS, DISTURBANCES, GAITS, SECTIONS, sections
 from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
@@ -200,14 +200,6 @@ _WRAPPED = {
 }
 
 
-def builtin_names() -> list[str]:
-    """Names of the built-in scenarios."""
-    folder = resources.files("uwsnake.experiments") / "builtin"
-    return sorted(
-        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
-    )
-
-
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a built-in scenario by name or a TOML file by path.
 
@@ -219,14 +211,18 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     text = None
     candidate = Path(name_or_path)
     if str(name_or_path) in builtin_names():
-        folder = resources.files("uwsnake.experiments") / "builtin"
-        text = (folder / f"{name_or_path}.toml").read_text(encoding="utf-8")
+        text = builtin_text(str(name_or_path))
     elif candidate.suffix == ".toml" or candidate.exists():
         try:
             text = candidate.read_text(encoding="utf-8")
         except OSError as error:
             raise ScenarioError(
                 f"scenario file {str(candidate)!r} cannot be read: {error}"
+            ) from None
+        except UnicodeDecodeError as error:
+            raise ScenarioError(
+                f"scenario file {str(candidate)!r} is not UTF-8 text (byte "
+                f"{error.object[error.start]:#04x} at offset {error.start}); TOML files are UTF-8"
             ) from None
     else:
         close = difflib.get_close_matches(str(name_or_path), builtin_names(), n=1)
@@ -429,6 +425,16 @@ def run_scenario(
         return simulate_setup(setup_run(scenario), progress=progress, compiled=compiled)
 
 
+def _settings_text(scenario: Scenario) -> str:
+    """The keys ``scenario`` sets (its name and description left out), as one line."""
+    shown = [
+        f"{path}={scenario[path]!r}"
+        for path in sorted(scenario.explicit)
+        if path not in ("name", "description")
+    ]
+    return "the scenario sets " + (", ".join(shown) if shown else "no keys")
+
+
 def simulate_setup(
     setup: RunSetup, *, progress: bool | None = None, compiled: bool | None = None
 ) -> Result:
@@ -438,11 +444,18 @@ def simulate_setup(
     ------
     uwsnake.sim.SimulationDiverged
         With the time, the state and the partial (post-processed) result.
+    ScenarioError
+        If the executor refuses the run (e.g. the controller's torque is not finite); the
+        message lists the keys the scenario sets.
     """
     try:
         result = run_simulation(setup.simulation, compiled=compiled, progress=progress)
     except SimulationDiverged as error:
         error.result = setup.finish(error.result)
         raise
+    except ValueError as error:  # e.g. a non-finite torque: name what the scenario set
+        raise ScenarioError(
+            f"scenario {setup.scenario.name!r}: {error}; {_settings_text(setup.scenario)}"
+        ) from None
     with threadpool_limits(limits=1, user_api="blas"):
         return setup.finish(result)

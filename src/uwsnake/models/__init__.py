@@ -1,13 +1,14 @@
 """Models of the underwater snake robot: the full nonlinear and the simplified model."""
 
-from uwsnake.models.chain import ChainMatrices, chain_matrices
-from uwsnake.models.full import CURRENT_ADDED_MASS_FORMS, FullModel
-from uwsnake.models.layout import StateLayout
+from uwsnake._lazy import lazy_exports
 
-__all__ = [
-    "CURRENT_ADDED_MASS_FORMS",
-    "ChainMatrices",
-    "FullModel",
-    "StateLayout",
-    "chain_matrices",
-]
+__getattr__, __dir__, __all__ = lazy_exports(
+    __name__,
+    {
+        "CURRENT_ADDED_MASS_FORMS": "uwsnake.models.full",
+        "ChainMatrices": "uwsnake.models.chain",
+        "FullModel": "uwsnake.models.full",
+        "StateLayout": "uwsnake.models.layout",
+        "chain_matrices": "uwsnake.models.chain",
+    },
+)

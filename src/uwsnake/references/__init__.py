@@ -1,16 +1,16 @@
 """Reference generators: gaits, heading schedules, line-of-sight guidance, angles."""
 
-from uwsnake.references.angles import wrap_angle
-from uwsnake.references.gaits import EelLike, LateralUndulation, Reference
-from uwsnake.references.guidance import StraightLineLOS, WaypointLOS
-from uwsnake.references.heading import HeadingSchedule
+from uwsnake._lazy import lazy_exports
 
-__all__ = [
-    "EelLike",
-    "HeadingSchedule",
-    "LateralUndulation",
-    "Reference",
-    "StraightLineLOS",
-    "WaypointLOS",
-    "wrap_angle",
-]
+__getattr__, __dir__, __all__ = lazy_exports(
+    __name__,
+    {
+        "EelLike": "uwsnake.references.gaits",
+        "HeadingSchedule": "uwsnake.references.heading",
+        "LateralUndulation": "uwsnake.references.gaits",
+        "Reference": "uwsnake.references.gaits",
+        "StraightLineLOS": "uwsnake.references.guidance",
+        "WaypointLOS": "uwsnake.references.guidance",
+        "wrap_angle": "uwsnake.references.angles",
+    },
+)

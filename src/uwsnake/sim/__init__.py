@@ -1,26 +1,23 @@
 """The simulation pipeline: components, one sampled-data loop, two executors, the planner."""
 
-from uwsnake.sim.actuators import Actuators
-from uwsnake.sim.disturbance import Disturbance
-from uwsnake.sim.planner import compiled_obstacles, run_many, run_simulation, simulate
-from uwsnake.sim.python_loop import SampledLoop
-from uwsnake.sim.result import Result
-from uwsnake.sim.sensors import GaussianSensorNoise, JointQuantiser, JointSensorNoise
-from uwsnake.sim.simulation import INTEGRATORS, Simulation, SimulationDiverged
+from uwsnake._lazy import lazy_exports
 
-__all__ = [
-    "INTEGRATORS",
-    "Actuators",
-    "Disturbance",
-    "GaussianSensorNoise",
-    "JointQuantiser",
-    "JointSensorNoise",
-    "Result",
-    "SampledLoop",
-    "Simulation",
-    "SimulationDiverged",
-    "compiled_obstacles",
-    "run_many",
-    "run_simulation",
-    "simulate",
-]
+__getattr__, __dir__, __all__ = lazy_exports(
+    __name__,
+    {
+        "Actuators": "uwsnake.sim.actuators",
+        "Disturbance": "uwsnake.sim.disturbance",
+        "GaussianSensorNoise": "uwsnake.sim.sensors",
+        "INTEGRATORS": "uwsnake.sim.simulation",
+        "JointQuantiser": "uwsnake.sim.sensors",
+        "JointSensorNoise": "uwsnake.sim.sensors",
+        "Result": "uwsnake.sim.result",
+        "SampledLoop": "uwsnake.sim.python_loop",
+        "Simulation": "uwsnake.sim.simulation",
+        "SimulationDiverged": "uwsnake.sim.simulation",
+        "compiled_obstacles": "uwsnake.sim.planner",
+        "run_many": "uwsnake.sim.planner",
+        "run_simulation": "uwsnake.sim.planner",
+        "simulate": "uwsnake.sim.planner",
+    },
+)

@@ -1,0 +1,104 @@
+"""``uwsnake run SCENARIO``: run a scenario and write its run directory (docs/results.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from uwsnake.cli._common import add_budget_options, budget_limits, load_scenario_args
+
+__all__ = ["add_parser", "command"]
+
+
+def _mat_file(result) -> dict:
+    """``uwsnake run --mat``: timeseries.mat in the run directory (uwsnake.io.mat)."""
+    from uwsnake.io.mat import write_mat
+
+    return {"timeseries.mat": lambda path: write_mat(result, path)}
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run the scenario of ``args`` and write its run directory; return the exit status."""
+    from uwsnake.experiments import ScenarioError, setup_run, simulate_setup
+    from uwsnake.experiments.budget import check_budget
+    from uwsnake.io.paths import name_problem
+    from uwsnake.io.rundir import check_run_target, write_run
+    from uwsnake.sim import SimulationDiverged
+
+    scenario = load_scenario_args(args)
+    if not args.out and (problem := name_problem(scenario["name"])):
+        raise ScenarioError(f"name={scenario['name']!r} {problem}")
+    out = Path(args.out) if args.out else Path("results") / scenario["name"]
+    check_budget(scenario, **budget_limits(args))  # refuse a run that cannot fit, by key
+    check_run_target(out, force=args.force)  # fail before a long run, not after
+    start = time.perf_counter()
+    try:
+        setup = setup_run(scenario)
+        result = simulate_setup(setup)
+        diverged = None
+    except SimulationDiverged as error:
+        result, diverged = error.result, error
+    except KeyboardInterrupt as error:
+        print(_interrupted(error, scenario, time.perf_counter() - start), file=sys.stderr)
+        return 130
+    wall = time.perf_counter() - start
+    result.metadata["diverged"] = diverged is not None
+    extra_metrics = {}
+    for metric in setup.metrics:
+        extra_metrics.update(metric(result))
+    figures = {}
+    if not args.no_plots:
+        from uwsnake.plots.figures import standard_figures
+
+        figures = standard_figures(result)
+        for figure in setup.figures:
+            figures.update(figure(result))  # a scenario's own figures replace standard ones
+    summary = write_run(
+        result,
+        out,
+        scenario,
+        figures=figures,
+        extra_metrics=extra_metrics,
+        extra_files=_mat_file(result) if getattr(args, "mat", False) else None,
+        force=args.force,
+    )
+    metrics = summary["metrics"]
+    print(f"scenario {scenario['name']!r}: {result.time[-1]:.6g} s simulated in {wall:.2f} s")
+    from uwsnake.analysis.descriptions import summary_lines  # value, unit, meaning
+
+    for line in summary_lines(metrics):
+        print(f"  {line}")
+    print(f"results written to {out.resolve()}")
+    if diverged is not None:
+        print(f"error: {diverged}", file=sys.stderr)
+        return 3
+    return 0
+
+
+def _interrupted(error: KeyboardInterrupt, scenario, wall: float) -> str:
+    # the simulated time where the executor stopped, if it says (attribute ``time``)
+    at = getattr(error, "time", None)
+    where = f"at t = {at:.4g} s" if at is not None else f"after {wall:.1f} s of wall time"
+    return f"interrupted {where} of the {scenario.duration:g} s run; no results written"
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``run SCENARIO [--out DIR] [--force] [--seed N] [--set K=V] [--no-plots] [--mat]``."""
+    run = subparsers.add_parser("run", description="Run a scenario and write its run directory.")
+    run.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    run.add_argument("--out", help="results directory (default results/<name>)")
+    run.add_argument("--seed", type=int, help="random seed (overrides the scenario's)")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="replace --out even if it is a non-empty directory that is not a run directory "
+        "(deleting what it holds)",
+    )
+    run.add_argument("--mat", action="store_true", help="also write timeseries.mat (MATLAB)")
+    add_budget_options(run)
+    run.set_defaults(func=command)
+    return run
