@@ -10,7 +10,7 @@ import sys
 HERE = pathlib.Path(__file__).parent
 sys.path.insert(0, str(HERE))
 
-MODULES = ["bench_simulation", "bench_sweep"]
+MODULES = ["bench_startup", "bench_simulation", "bench_sweep"]
 
 
 def main() -> None:
