@@ -179,3 +179,11 @@ def test_the_compiled_executor_gives_the_same_numbers_in_any_chunking(monkeypatc
     np.testing.assert_array_equal(chunked.torques, whole.torques)
     for name, values in whole.signals.items():
         np.testing.assert_array_equal(chunked.signals[name], values)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_progress_is_shown_on_request_and_quiet_otherwise(compiled, capsys):
+    simulate(MODEL, JointPD(9, 0.01), GAIT, duration=1.0, compiled=compiled, progress=True)
+    assert "/100 [" in capsys.readouterr().err  # a tqdm bar over the 100 sample periods
+    simulate(MODEL, JointPD(9, 0.01), GAIT, duration=1.0, compiled=compiled)
+    assert capsys.readouterr().err == ""  # not a terminal: quiet

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from uwsnake.io.leftovers import TAG_PATTERN, is_stale, log_leftover, writer_tag
+from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.sim.result import Result
 
 __all__ = [
@@ -25,6 +26,10 @@ __all__ = [
     "write_json",
     "write_timeseries",
 ]
+
+#: Rows per chunk of ``timeseries.csv``; a table of more than CSV_PROGRESS_ROWS rows shows a
+#: progress bar on a terminal.
+CSV_CHUNK_ROWS, CSV_PROGRESS_ROWS = 20_000, 200_000
 
 
 def ensure_directory(path: str | os.PathLike) -> Path:
@@ -208,6 +213,10 @@ def timeseries_columns(result: Result) -> tuple[list[str], np.ndarray]:
 def write_timeseries(path: str | os.PathLike, result: Result) -> None:
     """Write ``timeseries.csv`` (header row, one row per sample, 10 significant digits)."""
     names, table = timeseries_columns(result)
-    with atomic_write(path) as handle:
+    show = wants_progress(None, len(table), threshold=CSV_PROGRESS_ROWS)
+    with atomic_write(path) as handle, progress_bar(len(table), unit="row", show=show) as bar:
         handle.write(",".join(names) + "\n")
-        np.savetxt(handle, table, delimiter=",", fmt="%.10g")
+        for start in range(0, len(table), CSV_CHUNK_ROWS):
+            chunk = table[start : start + CSV_CHUNK_ROWS]
+            np.savetxt(handle, chunk, delimiter=",", fmt="%.10g")
+            bar.update(len(chunk))

@@ -40,6 +40,7 @@ from uwsnake.plots.robot import (
 )
 from uwsnake.plots.style import check_result, style_axes
 from uwsnake.plots.video import check_video_path, write_video
+from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_real
 
@@ -53,6 +54,8 @@ __all__ = [
 
 #: Axes modes: follow the robot's CM, or fixed to the whole path.
 VIEWS = ("follow", "fixed")
+#: Animations of at least this many frames show a progress bar on a terminal.
+ANIMATION_PROGRESS_FRAMES = 100
 
 _MOVING = ("trail", "body", "head_link", "head", "cm", "time")  # redrawn at every frame
 _AXES_RECT = (0.1, 0.09, 0.86, 0.82)  # left, bottom, width, height (figure fraction)
@@ -404,9 +407,10 @@ class SwimAnimation:
         sample = None
         if path.suffix.lower() == ".gif":  # the palette: the colours of the first and last frames
             sample = np.concatenate([self.render(0), self.render(len(self) - 1)], axis=0)
-        return write_video(
-            path, self.frames(), size=self.size, fps=self.fps, palette_sample=sample
-        )
+        show = wants_progress(None, len(self), threshold=ANIMATION_PROGRESS_FRAMES)
+        with progress_bar(len(self), unit="frame", show=show) as bar:
+            frames = (bar.update() or frame for frame in self.frames())
+            return write_video(path, frames, size=self.size, fps=self.fps, palette_sample=sample)
 
 
 def _as_result(run_dir_or_result: object) -> Result:

@@ -83,7 +83,7 @@ class Actuators:
         ------
         ValueError
             Naming the entry whose shape or range does not fit, or a delay that is not a
-            whole number of sample periods.
+            whole number of sample periods or whose queue does not fit in memory.
         """
         shape = (n_joints,)
         inf = np.full(shape, math.inf)
@@ -107,7 +107,14 @@ class Actuators:
                 f"delay={self.delay!r} s is not a whole number of sample periods "
                 f"sample_time={sample_time!r} s; valid: a multiple of sample_time"
             )
-        return ActuatorState(limit, rate_step, efficiency, samples)
+        try:
+            return ActuatorState(limit, rate_step, efficiency, samples)
+        except (MemoryError, ValueError):  # the queue of torques in transit cannot be made
+            raise ValueError(
+                f"delay={self.delay!r} s is {samples:.3g} sample periods: its queue of "
+                f"{samples:.3g} x {n_joints} torques does not fit in memory; valid: a shorter "
+                "delay"
+            ) from None
 
 
 class ActuatorState:

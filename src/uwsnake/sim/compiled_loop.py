@@ -20,6 +20,7 @@ from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.compiled import N_COEF, dopri_interval, max_abs, rk4_interval
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
+from uwsnake.progress import progress_bar
 from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators, actuator_stage
 from uwsnake.sim.result import Result
@@ -312,11 +313,13 @@ def run_linear_form(
     max_rate: float = 1e3,
     name: str = "controller",
     table=None,
+    progress: bool = False,
 ) -> BatchResult:
     """:func:`simulate_batch` for a controller given by its linear form ``form``.
 
-    ``sample_time`` is the controller's period, ``name`` names it in errors and ``table``
-    is the reference tabulated at the sample instants, if the caller has it already.
+    ``sample_time`` is the controller's period, ``name`` names it in errors, ``table``
+    is the reference tabulated at the sample instants, if the caller has it already, and
+    ``progress`` shows a progress bar.
     """
     n_samples = check_sample_count(duration, sample_time)
     check_integer("substeps", substeps, minimum=1)
@@ -380,7 +383,9 @@ def run_linear_form(
         np.ascontiguousarray(rate_d, dtype=float),
     )
     chunk = chunk_rows(n, n_batch, substeps)
-    for start in range(0, rows, chunk):  # Python sees Ctrl-C between chunks
+    bar = progress_bar(rows - 1, unit="T", show=progress)  # sample periods, as the Python loop
+    for start in range(0, rows, chunk):  # Python sees Ctrl-C (and shows progress) between chunks
+        bar.update(max(0, min(start + chunk, rows - 1) - start))
         _run_batch(
             *loop_state,
             start,
@@ -405,6 +410,7 @@ def run_linear_form(
             diverged,
             stiff,
         )
+    bar.close()
     diverged_at = np.where(diverged >= 0, time[np.maximum(diverged, 0)], np.nan)
     k = n - 1
     return BatchResult(time, states, outputs[..., :k], outputs[..., k:], w, diverged_at, stiff)

@@ -19,10 +19,11 @@ from threadpoolctl import threadpool_limits
 from uwsnake.control.base import Controller
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
+from uwsnake.progress import wants_progress
 from uwsnake.sim.actuators import Actuators
 from uwsnake.sim.compiled_loop import batch_result, run_linear_form
 from uwsnake.sim.disturbance import Disturbance
-from uwsnake.sim.python_loop import run_python, with_disturbance_post
+from uwsnake.sim.python_loop import PROGRESS_SAMPLES, run_python, with_disturbance_post
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation, SimulationDiverged
 
@@ -66,7 +67,8 @@ def run_simulation(
     with threadpool_limits(limits=1, user_api="blas"):
         if obstacles:
             return run_python(simulation, progress=progress)
-        outcome = _run_compiled([simulation])[0]
+        show = wants_progress(progress, simulation.n_samples, threshold=PROGRESS_SAMPLES)
+        outcome = _run_compiled([simulation], progress=show)[0]
     if isinstance(outcome, SimulationDiverged):
         raise outcome
     return outcome
@@ -165,7 +167,9 @@ def _equal(a, b) -> bool:
     return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
 
 
-def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDiverged]:
+def _run_compiled(
+    simulations: list[Simulation], *, progress: bool = False
+) -> list[Result | SimulationDiverged]:
     """One compiled batch of simulations that share a batch key."""
     first = simulations[0]
     time = first.time
@@ -196,6 +200,7 @@ def _run_compiled(simulations: list[Simulation]) -> list[Result | SimulationDive
         max_rate=first.max_rate,
         name=type(first.controller).__name__,
         table=first.reference_table,
+        progress=progress,
     )
     logged = first.linear_form.logged
     stage = first.actuator_state()
@@ -277,7 +282,7 @@ def simulate(
     disturbance, plant_schedule, seed, max_rate, metadata
         As in :class:`~uwsnake.sim.Simulation`.
     progress : bool, optional
-        Show a progress bar (Python executor); default: on a terminal for long runs.
+        Show a progress bar; default: on a terminal for runs of 5000 samples or more.
     compiled : bool, optional
         ``True`` demands the compiled executor (ValueError naming what prevents it),
         ``False`` the Python one; default: the planner's choice.
@@ -297,10 +302,8 @@ def simulate(
         actuators = Actuators(torque_limit=torque_limit, efficiency=actuator_efficiency)
     if sensor is None:
         sensors = ()
-    elif callable(sensor):
-        sensors = (sensor,)
     else:
-        sensors = tuple(sensor)
+        sensors = sensor  # one callable or a sequence of them (Simulation checks each)
     simulation = Simulation(
         model=model,
         controller=controller,

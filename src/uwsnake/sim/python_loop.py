@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from tqdm import tqdm
 
 from uwsnake.models.compiled import state_derivative
+from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.references.gaits import Reference
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation, SimulationDiverged
@@ -233,8 +232,16 @@ class SampledLoop:
             measured = sensor(t, measured, self.rng)
         if k == 0:
             controller.reset(t, measured, reference)
-        command = np.asarray(controller.update(t, measured, reference), dtype=float)  # 3
-        if command.shape != (self.n_joints,) or not math.isfinite(command.sum()):
+        command = controller.update(t, measured, reference)  # 3
+        try:
+            command = np.asarray(command, dtype=float)
+        except (TypeError, ValueError):
+            pass  # not numbers: refused just below, naming the controller
+        if (
+            not isinstance(command, np.ndarray)
+            or command.shape != (self.n_joints,)
+            or not math.isfinite(command.sum())
+        ):
             raise ValueError(
                 f"controller returned torque {command!r} at t = {t:.6g} s "
                 f"({type(controller).__name__}); expected finite ({self.n_joints},)"
@@ -278,12 +285,8 @@ def run_python(simulation: Simulation, *, progress: bool | None = None) -> Resul
     """
     loop = SampledLoop(simulation)
     n_samples = simulation.n_samples
-    show = (
-        progress
-        if progress is not None
-        else (sys.stderr.isatty() and n_samples >= PROGRESS_SAMPLES)
-    )
-    with tqdm(total=n_samples, disable=not show, unit="T", leave=False) as bar:
+    show = wants_progress(progress, n_samples, threshold=PROGRESS_SAMPLES)
+    with progress_bar(n_samples, unit="T", show=show) as bar:
         for _ in range(n_samples):
             reason = loop.step()
             if reason is not None:

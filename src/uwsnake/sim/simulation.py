@@ -11,7 +11,7 @@ The executors (:mod:`uwsnake.sim.python_loop`, :mod:`uwsnake.sim.compiled_loop`)
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -141,6 +141,7 @@ class Simulation:
             raise ValueError(f"model={self.model!r} is not a FullModel")
         if not isinstance(self.actuators, Actuators):
             raise ValueError(f"actuators={self.actuators!r} is not an Actuators")
+        self._check_components()
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator={self.integrator!r}; valid: {INTEGRATORS}")
         check_integer("substeps", self.substeps, minimum=1)
@@ -162,21 +163,71 @@ class Simulation:
         check_real("controller.sample_time", sample_time, positive=True, unit="s")
         check_sample_count(self.duration, sample_time)
         n, size = self.model.n_links, self.model.state_size
-        x0 = np.zeros(size) if self.x0 is None else np.array(self.x0, dtype=float)
+        try:
+            x0 = np.zeros(size) if self.x0 is None else np.array(self.x0, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"x0={self.x0!r} is not an array of numbers; the plant with n_links={n} needs "
+                f"a finite state of shape ({size},)"
+            ) from None
         if x0.shape != (size,) or not np.all(np.isfinite(x0)):
             raise ValueError(
                 f"x0 has shape {x0.shape} (finite: {bool(np.all(np.isfinite(x0)))}); "
                 f"the plant with n_links={n} needs a finite state of shape ({size},)"
             )
         object.__setattr__(self, "x0", x0)
-        object.__setattr__(self, "sensors", tuple(self.sensors))
-        object.__setattr__(self, "metadata", dict(self.metadata))
         self._check_sizes(n)
         self.actuator_state()  # validates shapes and the delay
 
+    def _check_components(self) -> None:
+        """Each component has the methods its contract names (else ValueError naming it)."""
+        for method in ("reset", "update"):
+            if not callable(getattr(self.controller, method, None)):
+                raise ValueError(
+                    f"controller={self.controller!r} has no {method}() method; valid: a "
+                    "uwsnake.control.Controller"
+                )
+        if not callable(self.reference):
+            raise ValueError(
+                f"reference={self.reference!r} is not callable; valid: reference(t) -> Reference"
+            )
+        if self.disturbance is not None and not all(
+            callable(getattr(self.disturbance, method, None)) for method in ("reset", "sample")
+        ):
+            raise ValueError(
+                f"disturbance={self.disturbance!r} has no reset() and sample(); valid: None or "
+                "a uwsnake.sim.Disturbance"
+            )
+        if self.plant_schedule is not None and not callable(self.plant_schedule):
+            raise ValueError(
+                f"plant_schedule={self.plant_schedule!r} is not callable; valid: None or "
+                "plant_schedule(t) -> SnakeParams"
+            )
+        sensors = (self.sensors,) if callable(self.sensors) else self.sensors
+        try:
+            sensors = tuple(sensors)
+        except TypeError:
+            sensors = (sensors,)  # refused below as not callable
+        for i, sensor in enumerate(sensors):
+            if not callable(sensor):
+                raise ValueError(
+                    f"sensors[{i}]={sensor!r} is not callable; valid: sensor(t, x, rng) -> "
+                    "measured x"
+                )
+        object.__setattr__(self, "sensors", sensors)
+        if not isinstance(self.metadata, Mapping):
+            raise ValueError(f"metadata={self.metadata!r} is not a dict")
+        object.__setattr__(self, "metadata", dict(self.metadata))
+
     def _check_sizes(self, n: int) -> None:
         """Reference, controller and sensors agree with the plant's n_links (else ValueError)."""
-        joints = np.shape(self.reference(self.t0).joint_angles)
+        first = self.reference(self.t0)
+        if not hasattr(first, "joint_angles"):
+            raise ValueError(
+                f"reference {type(self.reference).__name__} returned {first!r} at t0; "
+                "valid: a Reference (joint_angles, joint_rates, joint_accelerations, heading)"
+            )
+        joints = np.shape(first.joint_angles)
         if joints != (n - 1,):
             raise ValueError(
                 f"reference {type(self.reference).__name__} gives joint angles of shape "
@@ -204,7 +255,8 @@ class Simulation:
     @cached_property
     def linear_form(self) -> LinearForm | None:
         """The controller's :class:`~uwsnake.control.LinearForm` (computed once), or None."""
-        return self.controller.linear_form()
+        form = getattr(self.controller, "linear_form", None)  # optional for duck types
+        return None if form is None else form()
 
     @cached_property
     def reference_table(self) -> Reference:

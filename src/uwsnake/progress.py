@@ -1,0 +1,21 @@
+"""Progress bars for long work, on a terminal only (quiet when stderr is not a terminal)."""
+
+from __future__ import annotations
+
+import sys
+
+__all__ = ["progress_bar", "wants_progress"]
+
+
+def wants_progress(progress: bool | None, amount: int, *, threshold: int) -> bool:
+    """``progress`` if given, else whether stderr is a terminal and ``amount >= threshold``."""
+    if progress is not None:
+        return bool(progress)
+    return amount >= threshold and sys.stderr.isatty()
+
+
+def progress_bar(total: int, *, unit: str, show: bool, description: str | None = None):
+    """A tqdm bar over ``total`` ``unit``s, or a silent stand-in when ``show`` is False."""
+    from tqdm import tqdm  # loaded on first use
+
+    return tqdm(total=total, unit=unit, disable=not show, leave=False, desc=description)
