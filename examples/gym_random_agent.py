@@ -1,7 +1,9 @@
 """Drive uwsnake/Swim-v0 with a fixed gait, then with random gait actions, for 200 steps each.
 
 The fixed gait is the paper's (A = pi/8, omega = 0.3 pi rad/s = 0.15 Hz, no offset), tracked
-by the environment's internal joint PD controller. Needs the ``rl`` extra
+by the environment's internal joint PD controller. Actions are normalised to [-1, 1]: the
+environment's ``normalised_action`` turns the physical gait into one, and ``info["gait"]``
+reports the physical gait of each step. Needs the ``rl`` extra
 (``pip install "uwsnake[rl]"``); runs headless in a few seconds.
 
     python examples/gym_random_agent.py
@@ -12,10 +14,9 @@ from __future__ import annotations
 import math
 
 import gymnasium
-import numpy as np
 
 STEPS = 200
-PAPER_GAIT = np.array([math.pi / 8, 0.15, 0.0], dtype=np.float32)  # A [rad], f [Hz], gamma [rad]
+PAPER_GAIT = (math.pi / 8, 0.15, 0.0)  # A [rad], f [Hz], gamma [rad]
 
 
 def run(env: gymnasium.Env, policy, seed: int = 0) -> tuple[float, dict]:
@@ -34,15 +35,18 @@ def run(env: gymnasium.Env, policy, seed: int = 0) -> tuple[float, dict]:
 def main() -> None:
     env = gymnasium.make("uwsnake.envs:uwsnake/Swim-v0", action_type="gait")
     duration = STEPS * env.unwrapped.dt
+    paper = env.unwrapped.normalised_action(PAPER_GAIT)  # (0, -0.7, 0)
+    print(f"paper gait A = {PAPER_GAIT[0]:.4f} rad, f = {PAPER_GAIT[1]} Hz: action {paper}")
     for name, policy in (
-        ("fixed paper gait", lambda _obs: PAPER_GAIT),
+        ("fixed paper gait", lambda _obs: paper),
         ("random gait actions", lambda _obs: env.action_space.sample()),
     ):
         total, info = run(env, policy)
         print(
             f"{name:>20}: total reward {total:8.3f} over {duration:g} s; "
             f"CM at ({info['x_position']:.3f}, {info['y_position']:.3f}) m, "
-            f"mean speed along +x {info['x_position'] / duration:.3f} m/s"
+            f"mean speed along +x {info['x_position'] / duration:.3f} m/s; last gait "
+            f"A = {info['gait'][0]:.3f} rad, f = {info['gait'][1]:.3f} Hz"
         )
     env.close()
 

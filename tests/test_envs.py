@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pathlib
 import subprocess
 import sys
 import warnings
@@ -21,7 +22,16 @@ from uwsnake.envs.spaces import GAIT_PHASE_SHIFT  # noqa: E402
 from uwsnake.envs.swim import SwimEnv  # noqa: E402
 
 ENV_ID = "uwsnake.envs:uwsnake/Swim-v0"
-PAPER_GAIT = np.array([math.pi / 8, 0.15, 0.0])  # A = pi/8, omega = 0.3 pi rad/s (Sec. 4)
+
+
+def gait_action(amplitude, frequency_hz, offset):
+    """The normalised gait action, from the docstring's table (A, f, gamma in [-1, 1])."""
+    return np.array(
+        [amplitude / (math.pi / 8) - 1.0, 2.0 * frequency_hz - 1.0, offset / (math.pi / 8)]
+    )
+
+
+PAPER_GAIT = gait_action(math.pi / 8, 0.15, 0.0)  # A = pi/8, omega = 0.3 pi rad/s (Sec. 4)
 
 
 def make(**kwargs):
@@ -63,16 +73,75 @@ def test_make_registers_once_and_dt_is_the_control_period():
 
 
 def test_spaces_have_the_documented_shapes():
-    env = SwimEnv()
+    env = SwimEnv(torque_limit=0.8)
     n = env.model.n_links
     assert env.action_space.shape == (n - 1,) and env.action_space.dtype == np.float32
-    assert np.all(env.action_space.high == np.float32(0.5))
     assert env.observation_space.shape == (2 * n + 2,)
     assert SwimEnv(include_position=True).observation_space.shape == (2 * n + 4,)
     gait = SwimEnv(action_type="gait").action_space
-    assert gait.shape == (3,)
-    np.testing.assert_allclose(gait.low, [0.0, 0.0, -math.pi / 8], rtol=1e-6)
-    np.testing.assert_allclose(gait.high, [math.pi / 4, 1.0, math.pi / 8], rtol=1e-6)
+    assert gait.shape == (3,) and gait.dtype == np.float32
+    for space in (env.action_space, gait):  # normalised, whatever the physical range
+        assert np.all(space.low == -1.0) and np.all(space.high == 1.0)
+
+
+def test_torque_in_info_is_the_clipped_action_times_the_limit():
+    env = SwimEnv(torque_limit=0.3)
+    env.reset(seed=0)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        action = rng.uniform(-1.6, 1.6, 8).astype(np.float32)  # some entries are clipped
+        _, _, _, _, info = env.step(action)
+        expected = 0.3 * np.clip(action.astype(np.float64), -1.0, 1.0)
+        np.testing.assert_array_equal(info["torque"], expected)
+        np.testing.assert_array_equal(env.physical_action(action), expected)
+        assert "gait" not in info
+    assert np.max(np.abs(info["torque"])) == pytest.approx(0.3)
+    np.testing.assert_allclose(env.normalised_action([0.3, -0.15] * 4), [1.0, -0.5] * 4)
+
+
+def test_gait_in_info_is_the_documented_scaling():
+    env = SwimEnv(action_type="gait")
+    env.reset(seed=0)
+    for action, expected in (
+        ([0.0, 0.0, 0.0], (math.pi / 8, 0.5, 0.0)),
+        ([-1.0, -1.0, -1.0], (0.0, 0.0, -math.pi / 8)),
+        ([1.0, 1.0, 1.0], (math.pi / 4, 1.0, math.pi / 8)),
+        ([3.0, -2.0, 0.5], (math.pi / 4, 0.0, math.pi / 16)),  # clipped to [-1, 1] first
+        (PAPER_GAIT, (math.pi / 8, 0.15, 0.0)),
+    ):
+        _, _, _, _, info = env.step(np.array(action))
+        np.testing.assert_allclose(info["gait"], expected, rtol=1e-12, atol=1e-15)
+        assert info["torque"].shape == (8,) and np.max(np.abs(info["torque"])) <= 0.5
+    np.testing.assert_allclose(
+        env.normalised_action([math.pi / 8, 0.15, 0.0]), [0.0, -0.7, 0.0], atol=1e-7
+    )
+    assert env.normalised_action([0.0, 0.0, 0.0]).dtype == np.float32
+
+
+def test_step_needs_a_reset_before_the_first_step_and_after_a_termination():
+    env = SwimEnv(joint_limit=0.2)
+    with pytest.raises(gymnasium.error.ResetNeeded, match="reset"):
+        env.step(np.zeros(8))
+    env.reset(seed=0)
+    terminated, steps = False, 0
+    while not terminated:
+        _, _, terminated, _, _ = env.step(np.array([1.0, -1.0] * 4))
+        steps += 1
+    assert steps < 20
+    with pytest.raises(gymnasium.error.ResetNeeded, match="reset"):
+        env.step(np.zeros(8))
+    env.reset(seed=0)
+    assert not env.step(np.zeros(8))[2]
+
+
+def test_stable_baselines3_env_checker_passes_without_warnings():
+    env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    for action_type in ("torque", "gait"):
+        for env in (SwimEnv(action_type=action_type), make(action_type=action_type)):
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                env_checker.check_env(env, warn=True)
+            env.close()
 
 
 def test_import_uwsnake_does_not_import_gymnasium():
@@ -163,7 +232,8 @@ def test_torque_steps_reproduce_simulate(sample_time, substeps):
     for k in range(steps):
         t = k * sample_time
         u = controller.update(t, env.state, gait(t))
-        env.step(u)
+        _, _, _, _, info = env.step(u / env.torque_limit)
+        np.testing.assert_allclose(info["torque"], np.clip(u, -0.5, 0.5), rtol=0, atol=1e-15)
         states.append(env.state)
     states = np.array(states)
     assert np.abs(states[-1, n]) > 1e-3  # it moved
@@ -196,7 +266,7 @@ def test_gait_action_reproduces_simulate_with_pd_at_the_physics_rate():
     )
     states = [x0]
     for _ in range(steps):
-        env.step(np.array([amplitude, frequency, offset]))
+        env.step(gait_action(amplitude, frequency, offset))
         states.append(env.state)
     np.testing.assert_allclose(
         np.array(states), result.states[:: env.substeps], rtol=0, atol=1e-12
@@ -262,7 +332,7 @@ def test_path_reward_terms():
     env = SwimEnv(action_type="gait", reward_type="path", cross_track_weight=2.0)
     env.reset(seed=5)
     for _ in range(20):
-        _, reward, _, _, info = env.step(PAPER_GAIT + [0.0, 0.0, 0.1])
+        _, reward, _, _, info = env.step(gait_action(math.pi / 8, 0.15, 0.1))
     assert info["cross_track_error"] == info["y_position"]
     assert info["reward_cross_track"] == pytest.approx(-2.0 * abs(info["y_position"]))
     terms = info["reward_forward"] + info["reward_cross_track"] + info["reward_ctrl"]
@@ -272,9 +342,44 @@ def test_path_reward_terms():
 def test_control_cost_is_on_the_clipped_torque():
     env = SwimEnv(ctrl_cost_weight=0.3)
     env.reset(seed=0)
-    action = np.full(env.action_space.shape, 2.0)  # clipped to 0.5 N m
+    action = np.full(env.action_space.shape, 2.0)  # clipped to 1, 0.5 N m
     _, _, _, _, info = env.step(action)
     assert info["reward_ctrl"] == pytest.approx(-0.3 * 8 * 0.25)
+    np.testing.assert_array_equal(info["torque"], np.full(8, 0.5))
+
+
+def _mean_reward_terms(env, action, steps, *, skip):
+    env.reset(seed=0)
+    rows = []
+    for k in range(steps):
+        _, reward, terminated, _, info = env.step(action)
+        assert not terminated
+        if k >= skip:
+            rows.append((reward, info["reward_forward"], info["reward_ctrl"]))
+    return np.mean(rows, axis=0)
+
+
+def test_default_weights_pay_a_good_gait_and_nothing_for_doing_nothing():
+    # the paper's gait, PD-tracked: measured 0.102 m/s and sum(u^2) = 0.012 (N m)^2 per step
+    gait = SwimEnv(action_type="gait")
+    reward, forward, ctrl = _mean_reward_terms(gait, PAPER_GAIT, 600, skip=200)
+    assert forward == pytest.approx(0.102, rel=0.05)
+    assert ctrl == pytest.approx(-0.01 * 0.012, rel=0.1)
+    assert reward > 0.09 and -ctrl < 0.01 * forward
+    # faster gaits earn more: the cost does not make the fastest gait a loss
+    fast, _, _ = _mean_reward_terms(gait, gait_action(math.pi / 8, 1.0, 0.0), 400, skip=200)
+    assert fast > 3 * reward
+    # zero torque: the robot at rest stays at rest and earns exactly 0
+    torque = SwimEnv()
+    np.testing.assert_array_equal(_mean_reward_terms(torque, np.zeros(8), 100, skip=0), 0.0)
+    # the straight gait (A = 0, f = 0): the PD only removes the small initial joint noise
+    still = _mean_reward_terms(gait, np.array([-1.0, -1.0, 0.0]), 200, skip=0)
+    np.testing.assert_allclose(still, 0.0, atol=1e-4)
+    # a fresh policy's exploring torques, clip(N(0, 1), -1, 1): cost ~0.010 per step
+    torque.reset(seed=0)
+    rng = np.random.default_rng(0)
+    costs = [torque.step(np.clip(rng.normal(size=8), -1, 1))[4]["reward_ctrl"] for _ in range(200)]
+    assert np.mean(costs) == pytest.approx(-0.01 * 8 * 0.25 * 0.516, rel=0.1)
 
 
 def wrap(angle):
@@ -318,12 +423,52 @@ def test_divergence_terminates_with_info():
     env.reset(seed=0)
     start = env.state
     obs, reward, terminated, truncated, info = env.step(
-        np.array([100.0, -100.0] * 4, dtype=np.float32)
+        np.array([1.0, -1.0] * 4, dtype=np.float32)
     )
     assert terminated and not truncated and info["diverged"]
     assert np.all(np.isfinite(obs)) and math.isfinite(reward)
     assert info["reward_forward"] == 0.0
     np.testing.assert_array_equal(env.state, start)
+
+
+def test_step_after_a_termination_or_before_reset_raises_reset_needed():
+    # Gymnasium's Env.step: at the end of an episode, reset() must be called
+    env = SwimEnv(torque_limit=100.0)
+    with pytest.raises(gymnasium.error.ResetNeeded, match="no episode has started"):
+        env.step(np.zeros(8))
+    start, _ = env.reset(seed=0)
+    alternating = np.array([1.0, -1.0] * 4, dtype=np.float32)
+    obs, _, terminated, _, info = env.step(env.action_space.high * alternating)  # 100 N m
+    assert terminated and info["diverged"]
+    before = env.state
+    for _ in range(2):  # not once: every further step, and nothing moves
+        with pytest.raises(gymnasium.error.ResetNeeded, match=r"t = 0.05 s \(diverged=True\)"):
+            env.step(np.zeros(8))
+        np.testing.assert_array_equal(env.state, before)
+    again, _ = env.reset(seed=0)  # a new episode, from the start
+    np.testing.assert_array_equal(again, start)
+    obs, _, terminated, _, info = env.step(np.zeros(8))
+    assert not terminated and info["time"] == pytest.approx(0.05)
+    # a joint-limit termination ends the episode the same way
+    folding = SwimEnv(joint_limit=math.pi / 2)
+    folding.reset(seed=0)
+    while not folding.step(folding.action_space.high * alternating)[2]:
+        pass
+    with pytest.raises(gymnasium.error.ResetNeeded, match="diverged=False"):
+        folding.step(np.zeros(8))
+
+
+def test_vector_autoreset_restarts_a_terminated_episode():
+    # the vector envs' autoreset calls reset() after a termination, so they never hit the error
+    envs = gymnasium.vector.SyncVectorEnv([lambda: SwimEnv(torque_limit=100.0)])
+    envs.reset(seed=3)
+    kick = envs.single_action_space.high * np.array([1.0, -1.0] * 4, dtype=np.float32)
+    _, _, terminated, _, _ = envs.step(kick[None, :])
+    assert terminated[0]
+    obs, reward, terminated, truncated, _ = envs.step(np.zeros((1, 8), dtype=np.float32))
+    assert not terminated[0] and not truncated[0] and reward[0] == 0.0
+    assert np.all(np.isfinite(obs)) and np.max(np.abs(obs[0][8:16])) == 0.0  # at rest again
+    envs.close()
 
 
 def test_joint_limit_terminates_folded_robots():
@@ -332,7 +477,7 @@ def test_joint_limit_terminates_folded_robots():
     steps = 0
     terminated = False
     while not terminated and steps < 40:
-        _, _, terminated, _, info = env.step(np.array([0.5, -0.5] * 4))
+        _, _, terminated, _, info = env.step(np.array([1.0, -1.0] * 4))
         steps += 1
     assert terminated and info["joint_limit_exceeded"] and not info["diverged"]
     assert np.max(np.abs(env.model.joint_angles(env.state))) > math.pi / 2
@@ -345,7 +490,7 @@ def test_joint_limit_terminates_folded_robots():
     free = SwimEnv()
     free.reset(seed=0)
     for _ in range(40):
-        _, _, terminated, _, info = free.step(np.array([0.5, -0.5] * 4))
+        _, _, terminated, _, info = free.step(np.array([1.0, -1.0] * 4))
         assert not terminated and not info["joint_limit_exceeded"]
 
 
@@ -376,6 +521,30 @@ def test_rgb_array_render(kwargs):
     assert np.any((image[..., 0] > 180) & (image[..., 1] < 110) & (image[..., 2] < 130))
     env.close()
     env.close()
+
+
+def test_render_size_is_the_width_and_height_arguments():
+    env = make(render_mode="rgb_array", width=320, height=200)
+    env.reset(seed=0)
+    image = env.render()
+    assert image.shape == (200, 320, 3) and image.dtype == np.uint8
+    assert np.any(np.all(image < 80, axis=-1))  # the body is drawn
+    env.close()
+
+
+def test_the_documented_snippet_runs():
+    """The code block of docs/interop.md's Gymnasium section, with warnings as errors."""
+    text = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "interop.md").read_text()
+    marker = "<!-- executed by tests/test_envs.py: gymnasium -->\n```python\n"
+    assert marker in text, "docs/interop.md lost the Gymnasium snippet"
+    code = text.split(marker, 1)[1].split("\n```", 1)[0]
+    namespace: dict = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        exec(compile(code, "docs/interop.md:gymnasium", "exec"), namespace)  # noqa: S102
+    np.testing.assert_allclose(namespace["gait"], (math.pi / 8, 0.15, 0.0), rtol=1e-6)
+    assert namespace["torque"].shape == (8,)
+    assert namespace["env"].render().shape == (360, 640, 3)
 
 
 def test_render_without_mode_returns_none():
@@ -411,6 +580,9 @@ def test_render_without_mode_returns_none():
         ("joint_limit", 0.0),
         ("joint_limit", 4.0),
         ("render_mode", "human"),
+        ("width", 8),
+        ("width", 320.0),
+        ("height", True),
     ],
 )
 def test_bad_arguments_raise_value_error_naming_them(name, value):

@@ -19,10 +19,10 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 NUMBER = r"([-+]?\d+\.\d+)"
 
 
-def run_example(name: str, tmp_path: pathlib.Path) -> str:
-    """Run ``examples/name`` in ``tmp_path`` with the Agg backend; return its stdout."""
+def run_example(name: str, tmp_path: pathlib.Path, *args: str) -> str:
+    """Run ``examples/name args`` in ``tmp_path`` with the Agg backend; return its stdout."""
     done = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / name)],
+        [sys.executable, str(ROOT / "examples" / name), *args],
         cwd=tmp_path,
         env={**os.environ, "MPLBACKEND": "Agg"},
         capture_output=True,
@@ -64,6 +64,21 @@ def check_gym_random_agent(stdout: str) -> None:
     assert speed == pytest.approx(0.090, rel=0.1)
 
 
+def check_train_ppo(stdout: str) -> None:
+    # a 2048-step smoke run (one PPO rollout; the 100k-step run is in docs/interop.md): a fresh
+    # policy's mean action is ~0, the middle gait A = pi/8, f = 0.5 Hz (measured 0.291 m/s)
+    before = figure(stdout, rf"return before training: {NUMBER}")
+    assert figure(stdout, rf"before training: .*mean speed {NUMBER} m/s") == pytest.approx(
+        0.291, rel=0.1
+    )
+    assert figure(stdout, rf"before training: .*mean A = {NUMBER} rad") == pytest.approx(
+        0.393, rel=0.1
+    )
+    assert before == pytest.approx(1000 * 0.291, rel=0.1)  # 1000 steps, a small control cost
+    assert figure(stdout, rf"return after 2048 steps: {NUMBER}") > 0.0
+    assert figure(stdout, r"training episodes: (\d+)") == 2  # 1000-step episodes
+
+
 def check_l1_bode_margins(stdout: str) -> None:
     # the sampled L1 loop is stable: measured largest pole modulus 0.9536
     radius = figure(stdout, rf"max \|pole\| = {NUMBER}")
@@ -76,10 +91,16 @@ def check_paper_case1(stdout: str) -> None:
     assert figure(stdout, rf"rms\(y - y_id\) = {NUMBER} rad") == pytest.approx(0.0208, rel=0.1)
 
 
+#: Arguments and the optional module an example needs (skipped without it): PPO trains 2048
+#: steps here, a smoke run that needs stable-baselines3 (the ``rl`` extra, not ``test``).
+ARGUMENTS = {"train_ppo.py": ("--steps", "2048", "--eval-episodes", "1")}
+NEEDS = {"train_ppo.py": "stable_baselines3"}
+
 CHECKS = {
     "quickstart.py": check_quickstart,
     "custom_controller.py": check_custom_controller,
     "gym_random_agent.py": check_gym_random_agent,
+    "train_ppo.py": check_train_ppo,
     "l1_bode_margins.py": check_l1_bode_margins,
     "paper_case1.py": check_paper_case1,
 }
@@ -88,7 +109,10 @@ CHECKS = {
 @pytest.mark.slow
 @pytest.mark.parametrize("example", EXAMPLES, ids=[e.name for e in EXAMPLES])
 def test_example_prints_its_figure(example, tmp_path):
-    CHECKS[example.name](run_example(example.name, tmp_path))
+    if example.name in NEEDS:
+        pytest.importorskip(NEEDS[example.name])
+    stdout = run_example(example.name, tmp_path, *ARGUMENTS.get(example.name, ()))
+    CHECKS[example.name](stdout)
 
 
 def test_every_example_has_a_check():

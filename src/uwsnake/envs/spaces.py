@@ -1,20 +1,22 @@
-"""What the agent of ``uwsnake/Swim-v0`` sees and does: observation, state info, held torque."""
+"""What the agent of ``uwsnake/Swim-v0`` sees and does: observation, state info, action scale."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from numbers import Integral
 from typing import Any
 
 import numpy as np
 
-from uwsnake.control.base import Controller
 from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
 from uwsnake.references.angles import wrap_angle
+from uwsnake.validation import check_real
 
 __all__ = [
     "ACTION_TYPES",
+    "ActionScale",
     "GAIT_AMPLITUDE_MAX",
     "GAIT_FREQUENCY_MAX_HZ",
     "GAIT_OFFSET_MAX",
@@ -22,11 +24,9 @@ __all__ = [
     "JOINT_NOISE_FRACTION",
     "MAX_SAMPLE_TIME",
     "MAX_PHYSICS_STEP",
-    "REWARD_TYPES",
-    "action_bounds",
     "MAX_RATE",
     "POSITION_BOUND",
-    "HeldTorque",
+    "episode_options",
     "observation",
     "observation_bound",
     "physics_substeps",
@@ -36,8 +36,6 @@ __all__ = [
 
 #: Action types: joint torques, or the parameters of a PD-tracked lateral undulation gait.
 ACTION_TYPES = ("torque", "gait")
-#: Reward types: speed along a direction, or progress along a straight path.
-REWARD_TYPES = ("forward", "path")
 #: Largest RK4 step [s] (the step at which the simulator and the PD gains are designed).
 MAX_PHYSICS_STEP = 0.01
 #: Largest control period [s] (keeps ``metadata["render_fps"]`` >= 1).
@@ -56,21 +54,6 @@ JOINT_NOISE_FRACTION = 0.1
 MAX_RATE = 1e3
 #: Bound of the CM position entries of the observation [m] (the observation is clipped there).
 POSITION_BOUND = 1e4
-
-
-class HeldTorque(Controller):
-    """The agent as a controller: returns the torque it was last given (``torque``, [N m])."""
-
-    def __init__(self, n_links: int, sample_time: float) -> None:
-        self.n_links, self.sample_time = n_links, sample_time
-        self.torque = np.zeros(n_links - 1)
-
-    def reset(self, t0, x0, reference) -> None:
-        """Nothing to clear: the agent holds the state."""
-
-    def update(self, t, x, reference) -> np.ndarray:
-        """Return the held torque."""
-        return self.torque
 
 
 def _body_frame(layout: StateLayout, x: np.ndarray) -> tuple[float, float, float]:
@@ -97,6 +80,22 @@ def plant_params(params: SnakeParams | None, current) -> SnakeParams:
         ) from None
 
 
+def episode_options(
+    reset_noise_scale: float, joint_limit: float | None, *, include_position: bool
+) -> tuple[float, float | None, bool]:
+    """Validated initial-heading bound [rad], joint limit [rad] or None, position flag."""
+    scale = check_real(
+        "reset_noise_scale", reset_noise_scale, minimum=0.0, maximum=math.pi, unit="rad"
+    )
+    if joint_limit is not None:
+        joint_limit = check_real(
+            "joint_limit", joint_limit, positive=True, maximum=math.pi, unit="rad"
+        )
+    if not isinstance(include_position, bool | np.bool_):
+        raise ValueError(f"include_position={include_position!r}; valid: True or False")
+    return scale, joint_limit, bool(include_position)
+
+
 def physics_substeps(sample_time: float, substeps: int | None) -> int:
     """RK4 steps per control period: the fewest with a step <= MAX_PHYSICS_STEP by default."""
     minimum = max(1, math.ceil(sample_time / MAX_PHYSICS_STEP - 1e-9))
@@ -110,12 +109,48 @@ def physics_substeps(sample_time: float, substeps: int | None) -> int:
     return int(substeps)
 
 
-def action_bounds(action_type: str, n_links: int, torque_limit: float):
-    """``(low, high)`` of the action: joint torques [N m], or (A [rad], f [Hz], gamma [rad])."""
-    if action_type == "torque":
-        return np.full(n_links - 1, -torque_limit), np.full(n_links - 1, torque_limit)
-    low = np.array([0.0, 0.0, -GAIT_OFFSET_MAX])
-    return low, np.array([GAIT_AMPLITUDE_MAX, GAIT_FREQUENCY_MAX_HZ, GAIT_OFFSET_MAX])
+@dataclass(frozen=True)
+class ActionScale:
+    """The affine map from the agent's action ``a`` in [-1, 1] to physical units.
+
+    ``physical = centre + half_range * clip(a, -1, 1)``: -1 is the lower bound, 1 the upper
+    and 0 the middle of the range (a torque action is exactly ``torque_limit * a``).
+
+    Parameters
+    ----------
+    centre, half_range : ndarray
+        Middle and half width of each entry's physical range (``half_range > 0``).
+    """
+
+    centre: np.ndarray
+    half_range: np.ndarray
+
+    @classmethod
+    def for_action(cls, action_type: str, n_links: int, torque_limit: float) -> ActionScale:
+        """Joint torques [N m] in +-torque_limit, or (A [rad], f [Hz], gamma [rad])."""
+        if action_type == "torque":
+            return cls(np.zeros(n_links - 1), np.full(n_links - 1, torque_limit))
+        half = np.array([GAIT_AMPLITUDE_MAX / 2, GAIT_FREQUENCY_MAX_HZ / 2, GAIT_OFFSET_MAX])
+        return cls(np.array([half[0], half[1], 0.0]), half)
+
+    @property
+    def low(self) -> np.ndarray:
+        """Physical value of the action -1."""
+        return self.centre - self.half_range
+
+    @property
+    def high(self) -> np.ndarray:
+        """Physical value of the action 1."""
+        return self.centre + self.half_range
+
+    def physical(self, action: np.ndarray) -> np.ndarray:
+        """The physical value of ``action`` (clipped to [-1, 1] first)."""
+        unit = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return self.centre + self.half_range * unit
+
+    def normalised(self, physical: np.ndarray) -> np.ndarray:
+        """The action whose physical value is ``physical`` (the inverse of :meth:`physical`)."""
+        return (np.asarray(physical, dtype=np.float64) - self.centre) / self.half_range
 
 
 def observation_bound(n_links: int, *, include_position: bool) -> np.ndarray:

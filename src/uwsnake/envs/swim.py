@@ -15,16 +15,19 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from uwsnake.control.pd import JointPD
+from uwsnake.envs.loop import advance, agent_simulation
+from uwsnake.envs.rewards import (
+    CROSS_TRACK_WEIGHT,
+    CTRL_COST_WEIGHT,
+    FORWARD_REWARD_WEIGHT,
+    Reward,
+)
 from uwsnake.envs.spaces import (
     ACTION_TYPES,
-    GAIT_PHASE_SHIFT,
     JOINT_NOISE_FRACTION,
-    MAX_RATE,
     MAX_SAMPLE_TIME,
-    REWARD_TYPES,
-    HeldTorque,
-    action_bounds,
+    ActionScale,
+    episode_options,
     observation,
     observation_bound,
     physics_substeps,
@@ -34,9 +37,8 @@ from uwsnake.envs.spaces import (
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
-from uwsnake.references.commanded import CommandedUndulation
-from uwsnake.sim import Actuators, SampledLoop, Simulation
-from uwsnake.validation import check_real
+from uwsnake.sim import SampledLoop
+from uwsnake.validation import check_integer, check_real
 
 __all__ = ["SwimEnv"]
 
@@ -67,13 +69,16 @@ class SwimEnv(gymnasium.Env):
 
     ## Action Space
 
-    ``action_type="torque"`` (default): ``Box(-torque_limit, torque_limit, (n - 1,),
-    float32)``, the joint torques held over the period (actions outside are clipped):
+    ``Box(-1, 1, (k,), float32)`` in both action types (actions outside are clipped); the
+    environment scales the action ``a`` to physical units and reports them in ``info``.
 
-    | Num       | Action                                   | Min           | Max          | Unit |
-    |-----------|------------------------------------------|---------------|--------------|------|
-    | 0 .. n-2  | torque u_{i+1} of joint i + 1 (tail      | -torque_limit | torque_limit | N m  |
-    |           | first): +u on link i + 1, -u on link i+2 |               |              |      |
+    ``action_type="torque"`` (default, k = n - 1): the joint torques held over the period,
+    ``u = torque_limit * a``, in ``info["torque"]`` [N m]:
+
+    | Num       | Action                                   | Min | Max | Physical value [N m] |
+    |-----------|------------------------------------------|-----|-----|----------------------|
+    | 0 .. n-2  | torque u_{i+1} of joint i + 1 (tail      | -1  | 1   | torque_limit * a_i   |
+    |           | first): +u on link i + 1, -u on link i+2 |     |     |                      |
 
     The default limit 0.5 N m is about 6 times the peak torque (0.086 N m, 0.039 N m RMS)
     the package's PD baseline (:class:`uwsnake.control.JointPD`) needs to track the paper's
@@ -82,22 +87,24 @@ class SwimEnv(gymnasium.Env):
     PD's peak torque reaches the limit near f = 0.65 Hz (0.44 N m at 0.6 Hz, 0.53 N m at
     0.7 Hz; forward speed 0.10 m/s at 0.15 Hz, 0.34 m/s at 0.6 Hz).
 
-    ``action_type="gait"``: ``Box([0, 0, -pi/8], [pi/4, 1, pi/8], (3,), float32)``, the
-    parameters of the lateral undulation ``phi_ref,i = A sin(psi + (i - 1) pi/4) + gamma``
+    ``action_type="gait"`` (k = 3): the parameters of the lateral undulation
+    ``phi_ref,i = A sin(psi + (i - 1) pi/4) + gamma``
     (:class:`uwsnake.references.commanded.CommandedUndulation`) with phase
-    ``dpsi/dt = 2 pi f``. An internal
+    ``dpsi/dt = 2 pi f``, in ``info["gait"] = (A [rad], f [Hz], gamma [rad])``. An internal
     :class:`uwsnake.control.JointPD` (default gains) tracks it at every RK4 step (the rate
-    its gains are designed for); its torques are saturated at ``torque_limit``. The phase is
-    integrated, so it is continuous when the frequency changes; it starts at 0 on reset.
+    its gains are designed for); its torques are saturated at ``torque_limit``
+    (``info["torque"]``: those of the last RK4 step). The phase is integrated, so it is
+    continuous when the frequency changes; it starts at 0 on reset.
 
-    | Num | Action                                  | Min   | Max  | Unit |
-    |-----|-----------------------------------------|-------|------|------|
-    | 0   | amplitude A                             | 0     | pi/4 | rad  |
-    | 1   | frequency f (omega = 2 pi f)            | 0     | 1    | Hz   |
-    | 2   | joint offset gamma (turns the robot)    | -pi/8 | pi/8 | rad  |
+    | Num | Action                                 | Min | Max | Physical value     | Unit |
+    |-----|----------------------------------------|-----|-----|--------------------|------|
+    | 0   | amplitude A in [0, pi/4]               | -1  | 1   | A = (1 + a_0) pi/8 | rad  |
+    | 1   | frequency f in [0, 1] (omega = 2 pi f) | -1  | 1   | f = (1 + a_1) / 2  | Hz   |
+    | 2   | joint offset gamma (turns the robot)   | -1  | 1   | gamma = a_2 pi/8   | rad  |
 
-    The frequency is in Hz rather than rad/s so that the action box stays inside [0, 1], as
-    Gymnasium's checker recommends; 1 Hz (2 pi rad/s) covers both gaits of the paper.
+    The action 0 is the middle gait A = pi/8, f = 0.5 Hz, gamma = 0; (-1, -1, 0) holds the
+    robot straight; the paper's gait A = pi/8, f = 0.15 Hz is (0, -0.7, 0).
+    :meth:`normalised_action` maps physical values to actions, :meth:`physical_action` back.
 
     ## Observation Space
 
@@ -131,16 +138,18 @@ class SwimEnv(gymnasium.Env):
 
     The reward is the sum of the ``info["reward_*"]`` terms: ``reward_forward + reward_ctrl``
     (forward) or ``reward_forward + reward_cross_track + reward_ctrl`` (path; the forward term
-    is then the along-track progress rate). Default weights: 1 (m/s) per m/s;
-    0.1 (m/s)/(N m)^2, so the PD baseline's paper gait pays 0.0012 against its 0.10 forward
-    reward while saturated torques on all 8 joints pay 0.2; and 1 (m/s)/m, so 0.1 m of
-    cross-track error cancels the paper gait's forward reward.
+    is then the along-track progress rate). Default weights (:mod:`uwsnake.envs.rewards`,
+    where the measurements behind them are): 1 (m/s) per m/s; 0.01 (m/s)/(N m)^2, so the
+    paper's gait (gait action (0, -0.7, 0)) nets 0.102 per step (its cost 1.2e-4), the fast
+    gait A = pi/8, f = 1 Hz nets 0.405 (cost 0.007), the zero torque earns exactly 0 and a
+    fresh Gaussian policy's exploring torques (about 1.04 (N m)^2) cost 0.010; and
+    1 (m/s)/m, so 0.1 m of cross-track error cancels the paper gait's forward reward.
 
-    ``info`` also holds ``x_position``, ``y_position``, ``distance_from_origin`` [m],
-    ``x_velocity``, ``y_velocity`` (displacement / dt) and ``forward_speed``,
-    ``lateral_speed`` (body frame, as observed) [m/s], ``heading`` [rad], ``time`` [s],
-    ``diverged``, ``joint_limit_exceeded`` (step only) and, for path, ``cross_track_error``
-    [m].
+    ``info`` also holds ``torque`` [N m] and ``gait`` (step only; see Action Space),
+    ``x_position``, ``y_position``, ``distance_from_origin`` [m], ``x_velocity``,
+    ``y_velocity`` (displacement / dt) and ``forward_speed``, ``lateral_speed`` (body frame,
+    as observed) [m/s], ``heading`` [rad], ``time`` [s], ``diverged``,
+    ``joint_limit_exceeded`` (step only) and, for path, ``cross_track_error`` [m].
 
     ## Starting State
 
@@ -160,6 +169,10 @@ class SwimEnv(gymnasium.Env):
 
     With ``joint_limit`` set: when a joint angle leaves ``[-joint_limit, joint_limit]``:
     ``terminated=True``, ``info["joint_limit_exceeded"]=True`` (the step is kept).
+
+    After a termination, as before the first :meth:`reset`, :meth:`step` raises
+    ``gymnasium.error.ResetNeeded``: Gymnasium's ``Env.step`` requires a reset at the end of an
+    episode, and the environment never carries on from the state it stopped at.
 
     The model has no joint limits: links may pass through each other. Under random torques
     at the default limit, joints pass pi/2 within 2 to 6 steps and wind up several turns
@@ -199,7 +212,7 @@ class SwimEnv(gymnasium.Env):
     forward_reward_weight : float
         Weight of the forward (along-track) term, >= 0; default 1.
     ctrl_cost_weight : float
-        Weight of the torque cost [(m/s)/(N m)^2], >= 0; default 0.1.
+        Weight of the torque cost [(m/s)/(N m)^2], >= 0; default 0.01.
     cross_track_weight : float
         Weight of the cross-track term [(m/s)/m], >= 0 (path reward only); default 1.
     target_heading : float
@@ -214,12 +227,16 @@ class SwimEnv(gymnasium.Env):
     joint_limit : float, optional
         Terminate when ``|phi_i| > joint_limit`` [rad], in (0, pi]; default None (never).
     render_mode : {None, "rgb_array"}
-        ``"rgb_array"``: :meth:`render` returns an (480, 480, 3) uint8 image.
+        ``"rgb_array"``: :meth:`render` returns a (height, width, 3) uint8 image.
+    width, height : int
+        Size of the rendered image [pixels], integers >= 16; default 480 x 480.
 
     Attributes
     ----------
     model : FullModel
         The plant.
+    reward : Reward
+        The reward's type, direction and weights.
     substeps : int
         RK4 steps per control period.
     """
@@ -234,15 +251,17 @@ class SwimEnv(gymnasium.Env):
         torque_limit: float = 0.5,
         action_type: str = "torque",
         reward_type: str = "forward",
-        forward_reward_weight: float = 1.0,
-        ctrl_cost_weight: float = 0.1,
-        cross_track_weight: float = 1.0,
+        forward_reward_weight: float = FORWARD_REWARD_WEIGHT,
+        ctrl_cost_weight: float = CTRL_COST_WEIGHT,
+        cross_track_weight: float = CROSS_TRACK_WEIGHT,
         target_heading: float = 0.0,
         reset_noise_scale: float = 0.1,
         include_position: bool = False,
         current: tuple[float, float] | None = None,
         joint_limit: float | None = None,
         render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
     ) -> None:
         params = plant_params(params, current)
         self.sample_time = check_real(
@@ -252,33 +271,24 @@ class SwimEnv(gymnasium.Env):
         self.torque_limit = check_real("torque_limit", torque_limit, positive=True, unit="N m")
         if action_type not in ACTION_TYPES:
             raise ValueError(f"action_type={action_type!r}; valid: {ACTION_TYPES}")
-        if reward_type not in REWARD_TYPES:
-            raise ValueError(f"reward_type={reward_type!r}; valid: {REWARD_TYPES}")
         self.action_type = action_type
-        self.reward_type = reward_type
-        for name, value in (
-            ("forward_reward_weight", forward_reward_weight),
-            ("ctrl_cost_weight", ctrl_cost_weight),
-            ("cross_track_weight", cross_track_weight),
-        ):
-            setattr(self, name, check_real(name, value, minimum=0.0))
-        self.target_heading = check_real("target_heading", target_heading, unit="rad")
-        self.reset_noise_scale = check_real(
-            "reset_noise_scale", reset_noise_scale, minimum=0.0, maximum=math.pi, unit="rad"
+        self.reward = Reward(
+            reward_type,
+            target_heading,
+            forward_weight=forward_reward_weight,
+            ctrl_weight=ctrl_cost_weight,
+            cross_track_weight=cross_track_weight,
         )
-        if joint_limit is not None:
-            joint_limit = check_real(
-                "joint_limit", joint_limit, positive=True, maximum=math.pi, unit="rad"
-            )
-        self.joint_limit = joint_limit
-        if not isinstance(include_position, bool | np.bool_):
-            raise ValueError(f"include_position={include_position!r}; valid: True or False")
-        self.include_position = bool(include_position)
+        self.reset_noise_scale, self.joint_limit, self.include_position = episode_options(
+            reset_noise_scale, joint_limit, include_position=include_position
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode={render_mode!r}; valid: None or {self.metadata['render_modes']}"
             )
         self.render_mode = render_mode
+        self.width = check_integer("width", width, minimum=16)
+        self.height = check_integer("height", height, minimum=16)
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.sample_time))}
 
         self.model = FullModel(params)
@@ -287,30 +297,15 @@ class SwimEnv(gymnasium.Env):
         self._h = self.sample_time / self.substeps
         self._layout = self.model.layout
         self._lift = np.array(chain_matrices(n).T)
-        self._direction = np.array([math.cos(self.target_heading), math.sin(self.target_heading)])
 
-        low, high = action_bounds(action_type, n, self.torque_limit)
-        self._gait_low, self._gait_high = low, high
-        self.action_space = spaces.Box(low.astype(np.float32), high.astype(np.float32))
-        # one step of the loop: the agent's torque held over the period, or a PD at the
-        # physics rate tracking the commanded gait (one RK4 step per PD sample)
-        if action_type == "torque":
-            self._controller = HeldTorque(n, self.sample_time)
-            self._gait = CommandedUndulation(n - 1, 0.0)
-            loop_substeps = self.substeps
-        else:
-            self._controller = JointPD(n, self._h)
-            self._gait = CommandedUndulation(n - 1, GAIT_PHASE_SHIFT)
-            loop_substeps = 1
-        self._simulation = Simulation(
-            model=self.model,
-            controller=self._controller,
-            reference=self._gait,
-            duration=self._controller.sample_time,
-            actuators=Actuators(torque_limit=self.torque_limit),
-            integrator="rk4",  # the physics step of the env's contract
-            substeps=loop_substeps,
-            max_rate=MAX_RATE,
+        self._scale = ActionScale.for_action(action_type, n, self.torque_limit)
+        self.action_space = spaces.Box(-1.0, 1.0, self._scale.centre.shape, dtype=np.float32)
+        self._controller, self._gait, self._simulation = agent_simulation(
+            self.model,
+            action_type,
+            sample_time=self.sample_time,
+            substeps=self.substeps,
+            torque_limit=self.torque_limit,
         )
         self._loop = SampledLoop(self._simulation, record=False)
 
@@ -319,6 +314,7 @@ class SwimEnv(gymnasium.Env):
 
         self._state = np.zeros(self.model.state_size)
         self._steps = 0
+        self._ended: str | None = "no episode has started"  # step refuses to run until reset
         self._trail: deque = deque(maxlen=TRAIL_LENGTH)
         self._renderer = None
 
@@ -333,6 +329,16 @@ class SwimEnv(gymnasium.Env):
     def physics_step(self) -> float:
         """RK4 step ``sample_time / substeps`` [s]."""
         return self._h
+
+    @property
+    def reward_type(self) -> str:
+        """``"forward"`` or ``"path"`` (see Rewards)."""
+        return self.reward.reward_type
+
+    @property
+    def target_heading(self) -> float:
+        """Direction of the target or of the path [rad]."""
+        return self.reward.target_heading
 
     @property
     def state(self) -> np.ndarray:
@@ -367,8 +373,7 @@ class SwimEnv(gymnasium.Env):
         )
         state = np.zeros(self.model.state_size)
         state[self._layout.link_angles] = self._lift @ joints + heading
-        self._state = state
-        self._steps = 0
+        self._state, self._steps, self._ended = state, 0, None
         self._gait.reset()
         self._loop = SampledLoop(dataclasses.replace(self._simulation, x0=state), record=False)
         self._trail.clear()
@@ -382,67 +387,58 @@ class SwimEnv(gymnasium.Env):
         Parameters
         ----------
         action : array_like
-            Joint torques (n - 1,) [N m] or gait parameters (A [rad], f [Hz], gamma [rad]);
-            clipped to the action space.
+            In [-1, 1] (clipped there): scaled joint torques (n - 1,) or gait parameters
+            (3,); see Action Space and :meth:`physical_action`.
 
         Returns
         -------
         observation : ndarray
         reward : float
         terminated : bool
-            True when the simulation diverged or a joint left ``joint_limit``.
+            True when the simulation diverged or a joint left ``joint_limit``; the next
+            :meth:`step` then raises ``gymnasium.error.ResetNeeded`` (as one before the first
+            :meth:`reset` does) until :meth:`reset` starts a new episode.
         truncated : bool
             Always False (the registered TimeLimit truncates).
         info : dict
             Reward terms and state information (see Rewards).
         """
+        if self._ended is not None:
+            raise gymnasium.error.ResetNeeded(f"{self._ended}: call reset() before step()")
         action = np.asarray(action, dtype=np.float64)
         if action.shape != self.action_space.shape or not np.all(np.isfinite(action)):
             raise ValueError(
                 f"action={action!r} must be finite with shape {self.action_space.shape}"
             )
-        before = self._state
+        before, physical = self._state, self._scale.physical(action)
         if self.action_type == "torque":
-            self._controller.torque = action
-            diverged, effort = self._advance(1)
+            self._controller.torque = physical
+            diverged, effort = advance(self._loop, 1)
         else:
-            amplitude, frequency, offset = np.clip(action, self._gait_low, self._gait_high)
-            self._gait.command(
-                self._loop.time,
-                amplitude=amplitude,
-                frequency=2.0 * math.pi * frequency,
-                offset=offset,
-            )
-            diverged, effort = self._advance(self.substeps)
+            amplitude, frequency, offset = physical
+            omega, now = 2.0 * math.pi * frequency, self._loop.time
+            self._gait.command(now, amplitude=amplitude, frequency=omega, offset=offset)
+            diverged, effort = advance(self._loop, self.substeps)
         after = self._loop.state
         if diverged:
             after = self._loop.state = before
-        folded = (
-            self.joint_limit is not None
-            and not diverged
-            and float(np.max(np.abs(self._layout.joint_angles(after)))) > self.joint_limit
-        )
-        self._state = after
-        self._steps += 1
+        limit, angles = self.joint_limit, np.abs(self._layout.joint_angles(after))
+        folded = limit is not None and not diverged and float(np.max(angles)) > limit
+        self._state, self._steps = after, self._steps + 1
         if self.render_mode is not None and not diverged:
             self._trail.append(after[self._layout.position].copy())
 
-        displacement = after[self._layout.position] - before[self._layout.position]
-        velocity = displacement / self.sample_time
-        reward_forward = self.forward_reward_weight * float(self._direction @ velocity)
-        reward_ctrl = -self.ctrl_cost_weight * effort
+        position = self._layout.position
+        velocity = (after[position] - before[position]) / self.sample_time
+        terms = self.reward.terms(velocity, effort, position=after[position])
         info = self._state_info(after, diverged=diverged)
-        info["joint_limit_exceeded"] = folded
-        info["x_velocity"] = float(velocity[0])
-        info["y_velocity"] = float(velocity[1])
-        info["reward_forward"] = reward_forward
-        info["reward_ctrl"] = reward_ctrl
-        reward = reward_forward + reward_ctrl
-        if self.reward_type == "path":
-            error = self._cross_track(after)
-            info["cross_track_error"] = error
-            info["reward_cross_track"] = -self.cross_track_weight * abs(error)
-            reward = reward_forward + info["reward_cross_track"] + reward_ctrl
+        info.update(joint_limit_exceeded=folded, x_velocity=float(velocity[0]))
+        info.update(y_velocity=float(velocity[1]), torque=self._loop.torque.copy(), **terms)
+        if self.action_type == "gait":
+            info["gait"] = tuple(float(value) for value in physical)
+        reward = Reward.total(terms)
+        if diverged or folded:  # Gymnasium's Env.step: the next call must be reset()
+            self._ended = f"the episode ended at t = {info['time']:g} s (diverged={diverged})"
         return self._observation(), float(reward), bool(diverged or folded), False, info
 
     def render(self) -> np.ndarray | None:
@@ -464,11 +460,21 @@ class SwimEnv(gymnasium.Env):
 
             self._renderer = SwimRenderer(
                 self.model,
+                width=self.width,
+                height=self.height,
                 path_heading=self.target_heading if self.reward_type == "path" else None,
             )
         return self._renderer.render(
             self._state, np.array(self._trail), self._steps * self.sample_time
         )
+
+    def physical_action(self, action: np.ndarray) -> np.ndarray:
+        """Torques [N m] or (A [rad], f [Hz], gamma [rad]) of ``action`` (clipped to +-1)."""
+        return self._scale.physical(action)
+
+    def normalised_action(self, physical: np.ndarray) -> np.ndarray:
+        """The float32 action of physical torques or gait parameters (inverse of the above)."""
+        return self._scale.normalised(physical).astype(np.float32)
 
     def close(self) -> None:
         """Release the renderer (safe to call twice)."""
@@ -478,22 +484,8 @@ class SwimEnv(gymnasium.Env):
 
     # -- internals --------------------------------------------------------------------------
 
-    def _advance(self, samples: int) -> tuple[bool, float]:
-        """Step the loop ``samples`` periods; return (diverged, mean squared torque norm)."""
-        effort = 0.0
-        for j in range(samples):
-            diverged = self._loop.step() is not None
-            effort += float(np.sum(self._loop.torque**2))
-            if diverged:
-                return True, effort / (j + 1)
-        return False, effort / samples
-
     def _observation(self) -> np.ndarray:
         return observation(self._layout, self._state, include_position=self.include_position)
-
-    def _cross_track(self, x: np.ndarray) -> float:
-        p = x[self._layout.position]
-        return float(-self._direction[1] * p[0] + self._direction[0] * p[1])
 
     def _state_info(self, x: np.ndarray, *, diverged: bool) -> dict[str, Any]:
         time = self._steps * self.sample_time

@@ -1,0 +1,98 @@
+"""How a step of ``uwsnake/Swim-v0`` runs the pipeline's sampled-data loop.
+
+A torque action is a :class:`HeldTorque` controller held over one control period of
+``substeps`` RK4 steps; a gait action is a :class:`uwsnake.control.JointPD` at the physics
+rate (one RK4 step per PD sample) tracking a :class:`CommandedUndulation`, stepped
+``substeps`` times.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uwsnake.control.base import Controller
+from uwsnake.control.pd import JointPD
+from uwsnake.envs.spaces import GAIT_PHASE_SHIFT, MAX_RATE
+from uwsnake.models.full import FullModel
+from uwsnake.references.commanded import CommandedUndulation
+from uwsnake.sim import Actuators, SampledLoop, Simulation
+
+__all__ = ["HeldTorque", "advance", "agent_simulation"]
+
+
+class HeldTorque(Controller):
+    """The agent as a controller: returns the torque it was last given (``torque``, [N m])."""
+
+    def __init__(self, n_links: int, sample_time: float) -> None:
+        self.n_links, self.sample_time = n_links, sample_time
+        self.torque = np.zeros(n_links - 1)
+
+    def reset(self, t0, x0, reference) -> None:
+        """Nothing to clear: the agent holds the state."""
+
+    def update(self, t, x, reference) -> np.ndarray:
+        """Return the held torque."""
+        return self.torque
+
+
+def agent_simulation(
+    model: FullModel,
+    action_type: str,
+    *,
+    sample_time: float,
+    substeps: int,
+    torque_limit: float,
+) -> tuple[Controller, CommandedUndulation, Simulation]:
+    """The controller the agent drives, the gait it commands and one period's simulation.
+
+    Parameters
+    ----------
+    model : FullModel
+        The plant.
+    action_type : {"torque", "gait"}
+        What the agent commands.
+    sample_time : float
+        Control period [s].
+    substeps : int
+        RK4 steps per control period.
+    torque_limit : float
+        Actuator saturation [N m].
+
+    Returns
+    -------
+    controller : HeldTorque or JointPD
+    gait : CommandedUndulation
+        The commanded gait (zero, and unused by the held torque, for ``"torque"``).
+    simulation : Simulation
+        One sample period of ``controller`` (``substeps`` RK4 steps for the held torque,
+        one for the PD at the physics rate).
+    """
+    n = model.n_links
+    if action_type == "torque":
+        controller: Controller = HeldTorque(n, sample_time)
+        gait, loop_substeps = CommandedUndulation(n - 1, 0.0), substeps
+    else:
+        controller = JointPD(n, sample_time / substeps)
+        gait, loop_substeps = CommandedUndulation(n - 1, GAIT_PHASE_SHIFT), 1
+    simulation = Simulation(
+        model=model,
+        controller=controller,
+        reference=gait,
+        duration=controller.sample_time,
+        actuators=Actuators(torque_limit=torque_limit),
+        integrator="rk4",  # the physics step of the env's contract
+        substeps=loop_substeps,
+        max_rate=MAX_RATE,
+    )
+    return controller, gait, simulation
+
+
+def advance(loop: SampledLoop, samples: int) -> tuple[bool, float]:
+    """Step ``loop`` ``samples`` periods; return (diverged, mean of ``sum(u^2)`` [(N m)^2])."""
+    effort = 0.0
+    for j in range(samples):
+        diverged = loop.step() is not None
+        effort += float(np.sum(loop.torque**2))
+        if diverged:
+            return True, effort / (j + 1)
+    return False, effort / samples
