@@ -28,6 +28,7 @@ DRIVER = (
     "import signal, sys\n"
     "signal.signal(signal.SIGINT, signal.default_int_handler)  # even if inherited ignored\n"
     "from uwsnake.cli import main\n"
+    "import uwsnake.cli.run, uwsnake.experiments.scenario, uwsnake.sim.planner  # the lazy ones\n"
     "print('ready', file=sys.stderr, flush=True)\n"
     "sys.exit(main(sys.argv[1:]))\n"
 )

@@ -9,6 +9,7 @@ tangential/normal drag [N s/m], ``c_t2``, ``c_n2`` nonlinear drag [N s^2/m^2], `
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import KW_ONLY, dataclass, field, fields
 
 from uwsnake.validation import check_integer, check_real
@@ -90,6 +91,16 @@ class SnakeParams:
         for name in ("link_length", "mass"):
             value = check_real(name, getattr(self, name), positive=True, unit=_UNITS[name])
             object.__setattr__(self, name, value)
+        try:
+            inertia = self.inertia
+        except OverflowError:
+            inertia = math.inf
+        if not sys.float_info.min <= inertia < math.inf:  # the model divides by it
+            raise ValueError(
+                f"link_length={self.link_length!r} m with mass={self.mass!r} kg gives the moment "
+                f"of inertia m (link_length/2)^2 / 3 = {inertia!r} kg m^2, beyond floating "
+                "point; valid: a link whose inertia is a normal float"
+            )
         for name in ("c_t", "c_n", "mu_t", "mu_n"):
             value = check_real(name, getattr(self, name), minimum=0.0, unit=_UNITS[name])
             object.__setattr__(self, name, value)
@@ -105,8 +116,20 @@ class SnakeParams:
                     "lambda2": lambda: self.c_n * half**2 / 3.0,  # erratum 5, strip theory
                     "lambda3": lambda: self.c_n2 * half**3 / 4.0,  # erratum 5, strip theory
                 }[name]
-                object.__setattr__(self, name, formula())
-            value = check_real(name, getattr(self, name), minimum=0.0, unit=_UNITS[name])
+                try:
+                    object.__setattr__(self, name, formula())
+                except OverflowError:  # a huge link length: refused as not finite below
+                    object.__setattr__(self, name, math.inf)
+            try:
+                value = check_real(name, getattr(self, name), minimum=0.0, unit=_UNITS[name])
+            except ValueError as error:
+                if name not in derived:
+                    raise
+                raise ValueError(
+                    f"{error} (derived from link_length={self.link_length!r}, "
+                    f"c_n={self.c_n!r}, mu_n={self.mu_n!r}, c_t={self.c_t!r}; give {name} or "
+                    "smaller values)"
+                ) from None
             object.__setattr__(self, name, value)
         object.__setattr__(self, "derived", frozenset(derived))
         current = self.current

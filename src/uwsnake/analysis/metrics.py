@@ -9,6 +9,7 @@ from uwsnake.sim.result import Result
 __all__ = ["locomotion_metrics", "tracking_metrics"]
 
 
+@np.errstate(over="ignore", invalid="ignore")  # a diverged run's metrics are inf, quietly
 def tracking_metrics(result: Result, transient: float) -> dict[str, float]:
     """Joint tracking and actuation metrics after ``transient`` seconds.
 

@@ -20,7 +20,21 @@ def _mat_file(result) -> dict:
 
 
 def command(args: argparse.Namespace) -> int:
-    """Run the scenario of ``args`` and write its run directory; return the exit status."""
+    """Run the scenario of ``args`` and write its run directory; return the exit status.
+
+    Ctrl-C at any moment before the run directory is written: one line, exit 130, nothing
+    written.
+    """
+    start, known = time.perf_counter(), {}
+    try:
+        return _run(args, known)
+    except KeyboardInterrupt as error:
+        wall = time.perf_counter() - start
+        print(_interrupted(error, known.get("duration"), wall), file=sys.stderr)
+        return 130
+
+
+def _run(args: argparse.Namespace, known: dict) -> int:
     from uwsnake.experiments import ScenarioError, setup_run, simulate_setup
     from uwsnake.experiments.budget import check_budget
     from uwsnake.io.paths import name_problem
@@ -28,6 +42,7 @@ def command(args: argparse.Namespace) -> int:
     from uwsnake.sim import SimulationDiverged
 
     scenario = load_scenario_args(args)
+    known["duration"] = scenario.duration
     if not args.out and (problem := name_problem(scenario["name"])):
         raise ScenarioError(f"name={scenario['name']!r} {problem}")
     out = Path(args.out) if args.out else Path("results") / scenario["name"]
@@ -40,9 +55,6 @@ def command(args: argparse.Namespace) -> int:
         diverged = None
     except SimulationDiverged as error:
         result, diverged = error.result, error
-    except KeyboardInterrupt as error:
-        print(_interrupted(error, scenario, time.perf_counter() - start), file=sys.stderr)
-        return 130
     wall = time.perf_counter() - start
     result.metadata["diverged"] = diverged is not None
     extra_metrics = {}
@@ -77,11 +89,12 @@ def command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _interrupted(error: KeyboardInterrupt, scenario, wall: float) -> str:
+def _interrupted(error: KeyboardInterrupt, duration: float | None, wall: float) -> str:
     # the simulated time where the executor stopped, if it says (attribute ``time``)
     at = getattr(error, "time", None)
     where = f"at t = {at:.4g} s" if at is not None else f"after {wall:.1f} s of wall time"
-    return f"interrupted {where} of the {scenario.duration:g} s run; no results written"
+    run = "" if duration is None else f" of the {duration:g} s run"
+    return f"interrupted {where}{run}; no results written"
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:

@@ -405,10 +405,14 @@ class SwimEnv(gymnasium.Env):
         """
         if self._ended is not None:
             raise gymnasium.error.ResetNeeded(f"{self._ended}: call reset() before step()")
-        action = np.asarray(action, dtype=np.float64)
+        given = action
+        try:
+            action = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            action = np.full(1, np.nan)  # not numbers: refused below, naming the action
         if action.shape != self.action_space.shape or not np.all(np.isfinite(action)):
             raise ValueError(
-                f"action={action!r} must be finite with shape {self.action_space.shape}"
+                f"action={given!r} must be finite numbers of shape {self.action_space.shape}"
             )
         before, physical = self._state, self._scale.physical(action)
         if self.action_type == "torque":

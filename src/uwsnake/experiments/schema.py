@@ -70,14 +70,31 @@ def flatten(table: dict, prefix: str = "") -> dict[str, object]:
     for name, value in table.items():
         path = f"{prefix}{name}"
         if isinstance(value, dict):
-            if not any(k.startswith(path + ".") for k in SCHEMA):
+            if path in SCHEMA:
+                raise ScenarioError(
+                    f"{path}={value!r}: {path!r} is a key ({SCHEMA[path].kind}), not a table"
+                )
+            if not _keys_inside(path):
                 raise ScenarioError(_unknown(path))
             flat.update(flatten(value, path + "."))
         elif path not in SCHEMA:
-            raise ScenarioError(_unknown(path))
+            raise ScenarioError(_not_a_key(path, value))
         else:
             flat[path] = value
     return flat
+
+
+def _keys_inside(table: str) -> list[str]:
+    return [path for path in SCHEMA if path.startswith(table + ".")]
+
+
+def _not_a_key(path: str, value: object) -> str:
+    """The message for a value given to ``path``, which is a table or unknown."""
+    inside = _keys_inside(path)
+    if not inside:
+        return _unknown(path)
+    shown = ", ".join(inside[:3]) + (", ..." if len(inside) > 3 else "")
+    return f"{path}={value!r}: {path!r} is a table of keys ({shown}), not a value"
 
 
 def _unknown(path: str) -> str:
@@ -91,12 +108,12 @@ def parse_override(text: str) -> tuple[str, object]:
     if "=" not in text:
         raise ScenarioError(f"--set {text!r} must look like key=value (e.g. gait.amplitude=pi/8)")
     path, raw = (part.strip() for part in text.split("=", 1))
-    if path not in SCHEMA:
-        raise ScenarioError(_unknown(path))
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
+    if path not in SCHEMA:
+        raise ScenarioError(_not_a_key(path, value))
     return path, value
 
 

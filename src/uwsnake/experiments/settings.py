@@ -20,7 +20,15 @@ import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["Key", "ScenarioError", "parse_number", "section_config", "section_keys", "setting"]
+__all__ = [
+    "MAX_EXPRESSION_LENGTH",
+    "Key",
+    "ScenarioError",
+    "parse_number",
+    "section_config",
+    "section_keys",
+    "setting",
+]
 
 
 class ScenarioError(ValueError):
@@ -132,6 +140,9 @@ class Key:
             raise ScenarioError(f"{name}={value!r} must be <= {self.maximum} [{self.unit}]")
 
 
+#: Longest number expression :func:`parse_number` evaluates (the parser's recursion is bounded).
+MAX_EXPRESSION_LENGTH = 200
+
 _OPERATORS = {
     ast.Add: operator.add,
     ast.Sub: operator.sub,
@@ -149,7 +160,11 @@ def parse_number(text: str) -> float:
     def evaluate(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
             return evaluate(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, int | float)
+            and not isinstance(node.value, bool)
+        ):
             return float(node.value)
         if isinstance(node, ast.Name) and node.id == "pi":
             return math.pi
@@ -159,10 +174,19 @@ def parse_number(text: str) -> float:
             return _OPERATORS[type(node.op)](evaluate(node.operand))
         raise ValueError("only numbers, pi and + - * / ** are allowed")
 
+    text = text.strip()
+    if len(text) > MAX_EXPRESSION_LENGTH:
+        raise ValueError(
+            f"not a number expression: {len(text)} characters, at most "
+            f"{MAX_EXPRESSION_LENGTH} are allowed"
+        )
     try:
-        return evaluate(ast.parse(text.strip(), mode="eval"))
-    except (SyntaxError, ZeroDivisionError, OverflowError) as error:
-        raise ValueError(f"not a number expression ({error})") from None
+        value = evaluate(ast.parse(text, mode="eval"))
+    except (SyntaxError, ZeroDivisionError, OverflowError, RecursionError, MemoryError) as error:
+        raise ValueError(f"not a number expression ({error or type(error).__name__})") from None
+    if isinstance(value, complex):  # a negative number to a fractional power
+        raise ValueError(f"not a real number ({value})")
+    return value
 
 
 def setting(

@@ -90,7 +90,9 @@ def _is_run_directory(path: Path) -> bool:
     return (path / "summary.json").is_file() or (path / "manifest.json").is_file()
 
 
-def resolve_target(target: str | os.PathLike, *, force: bool = False) -> Path:
+def resolve_target(
+    target: str | os.PathLike, *, force: bool = False, create_parents: bool = True
+) -> Path:
     """Check that a run directory may be written at ``target``; return its real path.
 
     ``target`` may be missing (its parents are created), an empty directory, or a uwsnake run
@@ -104,6 +106,9 @@ def resolve_target(target: str | os.PathLike, *, force: bool = False) -> Path:
     force : bool
         Also replace a non-empty directory that is not a run directory (deleting what it
         holds).
+    create_parents : bool
+        Create the missing parents now; ``False`` only checks that they could be created
+        (a check that leaves nothing behind when the command then stops).
 
     Returns
     -------
@@ -145,11 +150,30 @@ def resolve_target(target: str | os.PathLike, *, force: bool = False) -> Path:
                 "choose another directory, or pass --force (force=True) to replace it and "
                 "delete what it holds"
             )
+    if not create_parents:
+        problem = _creation_problem(path.parent)
+        if problem:
+            raise ValueError(f"output directory {given!r} cannot be created: {problem}")
+        return path
     try:
         ensure_directory(path.parent)
     except ValueError as error:
         raise ValueError(f"output directory {given!r} cannot be created: {error}") from None
     return path
+
+
+def _creation_problem(directory: Path) -> str | None:
+    """Why ``directory`` could not be created (or written), or None; creates nothing."""
+    existing = directory
+    while not existing.exists():
+        if existing.is_symlink():  # a dangling link
+            return f"{str(existing)!r} is a broken symbolic link"
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{str(existing)!r} is not a directory"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{str(existing)!r} is not writable"
+    return None
 
 
 def clean_siblings(target: Path) -> None:

@@ -71,7 +71,7 @@ def summarise(
 
 
 def check_run_target(out_dir: str | Path, *, force: bool = False) -> Path:
-    """Check, before a long run, that :func:`write_run` may write ``out_dir``.
+    """Check, before a long run, that :func:`write_run` may write ``out_dir``; create nothing.
 
     Parameters
     ----------
@@ -90,7 +90,7 @@ def check_run_target(out_dir: str | Path, *, force: bool = False) -> Path:
     ValueError
         Naming the directory and what is wrong (:func:`uwsnake.io.replace.resolve_target`).
     """
-    return resolve_target(out_dir, force=force)
+    return resolve_target(out_dir, force=force, create_parents=False)
 
 
 def write_run(

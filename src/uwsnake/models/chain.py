@@ -88,13 +88,19 @@ def chain_matrices(n: int) -> ChainMatrices:
     Raises
     ------
     ValueError
-        If ``n`` is not an integer >= 2.
+        If ``n`` is not an integer >= 2, or its matrices do not fit in memory.
     """
     if isinstance(n, bool) or not isinstance(n, Integral):
         raise ValueError(f"n={n!r} is not an integer; give an int >= 2")
     if n < 2:
         raise ValueError(f"n={n!r} must be an int >= 2")
-    return _chain(int(n))
+    try:
+        return _chain(int(n))
+    except MemoryError:  # the allocation failed at once: nothing is held
+        raise ValueError(
+            f"n={n!r} (n_links) needs dense n x n chain matrices of {8 * n * n / 2**30:.3g} "
+            "GiB each, more memory than there is; valid: fewer links"
+        ) from None
 
 
 def joint_state_matrix(n_links: int) -> np.ndarray:

@@ -31,11 +31,16 @@ import numpy as np
 from uwsnake.validation import check_array, check_real
 
 __all__ = [
+    "LOOKAHEAD_RANGE",
     "StraightLineLOS",
     "WaypointLOS",
     "integral_step",
     "los_heading",
 ]
+
+#: Valid look-ahead distances [m]: the ILOS integral step cubes it, which must stay a normal
+#: float (far wider than any robot needs).
+LOOKAHEAD_RANGE = (1e-100, 1e100)
 
 
 def los_heading(cross_track: float, integral: float, *, lookahead: float, sigma: float) -> float:
@@ -93,8 +98,15 @@ def integral_step(
     if sigma == 0.0:
         return integral + dt * delta * e / (e * e + delta * delta)  # Kelasidi 2014 ILOS, sigma=0
     z = e + sigma * integral
-    q = z**3 + 3.0 * delta**2 * z + 3.0 * sigma * delta * e * dt  # d(z^3/3 + D^2 z) = s D e dt
-    z_next = 2.0 * delta * math.sinh(math.asinh(q / (2.0 * delta**3)) / 3.0)  # real cubic root
+    try:
+        q = z**3 + 3.0 * delta**2 * z + 3.0 * sigma * delta * e * dt  # d(z^3/3 + D^2 z) = s D e dt
+        z_next = 2.0 * delta * math.sinh(math.asinh(q / (2.0 * delta**3)) / 3.0)  # cubic root
+    except (OverflowError, ZeroDivisionError):
+        raise ValueError(
+            f"ILOS integral step: lookahead={delta!r} m with cross-track error {e!r} m and "
+            f"integral {integral!r} m is beyond floating point; valid: lengths within about "
+            "1e-100 to 1e100 m"
+        ) from None
     return (z_next - e) / sigma
 
 
@@ -106,7 +118,7 @@ class WaypointLOS:
     waypoints : array_like, shape (m, 2)
         Waypoints [m], m >= 2, consecutive ones distinct.
     lookahead : float
-        Look-ahead distance ``Delta`` [m], > 0.
+        Look-ahead distance ``Delta`` [m], within :data:`LOOKAHEAD_RANGE`.
     sigma : float
         Integral gain (0: plain LOS), >= 0.
     acceptance_radius : float
@@ -143,7 +155,10 @@ class WaypointLOS:
                 "distinct"
             )
         self.waypoints = points
-        self.lookahead = check_real("lookahead", lookahead, positive=True, unit="m")
+        shortest, longest = LOOKAHEAD_RANGE  # the ILOS step cubes it: keep a normal float
+        self.lookahead = check_real(
+            "lookahead", lookahead, minimum=shortest, maximum=longest, unit="m"
+        )
         self.sigma = check_real("sigma", sigma, minimum=0.0)
         self.acceptance_radius = check_real(
             "acceptance_radius", acceptance_radius, positive=True, unit="m"

@@ -384,33 +384,38 @@ def run_linear_form(
     )
     chunk = chunk_rows(n, n_batch, substeps)
     bar = progress_bar(rows - 1, unit="T", show=progress)  # sample periods, as the Python loop
-    for start in range(0, rows, chunk):  # Python sees Ctrl-C (and shows progress) between chunks
-        bar.update(max(0, min(start + chunk, rows - 1) - start))
-        _run_batch(
-            *loop_state,
-            start,
-            min(start + chunk, rows),
-            coefs,
-            model.geometry,
-            *matrices,
-            w,
-            *patterns,
-            *disturbances,
-            sample_time,
-            substeps,
-            integrator == "adaptive",
-            rtol,
-            atol,
-            stage.limit,
-            stage.rate_step,
-            stage.efficiency,
-            max_rate,
-            states,
-            outputs,
-            diverged,
-            stiff,
-        )
-    bar.close()
+    try:
+        for start in range(0, rows, chunk):  # Python sees Ctrl-C (and shows progress) between
+            bar.update(max(0, min(start + chunk, rows - 1) - start))
+            _run_batch(
+                *loop_state,
+                start,
+                min(start + chunk, rows),
+                coefs,
+                model.geometry,
+                *matrices,
+                w,
+                *patterns,
+                *disturbances,
+                sample_time,
+                substeps,
+                integrator == "adaptive",
+                rtol,
+                atol,
+                stage.limit,
+                stage.rate_step,
+                stage.efficiency,
+                max_rate,
+                states,
+                outputs,
+                diverged,
+                stiff,
+            )
+    except KeyboardInterrupt as interrupt:
+        interrupt.time = t0 + start * sample_time  # where the runs stopped
+        raise
+    finally:
+        bar.close()
     diverged_at = np.where(diverged >= 0, time[np.maximum(diverged, 0)], np.nan)
     k = n - 1
     return BatchResult(time, states, outputs[..., :k], outputs[..., k:], w, diverged_at, stiff)

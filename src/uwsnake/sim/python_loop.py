@@ -287,10 +287,14 @@ def run_python(simulation: Simulation, *, progress: bool | None = None) -> Resul
     n_samples = simulation.n_samples
     show = wants_progress(progress, n_samples, threshold=PROGRESS_SAMPLES)
     with progress_bar(n_samples, unit="T", show=show) as bar:
-        for _ in range(n_samples):
-            reason = loop.step()
-            if reason is not None:
-                raise SimulationDiverged(loop.time, loop.state, loop.result(), reason)
-            bar.update()
+        try:
+            for _ in range(n_samples):
+                reason = loop.step()
+                if reason is not None:
+                    raise SimulationDiverged(loop.time, loop.state, loop.result(), reason)
+                bar.update()
+        except KeyboardInterrupt as interrupt:
+            interrupt.time = loop.time  # where the run stopped, for the caller's message
+            raise
     loop.sample()  # the last instant is recorded, not integrated
     return loop.result()

@@ -1,0 +1,1635 @@
+"""The catalogue of bad inputs: one row per input and what uwsnake must answer.
+
+Every row names its input, where it goes in (``kind``), the outcome (a CLI exit status, an
+exception type, or ``ok``) and a text the message must hold (the key, file or parameter at
+fault). ``tests/test_catalogue.py`` runs every row; ``benchmarks/reliability_table.py`` writes
+the table of ``docs/reliability.md`` from it.
+
+Kinds and what ``input`` is:
+
+``cli``
+    The argument list of ``uwsnake`` (:func:`uwsnake.cli.main`). Placeholders: ``{run}`` a
+    valid run directory, ``{file}`` a plain file, ``{empty}`` an empty directory, ``{foreign}``
+    a non-empty directory that is no run directory, ``{cwd}`` the working directory (which
+    also holds ``dir.toml``, a directory),
+    ``{journal}`` a sweep directory whose journal belongs to another sweep, ``{latin1}`` a
+    scenario file in Latin-1.
+``toml``
+    The text (or bytes) of a scenario file, run as ``uwsnake run FILE`` (the file is
+    ``case.toml``) and loaded with :func:`uwsnake.experiments.load_scenario`.
+``api``, ``env``
+    A Python expression, evaluated in :func:`api_namespace` (``env``: :func:`env_namespace`).
+``loader``
+    A :class:`Load`: a run directory changed by its :class:`Edit` s, then read.
+``journal``
+    The bytes of a sweep journal, opened with :class:`uwsnake.io.journal.Journal`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "CASES",
+    "OUTCOMES",
+    "Case",
+    "Edit",
+    "Load",
+    "api_namespace",
+    "env_namespace",
+    "shown_input",
+]
+
+#: The outcomes a row may expect: CLI exit statuses, exception names, or success.
+OUTCOMES = (
+    "exit 0",
+    "exit 2",
+    "exit 3",
+    "ok",
+    "ValueError",
+    "ScenarioError",
+    "RunDirectoryError",
+    "JournalMismatch",
+    "SimulationDiverged",
+    "ResetNeeded",
+)
+
+
+@dataclass(frozen=True)
+class Edit:
+    """One change to a file of a run directory before it is loaded.
+
+    ``action`` is ``"delete"``, ``"write"`` (``data`` replaces the file), ``"cut"`` (keep the
+    first ``data`` bytes) or ``"replace"`` (``data = (old, new)``, once).
+    """
+
+    file: str
+    action: str
+    data: object = None
+
+    def __str__(self) -> str:
+        if self.action == "delete":
+            return f"{self.file} deleted"
+        if self.action == "cut":
+            return f"{self.file} cut to {self.data} bytes"
+        if self.action == "write":
+            return f"{self.file} = {_short(self.data)}"
+        old, new = self.data
+        return f"{self.file}: {_short(old)} -> {_short(new)}"
+
+
+@dataclass(frozen=True)
+class Load:
+    """Read a valid run directory with ``loader`` after applying ``edits`` to it.
+
+    ``loader`` is ``"load_run"`` or ``"load_summary"`` (:mod:`uwsnake.io.load`);
+    ``directory`` replaces the run directory by a path relative to a scratch directory
+    (``"missing"``: none there; ``"file"``: a plain file).
+    """
+
+    loader: str
+    edits: tuple[Edit, ...] = ()
+    directory: str | None = None
+
+    def __str__(self) -> str:
+        if self.directory == "missing":
+            target = "a directory that does not exist"
+        elif self.directory == "file":
+            target = "a plain file"
+        elif self.directory == "empty":
+            target = "an empty directory"
+        else:
+            target = "run dir with " + "; ".join(str(edit) for edit in self.edits)
+        return f"{self.loader}({target})"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input and what uwsnake must answer.
+
+    Attributes
+    ----------
+    id : str
+        Unique, also the pytest id.
+    kind : {"cli", "toml", "api", "env", "loader", "journal"}
+        Where the input goes in (module docstring).
+    input : object
+        The input, as the kind says.
+    outcome : str
+        One of :data:`OUTCOMES`.
+    name : str
+        Text the message must hold (the key, parameter or file at fault); ``""`` for ``ok``.
+    shown : str
+        How the docs show the input (default: from ``input``).
+    xfail : str
+        Why the row fails today (the code to fix is being changed elsewhere); empty: passes.
+    subprocess : bool
+        Also run it as a real ``uwsnake`` process (``cli`` rows).
+    """
+
+    id: str
+    kind: str
+    input: object
+    outcome: str
+    name: str
+    shown: str = ""
+    xfail: str = ""
+    subprocess: bool = False
+
+
+def _short(value: object, limit: int = 40) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def shown_input(case: Case) -> str:
+    """The input of ``case`` as one line of text for the docs."""
+    if case.shown:
+        return case.shown
+    if case.kind == "cli":
+        args = list(case.input)
+        for i in range(len(args) - len(QUICK), -1, -1):  # QUICK is shown as "…"
+            if tuple(args[i : i + len(QUICK)]) == QUICK:
+                args[i : i + len(QUICK)] = ["…"]
+        return " ".join(["uwsnake", *(_quote(arg) for arg in args)])
+    if case.kind == "toml":
+        text = case.input if isinstance(case.input, str) else repr(case.input)
+        return text.strip().replace("\n", " ⏎ ") if text else "(empty file)"
+    return str(case.input)
+
+
+def _quote(arg: str) -> str:
+    if arg == "" or not arg.isprintable():
+        return repr(arg)
+    if len(arg) > 60:
+        return _short(arg, 60)
+    return f"'{arg}'" if any(c in arg for c in " ()*;") else arg
+
+
+RUN = ("run", "pd-lateral-undulation")
+#: A short run: tiny duration, no figures.
+QUICK = ("--set", "duration=0.1", "--no-plots")
+
+
+def _run(*settings: str, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """``uwsnake run pd-lateral-undulation`` with ``--set`` of each setting, short."""
+    sets = tuple(part for setting in settings for part in ("--set", setting))
+    return (*RUN, *QUICK, *sets, *extra)
+
+
+_CONTROL = "control/"
+
+CLI_CASES = [
+    # -- the command line itself ------------------------------------------------------------
+    Case("cli-no-command", "cli", (), "exit 2", "the following arguments are required"),
+    Case("cli-unknown-command", "cli", ("fly",), "exit 2", "invalid choice: 'fly'"),
+    Case("run-no-scenario", "cli", ("run",), "exit 2", "scenario"),
+    Case("run-unknown-scenario", "cli", ("run", "nosuch"), "exit 2", "'nosuch'", subprocess=True),
+    Case("run-scenario-dotdot", "cli", ("run", "../x"), "exit 2", "'../x'"),
+    Case("run-scenario-not-toml", "cli", ("run", "{file}"), "exit 2", "plain.txt"),
+    Case(
+        "run-scenario-latin1", "cli", ("run", "{latin1}"), "exit 2", "latin1.toml", subprocess=True
+    ),
+    Case("run-scenario-directory", "cli", ("run", "dir.toml"), "exit 2", "'dir.toml'"),
+    Case("run-scenario-missing-file", "cli", ("run", "missing.toml"), "exit 2", "missing.toml"),
+    # -- bad --set ----------------------------------------------------------------------------
+    Case(
+        "set-unknown-key", "cli", _run("durtion=1"), "exit 2", "'durtion'; did you mean 'duration'"
+    ),
+    Case("set-no-equals", "cli", (*RUN, "--set", "duration"), "exit 2", "--set 'duration'"),
+    Case("set-not-a-number", "cli", _run("duration=abc"), "exit 2", "duration='abc'"),
+    Case("set-negative-duration", "cli", _run("duration=-1"), "exit 2", "duration=-1.0"),
+    Case("set-nan", "cli", _run("duration=nan"), "exit 2", "duration=nan", subprocess=True),
+    Case("set-inf", "cli", _run("duration=inf"), "exit 2", "duration=inf"),
+    Case("set-inf-string", "cli", _run('duration="inf"'), "exit 2", "duration='inf'"),
+    Case("set-division-by-zero", "cli", _run("duration=1/0"), "exit 2", "duration='1/0'"),
+    Case("set-overflow", "cli", _run("duration=pi**1000"), "exit 2", "duration='pi**1000'"),
+    Case(
+        "set-deep-expression",
+        "cli",
+        _run("duration=" + "-" * 100_000 + "1"),
+        "exit 2",
+        "at most 200",
+        shown="uwsnake run ... --set duration=<100000 minus signs>1",
+    ),
+    Case("set-duration-not-multiple", "cli", _run("duration=0.105"), "exit 2", "duration=0.105"),
+    Case("set-duration-huge", "cli", _run("duration=1e9"), "exit 2", "duration=1e+09"),
+    Case("set-sample-time-zero", "cli", _run("sample_time=0"), "exit 2", "sample_time=0.0"),
+    Case("set-seed-negative", "cli", _run("seed=-1"), "exit 2", "seed=-1"),
+    Case("set-seed-float", "cli", _run("seed=1.5"), "exit 2", "seed=1.5"),
+    Case("seed-option-negative", "cli", (*RUN, *QUICK, "--seed", "-1"), "exit 2", "seed=-1"),
+    Case("set-unknown-controller", "cli", _run("controller=pid"), "exit 2", "did you mean 'pd'"),
+    Case("set-unknown-gait", "cli", _run("gait.kind=sine"), "exit 2", "gait.kind='sine'"),
+    Case("set-name-dotdot", "cli", _run("name=../x"), "exit 2", "name='../x'"),
+    Case("set-name-hidden", "cli", _run("name=.hidden"), "exit 2", "name='.hidden'"),
+    Case("set-name-nul", "cli", _run("name=a\0b"), "exit 2", "name='a\\x00b'"),
+    Case("set-name-empty", "cli", _run("name="), "exit 2", "name=''"),
+    Case("set-name-long", "cli", _run("name=" + "x" * 201), "exit 2", "at most 200"),
+    Case("set-links-one", "cli", _run("robot.n_links=1"), "exit 2", "robot.n_links=1"),
+    Case("set-links-bool", "cli", _run("robot.n_links=true"), "exit 2", "robot.n_links=True"),
+    Case(
+        "set-links-huge", "cli", _run("robot.n_links=1000000"), "exit 2", "robot.n_links=1000000"
+    ),
+    Case("set-table-as-value", "cli", _run("robot=1"), "exit 2", "'robot' is a table"),
+    Case(
+        "set-key-as-table",
+        "cli",
+        _run("robot.current={x=1}"),
+        "exit 2",
+        "'robot.current' is a key",
+    ),
+    Case("set-vector-size", "cli", _run("robot.current=[1]"), "exit 2", "robot.current=[1]"),
+    Case("set-vector-scalar", "cli", _run("robot.current=1"), "exit 2", "robot.current=1"),
+    Case("set-vector-entry", "cli", _run("robot.current=[1,'a']"), "exit 2", "robot.current[1]"),
+    Case("set-bool-as-int", "cli", _run("l1.unmatched=1"), "exit 2", "l1.unmatched=1"),
+    Case(
+        "set-initial-nan", "cli", _run("initial.position=[nan,0]"), "exit 2", "initial.position[0]"
+    ),
+    Case(
+        "set-link-length-huge",
+        "cli",
+        _run("robot.link_length=1e300"),
+        "exit 2",
+        "link_length=1e+300",
+    ),
+    Case(
+        "set-efficiency-size",
+        "cli",
+        _run("plant.actuator_efficiency=[1,2]"),
+        "exit 2",
+        "plant.actuator_efficiency",
+    ),
+    Case(
+        "set-efficiency-zero",
+        "cli",
+        _run("plant.actuator_efficiency=[0,0,0,0,0,0,0,0]"),
+        "exit 2",
+        "actuator_efficiency",
+    ),
+    Case(
+        "set-rate-resolution-alone",
+        "cli",
+        _run("sensor.joint_rate_resolution=0.1"),
+        "exit 2",
+        "sensor.joint_rate_resolution",
+    ),
+    Case("set-substeps-adaptive", "cli", _run("simulation.substeps=4"), "exit 2", "substeps=4"),
+    Case(
+        "set-delay-not-multiple",
+        "cli",
+        _run("simulation.actuator_delay=0.015"),
+        "exit 2",
+        "delay=0.015",
+    ),
+    Case(
+        "set-substeps-budget",
+        "cli",
+        _run("simulation.integrator=rk4", "simulation.substeps=100000000"),
+        "exit 2",
+        "simulation.substeps=100000000",
+    ),
+    Case(
+        "set-l1-poles-shape",
+        "cli",
+        _run("controller=l1", "l1.poles=[-1,-2]"),
+        "exit 2",
+        "l1.poles",
+    ),
+    Case(
+        "set-l1-filter-pole",
+        "cli",
+        _run("controller=l1", "l1.c1_poles=[1]"),
+        "exit 2",
+        "l1.c1_poles",
+    ),
+    Case(
+        "set-l1-damping-tiny",
+        "cli",
+        _run("controller=l1", "l1.damping=1e-300"),
+        "exit 2",
+        "l1.damping",
+    ),
+    Case(
+        "set-l1-bandwidth-huge",
+        "cli",
+        _run("controller=l1", "l1.bandwidth=1e300"),
+        "exit 2",
+        "bandwidth",
+        xfail=_CONTROL + "joint_design.py decoupled_gain: OverflowError from w**2",
+    ),
+    Case(
+        "set-mrac-bandwidth-huge",
+        "cli",
+        _run("controller=mrac", "mrac.bandwidth=1e300"),
+        "exit 2",
+        "bandwidth",
+        xfail=_CONTROL + "joint_design.py decoupled_gain: OverflowError from w**2",
+    ),
+    Case(
+        "set-ct-bandwidth-huge",
+        "cli",
+        _run("controller=computed_torque", "computed_torque.bandwidth=1e300"),
+        "exit 2",
+        "bandwidth",
+        xfail=_CONTROL + "computed_torque.py: OverflowError from bandwidth**2",
+    ),
+    Case(
+        "set-schedule-lengths",
+        "cli",
+        _run("controller=orientation_l1", "orientation.schedule_times=[1,2]"),
+        "exit 2",
+        "orientation.schedule_headings",
+    ),
+    Case(
+        "set-eta1-huge",
+        "cli",
+        _run("controller=orientation_l1", "orientation.eta1=1e300"),
+        "exit 2",
+        "orientation.eta1",
+    ),
+    Case(
+        "set-kappa-zero",
+        "cli",
+        _run(
+            "controller=orientation_l1", "orientation.kappa_num=[1]", "orientation.kappa_den=[0]"
+        ),
+        "exit 2",
+        "orientation.kappa_num",
+    ),
+    Case(
+        "set-waypoints-missing",
+        "cli",
+        _run("controller=los", "los.path=waypoints"),
+        "exit 2",
+        "los.waypoints_x",
+    ),
+    Case(
+        "set-waypoints-repeated",
+        "cli",
+        _run(
+            "controller=los",
+            "los.path=waypoints",
+            "los.waypoints_x=[0,0]",
+            "los.waypoints_y=[0,0]",
+        ),
+        "exit 2",
+        "repeats a point",
+    ),
+    Case(
+        "set-lookahead-tiny",
+        "cli",
+        _run("controller=los", "los.lookahead=1e-300"),
+        "exit 2",
+        "lookahead=1e-300",
+    ),
+    Case(
+        "set-link-length-tiny",
+        "cli",
+        _run("robot.link_length=1e-300"),
+        "exit 2",
+        "link_length=1e-300",
+    ),
+    Case(
+        "set-delay-huge",
+        "cli",
+        _run("simulation.actuator_delay=1e12"),
+        "exit 2",
+        "delay=1000000000000.0",
+    ),
+    Case(
+        "set-torque-not-finite",
+        "cli",
+        _run(
+            "controller=computed_torque",
+            "computed_torque.damping=1e300",
+            "sensor.joint_rate_noise=1e300",
+        ),
+        "exit 2",
+        "sensor.joint_rate_noise=1e+300",
+        xfail=_CONTROL + "computed_torque.py: numpy's overflow warnings reach stderr beside "
+        "the one error line",
+    ),
+    Case("set-diverges", "cli", _run("gait.amplitude=1e300"), "exit 3", "simulation diverged"),
+    # -- --out and the budget options -----------------------------------------------------------
+    Case("out-is-a-file", "cli", (*RUN, *QUICK, "--out", "{file}"), "exit 2", "plain.txt"),
+    Case("out-under-a-file", "cli", (*RUN, *QUICK, "--out", "{file}/x"), "exit 2", "plain.txt"),
+    Case("out-dev-null", "cli", (*RUN, *QUICK, "--out", "/dev/null"), "exit 2", "/dev/null"),
+    Case(
+        "out-unwritable",
+        "cli",
+        (*RUN, *QUICK, "--out", "/proc/uwsnake-x"),
+        "exit 2",
+        "/proc/uwsnake-x",
+    ),
+    Case(
+        "out-foreign-directory", "cli", (*RUN, *QUICK, "--out", "{foreign}"), "exit 2", "--force"
+    ),
+    Case("out-holds-cwd", "cli", (*RUN, *QUICK, "--out", "{cwd}"), "exit 2", "current directory"),
+    Case(
+        "max-memory-word",
+        "cli",
+        (*RUN, *QUICK, "--max-memory", "lots"),
+        "exit 2",
+        "--max-memory='lots'",
+    ),
+    Case(
+        "max-time-negative", "cli", (*RUN, *QUICK, "--max-time", "-3"), "exit 2", "--max-time='-3'"
+    ),
+    # -- show -------------------------------------------------------------------------------------
+    Case("show-unknown", "cli", ("show", "nosuch"), "exit 2", "'nosuch'"),
+    Case(
+        "show-bad-set", "cli", ("show", "pd-lateral-undulation", "--set", "x=1"), "exit 2", "'x'"
+    ),
+    # -- sweep ------------------------------------------------------------------------------------
+    Case("sweep-no-samples", "cli", ("sweep", "pd-lateral-undulation"), "exit 2", "--samples"),
+    Case(
+        "sweep-samples-word",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "abc"),
+        "exit 2",
+        "--samples",
+    ),
+    Case(
+        "sweep-samples-zero",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "0"),
+        "exit 2",
+        "--samples 0",
+    ),
+    Case(
+        "sweep-workers-zero",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "2", "--workers", "0", *QUICK),
+        "exit 2",
+        "workers=0",
+    ),
+    Case(
+        "sweep-sigma-negative",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "2", "--drag-sigma", "-1", *QUICK),
+        "exit 2",
+        "drag_sigma=-1.0",
+    ),
+    Case(
+        "sweep-sigma-nan",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "2", "--drag-sigma", "nan", *QUICK),
+        "exit 2",
+        "drag_sigma=nan",
+    ),
+    Case(
+        "sweep-current-inf",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "2", "--current-speed", "inf", *QUICK),
+        "exit 2",
+        "current_speed=inf",
+    ),
+    Case(
+        "sweep-resume-nothing",
+        "cli",
+        (
+            "sweep",
+            "pd-lateral-undulation",
+            "--samples",
+            "2",
+            "--resume",
+            "--out",
+            "{empty}",
+            *QUICK,
+        ),
+        "exit 2",
+        "no journal.jsonl",
+    ),
+    Case(
+        "sweep-journal-of-another",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "2", "--out", "{journal}", *QUICK),
+        "exit 2",
+        "holds a different sweep",
+    ),
+    Case(
+        "sweep-out-is-a-file",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "2", "--out", "{file}", *QUICK),
+        "exit 2",
+        "plain.txt",
+    ),
+    # -- benchmark --------------------------------------------------------------------------------
+    Case(
+        "bench-unknown-controller",
+        "cli",
+        ("benchmark", "--controllers", "nosuch", "--duration", "0.1"),
+        "exit 2",
+        "'nosuch'",
+    ),
+    Case("bench-unknown-case", "cli", ("benchmark", "--cases", "nosuch"), "exit 2", "'nosuch'"),
+    Case(
+        "bench-duration-negative",
+        "cli",
+        ("benchmark", "--duration", "-1"),
+        "exit 2",
+        "duration=-1.0",
+    ),
+    Case(
+        "bench-duration-nan", "cli", ("benchmark", "--duration", "nan"), "exit 2", "duration=nan"
+    ),
+    Case(
+        "bench-workers-negative",
+        "cli",
+        ("benchmark", "--duration", "0.1", "--workers", "-2"),
+        "exit 2",
+        "workers=-2",
+    ),
+    Case(
+        "bench-bad-set",
+        "cli",
+        ("benchmark", "--duration", "0.1", "--set", "bogus=1"),
+        "exit 2",
+        "'bogus'",
+    ),
+    Case(
+        "bench-out-is-a-file",
+        "cli",
+        (
+            "benchmark",
+            "--duration",
+            "0.1",
+            "--controllers",
+            "pd",
+            "--cases",
+            "paper-case1",
+            "--out",
+            "{file}",
+        ),
+        "exit 2",
+        "plain.txt",
+    ),
+    # -- animate, report, export ------------------------------------------------------------------
+    Case("animate-missing", "cli", ("animate", "nodir"), "exit 2", "nodir"),
+    Case("animate-not-a-run", "cli", ("animate", "{empty}"), "exit 2", "summary.json"),
+    Case("animate-fps-zero", "cli", ("animate", "{run}", "--fps", "0"), "exit 2", "fps=0.0"),
+    Case(
+        "animate-speed-negative",
+        "cli",
+        ("animate", "{run}", "--speed", "-1"),
+        "exit 2",
+        "speed=-1.0",
+    ),
+    Case(
+        "animate-trail-negative",
+        "cli",
+        ("animate", "{run}", "--trail", "-1"),
+        "exit 2",
+        "trail=-1.0",
+    ),
+    Case("animate-suffix", "cli", ("animate", "{run}", "--out", "x.avi"), "exit 2", "'.avi'"),
+    Case("animate-view", "cli", ("animate", "{run}", "--view", "top"), "exit 2", "--view"),
+    Case("report-missing", "cli", ("report", "nodir"), "exit 2", "'nodir'", subprocess=True),
+    Case("report-not-a-run", "cli", ("report", "{empty}"), "exit 2", "summary.json"),
+    Case(
+        "report-out-under-a-file",
+        "cli",
+        ("report", "{run}", "--out", "{file}/r.html"),
+        "exit 2",
+        "plain.txt",
+    ),
+    Case(
+        "report-out-directory",
+        "cli",
+        ("report", "{run}", "--out", "{empty}"),
+        "exit 2",
+        "it is a directory",
+    ),
+    Case("export-missing", "cli", ("export", "nodir", "--format", "mat"), "exit 2", "'nodir'"),
+    Case(
+        "export-format", "cli", ("export", "{run}", "--format", "xyz"), "exit 2", "--format='xyz'"
+    ),
+    Case("export-no-format", "cli", ("export", "{run}"), "exit 2", "--format"),
+    Case(
+        "export-out-under-a-file",
+        "cli",
+        ("export", "{run}", "--out", "{file}/x.mat"),
+        "exit 2",
+        "plain.txt",
+    ),
+    Case(
+        "export-negative-epoch",
+        "cli",
+        ("export", "{run}", "--format", "mcap", "--start-time-ns", "-1"),
+        "exit 2",
+        "start_time_ns=-1",
+    ),
+    # -- export-c, study --------------------------------------------------------------------------
+    Case("export-c-no-out", "cli", ("export-c", "pd-lateral-undulation"), "exit 2", "--out"),
+    Case("export-c-unknown", "cli", ("export-c", "nosuch", "--out", "c"), "exit 2", "'nosuch'"),
+    Case(
+        "export-c-out-is-a-file",
+        "cli",
+        ("export-c", "pd-lateral-undulation", "--out", "{file}"),
+        "exit 2",
+        "plain.txt",
+    ),
+    Case(
+        "export-c-unwritable",
+        "cli",
+        ("export-c", "pd-lateral-undulation", "--out", "/proc/uwsnake-c"),
+        "exit 2",
+        "/proc/uwsnake-c",
+    ),
+    Case(
+        "export-c-no-c",
+        "cli",
+        ("export-c", "pd-lateral-undulation", "--out", "c", "--set", "controller=mrac"),
+        "exit 2",
+        "controller 'mrac'",
+    ),
+    Case("study-kind", "cli", ("study", "nope", "paper-case1"), "exit 2", "'nope'"),
+    Case("study-unknown", "cli", ("study", "sample-time", "nosuch"), "exit 2", "'nosuch'"),
+    Case(
+        "study-period-zero",
+        "cli",
+        ("study", "sample-time", "paper-case1", "--periods", "0", "--set", "duration=0.1"),
+        "exit 2",
+        "sample_time=0.0",
+    ),
+    Case(
+        "study-not-l1",
+        "cli",
+        (
+            "study",
+            "sample-time",
+            "pd-lateral-undulation",
+            "--periods",
+            "0.01",
+            "--set",
+            "duration=0.1",
+        ),
+        "exit 2",
+        "controller = 'l1'",
+    ),
+]
+
+TOML_CASES = [
+    Case("toml-syntax", "toml", "duration = = 3\n", "exit 2", "case.toml' is not valid TOML"),
+    Case("toml-unclosed-table", "toml", "[gait\namplitude = 0.3\n", "exit 2", "case.toml"),
+    Case(
+        "toml-unknown-key", "toml", "durtion = 3\n", "exit 2", "'durtion'; did you mean 'duration'"
+    ),
+    Case("toml-unknown-table", "toml", "[gaitt]\namplitude = 0.3\n", "exit 2", "'gaitt'"),
+    Case(
+        "toml-unknown-key-in-table",
+        "toml",
+        "[gait]\namplitud = 0.3\n",
+        "exit 2",
+        "'gait.amplitud'",
+    ),
+    Case("toml-key-as-table", "toml", "[duration]\nx = 1\n", "exit 2", "'duration' is a key"),
+    Case("toml-table-as-value", "toml", "gait = 3\n", "exit 2", "'gait' is a table"),
+    Case("toml-string-for-int", "toml", 'seed = "abc"\n', "exit 2", "seed='abc'"),
+    Case("toml-bool-for-float", "toml", "duration = true\n", "exit 2", "duration=True"),
+    Case(
+        "toml-string-for-vector",
+        "toml",
+        'initial.position = "0, 0"\n',
+        "exit 2",
+        "initial.position",
+    ),
+    Case(
+        "toml-vector-size", "toml", "initial.position = [1, 2, 3]\n", "exit 2", "initial.position"
+    ),
+    Case("toml-out-of-range", "toml", "duration = -1\n", "exit 2", "duration=-1.0"),
+    Case(
+        "toml-above-maximum",
+        "toml",
+        "[plant]\nnormal_drag_oscillation = 2\n",
+        "exit 2",
+        "plant.normal_drag_oscillation=2.0",
+    ),
+    Case("toml-nan-string", "toml", 'duration = "nan"\n', "exit 2", "duration='nan'"),
+    Case("toml-inf-string", "toml", 'sample_time = "inf"\n', "exit 2", "sample_time='inf'"),
+    Case("toml-nan-literal", "toml", "duration = nan\n", "exit 2", "duration=nan"),
+    Case("toml-inf-literal", "toml", "[gait]\namplitude = inf\n", "exit 2", "gait.amplitude=inf"),
+    Case("toml-unknown-choice", "toml", 'controller = "pid"\n', "exit 2", "controller='pid'"),
+    Case("toml-name-dotdot", "toml", 'name = "../x"\n', "exit 2", "name='../x'"),
+    Case("toml-non-utf8", "toml", b"name = '\xe9t\xe9'\n", "exit 2", "case.toml' is not UTF-8"),
+    Case("toml-binary", "toml", b"\x89PNG\r\n\x1a\n\x00\x00", "exit 2", "case.toml"),
+    Case("toml-empty", "toml", "", "exit 0", "", shown="(empty file: every key at its default)"),
+]
+
+API_CASES = [
+    # -- simulate / Simulation --------------------------------------------------------------
+    Case(
+        "sim-x0-short",
+        "api",
+        "simulate(M, C, R, duration=0.05, x0=np.zeros(3))",
+        "ValueError",
+        "x0",
+    ),
+    Case(
+        "sim-x0-nan",
+        "api",
+        "simulate(M, C, R, duration=0.05, x0=np.full(10, np.nan))",
+        "ValueError",
+        "x0",
+    ),
+    Case(
+        "sim-x0-text",
+        "api",
+        "simulate(M, C, R, duration=0.05, x0='abc')",
+        "ValueError",
+        "x0='abc'",
+    ),
+    Case(
+        "sim-x0-dict", "api", "simulate(M, C, R, duration=0.05, x0={'a': 1})", "ValueError", "x0="
+    ),
+    Case(
+        "sim-x0-ragged",
+        "api",
+        "simulate(M, C, R, duration=0.05, x0=[[1], [1, 2]])",
+        "ValueError",
+        "x0=",
+    ),
+    Case(
+        "sim-links-controller",
+        "api",
+        "simulate(M, JointPD(5, 0.01), R, duration=0.05)",
+        "ValueError",
+        "n_links=5",
+    ),
+    Case(
+        "sim-links-reference",
+        "api",
+        "simulate(M, C, LateralUndulation(5), duration=0.05)",
+        "ValueError",
+        "n_links=3",
+    ),
+    Case(
+        "sim-links-sensor",
+        "api",
+        "simulate(M, C, R, duration=0.05, sensor=JointSensorNoise(5, 0.1, 0.1))",
+        "ValueError",
+        "n_links=5",
+    ),
+    Case("sim-duration-zero", "api", "simulate(M, C, R, duration=0)", "ValueError", "duration=0"),
+    Case(
+        "sim-duration-inf",
+        "api",
+        "simulate(M, C, R, duration=math.inf)",
+        "ValueError",
+        "duration=inf",
+    ),
+    Case(
+        "sim-duration-none",
+        "api",
+        "simulate(M, C, R, duration=None)",
+        "ValueError",
+        "duration=None",
+    ),
+    Case(
+        "sim-duration-not-multiple",
+        "api",
+        "simulate(M, C, R, duration=0.015)",
+        "ValueError",
+        "duration=0.015",
+    ),
+    Case("sim-sample-time-zero", "api", "JointPD(3, 0)", "ValueError", "sample_time=0"),
+    Case("sim-sample-time-nan", "api", "JointPD(3, math.nan)", "ValueError", "sample_time=nan"),
+    Case("sim-sample-time-text", "api", "JointPD(3, '0.01')", "ValueError", "sample_time='0.01'"),
+    Case(
+        "sim-integrator",
+        "api",
+        "simulate(M, C, R, duration=0.05, integrator='euler')",
+        "ValueError",
+        "integrator='euler'",
+    ),
+    Case(
+        "sim-integrator-none",
+        "api",
+        "simulate(M, C, R, duration=0.05, integrator=None)",
+        "ValueError",
+        "integrator=None",
+    ),
+    Case(
+        "sim-rtol-zero", "api", "simulate(M, C, R, duration=0.05, rtol=0)", "ValueError", "rtol=0"
+    ),
+    Case(
+        "sim-atol-nan",
+        "api",
+        "simulate(M, C, R, duration=0.05, atol=math.nan)",
+        "ValueError",
+        "atol=nan",
+    ),
+    Case(
+        "sim-rtol-text",
+        "api",
+        "simulate(M, C, R, duration=0.05, rtol='1e-6')",
+        "ValueError",
+        "rtol='1e-6'",
+    ),
+    Case(
+        "sim-substeps-zero",
+        "api",
+        "simulate(M, C, R, duration=0.05, integrator='rk4', substeps=0)",
+        "ValueError",
+        "substeps=0",
+    ),
+    Case(
+        "sim-substeps-adaptive",
+        "api",
+        "simulate(M, C, R, duration=0.05, substeps=4)",
+        "ValueError",
+        "substeps=4",
+    ),
+    Case(
+        "sim-torque-limit-zero",
+        "api",
+        "simulate(M, C, R, duration=0.05, torque_limit=0)",
+        "ValueError",
+        "torque_limit=0",
+    ),
+    Case(
+        "sim-torque-limit-shape",
+        "api",
+        "simulate(M, C, R, duration=0.05, torque_limit=np.ones(5))",
+        "ValueError",
+        "torque_limit=",
+    ),
+    Case(
+        "sim-efficiency-above-one",
+        "api",
+        "simulate(M, C, R, duration=0.05, actuator_efficiency=np.full(2, 2.0))",
+        "ValueError",
+        "actuator_efficiency=",
+    ),
+    Case(
+        "sim-actuators-and-limit",
+        "api",
+        "simulate(M, C, R, duration=0.05, actuators=Actuators(), torque_limit=1.0)",
+        "ValueError",
+        "torque_limit",
+    ),
+    Case(
+        "sim-actuators-type",
+        "api",
+        "simulate(M, C, R, duration=0.05, actuators='x')",
+        "ValueError",
+        "actuators='x'",
+    ),
+    Case("sim-delay-negative", "api", "Actuators(delay=-1)", "ValueError", "delay=-1"),
+    Case(
+        "sim-delay-not-multiple",
+        "api",
+        "simulate(M, C, R, duration=0.05, actuators=Actuators(delay=0.015))",
+        "ValueError",
+        "delay=0.015",
+    ),
+    Case(
+        "sim-model-type",
+        "api",
+        "simulate('model', C, R, duration=0.05)",
+        "ValueError",
+        "model='model'",
+    ),
+    Case(
+        "sim-controller-type",
+        "api",
+        "simulate(M, 'controller', R, duration=0.05)",
+        "ValueError",
+        "controller='controller'",
+    ),
+    Case(
+        "sim-reference-type",
+        "api",
+        "simulate(M, C, 'gait', duration=0.05)",
+        "ValueError",
+        "reference='gait'",
+    ),
+    Case(
+        "sim-reference-junk",
+        "api",
+        "simulate(M, C, lambda t: 3, duration=0.05)",
+        "ValueError",
+        "returned 3",
+    ),
+    Case(
+        "sim-sensor-type",
+        "api",
+        "simulate(M, C, R, duration=0.05, sensor=3)",
+        "ValueError",
+        "sensors[0]=3",
+    ),
+    Case(
+        "sim-disturbance-type",
+        "api",
+        "simulate(M, C, R, duration=0.05, disturbance='x')",
+        "ValueError",
+        "disturbance='x'",
+    ),
+    Case(
+        "sim-schedule-type",
+        "api",
+        "simulate(M, C, R, duration=0.05, plant_schedule='x')",
+        "ValueError",
+        "plant_schedule='x'",
+    ),
+    Case(
+        "sim-metadata-type",
+        "api",
+        "simulate(M, C, R, duration=0.05, metadata=3)",
+        "ValueError",
+        "metadata=3",
+    ),
+    Case(
+        "sim-seed-negative",
+        "api",
+        "simulate(M, C, R, duration=0.05, seed=-1)",
+        "ValueError",
+        "seed=-1",
+    ),
+    Case(
+        "sim-t0-nan",
+        "api",
+        "simulate(M, C, R, duration=0.05, t0=math.nan)",
+        "ValueError",
+        "t0=nan",
+    ),
+    Case(
+        "sim-compiled-nonlinear",
+        "api",
+        "simulate(M, SlidingModeController(SM, 0.01), R, duration=0.05, compiled=True)",
+        "ValueError",
+        "compiled=True",
+    ),
+    Case(
+        "sim-torque-text",
+        "api",
+        "simulate(M, ReturnsText(), R, duration=0.05)",
+        "ValueError",
+        "ReturnsText",
+    ),
+    Case(
+        "sim-torque-nan",
+        "api",
+        "simulate(M, ReturnsNaN(), R, duration=0.05)",
+        "ValueError",
+        "ReturnsNaN",
+    ),
+    Case(
+        "sim-torque-shape",
+        "api",
+        "simulate(M, ReturnsTwoManyTorques(), R, duration=0.05)",
+        "ValueError",
+        "ReturnsTwoManyTorques",
+    ),
+    Case(
+        "sim-diverges",
+        "api",
+        "simulate(M, JointPD(3, 0.01, proportional_gain=1e300), R, duration=0.05)",
+        "SimulationDiverged",
+        "diverged",
+    ),
+    Case(
+        "simulation-missing-model",
+        "api",
+        "Simulation(model=None, controller=C, reference=R, duration=0.05)",
+        "ValueError",
+        "model=None",
+    ),
+    # -- parameters, models, gaits ----------------------------------------------------------------
+    Case("params-links-one", "api", "SnakeParams(n_links=1)", "ValueError", "n_links=1"),
+    Case("params-links-float", "api", "SnakeParams(n_links=2.5)", "ValueError", "n_links=2.5"),
+    Case("params-links-text", "api", "SnakeParams(n_links='9')", "ValueError", "n_links='9'"),
+    Case("params-length-zero", "api", "SnakeParams(link_length=0)", "ValueError", "link_length=0"),
+    Case(
+        "params-length-nan",
+        "api",
+        "SnakeParams(link_length=math.nan)",
+        "ValueError",
+        "link_length=nan",
+    ),
+    Case(
+        "params-length-huge",
+        "api",
+        "SnakeParams(link_length=1e300)",
+        "ValueError",
+        "link_length=1e+300",
+    ),
+    Case("params-mass-negative", "api", "SnakeParams(mass=-1)", "ValueError", "mass=-1"),
+    Case("params-drag-text", "api", "SnakeParams(c_n='x')", "ValueError", "c_n='x'"),
+    Case("params-current-short", "api", "SnakeParams(current=(1,))", "ValueError", "current=(1,)"),
+    Case("params-current-scalar", "api", "SnakeParams(current=3)", "ValueError", "current=3"),
+    Case(
+        "params-current-inf",
+        "api",
+        "SnakeParams(current=(math.inf, 0))",
+        "ValueError",
+        "current[0]=inf",
+    ),
+    Case("params-replace-unknown", "api", "P.replace(lenght=1)", "ValueError", "'lenght'"),
+    Case(
+        "model-links-huge", "api", "FullModel(SnakeParams(n_links=10**9))", "ValueError", "n_links"
+    ),
+    Case("model-params-type", "api", "FullModel('x')", "ValueError", "params='x'"),
+    Case(
+        "model-added-mass",
+        "api",
+        "FullModel(P, current_added_mass='x')",
+        "ValueError",
+        "current_added_mass='x'",
+    ),
+    Case(
+        "simplified-speed-negative",
+        "api",
+        "SimplifiedModel(P, v_ref=-1)",
+        "ValueError",
+        "v_ref=-1",
+    ),
+    Case("gait-joints-zero", "api", "LateralUndulation(0)", "ValueError", "n_joints=0"),
+    Case(
+        "gait-amplitude-negative",
+        "api",
+        "LateralUndulation(3, amplitude=-1)",
+        "ValueError",
+        "amplitude=-1",
+    ),
+    Case("gait-frequency-zero", "api", "EelLike(3, frequency=0)", "ValueError", "frequency=0"),
+    Case("gait-offset-inf", "api", "EelLike(3, offset=math.inf)", "ValueError", "offset=inf"),
+    Case(
+        "gait-phase-text",
+        "api",
+        "LateralUndulation(3, phase_shift='x')",
+        "ValueError",
+        "phase_shift='x'",
+    ),
+    Case(
+        "sensor-noise-negative", "api", "JointSensorNoise(3, -1, 0)", "ValueError", "angle_std=-1"
+    ),
+    Case("sensor-step-zero", "api", "JointQuantiser(3, 0, None)", "ValueError", "angle_step=0"),
+    Case("sensor-std-text", "api", "GaussianSensorNoise('x')", "ValueError", "std='x'"),
+    Case("los-lookahead-tiny", "api", "StraightLineLOS(1e-300)", "ValueError", "lookahead=1e-300"),
+    # -- controllers ------------------------------------------------------------------------------
+    Case("pd-links-one", "api", "JointPD(1, 0.01)", "ValueError", "n_links=1"),
+    Case(
+        "pd-gain-negative",
+        "api",
+        "JointPD(3, 0.01, proportional_gain=-1)",
+        "ValueError",
+        "proportional_gain=-1",
+    ),
+    Case(
+        "pd-gain-nan",
+        "api",
+        "JointPD(3, 0.01, derivative_gain=math.nan)",
+        "ValueError",
+        "derivative_gain=nan",
+    ),
+    Case("l1-model-type", "api", "JointL1Controller(M, 0.01)", "ValueError", "model="),
+    Case("l1-law", "api", "JointL1Controller(SM, 0.01, law='x')", "ValueError", "law='x'"),
+    Case(
+        "l1-reference-mode",
+        "api",
+        "JointL1Controller(SM, 0.01, reference_mode='x')",
+        "ValueError",
+        "reference_mode='x'",
+    ),
+    Case(
+        "l1-b-um-shape",
+        "api",
+        "JointL1Controller(SM, 0.01, b_um=np.ones(2))",
+        "ValueError",
+        "b_um",
+    ),
+    Case(
+        "l1-filter-type",
+        "api",
+        "JointL1Controller(SM, 0.01, C1='x')",
+        "ValueError",
+        "C1",
+        xfail=_CONTROL + "filters.py raises TypeError for a filter that is no system",
+    ),
+    Case(
+        "filter-type",
+        "api",
+        "LowPassFilter('x')",
+        "ValueError",
+        "filter",
+        xfail=_CONTROL + "filters.py raises TypeError for a filter that is no system",
+    ),
+    Case(
+        "ct-bandwidth-zero",
+        "api",
+        "ComputedTorqueController(SM, 0.01, bandwidth=0)",
+        "ValueError",
+        "bandwidth=0",
+    ),
+    Case("ct-model-type", "api", "ComputedTorqueController(P, 0.01)", "ValueError", "model="),
+    Case(
+        "mrac-leakage-negative",
+        "api",
+        "ModelReferenceAdaptiveController(SM, 0.01, leakage=-1)",
+        "ValueError",
+        "leakage=-1",
+    ),
+    Case(
+        "smc-gain-zero", "api", "SlidingModeController(SM, 0.01, gain=0)", "ValueError", "gain=0"
+    ),
+    Case("orientation-joint-type", "api", "OrientationL1Controller(C)", "ValueError", "joint="),
+    Case(
+        "orientation-eta1-zero",
+        "api",
+        "OrientationL1Controller(J, eta1=0)",
+        "ValueError",
+        "eta1=0",
+    ),
+    Case(
+        "orientation-beta-shape",
+        "api",
+        "OrientationL1Controller(J, beta=[1, 2, 3, 4, 5])",
+        "ValueError",
+        "beta=",
+    ),
+    Case(
+        "orientation-kappa-type",
+        "api",
+        "OrientationL1Controller(J, kappa='x')",
+        "ValueError",
+        "kappa='x'",
+    ),
+    Case("heading-joint-type", "api", "HeadingController('x')", "ValueError", "joint='x'"),
+    Case("heading-gain-zero", "api", "HeadingController(C, gain=0)", "ValueError", "gain=0"),
+    Case("guided-guidance-type", "api", "GuidedController(C, 'x')", "ValueError", "guidance='x'"),
+    Case(
+        "l1-generic-not-hurwitz",
+        "api",
+        "L1AdaptiveController(np.eye(2), np.ones(2), c=np.ones(2), sample_time=0.01, "
+        "C1=None, C2=None)",
+        "ValueError",
+        "A_m",
+    ),
+    # -- check_controller -------------------------------------------------------------------------
+    Case(
+        "check-no-sample-time",
+        "api",
+        "check_controller(NoSampleTime(), 3, reference=R(0))",
+        "ValueError",
+        "sample_time",
+    ),
+    Case(
+        "check-shape",
+        "api",
+        "check_controller(ReturnsTwoManyTorques(), 3, reference=R(0))",
+        "ValueError",
+        "rule 3",
+    ),
+    Case(
+        "check-nan",
+        "api",
+        "check_controller(ReturnsNaN(), 3, reference=R(0))",
+        "ValueError",
+        "rule 3",
+    ),
+    Case(
+        "check-reset",
+        "api",
+        "check_controller(Forgetful(), 3, reference=R(0))",
+        "ValueError",
+        "rule 2",
+    ),
+    Case(
+        "check-not-a-controller",
+        "api",
+        "check_controller('x', 3, reference=R(0))",
+        "ValueError",
+        "sample_time",
+    ),
+    Case(
+        "check-text-torque",
+        "api",
+        "check_controller(ReturnsText(), 3, reference=R(0))",
+        "ValueError",
+        "rule 3",
+        xfail=_CONTROL + "base.py: numpy's 'could not convert string to float' leaks",
+    ),
+    Case(
+        "check-links-one",
+        "api",
+        "check_controller(C, 1, reference=R(0))",
+        "ValueError",
+        "n_links",
+        xfail=_CONTROL + "base.py: n_links is not checked (a matmul error leaks)",
+    ),
+    Case(
+        "check-links-text",
+        "api",
+        "check_controller(C, '3', reference=R(0))",
+        "ValueError",
+        "n_links",
+        xfail=_CONTROL + "base.py: n_links is not checked (TypeError leaks)",
+    ),
+]
+
+ENV_CASES = [
+    Case("env-params-type", "env", "SwimEnv(params='x')", "ValueError", "params='x'"),
+    Case("env-sample-time-zero", "env", "SwimEnv(sample_time=0)", "ValueError", "sample_time=0"),
+    Case("env-sample-time-long", "env", "SwimEnv(sample_time=2)", "ValueError", "sample_time=2"),
+    Case("env-substeps-few", "env", "SwimEnv(substeps=1)", "ValueError", "substeps=1"),
+    Case(
+        "env-torque-limit-inf",
+        "env",
+        "SwimEnv(torque_limit=math.inf)",
+        "ValueError",
+        "torque_limit=inf",
+    ),
+    Case("env-action-type", "env", "SwimEnv(action_type='x')", "ValueError", "action_type='x'"),
+    Case("env-reward-type", "env", "SwimEnv(reward_type='x')", "ValueError", "reward_type='x'"),
+    Case(
+        "env-weight-negative",
+        "env",
+        "SwimEnv(ctrl_cost_weight=-1)",
+        "ValueError",
+        "ctrl_cost_weight=-1",
+    ),
+    Case(
+        "env-noise-large",
+        "env",
+        "SwimEnv(reset_noise_scale=4)",
+        "ValueError",
+        "reset_noise_scale=4",
+    ),
+    Case(
+        "env-include-position",
+        "env",
+        "SwimEnv(include_position='yes')",
+        "ValueError",
+        "include_position='yes'",
+    ),
+    Case("env-current-short", "env", "SwimEnv(current=(1,))", "ValueError", "current=(1,)"),
+    Case("env-joint-limit", "env", "SwimEnv(joint_limit=4)", "ValueError", "joint_limit=4"),
+    Case(
+        "env-render-mode",
+        "env",
+        "SwimEnv(render_mode='human')",
+        "ValueError",
+        "render_mode='human'",
+    ),
+    Case(
+        "env-make-bad-kwarg",
+        "env",
+        "gymnasium.make('uwsnake/Swim-v0', action_type='x')",
+        "ValueError",
+        "action_type='x'",
+    ),
+    Case("env-step-before-reset", "env", "SwimEnv().step(np.zeros(8))", "ResetNeeded", "reset()"),
+    Case("env-step-shape", "env", "started().step(np.zeros(3))", "ValueError", "action="),
+    Case("env-step-nan", "env", "started().step(np.full(8, np.nan))", "ValueError", "action="),
+    Case("env-step-none", "env", "started().step(None)", "ValueError", "action="),
+    Case(
+        "env-gait-step-shape",
+        "env",
+        "started(action_type='gait').step(np.zeros(8))",
+        "ValueError",
+        "action=",
+    ),
+    Case(
+        "env-step-text",
+        "env",
+        "started().step('abc')",
+        "ValueError",
+        "action=",
+    ),
+    Case(
+        "env-step-dict",
+        "env",
+        "started().step({'a': 1})",
+        "ValueError",
+        "action=",
+    ),
+]
+
+_NO_MANIFEST = Edit("manifest.json", "delete")
+
+LOADER_CASES = [
+    Case(
+        "load-missing",
+        "loader",
+        Load("load_run", directory="missing"),
+        "RunDirectoryError",
+        "does not exist",
+    ),
+    Case(
+        "load-a-file",
+        "loader",
+        Load("load_run", directory="file"),
+        "RunDirectoryError",
+        "is not a directory",
+    ),
+    Case(
+        "load-empty",
+        "loader",
+        Load("load_run", directory="empty"),
+        "RunDirectoryError",
+        "summary.json' is missing",
+    ),
+    Case(
+        "load-no-summary",
+        "loader",
+        Load("load_summary", (Edit("summary.json", "delete"),)),
+        "RunDirectoryError",
+        "summary.json",
+    ),
+    Case(
+        "load-cut-table",
+        "loader",
+        Load("load_run", (Edit("timeseries.csv", "cut", 1000),)),
+        "RunDirectoryError",
+        "timeseries.csv",
+    ),
+    Case(
+        "load-cut-summary",
+        "loader",
+        Load("load_summary", (Edit("summary.json", "cut", 100),)),
+        "RunDirectoryError",
+        "summary.json",
+    ),
+    Case(
+        "load-summary-not-json",
+        "loader",
+        Load("load_summary", (_NO_MANIFEST, Edit("summary.json", "write", b"{"))),
+        "RunDirectoryError",
+        "summary.json' is not valid JSON",
+    ),
+    Case(
+        "load-summary-latin1",
+        "loader",
+        Load(
+            "load_summary", (_NO_MANIFEST, Edit("summary.json", "write", b'{"scenario": "\xe9"}'))
+        ),
+        "RunDirectoryError",
+        "not UTF-8",
+    ),
+    Case(
+        "load-summary-list",
+        "loader",
+        Load("load_summary", (_NO_MANIFEST, Edit("summary.json", "write", b"[1, 2]"))),
+        "RunDirectoryError",
+        "summary.json",
+    ),
+    Case(
+        "load-links-mismatch",
+        "loader",
+        Load(
+            "load_run",
+            (_NO_MANIFEST, Edit("summary.json", "replace", (b'"n_links": 3', b'"n_links": 5'))),
+        ),
+        "RunDirectoryError",
+        "n_links",
+    ),
+    Case(
+        "load-params-type",
+        "loader",
+        Load(
+            "load_run",
+            (_NO_MANIFEST, Edit("summary.json", "replace", (b'"mass": 0.75', b'"mass": "heavy"'))),
+        ),
+        "RunDirectoryError",
+        "mass",
+    ),
+    Case(
+        "load-params-unknown",
+        "loader",
+        Load(
+            "load_run",
+            (
+                _NO_MANIFEST,
+                Edit("summary.json", "replace", (b'"mass": 0.75', b'"mass": 0.75, "fins": 2')),
+            ),
+        ),
+        "RunDirectoryError",
+        "fins",
+    ),
+    Case(
+        "load-cell-text",
+        "loader",
+        Load(
+            "load_run", (_NO_MANIFEST, Edit("timeseries.csv", "replace", (b"\n0.01,", b"\nabc,")))
+        ),
+        "RunDirectoryError",
+        "timeseries.csv",
+    ),
+    Case(
+        "load-header",
+        "loader",
+        Load(
+            "load_run",
+            (_NO_MANIFEST, Edit("timeseries.csv", "replace", (b"t,theta_1", b"time,theta_1"))),
+        ),
+        "RunDirectoryError",
+        "'t'",
+    ),
+    Case(
+        "load-missing-column",
+        "loader",
+        Load("load_run", (_NO_MANIFEST, Edit("timeseries.csv", "replace", (b"u_1,", b"v_1,")))),
+        "RunDirectoryError",
+        "u_1",
+    ),
+    Case(
+        "load-manifest-not-json",
+        "loader",
+        Load("load_run", (Edit("manifest.json", "write", b"{"),)),
+        "RunDirectoryError",
+        "manifest.json",
+    ),
+    Case(
+        "load-listed-file-gone",
+        "loader",
+        Load("load_run", (Edit("scenario.toml", "delete"),)),
+        "RunDirectoryError",
+        "scenario.toml",
+    ),
+    Case(
+        "load-scenario-not-toml",
+        "loader",
+        Load("load_run", (_NO_MANIFEST, Edit("scenario.toml", "write", b"[simulation\n"))),
+        "RunDirectoryError",
+        "scenario.toml",
+    ),
+]
+
+_HEADER = b'{"format": 1, "config": {"a": 1}}\n'
+
+JOURNAL_CASES = [
+    Case(
+        "journal-not-json",
+        "journal",
+        _HEADER + b'{"index": 0}\n{"index": 2,\n{"index": 1}\n',
+        "ValueError",
+        "line 3 is not JSON",
+    ),
+    Case(
+        "journal-no-index",
+        "journal",
+        _HEADER + b'{"value": 1.0}\n',
+        "ValueError",
+        "line 2 has no integer 'index'",
+    ),
+    Case(
+        "journal-negative-index",
+        "journal",
+        _HEADER + b'{"index": -1}\n',
+        "ValueError",
+        "line 2 has no integer 'index'",
+    ),
+    Case(
+        "journal-not-object",
+        "journal",
+        _HEADER + b"[1, 2]\n",
+        "ValueError",
+        "line 2 is not a JSON object",
+    ),
+    Case(
+        "journal-latin1",
+        "journal",
+        _HEADER + b'{"index": 0, "name": "\xe9"}\n',
+        "ValueError",
+        "line 2 is not UTF-8",
+    ),
+    Case(
+        "journal-not-a-journal",
+        "journal",
+        b'{"format": 1}\n',
+        "ValueError",
+        "is not a uwsnake journal",
+    ),
+    Case(
+        "journal-other-job",
+        "journal",
+        b'{"format": 1, "config": {"a": 2}}\n',
+        "JournalMismatch",
+        "differs in ['a']",
+    ),
+    Case(
+        "journal-cut-mid-line",
+        "journal",
+        _HEADER + b'{"index": 0}\n{"index": 1, "v',
+        "ok",
+        "",
+        shown="a journal whose last line was cut mid-write (the line is dropped, the rest kept)",
+    ),
+]
+
+#: Every row of the catalogue, in the order of the docs.
+CASES: list[Case] = [
+    *CLI_CASES,
+    *TOML_CASES,
+    *API_CASES,
+    *ENV_CASES,
+    *LOADER_CASES,
+    *JOURNAL_CASES,
+]
+
+
+# -- the names the ``api`` and ``env`` expressions use ------------------------------------------
+
+
+def api_namespace() -> dict:
+    """The names the ``api`` rows are evaluated with: uwsnake's API and a 3-link robot.
+
+    ``P`` (3 links), ``M`` (its full model), ``SM`` (its simplified model), ``C`` (a PD
+    controller, T = 0.01 s), ``J`` (a joint L1 controller), ``R`` (the gait), and controllers
+    that break one rule of the contract each.
+    """
+    import uwsnake.control as control
+    from uwsnake import EelLike, FullModel, LateralUndulation, SimplifiedModel, SnakeParams
+    from uwsnake.references.guidance import StraightLineLOS
+    from uwsnake.sim import (
+        Actuators,
+        GaussianSensorNoise,
+        JointQuantiser,
+        JointSensorNoise,
+        Simulation,
+        simulate,
+    )
+
+    class _Broken(control.Controller):
+        sample_time = 0.01
+
+        def reset(self, t0, x0, reference):
+            pass
+
+        def update(self, t, x, reference):
+            return np.zeros(2)
+
+    class NoSampleTime(_Broken):
+        sample_time = None
+
+    class ReturnsTwoManyTorques(_Broken):
+        def update(self, t, x, reference):
+            return np.zeros(5)
+
+    class ReturnsNaN(_Broken):
+        def update(self, t, x, reference):
+            return np.full(2, np.nan)
+
+    class ReturnsText(_Broken):
+        def update(self, t, x, reference):
+            return "abc"
+
+    class Forgetful(_Broken):
+        calls = 0
+
+        def update(self, t, x, reference):
+            self.calls += 1
+            return np.full(2, float(self.calls))
+
+    params = SnakeParams(n_links=3)
+    design = SimplifiedModel(params)
+    names = {name: getattr(control, name) for name in control.__all__}
+    names.update(
+        np=np,
+        math=math,
+        P=params,
+        M=FullModel(params),
+        SM=design,
+        C=control.JointPD(3, 0.01),
+        J=control.JointL1Controller(design, 0.01),
+        R=LateralUndulation(2),
+        SnakeParams=SnakeParams,
+        FullModel=FullModel,
+        SimplifiedModel=SimplifiedModel,
+        LateralUndulation=LateralUndulation,
+        EelLike=EelLike,
+        StraightLineLOS=StraightLineLOS,
+        Actuators=Actuators,
+        GaussianSensorNoise=GaussianSensorNoise,
+        JointQuantiser=JointQuantiser,
+        JointSensorNoise=JointSensorNoise,
+        Simulation=Simulation,
+        simulate=simulate,
+        NoSampleTime=NoSampleTime,
+        ReturnsTwoManyTorques=ReturnsTwoManyTorques,
+        ReturnsNaN=ReturnsNaN,
+        ReturnsText=ReturnsText,
+        Forgetful=Forgetful,
+    )
+    return names
+
+
+def env_namespace() -> dict:
+    """The names the ``env`` rows are evaluated with (needs gymnasium).
+
+    ``SwimEnv``, ``gymnasium`` and ``started(**kwargs)``: a ``SwimEnv`` after ``reset(seed=0)``.
+    """
+    import gymnasium
+
+    from uwsnake.envs import SwimEnv
+
+    def started(**kwargs):
+        env = SwimEnv(**kwargs)
+        env.reset(seed=0)
+        return env
+
+    return {"np": np, "math": math, "gymnasium": gymnasium, "SwimEnv": SwimEnv, "started": started}
