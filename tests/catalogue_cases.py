@@ -318,7 +318,6 @@ CLI_CASES = [
         _run("controller=l1", "l1.bandwidth=1e300"),
         "exit 2",
         "bandwidth",
-        xfail=_CONTROL + "joint_design.py decoupled_gain: OverflowError from w**2",
     ),
     Case(
         "set-mrac-bandwidth-huge",
@@ -326,7 +325,6 @@ CLI_CASES = [
         _run("controller=mrac", "mrac.bandwidth=1e300"),
         "exit 2",
         "bandwidth",
-        xfail=_CONTROL + "joint_design.py decoupled_gain: OverflowError from w**2",
     ),
     Case(
         "set-ct-bandwidth-huge",
@@ -334,7 +332,6 @@ CLI_CASES = [
         _run("controller=computed_torque", "computed_torque.bandwidth=1e300"),
         "exit 2",
         "bandwidth",
-        xfail=_CONTROL + "computed_torque.py: OverflowError from bandwidth**2",
     ),
     Case(
         "set-schedule-lengths",
@@ -1108,7 +1105,6 @@ API_CASES = [
         "JointL1Controller(SM, 0.01, C1='x')",
         "ValueError",
         "C1",
-        xfail=_CONTROL + "filters.py raises TypeError for a filter that is no system",
     ),
     Case(
         "filter-type",
@@ -1116,7 +1112,6 @@ API_CASES = [
         "LowPassFilter('x')",
         "ValueError",
         "filter",
-        xfail=_CONTROL + "filters.py raises TypeError for a filter that is no system",
     ),
     Case(
         "ct-bandwidth-zero",
@@ -1211,7 +1206,6 @@ API_CASES = [
         "check_controller(ReturnsText(), 3, reference=R(0))",
         "ValueError",
         "rule 3",
-        xfail=_CONTROL + "base.py: numpy's 'could not convert string to float' leaks",
     ),
     Case(
         "check-links-one",
@@ -1219,7 +1213,6 @@ API_CASES = [
         "check_controller(C, 1, reference=R(0))",
         "ValueError",
         "n_links",
-        xfail=_CONTROL + "base.py: n_links is not checked (a matmul error leaks)",
     ),
     Case(
         "check-links-text",
@@ -1227,7 +1220,6 @@ API_CASES = [
         "check_controller(C, '3', reference=R(0))",
         "ValueError",
         "n_links",
-        xfail=_CONTROL + "base.py: n_links is not checked (TypeError leaks)",
     ),
 ]
 

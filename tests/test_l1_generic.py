@@ -477,7 +477,8 @@ def test_construction_errors(overrides, match):
 
 
 def test_filter_of_wrong_type_is_rejected():
-    with pytest.raises(TypeError, match=r"C1 must be a SISO control.TransferFunction or a"):
+    # bad input is a ValueError naming the parameter and what is valid (docs/reliability.md)
+    with pytest.raises(ValueError, match=r"C1=5.0 is not a filter; valid: a SISO control"):
         _make(C1=5.0)
 
 

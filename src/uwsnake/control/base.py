@@ -11,6 +11,7 @@ import control
 import numpy as np
 
 from uwsnake.references.gaits import Reference
+from uwsnake.validation import check_integer
 
 __all__ = ["Controller", "LinearForm", "check_controller", "linear_form_system", "signal_names"]
 
@@ -207,6 +208,14 @@ class Controller(ABC):
         )
 
 
+def _torque(value) -> np.ndarray:
+    """A controller's output as a float array (non-numbers become NaN, refused by rule 3)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return np.full(1, np.nan)
+
+
 def check_controller(controller: Controller, n_links: int, *, reference: Reference) -> None:
     """Check that ``controller`` keeps the :class:`Controller` contract.
 
@@ -231,9 +240,10 @@ def check_controller(controller: Controller, n_links: int, *, reference: Referen
         or sample_time <= 0
     ):
         raise ValueError(f"rule 1: sample_time={sample_time!r} must be a finite float > 0")
+    n_links = check_integer("n_links", n_links, minimum=2)
     x0 = np.zeros(2 * n_links + 4)
     controller.reset(0.0, x0, reference)
-    first = np.asarray(controller.update(0.0, x0, reference), dtype=float)
+    first = _torque(controller.update(0.0, x0, reference))
     if first.shape != (n_links - 1,) or not np.all(np.isfinite(first)):
         raise ValueError(
             f"rule 3: update returned shape {first.shape} (finite: "
@@ -245,6 +255,6 @@ def check_controller(controller: Controller, n_links: int, *, reference: Referen
     if keys != again:
         raise ValueError(f"rule 4: signals changed from {keys} to {again} between updates")
     controller.reset(0.0, x0, reference)
-    repeat = np.asarray(controller.update(0.0, x0, reference), dtype=float)
+    repeat = _torque(controller.update(0.0, x0, reference))
     if not np.array_equal(first, repeat):
         raise ValueError("rule 2: reset does not clear the internal state (outputs differ)")

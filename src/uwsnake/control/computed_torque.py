@@ -20,7 +20,12 @@ from __future__ import annotations
 import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
-from uwsnake.control.joint_design import DEFAULT_BANDWIDTH, DEFAULT_DAMPING, check_design_model
+from uwsnake.control.joint_design import (
+    DEFAULT_BANDWIDTH,
+    DEFAULT_DAMPING,
+    MAX_BANDWIDTH,
+    check_design_model,
+)
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.references.gaits import Reference
@@ -89,7 +94,9 @@ class ComputedTorqueController(Controller):
     ) -> None:
         self.model = check_design_model(model)
         self.sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
-        self.bandwidth = check_real("bandwidth", bandwidth, positive=True, unit="rad/s")
+        self.bandwidth = check_real(
+            "bandwidth", bandwidth, positive=True, maximum=MAX_BANDWIDTH, unit="rad/s"
+        )
         self.damping = check_real("damping", damping, positive=True)
         self.proportional_gain = self.bandwidth**2  # Spong et al. 2006, Sec. 8.3: K_p = w^2
         self.derivative_gain = 2.0 * self.damping * self.bandwidth  # Sec. 8.3: K_d = 2 zeta w

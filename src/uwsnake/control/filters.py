@@ -90,9 +90,9 @@ def _coefficients(system, name: str) -> tuple[np.ndarray, np.ndarray]:
                 f"first); got shapes {num.shape} and {den.shape}"
             )
         return num, den
-    raise TypeError(
-        f"{name} must be a SISO control.TransferFunction or a (num, den) tuple of coefficient "
-        f"lists; got {type(system).__name__}"
+    raise ValueError(
+        f"{name}={system!r} is not a filter; valid: a SISO control.TransferFunction or a "
+        "(num, den) tuple of coefficient lists"
     )
 
 

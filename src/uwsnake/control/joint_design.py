@@ -30,6 +30,10 @@ __all__ = [
     "pole_placement_gain",
 ]
 
+#: Largest closed-loop bandwidth [rad/s] a design accepts: far beyond any sampled controller,
+#: and small enough that the gains (~ w^2) stay finite.
+MAX_BANDWIDTH = 1e12
+
 #: Default natural frequency w of every joint of the reference system [rad/s]: 3 x the gait
 #: frequency omega = pi of the paper's Cases 1-3 (Sec. 4), see :func:`decoupled_gain`.
 DEFAULT_BANDWIDTH = 3.0 * math.pi
@@ -179,7 +183,7 @@ def decoupled_gain(
     feedback removes exactly.
     """
     model = check_design_model(model)
-    w = check_real("bandwidth", bandwidth, positive=True, unit="rad/s")
+    w = check_real("bandwidth", bandwidth, positive=True, maximum=MAX_BANDWIDTH, unit="rad/s")
     zeta = check_real("damping", damping, positive=True)
     eye = np.eye(model.n - 1)
     # docs/open-choices.md: K = J1 [w^2 I - M_v1, (2 zeta w - mu) I]
