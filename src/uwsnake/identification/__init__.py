@@ -1,0 +1,35 @@
+"""Identification of the fluid coefficients from logged runs (docs/identification.md).
+
+Fit c_t, c_n, mu_n, c_t2, c_n2, lambda1, lambda2, lambda3 (and optionally a constant current)
+by simulation error: the logged torques are replayed open loop over windows (multiple
+shooting, every window's starting state fitted too) and a Levenberg-Marquardt fit with the
+window starts eliminated (condensing) matches the replayed joint angles, joint rates,
+heading and CM position to the logged ones; the Jacobian at the optimum gives the
+confidence intervals and the identifiability report.
+"""
+
+from uwsnake.identification.data import (
+    LogError,
+    MeasuredLog,
+    NoiseLevels,
+    load_log,
+    log_from_result,
+)
+from uwsnake.identification.fit import Direction, Estimate, Identification, identify
+from uwsnake.identification.problem import COEFFICIENTS, FitProblem
+from uwsnake.identification.replay import ReplayTorques
+
+__all__ = [
+    "COEFFICIENTS",
+    "Direction",
+    "Estimate",
+    "FitProblem",
+    "Identification",
+    "LogError",
+    "MeasuredLog",
+    "NoiseLevels",
+    "ReplayTorques",
+    "identify",
+    "load_log",
+    "log_from_result",
+]
