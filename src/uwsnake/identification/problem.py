@@ -243,25 +243,13 @@ class FitProblem:
         self._last = (z.copy(), value)
         return value.copy()
 
-    def global_columns(self, z: np.ndarray) -> np.ndarray:
-        """Forward-difference columns of :meth:`residual` for the global unknowns, (m, n_global).
-
-        One batch of ``n_global`` replays.
-        """
-        z = np.asarray(z, dtype=float)
-        base = self.residual(z)
-        trials = np.repeat(z[None], self.n_global, axis=0)
-        trials[np.arange(self.n_global), np.arange(self.n_global)] += _STEP
-        values = (self._errors(trials) * self.weights).reshape(self.n_global, base.size)
-        return ((values - base) / _STEP).T
-
     def jacobian(self, z: np.ndarray) -> sparse.csr_matrix:
         """Forward-difference Jacobian of :meth:`residual`, sparse (m, size).
 
         One batch of ``n_global + 2n + 4`` replays: one per global unknown, and one per
         window-start entry, perturbed in every window at once.
         """
-        global_columns, blocks = self._columns(np.asarray(z, dtype=float), with_global=True)
+        global_columns, blocks = self._columns(np.asarray(z, dtype=float))
         m = global_columns.shape[0]
         rows = [np.tile(np.arange(m), self.n_global)]
         cols = [np.repeat(np.arange(self.n_global), m)]
@@ -278,18 +266,17 @@ class FitProblem:
         )
         return jac.tocsr()
 
-    def _columns(self, z: np.ndarray, *, with_global: bool):
-        """Global columns (m, n_global) (or None) and the per-window start blocks."""
+    def _columns(self, z: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Global columns (m, n_global) and each window's start block (rows_j, 2n + 4)."""
         base = self.residual(z)
-        g = self.n_global if with_global else 0
+        g = self.n_global
         trials = np.repeat(z[None], g + self.width, axis=0)
-        for i in range(g):
-            trials[i, i] += _STEP
+        trials[np.arange(g), np.arange(g)] += _STEP
         for c in range(self.width):
-            trials[g + c, self.n_global + c :: self.width] += _STEP
+            trials[g + c, g + c :: self.width] += _STEP
         columns = ((self._errors(trials) * self.weights).reshape(len(trials), -1) - base) / _STEP
         blocks = [columns[g:, rows].T.copy() for rows in self.row_blocks()]
-        return (columns[:g].T if with_global else None), blocks
+        return columns[:g].T, blocks
 
     def row_blocks(self) -> list[slice]:
         """The rows of the residual vector that belong to each window."""
