@@ -14,12 +14,13 @@ from dataclasses import KW_ONLY, dataclass, field, fields
 
 from uwsnake.validation import check_integer, check_real
 
-__all__ = ["SnakeParams"]
+__all__ = ["PARAMETER_UNITS", "SnakeParams"]
 
 #: The coefficients that default to a formula of the other fields (docs/errata.md, errata 5, 7).
 _DERIVED = ("c_t2", "c_n2", "lambda1", "lambda2", "lambda3")
-#: Units of the coefficients, shown in error messages.
-_UNITS = {
+#: Units of the fields (SI; docs/conventions.md), shown in error messages and exports.
+PARAMETER_UNITS = {
+    "n_links": "-",
     "link_length": "m",
     "mass": "kg",
     "c_t": "N s/m",
@@ -31,6 +32,7 @@ _UNITS = {
     "lambda1": "kg m^2",
     "lambda2": "N m s",
     "lambda3": "N m s^2",
+    "current": "m/s",
 }
 
 
@@ -89,7 +91,9 @@ class SnakeParams:
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_links", check_integer("n_links", self.n_links, minimum=2))
         for name in ("link_length", "mass"):
-            value = check_real(name, getattr(self, name), positive=True, unit=_UNITS[name])
+            value = check_real(
+                name, getattr(self, name), positive=True, unit=PARAMETER_UNITS[name]
+            )
             object.__setattr__(self, name, value)
         try:
             inertia = self.inertia
@@ -102,7 +106,7 @@ class SnakeParams:
                 "point; valid: a link whose inertia is a normal float"
             )
         for name in ("c_t", "c_n", "mu_t", "mu_n"):
-            value = check_real(name, getattr(self, name), minimum=0.0, unit=_UNITS[name])
+            value = check_real(name, getattr(self, name), minimum=0.0, unit=PARAMETER_UNITS[name])
             object.__setattr__(self, name, value)
         derived = set()
         half = self.link_length / 2.0
@@ -121,7 +125,9 @@ class SnakeParams:
                 except OverflowError:  # a huge link length: refused as not finite below
                     object.__setattr__(self, name, math.inf)
             try:
-                value = check_real(name, getattr(self, name), minimum=0.0, unit=_UNITS[name])
+                value = check_real(
+                    name, getattr(self, name), minimum=0.0, unit=PARAMETER_UNITS[name]
+                )
             except ValueError as error:
                 if name not in derived:
                     raise

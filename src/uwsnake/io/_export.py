@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 from uwsnake.io.files import atomic_write
+from uwsnake.params import PARAMETER_UNITS
 from uwsnake.sim.result import Result
 
 __all__ = [
@@ -20,22 +21,6 @@ __all__ = [
     "run_info",
 ]
 
-#: Units of the :class:`~uwsnake.params.SnakeParams` fields (docs/conventions.md, SI units).
-PARAMETER_UNITS = {
-    "n_links": "-",
-    "link_length": "m",
-    "mass": "kg",
-    "c_t": "N s/m",
-    "c_n": "N s/m",
-    "c_t2": "N s^2/m^2",
-    "c_n2": "N s^2/m^2",
-    "mu_t": "kg",
-    "mu_n": "kg",
-    "lambda1": "kg m^2",
-    "lambda2": "N m s",
-    "lambda3": "N m s^2",
-    "current": "m/s",
-}
 
 #: Units of the exported time series, by the names both exports use (timeseries.csv's stems).
 QUANTITY_UNITS = {
