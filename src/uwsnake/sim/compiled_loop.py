@@ -25,7 +25,7 @@ from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators, actuator_stage
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import ADAPTIVE_ATOL, ADAPTIVE_RTOL
-from uwsnake.validation import check_integer, check_sample_count
+from uwsnake.validation import check_integer, check_real, check_sample_count
 
 __all__ = [
     "CHUNK_WORK",
@@ -323,6 +323,7 @@ def run_linear_form(
     """
     n_samples = check_sample_count(duration, sample_time)
     check_integer("substeps", substeps, minimum=1)
+    check_real("max_rate", max_rate, positive=True)
     if integrator not in ("adaptive", "rk4"):
         raise ValueError(f"integrator={integrator!r}; valid for the compiled loop: adaptive, rk4")
     time = t0 + sample_time * np.arange(n_samples + 1)
