@@ -30,6 +30,7 @@ from threadpoolctl import threadpool_limits
 from uwsnake.experiments import load_scenario, run_scenario
 from uwsnake.experiments.batch import setups
 from uwsnake.experiments.sweep import (
+    DEFAULT_BATCH_SIZE,
     Distribution,
     draw_sample,
     run_sweep,
@@ -89,7 +90,7 @@ def sweep(workers: int) -> dict:
     }
 
 
-def stages(batch: int = 10, repeats: int = 3) -> dict:
+def stages(batch: int = DEFAULT_BATCH_SIZE, repeats: int = 3) -> dict:
     """Milliseconds per sample of each stage of one worker's task (best of ``repeats``).
 
     As in a worker: the design kept from an earlier task, no derived signals.

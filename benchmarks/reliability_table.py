@@ -64,9 +64,10 @@ Each point holds for every row of the catalogue below.
   swapped into place, `manifest.json` (sizes and SHA-256 of every file) last; the loaders
   check each file against it, so a cut, changed or foreign file is named rather than read.
 - **Interrupts.** Ctrl-C during `uwsnake run` stops with status 130 and one line saying
-  where the run stopped; nothing is written. A sweep journals every finished sample (one
-  `write` and `fsync` per line), so a killed sweep, run again with the same arguments (or
-  `--resume`), takes the journalled samples and loses at most the one being written;
+  where the run stopped; nothing is written. A sweep journals every finished sample (a line
+  each, one `write` and `fsync` per finished task), so a killed sweep, run again with the
+  same arguments (or `--resume`), takes the journalled samples and loses at most the tasks
+  being run or written;
   `tests/test_interrupts.py` sends the signals to real processes (a run recorded on disk
   removes what it had recorded; after kill -9 the next run into the same directory removes it).
 - **Fuzzed.** `tests/test_fuzz.py` draws scenario keys with values of the right and wrong

@@ -49,8 +49,23 @@ def chosen_modules(arguments: list[str]) -> list[str]:
     return arguments or MODULES
 
 
+def compile_package() -> None:
+    """Compile uwsnake's bytecode, as ``pip install`` does for an installed package.
+
+    An editable install under ``PYTHONDONTWRITEBYTECODE`` (this machine sets it) would
+    otherwise compile every module from source at each start (about 0.1 s for a sweep's
+    process), which no installed copy does; stale bytecode of an edited module is redone.
+    """
+    import compileall
+
+    import uwsnake
+
+    compileall.compile_dir(pathlib.Path(uwsnake.__file__).parent, quiet=1)
+
+
 def main() -> None:
     """Run the chosen modules in order, save their figures and regenerate docs/performance.md."""
+    compile_package()
     figures, measured = {}, {}
     for name in chosen_modules(sys.argv[1:]):
         print(f"== {name}", flush=True)

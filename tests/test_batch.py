@@ -14,6 +14,7 @@ from uwsnake.experiments import load_scenario, run_scenario
 from uwsnake.experiments.batch import run_scenarios
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim.batch_runs import simulate_batch
+from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.paper_cases import PaperCaseDisturbance
 
 PARAMS = SnakeParams.paper()
@@ -192,3 +193,38 @@ def test_compiled_and_python_loops_agree_with_the_adaptive_integrator(name):
     np.testing.assert_allclose(runs[1].torques, runs[0].torques, rtol=0, atol=1e-8)
     for signal, values in runs[0].signals.items():
         np.testing.assert_allclose(runs[1].signals[signal], values, rtol=1e-8, atol=1e-8)
+
+
+def test_a_fresh_disturbance_draws_as_a_new_one_and_shares_the_design():
+    time = 0.01 * np.arange(101)
+    used = PaperCaseDisturbance(1, DESIGN)
+    used.reset(MODEL, np.random.default_rng(5))
+    used.tabulate(time)  # a run's state, which a fresh one must not carry
+    fresh, new = used.fresh(), PaperCaseDisturbance(1, DESIGN)
+    assert fresh is not used and fresh.design is used.design and fresh.case == 1
+    draws = []
+    for disturbance in (fresh, new):
+        disturbance.reset(MODEL, np.random.default_rng(3))
+        draws.append(disturbance.tabulate(time))
+    for got, expected in zip(draws[0][:2], draws[1][:2], strict=True):
+        np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(draws[0][2]["noise"], draws[1][2]["noise"])
+
+
+def test_the_default_fresh_disturbance_is_an_independent_copy():
+    class Counting(Disturbance):
+        def __init__(self):
+            self.calls = []
+
+        def reset(self, model, rng):
+            self.calls.clear()
+
+        def sample(self, t, x, u):
+            self.calls.append(t)
+            return np.zeros(8), np.zeros(22)
+
+    used = Counting()
+    used.sample(0.0, None, None)
+    fresh = used.fresh()
+    fresh.sample(0.1, None, None)
+    assert used.calls == [0.0] and fresh.calls == [0.0, 0.1] and fresh.calls is not used.calls

@@ -20,6 +20,7 @@ from uwsnake.experiments.budget import (
     check_budget,
     default_memory_budget,
     estimate_run,
+    fitting_batch,
     format_bytes,
     format_seconds,
     parse_memory,
@@ -209,12 +210,25 @@ def test_sweep_and_benchmark_check_every_run(tmp_path, capsys):
     sweep = ["sweep", "paper-case1", "--samples", "20", "--workers", "2", "--out"]
     assert main([*sweep, str(tmp_path / "s"), "--set", "duration=1e7"]) == 2
     err = capsys.readouterr().err
-    assert "duration=1e+07" in err and "the 20 runs held at once" in err  # 2 x 10 per task
+    assert "duration=1e+07" in err and "the 2 runs held at once" in err  # a batch of 1 each
     assert not (tmp_path / "s").exists()
     bench = ["benchmark", "--cases", "paper-case1", "--controllers", "pd", "--out"]
     assert main([*bench, str(tmp_path / "b"), "--duration", "1e6"]) == 2
     assert "duration=1e+06" in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
+
+
+def test_a_sweep_batch_shrinks_to_what_the_memory_budget_holds(tmp_path, monkeypatch):
+    small = load_scenario("paper-case1").with_overrides({"duration": 0.2})
+    run = estimate_run(small).memory_bytes
+    assert fitting_batch(estimate_run(small), 25, workers=2, memory_bytes=7.5 * run) == 3
+    assert fitting_batch(estimate_run(small), 25, workers=2, memory_bytes=1.5 * run) == 1
+    assert fitting_batch(estimate_run(small), 25, workers=2, memory_bytes=math.inf) == 25
+    assert fitting_batch(estimate_run(small), 4, workers=1, memory_bytes=100 * run) == 4
+    # 2 workers x 25 runs would not fit; 2 x 3 do, so the sweep runs (in batches of 3)
+    monkeypatch.setenv(MEMORY_ENV, str(int(7.5 * run)))
+    sweep = ["sweep", "paper-case1", "--samples", "7", "--workers", "2", "--no-plots"]
+    assert main([*sweep, "--set", "duration=0.2", "--out", str(tmp_path / "s")]) == 0
 
 
 def test_formats():

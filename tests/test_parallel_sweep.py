@@ -10,6 +10,7 @@ import pytest
 
 from uwsnake.experiments import load_scenario, run_scenario
 from uwsnake.experiments.batch import KEPT_DESIGNS, run_scenarios, setups
+from uwsnake.experiments.registry import sections
 from uwsnake.experiments.sweep import Distribution, draw_sample, run_sweep, sample_scenario
 from uwsnake.experiments.sweep.evaluation import evaluate, outcome_metrics
 from uwsnake.experiments.sweep.run import balanced_chunks
@@ -88,7 +89,7 @@ def test_a_sample_is_the_scenario_with_the_perturbed_keys_overridden(distributio
         expected = base.with_overrides(overrides)
         assert sample.values == expected.values and sample.explicit == expected.explicit
         assert isinstance(sample.explicit, frozenset)
-        assert sample.plant == expected.plant and sample.robot == expected.robot
+        assert all(sample.section(name) == expected.section(name) for name in sections())
 
 
 def test_sweep_rows_do_not_depend_on_workers_or_batch_size():

@@ -453,6 +453,18 @@ def test_journal_survives_a_crash_before_and_inside_lines(tmp_path):
     assert path.read_bytes().count(b"\n") == 2  # header and one record
 
 
+def test_journal_appends_records_together_or_not_at_all(tmp_path):
+    path = tmp_path / "journal.jsonl"
+    with Journal(path, {"a": 1}) as journal:
+        journal.add({"index": 0, "v": 1.0}, {"index": 1, "v": 2.0})
+        with pytest.raises(ValueError, match="has no integer 'index'"):
+            journal.add({"index": 2, "v": 3.0}, {"v": 4.0})
+    with open(path, "ab") as handle:  # killed inside the second line of a write of two
+        handle.write(b'{"index": 3, "v": 5.0}\n{"index": 4, "v"')
+    with Journal(path, {"a": 1}) as journal:
+        assert sorted(journal.records) == [0, 1, 3]  # the complete lines of the torn write
+
+
 def test_a_journal_header_without_config_is_not_a_journal(tmp_path):
     path = tmp_path / "journal.jsonl"
     path.write_text('{"format": 1}\n')

@@ -176,8 +176,14 @@ def stop_after(k):
 @pytest.mark.parametrize("workers", [1, 2])
 def test_interrupted_sweep_resumes_to_the_uninterrupted_result(tmp_path, reference_rows, workers):
     with pytest.raises(SweepInterrupted, match="after 2 of 5") as info:
-        run_sweep(
-            short_scenario(), 5, seed=7, out_dir=tmp_path, workers=workers, on_sample=stop_after(2)
+        run_sweep(  # a task per sample: its samples are journalled together
+            short_scenario(),
+            5,
+            seed=7,
+            out_dir=tmp_path,
+            workers=workers,
+            batch_size=1,
+            on_sample=stop_after(2),
         )
     assert isinstance(info.value.__cause__, Stop)
     lines = (tmp_path / JOURNAL).read_text().splitlines()

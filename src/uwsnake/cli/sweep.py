@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from uwsnake.cli._common import add_budget_options, add_parallel_options, budget_limits
-from uwsnake.experiments.budget import check_budget, check_samples
+from uwsnake.experiments.budget import check_budget, check_samples, fitting_batch
 from uwsnake.experiments.parallel import check_workers
 from uwsnake.experiments.scenario import load_scenario
 from uwsnake.experiments.sweep import (
@@ -29,11 +29,13 @@ def command(args: argparse.Namespace) -> int:
         scenario = scenario.with_overrides(list(args.set))
     if args.samples < 1:
         raise ValueError(f"--samples {args.samples} must be >= 1")
-    # every sample has the scenario's sizes; a worker holds one batch of them at once
-    batch = min(DEFAULT_BATCH_SIZE, args.samples)
-    workers = 1 if args.scheduler else min(check_workers(args.workers), -(-args.samples // batch))
+    # every sample has the scenario's sizes; a worker holds one batch of them at once (the
+    # batches are balanced over the workers), as many as the memory budget allows
+    workers = 1 if args.scheduler else min(check_workers(args.workers), args.samples)
     limits = budget_limits(args)
-    estimate = check_budget(scenario, copies=workers * batch, **limits)
+    estimate = check_budget(scenario, copies=workers, **limits)
+    most = min(DEFAULT_BATCH_SIZE, -(-args.samples // workers))
+    batch = fitting_batch(estimate, most, workers=workers, memory_bytes=limits["memory_bytes"])
     check_samples(args.samples, estimate, workers=workers, **limits)  # before they are drawn
     out = Path(args.out) if args.out else Path("results") / f"sweep-{scenario['name']}"
     distribution = Distribution(
@@ -66,6 +68,7 @@ def command(args: argparse.Namespace) -> int:
                 plots=not args.no_plots,
                 on_sample=progress,
                 connect_timeout=args.connect_timeout,
+                batch_size=batch,
             )
         finally:  # before any message, so that it does not land on the bar's line
             for bar in bars:

@@ -19,7 +19,6 @@ import dataclasses
 import json
 
 from uwsnake.experiments.parts import RunSetup
-from uwsnake.experiments.registry import DISTURBANCES
 from uwsnake.experiments.scenario import Scenario, plant_params, setup_run
 from uwsnake.models.full import FullModel
 from uwsnake.sim import Result, SimulationDiverged, compiled_obstacles, run_many
@@ -109,15 +108,16 @@ def _with_samples(template: RunSetup, scenario: Scenario) -> RunSetup:
     ``scenario`` differs from ``template.scenario`` only in :data:`SAMPLE_KEYS`; what
     :func:`~uwsnake.experiments.scenario.setup_run` builds from those keys is built again
     here, the same way (``tests/test_parallel_sweep.py`` checks that the runs are
-    bit-identical); the controller, reference and post-processing are the template's, which
-    the builders make from the design keys alone.
+    bit-identical); the controller, reference, disturbance (a fresh one of the same
+    configuration) and post-processing are the template's, which the builders make from the
+    design keys alone.
     """
-    nominal = template.nominal
-    plant = plant_params(scenario, nominal)
+    plant = plant_params(scenario, template.nominal)
+    disturbance = template.simulation.disturbance  # built from the design keys alone
     simulation = dataclasses.replace(
         template.simulation,
         model=FullModel(plant, current_added_mass=scenario.robot.current_added_mass),
-        disturbance=DISTURBANCES[scenario.disturbance.kind](scenario, nominal),
+        disturbance=None if disturbance is None else disturbance.fresh(),
         seed=scenario.seed,
     )
     return dataclasses.replace(template, scenario=scenario, simulation=simulation)

@@ -57,6 +57,7 @@ __all__ = [
     "check_samples",
     "default_memory_budget",
     "estimate_run",
+    "fitting_batch",
     "format_bytes",
     "format_seconds",
     "free_bytes",
@@ -282,6 +283,21 @@ def check_budget(
             "shorten duration, raise sample_time or lower robot.n_links"
         )
     return estimate
+
+
+def fitting_batch(
+    estimate: RunEstimate, most: int, *, workers: int = 1, memory_bytes: float | None = None
+) -> int:
+    """The runs each of ``workers`` can hold at once within the memory budget: 1 to ``most``.
+
+    A sweep's worker holds the runs of one task (its batch); a budget that
+    :func:`check_budget` passed for one run per worker always fits a batch of 1.
+    ``memory_bytes`` as in :func:`check_budget`.
+    """
+    memory_bytes = default_memory_budget() if memory_bytes is None else memory_bytes
+    if not math.isfinite(memory_bytes):
+        return most
+    return int(max(1, min(most, memory_bytes // (workers * estimate.memory_bytes))))
 
 
 def check_samples(

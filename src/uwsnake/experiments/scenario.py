@@ -69,11 +69,13 @@ class Scenario:
 
     values: dict
     explicit: frozenset
-    _sections: dict = field(init=False, repr=False, compare=False)
+    _sections: dict | None = field(default=None, repr=False, compare=False)  # typed so far
 
     def __post_init__(self) -> None:
+        known = self._sections or {}
         typed = {
-            name: section_config(config, name, self.values) for name, config in sections().items()
+            name: known[name] if name in known else section_config(config, name, self.values)
+            for name, config in sections().items()
         }
         object.__setattr__(self, "_sections", typed)
 
@@ -114,6 +116,16 @@ class Scenario:
             raise AttributeError(
                 f"Scenario has no table or top-level key {name!r}; tables: {sorted(typed)}"
             ) from None
+
+    def with_values(self, values: dict) -> Scenario:
+        """A copy with the validated ``values`` (by path) set explicitly.
+
+        Equal to ``with_overrides(values)``; only the tables of ``values`` are typed again
+        (a sweep makes a scenario per sample).
+        """
+        tables = {path.rpartition(".")[0] for path in values}
+        known = {name: typed for name, typed in self._sections.items() if name not in tables}
+        return Scenario({**self.values, **values}, self.explicit | frozenset(values), known)
 
     def with_overrides(self, overrides: list[str] | dict) -> Scenario:
         """Return a copy with ``key=value`` strings (or a dict of paths) applied."""

@@ -1,10 +1,11 @@
 """An append-only journal of finished work, so that a long job killed midway can resume.
 
 The file is JSON lines: a header ``{"format": 1, "config": {...}}`` that identifies the job,
-then one record per finished item, each a JSON object with an integer ``"index"``. Every
-record is appended with one ``write`` (``O_APPEND`` puts it whole at the end) followed by
-``fsync``, so a crash loses at most the line being written, which the next opening drops (an
-empty file, left by a crash before the header was written, is started afresh). Every other
+then one record per finished item, each a JSON object with an integer ``"index"``. The
+records of one call are appended with one ``write`` (``O_APPEND`` puts it whole at the end)
+followed by one ``fsync``, so a crash loses at most the lines being written, of which the
+next opening keeps the complete ones and drops a partial last one (an empty file, left by a
+crash before the header was written, is started afresh). Every other
 line must be a JSON object with an integer ``"index"`` (>= 0): a line that is not is a
 :class:`ValueError` naming the file and the line number, never silently skipped.
 """
@@ -145,26 +146,32 @@ class Journal:
             self.records.setdefault(record["index"], record)
         return False
 
-    def _append(self, record: dict) -> None:
-        data = (json.dumps(record, allow_nan=True) + "\n").encode()
+    def _append(self, *records: dict) -> None:
+        data = "".join(json.dumps(record, allow_nan=True) + "\n" for record in records).encode()
         written = os.write(self._fd, data)  # one write: O_APPEND puts it whole at the end
         while written < len(data):  # only on a full disk or a signal
             written += os.write(self._fd, data[written:])
         os.fsync(self._fd)
 
-    def add(self, record: dict) -> None:
-        """Append ``record`` (a JSON-serialisable dict with an integer ``index`` >= 0).
+    def add(self, *records: dict) -> None:
+        """Append ``records`` (JSON-serialisable dicts with an integer ``index`` >= 0) at once.
+
+        One ``write`` and one ``fsync`` for all of them (a sweep journals a task's samples
+        together: on a disk whose ``fsync`` takes milliseconds, one per sample would hold
+        up the sweep).
 
         Raises
         ------
         ValueError
-            If ``record`` has no such ``index``.
+            If a record has no such ``index`` (then none is appended).
         """
-        problem = _record_problem(record)
-        if problem:
-            raise ValueError(f"journal record {_short(record)} {problem}")
-        self._append(record)
-        self.records[record["index"]] = record
+        for record in records:
+            problem = _record_problem(record)
+            if problem:
+                raise ValueError(f"journal record {_short(record)} {problem}")
+        self._append(*records)
+        for record in records:
+            self.records[record["index"]] = record
 
     def close(self) -> None:
         """Close the file (the records stay readable)."""

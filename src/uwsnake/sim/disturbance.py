@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -29,6 +30,14 @@ class Disturbance(ABC):
     A disturbance is part of the simulated world: it may use the true state, a controller
     never does.
     """
+
+    def fresh(self) -> Disturbance:
+        """A disturbance of the same configuration for another run (each run resets its own).
+
+        By default a deep copy; a subclass shares what its runs only read (a sweep's batch
+        takes one per sample).
+        """
+        return copy.deepcopy(self)
 
     @abstractmethod
     def reset(self, model: FullModel, rng: np.random.Generator) -> None:

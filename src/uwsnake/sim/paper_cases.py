@@ -63,6 +63,10 @@ class PaperCaseDisturbance(Disturbance):
         self.design = design
         self._signals: dict[str, np.ndarray] = {}
 
+    def fresh(self) -> PaperCaseDisturbance:
+        """The same case on the same design model (which the runs only read)."""
+        return PaperCaseDisturbance(self.case, self.design)
+
     def reset(self, model: FullModel, rng: np.random.Generator) -> None:
         """Bind to the plant and the run's generator."""
         if model.n_links != self.design.n:

@@ -25,7 +25,8 @@ and whatever is enabled:
 3. The run's ``seed`` (sensor noise, paper-case disturbances): an integer in ``[0, 2**32)``.
 
 Every finished sample is appended to ``journal.jsonl`` in the output directory
-(:class:`uwsnake.io.journal.Journal`: one line, one ``write``, then ``fsync``); a sweep
+(:class:`uwsnake.io.journal.Journal`: a line per sample, one ``write`` and one ``fsync`` per
+finished task); a sweep
 interrupted by Ctrl-C or a crash keeps them, and running it again into the same directory
 (``resume``) runs only the missing samples.
 

@@ -114,7 +114,8 @@ def sample_scenario(scenario: Scenario, sample: dict) -> Scenario:
     """Return ``scenario`` with the perturbations of ``sample`` (from :func:`draw_sample`).
 
     The same scenario as ``scenario.with_overrides(...)`` of the perturbed keys, made by
-    validating only those keys (a tenth of the time: the rest is validated already).
+    validating only those keys and typing only their tables
+    (:meth:`~uwsnake.experiments.scenario.Scenario.with_values`): the rest is done already.
     """
     overrides = {
         "seed": sample["seed"],
@@ -124,5 +125,6 @@ def sample_scenario(scenario: Scenario, sample: dict) -> Scenario:
         overrides[ADDED_MASS_KEY] = scenario[ADDED_MASS_KEY] * sample["added_mass_factor"]
     if sample["current"] is not None:
         overrides["robot.current"] = list(sample["current"])
-    values = {path: SCHEMA[path].validate(value) for path, value in overrides.items()}
-    return Scenario({**scenario.values, **values}, scenario.explicit | frozenset(values))
+    return scenario.with_values(
+        {path: SCHEMA[path].validate(value) for path, value in overrides.items()}
+    )

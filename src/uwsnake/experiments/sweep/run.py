@@ -39,8 +39,10 @@ __all__ = ["DEFAULT_BATCH_SIZE", "JOURNAL", "balanced_chunks", "run_sweep"]
 #: Most samples per task: a task draws its samples and runs them in one compiled batch where
 #: the scenario allows it (:func:`uwsnake.experiments.batch.run_scenarios`), sharing one design;
 #: the tasks are balanced over the workers (:func:`balanced_chunks`). The results do not
-#: depend on it, nor on the number of workers.
-DEFAULT_BATCH_SIZE = 10
+#: depend on it, nor on the number of workers. 25: the cheapest batch per sample measured
+#: (paper-case1, 10 s: 7.4 ms a sample in batches of 10, 6.6-7.0 at 25, 6.9-7.1 at 40-50);
+#: ``uwsnake sweep`` lowers it to what the memory budget holds.
+DEFAULT_BATCH_SIZE = 25
 #: The journal of finished samples in a sweep's output directory.
 JOURNAL = "journal.jsonl"
 
@@ -158,8 +160,9 @@ def run_sweep(
     plots : bool
         Write ``sweep.png``.
     on_sample : callable, optional
-        ``on_sample(row, done, samples)`` after each new sample is journalled; if it raises,
-        the sweep stops (the journal keeps what finished).
+        ``on_sample(row, done, samples)`` after each new sample is journalled (the samples of
+        a task are journalled together, then reported one by one); if it raises, the sweep
+        stops (the journal keeps what finished).
     connect_timeout : float
         Seconds to wait for the scheduler.
     batch_size : int
@@ -207,12 +210,13 @@ def run_sweep(
             ]
 
             def finished(_position: int, rows: list[dict]) -> None:
-                for row in rows:
-                    if journal is not None:
-                        journal.add(row)
-                    done[row["index"]] = row
-                    if on_sample is not None:
-                        on_sample(row, len(done), samples)
+                if journal is not None:  # a task's samples in one write
+                    journal.add(*rows)
+                first = len(done)
+                done.update((row["index"], row) for row in rows)
+                if on_sample is not None:
+                    for count, row in enumerate(rows, start=first + 1):
+                        on_sample(row, count, samples)
 
             try:
                 run_parallel(
