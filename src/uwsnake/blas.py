@@ -12,16 +12,37 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["one_blas_thread"]
+__all__ = ["find_thread_pools", "one_blas_thread", "one_thread_from_now_on"]
 
 _CONTROLLER: dict = {"modules": -1, "controller": None}
 
 
-def one_blas_thread():
-    """A context manager within which BLAS uses one thread (restored on exit)."""
+def find_thread_pools():
+    """The kept :class:`threadpoolctl.ThreadpoolController`, looked up again if need be.
+
+    A process that forks workers calls it first: they inherit the lookup (in a fresh worker
+    it costs 12-40 ms, importing threadpoolctl and touching the parent's pages; 5 ms here).
+    """
     if _CONTROLLER["modules"] != len(sys.modules):
         from threadpoolctl import ThreadpoolController
 
         _CONTROLLER["controller"] = ThreadpoolController()
         _CONTROLLER["modules"] = len(sys.modules)
-    return _CONTROLLER["controller"].limit(limits=1, user_api="blas")
+    return _CONTROLLER["controller"]
+
+
+def one_blas_thread():
+    """A context manager within which BLAS uses one thread (restored on exit)."""
+    return find_thread_pools().limit(limits=1, user_api="blas")
+
+
+def one_thread_from_now_on() -> None:
+    """Limit BLAS and OpenMP to one thread for the rest of this process (a worker's start).
+
+    With the lookup of :func:`find_thread_pools` that the process forked with, if any (what
+    the parent imported between that lookup and the fork loaded no library).
+    """
+    if _CONTROLLER["controller"] is None:
+        find_thread_pools()
+    _CONTROLLER["modules"] = len(sys.modules)
+    _CONTROLLER["controller"].limit(limits=1)

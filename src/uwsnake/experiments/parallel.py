@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from uwsnake.blas import one_blas_thread
+from uwsnake.blas import find_thread_pools, one_blas_thread, one_thread_from_now_on
 from uwsnake.validation import check_integer
 
 __all__ = [
@@ -108,9 +108,7 @@ def _limit_blas_threads() -> None:
     # (measured: twice the CPU time of a run for no gain in wall time).
     global _BLAS_LIMITED
     if not _BLAS_LIMITED:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
+        one_thread_from_now_on()
         _BLAS_LIMITED = True
 
 
@@ -297,6 +295,8 @@ def _run_pool(function, tasks, workers, finished, usage: Usage) -> None:
     pool = concurrent.futures.ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=_init_worker, initargs=(parent,)
     )
+    if usage.start_method == "fork":
+        find_thread_pools()  # inherited by the workers, which limit BLAS with it at once
     # Python's advice for fork (gc.freeze docs): the parent's objects go to a permanent
     # generation while the workers fork (at the first submit), so the workers' collections do
     # not walk (and copy on write) the numba and numpy objects they inherit
