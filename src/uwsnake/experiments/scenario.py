@@ -69,7 +69,9 @@ class Scenario:
 
     values: dict
     explicit: frozenset
-    _sections: dict | None = field(default=None, repr=False, compare=False)  # typed so far
+    # the typed tables, of which with_values passes the ones it keeps (so dataclasses.replace
+    # of values would keep stale ones: use with_values or with_overrides)
+    _sections: dict | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         known = self._sections or {}
