@@ -14,7 +14,7 @@ import sys
 
 __all__ = ["find_thread_pools", "one_blas_thread", "one_thread_from_now_on"]
 
-_CONTROLLER: dict = {"modules": -1, "controller": None}
+_CONTROLLER: dict = {"modules": -1, "controller": None, "for_good": False}
 
 
 def find_thread_pools():
@@ -40,9 +40,13 @@ def one_thread_from_now_on() -> None:
     """Limit BLAS and OpenMP to one thread for the rest of this process (a worker's start).
 
     With the lookup of :func:`find_thread_pools` that the process forked with, if any (what
-    the parent imported between that lookup and the fork loaded no library).
+    the parent imported between that lookup and the fork loaded no library); later calls do
+    nothing.
     """
+    if _CONTROLLER["for_good"]:
+        return
     if _CONTROLLER["controller"] is None:
         find_thread_pools()
     _CONTROLLER["modules"] = len(sys.modules)
     _CONTROLLER["controller"].limit(limits=1)
+    _CONTROLLER["for_good"] = True

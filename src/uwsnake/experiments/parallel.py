@@ -100,18 +100,6 @@ def _single_threaded() -> bool:
     return threading.active_count() == 1
 
 
-_BLAS_LIMITED = False
-
-
-def _limit_blas_threads() -> None:
-    # One worker per core: OpenBLAS's own threads would only spin against the other workers
-    # (measured: twice the CPU time of a run for no gain in wall time).
-    global _BLAS_LIMITED
-    if not _BLAS_LIMITED:
-        one_thread_from_now_on()
-        _BLAS_LIMITED = True
-
-
 def _watch_parent(parent: int) -> None:
     while True:
         time.sleep(PARENT_POLL)
@@ -136,7 +124,9 @@ def _exit_with_parent(parent: int | None) -> None:
 def _init_worker(parent: int | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     _exit_with_parent(parent)
-    _limit_blas_threads()
+    # one worker per core: OpenBLAS's own threads would only spin against the other workers
+    # (measured: twice the CPU time of a run for no gain in wall time)
+    one_thread_from_now_on()
 
 
 def _stop(pool: concurrent.futures.ProcessPoolExecutor) -> None:
@@ -158,7 +148,7 @@ def _timed(function: Callable, task: object) -> tuple[object, float]:
 
 
 def _in_worker(function: Callable, task: object) -> tuple[object, float]:
-    _limit_blas_threads()
+    one_thread_from_now_on()  # once per process
     return _timed(function, task)
 
 

@@ -5,9 +5,9 @@ then one record per finished item, each a JSON object with an integer ``"index"`
 records of one call are appended with one ``write`` (``O_APPEND`` puts it whole at the end)
 followed by one ``fsync``, so a crash loses at most the lines being written, of which the
 next opening keeps the complete ones and drops a partial last one (an empty file, left by a
-crash before the header was written, is started afresh). Every other
-line must be a JSON object with an integer ``"index"`` (>= 0): a line that is not is a
-:class:`ValueError` naming the file and the line number, never silently skipped.
+crash before the header was written, is started afresh). Every other line must be a JSON
+object with an integer ``"index"`` (>= 0): a line that is not is a :class:`ValueError`
+naming the file and the line number, never silently skipped.
 """
 
 from __future__ import annotations

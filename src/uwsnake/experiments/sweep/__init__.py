@@ -26,9 +26,8 @@ and whatever is enabled:
 
 Every finished sample is appended to ``journal.jsonl`` in the output directory
 (:class:`uwsnake.io.journal.Journal`: a line per sample, one ``write`` and one ``fsync`` per
-finished task); a sweep
-interrupted by Ctrl-C or a crash keeps them, and running it again into the same directory
-(``resume``) runs only the missing samples.
+finished task); a sweep interrupted by Ctrl-C or a crash keeps them, and running it again
+into the same directory (``resume``) runs only the missing samples.
 
 Modules: :mod:`~.distributions` (the draws), :mod:`~.evaluation` (the metrics of one run),
 :mod:`~.statistics` (their spread), :mod:`~.run` (:func:`run_sweep`), :mod:`~.result` and
