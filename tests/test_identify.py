@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy import sparse
 
 from uwsnake.cli import main
 from uwsnake.experiments import load_scenario
@@ -170,12 +169,12 @@ def test_grouped_jacobian_matches_central_differences(small_problem):
 
 def test_reduced_jacobian_is_the_schur_complement(small_problem):
     problem = small_problem
-    jac = problem.jacobian(problem.start())
-    dense = jac.toarray()
+    lin = problem.linearise(problem.start())
+    dense = problem.jacobian(problem.start()).toarray()
     g = problem.n_global
     jg, js = dense[:, :g], dense[:, g:]
     schur = jg.T @ jg - jg.T @ js @ np.linalg.solve(js.T @ js, js.T @ jg)
-    reduced = reduced_jacobian(problem, sparse.csr_matrix(dense))
+    reduced = reduced_jacobian(problem, lin)
     assert np.allclose(reduced.T @ reduced, schur, rtol=1e-8, atol=1e-8 * np.abs(schur).max())
     # which is the inverse of the global block of the inverse of J^T J
     block = np.linalg.inv(dense.T @ dense)[:g, :g]
@@ -185,10 +184,9 @@ def test_reduced_jacobian_is_the_schur_complement(small_problem):
 def test_damped_step_solves_the_full_normal_equations(small_problem):
     problem = small_problem
     z = problem.start()
-    jac = problem.jacobian(z)
     residual = problem.residual(z)
-    here = _Eliminated(problem, jac, residual)
-    dense = jac.toarray()
+    here = _Eliminated(problem, problem.linearise(z))
+    dense = problem.jacobian(z).toarray()
     normal = dense.T @ dense
     for damping in (1e-3, 1.0, 0.0):
         h = normal + damping * np.diag(np.diag(normal))

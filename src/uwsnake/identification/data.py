@@ -128,6 +128,10 @@ class MeasuredLog:
         coefficients (the fit's default starting point).
     source : str
         Where the log came from (a file name), for messages.
+    has_pose : bool
+        Whether the heading and the CM position were measured. Without them (encoders and
+        torques only) ``heading`` and ``position`` are zeros and the fit compares the joint
+        channels alone.
     """
 
     time: np.ndarray
@@ -139,6 +143,7 @@ class MeasuredLog:
     torques: np.ndarray
     params: SnakeParams
     source: str
+    has_pose: bool = True
 
     @property
     def n_links(self) -> int:
@@ -268,8 +273,8 @@ def checked_log(
     sample_time: float,
     joint_angles: np.ndarray,
     joint_rates: np.ndarray,
-    heading: np.ndarray,
-    position: np.ndarray,
+    heading: np.ndarray | None,
+    position: np.ndarray | None,
     torques: np.ndarray,
     params: SnakeParams,
     min_duration: float = 2.0,
@@ -283,7 +288,8 @@ def checked_log(
     source : str
         Named in the error messages (the file).
     time, sample_time, joint_angles, joint_rates, heading, position, torques, params
-        The fields of :class:`MeasuredLog` (keyword-only, as the rest).
+        The fields of :class:`MeasuredLog` (keyword-only, as the rest). ``heading`` and
+        ``position`` both None: a log without the pose (``has_pose`` False).
     min_duration : float
         Shortest log accepted [s].
 
@@ -297,6 +303,11 @@ def checked_log(
         A ValueError naming ``source`` and the problem.
     """
     time = np.asarray(time, dtype=float)
+    has_pose = heading is not None or position is not None
+    if has_pose and (heading is None or position is None):
+        _fail(source, "the pose needs both the heading and the CM position (or neither)")
+    if not has_pose:
+        heading, position = np.zeros(time.shape), np.zeros(time.shape + (2,))
     channels = {
         "joint angles": np.asarray(joint_angles, dtype=float),
         "joint rates": np.asarray(joint_rates, dtype=float),
@@ -329,7 +340,24 @@ def checked_log(
         torques=torques.copy(),
         params=params,
         source=source,
+        has_pose=has_pose,
     )
+
+
+def _check_undisturbed(source: str, result: Result) -> None:
+    """Refuse a run whose plant was driven by a disturbance it logs (``noise_*``)."""
+    noise = result.signals.get("noise")
+    if noise is None:
+        return
+    noise = np.asarray(noise, dtype=float)
+    finite = noise[np.isfinite(noise)]
+    if finite.size and np.max(np.abs(finite)) > 0.0:
+        _fail(
+            source,
+            f"the joints are driven by a disturbance the model does not have (the logged "
+            f"noise_* columns reach {np.max(np.abs(finite)):.3g}); a torque replay cannot "
+            "reproduce them: identify from a run without disturbance.kind noise",
+        )
 
 
 def log_from_result(
@@ -357,6 +385,7 @@ def log_from_result(
     """
     layout = StateLayout(result.n_links)
     states = np.asarray(result.states, dtype=float)
+    _check_undisturbed(source, result)
     return checked_log(
         source,
         time=result.time,

@@ -21,9 +21,16 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import svd
 
+from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.data import CHANNELS, LogError, MeasuredLog, NoiseLevels
-from uwsnake.identification.problem import COEFFICIENTS, CURRENT_SCALE, FitProblem
+from uwsnake.identification.problem import CURRENT_SCALE, FitProblem
 from uwsnake.identification.solve import continuation, reduced_jacobian
+from uwsnake.identification.statistics import (
+    Z_95,
+    log_interval,
+    stds_from_information,
+    stds_from_singular,
+)
 from uwsnake.params import SnakeParams
 from uwsnake.validation import check_integer, check_real
 
@@ -32,10 +39,12 @@ __all__ = [
     "DEFAULT_THRESHOLD",
     "DEFAULT_WINDOW",
     "FIRST_WINDOW",
+    "ROUND_OFF",
     "Z_95",
     "Direction",
     "Estimate",
     "Identification",
+    "LogFit",
     "identify",
 ]
 
@@ -49,8 +58,8 @@ DEFAULT_CURRENT_THRESHOLD = 0.005
 #: A first stage of the continuation (:func:`uwsnake.identification.solve.continuation`) is run
 #: when its window, a quarter of the final one, is at least half of this [s].
 FIRST_WINDOW = 0.5
-#: Two-sided 95 % quantile of the standard normal distribution.
-Z_95 = 1.959963984540054
+#: A noise scale ``s`` below this is round-off level: the log is this very model's output.
+ROUND_OFF = 1e-3
 
 
 @dataclass(frozen=True)
@@ -65,10 +74,10 @@ class Estimate:
         Fitted and starting value (SI units).
     interval : (float, float)
         95 % confidence interval (for coefficients ``value * exp(+-1.96 std)``, from the
-        log-scale standard deviation, so it stays positive).
+        log-scale standard deviation, so it stays positive; ``(0, inf)`` when unbounded).
     half_width : float
         Relative half-width ``(high - low) / (2 value)`` of a coefficient; the absolute one
-        [m/s] of a current component.
+        [m/s] of a current component; inf when unbounded.
     identifiable : bool
         ``half_width`` below the threshold.
     """
@@ -79,6 +88,41 @@ class Estimate:
     interval: tuple[float, float]
     half_width: float
     identifiable: bool
+
+    @property
+    def unbounded(self) -> bool:
+        """The data do not bound this quantity (its interval is infinite)."""
+        return not math.isfinite(self.half_width)
+
+
+@dataclass(frozen=True)
+class LogFit:
+    """One log's part of a fit of several logs.
+
+    Attributes
+    ----------
+    source : str
+        The log.
+    n_samples, n_windows : int
+    has_pose : bool
+        Whether it measured the heading and the CM position.
+    normalised_rms : dict of str to float
+        Its residual RMS per channel group divided by the noise std (nan: not measured).
+    alone : dict of str to float
+        The half-width (relative, or [m/s] for the current) each global unknown would have
+        from this log alone, at the joint fit (inf: this log alone does not bound it).
+    narrowing : dict of str to float
+        Half-width of the joint fit without this log divided by the joint fit's: how much
+        this log narrowed each interval (1: not at all; inf: without it unbounded).
+    """
+
+    source: str
+    n_samples: int
+    n_windows: int
+    has_pose: bool
+    normalised_rms: dict
+    alone: dict
+    narrowing: dict
 
 
 @dataclass(frozen=True)
@@ -147,9 +191,16 @@ class Identification:
     window_starts : ndarray
         Times at which the replay restarts [s].
     source : str
-        The log's file.
+        The log's file (the logs', joined by ``+``).
     current_added_mass : str
         The added-mass form the fit assumed (:class:`~uwsnake.models.FullModel`).
+    logs : tuple of LogFit
+        Per log: residuals and what it contributed.
+    note : str
+        One line on what the fit cannot show, or empty: a round-off-level residual (the log
+        is noise-free output of this very model), coefficients that need the pose.
+    needs_pose : tuple of str
+        Fitted from joint data alone (no log has the pose) and not identifiable.
     """
 
     estimates: tuple
@@ -177,6 +228,9 @@ class Identification:
     window_starts: np.ndarray
     source: str
     current_added_mass: str = "kelasidi"
+    logs: tuple = ()
+    note: str = ""
+    needs_pose: tuple = ()
 
     def estimate(self, name: str) -> Estimate:
         """The estimate of ``name`` (ValueError listing the fitted names otherwise)."""
@@ -209,8 +263,114 @@ def _channel_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
     return {name: float(np.sqrt(np.mean(errors[:, columns[name]] ** 2))) for name in CHANNELS}
 
 
+def _overall_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
+    """RMS per channel group over every log (the pose channels over the logs with a pose)."""
+    rms = _channel_rms(problem, errors)
+    with_pose = np.array([log.has_pose for log in problem.logs])[problem.row_log]
+    if not with_pose.all():
+        pose = _channel_rms(problem, errors[with_pose]) if with_pose.any() else None
+        for name in ("heading", "position"):
+            rms[name] = math.nan if pose is None else pose[name]
+    return rms
+
+
+def _half_widths(problem: FitProblem, values: np.ndarray, std: np.ndarray) -> np.ndarray:
+    """The half-width of each global unknown's interval (relative; [m/s] for the current)."""
+    out = np.empty(len(std))
+    for i in range(len(std)):
+        if i < len(problem.names):
+            out[i] = log_interval(values[i], std[i])[2]
+        else:
+            out[i] = Z_95 * std[i] * CURRENT_SCALE
+    return out
+
+
+def _estimates(problem, fitted, std, threshold, current_threshold) -> list[Estimate]:
+    estimates = []
+    for i, name in enumerate(problem.global_names):
+        if i < len(problem.names):
+            value, initial_value = getattr(fitted, name), getattr(problem.initial, name)
+            low, high, half = log_interval(value, std[i])
+            ok = half <= threshold
+        else:
+            axis = i - len(problem.names)
+            value = fitted.current[axis]
+            initial_value = problem.initial.current[axis]
+            half = float(Z_95 * std[i] * CURRENT_SCALE)
+            low, high = value - half, value + half
+            ok = half <= current_threshold
+        estimates.append(
+            Estimate(name, value, initial_value, (float(low), float(high)), half, bool(ok))
+        )
+    return estimates
+
+
+def _log_fits(problem, reduced, errors, values, scale, joint_half) -> tuple[LogFit, ...]:
+    """Per log: residuals, and its information alone and left out (it adds: Schur blocks)."""
+    names = problem.global_names
+    stds = _noise_stds(problem.noise)
+    informations = []
+    for index in range(len(problem.logs)):
+        rows = reduced[problem.log_rows(index)]
+        informations.append(rows.T @ rows)
+    total = sum(informations)
+    fits = []
+    for index, log in enumerate(problem.logs):
+        mine = problem.row_log == index
+        rms = _channel_rms(problem, errors[mine])
+        if not log.has_pose:
+            rms["heading"] = rms["position"] = math.nan
+        alone = _half_widths(problem, values, stds_from_information(informations[index], scale))
+        without = _half_widths(
+            problem, values, stds_from_information(total - informations[index], scale)
+        )
+        with np.errstate(divide="ignore", invalid="ignore"):
+            narrowing = np.where(np.isinf(without), np.inf, without / joint_half)
+        fits.append(
+            LogFit(
+                source=log.source,
+                n_samples=log.n_samples,
+                n_windows=int(np.count_nonzero(problem.window_log == index)),
+                has_pose=log.has_pose,
+                normalised_rms={name: rms[name] / stds[name] for name in CHANNELS},
+                alone=dict(zip(names, alone.tolist(), strict=True)),
+                narrowing=dict(zip(names, narrowing.tolist(), strict=True)),
+            )
+        )
+    return tuple(fits)
+
+
+def _noise_stds(noise: NoiseLevels) -> dict[str, float]:
+    return {
+        "joint_angles": noise.joint_angle,
+        "joint_rates": noise.joint_rate,
+        "heading": noise.heading,
+        "position": noise.position,
+    }
+
+
+def _note(scale: float, problem: FitProblem, estimates: list[Estimate]) -> tuple[str, tuple]:
+    needs_pose: tuple = ()
+    if not any(log.has_pose for log in problem.logs):
+        needs_pose = tuple(e.name for e in estimates if not e.identifiable)
+    if scale < ROUND_OFF:
+        return (
+            f"the residual is {scale:.1e} of the sensor noise: round-off level, so the log is "
+            "the noise-free output of this very model (a simulated run?) and the intervals "
+            "measure the replay's integration error, not measurement noise",
+            needs_pose,
+        )
+    if needs_pose:
+        return (
+            "no log has the pose (heading, CM position): the joint data alone do not "
+            f"determine {', '.join(needs_pose)}; they need the pose (e.g. motion capture)",
+            needs_pose,
+        )
+    return "", needs_pose
+
+
 def identify(
-    log: MeasuredLog,
+    log,
     *,
     coefficients=COEFFICIENTS,
     fit_current: bool = False,
@@ -223,12 +383,13 @@ def identify(
     substeps: int = 1,
     max_iterations: int = 30,
 ) -> Identification:
-    """Fit the fluid coefficients (and optionally the current) of ``log`` by simulation error.
+    """Fit the fluid coefficients (and optionally the current) of logs by simulation error.
 
     Parameters
     ----------
-    log : MeasuredLog
-        The checked log (:func:`~uwsnake.identification.data.load_log`).
+    log : MeasuredLog or sequence of MeasuredLog
+        The checked log (:func:`~uwsnake.identification.data.load_log`), or several logs of
+        one robot: one set of coefficients fitted to all, each log with its own windows.
     coefficients, fit_current, window, noise, initial, current_added_mass, substeps
         As in :class:`~uwsnake.identification.problem.FitProblem` (keyword-only).
     threshold : float
@@ -254,9 +415,13 @@ def identify(
     )
     max_iterations = check_integer("max_iterations", max_iterations, minimum=1)
     window = check_real("window", window, positive=True, unit="s")
+    logs = (log,) if isinstance(log, MeasuredLog) else tuple(log)
+    if not logs:
+        raise ValueError("log is empty; valid: a MeasuredLog or a sequence of them")
+    shortest = min(logs, key=lambda item: item.sample_time)
     problems = [
         FitProblem(
-            log,
+            logs,
             coefficients=coefficients,
             fit_current=fit_current,
             window=stage,
@@ -265,44 +430,28 @@ def identify(
             current_added_mass=current_added_mass,
             substeps=substeps,
         )
-        for stage in _ladder(window, log.sample_time)
+        for stage in _ladder(window, max(item.sample_time for item in logs))
     ]
     problem = problems[-1]
     if not np.all(np.isfinite(problems[0].residual(problems[0].start()))):
         raise LogError(
-            f"{log.source}: the torque replay with the initial parameters diverges; "
+            f"{shortest.source}: the torque replay with the initial parameters diverges; "
             "give initial coefficients closer to the robot's"
         )
     clock = time.perf_counter()
     solution = continuation(problems, max_iterations=max_iterations)
     seconds = time.perf_counter() - clock
-    z, jac, residual = solution.z, solution.jacobian, solution.residual
-    dof = max(residual.size - problem.size, 1)
-    scale = math.sqrt(float(residual @ residual) / dof)
-    reduced = reduced_jacobian(problem, jac)
+    z, residual = solution.z, solution.residual
+    if not np.all(np.isfinite(residual)):
+        raise LogError(f"{shortest.source}: the fit left a replay that diverges")
+    scale = math.sqrt(float(residual @ residual) / problem.dof())
+    reduced = reduced_jacobian(problem, solution.linearisation)
     _, sigma, vt = svd(reduced, full_matrices=False)
-    with np.errstate(divide="ignore"):
-        inverse = np.where(sigma > sigma[0] * 1e-12, 1.0 / sigma, np.inf)
-    # std of each global unknown: s * sqrt(sum_k (v_ki / sigma_k)^2)
-    std = scale * np.sqrt(np.sum((vt * inverse[:, None]) ** 2, axis=0))
+    std = stds_from_singular(sigma, vt, scale)
     fitted = problem.params(z)
-    estimates = []
-    for i, name in enumerate(problem.global_names):
-        if i < len(problem.names):
-            value, initial_value = getattr(fitted, name), getattr(problem.initial, name)
-            low, high = value * math.exp(-Z_95 * std[i]), value * math.exp(Z_95 * std[i])
-            half = math.sinh(Z_95 * std[i]) if np.isfinite(std[i]) else math.inf
-            ok = half <= threshold
-        else:
-            axis = i - len(problem.names)
-            value = fitted.current[axis]
-            initial_value = problem.initial.current[axis]
-            half = float(Z_95 * std[i] * CURRENT_SCALE)
-            low, high = value - half, value + half
-            ok = half <= current_threshold
-        estimates.append(
-            Estimate(name, value, initial_value, (float(low), float(high)), half, bool(ok))
-        )
+    estimates = _estimates(problem, fitted, std, threshold, current_threshold)
+    with np.errstate(divide="ignore"):
+        inverse = np.where(sigma > 0, 1.0 / np.where(sigma > 0, sigma, 1.0), np.inf)
     directions = tuple(
         Direction(
             float(sigma[k]),
@@ -313,13 +462,11 @@ def identify(
         if Z_95 * scale * inverse[k] > threshold
     )
     errors = problem.errors(z)
-    rms = _channel_rms(problem, errors)
-    stds = {
-        "joint_angles": problem.noise.joint_angle,
-        "joint_rates": problem.noise.joint_rate,
-        "heading": problem.noise.heading,
-        "position": problem.noise.position,
-    }
+    values = np.array([e.value for e in estimates])
+    joint_half = np.array([e.half_width for e in estimates])
+    rms = _overall_rms(problem, errors)
+    note, needs_pose = _note(scale, problem, estimates)
+    first = problem.windows.starts
     return Identification(
         estimates=tuple(estimates),
         params=fitted,
@@ -328,7 +475,7 @@ def identify(
         names=problem.global_names,
         poorly_determined=directions,
         residual_rms=rms,
-        normalised_rms={name: rms[name] / stds[name] for name in CHANNELS},
+        normalised_rms={name: rms[name] / _noise_stds(problem.noise)[name] for name in CHANNELS},
         noise_scale=scale,
         threshold=threshold,
         current_threshold=current_threshold,
@@ -340,10 +487,22 @@ def identify(
         converged=solution.converged,
         seconds=seconds,
         message=solution.message,
-        time=log.time[1:],
+        time=_sample_times(problem),
         measured=problem.measured,
         fitted=problem.measured + errors,
-        window_starts=log.time[problem.windows.starts],
-        source=log.source,
+        window_starts=_sample_times(problem, first),
+        source=" + ".join(item.source for item in logs),
         current_added_mass=current_added_mass,
+        logs=_log_fits(problem, reduced, errors, values, scale, joint_half),
+        note=note,
+        needs_pose=needs_pose,
     )
+
+
+def _sample_times(problem: FitProblem, samples: np.ndarray | None = None) -> np.ndarray:
+    """Times [s] of the compared samples (or of ``samples``), each log's from its own t_0."""
+    times = np.concatenate([log.time for log in problem.logs])
+    if samples is None:
+        rows = problem.sample_rows()
+        samples = np.flatnonzero(rows >= 0)
+    return times[samples]

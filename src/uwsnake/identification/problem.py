@@ -1,32 +1,41 @@
 """The least-squares problem: unknowns, weighted simulation residuals and their Jacobian.
 
-Unknowns ``z``, all scaled to order one:
+One robot, one or more logs. Unknowns ``z``, all scaled to order one:
 
 - ``log(c / c_0)`` for every fitted coefficient ``c`` (:data:`COEFFICIENTS`): positive by
-  construction, and a unit of ``z`` is a relative change;
-- optionally the current ``(V_x, V_y) = V_0 + CURRENT_SCALE z``;
-- per window, the offset of its starting state from the estimate, in window coordinates
-  ``[phi, dphi, heading, p, heading rate, v]`` and in units of the noise (joint readings)
-  or of :data:`POSE_SCALES`: the nuisance unknowns of multiple shooting.
+  construction, and a unit of ``z`` is a relative change; shared by every log;
+- optionally the current ``(V_x, V_y) = V_0 + CURRENT_SCALE z``, shared too;
+- per window of every log, the offset of its starting state from the estimate, in window
+  coordinates ``[phi, dphi, heading, p, heading rate, v]`` and in units of the noise (joint
+  readings) or of :data:`POSE_SCALES`: the nuisance unknowns of multiple shooting. A log
+  without the pose leaves its windows' heading and position out (with no current the
+  joints do not depend on them: the plant is invariant to rotating and moving the robot).
 
 Residuals: ``(simulated - measured) / std`` of the joint angles, joint rates, heading and
-CM position at every compared sample (:data:`~uwsnake.identification.data.CHANNELS`). The
-Jacobian is by forward differences; a window start moves only that window's residuals, so
-one replay perturbs the same entry of every window's start at once (column grouping,
-Curtis, Powell & Reid 1974), and a Jacobian costs ``n_global + 2n + 4`` replays, run as one
-parallel batch.
+CM position at every compared sample (:data:`~uwsnake.identification.data.CHANNELS`; the
+pose channels weigh 0 in a log without the pose). The Jacobian is by forward differences;
+a window start moves only that window's residuals, so one replay perturbs the same entry
+of every window's start at once (column grouping, Curtis, Powell & Reid 1974): a Jacobian
+costs ``n_global + 2n + 4`` replays, all simulated as one batch
+(:func:`~uwsnake.identification.replay.replay_batch`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy import sparse
 
+from uwsnake.identification.coefficients import COEFFICIENTS, CURRENT_NAMES
 from uwsnake.identification.data import LogError, MeasuredLog, NoiseLevels
 from uwsnake.identification.replay import (
+    ReplayPlan,
+    Windows,
+    dead_reckoned_poses,
     initial_poses,
     make_windows,
-    replay_windows,
+    replay_batch,
     window_coordinates,
     window_states,
 )
@@ -36,12 +45,15 @@ from uwsnake.params import SnakeParams
 from uwsnake.references.angles import wrap_angle
 from uwsnake.validation import check_integer, check_real
 
-__all__ = ["COEFFICIENTS", "CURRENT_NAMES", "CURRENT_SCALE", "POSE_SCALES", "FitProblem"]
+__all__ = [
+    "COEFFICIENTS",
+    "CURRENT_NAMES",
+    "CURRENT_SCALE",
+    "POSE_SCALES",
+    "FitProblem",
+    "Linearisation",
+]
 
-#: The coefficients the fit can estimate (SnakeParams fields; docs/model.md).
-COEFFICIENTS = ("c_t", "c_n", "mu_n", "c_t2", "c_n2", "lambda1", "lambda2", "lambda3")
-#: Names of the current's two components.
-CURRENT_NAMES = ("V_x", "V_y")
 #: One unit of the current's fit variable [m/s].
 CURRENT_SCALE = 0.05
 #: One unit of each pose offset: [rad, m, m, rad/s, m/s, m/s]
@@ -49,26 +61,81 @@ CURRENT_SCALE = 0.05
 POSE_SCALES = np.array([0.01, 0.005, 0.005, 0.05, 0.01, 0.01])
 #: Forward-difference step in the scaled unknowns.
 _STEP = 1e-6
+#: Most replayed states held at once when a batch is simulated (memory bound, floats).
+_BATCH_FLOATS = 4_000_000
+#: The geometry and mass every log of one fit shares.
+_GEOMETRY = ("n_links", "link_length", "mass")
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """The Jacobian of the weighted residual at one point, as its dense non-zero blocks.
+
+    Attributes
+    ----------
+    residual : ndarray, shape (m,)
+        The weighted residual there.
+    global_columns : ndarray, shape (m, n_global)
+        Its derivatives by the global unknowns.
+    blocks : list of ndarray
+        Per window, the derivatives of that window's rows by its own start unknowns,
+        (rows_j, n_free_j).
+    """
+
+    residual: np.ndarray
+    global_columns: np.ndarray
+    blocks: list
+
+
+def _check_names(names: tuple, fit_current: bool) -> None:
+    unknown = sorted(set(names) - set(COEFFICIENTS))
+    if unknown or len(set(names)) != len(names):
+        raise ValueError(
+            f"coefficients={list(names)!r} has unknown or repeated names {unknown}; "
+            f"valid: distinct names among {list(COEFFICIENTS)}"
+        )
+    if not names and not fit_current:
+        raise ValueError("nothing to fit: give at least one coefficient or fit_current")
+
+
+def _check_initial(initial, logs: tuple, names: tuple) -> None:
+    if not isinstance(initial, SnakeParams):
+        raise ValueError(f"initial={initial!r} is not a SnakeParams")
+    for log in logs:
+        if any(getattr(initial, g) != getattr(log.params, g) for g in _GEOMETRY):
+            raise ValueError(
+                f"{log.source}: the robot's geometry and mass (n_links, link_length, mass) = "
+                f"{tuple(getattr(log.params, g) for g in _GEOMETRY)} differ from the initial "
+                f"parameters' {tuple(getattr(initial, g) for g in _GEOMETRY)}; valid: logs "
+                "of one robot"
+            )
+    for name in names:
+        if getattr(initial, name) <= 0.0:
+            raise ValueError(
+                f"initial {name}={getattr(initial, name)!r} is not positive; the fit works "
+                "on log(coefficient), so give a positive starting value"
+            )
 
 
 class FitProblem:
-    """Weighted residuals and Jacobian of one log (minimised by :mod:`.solve`).
+    """Weighted residuals and Jacobian of one robot's logs (minimised by :mod:`.solve`).
 
     Parameters
     ----------
-    log : MeasuredLog
-        The checked log.
+    logs : MeasuredLog or sequence of MeasuredLog
+        The checked logs, of one robot (same geometry and mass).
     coefficients : sequence of str
         Which of :data:`COEFFICIENTS` to fit (keyword-only, as the rest); the others stay at
         their values in ``initial``.
     fit_current : bool
-        Also fit a constant current (V_x, V_y).
+        Also fit a constant current (V_x, V_y) (needs the pose in every log).
     window : float
-        Multiple-shooting window W [s] (at least two samples, at most half the log).
+        Multiple-shooting window W [s] (at least two samples, at most half of each log).
     noise : NoiseLevels
         Sensor noise; the residual weights are its inverse.
     initial : SnakeParams, optional
-        Starting point (default ``log.params``); its geometry and mass must match the log's.
+        Starting point (default the first log's ``params``); its geometry and mass must
+        match the logs'.
     current_added_mass : {"kelasidi", "invariant"}
         The plant's added-mass form in a current (:class:`~uwsnake.models.FullModel`).
     substeps : int
@@ -77,7 +144,7 @@ class FitProblem:
 
     def __init__(
         self,
-        log: MeasuredLog,
+        logs,
         *,
         coefficients=COEFFICIENTS,
         fit_current: bool = False,
@@ -87,71 +154,122 @@ class FitProblem:
         current_added_mass: str = "kelasidi",
         substeps: int = 1,
     ) -> None:
+        logs = (logs,) if isinstance(logs, MeasuredLog) else tuple(logs)
+        if not logs:
+            raise ValueError("logs is empty; valid: at least one MeasuredLog")
         names = tuple(coefficients)
-        unknown = sorted(set(names) - set(COEFFICIENTS))
-        if unknown or len(set(names)) != len(names):
-            raise ValueError(
-                f"coefficients={list(names)!r} has unknown or repeated names {unknown}; "
-                f"valid: distinct names among {list(COEFFICIENTS)}"
-            )
-        if not names and not fit_current:
-            raise ValueError("nothing to fit: give at least one coefficient or fit_current")
+        _check_names(names, fit_current)
         if current_added_mass not in CURRENT_ADDED_MASS_FORMS:
             raise ValueError(
                 f"current_added_mass={current_added_mass!r}; valid: {CURRENT_ADDED_MASS_FORMS}"
             )
-        initial = log.params if initial is None else initial
-        if not isinstance(initial, SnakeParams):
-            raise ValueError(f"initial={initial!r} is not a SnakeParams")
-        geometry = ("n_links", "link_length", "mass")
-        if any(getattr(initial, g) != getattr(log.params, g) for g in geometry):
-            raise ValueError(
-                "initial parameters must keep the log's geometry and mass "
-                f"(n_links, link_length, mass) = {tuple(getattr(log.params, g) for g in geometry)}"
-            )
-        for name in names:
-            if getattr(initial, name) <= 0.0:
-                raise ValueError(
-                    f"initial {name}={getattr(initial, name)!r} is not positive; the fit works "
-                    "on log(coefficient), so give a positive starting value"
-                )
-        T = log.sample_time
+        initial = logs[0].params if initial is None else initial
+        _check_initial(initial, logs, names)
+        if fit_current:
+            for log in logs:
+                if not log.has_pose:
+                    raise LogError(
+                        f"{log.source}: a current can only be fitted from logs with the pose "
+                        "(heading and CM position); this log has joint data only"
+                    )
         window = check_real("window", window, positive=True, unit="s")
-        steps = int(round(window / T))
-        if steps < 2 or window > log.duration / 2 + 1e-9:
-            raise LogError(
-                f"{log.source}: window={window:g} s does not fit a {log.duration:.6g} s log "
-                f"sampled at {T:g} s; valid: {2 * T:g} s <= window <= {log.duration / 2:.6g} s"
-            )
-        self.log = log
+        self.logs, self.log = logs, logs[0]
         self.names = names
         self.fit_current = bool(fit_current)
-        self.window = steps * T
         self.noise = NoiseLevels() if noise is None else noise
         self.substeps = check_integer("substeps", substeps, minimum=1)
         # every coefficient explicit, so that none is re-derived from a fitted one
         explicit = {name: getattr(initial, name) for name in COEFFICIENTS}
         self.initial = initial.replace(**explicit)
         self.model = FullModel(self.initial, current_added_mass=current_added_mass)
-        self.layout = StateLayout(log.n_links)
-        self.windows = make_windows(log.n_samples, steps)
-        joints, poses = initial_poses(log, self.windows)
-        #: Estimated window starts in window coordinates [phi, dphi, pose] (n_windows, 2n + 4).
-        self.estimates = np.hstack([joints, poses])
+        self.layout = StateLayout(logs[0].n_links)
+        self.n_global = len(names) + (2 if self.fit_current else 0)
+        self._build_windows(window)
+        self._build_starts()
+        self.n_channels = self.measured.shape[1]
+        self.size = self.n_global + int(self.free.sum())
+        #: Number of replays run so far (one per residual evaluation or Jacobian column).
+        self.replays = 0
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
+
+    # -- construction -------------------------------------------------------------------------
+
+    def _build_windows(self, window: float) -> None:
+        """Every log's windows, on the samples of all logs laid end to end."""
+        starts, ends, steps, owner, rows, measured, torques = [], [], [], [], [], [], []
+        offset = 0
+        for index, log in enumerate(self.logs):
+            T = log.sample_time
+            count = int(round(window / T))
+            if count < 2 or window > log.duration / 2 + 1e-9:
+                raise LogError(
+                    f"{log.source}: window={window:g} s does not fit a {log.duration:.6g} s "
+                    f"log sampled at {T:g} s; valid: {2 * T:g} s <= window <= "
+                    f"{log.duration / 2:.6g} s"
+                )
+            local = make_windows(log.n_samples, count)
+            starts.append(local.starts + offset)
+            ends.append(local.ends + offset)
+            steps.append(np.full(local.count, T / self.substeps))
+            owner.append(np.full(local.count, index))
+            measured.append(log.measurements()[1 : local.ends[-1] + 1])
+            torques.append(log.torques)
+            offset += log.n_samples
+        self.window = int(round(window / self.log.sample_time)) * self.log.sample_time
+        self.windows = Windows(np.concatenate(starts), np.concatenate(ends))
+        #: The log of each window.
+        self.window_log = np.concatenate(owner)
+        self.plan = ReplayPlan(
+            windows=self.windows,
+            steps=np.concatenate(steps),
+            torques=np.ascontiguousarray(np.vstack(torques)),
+            substeps=self.substeps,
+        )
+        self.measured = np.vstack(measured)
         k = self.layout.n_joints
+        weights = self.noise.channel_weights(k)
+        no_pose = weights.copy()
+        no_pose[2 * k :] = 0.0
+        row_log = np.repeat(self.window_log, self.windows.lengths)
+        poses = np.array([log.has_pose for log in self.logs])
+        self.weights = (
+            weights if poses.all() else np.where(poses[row_log][:, None], weights, no_pose)
+        )
+        #: The log of every compared sample (row of ``measured``).
+        self.row_log = row_log
+
+    def _build_starts(self) -> None:
+        """The estimated window starts, their units and which of their entries are fitted."""
+        k = self.layout.n_joints
+        estimates, free = [], []
+        width = 2 * k + 6
+        for index, log in enumerate(self.logs):
+            mine = self.window_log == index
+            first = int(np.flatnonzero(mine)[0])
+            local = Windows(
+                self.windows.starts[mine] - self.windows.starts[first],
+                self.windows.ends[mine] - self.windows.starts[first],
+            )
+            mask = np.ones((local.count, width), dtype=bool)
+            if log.has_pose:
+                joints, poses = initial_poses(log, local)
+            else:
+                joints = np.hstack([log.joint_angles[local.starts], log.joint_rates[local.starts]])
+                poses = dead_reckoned_poses(self.model, self.initial, log, local, joints)
+                mask[:, 2 * k : 2 * k + 3] = False  # heading and position: not observed
+            estimates.append(np.hstack([joints, poses]))
+            free.append(mask)
+        #: Estimated window starts in window coordinates [phi, dphi, pose] (n_windows, 2n + 4).
+        self.estimates = np.vstack(estimates)
+        #: Which window-start entries are unknowns (n_windows, 2n + 4); row-major in ``z``.
+        self.free = np.vstack(free)
+        self.width = width
         #: One unit of each window-start offset (its noise level, or POSE_SCALES).
         self.start_scales = np.concatenate(
             [np.full(k, self.noise.joint_angle), np.full(k, self.noise.joint_rate), POSE_SCALES]
         )
-        self.measured = log.measurements()[1:]
-        self.weights = self.noise.channel_weights(k)
-        self.n_global = len(names) + (2 if self.fit_current else 0)
-        self.width = self.estimates.shape[1]
-        self.size = self.n_global + self.width * self.windows.count
-        self.n_channels = self.measured.shape[1]
-        #: Number of replays run so far (one per residual evaluation or Jacobian column).
-        self.replays = 0
-        self._last: tuple[np.ndarray, np.ndarray] | None = None
+        counts = self.free.sum(axis=1)
+        self._first_unknown = self.n_global + np.concatenate([[0], np.cumsum(counts)[:-1]])
 
     # -- unknowns ----------------------------------------------------------------------------
 
@@ -179,7 +297,8 @@ class FitProblem:
 
     def window_starts(self, z: np.ndarray) -> np.ndarray:
         """The state of every window start, shape (n_windows, 2n + 4)."""
-        offsets = z[self.n_global :].reshape(self.windows.count, self.width)
+        offsets = np.zeros(self.free.shape)
+        offsets[self.free] = z[self.n_global :]
         values = self.estimates + offsets * self.start_scales
         k = self.layout.n_joints
         return window_states(self.layout.n_links, values[:, : 2 * k], values[:, 2 * k :])
@@ -187,29 +306,26 @@ class FitProblem:
     def unknowns(self, global_values: np.ndarray, states: np.ndarray) -> np.ndarray:
         """The unknowns ``z`` of given global unknowns and window-start states (n_windows, 2n + 4).
 
-        For starting from another fit (e.g. one with shorter windows).
+        For starting from another fit (e.g. one with shorter windows); the entries that are
+        not unknowns keep their estimates.
         """
         values = window_coordinates(self.layout.n_links, states)
         offsets = (values - self.estimates) / self.start_scales
-        return np.concatenate([np.asarray(global_values, dtype=float), offsets.ravel()])
+        return np.concatenate([np.asarray(global_values, dtype=float), offsets[self.free]])
 
     # -- simulation and residuals --------------------------------------------------------------
 
     def simulate(self, zs: np.ndarray) -> np.ndarray:
-        """Replayed states at samples 1 .. N - 1 of each row of ``zs``, (B, N - 1, 2n + 4)."""
+        """Replayed states at the compared samples of each row of ``zs``, (B, R, 2n + 4).
+
+        Every replay of the fit (residuals and Jacobian columns) goes through this one
+        batch (:func:`~uwsnake.identification.replay.replay_batch`).
+        """
         zs = np.atleast_2d(zs)
         self.replays += len(zs)
         coefficients = np.array([self.model.coefficients(self.params(z)) for z in zs])
         starts = np.array([self.window_starts(z) for z in zs])
-        return replay_windows(
-            self.model,
-            coefficients,
-            starts=starts,
-            windows=self.windows,
-            torques=self.log.torques,
-            sample_time=self.log.sample_time,
-            substeps=self.substeps,
-        )
+        return replay_batch(self.model, coefficients, starts=starts, plan=self.plan)
 
     def channels(self, states: np.ndarray) -> np.ndarray:
         """The compared channels ``[phi, dphi, heading, p]`` of states, (..., 2n + 1)."""
@@ -225,7 +341,7 @@ class FitProblem:
         )
 
     def errors(self, z: np.ndarray) -> np.ndarray:
-        """Simulated minus measured channels (heading difference wrapped), (N - 1, 2n + 1)."""
+        """Simulated minus measured channels (heading difference wrapped), (R, 2n + 1)."""
         return self._errors(np.asarray(z, dtype=float)[None])[0]
 
     def _errors(self, zs: np.ndarray) -> np.ndarray:
@@ -234,59 +350,82 @@ class FitProblem:
         difference[..., heading] = wrap_angle(difference[..., heading])
         return difference
 
+    def _weighted(self, zs: np.ndarray) -> np.ndarray:
+        """Weighted residual vectors of a batch of unknowns, (B, m), a bounded chunk at a time."""
+        per_run = self.measured.shape[0] * self.layout.size
+        chunk = max(1, _BATCH_FLOATS // per_run)
+        out = np.empty((len(zs), self.measured.size))
+        for first in range(0, len(zs), chunk):
+            part = self._errors(zs[first : first + chunk]) * self.weights
+            out[first : first + chunk] = part.reshape(len(part), -1)
+        return out
+
     def residual(self, z: np.ndarray) -> np.ndarray:
-        """Weighted residual vector, shape (m,) with ``m = (N - 1) (2n + 1)``."""
+        """Weighted residual vector, shape (m,) with ``m = R (2n + 1)``."""
         z = np.asarray(z, dtype=float)
         if self._last is not None and np.array_equal(self._last[0], z):
             return self._last[1].copy()
-        value = (self.errors(z) * self.weights).ravel()
+        value = self._weighted(z[None])[0]
         self._last = (z.copy(), value)
         return value.copy()
 
-    def jacobian(self, z: np.ndarray) -> sparse.csr_matrix:
-        """Forward-difference Jacobian of :meth:`residual`, sparse (m, size).
+    def linearise(self, z: np.ndarray) -> Linearisation:
+        """The forward-difference Jacobian at ``z`` as its non-zero blocks.
 
         One batch of ``n_global + 2n + 4`` replays: one per global unknown, and one per
         window-start entry, perturbed in every window at once.
         """
-        global_columns, blocks = self._columns(np.asarray(z, dtype=float))
-        m = global_columns.shape[0]
-        rows = [np.tile(np.arange(m), self.n_global)]
-        cols = [np.repeat(np.arange(self.n_global), m)]
-        values = [global_columns.T.ravel()]
-        for j, (block, columns) in enumerate(zip(self.row_blocks(), blocks, strict=True)):
-            first = self.n_global + j * self.width
-            rows_j = np.arange(block.start, block.stop)
-            rows.append(np.repeat(rows_j, self.width))
-            cols.append(np.tile(np.arange(first, first + self.width), rows_j.size))
-            values.append(columns.ravel())
-        jac = sparse.coo_matrix(
-            (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(m, self.size),
-        )
-        return jac.tocsr()
-
-    def _columns(self, z: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
-        """Global columns (m, n_global) and each window's start block (rows_j, 2n + 4)."""
+        z = np.asarray(z, dtype=float)
         base = self.residual(z)
-        g = self.n_global
-        trials = np.repeat(z[None], g + self.width, axis=0)
+        g, width = self.n_global, self.width
+        trials = np.repeat(z[None], g + width, axis=0)
         trials[np.arange(g), np.arange(g)] += _STEP
-        for c in range(self.width):
-            trials[g + c, g + c :: self.width] += _STEP
-        columns = ((self._errors(trials) * self.weights).reshape(len(trials), -1) - base) / _STEP
-        blocks = [columns[g:, rows].T.copy() for rows in self.row_blocks()]
-        return columns[:g].T, blocks
+        for j in range(self.windows.count):
+            entries = np.flatnonzero(self.free[j])
+            trials[g + entries, self._first_unknown[j] + np.arange(entries.size)] += _STEP
+        columns = self._weighted(trials)
+        columns -= base
+        columns /= _STEP
+        blocks = [
+            columns[g + np.flatnonzero(self.free[j]), rows].T.copy()
+            for j, rows in enumerate(self.row_blocks())
+        ]
+        return Linearisation(base, columns[:g].T.copy(), blocks)
+
+    def jacobian(self, z: np.ndarray) -> sparse.csr_matrix:
+        """The Jacobian of :meth:`residual` at ``z`` as one sparse (m, size) matrix."""
+        lin = self.linearise(z)
+        m = lin.residual.size
+        dense = sparse.csr_matrix(lin.global_columns)
+        parts = [dense]
+        blocks = sparse.block_diag(lin.blocks, format="csr") if lin.blocks else None
+        if blocks is not None:
+            parts.append(blocks)
+        jac = sparse.hstack(parts, format="csr")
+        if jac.shape != (m, self.size):
+            raise RuntimeError(f"Jacobian of shape {jac.shape}; expected {(m, self.size)}")
+        return jac
+
+    def sample_rows(self) -> np.ndarray:
+        """The row of :meth:`simulate`'s output of every sample of the logs end to end (-1:
+        a log's first sample, never compared)."""
+        total = int(self.plan.torques.shape[0])
+        rows = np.full(total, -1)
+        edges = np.concatenate([[0], np.cumsum(self.windows.lengths)])
+        for j, (first, last) in enumerate(zip(self.windows.starts, self.windows.ends)):
+            rows[first + 1 : last + 1] = np.arange(edges[j], edges[j + 1])
+        return rows
 
     def row_blocks(self) -> list[slice]:
         """The rows of the residual vector that belong to each window."""
         c = self.n_channels
         return [slice(b.start * c, b.stop * c) for b in self.windows.row_blocks()]
 
-    def start_columns(self, jac: sparse.csr_matrix) -> list[np.ndarray]:
-        """Each window's block of ``jac``: its rows, its window-start columns (dense)."""
-        blocks = []
-        for j, rows in enumerate(self.row_blocks()):
-            first = self.n_global + j * self.width
-            blocks.append(jac[rows, first : first + self.width].toarray())
-        return blocks
+    def log_rows(self, index: int) -> np.ndarray:
+        """The rows of the residual vector that belong to log ``index`` (boolean, (m,))."""
+        return np.repeat(self.row_log == index, self.n_channels)
+
+    def dof(self) -> int:
+        """Residuals that carry data (non-zero weight) minus unknowns (at least 1)."""
+        weighted = np.broadcast_to(self.weights, self.measured.shape)
+        return max(int(np.count_nonzero(weighted)) - self.size, 1)

@@ -34,10 +34,13 @@ from uwsnake.validation import check_array, check_integer, check_real
 
 __all__ = [
     "POSE_NAMES",
+    "ReplayPlan",
     "ReplayTorques",
     "Windows",
+    "dead_reckoned_poses",
     "initial_poses",
     "make_windows",
+    "replay_batch",
     "replay_windows",
     "window_coordinates",
     "window_states",
@@ -208,17 +211,97 @@ def window_coordinates(n_links: int, states: np.ndarray) -> np.ndarray:
     )
 
 
+@dataclass(frozen=True)
+class ReplayPlan:
+    """What every replay of a fit shares: the windows, their time steps and the torques.
+
+    Attributes
+    ----------
+    windows : Windows
+        On the samples of all logs laid end to end (no window crosses from one log into
+        the next).
+    steps : ndarray, shape (n_windows,)
+        The RK4 step of each window [s] (its log's sample time / ``substeps``).
+    torques : ndarray, shape (N, n - 1)
+        The logged torques of every sample, held from ``t_k`` to ``t_{k+1}`` [N m].
+    substeps : int
+        RK4 steps per sample.
+    """
+
+    windows: Windows
+    steps: np.ndarray
+    torques: np.ndarray
+    substeps: int = 1
+
+
 @njit(cache=True, parallel=True)
-def _replay_batch(coefficients, starts, first, last, torques, step, substeps, geometry, out):
+def _replay_kernel(coefficients, starts, first, last, rows, steps, torques, substeps, geometry, out):
     """Every run b of the batch: windows j from ``starts[b, j]``, RK4 with torques held."""
     rate = np.zeros(starts.shape[2])
     for b in prange(starts.shape[0]):
         for j in range(first.shape[0]):
             x = starts[b, j].copy()
             for k in range(first[j], last[j]):
-                x = rk4_interval(x, torques[k], rate, step, substeps, coefficients[b], geometry)
+                x = rk4_interval(x, torques[k], rate, steps[j], substeps, coefficients[b], geometry)
+                row = rows[j] + k - first[j]
                 for i in range(x.shape[0]):
-                    out[b, k, i] = x[i]  # sample k + 1 is row k
+                    out[b, row, i] = x[i]
+
+
+def replay_batch(
+    model: FullModel, coefficients: np.ndarray, *, starts: np.ndarray, plan: ReplayPlan
+) -> np.ndarray:
+    """Replay the torques over every window, for a batch of parameter sets and window starts.
+
+    The one function through which every simulation of the identification runs (a fit's
+    residuals and Jacobian columns, the plan's information): B runs, each a packed
+    coefficient vector and the start state of every window. The plant is the compiled
+    model of :class:`~uwsnake.models.FullModel` (classical RK4, ``plan.substeps`` steps per
+    sample, the same integration as ``FullModel.advance``), called through
+    :mod:`uwsnake.models.compiled`; the runs of a batch run in parallel threads.
+
+    Parameters
+    ----------
+    model : FullModel
+        The plant (its geometry; the coefficients are ``coefficients``).
+    coefficients : ndarray, shape (B, N_COEF)
+        Packed coefficients of each run (:meth:`FullModel.coefficients`).
+    starts : ndarray, shape (B, n_windows, 2n + 4)
+        Initial state of each window of each run (keyword-only, as the rest).
+    plan : ReplayPlan
+
+    Returns
+    -------
+    ndarray, shape (B, R, 2n + 4)
+        The simulated state at every compared sample (window j's samples ``starts[j] + 1 ..
+        ends[j]``, the windows in order; a window whose replay blew up is NaN).
+    """
+    coefficients = np.atleast_2d(np.asarray(coefficients, dtype=float))
+    starts = np.asarray(starts, dtype=float)
+    windows = plan.windows
+    if starts.shape != (coefficients.shape[0], windows.count, model.state_size):
+        raise ValueError(
+            f"starts has shape {starts.shape}; expected ({coefficients.shape[0]}, "
+            f"{windows.count}, {model.state_size})"
+        )
+    edges = np.concatenate([[0], np.cumsum(windows.lengths)])
+    out = np.empty((coefficients.shape[0], int(edges[-1]), model.state_size))
+    _replay_kernel(
+        np.ascontiguousarray(coefficients),
+        np.ascontiguousarray(starts),
+        windows.starts,
+        windows.ends,
+        edges[:-1].astype(np.int64),
+        np.ascontiguousarray(plan.steps, dtype=float),
+        np.ascontiguousarray(plan.torques, dtype=float),
+        plan.substeps,
+        model.geometry,
+        out,
+    )
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        bad = ~np.isfinite(out[:, a:b]).all(axis=(1, 2))
+        out[bad, a:b] = np.nan
+    return out
 
 
 def replay_windows(
@@ -231,12 +314,9 @@ def replay_windows(
     sample_time: float,
     substeps: int = 1,
 ) -> np.ndarray:
-    """Replay the torques over every window from its initial state, for a batch of runs.
+    """Replay the torques of one log over every window from its initial state.
 
-    The plant is the compiled model of :class:`~uwsnake.models.FullModel` (classical RK4 with
-    ``substeps`` steps per sample, the same integration as ``FullModel.advance``), called
-    through :mod:`uwsnake.models.compiled` in one compiled loop; the runs of a batch run in
-    parallel threads.
+    :func:`replay_batch` for one log whose windows cover samples 1 .. N - 1.
 
     Parameters
     ----------
@@ -257,32 +337,49 @@ def replay_windows(
     Returns
     -------
     ndarray, shape (B, N - 1, 2n + 4) (or (N - 1, 2n + 4) for one run)
-        The simulated state at samples 1 .. N - 1, each from the window that ends at or after
-        it (a window whose replay blew up is NaN).
+        The simulated state at samples 1 .. N - 1 (a window whose replay blew up is NaN).
     """
     single = np.ndim(coefficients) == 1
     coefficients = np.atleast_2d(np.asarray(coefficients, dtype=float))
     starts = np.asarray(starts, dtype=float)
     starts = starts[None] if starts.ndim == 2 else starts
-    if starts.shape != (coefficients.shape[0], windows.count, model.state_size):
-        raise ValueError(
-            f"starts has shape {starts.shape}; expected ({coefficients.shape[0]}, "
-            f"{windows.count}, {model.state_size})"
-        )
-    out = np.empty((coefficients.shape[0], int(windows.ends[-1]), model.state_size))
-    _replay_batch(
-        np.ascontiguousarray(coefficients),
-        np.ascontiguousarray(starts),
-        windows.starts,
-        windows.ends,
-        np.ascontiguousarray(torques, dtype=float),
-        sample_time / substeps,
-        substeps,
-        model.geometry,
-        out,
+    plan = ReplayPlan(
+        windows=windows,
+        steps=np.full(windows.count, sample_time / substeps),
+        torques=np.asarray(torques, dtype=float),
+        substeps=substeps,
     )
-    blown = ~np.isfinite(out).all(axis=2)  # (B, N - 1)
-    for first, last in zip(windows.starts, windows.ends, strict=True):
-        bad = blown[:, first:last].any(axis=1)
-        out[bad, first:last] = np.nan
+    out = replay_batch(model, coefficients, starts=starts, plan=plan)
     return out[0] if single else out
+
+
+def dead_reckoned_poses(
+    model: FullModel, params, log: MeasuredLog, windows: Windows, joints: np.ndarray
+) -> np.ndarray:
+    """Window-start poses of a log without the pose, replayed from rest window after window.
+
+    The robot is taken at rest at the first sample (heading 0, CM at the origin); each
+    window is replayed with ``params`` from the logged joint state and that pose, and its
+    end gives the next window's pose (heading, CM position and their rates): the joint
+    readings are kept, the unmeasured velocities carried over.
+
+    Returns
+    -------
+    ndarray, shape (n_windows, 6)
+        :data:`POSE_NAMES` at each window start.
+    """
+    k = log.n_links - 1
+    coefficients = model.coefficients(params)[None]
+    poses = np.zeros((windows.count, 6))
+    for j in range(windows.count - 1):
+        one = Windows(windows.starts[j : j + 1], windows.ends[j : j + 1])
+        start = window_states(log.n_links, joints[j : j + 1], poses[j : j + 1])
+        plan = ReplayPlan(
+            windows=one,
+            steps=np.array([log.sample_time]),
+            torques=log.torques,
+        )
+        end = replay_batch(model, coefficients, starts=start[None], plan=plan)[0, -1]
+        pose = window_coordinates(log.n_links, end)[0, 2 * k :]
+        poses[j + 1] = pose if np.all(np.isfinite(pose)) else 0.0
+    return poses

@@ -29,9 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import qr, solve_triangular
-from scipy.sparse import csr_matrix
 
-from uwsnake.identification.problem import FitProblem
+from uwsnake.identification.problem import FitProblem, Linearisation
 
 __all__ = [
     "COST_TOLERANCE",
@@ -62,8 +61,8 @@ class Solution:
     ----------
     z : ndarray
         The unknowns (:class:`~uwsnake.identification.problem.FitProblem`).
-    jacobian : scipy.sparse.csr_matrix
-        The full Jacobian at ``z``.
+    linearisation : Linearisation
+        The Jacobian at ``z`` (its non-zero blocks).
     residual : ndarray
         The weighted residual at ``z``.
     iterations : int
@@ -76,7 +75,7 @@ class Solution:
     """
 
     z: np.ndarray
-    jacobian: csr_matrix
+    linearisation: Linearisation
     residual: np.ndarray
     iterations: int
     replays: int
@@ -88,24 +87,24 @@ def _cost(residual: np.ndarray) -> float:
     return 0.5 * float(residual @ residual) if np.all(np.isfinite(residual)) else np.inf
 
 
-def reduced_jacobian(problem: FitProblem, jac: csr_matrix) -> np.ndarray:
+def reduced_jacobian(problem: FitProblem, linearisation: Linearisation) -> np.ndarray:
     """``P J_g``: the global columns with each window's start columns projected out, (m, g).
 
     ``(P J_g)^T (P J_g)`` is the Schur complement of the window-start block of ``J^T J``: the
     information about the global unknowns that is left once the window starts are fitted.
     """
-    return _Eliminated(problem, jac, np.zeros(jac.shape[0])).reduced
+    return _Eliminated(problem, linearisation).reduced
 
 
 class _Eliminated:
     """The Jacobian at one point with the window starts eliminated (module docstring)."""
 
-    def __init__(self, problem: FitProblem, jac: csr_matrix, residual: np.ndarray) -> None:
-        g = problem.n_global
+    def __init__(self, problem: FitProblem, linearisation: Linearisation) -> None:
         self.problem = problem
         self.blocks = problem.row_blocks()
-        self.bases = [qr(block, mode="economic") for block in problem.start_columns(jac)]
-        self.global_columns = jac[:, :g].toarray()
+        self.bases = [qr(block, mode="economic") for block in linearisation.blocks]
+        self.global_columns = linearisation.global_columns
+        residual = linearisation.residual
         self.residual = residual
         self.reduced = self.project(self.global_columns)
         self.projected = self.project(residual)
@@ -159,7 +158,7 @@ class _Eliminated:
     def standard_deviations(self) -> np.ndarray:
         """Gauss-Newton standard deviations of the global unknowns at this point."""
         r = self.residual
-        scale2 = float(r @ r) / max(r.size - self.problem.size, 1)
+        scale2 = float(r @ r) / self.problem.dof()
         return np.sqrt(scale2 * np.abs(np.diag(np.linalg.pinv(self.information, hermitian=True))))
 
     def local_gain(self) -> float:
@@ -199,13 +198,13 @@ def solve(
     residual = problem.residual(z)
     cost = _cost(residual)
     for iteration in range(1, max_iterations + 1):
-        jac = problem.jacobian(z)
-        here = _Eliminated(problem, jac, residual)
+        lin = problem.linearise(z)
+        here = _Eliminated(problem, lin)
         std = here.standard_deviations()
         newton = here.step(0.0)[:g]
         if np.all(np.abs(newton) <= step_tolerance * std) and here.local_gain() < COST_TOLERANCE:
             message = f"converged in {iteration - 1} iteration(s)"
-            return Solution(z, jac, residual, iteration, problem.replays - first, True, message)
+            return Solution(z, lin, residual, iteration, problem.replays - first, True, message)
         while True:
             step = here.step(damping)
             largest = float(np.max(np.abs(step[:g]), initial=0.0))
@@ -221,12 +220,12 @@ def solve(
             damping *= 10.0
             if damping > _DAMPING_RANGE[1]:
                 message = f"no step lowers the cost after {iteration} iteration(s)"
-                jac = problem.jacobian(z)
+                lin = problem.linearise(z)
                 replays = problem.replays - first
-                return Solution(z, jac, residual, iteration, replays, False, message)
-    jac = problem.jacobian(z)
+                return Solution(z, lin, residual, iteration, replays, False, message)
+    lin = problem.linearise(z)
     message = f"stopped after max_iterations={max_iterations} without converging"
-    return Solution(z, jac, residual, max_iterations, problem.replays - first, False, message)
+    return Solution(z, lin, residual, max_iterations, problem.replays - first, False, message)
 
 
 def _transfer(previous: FitProblem, z: np.ndarray, following: FitProblem) -> np.ndarray:
@@ -235,13 +234,14 @@ def _transfer(previous: FitProblem, z: np.ndarray, following: FitProblem) -> np.
     A window start of ``following`` that is one of ``previous`` keeps its fitted state; any
     other takes the state ``previous`` replays there (the estimate where that is not finite).
     """
-    trajectory = previous.simulate(z)[0]  # row k - 1 is sample k
+    trajectory = previous.simulate(z)[0]
+    rows = previous.sample_rows()
     fitted = previous.window_starts(z)
     where = {int(k): j for j, k in enumerate(previous.windows.starts)}
     default = following.window_starts(following.start())
     states = np.array(
         [
-            fitted[where[k]] if k in where else trajectory[k - 1]
+            fitted[where[k]] if k in where else trajectory[rows[k]]
             for k in map(int, following.windows.starts)
         ]
     )
@@ -295,7 +295,7 @@ def continuation(
         replays += solution.replays
     return Solution(
         solution.z,
-        solution.jacobian,
+        solution.linearisation,
         solution.residual,
         iterations,
         replays,
