@@ -28,6 +28,7 @@ __all__ = [
     "DEFAULT_POSE_TOPIC",
     "JOINT_STATE",
     "POSE_TYPES",
+    "grid_step",
     "load_ros_log",
 ]
 
@@ -110,7 +111,7 @@ def load_ros_log(
     keep = _overlap(source, j_stamps, p_stamps, min_duration)
     stamps = j_stamps[keep]
     at = (stamps - stamps[0]) * 1e-9  # the stamps [s] from the first, exact differences
-    sample_time = _grid_step(f"{recording.path}: topic {joints.name}", at, max_jitter)
+    sample_time = grid_step(f"{recording.path}: topic {joints.name}", at, max_jitter)
     p_at = (p_stamps - stamps[0]) * 1e-9
     _check_pose_gaps(f"{recording.path}: topic {pose.name}", p_at, at, max_pose_gap)
     return checked_log(
@@ -303,8 +304,28 @@ def _overlap(source: str, joints: np.ndarray, poses: np.ndarray, min_duration: f
     return slice(start, stop)
 
 
-def _grid_step(where: str, at: np.ndarray, max_jitter: float) -> float:
-    """The mean sample time of the stamps ``at`` [s], if they lie on its uniform grid."""
+def grid_step(where: str, at: np.ndarray, max_jitter: float) -> float:
+    """The mean sample time of the stamps ``at`` [s], if they lie on its uniform grid.
+
+    Parameters
+    ----------
+    where : str
+        Named in the error (file and topic or column).
+    at : ndarray, shape (N,)
+        Stamps [s] from the first (``at[0] = 0``), increasing.
+    max_jitter : float
+        Largest deviation from the grid, as a fraction of the step (steps: twice that).
+
+    Returns
+    -------
+    float
+        The step [s].
+
+    Raises
+    ------
+    LogError
+        A step or a stamp off the grid (a dropped or repeated sample).
+    """
     sample_time = float(at[-1] / (at.size - 1))
     steps = np.diff(at)
     k = int(np.argmax(np.abs(steps - sample_time)))
