@@ -1,7 +1,9 @@
-"""``uwsnake identify DATA --out DIR``: fluid coefficients from a logged run.
+"""``uwsnake identify DATA... --out DIR``: fluid coefficients from logged runs; ``--plan``.
 
-DATA is a run directory (or its ``timeseries.csv``), an MCAP file or a rosbag2 directory. The
-method, the report and the ROS 2 topics: docs/identification.md.
+DATA is any mix of run directories (or their ``timeseries.csv``), CSV logs, MCAP files and
+rosbag2 directories of one robot: one set of coefficients is fitted to all of them.
+``--plan --base ROBOT`` instead proposes the runs to log. The method, the report and the
+inputs: docs/identification.md.
 """
 
 from __future__ import annotations
@@ -10,16 +12,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from uwsnake.experiments import load_scenario
-from uwsnake.experiments.scenario import robot_params
-from uwsnake.identification import (
-    COEFFICIENTS,
-    NoiseLevels,
-    identify,
-    is_ros_log,
-    load_log,
-    load_ros_log,
-)
+from uwsnake.cli.identify_inputs import coefficient_names, noise_levels, read_inputs
+from uwsnake.cli.identify_plan import add_plan_arguments, plan_command
+from uwsnake.experiments.scenario import ScenarioError
+from uwsnake.identification import COEFFICIENTS, NoiseLevels, identify
 from uwsnake.identification.fit import DEFAULT_THRESHOLD, DEFAULT_WINDOW
 from uwsnake.identification.report import robot_keys, robot_toml, write_identification
 from uwsnake.identification.roslog import DEFAULT_JOINT_TOPIC, DEFAULT_POSE_TOPIC
@@ -36,95 +32,52 @@ _PLANT_RESETS = {
 }
 
 
-def _coefficients(text: str | None) -> tuple[str, ...]:
-    if text is None:
-        return COEFFICIENTS
-    names = tuple(name.strip() for name in text.split(",") if name.strip())
-    unknown = [name for name in names if name not in COEFFICIENTS]
-    if not names or unknown:
-        raise ValueError(
-            f"--fit {text!r} names {unknown or 'nothing'}; valid: a comma-separated subset of "
-            f"{','.join(COEFFICIENTS)}"
-        )
-    return names
-
-
-def _initial(choice: str, log) -> SnakeParams:
+def _initial(choice: str, inputs) -> tuple[SnakeParams, str]:
+    first = inputs.logs[0]
     if choice == "log":
-        return log.params
-    paper = SnakeParams(log.n_links, log.params.link_length, mass=log.params.mass)
-    return paper.replace(current=log.params.current)
+        return first.params, f"the parameters {first.source} records"
+    if choice == "paper":
+        paper = SnakeParams(first.n_links, first.params.link_length, mass=first.params.mass)
+        return paper.replace(current=first.params.current), "the paper's coefficients"
+    return inputs.design, inputs.design_source
 
 
-def _read_log(args: argparse.Namespace):
-    """The log DATA names: a run directory, or a ROS 2 log with the robot from ``--base``."""
-    if is_ros_log(args.data):
-        robot = robot_params(load_scenario(args.base)) if args.base else None
-        return load_ros_log(
-            args.data, params=robot, joint_topic=args.joint_topic, pose_topic=args.pose_topic
-        )
-    for option, value in (("--joint-topic", args.joint_topic), ("--pose-topic", args.pose_topic)):
-        if value is not None:
-            raise ValueError(
-                f"{option} {value!r} given for {args.data}, which is not a ROS 2 log; valid: "
-                "an .mcap or .db3 file or a rosbag2 directory (metadata.yaml)"
-            )
-    return load_log(args.data)
-
-
-def _scenario_text(args: argparse.Namespace, result) -> str:
+def _scenario_text(args: argparse.Namespace, inputs, result) -> str:
     """The run's (or ``--base``) scenario with the fitted robot, or a robot-only scenario."""
-    data = Path(args.data)
-    directory = data.parent if data.name == "timeseries.csv" else data
-    base = args.base or (
-        directory / "scenario.toml" if (directory / "scenario.toml").is_file() else None
-    )
-    if base is None:
+    scenario = inputs.scenario
+    if scenario is None:
         return robot_toml(result)
-    scenario = load_scenario(base)
     overrides = robot_keys(result) | _PLANT_RESETS
-    overrides["description"] = f"{scenario['description']} (robot identified from {args.data})"
+    overrides["description"] = (
+        f"{scenario['description']} (robot identified from {', '.join(args.data)})"
+    )
     return scenario.with_overrides(overrides).to_toml()
 
 
-def command(args: argparse.Namespace) -> int:
-    """Identify the coefficients ``args`` describe and write DIR; return the exit status."""
-    names = _coefficients(args.fit)
-    noise = NoiseLevels(
-        joint_angle=args.noise_angle,
-        joint_rate=args.noise_rate,
-        heading=args.noise_heading,
-        position=args.noise_position,
-    )
-    try:
-        log = _read_log(args)
-    except ImportError as error:  # the optional packages for ROS 2 logs
-        print(f"error: {error}", file=sys.stderr)
-        return 2
-    result = identify(
-        log,
-        coefficients=names,
-        fit_current=args.current,
-        window=args.window,
-        noise=noise,
-        initial=_initial(args.initial, log),
-        threshold=args.threshold,
-        current_added_mass=args.current_added_mass,
-    )
-    written = write_identification(
-        result, args.out, scenario_toml=_scenario_text(args, result), figure=not args.no_plot
-    )
+def _width(value: float, relative: bool) -> str:
+    if value == float("inf"):
+        return "unbounded"
+    return f"{100 * value:.2f} %" if relative else f"{1000 * value:.2f} mm/s"
+
+
+def _print_fit(result, inputs, start: str) -> None:
+    logs = inputs.logs
+    samples = sum(log.n_samples for log in logs)
     print(
-        f"{log.source}: {log.n_samples} samples, {result.n_windows} windows of "
+        f"{result.source}: {samples} samples, {result.n_windows} windows of "
         f"{result.window:g} s, fitted in {result.seconds:.1f} s ({result.iterations} "
         f"iterations, {'converged' if result.converged else 'NOT converged: ' + result.message})"
     )
+    print(f"start: {start}")
     print(f"{'':8s} {'initial':>11s} {'fitted':>11s} {'95 % interval':>25s}  identifiable")
     for item in result.estimates:
         low, high = item.interval
+        shown = (
+            f"{'unbounded':>25s}" if item.unbounded else f"[{low:11.5g}, {high:11.5g}]"
+        )
         print(
-            f"{item.name:8s} {item.initial:11.5g} {item.value:11.5g} "
-            f"[{low:11.5g}, {high:11.5g}]  {'yes' if item.identifiable else 'no'}"
+            f"{item.name:8s} {item.initial:11.5g} {item.value:11.5g} {shown}  "
+            f"{'yes' if item.identifiable else 'no'}"
         )
     for direction in result.poorly_determined:
         weights = sorted(direction.weights.items(), key=lambda kv: -abs(kv[1]))
@@ -134,13 +87,77 @@ def command(args: argparse.Namespace) -> int:
         "residual / noise RMS: "
         + ", ".join(f"{name} {value:.3g}" for name, value in result.normalised_rms.items())
     )
+    if len(result.logs) > 1:
+        _print_logs(result)
+    if result.note:
+        print(f"note: {result.note}")
+
+
+def _print_logs(result) -> None:
+    """Per log: residuals, and the half-widths from it alone and without it."""
+    print("per log: residual / noise RMS (joint angles, joint rates, heading, position)")
+    for k, fit in enumerate(result.logs, start=1):
+        rms = ", ".join(
+            "-" if value != value else f"{value:.3g}" for value in fit.normalised_rms.values()
+        )
+        print(f"  [{k}] {fit.source}: {fit.n_samples} samples, {rms}")
+    labels = [f"[{k}] alone" for k in range(1, len(result.logs) + 1)]
+    print(
+        "95 % half-widths: "
+        + " ".join(f"{label:>11s}" for label in labels)
+        + f" {'joint':>11s}   narrowed by each log (without it / joint)"
+    )
+    for item in result.estimates:
+        relative = item.name in COEFFICIENTS
+        alone = " ".join(f"{_width(fit.alone[item.name], relative):>11s}" for fit in result.logs)
+        narrowed = ", ".join(
+            "inf" if fit.narrowing[item.name] == float("inf") else f"{fit.narrowing[item.name]:.2f}x"
+            for fit in result.logs
+        )
+        print(f"  {item.name:8s}       {alone} {_width(item.half_width, relative):>11s}   {narrowed}")
+
+
+def command(args: argparse.Namespace) -> int:
+    """Identify the coefficients ``args`` describe (or plan, ``--plan``); the exit status."""
+    if args.plan:
+        return plan_command(args)
+    if not args.data:
+        raise ValueError("DATA is missing: give one or more logs (or --plan --base ROBOT)")
+    names = coefficient_names(args.fit)
+    noise = noise_levels(args)
+    try:
+        inputs = read_inputs(args)
+    except ImportError as error:  # the optional packages for ROS 2 logs
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except ScenarioError as error:
+        raise ValueError(f"--base or a run's scenario.toml: {error}") from None
+    initial, start = _initial(args.initial, inputs)
+    result = identify(
+        inputs.logs,
+        coefficients=names,
+        fit_current=args.current,
+        window=args.window,
+        noise=noise,
+        initial=initial,
+        threshold=args.threshold,
+        current_added_mass=args.current_added_mass,
+        max_iterations=args.max_iterations,
+    )
+    written = write_identification(
+        result,
+        args.out,
+        scenario_toml=_scenario_text(args, inputs, result),
+        figure=not args.no_plot,
+    )
+    _print_fit(result, inputs, start)
     files = ", ".join(path.name for path in written.values())
     print(f"results written to {Path(args.out).resolve()} ({files})")
     return 0
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``identify DATA --out DIR [--window W] [--fit NAMES] [--current] ...``.
+    """Add ``identify DATA... --out DIR [--window W] [--fit NAMES] [--plan] ...``.
 
     Parameters
     ----------
@@ -154,12 +171,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         as ValueError, which ``uwsnake``'s ``main`` reports with exit status 2).
     """
     parser = subparsers.add_parser(
-        "identify", help="fit the fluid coefficients to a logged run (run directory or ROS 2 log)"
+        "identify",
+        help="fit the fluid coefficients to logged runs (run directories, CSV, MCAP, rosbag2), "
+        "or plan the runs to log",
     )
     parser.add_argument(
         "data",
         metavar="DATA",
-        help="run directory (or its timeseries.csv), .mcap file, or rosbag2 directory",
+        nargs="*",
+        help="logs of one robot: run directories (or their timeseries.csv), CSV files, .mcap "
+        "files, rosbag2 directories",
     )
     parser.add_argument("--out", metavar="DIR", required=True, help="output directory")
     parser.add_argument(
@@ -183,9 +204,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--initial",
-        choices=("log", "paper"),
-        default="log",
-        help="start from the log's recorded parameters (default) or the paper's coefficients",
+        choices=("design", "log", "paper"),
+        default="design",
+        help="start from the design robot (default: --base's robot table, or the run's "
+        "scenario.toml), the log's recorded parameters, or the paper's coefficients",
     )
     default = NoiseLevels()
     for name, unit, value in (
@@ -209,20 +231,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         f"(default {DEFAULT_THRESHOLD:g})",
     )
     parser.add_argument(
+        "--max-iterations",
+        type=int,
+        default=30,
+        metavar="N",
+        help="most iterations of each stage of the optimiser (default 30)",
+    )
+    parser.add_argument(
         "--base",
         metavar="SCENARIO",
-        help="scenario the written scenario.toml starts from; for a ROS 2 log also the robot "
-        "(geometry, mass, starting coefficients) the log does not record",
+        help="the design robot (its robot table: geometry, mass, the coefficients the fit "
+        "starts from) and the scenario the written scenario.toml starts from",
     )
-    for role, default, kind in (
+    parser.add_argument(
+        "--columns",
+        metavar="MAP",
+        action="append",
+        help="CSV logs: a TOML file, or KEY=COLUMN[UNIT] pairs (t, phi, dphi, u, heading, "
+        "p_x, p_y, pose_delay; {i} for the joint number), e.g. 'phi=enc{i}[deg],t=ms[ms]'",
+    )
+    for role, default_topic, kind in (
         ("joint", DEFAULT_JOINT_TOPIC, "sensor_msgs/msg/JointState"),
         ("pose", DEFAULT_POSE_TOPIC, "PoseStamped, PoseWithCovarianceStamped or Odometry"),
     ):
         parser.add_argument(
             f"--{role}-topic",
             metavar="TOPIC",
-            help=f"ROS 2 log: the {kind} topic (default {default}, or the only one of the type)",
+            help=f"ROS 2 log: the {kind} topic (default {default_topic}, or the only one of "
+            "the type)",
         )
     parser.add_argument("--no-plot", action="store_true", help="skip fit.png")
+    add_plan_arguments(parser)
     parser.set_defaults(func=command)
     return parser

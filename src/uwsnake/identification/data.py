@@ -356,7 +356,7 @@ def _check_undisturbed(source: str, result: Result) -> None:
             source,
             f"the joints are driven by a disturbance the model does not have (the logged "
             f"noise_* columns reach {np.max(np.abs(finite)):.3g}); a torque replay cannot "
-            "reproduce them: identify from a run without disturbance.kind noise",
+            "reproduce them: identify from a run without it (disturbance.kind = none)",
         )
 
 

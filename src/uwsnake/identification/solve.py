@@ -25,6 +25,7 @@ hundreds of unknowns dominate (docs/identification.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,9 @@ __all__ = [
 STEP_TOLERANCE = 0.02
 #: ... and the window-start part of the step lowers the cost by less than this fraction.
 COST_TOLERANCE = 1e-6
+#: Converged too when the RMS weighted residual is below this: round-off level (noise-free
+#: output of this very model), where no step tolerance in standard deviations is meaningful.
+ROUND_OFF_RMS = 1e-5
 #: Largest change of a global unknown in one step (log units: a factor e).
 MAX_STEP = 1.0
 #: Starting damping, and the range it is kept in.
@@ -202,7 +206,9 @@ def solve(
         here = _Eliminated(problem, lin)
         std = here.standard_deviations()
         newton = here.step(0.0)[:g]
-        if np.all(np.abs(newton) <= step_tolerance * std) and here.local_gain() < COST_TOLERANCE:
+        settled = np.all(np.abs(newton) <= step_tolerance * std)
+        round_off = math.sqrt(2.0 * cost / max(residual.size, 1)) < ROUND_OFF_RMS
+        if round_off or (settled and here.local_gain() < COST_TOLERANCE):
             message = f"converged in {iteration - 1} iteration(s)"
             return Solution(z, lin, residual, iteration, problem.replays - first, True, message)
         while True:
