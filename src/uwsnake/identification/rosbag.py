@@ -165,29 +165,49 @@ def _read_mcap(path: Path, keep: set[str]) -> Recording:
         from mcap.reader import make_reader
     except ImportError as error:
         raise ImportError(INSTALL_HINT) from error
+    offset = [0]
     try:
         with path.open("rb") as stream:
-            reader = make_reader(stream)
-            summary = reader.get_summary()
-            topics: dict[str, Topic] = {}
-            messages: dict[str, list] = {}
-            if summary is not None:
-                for channel in summary.channels.values():
-                    schema = summary.schemas.get(channel.schema_id)
-                    _add_topic(topics, channel.topic, schema, channel.message_encoding)
-            wanted = [name for name, topic in topics.items() if topic.msgtype in keep]
-            if summary is None or wanted:  # no index: one pass over everything
-                stream_topics = wanted if summary is not None else None
-                for schema, channel, message in reader.iter_messages(topics=stream_topics):
-                    _add_topic(topics, channel.topic, schema, channel.message_encoding)
-                    if topics[channel.topic].msgtype in keep:
-                        messages.setdefault(channel.topic, []).append(
-                            (message.log_time, message.data)
-                        )
-            parameters = _uwsnake_parameters(reader.iter_metadata())
+            try:
+                topics, messages, parameters = _mcap_contents(make_reader(stream), keep)
+            except Exception:
+                offset[0] = stream.tell()
+                raise
     except (McapError, OSError, ValueError, EOFError) as error:  # CRC errors are ValueErrors
-        raise LogError(f"{path}: not a readable MCAP file ({error!r})") from None
+        raise LogError(
+            f"{path}: not a readable MCAP file (near byte {offset[0]}: {_reason(error)})"
+        ) from None
+    except Exception as error:  # noqa: BLE001 - a decompressor's own error (zstd, lz4): corrupt
+        raise LogError(
+            f"{path}: not a readable MCAP file (a corrupt compressed chunk before byte "
+            f"{offset[0]}: {_reason(error)})"
+        ) from None
     return Recording(path, _with_messages(topics, messages), parameters)
+
+
+def _mcap_contents(reader, keep: set[str]) -> tuple[dict, dict, dict | None]:
+    """The topics, the messages of the kept types and uwsnake's parameters of an MCAP."""
+    summary = reader.get_summary()
+    topics: dict[str, Topic] = {}
+    messages: dict[str, list] = {}
+    if summary is not None:
+        for channel in summary.channels.values():
+            schema = summary.schemas.get(channel.schema_id)
+            _add_topic(topics, channel.topic, schema, channel.message_encoding)
+    wanted = [name for name, topic in topics.items() if topic.msgtype in keep]
+    if summary is None or wanted:  # no index: one pass over everything
+        stream_topics = wanted if summary is not None else None
+        for schema, channel, message in reader.iter_messages(topics=stream_topics):
+            _add_topic(topics, channel.topic, schema, channel.message_encoding)
+            if topics[channel.topic].msgtype in keep:
+                messages.setdefault(channel.topic, []).append((message.log_time, message.data))
+    return topics, messages, _uwsnake_parameters(reader.iter_metadata())
+
+
+def _reason(error: BaseException) -> str:
+    """The error as one line: its type and its first line."""
+    text = str(error).strip().splitlines()
+    return f"{type(error).__name__}: {text[0]}" if text else type(error).__name__
 
 
 def _add_topic(topics: dict[str, Topic], name: str, schema, encoding: str) -> None:
@@ -236,5 +256,9 @@ def _read_rosbag2(path: Path, keep: set[str]) -> Recording:
                 for connection, stamp, raw in reader.messages(connections=wanted):
                     messages.setdefault(connection.topic, []).append((stamp, bytes(raw)))
     except (ReaderError, OSError, ValueError) as error:
-        raise LogError(f"{path}: not a readable rosbag2 recording ({error})") from None
+        raise LogError(f"{path}: not a readable rosbag2 recording ({_reason(error)})") from None
+    except Exception as error:  # noqa: BLE001 - sqlite3 or a decompressor on a damaged file
+        raise LogError(
+            f"{path}: not a readable rosbag2 recording (truncated or corrupt: {_reason(error)})"
+        ) from None
     return Recording(path, _with_messages(topics, messages))
