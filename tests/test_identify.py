@@ -345,6 +345,8 @@ def test_cli_end_to_end(tmp_path, capsys):
             "2",
             "--fit",
             "c_n,mu_n,lambda2",
+            "--initial",
+            "log",  # the fixed coefficients as the log records them (the design's are off)
         ]
     )
     assert status == 0, capsys.readouterr().err

@@ -337,7 +337,7 @@ def test_cli_bad_ros_log_exits_2_naming_file_and_topic(tmp_path, short_run, caps
     assert "--base" in capsys.readouterr().err
     run_dir = ["identify", str(tmp_path / "run"), "--out", str(tmp_path / "o")]
     assert main([*run_dir, "--pose-topic", "/odom"]) == 2
-    assert "--pose-topic '/odom' given for" in capsys.readouterr().err
+    assert "pose_topic='/odom' is for a ROS 2 log" in capsys.readouterr().err
 
 
 # -- end to end: the CLI on a ROS 2 MCAP fits what the run directory fits -----------------

@@ -19,7 +19,8 @@ from uwsnake.identification.data import (
     log_from_result,
 )
 from uwsnake.identification.fit import Direction, Estimate, Identification, identify
-from uwsnake.identification.problem import COEFFICIENTS, FitProblem
+from uwsnake.identification.coefficients import COEFFICIENTS
+from uwsnake.identification.problem import FitProblem
 from uwsnake.identification.replay import ReplayTorques
 from uwsnake.identification.rosbag import is_ros_log
 from uwsnake.identification.roslog import load_ros_log

@@ -5,6 +5,7 @@ Every file is written atomically (:mod:`uwsnake.io`): a reader never sees half a
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -12,9 +13,10 @@ import tomli_w
 from matplotlib.figure import Figure
 
 from uwsnake import __version__
+from uwsnake.identification.coefficients import COEFFICIENTS, UNITS
 from uwsnake.identification.data import CHANNELS
 from uwsnake.identification.fit import Identification
-from uwsnake.identification.problem import COEFFICIENTS, CURRENT_SCALE
+from uwsnake.identification.problem import CURRENT_SCALE
 from uwsnake.io.files import atomic_write, ensure_directory, write_json
 from uwsnake.io.png import save_figure
 from uwsnake.plots.style import MEASURED, OVERLAY_STYLES, axes_legend, new_figure, style_axes
@@ -31,19 +33,6 @@ __all__ = [
 
 #: The files :func:`write_identification` writes, by role.
 FILES = {"report": "identified.json", "scenario": "scenario.toml", "figure": "fit.png"}
-#: Units of the fitted quantities.
-UNITS = {
-    "c_t": "N s/m",
-    "c_n": "N s/m",
-    "mu_n": "kg",
-    "c_t2": "N s^2/m^2",
-    "c_n2": "N s^2/m^2",
-    "lambda1": "kg m^2",
-    "lambda2": "N m s",
-    "lambda3": "N m s^2",
-    "V_x": "m/s",
-    "V_y": "m/s",
-}
 _CHANNEL_UNITS = {"joint_angles": "rad", "joint_rates": "rad/s", "heading": "rad", "position": "m"}
 
 
@@ -53,8 +42,11 @@ def identification_record(identification: Identification) -> dict:
     Keys: ``source``; ``coefficients`` (per name: value, unit, initial, interval_95,
     relative_half_width, identifiable) and ``current`` when fitted; ``identifiability``
     (threshold, singular values, the right singular vectors, the poorly determined
-    combinations); ``residual_rms`` and ``normalised_rms`` per channel; ``fit`` (window,
-    windows, residuals, noise scale, iterations, replays, converged, message, seconds).
+    combinations); ``residual_rms`` and ``normalised_rms`` per channel; ``note`` and
+    ``needs_pose``; ``logs`` (per log: residuals, the half-widths from it alone, and how much
+    it narrowed each interval: the half-width without it over the joint one; null:
+    unbounded); ``fit`` (window, windows, residuals, noise scale, iterations, replays,
+    converged, message, seconds).
     """
     ident = identification
     coefficients, current = {}, {}
@@ -64,6 +56,7 @@ def identification_record(identification: Identification) -> dict:
             "unit": UNITS[item.name],
             "initial": item.initial,
             "interval_95": list(item.interval),
+            "unbounded": item.unbounded,
             "identifiable": item.identifiable,
         }
         if item.name in COEFFICIENTS:
@@ -107,6 +100,20 @@ def identification_record(identification: Identification) -> dict:
         for name in CHANNELS
     }
     record["normalised_rms"] = dict(ident.normalised_rms)
+    record["note"] = ident.note
+    record["needs_pose"] = list(ident.needs_pose)
+    record["logs"] = [
+        {
+            "source": fit.source,
+            "samples": fit.n_samples,
+            "windows": fit.n_windows,
+            "has_pose": fit.has_pose,
+            "normalised_rms": dict(fit.normalised_rms),
+            "half_width_alone": dict(fit.alone),
+            "narrowing": dict(fit.narrowing),
+        }
+        for fit in ident.logs
+    ]
     record["fit"] = {
         "window": ident.window,
         "windows": ident.n_windows,
@@ -118,7 +125,18 @@ def identification_record(identification: Identification) -> dict:
         "message": ident.message,
         "seconds": ident.seconds,
     }
-    return record
+    return _finite(record)
+
+
+def _finite(value):
+    """``value`` with every infinite or NaN float as None (JSON null: unbounded, not measured)."""
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def robot_keys(identification: Identification) -> dict:

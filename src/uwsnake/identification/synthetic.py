@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from uwsnake.control.pd import JointPD
+from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.data import NoiseLevels
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.full import FullModel
@@ -114,7 +115,7 @@ class GaitSchedule:
 
 def perturbed(params: SnakeParams, factors: dict[str, float]) -> SnakeParams:
     """``params`` with each named coefficient multiplied by its factor, every one explicit."""
-    names = ("c_t", "c_n", "mu_n", "c_t2", "c_n2", "lambda1", "lambda2", "lambda3")
+    names = COEFFICIENTS
     unknown = sorted(set(factors) - set(names))
     if unknown:
         raise ValueError(f"factors for unknown coefficients {unknown}; valid: {list(names)}")
