@@ -23,6 +23,8 @@ sys.path.insert(0, str(HERE))
 import performance_page  # noqa: E402
 
 MODULES = ["bench_startup", "bench_simulation", "bench_sweep", "bench_env", "bench_soak"]
+#: The identification benchmark (issue 19), kept on its own line.
+MODULES += ["bench_identify"]
 
 
 def conditions() -> str:

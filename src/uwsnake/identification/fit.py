@@ -21,10 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import svd
 
+from uwsnake.blas import one_blas_thread
 from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.data import CHANNELS, LogError, MeasuredLog, NoiseLevels
 from uwsnake.identification.problem import CURRENT_SCALE, FitProblem
-from uwsnake.identification.solve import continuation, reduced_jacobian
+from uwsnake.identification.solve import continuation
 from uwsnake.identification.statistics import (
     Z_95,
     log_interval,
@@ -439,13 +440,15 @@ def identify(
             "give initial coefficients closer to the robot's"
         )
     clock = time.perf_counter()
-    solution = continuation(problems, max_iterations=max_iterations)
+    # the per-window blocks are small: BLAS threads only spin on them (uwsnake.blas)
+    with one_blas_thread():
+        solution = continuation(problems, max_iterations=max_iterations)
+        reduced = solution.reduced
     seconds = time.perf_counter() - clock
     z, residual = solution.z, solution.residual
     if not np.all(np.isfinite(residual)):
         raise LogError(f"{shortest.source}: the fit left a replay that diverges")
     scale = math.sqrt(float(residual @ residual) / problem.dof())
-    reduced = reduced_jacobian(problem, solution.linearisation)
     _, sigma, vt = svd(reduced, full_matrices=False)
     std = stds_from_singular(sigma, vt, scale)
     fitted = problem.params(z)

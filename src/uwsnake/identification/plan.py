@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uwsnake.blas import one_blas_thread
 from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.data import NoiseLevels, log_from_result
 from uwsnake.identification.problem import FitProblem
@@ -222,17 +223,19 @@ def plan_experiment(
     threshold = check_real("threshold", threshold, positive=True, maximum=1.0)
     max_runs = check_integer("max_runs", max_runs, minimum=1)
     names = tuple(coefficients)
-    infos = [
-        candidate_information(
-            design,
-            c,
-            coefficients=names,
-            window=window,
-            noise=noise,
-            sample_time=sample_time,
-        )
-        for c in candidates
-    ]
+    # the per-window blocks are small: BLAS threads only spin on them (uwsnake.blas)
+    with one_blas_thread():
+        infos = [
+            candidate_information(
+                design,
+                c,
+                coefficients=names,
+                window=window,
+                noise=noise,
+                sample_time=sample_time,
+            )
+            for c in candidates
+        ]
     ranked = tuple(sorted(infos, key=lambda info: -info.log_det))
     total = np.zeros((len(names), len(names)))
     # a ridge far below any run's information makes log det finite for the first pick

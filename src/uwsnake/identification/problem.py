@@ -62,7 +62,7 @@ POSE_SCALES = np.array([0.01, 0.005, 0.005, 0.05, 0.01, 0.01])
 #: Forward-difference step in the scaled unknowns.
 _STEP = 1e-6
 #: Most replayed states held at once when a batch is simulated (memory bound, floats).
-_BATCH_FLOATS = 4_000_000
+_BATCH_FLOATS = 1_000_000
 #: The geometry and mass every log of one fit shares.
 _GEOMETRY = ("n_links", "link_length", "mass")
 
@@ -345,7 +345,8 @@ class FitProblem:
         return self._errors(np.asarray(z, dtype=float)[None])[0]
 
     def _errors(self, zs: np.ndarray) -> np.ndarray:
-        difference = self.channels(self.simulate(zs)) - self.measured
+        difference = self.channels(self.simulate(zs))
+        difference -= self.measured
         heading = 2 * self.layout.n_joints
         difference[..., heading] = wrap_angle(difference[..., heading])
         return difference
@@ -356,7 +357,8 @@ class FitProblem:
         chunk = max(1, _BATCH_FLOATS // per_run)
         out = np.empty((len(zs), self.measured.size))
         for first in range(0, len(zs), chunk):
-            part = self._errors(zs[first : first + chunk]) * self.weights
+            part = self._errors(zs[first : first + chunk])
+            part *= self.weights
             out[first : first + chunk] = part.reshape(len(part), -1)
         return out
 
@@ -373,24 +375,40 @@ class FitProblem:
         """The forward-difference Jacobian at ``z`` as its non-zero blocks.
 
         One batch of ``n_global + 2n + 4`` replays: one per global unknown, and one per
-        window-start entry, perturbed in every window at once.
+        window-start entry, perturbed in every window at once. They are simulated a bounded
+        chunk at a time, each chunk's columns stored in place (memory linear in the log).
         """
         z = np.asarray(z, dtype=float)
         base = self.residual(z)
         g, width = self.n_global, self.width
         trials = np.repeat(z[None], g + width, axis=0)
         trials[np.arange(g), np.arange(g)] += _STEP
+        # column of window j's block that start entry c perturbs (-1: not an unknown)
+        entry_column = np.cumsum(self.free, axis=1) - 1
+        entry_column[~self.free] = -1
         for j in range(self.windows.count):
             entries = np.flatnonzero(self.free[j])
             trials[g + entries, self._first_unknown[j] + np.arange(entries.size)] += _STEP
-        columns = self._weighted(trials)
-        columns -= base
-        columns /= _STEP
+        rows = self.row_blocks()
+        global_columns = np.empty((base.size, g))
         blocks = [
-            columns[g + np.flatnonzero(self.free[j]), rows].T.copy()
-            for j, rows in enumerate(self.row_blocks())
+            np.empty((b.stop - b.start, int(f.sum())), order="F")  # QR in place (solve.py)
+            for b, f in zip(rows, self.free, strict=True)
         ]
-        return Linearisation(base, columns[:g].T.copy(), blocks)
+        per_run = self.measured.shape[0] * self.layout.size
+        chunk = max(1, _BATCH_FLOATS // per_run)
+        for first in range(0, len(trials), chunk):
+            part = self._weighted(trials[first : first + chunk])
+            part -= base
+            part /= _STEP
+            for t, column in zip(range(first, first + len(part)), part, strict=True):
+                if t < g:
+                    global_columns[:, t] = column
+                    continue
+                for j, block in enumerate(rows):
+                    if entry_column[j, t - g] >= 0:
+                        blocks[j][:, entry_column[j, t - g]] = column[block]
+        return Linearisation(base, global_columns, blocks)
 
     def jacobian(self, z: np.ndarray) -> sparse.csr_matrix:
         """The Jacobian of :meth:`residual` at ``z`` as one sparse (m, size) matrix."""

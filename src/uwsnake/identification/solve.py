@@ -65,8 +65,8 @@ class Solution:
     ----------
     z : ndarray
         The unknowns (:class:`~uwsnake.identification.problem.FitProblem`).
-    linearisation : Linearisation
-        The Jacobian at ``z`` (its non-zero blocks).
+    reduced : ndarray, shape (m, n_global)
+        The reduced Jacobian at ``z`` (:func:`reduced_jacobian`).
     residual : ndarray
         The weighted residual at ``z``.
     iterations : int
@@ -79,7 +79,7 @@ class Solution:
     """
 
     z: np.ndarray
-    linearisation: Linearisation
+    reduced: np.ndarray
     residual: np.ndarray
     iterations: int
     replays: int
@@ -103,10 +103,15 @@ def reduced_jacobian(problem: FitProblem, linearisation: Linearisation) -> np.nd
 class _Eliminated:
     """The Jacobian at one point with the window starts eliminated (module docstring)."""
 
-    def __init__(self, problem: FitProblem, linearisation: Linearisation) -> None:
+    def __init__(
+        self, problem: FitProblem, linearisation: Linearisation, *, consume: bool = False
+    ) -> None:
         self.problem = problem
         self.blocks = problem.row_blocks()
-        self.bases = [qr(block, mode="economic") for block in linearisation.blocks]
+        # consume: factor the blocks in place (the caller does not keep them; memory)
+        self.bases = [
+            qr(block, mode="economic", overwrite_a=consume) for block in linearisation.blocks
+        ]
         self.global_columns = linearisation.global_columns
         residual = linearisation.residual
         self.residual = residual
@@ -202,15 +207,17 @@ def solve(
     residual = problem.residual(z)
     cost = _cost(residual)
     for iteration in range(1, max_iterations + 1):
-        lin = problem.linearise(z)
-        here = _Eliminated(problem, lin)
+        here = None  # the last point's blocks go before the next are built (memory)
+        here = _Eliminated(problem, problem.linearise(z), consume=True)
         std = here.standard_deviations()
         newton = here.step(0.0)[:g]
         settled = np.all(np.abs(newton) <= step_tolerance * std)
         round_off = math.sqrt(2.0 * cost / max(residual.size, 1)) < ROUND_OFF_RMS
         if round_off or (settled and here.local_gain() < COST_TOLERANCE):
             message = f"converged in {iteration - 1} iteration(s)"
-            return Solution(z, lin, residual, iteration, problem.replays - first, True, message)
+            return Solution(
+                z, here.reduced, residual, iteration, problem.replays - first, True, message
+            )
         while True:
             step = here.step(damping)
             largest = float(np.max(np.abs(step[:g]), initial=0.0))
@@ -226,12 +233,12 @@ def solve(
             damping *= 10.0
             if damping > _DAMPING_RANGE[1]:
                 message = f"no step lowers the cost after {iteration} iteration(s)"
-                lin = problem.linearise(z)
-                replays = problem.replays - first
-                return Solution(z, lin, residual, iteration, replays, False, message)
-    lin = problem.linearise(z)
+                replays = problem.replays - first  # z has not moved: ``here`` is at z
+                return Solution(z, here.reduced, residual, iteration, replays, False, message)
+    here = None
+    reduced = _Eliminated(problem, problem.linearise(z), consume=True).reduced
     message = f"stopped after max_iterations={max_iterations} without converging"
-    return Solution(z, lin, residual, max_iterations, problem.replays - first, False, message)
+    return Solution(z, reduced, residual, max_iterations, problem.replays - first, False, message)
 
 
 def _transfer(previous: FitProblem, z: np.ndarray, following: FitProblem) -> np.ndarray:
@@ -290,6 +297,7 @@ def continuation(
         if solution is not None:
             z = _transfer(problems[index - 1], solution.z, problem)
             replays += 1
+            solution = None  # the last stage's reduced Jacobian goes first (memory)
         last = index == len(problems) - 1
         solution = solve(
             problem,
@@ -301,7 +309,7 @@ def continuation(
         replays += solution.replays
     return Solution(
         solution.z,
-        solution.linearisation,
+        solution.reduced,
         solution.residual,
         iterations,
         replays,

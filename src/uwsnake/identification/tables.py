@@ -312,7 +312,9 @@ def load_csv_log(
             [np.interp(at, measured_at[finite], pose[finite, c]) for c in (1, 2)]
         )
         if mapping.pose_delay:
-            inside = (at >= measured_at[finite][0]) & (at <= measured_at[finite][-1])
+            eps = 1e-6 * sample_time  # the stamps' round-off, not a sample
+            span = measured_at[finite]
+            inside = (at >= span[0] - eps) & (at <= span[-1] + eps)
             keep = slice(int(np.argmax(inside)), int(inside.size - np.argmax(inside[::-1])))
             at, heading, position = at[keep], heading[keep], position[keep]
             joint = {key: values[keep] for key, values in joint.items()}
