@@ -72,9 +72,7 @@ def _print_fit(result, inputs, start: str) -> None:
     print(f"{'':8s} {'initial':>11s} {'fitted':>11s} {'95 % interval':>25s}  identifiable")
     for item in result.estimates:
         low, high = item.interval
-        shown = (
-            f"{'unbounded':>25s}" if item.unbounded else f"[{low:11.5g}, {high:11.5g}]"
-        )
+        shown = f"{'unbounded':>25s}" if item.unbounded else f"[{low:11.5g}, {high:11.5g}]"
         print(
             f"{item.name:8s} {item.initial:11.5g} {item.value:11.5g} {shown}  "
             f"{'yes' if item.identifiable else 'no'}"
@@ -111,10 +109,14 @@ def _print_logs(result) -> None:
         relative = item.name in COEFFICIENTS
         alone = " ".join(f"{_width(fit.alone[item.name], relative):>11s}" for fit in result.logs)
         narrowed = ", ".join(
-            "inf" if fit.narrowing[item.name] == float("inf") else f"{fit.narrowing[item.name]:.2f}x"
+            "inf"
+            if fit.narrowing[item.name] == float("inf")
+            else f"{fit.narrowing[item.name]:.2f}x"
             for fit in result.logs
         )
-        print(f"  {item.name:8s}       {alone} {_width(item.half_width, relative):>11s}   {narrowed}")
+        print(
+            f"  {item.name:8s}       {alone} {_width(item.half_width, relative):>11s}   {narrowed}"
+        )
 
 
 def command(args: argparse.Namespace) -> int:

@@ -109,7 +109,9 @@ def plan_command(args: argparse.Namespace) -> int:
     for info in plan.ranked:
         widths = " ".join(f"{_width(info.half_widths[n]):>9s}" for n in shown)
         print(f"  {info.log_det:8.1f}  {info.candidate.label:44s} {widths}")
-    print(f"plan (95 % relative half-widths after each run; threshold {100 * plan.threshold:g} %):")
+    print(
+        f"plan (95 % relative half-widths after each run; threshold {100 * plan.threshold:g} %):"
+    )
     for k, (run, widths) in enumerate(zip(plan.runs, plan.predicted, strict=True), start=1):
         row = " ".join(f"{_width(widths[n]):>9s}" for n in shown)
         print(f"  run {k}: {run.label:44s} {row}")

@@ -10,6 +10,7 @@ confidence intervals and the identifiability report. Logs: uwsnake's run directo
 the optional extra ``ros``).
 """
 
+from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.data import (
     LogError,
     MeasuredLog,
@@ -19,7 +20,6 @@ from uwsnake.identification.data import (
     log_from_result,
 )
 from uwsnake.identification.fit import Direction, Estimate, Identification, identify
-from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.problem import FitProblem
 from uwsnake.identification.replay import ReplayTorques
 from uwsnake.identification.rosbag import is_ros_log

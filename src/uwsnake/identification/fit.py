@@ -24,12 +24,12 @@ from scipy.linalg import svd
 from uwsnake.blas import one_blas_thread
 from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.data import CHANNELS, LogError, MeasuredLog, NoiseLevels
+from uwsnake.identification.per_log import LogFit, log_fits, noise_stds, overall_rms
 from uwsnake.identification.problem import CURRENT_SCALE, FitProblem
 from uwsnake.identification.solve import continuation
 from uwsnake.identification.statistics import (
     Z_95,
     log_interval,
-    stds_from_information,
     stds_from_singular,
 )
 from uwsnake.params import SnakeParams
@@ -94,36 +94,6 @@ class Estimate:
     def unbounded(self) -> bool:
         """The data do not bound this quantity (its interval is infinite)."""
         return not math.isfinite(self.half_width)
-
-
-@dataclass(frozen=True)
-class LogFit:
-    """One log's part of a fit of several logs.
-
-    Attributes
-    ----------
-    source : str
-        The log.
-    n_samples, n_windows : int
-    has_pose : bool
-        Whether it measured the heading and the CM position.
-    normalised_rms : dict of str to float
-        Its residual RMS per channel group divided by the noise std (nan: not measured).
-    alone : dict of str to float
-        The half-width (relative, or [m/s] for the current) each global unknown would have
-        from this log alone, at the joint fit (inf: this log alone does not bound it).
-    narrowing : dict of str to float
-        Half-width of the joint fit without this log divided by the joint fit's: how much
-        this log narrowed each interval (1: not at all; inf: without it unbounded).
-    """
-
-    source: str
-    n_samples: int
-    n_windows: int
-    has_pose: bool
-    normalised_rms: dict
-    alone: dict
-    narrowing: dict
 
 
 @dataclass(frozen=True)
@@ -253,39 +223,6 @@ def _ladder(window: float, sample_time: float) -> list[float]:
     return [window]
 
 
-def _channel_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
-    k = problem.layout.n_joints
-    columns = {
-        "joint_angles": slice(0, k),
-        "joint_rates": slice(k, 2 * k),
-        "heading": slice(2 * k, 2 * k + 1),
-        "position": slice(2 * k + 1, 2 * k + 3),
-    }
-    return {name: float(np.sqrt(np.mean(errors[:, columns[name]] ** 2))) for name in CHANNELS}
-
-
-def _overall_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
-    """RMS per channel group over every log (the pose channels over the logs with a pose)."""
-    rms = _channel_rms(problem, errors)
-    with_pose = np.array([log.has_pose for log in problem.logs])[problem.row_log]
-    if not with_pose.all():
-        pose = _channel_rms(problem, errors[with_pose]) if with_pose.any() else None
-        for name in ("heading", "position"):
-            rms[name] = math.nan if pose is None else pose[name]
-    return rms
-
-
-def _half_widths(problem: FitProblem, values: np.ndarray, std: np.ndarray) -> np.ndarray:
-    """The half-width of each global unknown's interval (relative; [m/s] for the current)."""
-    out = np.empty(len(std))
-    for i in range(len(std)):
-        if i < len(problem.names):
-            out[i] = log_interval(values[i], std[i])[2]
-        else:
-            out[i] = Z_95 * std[i] * CURRENT_SCALE
-    return out
-
-
 def _estimates(problem, fitted, std, threshold, current_threshold) -> list[Estimate]:
     estimates = []
     for i, name in enumerate(problem.global_names):
@@ -304,50 +241,6 @@ def _estimates(problem, fitted, std, threshold, current_threshold) -> list[Estim
             Estimate(name, value, initial_value, (float(low), float(high)), half, bool(ok))
         )
     return estimates
-
-
-def _log_fits(problem, reduced, errors, values, scale, joint_half) -> tuple[LogFit, ...]:
-    """Per log: residuals, and its information alone and left out (it adds: Schur blocks)."""
-    names = problem.global_names
-    stds = _noise_stds(problem.noise)
-    informations = []
-    for index in range(len(problem.logs)):
-        rows = reduced[problem.log_rows(index)]
-        informations.append(rows.T @ rows)
-    total = sum(informations)
-    fits = []
-    for index, log in enumerate(problem.logs):
-        mine = problem.row_log == index
-        rms = _channel_rms(problem, errors[mine])
-        if not log.has_pose:
-            rms["heading"] = rms["position"] = math.nan
-        alone = _half_widths(problem, values, stds_from_information(informations[index], scale))
-        without = _half_widths(
-            problem, values, stds_from_information(total - informations[index], scale)
-        )
-        with np.errstate(divide="ignore", invalid="ignore"):
-            narrowing = np.where(np.isinf(without), np.inf, without / joint_half)
-        fits.append(
-            LogFit(
-                source=log.source,
-                n_samples=log.n_samples,
-                n_windows=int(np.count_nonzero(problem.window_log == index)),
-                has_pose=log.has_pose,
-                normalised_rms={name: rms[name] / stds[name] for name in CHANNELS},
-                alone=dict(zip(names, alone.tolist(), strict=True)),
-                narrowing=dict(zip(names, narrowing.tolist(), strict=True)),
-            )
-        )
-    return tuple(fits)
-
-
-def _noise_stds(noise: NoiseLevels) -> dict[str, float]:
-    return {
-        "joint_angles": noise.joint_angle,
-        "joint_rates": noise.joint_rate,
-        "heading": noise.heading,
-        "position": noise.position,
-    }
 
 
 def _note(scale: float, problem: FitProblem, estimates: list[Estimate]) -> tuple[str, tuple]:
@@ -467,7 +360,7 @@ def identify(
     errors = problem.errors(z)
     values = np.array([e.value for e in estimates])
     joint_half = np.array([e.half_width for e in estimates])
-    rms = _overall_rms(problem, errors)
+    rms = overall_rms(problem, errors)
     note, needs_pose = _note(scale, problem, estimates)
     first = problem.windows.starts
     return Identification(
@@ -478,7 +371,7 @@ def identify(
         names=problem.global_names,
         poorly_determined=directions,
         residual_rms=rms,
-        normalised_rms={name: rms[name] / _noise_stds(problem.noise)[name] for name in CHANNELS},
+        normalised_rms={name: rms[name] / noise_stds(problem.noise)[name] for name in CHANNELS},
         noise_scale=scale,
         threshold=threshold,
         current_threshold=current_threshold,
@@ -496,7 +389,7 @@ def identify(
         window_starts=_sample_times(problem, first),
         source=" + ".join(item.source for item in logs),
         current_added_mass=current_added_mass,
-        logs=_log_fits(problem, reduced, errors, values, scale, joint_half),
+        logs=log_fits(problem, reduced, errors, values, scale, joint_half),
         note=note,
         needs_pose=needs_pose,
     )

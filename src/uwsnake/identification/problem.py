@@ -196,7 +196,7 @@ class FitProblem:
 
     def _build_windows(self, window: float) -> None:
         """Every log's windows, on the samples of all logs laid end to end."""
-        starts, ends, steps, owner, rows, measured, torques = [], [], [], [], [], [], []
+        starts, ends, steps, owner, measured, torques = [], [], [], [], [], []
         offset = 0
         for index, log in enumerate(self.logs):
             T = log.sample_time
@@ -425,12 +425,16 @@ class FitProblem:
         return jac
 
     def sample_rows(self) -> np.ndarray:
-        """The row of :meth:`simulate`'s output of every sample of the logs end to end (-1:
-        a log's first sample, never compared)."""
+        """The row of :meth:`simulate`'s output of every sample of the logs end to end.
+
+        -1 for a log's first sample, which is never compared.
+        """
         total = int(self.plan.torques.shape[0])
         rows = np.full(total, -1)
         edges = np.concatenate([[0], np.cumsum(self.windows.lengths)])
-        for j, (first, last) in enumerate(zip(self.windows.starts, self.windows.ends)):
+        for j, (first, last) in enumerate(
+            zip(self.windows.starts, self.windows.ends, strict=True)
+        ):
             rows[first + 1 : last + 1] = np.arange(edges[j], edges[j + 1])
         return rows
 

@@ -235,14 +235,18 @@ class ReplayPlan:
 
 
 @njit(cache=True, parallel=True)
-def _replay_kernel(coefficients, starts, first, last, rows, steps, torques, substeps, geometry, out):
+def _replay_kernel(
+    coefficients, starts, first, last, rows, steps, torques, substeps, geometry, out
+):
     """Every run b of the batch: windows j from ``starts[b, j]``, RK4 with torques held."""
     rate = np.zeros(starts.shape[2])
     for b in prange(starts.shape[0]):
         for j in range(first.shape[0]):
             x = starts[b, j].copy()
             for k in range(first[j], last[j]):
-                x = rk4_interval(x, torques[k], rate, steps[j], substeps, coefficients[b], geometry)
+                x = rk4_interval(
+                    x, torques[k], rate, steps[j], substeps, coefficients[b], geometry
+                )
                 row = rows[j] + k - first[j]
                 for i in range(x.shape[0]):
                     out[b, row, i] = x[i]

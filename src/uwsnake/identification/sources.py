@@ -28,8 +28,10 @@ def is_run_directory(path: str | os.PathLike) -> bool:
     """
     path = Path(path)
     directory = path.parent if path.name == "timeseries.csv" else path
-    return directory.is_dir() and (directory / "summary.json").is_file() and (
-        path.is_dir() or path.name == "timeseries.csv"
+    return (
+        directory.is_dir()
+        and (directory / "summary.json").is_file()
+        and (path.is_dir() or path.name == "timeseries.csv")
     )
 
 

@@ -188,9 +188,7 @@ def parse_columns(spec: list[str] | str | os.PathLike | None) -> ColumnMap:
         else:
             column, unit = _split_value(key, str(value), where)
         if unit is not None and unit not in UNITS[group]:
-            raise ValueError(
-                f"{where}: {key} unit {unit!r}; valid: {', '.join(UNITS[group])}"
-            )
+            raise ValueError(f"{where}: {key} unit {unit!r}; valid: {', '.join(UNITS[group])}")
         columns[key] = column
         if unit is not None:
             units[group] = unit
