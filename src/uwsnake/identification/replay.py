@@ -238,18 +238,21 @@ class ReplayPlan:
 def _replay_kernel(
     coefficients, starts, first, last, rows, steps, torques, substeps, geometry, out
 ):
-    """Every run b of the batch: windows j from ``starts[b, j]``, RK4 with torques held."""
+    """Every window j of every run b, RK4 from ``starts[b, j]`` with the torques held.
+
+    The (run, window) pairs are independent, and the threads share them out: a batch of few
+    runs over a long log keeps every core busy.
+    """
     rate = np.zeros(starts.shape[2])
-    for b in prange(starts.shape[0]):
-        for j in range(first.shape[0]):
-            x = starts[b, j].copy()
-            for k in range(first[j], last[j]):
-                x = rk4_interval(
-                    x, torques[k], rate, steps[j], substeps, coefficients[b], geometry
-                )
-                row = rows[j] + k - first[j]
-                for i in range(x.shape[0]):
-                    out[b, row, i] = x[i]
+    n_windows = first.shape[0]
+    for item in prange(starts.shape[0] * n_windows):
+        b, j = item // n_windows, item % n_windows
+        x = starts[b, j].copy()
+        for k in range(first[j], last[j]):
+            x = rk4_interval(x, torques[k], rate, steps[j], substeps, coefficients[b], geometry)
+            row = rows[j] + k - first[j]
+            for i in range(x.shape[0]):
+                out[b, row, i] = x[i]
 
 
 def replay_batch(
