@@ -30,6 +30,7 @@ PAPER = SnakeParams.paper()
 TRUTH = perturbed(PAPER, dict(c_t=1.3, c_n=0.7, mu_n=1.3, c_t2=0.7, lambda2=1.3, lambda3=0.7))
 STORE = get_typestore(Stores.LATEST)
 NAMES = [f"joint_{i}" for i in range(1, PAPER.n_links)]
+BASE = "pd-lateral-undulation"
 
 
 # -- writing logs as a ROS 2 robot would ---------------------------------------------------
@@ -365,3 +366,29 @@ def test_cli_on_a_ros_mcap_fits_what_the_csv_path_fits(tmp_path, capsys):
         assert value == pytest.approx(item.value, rel=1e-6), item.name
         assert abs(value / getattr(TRUTH, item.name) - 1) < 0.05, item.name
     assert load_scenario(out / "scenario.toml")["robot.c_t"] == recorded.c_t
+
+
+# -- corrupt and truncated recordings: one line naming the file (issue 19 point 7) ----------
+
+
+def test_corrupt_and_truncated_recordings_are_one_line(tmp_path, short_run, capsys):
+    path = _write_mcap(tmp_path / "log.mcap", _streams(short_run))
+    data = path.read_bytes()
+    damaged = bytearray(data)
+    damaged[len(data) // 2 : len(data) // 2 + 64] = bytes(64)  # inside a zstd chunk
+    cases = {
+        "corrupt.mcap": (bytes(damaged), "corrupt compressed chunk before byte"),
+        "truncated.mcap": (data[: 2 * len(data) // 3], "not a readable MCAP file (near byte"),
+    }
+    bag = _write_rosbag2(tmp_path / "bag", _streams(short_run), StoragePlugin.SQLITE3)
+    database = next(bag.glob("*.db3"))
+    database.write_bytes(database.read_bytes()[: database.stat().st_size // 2])
+    for name, (content, _) in cases.items():
+        (tmp_path / name).write_bytes(content)
+    for target, fragment in [(tmp_path / n, f) for n, (_, f) in cases.items()] + [
+        (bag, "not a readable rosbag2 recording")
+    ]:
+        args = ["identify", str(target), "--out", str(tmp_path / "o"), "--base", BASE]
+        assert main(args) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(target) in err[0] and fragment in err[0], err

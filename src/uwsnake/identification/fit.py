@@ -155,9 +155,9 @@ class Identification:
         Wall time of the fit.
     message : str
         The optimiser's status message.
-    time : ndarray, shape (N - 1,)
-        The compared samples' times [s].
-    measured, fitted : ndarray, shape (N - 1, 2n + 1)
+    time : ndarray, shape (R,)
+        The compared samples' times [s] (several logs one after another on one axis).
+    measured, fitted : ndarray, shape (R, 2n + 1)
         The compared channels ``[phi, dphi, heading, p]``: logged and replayed with the fit.
     window_starts : ndarray
         Times at which the replay restarts [s].
@@ -396,9 +396,19 @@ def identify(
 
 
 def _sample_times(problem: FitProblem, samples: np.ndarray | None = None) -> np.ndarray:
-    """Times [s] of the compared samples (or of ``samples``), each log's from its own t_0."""
-    times = np.concatenate([log.time for log in problem.logs])
+    """Times [s] of the compared samples (or of ``samples``) on one axis.
+
+    One log keeps its own times; several follow one another, each starting where the one
+    before ended (its time from its first sample plus the durations before it).
+    """
+    logs = problem.logs
+    if len(logs) == 1:
+        times = logs[0].time
+    else:
+        starts = np.concatenate([[0.0], np.cumsum([log.duration for log in logs])[:-1]])
+        times = np.concatenate(
+            [log.time - log.time[0] + start for log, start in zip(logs, starts, strict=True)]
+        )
     if samples is None:
-        rows = problem.sample_rows()
-        samples = np.flatnonzero(rows >= 0)
+        samples = np.flatnonzero(problem.sample_rows() >= 0)
     return times[samples]
