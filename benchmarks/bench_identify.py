@@ -4,8 +4,8 @@ Logs of 30, 60 and 120 s of the default excitation (``uwsnake.identification.syn
 on the perturbed paper robot, with sensor noise, written as run directories; each is
 fitted by ``uwsnake identify`` in a fresh process, which reports its own peak resident
 memory (``VmHWM``, as ``uwsnake.experiments.budget.peak_resident_bytes`` reads it) and the
-fit's wall time and iterations. Targets: a 120 s log in at most 400 MiB, and the time per
-iteration per second of log at 120 s at most 1.5 times that at 30 s (about linear).
+fit's wall time, iterations and replays. Targets: a 120 s log in at most 400 MiB, and the
+time per replay per second of log at 120 s at most 1.5 times that at 30 s (about linear).
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ from uwsnake.experiments.budget import peak_resident_bytes
 status = main(["identify", sys.argv[1], "--out", sys.argv[2], "--no-plot"])
 record = json.load(open(sys.argv[2] + "/identified.json"))
 print(json.dumps({"status": status, "peak_mib": peak_resident_bytes() / 2**20,
-                  "seconds": record["fit"]["seconds"], "iterations": record["fit"]["iterations"]}))
+                  "seconds": record["fit"]["seconds"], "iterations": record["fit"]["iterations"],
+                  "replays": record["fit"]["replays"]}))
 """
 
 
@@ -59,7 +60,8 @@ def measure(duration: float, directory: Path) -> dict:
     )
     figures = json.loads(done.stdout.strip().splitlines()[-1])
     figures["duration"] = duration
-    figures["per_iteration_per_second"] = figures["seconds"] / figures["iterations"] / duration
+    # replays, not iterations: the stages and the trial steps differ from log to log
+    figures["per_replay_per_second"] = figures["seconds"] / figures["replays"] / duration
     return figures
 
 
@@ -71,11 +73,11 @@ def main() -> dict:
     for run in runs:
         print(
             f"  {run['duration']:5.0f} s log: peak {run['peak_mib']:6.1f} MiB, fit "
-            f"{run['seconds']:6.1f} s in {run['iterations']} iterations "
-            f"({1e3 * run['per_iteration_per_second']:.2f} ms per iteration per second of log)"
+            f"{run['seconds']:6.1f} s, {run['iterations']} iterations, {run['replays']} replays "
+            f"({1e6 * run['per_replay_per_second']:.1f} us per replay per second of log)"
         )
     first, last = runs[0], runs[-1]
-    growth = last["per_iteration_per_second"] / first["per_iteration_per_second"]
+    growth = last["per_replay_per_second"] / first["per_replay_per_second"]
     rows = [
         row(
             f"peak RSS of `uwsnake identify` on a {last['duration']:g} s log (9 links, 100 Hz)",
@@ -88,12 +90,12 @@ def main() -> dict:
             holds=last["peak_mib"] <= LIMIT_MIB,
         ),
         row(
-            f"`uwsnake identify` time per iteration per second of log, {last['duration']:g} s "
-            f"log ({last['seconds']:.0f} s, {last['iterations']} iterations)",
-            1e3 * last["per_iteration_per_second"],
-            "ms",
+            f"`uwsnake identify` time per replay per second of log, {last['duration']:g} s "
+            f"log ({last['seconds']:.0f} s, {last['replays']} replays)",
+            1e6 * last["per_replay_per_second"],
+            "us",
             peer=f"the same, {first['duration']:g} s log",
-            peer_value=1e3 * first["per_iteration_per_second"],
+            peer_value=1e6 * first["per_replay_per_second"],
             ratio=1.0 / growth,
             target=f"<= {LINEARITY:g}x the {first['duration']:g} s log's (linear in length)",
             holds=growth <= LINEARITY,
