@@ -24,6 +24,7 @@ from uwsnake.identification import (  # noqa: E402
 )
 from uwsnake.identification.synthetic import noisy_log, perturbed, synthetic_run  # noqa: E402
 from uwsnake.io.mcap import write_mcap  # noqa: E402
+from uwsnake.io.rundir import write_run  # noqa: E402
 from uwsnake.params import SnakeParams  # noqa: E402
 
 PAPER = SnakeParams.paper()
@@ -392,3 +393,24 @@ def test_corrupt_and_truncated_recordings_are_one_line(tmp_path, short_run, caps
         assert main(args) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and str(target) in err[0] and fragment in err[0], err
+
+
+def test_a_run_directory_and_an_mcap_fit_together(tmp_path, capsys):
+    """Several logs of any kind, one robot: per-log sources and residuals in the report."""
+    recorded = TRUTH.replace(c_n=PAPER.c_n)
+    keys = {f"robot.{name}": getattr(recorded, name) for name in COEFFICIENTS}
+    scenario = load_scenario("pd-lateral-undulation").with_overrides(keys | {"duration": 3.0})
+    base = tmp_path / "robot.toml"
+    base.write_text(scenario.to_toml())
+    first = noisy_log(synthetic_run(TRUTH, duration=3.0), seed=5, recorded=recorded)
+    second = noisy_log(synthetic_run(TRUTH, duration=3.0, gains=(3.0, 0.08)), seed=6)
+    write_run(first, tmp_path / "run", scenario, plots=False)
+    path = _write_mcap(tmp_path / "robot.mcap", _streams(second))
+    out = tmp_path / "fit"
+    args = ["identify", str(tmp_path / "run"), str(path), "--out", str(out), "--base", str(base)]
+    assert main([*args, "--fit", "c_n", "--window", "1", "--no-plot"]) == 0, capsys.readouterr()
+    record = json.loads((out / "identified.json").read_text())
+    sources = [log["source"] for log in record["logs"]]
+    assert sources[0].endswith("timeseries.csv") and str(path) in sources[1]
+    assert all(0.8 < log["normalised_rms"]["joint_angles"] < 1.25 for log in record["logs"])
+    assert abs(record["coefficients"]["c_n"]["value"] / TRUTH.c_n - 1) < 0.02
