@@ -370,6 +370,19 @@ def dead_reckoned_poses(
     end gives the next window's pose (heading, CM position and their rates): the joint
     readings are kept, the unmeasured velocities carried over.
 
+    Parameters
+    ----------
+    model : FullModel
+        The plant's geometry.
+    params : SnakeParams
+        The coefficients replayed (the fit's start).
+    log : MeasuredLog
+        The log (its torques and sample time).
+    windows : Windows
+        Its windows (sample indices of this log).
+    joints : ndarray, shape (n_windows, 2n - 2)
+        ``[phi, dphi]`` at each window start, as logged.
+
     Returns
     -------
     ndarray, shape (n_windows, 6)

@@ -91,14 +91,36 @@ class ColumnMap:
     explicit: frozenset = frozenset()
 
     def column(self, key: str, joint: int | None = None) -> str:
-        """The column of ``key`` (of joint ``joint``, 1-based)."""
+        """The column of ``key`` (of joint ``joint``, 1-based).
+
+        Parameters
+        ----------
+        key : str
+            A key of :data:`KEYS`.
+        joint : int, optional
+            The joint number, for ``phi``, ``dphi`` and ``u``.
+
+        Returns
+        -------
+        str
+        """
         if joint is not None and f"{key}_{joint}" in self.columns:
             return self.columns[f"{key}_{joint}"]
         pattern = self.columns[key]
         return pattern.replace("{i}", str(joint)).replace("*", str(joint)) if joint else pattern
 
     def factor(self, key: str) -> float:
-        """The factor from the column's unit to SI."""
+        """The factor from the column's unit to SI.
+
+        Parameters
+        ----------
+        key : str
+            A key of :data:`KEYS`.
+
+        Returns
+        -------
+        float
+        """
         unit = self.units.get(key)
         return 1.0 if unit is None else UNITS[key][unit]
 
