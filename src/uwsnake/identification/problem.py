@@ -22,6 +22,7 @@ costs ``n_global + 2n + 4`` replays, all simulated as one batch
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -442,6 +443,27 @@ class FitProblem:
         """The rows of the residual vector that belong to each window."""
         c = self.n_channels
         return [slice(b.start * c, b.stop * c) for b in self.windows.row_blocks()]
+
+    def start_columns(self, jac: sparse.csr_matrix) -> list[np.ndarray]:
+        """Each window's block of the sparse ``jac``: its rows, its start unknowns (dense).
+
+        Deprecated: :meth:`linearise` returns the blocks directly.
+        """
+        warnings.warn(
+            "FitProblem.start_columns is deprecated; use FitProblem.linearise(z).blocks",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.blocks_of(jac)
+
+    def blocks_of(self, jac: sparse.csr_matrix) -> list[np.ndarray]:
+        """Each window's block of a sparse (m, size) Jacobian such as :meth:`jacobian`'s."""
+        blocks, first = [], self.n_global
+        for j, rows in enumerate(self.row_blocks()):
+            count = int(self.free[j].sum())
+            blocks.append(jac[rows, first : first + count].toarray())
+            first += count
+        return blocks
 
     def log_rows(self, index: int) -> np.ndarray:
         """The rows of the residual vector that belong to log ``index`` (boolean, (m,))."""

@@ -26,10 +26,12 @@ hundreds of unknowns dominate (docs/identification.md).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import qr, solve_triangular
+from scipy.sparse import issparse
 
 from uwsnake.identification.problem import FitProblem, Linearisation
 
@@ -96,7 +98,20 @@ def reduced_jacobian(problem: FitProblem, linearisation: Linearisation) -> np.nd
 
     ``(P J_g)^T (P J_g)`` is the Schur complement of the window-start block of ``J^T J``: the
     information about the global unknowns that is left once the window starts are fitted.
+    ``linearisation`` as a sparse Jacobian (:meth:`FitProblem.jacobian`) is deprecated.
     """
+    if issparse(linearisation):
+        warnings.warn(
+            "reduced_jacobian(problem, sparse_jacobian) is deprecated; pass problem.linearise(z)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        jac = linearisation.tocsr()
+        linearisation = Linearisation(
+            np.zeros(jac.shape[0]),
+            jac[:, : problem.n_global].toarray(),
+            problem.blocks_of(jac),
+        )
     return _Eliminated(problem, linearisation).reduced
 
 
