@@ -35,6 +35,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="uwsnake", description="Simulate and control planar underwater snake robots."
     )
+    parser.add_argument("--version", action="version", version=f"uwsnake {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, adder, help_text) in COMMANDS.items():
         if command is None or name == command:
@@ -42,6 +43,13 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         else:  # listed in `uwsnake --help`, its arguments loaded only when it is chosen
             sub.add_parser(name, help=help_text)
     return parser
+
+
+def _version() -> str:
+    """The installed distribution's version (``uwsnake.__version__``)."""
+    import uwsnake
+
+    return uwsnake.__version__
 
 
 class _WithHelp:

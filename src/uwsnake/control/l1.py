@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg
 
+from uwsnake._deprecation import legacy_positionals
 from uwsnake.control.filters import LowPassFilter, zoh_discretize
 from uwsnake.control.normal_form import COND_MAX, normal_form, unmatched_filter
 from uwsnake.validation import check_real
@@ -102,7 +103,9 @@ class L1AdaptiveController:
         Output matrix (a 1-d array of length N is taken as one row).
     sample_time : float
         Sample time T [s] of the adaptive law and of the held control, finite and > 0.
-        This and the following parameters are keyword-only.
+        This and the following parameters are keyword-only. The 0.1.0 form
+        ``L1AdaptiveController(A_m, b_m, c, Ts, C1, C2, b_um, law)`` still works for one
+        release with a DeprecationWarning.
     C1 : control.TransferFunction or tuple of (array_like, array_like) or LowPassFilter
         SISO low-pass filter applied to each matched estimate (stable, strictly proper,
         C1(0) = 1).
@@ -188,6 +191,13 @@ class L1AdaptiveController:
     >>> u = ctrl.update(np.zeros(2), np.array([0.1]))
     """
 
+    @legacy_positionals(
+        "L1AdaptiveController",
+        ("c", "Ts", "C1", "C2", "b_um", "law"),
+        n_kept=2,
+        renamed={"Ts": "sample_time"},
+        since="0.2.0",
+    )
     def __init__(
         self, A_m, b_m, *, c, sample_time, C1, C2, b_um=None, law="exact", input_gain=1.0
     ) -> None:
