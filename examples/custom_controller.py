@@ -1,4 +1,8 @@
-"""Write your own joint controller, check it against the contract, and compare it with PD.
+"""
+Your own joint controller, checked and compared with PD
+=======================================================
+
+Write your own joint controller, check it against the contract, and compare it with PD.
 
 The controller below adds the torque the simplified model (paper eq. (1)) needs to follow the
 gait, J1 (ddphi_ref + mu dphi_ref + M_v1 phi_ref), to a PD feedback (a model-based

@@ -1,4 +1,8 @@
-"""Drive uwsnake/Swim-v0 with a fixed gait, then with random gait actions, for 200 steps each.
+"""
+Gymnasium: a fixed gait, then random gait actions
+=================================================
+
+Drive uwsnake/Swim-v0 with a fixed gait, then with random gait actions, for 200 steps each.
 
 The fixed gait is the paper's (A = pi/8, omega = 0.3 pi rad/s = 0.15 Hz, no offset), tracked
 by the environment's internal joint PD controller. Actions are normalised to [-1, 1]: the

@@ -1,4 +1,8 @@
-"""Bode plots and stability margins of the L1 joint design with python-control.
+"""
+Bode plots and margins of the L1 joint design
+=============================================
+
+Bode plots and stability margins of the L1 joint design with python-control.
 
 Builds the paper's design (simplified model at v_ref = 0.2 m/s, decoupled state feedback,
 C1 = C2 = 75/((s + 5)(s + 15)), T = 0.01 s), takes its pieces as python-control objects,

@@ -1,4 +1,9 @@
-"""Run the paper's Case 1 (Figs. 3-4) programmatically and compare y with the ideal y_id."""
+"""
+The paper's Case 1: the output y against the ideal y_id
+=======================================================
+
+Run the paper's Case 1 (Figs. 3-4) programmatically and compare y with the ideal y_id.
+"""
 
 import numpy as np
 

@@ -1,4 +1,9 @@
-"""Simulate the paper's robot swimming with lateral undulation under joint PD control."""
+"""
+Quick start: the paper's robot swimming under joint PD
+======================================================
+
+Simulate the paper's robot swimming with lateral undulation under joint PD control.
+"""
 
 import numpy as np
 

@@ -1,4 +1,8 @@
-"""Train stable-baselines3 PPO on uwsnake/Swim-v0 on the CPU and show its return rise.
+"""
+Training PPO on Swim-v0 (not run when the site is built)
+========================================================
+
+Train stable-baselines3 PPO on uwsnake/Swim-v0 on the CPU and show its return rise.
 
 The agent chooses the gait (``action_type="gait"``, the default: amplitude, frequency and
 offset of the lateral undulation that the environment's joint PD tracks, normalised to

@@ -109,7 +109,7 @@ def window_metrics(
         Per window k, over its second half: ``window{k}_mean_heading`` [rad],
         ``window{k}_heading_error`` (mean heading - varphi_0) [rad],
         ``window{k}_mean_forward_speed`` (net CM displacement / time) [m/s],
-        ``window{k}_heading_oscillation`` (max |varphi - its one-period running mean|) [rad],
+        ``window{k}_heading_oscillation`` (max ``|varphi - its one-period running mean|``) [rad],
         ``window{k}_rms_torque`` [N m]; and, where varphi_0 steps (for window 0: where it
         differs from the initial heading), ``window{k}_settling_time`` [s]: from the switch
         until the one-period running mean of the heading stays within ``fraction |step|`` of

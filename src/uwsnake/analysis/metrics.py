@@ -54,7 +54,7 @@ def tracking_metrics(result: Result, transient: float) -> dict[str, float]:
     dict
         ``rms_tracking_error``, ``max_tracking_error`` [rad] (all joints, phi - phi_ref);
         ``rms_torque`` [N m]; ``torque_total_variation`` [N m] (sum over joints of
-        sum_k |u_{k+1} - u_k|, a measure of chattering); ``energy`` [J] (``int sum_i
+        ``sum_k |u_{k+1} - u_k|``, a measure of chattering); ``energy`` [J] (``int sum_i
         |u_i dphi_i| dt``, the work the actuators do, counted positive both ways); where the
         ideal signals of paper eq. (12) are logged, ``rms_y_minus_y_id``,
         ``max_y_minus_y_id`` [rad] and ``rms_u_minus_u_id`` [N m].

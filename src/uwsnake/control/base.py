@@ -51,7 +51,7 @@ class LinearForm(NamedTuple):
 
 
 def signal_names(base: str, count: int) -> list[str]:
-    """Return python-control's names of a vector signal: ``base[0] .. base[count - 1]``.
+    """Return python-control's names of a vector signal: ``base[0]`` to ``base[count - 1]``.
 
     ``interconnect`` accepts the base name (``"phi"``) for all of them and slices
     (``"phi[0:3]"``). Index ``i`` is joint ``i + 1`` of docs/conventions.md.

@@ -45,7 +45,7 @@ MAX_SAMPLE_TIME = 1.0
 GAIT_AMPLITUDE_MAX = math.pi / 4
 #: Upper bound of the gait frequency f [Hz] (omega = 2 pi f <= 2 pi rad/s).
 GAIT_FREQUENCY_MAX_HZ = 1.0
-#: Bound of the gait offset |gamma| [rad].
+#: Bound of the gait offset ``|gamma|`` [rad].
 GAIT_OFFSET_MAX = math.pi / 8
 #: Phase shift between consecutive joints of the gait [rad] (the paper's beta_ref, Sec. 4).
 GAIT_PHASE_SHIFT = math.pi / 4

@@ -256,7 +256,7 @@ def run_benchmark(
     ----------
     controllers : sequence of str, optional
         Default: every registered joint controller
-        (:data:`uwsnake.experiments.builders.JOINT_CONTROLLERS`).
+        (``uwsnake.experiments.builders.JOINT_CONTROLLERS``).
     cases : sequence of str, optional
         Names in :data:`CASES`; default all.
     duration : float

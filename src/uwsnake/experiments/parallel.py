@@ -13,7 +13,7 @@ with the CPU time of the tasks in every process that ran them.
 
 Local workers never outlive the process that started them: each ends itself when its parent
 does (on Linux at once, through ``prctl(PR_SET_PDEATHSIG)``; everywhere, within
-:data:`PARENT_POLL` seconds, through a thread that polls :func:`os.getppid`), so a ``kill -9``
+``PARENT_POLL`` seconds, through a thread that polls :func:`os.getppid`), so a ``kill -9``
 of a sweep leaves no worker behind. They ignore Ctrl-C (SIGINT goes to the whole process
 group): the parent handles it, and when the tasks stop early (Ctrl-C, an exception, a
 raising ``on_result``) it terminates the workers instead of waiting for their tasks.

@@ -116,7 +116,7 @@ class Windows:
 
 
 def make_windows(n_samples: int, samples_per_window: int) -> Windows:
-    """Split samples ``0 .. n_samples - 1`` into windows of ``samples_per_window`` steps.
+    """Split the samples 0 to ``n_samples - 1`` into windows of ``samples_per_window`` steps.
 
     A last window shorter than half a window is merged into the one before it.
 

@@ -3,7 +3,7 @@
 Multiple shooting has few global unknowns ``theta`` (the log-coefficients, the current) and
 many local ones ``s`` (the state at every window start, each moving only its own window's
 residuals). With the Jacobian ``J = [J_g, J_s]``, one step solves the damped Gauss-Newton
-problem
+problem::
 
     min |r + J_g d_theta + J_s d_s|^2 + lambda |D d|^2,    D^2 = diag(J^T J)
 

@@ -401,7 +401,7 @@ def standard_figures(
         figures of :func:`uwsnake.plots.l1.l1_figures` whose signals the run logs
         (``"ideal_deviation"``, ``"uncertainty_matched"``, ``"uncertainty_unmatched"``).
         Their captions in words are :data:`uwsnake.plots.captions.FIGURE_CAPTIONS`.
-        A run of more than :data:`FIGURE_ROWS` samples is shown decimated to at most that
+        A run of more than ``FIGURE_ROWS`` samples is shown decimated to at most that
         many (every k-th sample, and the last), which each figure notes.
     """
     result = check_result(result)

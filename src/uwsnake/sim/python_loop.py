@@ -41,6 +41,11 @@ class PlantSide:
         The run.
     rng : numpy.random.Generator
         The run's generator (the disturbance draws from it).
+
+    Attributes
+    ----------
+    failure : str or None
+        Why the last integration failed (the adaptive integrator's work cap), None if it did not.
     """
 
     def __init__(self, simulation: Simulation, rng: np.random.Generator) -> None:
@@ -239,7 +244,7 @@ class _References:
 
 
 class SampledLoop:
-    """The sampled-data loop of one simulation, one sample period per :meth:`step`.
+    """The sampled-data loop of one simulation, one sample period per :meth:`SampledLoop.step`.
 
     The Python executor steps it ``n_samples`` times; the Gymnasium environment steps it as
     long as an episode lasts (``record=False``).
@@ -252,6 +257,15 @@ class SampledLoop:
         Keep every sample for :meth:`result` (at most ``n_samples + 1`` of them).
     store : MemoryStore or DiskStore, optional
         Where the samples go (:mod:`uwsnake.sim.recorder`; default in memory).
+
+    Attributes
+    ----------
+    state : ndarray, shape (2n + 4,)
+        The plant state at the current instant.
+    torque : ndarray, shape (n - 1,)
+        The torque recorded at the last sample [N m] (before the disturbance).
+    count : int
+        The number of sample periods stepped so far.
     """
 
     def __init__(self, simulation: Simulation, *, record: bool = True, store=None) -> None:

@@ -2,7 +2,7 @@
 
 The executors write a run chunk by chunk into a *store* under names (``time``, ``states``,
 ``torques``, ``joint_references``, ``heading_references``, ``signal.<name>``) and get the
-arrays back from :meth:`finish`:
+arrays back from its ``finish(rows)``:
 
 - :class:`MemoryStore` preallocates every array (``simulate(...)``, sweeps, the benchmark);
 - :class:`DiskStore` appends each chunk to ``timeseries.<name>.npy`` in a directory (the
