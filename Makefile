@@ -2,18 +2,35 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
-.PHONY: demo test bench lint format clean
+# One stamp per extra installed: `make demo` installs the runtime only; `make test` (and the
+# other developer targets) the dev extra, `make docs` the docs extra, whichever ran before.
+STAMP := $(VENV)/.installed-dev
+RUNTIME_STAMP := $(VENV)/.installed-runtime
+DOCS_STAMP := $(VENV)/.installed-docs
+DEMO_SCENARIO := paper-case1
+.PHONY: demo test bench lint format docs docs-inventories clean
 
-$(STAMP): pyproject.toml
+$(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(RUNTIME_STAMP): pyproject.toml | $(VENV)/bin/python
+	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m compileall -q src/uwsnake  # as pip does for an installed copy
+	touch $(RUNTIME_STAMP)
+
+$(STAMP): pyproject.toml | $(VENV)/bin/python
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	$(BIN)/python -m compileall -q src/uwsnake  # as pip does for an installed copy
-	touch $(STAMP)
+	touch $(STAMP) $(RUNTIME_STAMP)
 
-demo: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/uwsnake run paper-orientation
+$(DOCS_STAMP): pyproject.toml | $(VENV)/bin/python
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	touch $(DOCS_STAMP) $(RUNTIME_STAMP)
+
+demo: $(RUNTIME_STAMP)
+	@echo "make demo: uwsnake run $(DEMO_SCENARIO) (the paper's Case 1, Figs. 3-4) -> results/$(DEMO_SCENARIO)/"
+	MPLBACKEND=Agg $(BIN)/uwsnake run $(DEMO_SCENARIO)
 
 test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
@@ -30,5 +47,15 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
+# The site (docs/conf.py): warnings are errors, every cross-reference must resolve; the
+# gallery and the tutorial run their scripts. Output: docs/_build/html/index.html.
+docs: $(DOCS_STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m sphinx -b html -W --keep-going -n -q docs docs/_build/html
+
+# Optional: local copies of the intersphinx inventories (docs/_inventories/, not committed),
+# for offline builds that link to numpy, scipy, python-control, ... (docs/conf.py).
+docs-inventories: $(DOCS_STAMP)
+	$(BIN)/python docs/_ext/inventories.py docs/_inventories
+
 clean:
-	rm -rf $(VENV) results .pytest_cache .numba-cache build src/*.egg-info
+	rm -rf $(VENV) results .pytest_cache .numba-cache build src/*.egg-info docs/_build docs/api docs/gallery docs/tutorial
