@@ -296,20 +296,53 @@ def simulate(
 
     Parameters
     ----------
-    model, controller, reference, duration, x0, t0, integrator, substeps, rtol, atol
-        As in :class:`~uwsnake.sim.Simulation`.
+    model : FullModel
+        The plant (n links).
+    controller : Controller
+        The controller; its ``sample_time`` is the period T [s].
+    reference : callable
+        ``reference(t) -> Reference`` with ``n - 1`` joint angles [rad] (e.g. a
+        :class:`~uwsnake.references.LateralUndulation`).
+    duration : float
+        Simulated time [s], a whole number of periods T.
+    x0 : ndarray, shape (2n + 4,), optional
+        Initial state ``[theta, p, dtheta, dp]``; default straight, at rest, at the origin.
+    t0 : float, optional
+        Initial time [s] (default 0).
+    integrator : {"adaptive", "rk4", "solve_ivp"}, optional
+        ``"adaptive"`` (default): compiled Dormand-Prince 5(4) steps controlled to ``rtol``,
+        ``atol`` inside each sample interval; ``"rk4"``: compiled fixed-step RK4 with
+        ``substeps`` steps per period; ``"solve_ivp"``: scipy's DOP853 restarted every period
+        (for verification).
+    substeps : int, optional
+        RK4 steps per period (>= 1, default 1; ``"rk4"`` only).
+    rtol, atol : float, optional
+        Local error tolerances of ``"adaptive"`` (default
+        :data:`~uwsnake.sim.simulation.ADAPTIVE_RTOL`,
+        :data:`~uwsnake.sim.simulation.ADAPTIVE_ATOL`) and ``"solve_ivp"`` (default 1e-10,
+        1e-12).
     torque_limit : float or ndarray, shape (n - 1,), optional
         Symmetric actuator saturation [N m] (shorthand for ``actuators``).
     actuator_efficiency : ndarray, shape (n - 1,), optional
         Fraction (0, 1] of the torque each joint delivers (shorthand for ``actuators``).
     actuators : Actuators, optional
         The whole actuator stage (saturation, rate limit, delay, efficiency).
+    disturbance : Disturbance, optional
+        Additive plant disturbance (forces and torques [N, N m]).
     sensor : callable or sequence of callable, optional
-        ``sensor(t, x, rng) -> measured x`` (e.g. :class:`~uwsnake.sim.JointSensorNoise`).
-    disturbance, plant_schedule, seed, max_rate, metadata
-        As in :class:`~uwsnake.sim.Simulation`.
+        ``sensor(t, x, rng) -> measured x`` (e.g. :class:`~uwsnake.sim.JointSensorNoise`),
+        applied in order; default exact measurement.
+    plant_schedule : callable, optional
+        ``plant_schedule(t) -> SnakeParams`` held over ``[t, t + T)`` (same n and link
+        length): a time-varying plant.
+    seed : int, optional
+        Seed of the run's ``numpy.random.Generator`` (sensor and disturbance draws; default 0).
+    max_rate : float, optional
+        Divergence bound on every link rate [rad/s] and CM speed component [m/s] (default 1e3).
     progress : bool, optional
         Show a progress bar; default: on a terminal for runs of 5000 samples or more.
+    metadata : dict, optional
+        Copied into ``Result.metadata``.
     compiled : bool, optional
         ``True`` demands the compiled executor (ValueError naming what prevents it),
         ``False`` the Python one; default: the planner's choice.
@@ -317,11 +350,34 @@ def simulate(
     Returns
     -------
     Result
+        The recorded run: time, states, torques, references and the controller's signals.
 
     Raises
     ------
     SimulationDiverged
         With the time, the last state and the partial result.
+
+    See Also
+    --------
+    uwsnake.sim.Simulation : The same run as a validated object (the order of a sample period).
+    uwsnake.experiments.run_scenario : A run described by a scenario (TOML keys).
+
+    Examples
+    --------
+    The paper's robot under joint PD, tracking lateral undulation for two seconds:
+
+    >>> import numpy as np
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+    >>> from uwsnake.control import JointPD
+    >>> model = FullModel(SnakeParams.paper())
+    >>> gait = LateralUndulation(8, amplitude=np.pi / 8, frequency=0.3 * np.pi)
+    >>> result = simulate(model, JointPD(9, sample_time=0.01), gait, duration=2.0)
+    >>> result.time.shape, result.joint_angles.shape
+    ((201,), (201, 8))
+    >>> late = result.after(1.0)  # the second second, after the start-up transient
+    >>> error = result.joint_angles[late] - result.joint_references[late]
+    >>> round(float(np.sqrt(np.mean(error**2))), 3)  # RMS joint tracking error [rad]
+    0.049
     """
     if actuators is not None and (torque_limit is not None or actuator_efficiency is not None):
         raise ValueError("give torque_limit and actuator_efficiency inside actuators, not beside")

@@ -1,0 +1,128 @@
+"""numpydoc's validation of every public docstring (as python-control's docstring test does).
+
+Every public class, function, method and property of uwsnake (the names the API reference
+documents: each public module's ``__all__``, at its canonical home) is run through
+:func:`numpydoc.validate.validate`. Every check applies except the three numpy itself leaves
+optional: SA01 (See Also), EX01 (Examples; the front door's are run as doctests), ES01 (an
+extended summary). Conventions on top of numpydoc's:
+
+- ``__init__`` is documented by its class's docstring (numpydoc's own convention), so it needs
+  no docstring of its own; a dataclass's or a NamedTuple's fields may be documented under
+  Attributes instead of Parameters (they are both);
+- a property is documented as an attribute: no Returns section.
+
+Three checks are a ratchet: PR01 (a parameter not documented), RT01 (no Returns section) and
+RT03 (a return value without description) were not met by the docstrings written before this
+test. Their remaining offenders are listed in ``tests/numpydoc_known_gaps.txt``: a new
+offender fails the test, and so does a listed one that has been fixed (remove its line). The
+failure message lists each offender as ``name: CODE message``.
+"""
+
+import dataclasses
+import importlib
+import inspect
+import pathlib
+import sys
+
+import pytest
+
+numpydoc_validate = pytest.importorskip("numpydoc.validate")
+from numpydoc.docscrape import NumpyDocString  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+import api_pages  # noqa: E402  (docs/_ext: the reference's list of public names)
+
+OPTIONAL = {"SA01", "EX01", "ES01"}
+RATCHET = {"PR01", "RT01", "RT03"}
+KNOWN_GAPS = ROOT / "tests" / "numpydoc_known_gaps.txt"
+
+
+def public_objects():
+    """(dotted name, kind, object) of every documented class, function, method, property."""
+    for page in api_pages.collect().values():
+        module = importlib.import_module(page.name)
+        for attr, directive in page.owned.items():
+            if directive == "data":
+                continue
+            obj = getattr(module, attr)
+            name = f"{page.name}.{attr}"
+            yield name, "class" if inspect.isclass(obj) else "function", obj
+            if not inspect.isclass(obj):
+                continue
+            for member, value in vars(obj).items():
+                if member.startswith("_"):
+                    continue
+                if isinstance(value, property):
+                    yield f"{name}.{member}", "property", value
+                elif inspect.isfunction(value) or isinstance(value, classmethod | staticmethod):
+                    yield f"{name}.{member}", "method", value
+
+
+def _documented_fields(cls) -> set[str]:
+    doc = NumpyDocString(inspect.getdoc(cls) or "")
+    return {
+        part.strip()
+        for section in ("Parameters", "Other Parameters", "Attributes")
+        for entry in doc[section]
+        for part in entry.name.split(",")
+    }
+
+
+def _fields_documented(cls) -> bool:
+    """A dataclass or NamedTuple whose every constructor argument is documented."""
+    if not (dataclasses.is_dataclass(cls) or hasattr(cls, "_fields")):
+        return False
+    arguments = set(inspect.signature(cls).parameters) - {"self", "args", "kwargs"}
+    return arguments <= _documented_fields(cls)
+
+
+def offenders() -> list[str]:
+    """Every ``name: CODE message`` line that the conventions above do not excuse."""
+    found = []
+    for name, kind, obj in public_objects():
+        for code, message in numpydoc_validate.validate(name)["errors"]:
+            if code in OPTIONAL:
+                continue
+            if code == "PR01" and kind == "class" and _fields_documented(obj):
+                continue
+            if code in ("RT01", "RT03") and kind == "property":
+                continue
+            found.append(f"{name}: {code} {message}")
+    return found
+
+
+@pytest.fixture(scope="module")
+def found():
+    return offenders()
+
+
+def known_gaps() -> set[str]:
+    lines = KNOWN_GAPS.read_text(encoding="utf-8").splitlines()
+    return {line for line in lines if line and not line.startswith("#")}
+
+
+def test_every_public_docstring_passes_numpydoc_validation(found):
+    gaps = known_gaps()
+    new = [line for line in found if line not in gaps]
+    assert not new, (
+        f"{len(new)} numpydoc validation errors in public docstrings (fix the docstring; "
+        "tests/test_numpydoc.py says which checks apply):\n" + "\n".join(new)
+    )
+
+
+def test_known_gaps_list_only_remaining_offenders(found):
+    fixed = sorted(known_gaps() - set(found))
+    assert not fixed, (
+        "fixed, remove these lines from tests/numpydoc_known_gaps.txt:\n" + "\n".join(fixed)
+    )
+
+
+def test_known_gaps_are_only_ratchet_checks():
+    other = [line for line in known_gaps() if line.split(": ", 1)[1][:4] not in RATCHET]
+    assert not other, "only PR01, RT01 and RT03 may be listed:\n" + "\n".join(other)
+
+
+def test_reference_has_classes_functions_and_methods():
+    kinds = {kind for _, kind, _ in public_objects()}
+    assert kinds == {"class", "function", "method", "property"}
