@@ -4,7 +4,9 @@ Every public class, function, method and property of uwsnake (the names the API 
 documents: each public module's ``__all__``, at its canonical home) is run through
 :func:`numpydoc.validate.validate`. Every check applies except the three numpy itself leaves
 optional: SA01 (See Also), EX01 (Examples; the front door's are run as doctests), ES01 (an
-extended summary). Conventions on top of numpydoc's:
+extended summary), and SS05 (a summary starting with a verb in the infinitive): the project's
+summaries may be noun phrases, "Rows ``start..stop - 1`` as a Result", as ruff's pydocstyle
+settings allow (D401 off in pyproject.toml). Conventions on top of numpydoc's:
 
 - ``__init__`` is documented by its class's docstring (numpydoc's own convention), so it needs
   no docstring of its own; a dataclass's or a NamedTuple's fields may be documented under
@@ -22,6 +24,7 @@ import dataclasses
 import importlib
 import inspect
 import pathlib
+import re
 import sys
 
 import pytest
@@ -33,7 +36,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 import api_pages  # noqa: E402  (docs/_ext: the reference's list of public names)
 
-OPTIONAL = {"SA01", "EX01", "ES01"}
+OPTIONAL = {"SA01", "EX01", "ES01", "SS05"}
 RATCHET = {"PR01", "RT01", "RT03"}
 KNOWN_GAPS = ROOT / "tests" / "numpydoc_known_gaps.txt"
 
@@ -88,8 +91,17 @@ def offenders() -> list[str]:
                 continue
             if code in ("RT01", "RT03") and kind == "property":
                 continue
-            found.append(f"{name}: {code} {message}")
+            found.append(f"{name}: {code} {_sorted_sets(message)}")
     return found
+
+
+def _sorted_sets(message: str) -> str:
+    """numpydoc's message with its sets of names in sorted order (stable from run to run)."""
+    return re.sub(
+        r"\{([^{}]*)\}",
+        lambda m: "{" + ", ".join(sorted(p.strip() for p in m.group(1).split(","))) + "}",
+        message,
+    )
 
 
 @pytest.fixture(scope="module")

@@ -222,16 +222,23 @@ class SnakeParams:
 
         Parameters
         ----------
-        n_links, link_length, mass, current
-            As in :class:`SnakeParams`.
-        density : float
-            Fluid density rho [kg/m^3].
-        radius : float
-            Link radius R [m].
-        friction_coefficient, drag_coefficient : float
-            Skin-friction C_f and normal drag C_D coefficients [-].
-        added_mass_coefficient, added_inertia_coefficient : float
-            C_a and C_M [-].
+        n_links : int, optional
+            Keyword-only, as the rest. Number of links n (>= 2; default 9).
+        link_length : float, optional
+            Full length 2l of one link [m] (default 0.125).
+        mass : float, optional
+            Mass m of one link [kg] (default 0.75).
+        density : float, optional
+            Fluid density rho [kg/m^3] (default 1000).
+        radius : float, optional
+            Link radius R [m] (default 0.0375).
+        friction_coefficient, drag_coefficient : float, optional
+            Skin-friction C_f and normal drag C_D coefficients [-] (defaults 0.03, 1).
+        added_mass_coefficient, added_inertia_coefficient : float, optional
+            C_a and C_M [-] (default 1 each).
+        current : tuple of float, optional
+            Constant irrotational ocean current (V_x, V_y) in the global frame [m/s]
+            (default none).
 
         Returns
         -------

@@ -82,18 +82,20 @@ class InputGainDesign:
         Keyword-only. ``(omega_l, omega_u)``, ``0 < omega_l <= omega_0 <= omega_u``;
         default ``(nominal, nominal)``.
 
+    Attributes
+    ----------
+    gain, nominal : float
+        The validated ``gain`` K and ``nominal`` omega_0.
+    gain_set : tuple of float
+        The validated ``(omega_l, omega_u)``.
+    D_num, D_den : ndarray
+        Coefficients of ``D`` (highest power first, ``D_den`` monic).
+
     Raises
     ------
     ValueError
         If a value is out of range, ``D`` is not strictly proper or has no pole at 0, or
         ``C(s)`` is unstable for some ``omega`` in the set (the message names it).
-
-    Attributes
-    ----------
-    gain, nominal : float
-    gain_set : tuple of float
-    D_num, D_den : ndarray
-        Coefficients of ``D`` (highest power first, ``D_den`` monic).
     """
 
     def __init__(self, gain, *, D=None, nominal=1.0, gain_set=None) -> None:

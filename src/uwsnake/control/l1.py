@@ -358,7 +358,7 @@ class L1AdaptiveController:
 
         Returns
         -------
-        u : ndarray, shape (M,)
+        ndarray, shape (M,)
             Control ``u_k``, to be held on ``[kT, (k+1)T)``.
 
         Raises

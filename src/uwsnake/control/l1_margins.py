@@ -379,12 +379,18 @@ def joint_margins(
 
     Parameters
     ----------
-    controller, plant, efficiency
-        As in :func:`joint_loop`.
+    controller : Controller
+        A joint controller with a linear form (e.g. :class:`JointL1Controller`), or one with
+        actuator limits (its :func:`linear_regime`).
+    plant : SimplifiedModel, optional
+        The linear plant (default: ``controller.model``, the design model).
     joints : sequence of int, optional
         Keyword-only. Joint numbers 1 .. n - 1 (default: all).
-    gains : bool
-        Keyword-only. As in :func:`loop_margins`.
+    efficiency : float or array_like, shape (n - 1,), optional
+        Keyword-only. Actuator efficiencies ``Omega`` of the plant (default 1).
+    gains : bool, optional
+        Keyword-only. Compute the gain limits (default True; False: NaN, only the delay
+        margin, as in :func:`loop_margins`).
 
     Returns
     -------
@@ -421,12 +427,17 @@ def delayed_loop(controller, plant=None, *, joint: int, delay: float, efficiency
 
     Parameters
     ----------
-    controller, plant, efficiency
-        As in :func:`joint_margins`.
+    controller : Controller
+        A joint controller with a linear form (e.g. :class:`JointL1Controller`), or one with
+        actuator limits (its :func:`linear_regime`).
+    plant : SimplifiedModel, optional
+        The linear plant (default: ``controller.model``, the design model).
     joint : int
         Keyword-only. The delayed joint, 1 .. n - 1.
     delay : float
         Keyword-only. The delay [s], >= 0.
+    efficiency : float or array_like, shape (n - 1,), optional
+        Keyword-only. Actuator efficiencies ``Omega`` of the plant (default 1).
 
     Returns
     -------

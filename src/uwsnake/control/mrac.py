@@ -100,7 +100,7 @@ class ModelReferenceAdaptiveController(Controller):
     q_scale : float, optional
         ``q`` > 0 of ``Q = q blkdiag(w^2 J1^2, J1^2)`` [-]; default 1.
     leakage : float, optional
-        sigma >= 0 [1/s] of the sigma-modification; default :data:`DEFAULT_LEAKAGE`.
+        Leakage sigma >= 0 [1/s] of the sigma-modification; default :data:`DEFAULT_LEAKAGE`.
     reference_mode : {"inverse", "gait"}, optional
         See :data:`MRAC_REFERENCE_MODES`; default ``"inverse"``.
     actuators : ActuatorModel, optional

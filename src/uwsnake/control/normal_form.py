@@ -131,8 +131,14 @@ def unmatched_filter(
 
     Returns
     -------
-    A, B, C, D : ndarray
-        Continuous-time realisation, M outputs x (N - M) inputs.
+    A : ndarray
+        State matrix of the continuous-time realisation (M outputs x (N - M) inputs).
+    B : ndarray
+        Its input matrix.
+    C : ndarray
+        Its output matrix.
+    D : ndarray
+        Its feedthrough matrix, shape (M, N - M).
 
     Raises
     ------

@@ -36,8 +36,10 @@ def kappa_coefficients(kappa) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    num, den : ndarray
-        Coefficients, highest power first, ``den[0] = 1``.
+    num : ndarray
+        Numerator coefficients, highest power first.
+    den : ndarray
+        Denominator coefficients, highest power first, ``den[0] = 1``.
     """
     if is_transfer_function(kappa):
         if kappa.ninputs != 1 or kappa.noutputs != 1:

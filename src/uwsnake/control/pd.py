@@ -32,7 +32,7 @@ class JointPD(Controller):
     sample_time : float
         Period T [s].
     proportional_gain, derivative_gain : float
-        k_p [N m/rad] and k_d [N m s/rad], each >= 0, keyword-only; default
+        Gains k_p [N m/rad] and k_d [N m s/rad], each >= 0, keyword-only; default
         :data:`DEFAULT_PD_GAINS`.
 
     Notes

@@ -176,7 +176,10 @@ def write_c_controller(
 
     Returns
     -------
-    header_path, source_path : Path
+    header_path : Path
+        The header written, ``out_dir / HEADER_NAME``.
+    source_path : Path
+        The C source written, ``out_dir / SOURCE_NAME``.
 
     Raises
     ------

@@ -282,10 +282,23 @@ def checked_log(
     ----------
     source : str
         Named in the error messages (the file).
-    time, sample_time, joint_angles, joint_rates, heading, position, torques, params
-        The fields of :class:`MeasuredLog` (keyword-only, as the rest).
-    min_duration : float
-        Shortest log accepted [s].
+    time : array_like, shape (N,)
+        Keyword-only, as the rest. Sample instants [s], uniform.
+    sample_time : float
+        T [s], the spacing of ``time``.
+    joint_angles, joint_rates : array_like, shape (N, n - 1)
+        Measured joint angles [rad] and rates [rad/s].
+    heading : array_like, shape (N,)
+        Heading [rad], continuous (not wrapped).
+    position : array_like, shape (N, 2)
+        CM position [m].
+    torques : array_like, shape (N, n - 1)
+        Joint torques held from ``t_k`` to ``t_{k+1}`` [N m].
+    params : SnakeParams
+        The robot's geometry and mass (known) and the nominal coefficients (the fit's
+        default starting point).
+    min_duration : float, optional
+        Shortest log accepted [s] (default 2).
 
     Returns
     -------

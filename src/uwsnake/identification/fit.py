@@ -229,14 +229,31 @@ def identify(
     ----------
     log : MeasuredLog
         The checked log (:func:`~uwsnake.identification.data.load_log`).
-    coefficients, fit_current, window, noise, initial, current_added_mass, substeps
-        As in :class:`~uwsnake.identification.problem.FitProblem` (keyword-only).
-    threshold : float
-        Largest relative 95 % half-width of an identifiable coefficient (0 < threshold < 1).
-    current_threshold : float
-        Largest 95 % half-width of an identifiable current component [m/s].
-    max_iterations : int
-        Most iterations of the optimiser (:func:`~uwsnake.identification.solve.solve`).
+    coefficients : sequence of str, optional
+        Keyword-only, as the rest. Which of :data:`~uwsnake.identification.COEFFICIENTS` to
+        fit (default all); the others stay at their values in ``initial``.
+    fit_current : bool, optional
+        Also fit a constant current (V_x, V_y) [m/s] (default False).
+    window : float, optional
+        Multiple-shooting window W [s] (at least two samples, at most half the log; default
+        :data:`DEFAULT_WINDOW`).
+    noise : NoiseLevels, optional
+        Sensor noise; the residual weights are its inverse (default ``NoiseLevels()``).
+    initial : SnakeParams, optional
+        Starting point (default ``log.params``); its geometry and mass must match the log's.
+    threshold : float, optional
+        Largest relative 95 % half-width of an identifiable coefficient (0 < threshold < 1;
+        default :data:`DEFAULT_THRESHOLD`).
+    current_threshold : float, optional
+        Largest 95 % half-width of an identifiable current component [m/s] (default
+        :data:`DEFAULT_CURRENT_THRESHOLD`).
+    current_added_mass : {"kelasidi", "invariant"}, optional
+        The plant's added-mass form in a current (:class:`~uwsnake.models.FullModel`).
+    substeps : int, optional
+        RK4 steps per sample of the replay (default 1).
+    max_iterations : int, optional
+        Most iterations of the optimiser (:func:`~uwsnake.identification.solve.solve`;
+        default 30).
 
     Returns
     -------

@@ -171,7 +171,7 @@ def window_states(n_links: int, joints: np.ndarray, poses: np.ndarray) -> np.nda
     Parameters
     ----------
     n_links : int
-        n.
+        Number of links n.
     joints : ndarray, shape (W, 2n - 2)
         ``[phi, dphi]``.
     poses : ndarray, shape (W, 6)
@@ -247,6 +247,7 @@ def replay_windows(
     starts : ndarray, shape (B, n_windows, 2n + 4) or (n_windows, 2n + 4)
         Initial state of each window of each run (keyword-only, as the rest).
     windows : Windows
+        The multiple-shooting windows over the log (:func:`make_windows`).
     torques : ndarray, shape (N, n - 1)
         The logged torques.
     sample_time : float

@@ -157,6 +157,7 @@ def fit_figure(identification: Identification, *, joints: tuple[int, ...] | None
     Parameters
     ----------
     identification : Identification
+        The result of :func:`~uwsnake.identification.identify`.
     joints : tuple of int, optional
         1-based joints whose angles are drawn (default: tail, middle and head joints).
 
@@ -234,6 +235,7 @@ def write_identification(
     Parameters
     ----------
     identification : Identification
+        The result of :func:`~uwsnake.identification.identify`.
     out_dir : str or PathLike
         Created if needed.
     scenario_toml : str, optional

@@ -63,7 +63,7 @@ class Recording:
     topics : dict of str to Topic
         Every topic, by name.
     parameters : dict or None
-        uwsnake's ``parameters`` metadata record (the :class:`~uwsnake.params.SnakeParams`
+        The ``parameters`` metadata record of uwsnake (the :class:`~uwsnake.params.SnakeParams`
         fields), decoded; None in a log that uwsnake did not write.
     """
 

@@ -180,6 +180,7 @@ def solve(
     Parameters
     ----------
     problem : FitProblem
+        The weighted least-squares problem (residuals and Jacobian of the replay).
     max_iterations : int
         Most Jacobians (keyword-only, as the rest).
     start : ndarray, optional

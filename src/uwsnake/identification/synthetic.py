@@ -51,11 +51,11 @@ class GaitSchedule:
     Parameters
     ----------
     n_joints : int
-        n - 1.
+        Number of joints, n - 1.
     segments : sequence of (duration, amplitude, frequency, offset)
         [s, rad, rad/s, rad] (keyword-only).
     phase_shift : float
-        delta [rad] between consecutive joints.
+        Phase shift delta [rad] between consecutive joints.
     """
 
     n_joints: int

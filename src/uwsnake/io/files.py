@@ -104,6 +104,16 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     removed if the block raises. The temporary files of killed writers of ``path`` are removed
     first (:func:`remove_stale_temporaries`).
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+
+    Yields
+    ------
+    Path
+        The temporary file to write to (renamed onto ``path`` when the block succeeds).
+
     Raises
     ------
     OSError

@@ -115,6 +115,19 @@ def open_run_directory(out_dir: str | Path, *, force: bool = False) -> Iterator[
     :class:`~uwsnake.sim.recorder.DiskStore` and to :func:`write_run` (``partial=``), which
     puts it in place. Ctrl-C or an error inside the block leaves ``out_dir`` as it was.
 
+    Parameters
+    ----------
+    out_dir : str or Path
+        The run directory to write.
+    force : bool, optional
+        Keyword-only. Replace an existing ``out_dir`` that is not a run directory
+        (:func:`check_run_target`; default False).
+
+    Yields
+    ------
+    Path
+        The hidden sibling directory to write into.
+
     Raises
     ------
     ValueError

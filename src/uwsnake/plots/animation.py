@@ -381,7 +381,13 @@ class SwimAnimation:
         return np.ascontiguousarray(rgba[..., :3])
 
     def frames(self) -> Iterator[np.ndarray]:
-        """Yield the pixels of every frame in order (see :meth:`render`)."""
+        """Yield the pixels of every frame in order (see :meth:`render`).
+
+        Yields
+        ------
+        ndarray, shape (height, width, 3)
+            The RGB pixels of one frame (uint8).
+        """
         for k in range(len(self)):
             yield self.render(k)
 

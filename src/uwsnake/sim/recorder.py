@@ -68,7 +68,20 @@ def series_name(file: str) -> str | None:
 
 
 def spans(rows: int, size: int):
-    """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``."""
+    """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``.
+
+    Parameters
+    ----------
+    rows : int
+        Number of rows.
+    size : int
+        Rows per piece (the last piece may be shorter).
+
+    Yields
+    ------
+    tuple of int
+        ``(start, stop)`` of one piece.
+    """
     for start in range(0, rows, size):
         yield start, min(start + size, rows)
 

@@ -130,6 +130,16 @@ class Result:
 
         By default a run on disk comes in windows of :data:`WINDOW_ROWS` rows, a run in memory
         as one window (itself).
+
+        Parameters
+        ----------
+        size : int, optional
+            Rows per window (default: as above).
+
+        Yields
+        ------
+        tuple of (int, Result)
+            The first row of the window and the window as a Result.
         """
         rows = len(self.time)
         if size is None and not self.streamed:
