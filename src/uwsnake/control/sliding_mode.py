@@ -68,7 +68,8 @@ class SlidingModeController(Controller):
     sample_time : float
         Period T [s] (> 0).
     slope : float, optional
-        Slope lambda [1/s] of the sliding surface, > 0. Default :data:`DEFAULT_SLIDING_SLOPE` = 3 pi.
+        Slope lambda [1/s] of the sliding surface, > 0. Default
+        :data:`DEFAULT_SLIDING_SLOPE` = 3 pi.
     gain : float, optional
         Switching gain k [rad/s^2], > 0 (the uncertainty bound D it must exceed is an
         acceleration). Default :data:`DEFAULT_SLIDING_GAIN` = 20.

@@ -100,7 +100,7 @@ def _cell(strings: list[str]) -> np.ndarray:
 
 
 def mat_variables(result: Result) -> dict:
-    """Return the variables of the ``.mat`` file (module docstring), as :func:`scipy.io.savemat` takes.
+    """Return the variables of the ``.mat`` file (module docstring), for ``scipy.io.savemat``.
 
     Parameters
     ----------
