@@ -37,7 +37,7 @@ main(["run", "paper-case1", "--set", "duration=10", "--out", "results/first"])
 run = pathlib.Path("results/first")
 print(sorted(path.name for path in run.iterdir()))
 summary = json.loads((run / "summary.json").read_text())
-print(f"rms(y - y_id) = {summary['metrics']['rms_ideal_deviation']:.4f} rad")
+print(f"rms(y - y_id) = {summary['metrics']['rms_y_minus_y_id']:.4f} rad")
 
 # %%
 # Reading the figures

@@ -24,8 +24,10 @@ for name, result in results.items():
     late = result.after(2.0)
     error = result.joint_angles[late] - result.joint_references[late]
     torque = np.sqrt(np.mean(result.torques[late] ** 2))
-    print(f"{name:3s} rms(phi - phi_ref) = {np.sqrt(np.mean(error**2)):.3f} rad, "
-          f"rms torque = {torque:.3f} N m")
+    print(
+        f"{name:3s} rms(phi - phi_ref) = {np.sqrt(np.mean(error**2)):.3f} rad, "
+        f"rms torque = {torque:.3f} N m"
+    )
 
 # %%
 # Joint 2 under both: the noise of Case 1 enters the joint state, which PD feeds back

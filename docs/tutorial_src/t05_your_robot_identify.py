@@ -19,9 +19,13 @@ from uwsnake.identification.report import fit_figure
 from uwsnake.identification.synthetic import noisy_log, perturbed, synthetic_run
 
 paper = SnakeParams.paper()
-factors = dict(c_t=1.3, c_n=0.7, mu_n=1.3, c_t2=0.7, c_n2=1.3, lambda1=0.7, lambda2=1.3, lambda3=0.7)
+factors = dict(
+    c_t=1.3, c_n=0.7, mu_n=1.3, c_t2=0.7, c_n2=1.3, lambda1=0.7, lambda2=1.3, lambda3=0.7
+)
 robot = perturbed(paper, factors)
-log = log_from_result(noisy_log(synthetic_run(robot, duration=10.0), seed=1, recorded=paper), "log")
+log = log_from_result(
+    noisy_log(synthetic_run(robot, duration=10.0), seed=1, recorded=paper), "log"
+)
 fit = identify(log)
 
 # %%
@@ -29,9 +33,11 @@ fit = identify(log)
 
 for estimate in fit.estimates:
     true = getattr(robot, estimate.name)
-    print(f"{estimate.name:8s} true {true:.4g}  fitted {estimate.value:.4g}  "
-          f"95 % [{estimate.low:.4g}, {estimate.high:.4g}]  "
-          f"{'identifiable' if estimate.identifiable else 'not identifiable'}")
+    print(
+        f"{estimate.name:8s} true {true:.4g}  fitted {estimate.value:.4g}  "
+        f"95 % [{estimate.interval[0]:.4g}, {estimate.interval[1]:.4g}]  "
+        f"{'identifiable' if estimate.identifiable else 'not identifiable'}"
+    )
 
 # %%
 # The logged joint angles against the replay with the fitted coefficients:

@@ -22,4 +22,6 @@ for path in sorted(pathlib.Path("results/c").iterdir()):
 # The interface, from the header:
 
 header = next(pathlib.Path("results/c").glob("*.h")).read_text()
-print("\n".join(line for line in header.splitlines() if line.startswith(("void", "int", "#define"))))
+print(
+    "\n".join(line for line in header.splitlines() if line.startswith(("void", "int", "#define")))
+)
