@@ -70,6 +70,17 @@ class SnakeParams:
     Notes
     -----
     Use :meth:`replace` to change fields: it re-derives the coefficients that were derived.
+
+    Examples
+    --------
+    >>> from uwsnake import SnakeParams
+    >>> params = SnakeParams.paper()  # the paper's nine-link robot
+    >>> params.n_links, params.link_length, params.c_n
+    (9, 0.125, 9.375)
+    >>> SnakeParams(n_links=1)
+    Traceback (most recent call last):
+        ...
+    ValueError: n_links=1 ...
     """
 
     n_links: int = 9
@@ -200,6 +211,11 @@ class SnakeParams:
         -------
         SnakeParams
             With the printed coefficients c_t = 0.2209, c_n = 9.375, mu_n = 0.5522, mu_t = 0.
+
+        Examples
+        --------
+        >>> SnakeParams.paper() == SnakeParams()
+        True
         """
         return cls()
 
@@ -247,6 +263,12 @@ class SnakeParams:
             ``mu_n = rho pi C_a R^2 (2l)``, ``mu_t = 0``,
             ``lambda1 = C_M rho pi R^2 (2l) l^2 / 3``, ``lambda2 = c_n l^2 / 3``,
             ``lambda3 = c_n l^3 / 4`` (Kelasidi et al. 2014; docs/errata.md, errata 5, 6).
+
+        Examples
+        --------
+        >>> p = SnakeParams.from_physical(radius=0.05)  # a thicker link in water
+        >>> round(p.c_n, 3), round(p.mu_n, 4)
+        (6.25, 0.9817)
         """
         values = {
             "density": density,

@@ -46,6 +46,16 @@ def check_real(
         Inclusive bounds.
     unit : str
         Unit shown in the message.
+
+    Examples
+    --------
+    >>> from uwsnake.validation import check_real
+    >>> check_real("sample_time", 0.01, positive=True, unit="s")
+    0.01
+    >>> check_real("sample_time", -1.0, positive=True, unit="s")
+    Traceback (most recent call last):
+        ...
+    ValueError: sample_time=-1.0 ...
     """
     bounds = _describe(positive, minimum, maximum)
     if isinstance(value, bool) or not isinstance(value, Real):

@@ -63,7 +63,18 @@ class _WithHelp:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; return the exit status."""
+    """Run the command line; return the exit status.
+
+    Examples
+    --------
+    >>> from uwsnake.cli import main
+    >>> main(["list"])  # the built-in scenarios, one a line  # doctest: +ELLIPSIS
+    heading-step ...
+    paper-case1 ...
+    0
+    >>> main(["run", "no-such-scenario"])  # bad input: one line on stderr, exit status 2
+    2
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     chosen = next((word for word in argv if not word.startswith("-")), None)
     parser = build_parser(chosen if chosen in COMMANDS else "")

@@ -236,6 +236,12 @@ def check_controller(controller: Controller, n_links: int, *, reference: Referen
     ------
     ValueError
         Naming the rule that is broken.
+
+    Examples
+    --------
+    >>> from uwsnake import LateralUndulation
+    >>> from uwsnake.control import JointPD, check_controller
+    >>> check_controller(JointPD(9, 0.01), 9, reference=LateralUndulation(8)(0.0))  # passes
     """
     sample_time = getattr(controller, "sample_time", None)
     if (

@@ -105,6 +105,15 @@ class JointL1Controller(Controller):
     used over the period), ``r`` (the reference fed to ``K_g``) and ``u_l1`` (the L1 part
     ``u`` of the torque ``u_bar = -K x + u``); with an actuator model also ``u_applied``,
     the torque it predicts the joints receive.
+
+    Examples
+    --------
+    >>> from uwsnake import SimplifiedModel, SnakeParams
+    >>> from uwsnake.control import JointL1Controller
+    >>> design = SimplifiedModel(SnakeParams.paper(), v_ref=0.2)
+    >>> l1 = JointL1Controller(design, sample_time=0.01)  # the paper's C1 = C2 = 75/((s+5)(s+15))
+    >>> l1.l1.C1.as_transfer_function().poles().real.round(6).tolist()
+    [-15.0, -5.0]
     """
 
     system_name = "joint_l1"

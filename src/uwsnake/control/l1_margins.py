@@ -403,6 +403,16 @@ def joint_margins(
     ValueError
         If the controller has no linear form or does not fit the plant, a joint is out of
         range or an efficiency is not > 0.
+
+    Examples
+    --------
+    >>> from uwsnake import SimplifiedModel, SnakeParams
+    >>> from uwsnake.control import JointL1Controller
+    >>> from uwsnake.control.l1_margins import joint_margins
+    >>> l1 = JointL1Controller(SimplifiedModel(SnakeParams.paper(), v_ref=0.2), sample_time=0.01)
+    >>> margins = joint_margins(l1, joints=[4])  # joint 4's loop, the other joints closed
+    >>> round(float(margins[4].phase_margin), 1)  # [deg]
+    62.8
     """
     plant = getattr(controller, "model", None) if plant is None else plant
     k = plant.n - 1 if isinstance(plant, SimplifiedModel) else 0

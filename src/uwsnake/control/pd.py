@@ -41,6 +41,17 @@ class JointPD(Controller):
     (inputs ``phi[i]``, ``dphi[i]``, ``phi_ref[i]``, ``dphi_ref[i]``, outputs ``u[i]``).
     Around the simplified model the static gain from ``phi_ref`` to ``phi`` is
     ``k_p (k_p I + J1 M_v1)^-1``, the identity only at ``v_ref = 0`` (docs/interop.md).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from uwsnake import LateralUndulation
+    >>> from uwsnake.control import JointPD
+    >>> pd = JointPD(9, sample_time=0.01)  # gains: DEFAULT_PD_GAINS
+    >>> gait = LateralUndulation(8)
+    >>> pd.reset(0.0, np.zeros(22), gait(0.0))
+    >>> pd.update(0.0, np.zeros(22), gait(0.0)).shape  # n - 1 joint torques [N m]
+    (8,)
     """
 
     reference_signals = ("phi_ref", "dphi_ref")

@@ -13,7 +13,14 @@ def _folder():
 
 
 def builtin_names() -> list[str]:
-    """Names of the built-in scenarios."""
+    """Names of the built-in scenarios.
+
+    Examples
+    --------
+    >>> from uwsnake.experiments import builtin_names
+    >>> {"paper-case1", "paper-case2", "paper-case3", "paper-orientation"} <= set(builtin_names())
+    True
+    """
     return sorted(
         p.name.removesuffix(".toml") for p in _folder().iterdir() if p.name.endswith(".toml")
     )

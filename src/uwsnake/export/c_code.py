@@ -110,6 +110,14 @@ def c_controller_sources(controller: Controller, *, n_links: int, title: str = "
     ValueError
         If the controller cannot be exported (naming its class and :data:`EXPORTABLE`), its
         number of links differs from ``n_links``, or its linear form does not fit.
+
+    Examples
+    --------
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.export.c_code import c_controller_sources
+    >>> sources = c_controller_sources(JointPD(9, 0.01), n_links=9)
+    >>> "uwsnake_controller_step" in sources.header
+    True
     """
     n = check_integer("n_links", n_links, minimum=2)
     name = type(controller).__name__

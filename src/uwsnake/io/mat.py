@@ -178,6 +178,20 @@ def write_mat(result: Result, path: str | os.PathLike) -> Path:
     ------
     ValueError
         If ``path`` cannot be written; the message names it.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from scipy.io import loadmat
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.io.mat import write_mat
+    >>> result = simulate(FullModel(SnakeParams.paper()), JointPD(9, 0.01), LateralUndulation(8),
+    ...                   duration=0.5)
+    >>> path = write_mat(result, pathlib.Path(tempfile.mkdtemp()) / "run.mat")
+    >>> S = loadmat(path, simplify_cells=True)  # structs as dicts, columns as 1-d arrays
+    >>> S["t"].shape, S["phi"].shape, S["units"]["phi"]
+    ((51,), (51, 8), 'rad')
     """
     from scipy.io import savemat
 

@@ -89,6 +89,14 @@ def chain_matrices(n: int) -> ChainMatrices:
     ------
     ValueError
         If ``n`` is not an integer >= 2, or its matrices do not fit in memory.
+
+    Examples
+    --------
+    >>> from uwsnake import chain_matrices
+    >>> chain = chain_matrices(3)
+    >>> chain.D  # joint angles phi = D theta
+    array([[ 1., -1.,  0.],
+           [ 0.,  1., -1.]])
     """
     if isinstance(n, bool) or not isinstance(n, Integral):
         raise ValueError(f"n={n!r} is not an integer; give an int >= 2")

@@ -48,6 +48,17 @@ class FullModel:
     joint forces from a block tridiagonal system, the added mass and added inertia on the left
     (see :mod:`uwsnake.models._full_kernel` and docs/model.md). All methods taking a state
     accept shape ``(2n + 4,)``; the kinematic helpers also accept a stack ``(N, 2n + 4)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from uwsnake import FullModel, SnakeParams
+    >>> model = FullModel(SnakeParams.paper())
+    >>> model.n_links, model.state_size  # x = [theta (n), p (2), dtheta (n), dp (2)]
+    (9, 22)
+    >>> dx = model.rhs(0.0, np.zeros(model.state_size), np.zeros(8))
+    >>> bool(np.all(dx == 0.0))  # at rest, straight, no torque: nothing moves
+    True
     """
 
     def __init__(self, params: SnakeParams, *, current_added_mass: str = "kelasidi") -> None:

@@ -122,6 +122,13 @@ class SimplifiedModel:
     Notes
     -----
     All arrays are read-only. See the module docstring for the derivation of eqs. (1)-(2).
+
+    Examples
+    --------
+    >>> from uwsnake import SimplifiedModel, SnakeParams
+    >>> design = SimplifiedModel(SnakeParams.paper(), v_ref=0.2)
+    >>> design.n, design.state_space().nstates  # 8 joints: 16 joint states
+    (9, 16)
     """
 
     def __init__(self, params: SnakeParams, v_ref: float = 0.2) -> None:

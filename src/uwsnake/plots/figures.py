@@ -100,6 +100,17 @@ def plot_joint_angles(
     ------
     ValueError
         For a joint number out of range or an overlay of the wrong shape.
+
+    Examples
+    --------
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.plots.figures import plot_joint_angles
+    >>> result = simulate(FullModel(SnakeParams.paper()), JointPD(9, 0.01), LateralUndulation(8),
+    ...                   duration=0.5)
+    >>> figure = plot_joint_angles(result)
+    >>> len(figure.axes)  # one panel per joint
+    8
     """
     result = check_result(result)
     return joint_panels(

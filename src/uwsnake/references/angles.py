@@ -10,6 +10,14 @@ __all__ = ["wrap_angle"]
 
 
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
-    """Wrap ``angle`` [rad] to ``[-pi, pi)`` (scalars stay scalars)."""
+    """Wrap ``angle`` [rad] to ``[-pi, pi)`` (scalars stay scalars).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from uwsnake.references import wrap_angle
+    >>> wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi / 2])) / np.pi  # into [-pi, pi)
+    array([-1. , -1. , -0.5])
+    """
     wrapped = np.mod(np.asarray(angle, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped

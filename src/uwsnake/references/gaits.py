@@ -54,6 +54,15 @@ class LateralUndulation:
         Phase shift delta between consecutive joints [rad] (the paper's beta_ref).
     offset : float
         Joint offset gamma [rad] (turns the robot; see ``docs/conventions.md``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from uwsnake import LateralUndulation
+    >>> gait = LateralUndulation(8, amplitude=np.pi / 8, frequency=0.3 * np.pi)
+    >>> ref = gait(0.0)  # a Reference: angle, rate and acceleration of each joint
+    >>> ref.joint_angles.shape, round(float(ref.joint_angles[1]), 4)  # A sin(beta), beta = pi/4
+    ((8,), 0.2777)
     """
 
     n_joints: int
@@ -114,6 +123,14 @@ class EelLike(LateralUndulation):
 
     Kelasidi et al. (2014), eel-like gait pattern, with ``n = n_joints + 1`` links and joint 1
     at the tail.
+
+    Examples
+    --------
+    >>> from uwsnake import EelLike
+    >>> gait = EelLike(8)
+    >>> ref = gait(0.0)
+    >>> ref.joint_angles.shape, ref.joint_rates.shape
+    ((8,), (8,))
     """
 
     def amplitude_profile(self) -> np.ndarray:

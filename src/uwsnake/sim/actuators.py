@@ -56,6 +56,14 @@ class Actuators:
         Transport delay [s] (>= 0), a whole number of sample periods.
     efficiency : float or ndarray, shape (n - 1,), optional
         Fraction (0, 1] of the torque each joint delivers; 1 by default.
+
+    Examples
+    --------
+    >>> from uwsnake.sim import Actuators
+    >>> Actuators().ideal
+    True
+    >>> Actuators(torque_limit=0.5, delay=0.02).ideal
+    False
     """
 
     torque_limit: float | np.ndarray | None = None

@@ -68,6 +68,19 @@ def run_simulation(
         ``compiled=True`` for a simulation the compiled executor cannot run (naming why).
     SimulationDiverged
         With the time, the last state and the partial result.
+
+    Examples
+    --------
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.sim import Simulation, compiled_obstacles, run_simulation
+    >>> run = Simulation(model=FullModel(SnakeParams.paper()), controller=JointPD(9, 0.01),
+    ...                  reference=LateralUndulation(8), duration=0.5)
+    >>> compiled_obstacles(run)  # nothing keeps this run out of the compiled executor
+    []
+    >>> result = run_simulation(run)
+    >>> result.states.shape
+    (51, 22)
     """
     obstacles = compiled_obstacles(simulation) if compiled is not False else ["compiled=False"]
     if compiled and obstacles:

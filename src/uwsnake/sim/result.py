@@ -100,7 +100,19 @@ class Result:
         return self.states[:, self.layout.velocity]
 
     def after(self, t_start: float) -> np.ndarray:
-        """Boolean mask of the samples with ``time >= t_start``."""
+        """Boolean mask of the samples with ``time >= t_start``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+        >>> from uwsnake.control import JointPD
+        >>> model = FullModel(SnakeParams.paper())
+        >>> result = simulate(model, JointPD(9, 0.01), LateralUndulation(8), duration=1.0)
+        >>> late = result.after(0.5)
+        >>> int(late.sum()), float(result.time[late][0])
+        (51, 0.5)
+        """
         return self.time >= t_start - 1e-12 * max(1.0, abs(t_start))
 
     @property

@@ -64,6 +64,15 @@ class JointSensorNoise(_JointSensor):
         Standard deviation of each joint-angle reading [rad], >= 0.
     rate_std : float
         Standard deviation of each joint-rate reading [rad/s], >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from uwsnake.sim import JointSensorNoise
+    >>> sensor = JointSensorNoise(9, angle_std=0.01)
+    >>> measured = sensor(0.0, np.zeros(22), np.random.default_rng(0))
+    >>> measured.shape, bool(np.all(measured[9:] == 0.0))  # rates untouched (rate_std = 0)
+    ((22,), True)
     """
 
     def __init__(self, n_links: int, angle_std: float = 0.0, rate_std: float = 0.0) -> None:

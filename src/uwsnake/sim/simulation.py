@@ -116,6 +116,28 @@ class Simulation:
         Divergence bound on every link rate [rad/s] and CM speed component [m/s].
     metadata : dict
         Copied into ``Result.metadata``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.sim import Simulation, run_simulation
+    >>> run = Simulation(
+    ...     model=FullModel(SnakeParams.paper()),
+    ...     controller=JointPD(9, sample_time=0.01),
+    ...     reference=LateralUndulation(8),
+    ...     duration=1.0,
+    ... )
+    >>> run.n_samples
+    100
+    >>> float(run_simulation(run).time[-1])
+    1.0
+    >>> Simulation(model=run.model, controller=run.controller, reference=LateralUndulation(7),
+    ...            duration=1.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: ...
     """
 
     model: FullModel
