@@ -9,9 +9,18 @@ import sys
 from uwsnake.experiments.schema import schema_markdown
 from uwsnake.io import atomic_write
 
+__all__ = ["main"]
+
 
 def main(path: str = "docs/scenarios.md") -> None:
-    """Rewrite the block between the key markers of ``path``."""
+    """Rewrite the block between the key markers of ``path``.
+
+    Parameters
+    ----------
+    path : str, optional
+        The Markdown page holding ``<!-- BEGIN KEYS -->`` and ``<!-- END KEYS -->``
+        (default ``docs/scenarios.md``, relative to the working directory).
+    """
     target = pathlib.Path(path)
     text = target.read_text(encoding="utf-8")
     new = re.sub(
