@@ -10,6 +10,7 @@ improvement over PD).
 """
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
 from uwsnake.control import Controller, JointPD, check_controller
@@ -50,8 +51,13 @@ gait = LateralUndulation(8, amplitude=np.pi / 10, frequency=np.pi, phase_shift=n
 mine = FeedforwardPD(SimplifiedModel(params), 0.01)
 check_controller(mine, params.n_links, reference=gait(0.0))  # raises if a rule is broken
 
+figure = Figure(figsize=(7.0, 3.0), layout="constrained")
+axes = figure.subplots()
 for name, controller in (("PD", JointPD(9, 0.01)), ("PD + feedforward", mine)):
     result = simulate(model, controller, gait, duration=20.0)
     late = result.after(5.0)
     error = result.joint_angles[late] - result.joint_references[late]
     print(f"{name:18s} RMS tracking error {np.sqrt(np.mean(error**2)):.4f} rad")
+    axes.plot(result.time, result.joint_angles[:, 3] - result.joint_references[:, 3], label=name)
+axes.set(xlabel="t [s]", ylabel="phi_4 - phi_ref,4 [rad]", xlim=(15, 20))
+axes.legend(loc="upper right", fontsize="small")

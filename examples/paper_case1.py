@@ -16,5 +16,6 @@ result = run_scenario(scenario)  # full model + Case 1 noise; logs y_id, u_id (e
 late = result.after(2.0)
 gap = result.joint_angles[late] - result.signals["y_id"][late]
 print(f"rms(y - y_id) = {np.sqrt(np.mean(gap**2)):.4f} rad, max = {np.abs(gap).max():.4f} rad")
-save_figure(plot_joint_detail(result, joint=2), "paper_case1_joint2.png")
+figure = plot_joint_detail(result, joint=2)  # y (blue) on y_id (dotted), and the torque
+save_figure(figure, "paper_case1_joint2.png")
 print("wrote paper_case1_joint2.png")
