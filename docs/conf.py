@@ -31,6 +31,7 @@ sys.path.insert(0, str(DOCS / "_ext"))
 sys.path.insert(0, str(ROOT / "src"))
 
 import api_pages  # noqa: E402  (docs/_ext, on the path above)
+from inventories import INTERSPHINX  # noqa: E402  (docs/_ext)
 
 import uwsnake  # noqa: E402
 
@@ -83,14 +84,6 @@ numpydoc_validation_checks: set[str] = set()  # validated by tests/test_numpydoc
 default_role = "code"  # `x` in a docstring is code, as on GitHub
 
 # --- intersphinx: local inventories first, then online, else ignored -----------------------
-INTERSPHINX = {
-    "python": ("https://docs.python.org/3", ("python", "sys", "os", "pathlib", "collections")),
-    "numpy": ("https://numpy.org/doc/stable", ("numpy", "np")),
-    "scipy": ("https://docs.scipy.org/doc/scipy", ("scipy",)),
-    "control": ("https://python-control.readthedocs.io/en/latest", ("control",)),
-    "gymnasium": ("https://gymnasium.farama.org", ("gymnasium",)),
-    "matplotlib": ("https://matplotlib.org/stable", ("matplotlib", "mpl_toolkits")),
-}
 #: Modules of the standard library and of packages without a mapping, whose names docstrings
 #: cite (argparse, threadpoolctl, dask, mcap, ...): always ignored by nitpicky mode, each for
 #: the reason given.

@@ -2,6 +2,7 @@
 
 import importlib.metadata
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -77,3 +78,34 @@ def test_l1_constructor_new_form_does_not_warn_and_rejects_clashes():
         L1AdaptiveController(A, [0.0, 1.0], c=[1.0, 0.0], Ts=0.01, sample_time=0.01)
     with pytest.raises(TypeError, match="at most 8 positional"):
         L1AdaptiveController(A, [0.0, 1.0], *range(7))
+
+
+def test_readme_pictures_are_in_the_repository_and_small():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for name in ("swimming.gif", "tracking.png"):
+        path = ROOT / "docs" / "_static" / name
+        assert f"docs/_static/{name}" in readme, name
+        assert 0 < path.stat().st_size < 400_000, (name, path.stat().st_size)
+    from PIL import Image
+
+    with Image.open(ROOT / "docs" / "_static" / "swimming.gif") as gif:
+        assert gif.n_frames >= 20  # an animation, not a still
+    # drawn by a script in the repository, from a named scenario
+    assert "paper-case1" in (ROOT / "docs" / "readme_figures.py").read_text(encoding="utf-8")
+
+
+def test_changelog_keeps_a_changelog_with_an_unreleased_section():
+    text = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
+    assert "## [Unreleased]" in text and "## [0.1.0]" in text
+    assert "keepachangelog.com" in text
+    assert "L1AdaptiveController" in text.split("### Deprecated", 1)[1]
+
+
+def test_make_demo_says_which_scenario_it_runs_and_installs_the_runtime_only():
+    makefile = (ROOT / "Makefile").read_text(encoding="utf-8")
+    demo = makefile.split("\ndemo:", 1)[1].split("\n\n", 1)[0]
+    scenario = re.search(r"^DEMO_SCENARIO := (\S+)$", makefile, re.M).group(1)
+    assert scenario == "paper-case1"  # the scenario the README's Use section is about
+    assert "$(RUNTIME_STAMP)" in demo.splitlines()[0] and "echo" in demo
+    test = makefile.split("\ntest:", 1)[1].splitlines()[0]
+    assert "$(STAMP)" in test and '".[dev]"' in makefile.split("$(STAMP): ", 1)[1]

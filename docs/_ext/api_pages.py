@@ -130,7 +130,7 @@ def module_page(page: ModulePage, children: list[str]) -> str:
 
 def _relative(path: str, module: str) -> str:
     """``path`` as autosummary wants it on ``module``'s page (relative below the module)."""
-    return path[len(module) + 1 :] if path.startswith(module + ".") else f"~{path}"
+    return "~" + (path[len(module) + 1 :] if path.startswith(module + ".") else path)
 
 
 def children_of(name: str, pages: dict[str, ModulePage]) -> list[str]:
