@@ -9,33 +9,28 @@ follows ``__wrapped__`` and shows the new signature only.
 from __future__ import annotations
 
 import functools
+import inspect
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
+
+#: The release that deprecates the forms kept by :func:`legacy_positionals` so far.
+SINCE = "0.2.0"
 
 
 def legacy_positionals(
-    owner: str,
-    positional: Sequence[str],
-    *,
-    n_kept: int,
-    renamed: Mapping[str, str] | None = None,
-    since: str,
+    old_form: str, *, renamed: Mapping[str, str] | None = None, since: str = SINCE
 ) -> Callable[[Callable], Callable]:
     """Accept a function's earlier positional form, warning that it is deprecated.
 
     Parameters
     ----------
-    owner : str
-        Name of the function or class shown in the warning, e.g. ``"L1AdaptiveController"``.
-    positional : sequence of str
-        The earlier names of the positional arguments after the ``n_kept`` kept ones, in order
-        (old names; ``renamed`` maps them to the new ones).
-    n_kept : int
-        Number of positional arguments the new form still takes (``self`` not counted).
+    old_form : str
+        The earlier positional parameters, comma-separated, e.g. ``"A_m, b_m, c, Ts"``
+        (``self`` not included). Those the new form still takes positionally come first.
     renamed : mapping of str to str, optional
         Old keyword name -> new keyword name.
-    since : str
-        Version in which the old form was deprecated.
+    since : str, optional
+        Version in which the old form was deprecated (default :data:`SINCE`).
 
     Returns
     -------
@@ -43,8 +38,15 @@ def legacy_positionals(
         A decorator for the function (or ``__init__``).
     """
     renamed = dict(renamed or {})
+    names = [name.strip() for name in old_form.split(",")]
 
     def decorate(function: Callable) -> Callable:
+        owner = function.__qualname__.removesuffix(".__init__")
+        kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+        kept = [p for p in inspect.signature(function).parameters.values() if p.kind in kinds]
+        n_kept = len(kept) - 1  # without self
+        positional = names[n_kept:]
+
         @functools.wraps(function)
         def wrapper(self, *args, **kwargs):
             old = []
@@ -52,8 +54,8 @@ def legacy_positionals(
                 extra = args[n_kept:]
                 if len(extra) > len(positional):
                     raise TypeError(
-                        f"{owner}() takes at most {n_kept + len(positional)} positional "
-                        f"arguments ({len(args)} given)"
+                        f"{owner}() takes at most {len(names)} positional arguments "
+                        f"({len(args)} given)"
                     )
                 for name, value in zip(positional, extra, strict=False):
                     new = renamed.get(name, name)

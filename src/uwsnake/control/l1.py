@@ -191,13 +191,7 @@ class L1AdaptiveController:
     >>> u = ctrl.update(np.zeros(2), np.array([0.1]))
     """
 
-    @legacy_positionals(
-        "L1AdaptiveController",
-        ("c", "Ts", "C1", "C2", "b_um", "law"),
-        n_kept=2,
-        renamed={"Ts": "sample_time"},
-        since="0.2.0",
-    )
+    @legacy_positionals("A_m, b_m, c, Ts, C1, C2, b_um, law", renamed={"Ts": "sample_time"})
     def __init__(
         self, A_m, b_m, *, c, sample_time, C1, C2, b_um=None, law="exact", input_gain=1.0
     ) -> None:

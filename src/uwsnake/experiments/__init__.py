@@ -1,4 +1,22 @@
-"""Declarative scenarios: the schema, the registry, built-in scenarios, and running them."""
+"""Declarative scenarios: the schema, the registry, built-in scenarios, and running them.
+
+Examples
+--------
+A scenario is loaded by name (or from a TOML file), changed key by key (each key checked
+against the schema) and run:
+
+>>> from uwsnake.experiments import load_scenario, run_scenario
+>>> scenario = load_scenario("paper-case3").with_overrides(["duration=1.0", "seed=3"])
+>>> scenario.controller, scenario.duration, scenario.seed
+('l1', 1.0, 3)
+>>> result = run_scenario(scenario)
+>>> {"y_id", "sigma_hat_m", "sigma_hat_um"} <= set(result.signals)  # eq. (12), the estimates
+True
+>>> scenario.with_overrides({"l1.no_such_key": 1.0})
+Traceback (most recent call last):
+    ...
+uwsnake.experiments.settings.ScenarioError: ...
+"""
 
 from uwsnake._lazy import lazy_exports
 

@@ -130,20 +130,7 @@ class Scenario:
         return Scenario({**self.values, **values}, self.explicit | frozenset(values), known)
 
     def with_overrides(self, overrides: list[str] | dict) -> Scenario:
-        """Return a copy with ``key=value`` strings (or a dict of paths) applied.
-
-        Examples
-        --------
-        >>> from uwsnake.experiments import load_scenario
-        >>> base = load_scenario("paper-case1")
-        >>> changed = base.with_overrides(["seed=3", "l1.reference='inverse'"])
-        >>> changed.seed, changed.l1.reference, base.seed
-        (3, 'inverse', 0)
-        >>> base.with_overrides({"l1.no_such_key": 5.0})
-        Traceback (most recent call last):
-            ...
-        uwsnake.experiments.settings.ScenarioError: ...
-        """
+        """Return a copy with ``key=value`` strings (or a dict of paths) applied."""
         items = (
             overrides.items() if isinstance(overrides, dict) else map(parse_override, overrides)
         )
@@ -235,17 +222,6 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     ------
     ScenarioError
         For an unknown name (with the closest built-in), an unreadable file or bad keys.
-
-    Examples
-    --------
-    >>> from uwsnake.experiments import load_scenario
-    >>> scenario = load_scenario("paper-case1")
-    >>> scenario.controller, scenario.sample_time, scenario.duration
-    ('l1', 0.01, 20.0)
-    >>> load_scenario("paper-case9")
-    Traceback (most recent call last):
-        ...
-    uwsnake.experiments.settings.ScenarioError: ...
     """
     text = None
     candidate = Path(name_or_path)
@@ -459,14 +435,6 @@ def run_scenario(
     ------
     uwsnake.sim.SimulationDiverged
         With the time, the state and the partial result.
-
-    Examples
-    --------
-    >>> from uwsnake.experiments import load_scenario, run_scenario
-    >>> scenario = load_scenario("paper-case3").with_overrides({"duration": 1.0})
-    >>> result = run_scenario(scenario)
-    >>> {"y_id", "sigma_hat_m", "sigma_hat_um"} <= set(result.signals)  # eq. (12), the estimates
-    True
     """
     with one_blas_thread():  # small matrices: threads only spin
         return simulate_setup(setup_run(scenario), progress=progress, compiled=compiled)

@@ -264,6 +264,22 @@ def load_run(path: str | os.PathLike) -> Result:
     RunDirectoryError
         A :class:`ValueError` naming the missing directory, file or column, the file that
         differs from ``manifest.json``, or the inconsistency found.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.io.load import load_run
+    >>> from uwsnake.io.rundir import write_run
+    >>> model = FullModel(SnakeParams.paper())
+    >>> result = simulate(model, JointPD(9, 0.01), LateralUndulation(8), duration=0.5)
+    >>> run_dir = pathlib.Path(tempfile.mkdtemp()) / "run"
+    >>> summary = write_run(result, run_dir, plots=False)
+    >>> again = load_run(run_dir)  # timeseries.csv holds 10 significant digits
+    >>> bool(np.allclose(again.states, result.states, rtol=1e-9, atol=1e-12))
+    True
     """
     directory = _run_dir(path)
     manifest = read_manifest(directory)

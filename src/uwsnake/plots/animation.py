@@ -472,6 +472,19 @@ def animate_run(
         cannot be written, or invalid options; the message names the path or option.
     RuntimeError
         If ffmpeg fails.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.plots.animation import animate_run
+    >>> model = FullModel(SnakeParams.paper())
+    >>> result = simulate(model, JointPD(9, 0.01), LateralUndulation(8), duration=0.5)
+    >>> gif = animate_run(result, pathlib.Path(tempfile.mkdtemp()) / "swim.gif", fps=4,
+    ...                   size=(160, 120))
+    >>> gif.suffix, gif.stat().st_size > 0  # floor(0.5 s * 4 fps) + 1 = 3 frames
+    ('.gif', True)
     """
     path = check_video_path(out_path, fps=fps)  # fail before loading or rendering anything
     result = _as_result(run_dir_or_result)
