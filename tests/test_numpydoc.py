@@ -11,7 +11,11 @@ settings allow (D401 off in pyproject.toml). Conventions on top of numpydoc's:
 - ``__init__`` is documented by its class's docstring (numpydoc's own convention), so it needs
   no docstring of its own; a dataclass's or a NamedTuple's fields may be documented under
   Attributes instead of Parameters (they are both);
-- a property is documented as an attribute: no Returns section.
+- a property is documented as an attribute: no Returns section;
+- a method that overrides a uwsnake base-class method with the same parameters (e.g. each
+  controller's ``update``, the contract of :class:`uwsnake.control.Controller`) may say only
+  what it does differently: PR01, RT01 and RT03 are excused when the base method's own
+  docstring meets them.
 
 Three checks are a ratchet: PR01 (a parameter not documented), RT01 (no Returns section) and
 RT03 (a return value without description) were not met by the docstrings written before this
@@ -41,8 +45,23 @@ RATCHET = {"PR01", "RT01", "RT03"}
 KNOWN_GAPS = ROOT / "tests" / "numpydoc_known_gaps.txt"
 
 
+def _documented_base_method(owner, member: str):
+    """The validated name of the uwsnake base-class method ``member`` overrides, if any."""
+    mine = inspect.signature(getattr(owner, member))
+    for base in inspect.getmro(owner)[1:]:
+        if not base.__module__.startswith("uwsnake.") or member not in vars(base):
+            continue
+        theirs = inspect.signature(getattr(base, member))
+        if list(theirs.parameters) == list(mine.parameters):
+            return f"{base.__module__}.{base.__qualname__}.{member}"
+    return None
+
+
 def public_objects():
-    """(dotted name, kind, object) of every documented class, function, method, property."""
+    """(dotted name, kind, owner) of every documented class, function, method, property.
+
+    The owner is the object itself for a class or a function, its class for a member.
+    """
     for page in api_pages.collect().values():
         module = importlib.import_module(page.name)
         for attr, directive in page.owned.items():
@@ -57,9 +76,9 @@ def public_objects():
                 if member.startswith("_"):
                     continue
                 if isinstance(value, property):
-                    yield f"{name}.{member}", "property", value
+                    yield f"{name}.{member}", "property", obj
                 elif inspect.isfunction(value) or isinstance(value, classmethod | staticmethod):
-                    yield f"{name}.{member}", "method", value
+                    yield f"{name}.{member}", "method", obj
 
 
 def _documented_fields(cls) -> set[str]:
@@ -84,12 +103,18 @@ def offenders() -> list[str]:
     """Every ``name: CODE message`` line that the conventions above do not excuse."""
     found = []
     for name, kind, obj in public_objects():
+        base = _documented_base_method(obj, name.rsplit(".", 1)[1]) if kind == "method" else None
+        base_codes = (
+            {code for code, _ in numpydoc_validate.validate(base)["errors"]} if base else set()
+        )
         for code, message in numpydoc_validate.validate(name)["errors"]:
             if code in OPTIONAL:
                 continue
             if code == "PR01" and kind == "class" and _fields_documented(obj):
                 continue
             if code in ("RT01", "RT03") and kind == "property":
+                continue
+            if base and code in RATCHET and code not in base_codes:
                 continue
             found.append(f"{name}: {code} {_sorted_sets(message)}")
     return found

@@ -165,11 +165,36 @@ class Controller(ABC):
 
     @abstractmethod
     def reset(self, t0: float, x0: np.ndarray, reference: Reference) -> None:
-        """Clear the internal state before a run."""
+        """Clear the internal state before a run.
+
+        Parameters
+        ----------
+        t0 : float
+            Initial time [s].
+        x0 : ndarray, shape (2n + 4,)
+            Initial (measured) state ``[theta, p, dtheta, dp]``.
+        reference : Reference
+            The reference at ``t0`` (n - 1 joint angles, rates, accelerations).
+        """
 
     @abstractmethod
     def update(self, t: float, x: np.ndarray, reference: Reference) -> np.ndarray:
-        """Return the joint torques to hold over ``[t, t + T)``."""
+        """Return the joint torques to hold over ``[t, t + T)``.
+
+        Parameters
+        ----------
+        t : float
+            The sample instant t_k [s].
+        x : ndarray, shape (2n + 4,)
+            The measured state ``[theta, p, dtheta, dp]`` at ``t``.
+        reference : Reference
+            The reference at ``t``.
+
+        Returns
+        -------
+        ndarray, shape (n - 1,)
+            The torque command u_k [N m] (the actuator stage may limit it).
+        """
 
     def signals(self) -> dict[str, np.ndarray]:
         """Return the signals logged at the last update (none by default)."""

@@ -252,27 +252,82 @@ class FullModel:
         return x[..., :n], x[..., n : n + 2], x[..., n + 2 : 2 * n + 2], x[..., 2 * n + 2 :]
 
     def joint_angles(self, x: np.ndarray) -> np.ndarray:
-        """Joint angles ``phi = D theta`` [rad], shape (n - 1,) or (N, n - 1)."""
+        """Joint angles ``phi = D theta`` [rad], shape (n - 1,) or (N, n - 1).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+
+        Returns
+        -------
+        ndarray, shape (n - 1,) or (N, n - 1)
+            ``phi`` [rad], joint i between links i and i + 1.
+        """
         theta = self._split(x)[0]
         return theta @ self._D.T
 
     def joint_rates(self, x: np.ndarray) -> np.ndarray:
-        """Joint angular rates ``dphi = D dtheta`` [rad/s], shape (n - 1,) or (N, n - 1)."""
+        """Joint angular rates ``dphi = D dtheta`` [rad/s], shape (n - 1,) or (N, n - 1).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+
+        Returns
+        -------
+        ndarray, shape (n - 1,) or (N, n - 1)
+            ``dphi`` [rad/s].
+        """
         return self._split(x)[2] @ self._D.T
 
     def heading(self, x: np.ndarray) -> np.ndarray | float:
-        """Heading ``varphi = mean(theta)`` [rad] (docs/conventions.md)."""
+        """Heading ``varphi = mean(theta)`` [rad] (docs/conventions.md).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+
+        Returns
+        -------
+        float or ndarray, shape (N,)
+            ``varphi`` [rad], not wrapped.
+        """
         return self._split(x)[0].mean(axis=-1)
 
     def link_positions(self, x: np.ndarray) -> np.ndarray:
-        """Link CM positions ``X = -l K^T cos(theta) + e p_x`` (App. A) [m], shape (..., n, 2)."""
+        """Link CM positions ``X = -l K^T cos(theta) + e p_x`` (App. A) [m], shape (..., n, 2).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+
+        Returns
+        -------
+        ndarray, shape (..., n, 2)
+            The (x, y) position of each link's centre [m], link 1 (the tail) first.
+        """
         theta, p, _, _ = self._split(x)
         px = -np.cos(theta) @ self._lkt.T + p[..., :1]
         py = -np.sin(theta) @ self._lkt.T + p[..., 1:]
         return np.stack([px, py], axis=-1)
 
     def link_velocities(self, x: np.ndarray) -> np.ndarray:
-        """Link CM velocities ``dX = l K^T S dtheta + e dp_x`` (App. A) [m/s], (..., n, 2)."""
+        """Link CM velocities ``dX = l K^T S dtheta + e dp_x`` (App. A) [m/s], (..., n, 2).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+
+        Returns
+        -------
+        ndarray, shape (..., n, 2)
+            The (x, y) velocity of each link's centre [m/s].
+        """
         theta, _, dtheta, dp = self._split(x)
         vx = (np.sin(theta) * dtheta) @ self._lkt.T + dp[..., :1]
         vy = -(np.cos(theta) * dtheta) @ self._lkt.T + dp[..., 1:]
@@ -280,6 +335,11 @@ class FullModel:
 
     def link_endpoints(self, x: np.ndarray) -> np.ndarray:
         """Joint and end positions from the tail end of link 1 to the head end of link n.
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
 
         Returns
         -------
@@ -294,7 +354,18 @@ class FullModel:
         return np.concatenate([tail, centres + tangent], axis=-2)
 
     def cm_velocity(self, x: np.ndarray) -> np.ndarray:
-        """CM velocity ``dp`` [m/s], shape (..., 2)."""
+        """CM velocity ``dp`` [m/s], shape (..., 2).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            ``dp`` [m/s].
+        """
         return self._split(x)[3]
 
     # -- energy -----------------------------------------------------------------------------
@@ -305,6 +376,18 @@ class FullModel:
         ``sum_i m |v_i|^2 / 2 + (m l^2/3) dtheta_i^2 / 2``, plus, with ``include_added_mass``,
         ``v_ri^T M_i v_ri / 2 + lambda1 dtheta_i^2 / 2`` with ``M_i = mu_t t t^T + mu_n n n^T``
         and ``v_ri = v_i - V_c`` (Kelasidi et al. 2014 added mass).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+        include_added_mass : bool, optional
+            Add the added-mass energy (default True).
+
+        Returns
+        -------
+        float or ndarray, shape (N,)
+            The kinetic energy [J].
         """
         p = self.params
         theta, _, dtheta, _ = self._split(x)
@@ -325,6 +408,16 @@ class FullModel:
 
         ``sum_i v_i . f_drag,i - lambda2 dtheta_i^2 - lambda3 |dtheta_i| dtheta_i^2``; the
         added-mass force is not included (Kelasidi et al. 2014 fluid model).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State ``[theta, p, dtheta, dp]`` (one, or one per row).
+
+        Returns
+        -------
+        float or ndarray, shape (N,)
+            The power [W].
         """
         p = self.params
         theta, _, dtheta, _ = self._split(x)

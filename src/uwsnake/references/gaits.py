@@ -124,6 +124,20 @@ class EelLike(LateralUndulation):
     Kelasidi et al. (2014), eel-like gait pattern, with ``n = n_joints + 1`` links and joint 1
     at the tail.
 
+    Parameters
+    ----------
+    n_joints : int
+        Number of joints n - 1.
+    amplitude : float, optional
+        Amplitude A [rad], scaled per joint by g_i (default pi/8).
+    frequency : float, optional
+        Angular frequency omega [rad/s] (default 0.3 pi).
+    phase_shift : float, optional
+        Keyword-only, as the rest. Phase shift delta [rad] between consecutive joints
+        (default pi/4).
+    offset : float, optional
+        Joint offset gamma [rad] (default 0), which turns the robot.
+
     Examples
     --------
     >>> from uwsnake import EelLike

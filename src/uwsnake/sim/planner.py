@@ -33,7 +33,18 @@ __all__ = ["compiled_obstacles", "run_many", "run_simulation", "simulate"]
 
 
 def compiled_obstacles(simulation: Simulation) -> list[str]:
-    """What keeps ``simulation`` out of the compiled executor (empty: it can run there)."""
+    """What keeps ``simulation`` out of the compiled executor (empty: it can run there).
+
+    Parameters
+    ----------
+    simulation : Simulation
+        The run.
+
+    Returns
+    -------
+    list of str
+        One reason a line, e.g. ``"controller MRAC is not linear"``.
+    """
     reasons = []
     if simulation.linear_form is None:
         reasons.append(f"controller {type(simulation.controller).__name__} is not linear")
@@ -59,8 +70,23 @@ def run_simulation(
 ) -> Result:
     """Run one simulation in the executor the planner picks (``compiled`` forces a choice).
 
-    ``store`` receives the rows (:mod:`uwsnake.sim.recorder`; default in memory): a
-    :class:`~uwsnake.sim.recorder.DiskStore` records a long run on disk chunk by chunk.
+    Parameters
+    ----------
+    simulation : Simulation
+        The validated run.
+    compiled : bool, optional
+        ``True`` demands the compiled executor (ValueError naming what prevents it,
+        :func:`compiled_obstacles`), ``False`` the Python one; default: compiled when possible.
+    progress : bool, optional
+        Show a progress bar; default: on a terminal for runs of 5000 samples or more.
+    store : MemoryStore or DiskStore, optional
+        Receives the rows (:mod:`uwsnake.sim.recorder`; default in memory): a
+        :class:`~uwsnake.sim.recorder.DiskStore` records a long run on disk chunk by chunk.
+
+    Returns
+    -------
+    Result
+        The recorded run.
 
     Raises
     ------

@@ -102,6 +102,16 @@ class Result:
     def after(self, t_start: float) -> np.ndarray:
         """Boolean mask of the samples with ``time >= t_start``.
 
+        Parameters
+        ----------
+        t_start : float
+            The first instant kept [s].
+
+        Returns
+        -------
+        ndarray of bool, shape (N,)
+            True where ``time >= t_start``.
+
         Examples
         --------
         >>> import numpy as np
@@ -121,7 +131,18 @@ class Result:
         return isinstance(self.states, np.memmap)
 
     def window(self, start: int, stop: int) -> Result:
-        """Rows ``start..stop - 1`` as a Result held in memory (the same metadata)."""
+        """Rows ``start..stop - 1`` as a Result held in memory (the same metadata).
+
+        Parameters
+        ----------
+        start, stop : int
+            The half-open row range.
+
+        Returns
+        -------
+        Result
+            The rows, signals included.
+        """
         heading = self.heading_references
         return Result(
             time=read_rows(self.time, start, stop),
@@ -161,7 +182,18 @@ class Result:
             yield start, self.window(start, stop)
 
     def decimated(self, step: int) -> Result:
-        """Every ``step``-th sample (and the last one), in memory; ``step=1``: ``self``."""
+        """Every ``step``-th sample (and the last one), in memory; ``step=1``: ``self``.
+
+        Parameters
+        ----------
+        step : int
+            Keep one sample in ``step``.
+
+        Returns
+        -------
+        Result
+            The decimated run.
+        """
         if step <= 1:
             return self
         parts = []
