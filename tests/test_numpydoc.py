@@ -163,3 +163,7 @@ def test_known_gaps_are_only_ratchet_checks():
 def test_reference_has_classes_functions_and_methods():
     kinds = {kind for _, kind, _ in public_objects()}
     assert kinds == {"class", "function", "method", "property"}
+
+
+if __name__ == "__main__":  # PYTHONPATH=src python tests/test_numpydoc.py: every offender
+    print("\n".join(offenders()))

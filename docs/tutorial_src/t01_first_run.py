@@ -25,7 +25,8 @@ import pathlib
 
 from uwsnake.cli import main
 
-main(["run", "paper-case1", "--set", "duration=10", "--out", "results/first"])
+status = main(["run", "paper-case1", "--set", "duration=10", "--out", "results/first"])
+assert status == 0  # the exit status of the command (2: bad input, 3: divergence)
 
 # %%
 # What the directory holds

@@ -14,7 +14,8 @@ import pathlib
 
 from uwsnake.cli import main
 
-main(["export-c", "paper-case1", "--out", "results/c"])
+status = main(["export-c", "paper-case1", "--out", "results/c"])
+assert status == 0
 for path in sorted(pathlib.Path("results/c").iterdir()):
     print(f"{path.name}: {path.stat().st_size // 1024} kB")
 
