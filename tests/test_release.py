@@ -30,7 +30,10 @@ def test_wheel_ships_py_typed_and_the_builtin_scenarios(tmp_path):
     for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, tmp_path / name)
     shutil.copytree(ROOT / "src", tmp_path / "src", ignore=shutil.ignore_patterns("__pycache__"))
-    setuptools_major = int(importlib.metadata.version("setuptools").split(".")[0])
+    try:
+        setuptools_major = int(importlib.metadata.version("setuptools").split(".")[0])
+    except importlib.metadata.PackageNotFoundError:  # a venv of Python >= 3.12 has none
+        setuptools_major = 0
     # the venv's own setuptools when it is new enough (no download), else an isolated build
     isolation = ["--no-build-isolation"] if setuptools_major >= 77 else []
     done = subprocess.run(
