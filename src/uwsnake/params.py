@@ -70,6 +70,17 @@ class SnakeParams:
     Notes
     -----
     Use :meth:`replace` to change fields: it re-derives the coefficients that were derived.
+
+    Examples
+    --------
+    >>> from uwsnake import SnakeParams
+    >>> params = SnakeParams.paper()  # the paper's nine-link robot
+    >>> params.n_links, params.link_length, params.c_n
+    (9, 0.125, 9.375)
+    >>> SnakeParams(n_links=1)
+    Traceback (most recent call last):
+        ...
+    ValueError: n_links=1 ...
     """
 
     n_links: int = 9
@@ -200,6 +211,11 @@ class SnakeParams:
         -------
         SnakeParams
             With the printed coefficients c_t = 0.2209, c_n = 9.375, mu_n = 0.5522, mu_t = 0.
+
+        Examples
+        --------
+        >>> SnakeParams.paper() == SnakeParams()
+        True
         """
         return cls()
 
@@ -222,16 +238,23 @@ class SnakeParams:
 
         Parameters
         ----------
-        n_links, link_length, mass, current
-            As in :class:`SnakeParams`.
-        density : float
-            Fluid density rho [kg/m^3].
-        radius : float
-            Link radius R [m].
-        friction_coefficient, drag_coefficient : float
-            Skin-friction C_f and normal drag C_D coefficients [-].
-        added_mass_coefficient, added_inertia_coefficient : float
-            C_a and C_M [-].
+        n_links : int, optional
+            Keyword-only, as the rest. Number of links n (>= 2; default 9).
+        link_length : float, optional
+            Full length 2l of one link [m] (default 0.125).
+        mass : float, optional
+            Mass m of one link [kg] (default 0.75).
+        density : float, optional
+            Fluid density rho [kg/m^3] (default 1000).
+        radius : float, optional
+            Link radius R [m] (default 0.0375).
+        friction_coefficient, drag_coefficient : float, optional
+            Skin-friction C_f and normal drag C_D coefficients [-] (defaults 0.03, 1).
+        added_mass_coefficient, added_inertia_coefficient : float, optional
+            C_a and C_M [-] (default 1 each).
+        current : tuple of float, optional
+            Constant irrotational ocean current (V_x, V_y) in the global frame [m/s]
+            (default none).
 
         Returns
         -------
@@ -240,6 +263,12 @@ class SnakeParams:
             ``mu_n = rho pi C_a R^2 (2l)``, ``mu_t = 0``,
             ``lambda1 = C_M rho pi R^2 (2l) l^2 / 3``, ``lambda2 = c_n l^2 / 3``,
             ``lambda3 = c_n l^3 / 4`` (Kelasidi et al. 2014; docs/errata.md, errata 5, 6).
+
+        Examples
+        --------
+        >>> p = SnakeParams.from_physical(radius=0.05)  # a thicker link in water
+        >>> round(p.c_n, 3), round(p.mu_n, 4)
+        (6.25, 0.9817)
         """
         values = {
             "density": density,

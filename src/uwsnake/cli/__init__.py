@@ -35,6 +35,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="uwsnake", description="Simulate and control planar underwater snake robots."
     )
+    parser.add_argument("--version", action="version", version=f"uwsnake {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, adder, help_text) in COMMANDS.items():
         if command is None or name == command:
@@ -42,6 +43,13 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         else:  # listed in `uwsnake --help`, its arguments loaded only when it is chosen
             sub.add_parser(name, help=help_text)
     return parser
+
+
+def _version() -> str:
+    """The installed distribution's version (``uwsnake.__version__``)."""
+    import uwsnake
+
+    return uwsnake.__version__
 
 
 class _WithHelp:
@@ -55,7 +63,18 @@ class _WithHelp:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; return the exit status."""
+    """Run the command line; return the exit status.
+
+    Examples
+    --------
+    >>> from uwsnake.cli import main
+    >>> main(["list"])  # the built-in scenarios, one a line  # doctest: +ELLIPSIS
+    heading-step ...
+    paper-case1 ...
+    0
+    >>> main(["run", "no-such-scenario"])  # bad input: one line on stderr, exit status 2
+    2
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     chosen = next((word for word in argv if not word.startswith("-")), None)
     parser = build_parser(chosen if chosen in COMMANDS else "")

@@ -379,12 +379,18 @@ def joint_margins(
 
     Parameters
     ----------
-    controller, plant, efficiency
-        As in :func:`joint_loop`.
+    controller : Controller
+        A joint controller with a linear form (e.g. :class:`JointL1Controller`), or one with
+        actuator limits (its :func:`linear_regime`).
+    plant : SimplifiedModel, optional
+        The linear plant (default: ``controller.model``, the design model).
     joints : sequence of int, optional
         Keyword-only. Joint numbers 1 .. n - 1 (default: all).
-    gains : bool
-        Keyword-only. As in :func:`loop_margins`.
+    efficiency : float or array_like, shape (n - 1,), optional
+        Keyword-only. Actuator efficiencies ``Omega`` of the plant (default 1).
+    gains : bool, optional
+        Keyword-only. Compute the gain limits (default True; False: NaN, only the delay
+        margin, as in :func:`loop_margins`).
 
     Returns
     -------
@@ -397,6 +403,16 @@ def joint_margins(
     ValueError
         If the controller has no linear form or does not fit the plant, a joint is out of
         range or an efficiency is not > 0.
+
+    Examples
+    --------
+    >>> from uwsnake import SimplifiedModel, SnakeParams
+    >>> from uwsnake.control import JointL1Controller
+    >>> from uwsnake.control.l1_margins import joint_margins
+    >>> l1 = JointL1Controller(SimplifiedModel(SnakeParams.paper(), v_ref=0.2), sample_time=0.01)
+    >>> margins = joint_margins(l1, joints=[4])  # joint 4's loop, the other joints closed
+    >>> round(float(margins[4].phase_margin), 1)  # [deg]
+    62.8
     """
     plant = getattr(controller, "model", None) if plant is None else plant
     k = plant.n - 1 if isinstance(plant, SimplifiedModel) else 0
@@ -421,12 +437,17 @@ def delayed_loop(controller, plant=None, *, joint: int, delay: float, efficiency
 
     Parameters
     ----------
-    controller, plant, efficiency
-        As in :func:`joint_margins`.
+    controller : Controller
+        A joint controller with a linear form (e.g. :class:`JointL1Controller`), or one with
+        actuator limits (its :func:`linear_regime`).
+    plant : SimplifiedModel, optional
+        The linear plant (default: ``controller.model``, the design model).
     joint : int
         Keyword-only. The delayed joint, 1 .. n - 1.
     delay : float
         Keyword-only. The delay [s], >= 0.
+    efficiency : float or array_like, shape (n - 1,), optional
+        Keyword-only. Actuator efficiencies ``Omega`` of the plant (default 1).
 
     Returns
     -------

@@ -119,7 +119,7 @@ class Windows:
 
 
 def make_windows(n_samples: int, samples_per_window: int) -> Windows:
-    """Split samples ``0 .. n_samples - 1`` into windows of ``samples_per_window`` steps.
+    """Split the samples 0 to ``n_samples - 1`` into windows of ``samples_per_window`` steps.
 
     A last window shorter than half a window is merged into the one before it.
 
@@ -174,7 +174,7 @@ def window_states(n_links: int, joints: np.ndarray, poses: np.ndarray) -> np.nda
     Parameters
     ----------
     n_links : int
-        n.
+        Number of links n.
     joints : ndarray, shape (W, 2n - 2)
         ``[phi, dphi]``.
     poses : ndarray, shape (W, 6)
@@ -334,6 +334,7 @@ def replay_windows(
     starts : ndarray, shape (B, n_windows, 2n + 4) or (n_windows, 2n + 4)
         Initial state of each window of each run (keyword-only, as the rest).
     windows : Windows
+        The multiple-shooting windows over the log (:func:`make_windows`).
     torques : ndarray, shape (N, n - 1)
         The logged torques.
     sample_time : float

@@ -100,6 +100,17 @@ def plot_joint_angles(
     ------
     ValueError
         For a joint number out of range or an overlay of the wrong shape.
+
+    Examples
+    --------
+    >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+    >>> from uwsnake.control import JointPD
+    >>> from uwsnake.plots.figures import plot_joint_angles
+    >>> result = simulate(FullModel(SnakeParams.paper()), JointPD(9, 0.01), LateralUndulation(8),
+    ...                   duration=0.5)
+    >>> figure = plot_joint_angles(result)
+    >>> len(figure.axes)  # one panel per joint
+    8
     """
     result = check_result(result)
     return joint_panels(
@@ -401,7 +412,7 @@ def standard_figures(
         figures of :func:`uwsnake.plots.l1.l1_figures` whose signals the run logs
         (``"ideal_deviation"``, ``"uncertainty_matched"``, ``"uncertainty_unmatched"``).
         Their captions in words are :data:`uwsnake.plots.captions.FIGURE_CAPTIONS`.
-        A run of more than :data:`FIGURE_ROWS` samples is shown decimated to at most that
+        A run of more than ``FIGURE_ROWS`` samples is shown decimated to at most that
         many (every k-th sample, and the last), which each figure notes.
     """
     result = check_result(result)

@@ -2,7 +2,7 @@
 
 The executors write a run chunk by chunk into a *store* under names (``time``, ``states``,
 ``torques``, ``joint_references``, ``heading_references``, ``signal.<name>``) and get the
-arrays back from :meth:`finish`:
+arrays back from its ``finish(rows)``:
 
 - :class:`MemoryStore` preallocates every array (``simulate(...)``, sweeps, the benchmark);
 - :class:`DiskStore` appends each chunk to ``timeseries.<name>.npy`` in a directory (the
@@ -68,7 +68,20 @@ def series_name(file: str) -> str | None:
 
 
 def spans(rows: int, size: int):
-    """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``."""
+    """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``.
+
+    Parameters
+    ----------
+    rows : int
+        Number of rows.
+    size : int
+        Rows per piece (the last piece may be shorter).
+
+    Yields
+    ------
+    tuple of int
+        ``(start, stop)`` of one piece.
+    """
     for start in range(0, rows, size):
         yield start, min(start + size, rows)
 

@@ -100,7 +100,29 @@ class Result:
         return self.states[:, self.layout.velocity]
 
     def after(self, t_start: float) -> np.ndarray:
-        """Boolean mask of the samples with ``time >= t_start``."""
+        """Boolean mask of the samples with ``time >= t_start``.
+
+        Parameters
+        ----------
+        t_start : float
+            The first instant kept [s].
+
+        Returns
+        -------
+        ndarray of bool, shape (N,)
+            True where ``time >= t_start``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+        >>> from uwsnake.control import JointPD
+        >>> model = FullModel(SnakeParams.paper())
+        >>> result = simulate(model, JointPD(9, 0.01), LateralUndulation(8), duration=1.0)
+        >>> late = result.after(0.5)
+        >>> int(late.sum()), float(result.time[late][0])
+        (51, 0.5)
+        """
         return self.time >= t_start - 1e-12 * max(1.0, abs(t_start))
 
     @property
@@ -109,7 +131,18 @@ class Result:
         return isinstance(self.states, np.memmap)
 
     def window(self, start: int, stop: int) -> Result:
-        """Rows ``start..stop - 1`` as a Result held in memory (the same metadata)."""
+        """Rows ``start..stop - 1`` as a Result held in memory (the same metadata).
+
+        Parameters
+        ----------
+        start, stop : int
+            The half-open row range.
+
+        Returns
+        -------
+        Result
+            The rows, signals included.
+        """
         heading = self.heading_references
         return Result(
             time=read_rows(self.time, start, stop),
@@ -130,6 +163,16 @@ class Result:
 
         By default a run on disk comes in windows of :data:`WINDOW_ROWS` rows, a run in memory
         as one window (itself).
+
+        Parameters
+        ----------
+        size : int, optional
+            Rows per window (default: as above).
+
+        Yields
+        ------
+        tuple of (int, Result)
+            The first row of the window and the window as a Result.
         """
         rows = len(self.time)
         if size is None and not self.streamed:
@@ -139,7 +182,18 @@ class Result:
             yield start, self.window(start, stop)
 
     def decimated(self, step: int) -> Result:
-        """Every ``step``-th sample (and the last one), in memory; ``step=1``: ``self``."""
+        """Every ``step``-th sample (and the last one), in memory; ``step=1``: ``self``.
+
+        Parameters
+        ----------
+        step : int
+            Keep one sample in ``step``.
+
+        Returns
+        -------
+        Result
+            The decimated run.
+        """
         if step <= 1:
             return self
         parts = []
