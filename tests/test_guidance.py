@@ -13,7 +13,7 @@ from uwsnake.control.guided import GuidedController
 from uwsnake.control.heading import HeadingController
 from uwsnake.control.pd import JointPD
 from uwsnake.experiments import load_scenario, run_scenario
-from uwsnake.experiments.direction import extra_metrics
+from uwsnake.experiments.builders.direction import extra_metrics
 from uwsnake.references.gaits import LateralUndulation
 from uwsnake.references.guidance import (
     StraightLineLOS,

@@ -21,7 +21,7 @@ from uwsnake.experiments import (
     unregister_controller,
 )
 from uwsnake.experiments.benchmark import run_benchmark
-from uwsnake.experiments.builders import PDConfig
+from uwsnake.experiments.builders.joint import PDConfig
 from uwsnake.models.chain import chain_matrices
 
 
@@ -116,3 +116,44 @@ def test_after_unregistering_toy_is_an_error_naming_the_choices(tmp_path):
     assert "toy.gain" not in SCHEMA
     with pytest.raises(ValueError, match="'toy' is not registered"):
         unregister_controller("toy")
+
+
+def build_toy_wrapper(scenario, context):
+    return build_toy(scenario, context)
+
+
+def test_a_wrapping_controller_writes_the_tables_of_the_one_it_wraps(toy):
+    """The registry entry's ``wraps`` is how ``used_sections`` follows a chain of wrappers."""
+    register_controller(
+        "toy_wrapper", build_toy_wrapper, joint=False, wraps=lambda scenario, outer: ("toy", ())
+    )
+    try:
+        scenario = load_scenario("pd-lateral-undulation").with_overrides(
+            {"controller": "toy_wrapper", "toy.gain": 3.0}
+        )
+        assert "toy" in scenario.used_sections()
+        assert "pd" not in scenario.used_sections()
+        assert "[toy]" in scenario.to_toml()
+        with pytest.raises(ValueError, match="wraps=3 is not callable"):
+            register_controller("other", build_toy, wraps=3)
+    finally:
+        unregister_controller("toy_wrapper")
+
+
+@pytest.mark.parametrize(
+    ("old", "name", "new"),
+    [
+        ("uwsnake.experiments.scenario", "setup_run", "uwsnake.experiments.assembly"),
+        ("uwsnake.experiments.scenario", "robot_params", "uwsnake.experiments.assembly"),
+        ("uwsnake.experiments.scenario", "run_scenario", "uwsnake.experiments.running"),
+        ("uwsnake.experiments.builders", "PDConfig", "uwsnake.experiments.builders.joint"),
+        ("uwsnake.experiments.baselines", "MRACConfig", "uwsnake.experiments.builders.baselines"),
+        ("uwsnake.experiments.direction", "LOSConfig", "uwsnake.experiments.builders.direction"),
+    ],
+)
+def test_moved_names_load_from_their_old_module_with_a_deprecation_warning(old, name, new):
+    import importlib
+
+    with pytest.warns(DeprecationWarning, match=f"{old}.{name} moved to {new}.{name}"):
+        value = getattr(importlib.import_module(old), name)
+    assert value is getattr(importlib.import_module(new), name)

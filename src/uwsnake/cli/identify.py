@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from uwsnake.experiments import load_scenario
-from uwsnake.experiments.scenario import robot_params
+from uwsnake.experiments.assembly import robot_params
 from uwsnake.identification import (
     COEFFICIENTS,
     NoiseLevels,

@@ -7,7 +7,7 @@ Carlo sweep) share the controller's linear form, the reference and the timing, s
 They also share the design: the controllers are designed on the nominal robot (the ``robot``
 table), never on the simulated plant, so scenarios whose values differ only in
 :data:`SAMPLE_KEYS` get one controller, reference and post-processing, built once by
-:func:`~uwsnake.experiments.scenario.setup_run`, each with its own plant, disturbance and
+:func:`~uwsnake.experiments.assembly.setup_run`, each with its own plant, disturbance and
 seed. The key is the scenario's values, not the objects: two equal scenarios loaded apart
 share a design too. Only runs the compiled executor takes share one (there the controller is
 its linear form, which has no state); the others get their own.
@@ -18,9 +18,9 @@ from __future__ import annotations
 import dataclasses
 import json
 
+from uwsnake.experiments.assembly import plant_parts, setup_run
 from uwsnake.experiments.parts import RunSetup
-from uwsnake.experiments.scenario import Scenario, plant_params, setup_run
-from uwsnake.models.full import FullModel
+from uwsnake.experiments.scenario import Scenario
 from uwsnake.sim import Result, SimulationDiverged, compiled_obstacles, run_many
 
 __all__ = ["KEPT_DESIGNS", "SAMPLE_KEYS", "run_scenarios", "setups"]
@@ -72,7 +72,7 @@ def run_scenarios(
 
 
 def setups(scenarios: list[Scenario], designs: dict | None = None) -> list[RunSetup]:
-    """:func:`~uwsnake.experiments.scenario.setup_run` of each scenario, designs shared.
+    """:func:`~uwsnake.experiments.assembly.setup_run` of each scenario, designs shared.
 
     A scenario whose values equal an earlier one's outside :data:`SAMPLE_KEYS`, and whose
     run the compiled executor takes, reuses that one's design (module docstring).
@@ -106,17 +106,18 @@ def _with_samples(template: RunSetup, scenario: Scenario) -> RunSetup:
     """``template``'s design with the plant, disturbance and seed of ``scenario``.
 
     ``scenario`` differs from ``template.scenario`` only in :data:`SAMPLE_KEYS`; what
-    :func:`~uwsnake.experiments.scenario.setup_run` builds from those keys is built again
+    :func:`~uwsnake.experiments.assembly.setup_run` builds from those keys is built again
     here, the same way (``tests/test_parallel_sweep.py`` checks that the runs are
     bit-identical); the controller, reference, disturbance (a fresh one of the same
     configuration) and post-processing are the template's, which the builders make from the
     design keys alone.
     """
-    plant = plant_params(scenario, template.nominal)
+    plant = plant_parts(scenario, template.nominal)
     disturbance = template.simulation.disturbance  # built from the design keys alone
     simulation = dataclasses.replace(
         template.simulation,
-        model=FullModel(plant, current_added_mass=scenario.robot.current_added_mass),
+        model=plant.model,
+        plant_schedule=plant.schedule,
         disturbance=None if disturbance is None else disturbance.fresh(),
         seed=scenario.seed,
     )

@@ -42,9 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
+from uwsnake.experiments.assembly import robot_params
 from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, run_parallel
 from uwsnake.experiments.registry import CONTROLLERS, JOINT_CONTROLLERS
-from uwsnake.experiments.scenario import Scenario, load_scenario, robot_params
+from uwsnake.experiments.scenario import Scenario, load_scenario
 from uwsnake.experiments.schema import ScenarioError
 from uwsnake.experiments.sweep.evaluation import METRIC_UNITS, METRICS, evaluate
 from uwsnake.experiments.sweep.writers import format_number, write_csv
@@ -256,7 +257,7 @@ def run_benchmark(
     ----------
     controllers : sequence of str, optional
         Default: every registered joint controller
-        (:data:`uwsnake.experiments.builders.JOINT_CONTROLLERS`).
+        (:data:`uwsnake.experiments.registry.JOINT_CONTROLLERS`).
     cases : sequence of str, optional
         Names in :data:`CASES`; default all.
     duration : float

@@ -149,7 +149,7 @@ def estimate_run(scenario, *, stream: bool | None = False) -> RunEstimate:
     ``stream``: the run is recorded on disk (True), in memory (False), or on disk when its
     rows would take more than :data:`STREAM_BYTES` of memory (None, ``uwsnake run``).
     """
-    from uwsnake.experiments.scenario import robot_params  # loaded with the scenario, not the CLI
+    from uwsnake.experiments.assembly import robot_params  # loaded with the scenario, not the CLI
     from uwsnake.sim.result import WINDOW_ROWS
     from uwsnake.sim.streaming import POST_WARMUP_ROWS
 

@@ -24,7 +24,9 @@ from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.control.l1_bandwidth import filter_bandwidth
 from uwsnake.control.l1_condition import UncertaintySet, design_filter, l1_condition
 from uwsnake.control.l1_margins import joint_margins
-from uwsnake.experiments.scenario import Scenario, run_scenario, setup_run
+from uwsnake.experiments.assembly import setup_run
+from uwsnake.experiments.running import run_scenario
+from uwsnake.experiments.scenario import Scenario
 from uwsnake.sim import SimulationDiverged
 from uwsnake.validation import check_integer, check_real
 

@@ -8,20 +8,22 @@ run. :func:`uwsnake.experiments.setup_run` composes the parts into a :class:`Run
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from uwsnake.blas import one_blas_thread
 from uwsnake.control.base import Controller
+from uwsnake.experiments.settings import ScenarioError
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation
+from uwsnake.sim.streaming import post_signals
 
-__all__ = ["BuildContext", "ControllerParts", "RunSetup"]
+__all__ = ["BuildContext", "ControllerParts", "PlantParts", "RunSetup"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,23 @@ class BuildContext:
     nominal: SnakeParams
     reference: Callable
     disturbance: Disturbance | None
+
+
+@dataclass(frozen=True)
+class PlantParts:
+    """The simulated plant of a run (:func:`uwsnake.experiments.assembly.plant_parts`).
+
+    Attributes
+    ----------
+    model : FullModel
+        The plant: the design robot with the ``plant`` table's scales.
+    schedule : callable or None
+        ``t -> SnakeParams`` for a time-varying plant (``plant.normal_drag_oscillation``),
+        else ``None``.
+    """
+
+    model: FullModel
+    schedule: Callable[[float], SnakeParams] | None = None
 
 
 @dataclass(frozen=True)
@@ -126,9 +145,32 @@ class RunSetup:
         """The plant disturbance."""
         return self.simulation.disturbance
 
-    def finish(self, result: Result) -> Result:
-        """Return ``result`` with the post-processed signals added."""
-        signals = dict(result.signals)
-        for function in self.post:
-            signals.update(function(result))
-        return dataclasses.replace(result, signals=signals)
+    def finish(self, result: Result, store=None) -> Result:
+        """Return ``result`` with the post-processed signals (:attr:`post`) added.
+
+        The one way a run is finished, whichever executor ran it. A run recorded on disk
+        (``store``, :mod:`uwsnake.sim.recorder`) is post-processed window by window
+        (:func:`uwsnake.sim.streaming.post_signals`).
+
+        Parameters
+        ----------
+        result : Result
+            The run as the executor returned it (or the partial run of a divergence).
+        store : optional
+            The store the rows were written to; needed for a run on disk.
+
+        Raises
+        ------
+        ScenarioError
+            If a post-processing cannot be computed window by window; the message lists the
+            keys the scenario sets.
+        """
+        try:
+            with one_blas_thread():
+                for function in self.post:
+                    result = post_signals(result, function, store)
+        except ValueError as error:  # a post-processing that a run on disk cannot window
+            raise ScenarioError(
+                f"scenario {self.scenario.name!r}: {error}; {self.scenario.settings_text()}"
+            ) from None
+        return result

@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, is_dataclass
 from functools import partial
 
-from uwsnake.experiments.baselines import (
+from uwsnake.experiments.builders.baselines import (
     ComputedTorqueConfig,
     MRACConfig,
     SlidingModeConfig,
@@ -26,7 +26,18 @@ from uwsnake.experiments.baselines import (
     build_mrac,
     build_sliding_mode,
 )
-from uwsnake.experiments.builders import (
+from uwsnake.experiments.builders.direction import (
+    HeadingConfig,
+    LOSConfig,
+    OrientationConfig,
+    build_heading,
+    build_los,
+    build_orientation,
+    heading_wraps,
+    los_wraps,
+    orientation_wraps,
+)
+from uwsnake.experiments.builders.joint import (
     L1Config,
     L1TrackingConfig,
     PDConfig,
@@ -45,14 +56,6 @@ from uwsnake.experiments.config import (
     RunConfig,
     SensorConfig,
     SimulationConfig,
-)
-from uwsnake.experiments.direction import (
-    HeadingConfig,
-    LOSConfig,
-    OrientationConfig,
-    build_heading,
-    build_los,
-    build_orientation,
 )
 from uwsnake.references.gaits import EelLike, LateralUndulation
 
@@ -86,12 +89,18 @@ class ControllerEntry:
     joint : bool
         A joint (gait-tracking) controller, the family ``uwsnake benchmark`` compares;
         direction and guidance controllers that wrap one are not.
+    wraps : callable or None
+        For a controller that wraps another, ``wraps(scenario, outermost) -> (name, tables)``:
+        the wrapped controller's name and the further tables it reads (``outermost``: it is
+        the run's ``controller``); :meth:`Scenario.used_sections
+        <uwsnake.experiments.scenario.Scenario.used_sections>` follows the chain.
     """
 
     builder: Callable
     config: type | None
     section: str
     joint: bool
+    wraps: Callable | None = None
 
 
 #: The scenario-wide sections by TOML table (``""``: the top-level keys).
@@ -122,10 +131,12 @@ CONTROLLERS: dict[str, ControllerEntry] = {
         build_sliding_mode, SlidingModeConfig, "sliding_mode", joint=True
     ),
     "orientation_l1": ControllerEntry(
-        build_orientation, OrientationConfig, "orientation", joint=False
+        build_orientation, OrientationConfig, "orientation", joint=False, wraps=orientation_wraps
     ),
-    "heading_p": ControllerEntry(build_heading, HeadingConfig, "heading", joint=False),
-    "los": ControllerEntry(build_los, LOSConfig, "los", joint=False),
+    "heading_p": ControllerEntry(
+        build_heading, HeadingConfig, "heading", joint=False, wraps=heading_wraps
+    ),
+    "los": ControllerEntry(build_los, LOSConfig, "los", joint=False, wraps=los_wraps),
 }
 
 #: The disturbances by ``disturbance.kind``: ``build(scenario, nominal) -> Disturbance | None``.
@@ -182,6 +193,7 @@ def register_controller(
     config: type | None = None,
     section: str | None = None,
     joint: bool = True,
+    wraps: Callable | None = None,
 ) -> None:
     """Make ``controller = "<name>"`` available in scenarios.
 
@@ -200,6 +212,10 @@ def register_controller(
     joint : bool
         A joint (gait-tracking) controller, compared by ``uwsnake benchmark``; direction and
         guidance controllers that wrap one pass ``False``.
+    wraps : callable, optional
+        For a controller that wraps another: ``wraps(scenario, outermost) -> (name, tables)``
+        (:class:`ControllerEntry`), so that the tables of the wrapped one are written with
+        the scenario.
 
     Raises
     ------
@@ -214,6 +230,8 @@ def register_controller(
         raise ValueError(f"name={name!r} is already registered; valid: not in {list(CONTROLLERS)}")
     if not callable(builder):
         raise ValueError(f"builder={builder!r} is not callable; valid: build(scenario, context)")
+    if wraps is not None and not callable(wraps):
+        raise ValueError(f"wraps={wraps!r} is not callable; valid: wraps(scenario, outermost)")
     if config is not None:
         if not (isinstance(config, type) and is_dataclass(config)):
             raise ValueError(f"config={config!r} is not a dataclass; valid: a frozen dataclass")
@@ -222,7 +240,7 @@ def register_controller(
                 f"section={section!r} is taken or not an identifier; valid: a new table name, "
                 f"not one of {sorted(sections())}"
             )
-    CONTROLLERS[name] = ControllerEntry(builder, config, section, joint=joint)
+    CONTROLLERS[name] = ControllerEntry(builder, config, section, joint=joint, wraps=wraps)
 
 
 def unregister_controller(name: str) -> None:

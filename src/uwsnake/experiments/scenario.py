@@ -1,52 +1,49 @@
-"""Scenarios: load and validate, build the plant, controller and reference, and run.
+"""The scenario value: load and validate a scenario, address its keys, write it back.
 
 A :class:`Scenario` holds every key by dotted path (``scenario["gait.amplitude"]``, what
 overrides and sweeps address) and the same values as typed, frozen sections
 (``scenario.gait.amplitude``, ``scenario.section("l1")``), which the builders read.
-:func:`setup_run` composes the parts of a run in one place and returns a frozen
-:class:`~uwsnake.experiments.parts.RunSetup`.
+Assembling a run from it is :mod:`uwsnake.experiments.assembly` (:func:`setup_run`);
+running it, :mod:`uwsnake.experiments.running` (:func:`run_scenario`). Those names still
+load from here, with a DeprecationWarning, for one release.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import tomli_w
 
-from uwsnake.blas import one_blas_thread
+from uwsnake._lazy import moved_exports
 from uwsnake.experiments.builtin import builtin_names, builtin_text
-from uwsnake.experiments.parts import BuildContext, RunSetup
-from uwsnake.experiments.registry import CONTROLLERS, DISTURBANCES, GAITS, SECTIONS, sections
+from uwsnake.experiments.registry import CONTROLLERS, SECTIONS, sections
 from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
 from uwsnake.experiments.settings import section_config
-from uwsnake.models.full import FullModel
-from uwsnake.models.layout import StateLayout
-from uwsnake.params import SnakeParams
-from uwsnake.sim import (
-    Actuators,
-    JointQuantiser,
-    JointSensorNoise,
-    Simulation,
-    SimulationDiverged,
-    run_simulation,
-)
-from uwsnake.sim.result import Result
-from uwsnake.sim.streaming import post_signals
 
-__all__ = [
-    "Scenario",
-    "builtin_names",
-    "load_scenario",
-    "run_scenario",
-    "setup_run",
-    "simulate_setup",
-]
+__all__ = ["Scenario", "builtin_names", "load_scenario"]
+
+#: The names that moved out of this module, by their new module (loaded by ``__getattr__``).
+_MOVED = {
+    **dict.fromkeys(
+        (
+            "actuator_efficiency",
+            "actuators",
+            "gait",
+            "initial_state",
+            "joint_sensors",
+            "normal_drag_schedule",
+            "plant_params",
+            "robot_params",
+            "setup_run",
+        ),
+        "uwsnake.experiments.assembly",
+    ),
+    **dict.fromkeys(("run_scenario", "simulate_setup"), "uwsnake.experiments.running"),
+}
+__getattr__, __dir__ = moved_exports(__name__, _MOVED)
 
 
 @dataclass(frozen=True)
@@ -165,7 +162,7 @@ class Scenario:
         The scenario-wide tables (:data:`~uwsnake.experiments.registry.SECTIONS`, ``""`` for
         the top-level keys) always; then the table of ``controller``
         (:data:`~uwsnake.experiments.registry.CONTROLLERS`) and the tables of the controllers
-        it wraps (:data:`_WRAPPED`): ``orientation_l1`` reads ``l1``; ``heading_p`` the
+        it wraps (each entry's ``wraps``): ``orientation_l1`` reads ``l1``; ``heading_p`` the
         ``orientation`` schedule and ``heading.joint``'s; ``los`` ``los.direction``'s.
         """
         used = set(SECTIONS)
@@ -174,13 +171,21 @@ class Scenario:
             entry = CONTROLLERS[name]
             if entry.config is not None:
                 used.add(entry.section)
-            wrapped = _WRAPPED.get(name)
-            if wrapped is None:
+            if entry.wraps is None:
                 break
-            name, extra = wrapped(self, outermost)
+            name, extra = entry.wraps(self, outermost)
             used.update(extra)
             outermost = False
         return frozenset(used)
+
+    def settings_text(self) -> str:
+        """The keys this scenario sets (its name and description left out), as one line."""
+        shown = [
+            f"{path}={self[path]!r}"
+            for path in sorted(self.explicit)
+            if path not in ("name", "description")
+        ]
+        return "the scenario sets " + (", ".join(shown) if shown else "no keys")
 
     def to_toml(self, *, every_section: bool = False) -> str:
         """Return the scenario as run: every key of :meth:`used_sections`, resolved.
@@ -199,20 +204,6 @@ class Scenario:
                 if (key if isinstance(value, dict) else "") in used
             }
         return tomli_w.dumps(table)
-
-
-def _heading_wraps(scenario: Scenario, outermost: bool) -> tuple[str, tuple[str, ...]]:
-    # build_heading reads the orientation schedule; under LOS (_heading) it does not
-    return scenario.heading.joint, ("orientation",) if outermost else ()
-
-
-#: ``name -> wraps(scenario, outermost) -> (wrapped controller, further tables read)``: the
-#: direction controllers of :mod:`uwsnake.experiments.direction` and what they build on.
-_WRAPPED = {
-    "orientation_l1": lambda scenario, outermost: ("l1", ()),
-    "heading_p": _heading_wraps,
-    "los": lambda scenario, outermost: (scenario.los.direction, ()),
-}
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -251,249 +242,3 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {error}") from None
     return Scenario.from_dict(table)
-
-
-# -- building the run -----------------------------------------------------------------------
-
-
-def robot_params(scenario: Scenario) -> SnakeParams:
-    """Return the design robot's :class:`SnakeParams` from the ``robot`` table."""
-    robot = scenario.robot
-    fields = {
-        item.name: getattr(robot, item.name)
-        for item in dataclasses.fields(robot)
-        if item.name not in ("preset", "current_added_mass")
-        and getattr(robot, item.name) is not None
-    }
-    try:
-        return SnakeParams(**fields)
-    except ValueError as error:
-        raise ScenarioError(f"robot: {error}") from None
-
-
-def gait(scenario: Scenario, n_links: int):
-    """Return the gait reference of ``gait.kind`` from the ``gait`` table."""
-    config = scenario.gait
-    return GAITS[config.kind](
-        n_links - 1,
-        amplitude=config.amplitude,
-        frequency=config.frequency,
-        phase_shift=config.phase_shift,
-        offset=config.offset,
-    )
-
-
-def initial_state(scenario: Scenario, n_links: int) -> np.ndarray:
-    """Straight robot at ``initial.heading``, ``initial.position``, ``initial.velocity``."""
-    initial = scenario.initial
-    return StateLayout(n_links).straight(initial.heading, initial.position, initial.velocity)
-
-
-def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:
-    """Return the simulated plant: the nominal robot with the ``plant`` scales applied.
-
-    ``plant.drag_scale`` multiplies c_t, c_n, c_t2, c_n2, lambda2, lambda3;
-    ``plant.added_mass_scale`` multiplies mu_t, mu_n, lambda1.
-    """
-    plant = scenario.plant
-    scales = (
-        (plant.drag_scale, ("c_t", "c_n", "c_t2", "c_n2", "lambda2", "lambda3")),
-        (plant.added_mass_scale, ("mu_t", "mu_n", "lambda1")),
-    )
-    changes = {
-        name: scale * getattr(nominal, name)
-        for scale, names in scales
-        if scale != 1.0
-        for name in names
-    }
-    return nominal.replace(**changes) if changes else nominal
-
-
-def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
-    """Return ``t -> params`` with c_n, c_n2 (and their torques) scaled by ``1 + a sin(2 pi f t)``.
-
-    ``a = plant.normal_drag_oscillation``, ``f = plant.normal_drag_oscillation_frequency_hz``; the
-    coefficients are held over each sample period. ``None`` when ``a = 0``.
-    """
-    amplitude = scenario.plant.normal_drag_oscillation
-    if amplitude == 0.0:
-        return None
-    frequency = scenario.plant.normal_drag_oscillation_frequency_hz
-    names = ("c_n", "c_n2", "lambda2", "lambda3")  # lambda2, lambda3 are normal drag (erratum 5)
-
-    def schedule(t: float) -> SnakeParams:
-        factor = 1.0 + amplitude * math.sin(2.0 * math.pi * frequency * t)
-        return plant.replace(**{name: factor * getattr(plant, name) for name in names})
-
-    return schedule
-
-
-def actuator_efficiency(scenario: Scenario, n_links: int) -> np.ndarray | None:
-    """Return ``plant.actuator_efficiency`` as an array of n - 1 entries (``None``: all 1)."""
-    efficiency = scenario.plant.actuator_efficiency
-    if efficiency is None:
-        return None
-    if len(efficiency) != n_links - 1:
-        raise ScenarioError(
-            f"plant.actuator_efficiency has {len(efficiency)} entries; "
-            f"expected n - 1 = {n_links - 1}"
-        )
-    return np.asarray(efficiency)
-
-
-def joint_sensors(scenario: Scenario, n_links: int) -> tuple:
-    """The sensor stage of the ``sensor`` table: encoder noise, then quantisation."""
-    sensor, stages = scenario.sensor, []
-    if sensor.joint_angle_noise or sensor.joint_rate_noise:
-        stages.append(JointSensorNoise(n_links, sensor.joint_angle_noise, sensor.joint_rate_noise))
-    if sensor.joint_angle_resolution is not None:
-        stages.append(
-            JointQuantiser(n_links, sensor.joint_angle_resolution, sensor.joint_rate_resolution)
-        )
-    elif sensor.joint_rate_resolution is not None:
-        raise ScenarioError("sensor.joint_rate_resolution needs sensor.joint_angle_resolution")
-    return tuple(stages)
-
-
-def actuators(scenario: Scenario, n_links: int) -> Actuators:
-    """The actuator stage of the ``simulation`` table and ``plant.actuator_efficiency``."""
-    simulation = scenario.simulation
-    return Actuators(
-        torque_limit=simulation.torque_limit,
-        rate_limit=simulation.torque_rate_limit,
-        delay=simulation.actuator_delay,
-        efficiency=actuator_efficiency(scenario, n_links),
-    )
-
-
-def setup_run(scenario: Scenario) -> RunSetup:
-    """Build the model, controller, reference and initial state of ``scenario``.
-
-    The ``robot`` table is what the controllers are designed with; the simulated plant is
-    that robot with the ``plant`` table's departures (drag scale, drag oscillation, actuator
-    efficiency) and is measured through the ``sensor`` table's noise. In order: the design
-    robot and the plant, the gait, the disturbance (``disturbance.kind``), then the
-    controller (``controller``), whose parts may replace the reference and add
-    post-processing, figures and metrics.
-
-    Raises
-    ------
-    ScenarioError
-        If a table is inconsistent with the robot or a builder refuses its keys.
-    """
-    nominal = robot_params(scenario)
-    plant = plant_params(scenario, nominal)
-    model = FullModel(plant, current_added_mass=scenario.robot.current_added_mass)
-    n = nominal.n_links
-    reference = gait(scenario, n)
-    disturbance = DISTURBANCES[scenario.disturbance.kind](scenario, nominal)
-    if scenario.controller not in CONTROLLERS:  # unregistered since the scenario was loaded
-        raise ScenarioError(
-            f"controller={scenario.controller!r} is not one of {list(CONTROLLERS)}"
-        )
-    context = BuildContext(
-        model=model, nominal=nominal, reference=reference, disturbance=disturbance
-    )
-    parts = CONTROLLERS[scenario.controller].builder(scenario, context)
-    try:
-        simulation = Simulation(
-            model=model,
-            controller=parts.controller,
-            reference=reference if parts.reference is None else parts.reference,
-            duration=scenario.duration,
-            x0=initial_state(scenario, n),
-            actuators=actuators(scenario, n),
-            sensors=joint_sensors(scenario, n),
-            disturbance=disturbance,
-            plant_schedule=normal_drag_schedule(scenario, plant),
-            integrator=scenario.simulation.integrator,
-            rtol=scenario.simulation.rtol,
-            atol=scenario.simulation.atol,
-            substeps=scenario.simulation.substeps,
-            seed=scenario.seed,
-            metadata={"scenario": scenario.name, "transient": scenario.simulation.transient},
-        )
-    except ValueError as error:
-        raise ScenarioError(f"scenario {scenario.name!r}: {error}") from None
-    return RunSetup(
-        scenario=scenario,
-        simulation=simulation,
-        nominal=nominal,
-        transient=scenario.simulation.transient,
-        post=parts.post,
-        figures=parts.figures,
-        metrics=parts.metrics,
-    )
-
-
-def run_scenario(
-    scenario: Scenario, *, progress: bool | None = None, compiled: bool | None = None
-) -> Result:
-    """Build and simulate ``scenario`` (``compiled`` as in :func:`uwsnake.sim.simulate`).
-
-    Raises
-    ------
-    uwsnake.sim.SimulationDiverged
-        With the time, the state and the partial result.
-    """
-    with one_blas_thread():  # small matrices: threads only spin
-        return simulate_setup(setup_run(scenario), progress=progress, compiled=compiled)
-
-
-def _settings_text(scenario: Scenario) -> str:
-    """The keys ``scenario`` sets (its name and description left out), as one line."""
-    shown = [
-        f"{path}={scenario[path]!r}"
-        for path in sorted(scenario.explicit)
-        if path not in ("name", "description")
-    ]
-    return "the scenario sets " + (", ".join(shown) if shown else "no keys")
-
-
-def simulate_setup(
-    setup: RunSetup,
-    *,
-    progress: bool | None = None,
-    compiled: bool | None = None,
-    store=None,
-) -> Result:
-    """Simulate a built scenario and apply its post-processing (e.g. ideal signals).
-
-    ``store`` receives the rows (:mod:`uwsnake.sim.recorder`; default in memory); a run
-    recorded on disk is post-processed window by window
-    (:func:`uwsnake.sim.streaming.post_signals`).
-
-    Raises
-    ------
-    uwsnake.sim.SimulationDiverged
-        With the time, the state and the partial (post-processed) result.
-    ScenarioError
-        If the executor refuses the run (e.g. the controller's torque is not finite), or a
-        post-processing cannot be computed window by window; the message lists the keys the
-        scenario sets.
-    """
-    try:
-        result = run_simulation(
-            setup.simulation, compiled=compiled, progress=progress, store=store
-        )
-    except SimulationDiverged as error:
-        error.result = _finish(setup, error.result, store)
-        raise
-    except ValueError as error:  # e.g. a non-finite torque: name what the scenario set
-        raise ScenarioError(
-            f"scenario {setup.scenario.name!r}: {error}; {_settings_text(setup.scenario)}"
-        ) from None
-    return _finish(setup, result, store)
-
-
-def _finish(setup: RunSetup, result: Result, store) -> Result:
-    """``result`` with the scenario's post-processed signals (``RunSetup.post``)."""
-    try:
-        with one_blas_thread():
-            for function in setup.post:
-                result = post_signals(result, function, store)
-    except ValueError as error:  # a post-processing that a run on disk cannot window
-        raise ScenarioError(
-            f"scenario {setup.scenario.name!r}: {error}; {_settings_text(setup.scenario)}"
-        ) from None
-    return result

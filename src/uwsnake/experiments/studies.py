@@ -11,7 +11,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from uwsnake.analysis.metrics import tracking_metrics
-from uwsnake.experiments.scenario import Scenario, run_scenario
+from uwsnake.experiments.running import run_scenario
+from uwsnake.experiments.scenario import Scenario
 from uwsnake.io import atomic_write, ensure_directory, write_json
 from uwsnake.plots.figures import save_figure
 from uwsnake.sim import SimulationDiverged

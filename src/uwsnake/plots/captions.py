@@ -2,7 +2,7 @@
 
 :data:`FIGURE_CAPTIONS` holds one caption per figure name a run directory can hold
 (:func:`uwsnake.plots.figures.standard_figures`, the direction and LOS figures of
-:mod:`uwsnake.experiments.direction`); :func:`figure_caption` gives a figure its caption
+:mod:`uwsnake.experiments.builders.direction`); :func:`figure_caption` gives a figure its caption
 and, for a name it does not know, a caption from the name.
 """
 

@@ -2,7 +2,7 @@
 
 ``controller = "computed_torque" | "mrac" | "sliding_mode"`` with the tables
 ``computed_torque.*``, ``mrac.*`` and ``sliding_mode.*``. Every builder designs on the
-NOMINAL simplified model (:func:`uwsnake.experiments.builders.design_model`: the ``robot``
+NOMINAL simplified model (:func:`uwsnake.experiments.builders.joint.design_model`: the ``robot``
 table at ``design.v_ref``), never on the simulated plant, which may depart from it
 (``plant.*``, ``sensor.*``, ``disturbance.*``).
 """
@@ -25,7 +25,7 @@ from uwsnake.control.sliding_mode import (
     DEFAULT_SLIDING_SLOPE,
     SlidingModeController,
 )
-from uwsnake.experiments.builders import (
+from uwsnake.experiments.builders.joint import (
     DESIGN_KEYS,
     actuator_model,
     actuator_model_setting,

@@ -41,7 +41,7 @@ from uwsnake.control.orientation import (
     INJECTIONS,
     OrientationL1Controller,
 )
-from uwsnake.experiments.builders import DESIGN_KEYS, build_l1, build_pd, component_error
+from uwsnake.experiments.builders.joint import DESIGN_KEYS, build_l1, build_pd, component_error
 from uwsnake.experiments.parts import BuildContext, ControllerParts
 from uwsnake.experiments.settings import ScenarioError, setting
 from uwsnake.references.guidance import StraightLineLOS, WaypointLOS
@@ -57,6 +57,9 @@ __all__ = [
     "build_orientation",
     "direction_figures",
     "extra_metrics",
+    "heading_wraps",
+    "los_wraps",
+    "orientation_wraps",
 ]
 
 
@@ -260,6 +263,63 @@ def build_los(scenario, context: BuildContext) -> ControllerParts:
         raise component_error(scenario, error, section="los", keys=keys) from None
     controller = GuidedController(direction.controller, guidance)
     return _run_outputs(scenario, direction, controller=controller)
+
+
+def orientation_wraps(scenario, outermost: bool) -> tuple[str, tuple[str, ...]]:
+    """``orientation_l1`` wraps the joint L1 controller and reads no further table.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    outermost : bool
+        Whether this controller is the run's ``controller`` (not wrapped itself).
+
+    Returns
+    -------
+    tuple
+        The wrapped controller's name and the further tables read.
+    """
+    return "l1", ()
+
+
+def heading_wraps(scenario, outermost: bool) -> tuple[str, tuple[str, ...]]:
+    """``heading_p`` wraps ``heading.joint``; outermost, it reads the ``orientation`` schedule.
+
+    Under LOS (:func:`build_los`) the heading reference is the guidance law's, so the
+    schedule is not read.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    outermost : bool
+        Whether this controller is the run's ``controller`` (not wrapped itself).
+
+    Returns
+    -------
+    tuple
+        The wrapped controller's name and the further tables read.
+    """
+    return scenario.heading.joint, ("orientation",) if outermost else ()
+
+
+def los_wraps(scenario, outermost: bool) -> tuple[str, tuple[str, ...]]:
+    """``los`` wraps ``los.direction`` and reads no further table.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    outermost : bool
+        Whether this controller is the run's ``controller`` (not wrapped itself).
+
+    Returns
+    -------
+    tuple
+        The wrapped controller's name and the further tables read.
+    """
+    return scenario.los.direction, ()
 
 
 def extra_metrics(result: Result, scenario) -> dict[str, float]:
