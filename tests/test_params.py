@@ -60,3 +60,34 @@ def test_bad_values_name_the_field(kwargs, match):
 def test_replace_rejects_unknown_field():
     with pytest.raises(ValueError, match="unknown SnakeParams field"):
         SnakeParams().replace(drag=1.0)
+
+
+def test_the_coefficient_table_is_the_fluid_fields_of_snake_params():
+    from dataclasses import fields
+
+    from uwsnake.params import COEFFICIENTS, PARAMETER_UNITS, coefficient_names
+
+    names = [f.name for f in fields(SnakeParams) if f.init]
+    assert [c.name for c in COEFFICIENTS] == names[3:-1]  # after n_links, link_length, mass
+    assert list(PARAMETER_UNITS) == names
+    assert set(coefficient_names(family="drag")) | set(coefficient_names(family="added_mass")) == {
+        c.name for c in COEFFICIENTS
+    }
+    # a derived default is derived: left None it takes its formula, given it is kept
+    assert set(SnakeParams().derived) == set(coefficient_names(derived=True))
+    with pytest.raises(ValueError, match="family='lift' is not a coefficient family"):
+        coefficient_names(family="lift")
+
+
+def test_every_coefficient_reaches_the_kernel_and_the_robot_keys():
+    from uwsnake.experiments import SCHEMA
+    from uwsnake.models.full import FullModel
+    from uwsnake.params import COEFFICIENTS
+
+    base = SnakeParams(c_t2=0.3, c_n2=9.0, lambda1=1e-3, lambda2=2e-3, lambda3=3e-3, mu_t=0.1)
+    vector = FullModel(base).coefficients(base)
+    for item in COEFFICIENTS:
+        changed = base.replace(**{item.name: 2.0 * getattr(base, item.name)})
+        assert not (FullModel(changed).coefficients(changed) == vector).all(), item.name
+        key = SCHEMA[f"robot.{item.name}"]
+        assert (key.unit, key.default, key.minimum) == (item.unit, None, 0.0)

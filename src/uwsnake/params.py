@@ -10,30 +10,195 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import KW_ONLY, dataclass, field, fields
 
 from uwsnake.validation import check_integer, check_real
 
-__all__ = ["PARAMETER_UNITS", "SnakeParams"]
+__all__ = [
+    "COEFFICIENTS",
+    "FAMILIES",
+    "PARAMETER_UNITS",
+    "Coefficient",
+    "SnakeParams",
+    "coefficient",
+    "coefficient_names",
+    "unit_text",
+]
 
-#: The coefficients that default to a formula of the other fields (docs/errata.md, errata 5, 7).
-_DERIVED = ("c_t2", "c_n2", "lambda1", "lambda2", "lambda3")
-#: Units of the fields (SI; docs/conventions.md), shown in error messages and exports.
-PARAMETER_UNITS = {
-    "n_links": "-",
-    "link_length": "m",
-    "mass": "kg",
-    "c_t": "N s/m",
-    "c_n": "N s/m",
-    "c_t2": "N s^2/m^2",
-    "c_n2": "N s^2/m^2",
-    "mu_t": "kg",
-    "mu_n": "kg",
-    "lambda1": "kg m^2",
-    "lambda2": "N m s",
-    "lambda3": "N m s^2",
-    "current": "m/s",
-}
+#: The families of fluid coefficients: what a plant scale (``plant.drag_scale``,
+#: ``plant.added_mass_scale``) multiplies.
+FAMILIES = ("drag", "added_mass")
+
+
+@dataclass(frozen=True)
+class Coefficient:
+    """One fluid coefficient of :class:`SnakeParams`: the single place it is described.
+
+    Attributes
+    ----------
+    name : str
+        The :class:`SnakeParams` field (and the ``robot.<name>`` scenario key).
+    unit : str
+        SI unit, ASCII (``"N s^2/m^2"``; :func:`unit_text` for superscripts).
+    family : str
+        ``"drag"`` or ``"added_mass"`` (:data:`FAMILIES`).
+    normal_drag : bool
+        Part of the normal drag: varies with ``plant.normal_drag_oscillation`` (``lambda2``
+        and ``lambda3`` follow ``c_n``: strip theory, docs/errata.md erratum 5).
+    identifiable : bool
+        Estimable from a run's measured motion (:mod:`uwsnake.identification`).
+    description : str
+        One line, for the scenario keys and reports.
+    derivation : str or None
+        The formula of the default when the field is left ``None`` (text), else ``None``:
+        the field must be given (it has a literal default).
+    derive : callable or None
+        ``derive(params, l) -> float``, that formula, with ``l`` the half link length.
+    """
+
+    name: str
+    unit: str
+    family: str
+    normal_drag: bool
+    identifiable: bool
+    description: str
+    derivation: str | None = None
+    derive: Callable[[SnakeParams, float], float] | None = None
+
+
+#: The fluid coefficients, in :class:`SnakeParams` field order (paper Sec. 2.1, App. A;
+#: Kelasidi et al. 2014). Units, families, derived defaults, scenario keys and report tables
+#: are read from here.
+COEFFICIENTS: tuple[Coefficient, ...] = (
+    Coefficient("c_t", "N s/m", "drag", False, True, "linear tangential drag per link"),
+    Coefficient("c_n", "N s/m", "drag", True, True, "linear normal drag per link"),
+    Coefficient(
+        "c_t2",
+        "N s^2/m^2",
+        "drag",
+        False,
+        True,
+        "nonlinear tangential drag",
+        "c_t",
+        lambda p, l: p.c_t,  # erratum 7: c_t2 = c_t
+    ),
+    Coefficient(
+        "c_n2",
+        "N s^2/m^2",
+        "drag",
+        True,
+        True,
+        "nonlinear normal drag",
+        "c_n",
+        lambda p, l: p.c_n,  # erratum 7: c_n2 = c_n
+    ),
+    Coefficient("mu_t", "kg", "added_mass", False, False, "tangential added mass per link"),
+    Coefficient("mu_n", "kg", "added_mass", False, True, "normal added mass per link"),
+    Coefficient(
+        "lambda1",
+        "kg m^2",
+        "added_mass",
+        False,
+        True,
+        "added inertia",
+        "mu_n l^2/3",
+        lambda p, l: p.mu_n * l**2 / 3.0,  # erratum 5 (C_M = 1)
+    ),
+    Coefficient(
+        "lambda2",
+        "N m s",
+        "drag",
+        True,
+        True,
+        "linear fluid torque",
+        "c_n l^2/3",
+        lambda p, l: p.c_n * l**2 / 3.0,  # erratum 5, strip theory
+    ),
+    Coefficient(
+        "lambda3",
+        "N m s^2",
+        "drag",
+        True,
+        True,
+        "quadratic fluid torque",
+        "c_n2 l^3/4",
+        lambda p, l: p.c_n2 * l**3 / 4.0,  # erratum 5, strip theory
+    ),
+)
+
+_BY_NAME = {item.name: item for item in COEFFICIENTS}
+#: Units of the fields that are not fluid coefficients.
+_BODY_UNITS = {"n_links": "-", "link_length": "m", "mass": "kg", "current": "m/s"}
+
+
+def coefficient(name: str) -> Coefficient:
+    """Return the :class:`Coefficient` called ``name``.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a fluid coefficient.
+    """
+    if name not in _BY_NAME:
+        raise ValueError(f"name={name!r} is not a fluid coefficient; valid: {list(_BY_NAME)}")
+    return _BY_NAME[name]
+
+
+def coefficient_names(
+    *,
+    family: str | None = None,
+    normal_drag: bool | None = None,
+    identifiable: bool | None = None,
+    derived: bool | None = None,
+) -> tuple[str, ...]:
+    """The names of the coefficients that match every given filter, in table order.
+
+    Parameters
+    ----------
+    family : str, optional
+        Only this family (:data:`FAMILIES`).
+    normal_drag : bool, optional
+        Only the coefficients that are (not) part of the normal drag.
+    identifiable : bool, optional
+        Only the (non-)identifiable ones.
+    derived : bool, optional
+        Only the ones with (without) a derived default.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    ValueError
+        If ``family`` is not one of :data:`FAMILIES`.
+    """
+    if family is not None and family not in FAMILIES:
+        raise ValueError(f"family={family!r} is not a coefficient family; valid: {FAMILIES}")
+    return tuple(
+        item.name
+        for item in COEFFICIENTS
+        if (family is None or item.family == family)
+        and (normal_drag is None or item.normal_drag == normal_drag)
+        and (identifiable is None or item.identifiable == identifiable)
+        and (derived is None or (item.derive is not None) == derived)
+    )
+
+
+def unit_text(unit: str) -> str:
+    """``unit`` with its powers as superscripts (``"N s^2/m^2"`` -> ``"N s²/m²"``), for reports.
+
+    Parameters
+    ----------
+    unit : str
+        An ASCII unit as in :data:`PARAMETER_UNITS`.
+
+    Returns
+    -------
+    str
+    """
+    return unit.replace("^2", "\u00b2").replace("^3", "\u00b3")
 
 
 @dataclass(frozen=True)
@@ -105,23 +270,17 @@ class SnakeParams:
                 f"of inertia m (link_length/2)^2 / 3 = {inertia!r} kg m^2, beyond floating "
                 "point; valid: a link whose inertia is a normal float"
             )
-        for name in ("c_t", "c_n", "mu_t", "mu_n"):
+        for name in coefficient_names(derived=False):
             value = check_real(name, getattr(self, name), minimum=0.0, unit=PARAMETER_UNITS[name])
             object.__setattr__(self, name, value)
         derived = set()
         half = self.link_length / 2.0
-        for name in _DERIVED:
+        for name in coefficient_names(derived=True):  # in table order: lambda3 after c_n2
             if getattr(self, name) is None:
                 derived.add(name)
-                formula = {
-                    "c_t2": lambda: self.c_t,  # erratum 7: c_t2 = c_t
-                    "c_n2": lambda: self.c_n,  # erratum 7: c_n2 = c_n
-                    "lambda1": lambda: self.mu_n * half**2 / 3.0,  # erratum 5 (C_M = 1)
-                    "lambda2": lambda: self.c_n * half**2 / 3.0,  # erratum 5, strip theory
-                    "lambda3": lambda: self.c_n2 * half**3 / 4.0,  # erratum 5, strip theory
-                }[name]
+                derive = _BY_NAME[name].derive
                 try:
-                    object.__setattr__(self, name, formula())
+                    object.__setattr__(self, name, derive(self, half))
                 except OverflowError:  # a huge link length: refused as not finite below
                     object.__setattr__(self, name, math.inf)
             try:
@@ -274,3 +433,12 @@ class SnakeParams:
             / 3.0,
             current=current,
         )
+
+
+#: Units of the :class:`SnakeParams` fields (SI; docs/conventions.md), in field order, from
+#: :data:`COEFFICIENTS`; shown in error messages, exports and reports.
+PARAMETER_UNITS: dict[str, str] = {
+    item.name: _BY_NAME[item.name].unit if item.name in _BY_NAME else _BODY_UNITS[item.name]
+    for item in fields(SnakeParams)
+    if item.init
+}

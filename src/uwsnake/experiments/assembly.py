@@ -19,7 +19,7 @@ from uwsnake.experiments.scenario import Scenario
 from uwsnake.experiments.schema import ScenarioError
 from uwsnake.models.full import FullModel
 from uwsnake.models.layout import StateLayout
-from uwsnake.params import SnakeParams
+from uwsnake.params import SnakeParams, coefficient_names
 from uwsnake.sim import Actuators, JointQuantiser, JointSensorNoise, Simulation
 
 __all__ = [
@@ -72,13 +72,14 @@ def initial_state(scenario: Scenario, n_links: int) -> np.ndarray:
 def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:
     """Return the simulated plant: the nominal robot with the ``plant`` scales applied.
 
-    ``plant.drag_scale`` multiplies c_t, c_n, c_t2, c_n2, lambda2, lambda3;
-    ``plant.added_mass_scale`` multiplies mu_t, mu_n, lambda1.
+    ``plant.drag_scale`` multiplies the ``drag`` family of the coefficient table
+    (:data:`uwsnake.params.COEFFICIENTS`: c_t, c_n, c_t2, c_n2, lambda2, lambda3);
+    ``plant.added_mass_scale`` the ``added_mass`` family (mu_t, mu_n, lambda1).
     """
     plant = scenario.plant
     scales = (
-        (plant.drag_scale, ("c_t", "c_n", "c_t2", "c_n2", "lambda2", "lambda3")),
-        (plant.added_mass_scale, ("mu_t", "mu_n", "lambda1")),
+        (plant.drag_scale, coefficient_names(family="drag")),
+        (plant.added_mass_scale, coefficient_names(family="added_mass")),
     )
     changes = {
         name: scale * getattr(nominal, name)
@@ -99,7 +100,7 @@ def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
     if amplitude == 0.0:
         return None
     frequency = scenario.plant.normal_drag_oscillation_frequency_hz
-    names = ("c_n", "c_n2", "lambda2", "lambda3")  # lambda2, lambda3 are normal drag (erratum 5)
+    names = coefficient_names(normal_drag=True)  # c_n, c_n2, lambda2, lambda3 (erratum 5)
 
     def schedule(t: float) -> SnakeParams:
         factor = 1.0 + amplitude * math.sin(2.0 * math.pi * frequency * t)

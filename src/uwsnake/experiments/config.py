@@ -11,10 +11,11 @@ noise.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, make_dataclass
 
 from uwsnake.experiments.settings import setting
 from uwsnake.io.paths import name_problem
+from uwsnake.params import COEFFICIENTS, Coefficient, coefficient_names
 
 __all__ = [
     "DesignConfig",
@@ -49,8 +50,8 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
-class RobotConfig:
-    """``robot.*``: the design robot (:class:`uwsnake.params.SnakeParams`; unset: the preset)."""
+class _RobotBody:
+    """The ``robot`` keys that are not fluid coefficients (:class:`RobotConfig`)."""
 
     preset: str = setting("paper", "-", "base parameter set", choices=("paper",))
     current: tuple[float, ...] = setting((0.0, 0.0), "m/s", "ocean current (V_x, V_y)", size=2)
@@ -63,25 +64,29 @@ class RobotConfig:
     n_links: int | None = setting(None, "-", "number of links n (link 1 the tail)", minimum=2)
     link_length: float | None = setting(None, "m", "full length 2l of one link", positive=True)
     mass: float | None = setting(None, "kg", "mass of one link", positive=True)
-    c_t: float | None = setting(None, "N s/m", "linear tangential drag per link", minimum=0.0)
-    c_n: float | None = setting(None, "N s/m", "linear normal drag per link", minimum=0.0)
-    c_t2: float | None = setting(
-        None, "N s^2/m^2", "nonlinear tangential drag (default c_t)", minimum=0.0
-    )
-    c_n2: float | None = setting(
-        None, "N s^2/m^2", "nonlinear normal drag (default c_n)", minimum=0.0
-    )
-    mu_t: float | None = setting(None, "kg", "tangential added mass per link", minimum=0.0)
-    mu_n: float | None = setting(None, "kg", "normal added mass per link", minimum=0.0)
-    lambda1: float | None = setting(
-        None, "kg m^2", "added inertia (default mu_n l^2/3)", minimum=0.0
-    )
-    lambda2: float | None = setting(
-        None, "N m s", "linear fluid torque (default c_n l^2/3)", minimum=0.0
-    )
-    lambda3: float | None = setting(
-        None, "N m s^2", "quadratic fluid torque (default c_n2 l^3/4)", minimum=0.0
-    )
+
+
+def _coefficient_key(item: Coefficient) -> tuple[str, object, object]:
+    """The ``robot.<coefficient>`` field of one row of :data:`uwsnake.params.COEFFICIENTS`."""
+    doc = item.description
+    if item.derivation is not None:
+        doc = f"{doc} (default {item.derivation})"
+    return item.name, float | None, setting(None, item.unit, doc, minimum=0.0)
+
+
+#: ``robot.*``: the design robot (:class:`uwsnake.params.SnakeParams`; unset: the preset);
+#: one key per fluid coefficient of :data:`uwsnake.params.COEFFICIENTS`.
+RobotConfig = make_dataclass(
+    "RobotConfig",
+    [_coefficient_key(item) for item in COEFFICIENTS],
+    bases=(_RobotBody,),
+    frozen=True,
+    namespace={
+        "__doc__": "``robot.*``: the design robot (:class:`uwsnake.params.SnakeParams`; "
+        "unset: the preset).",
+        "__module__": __name__,
+    },
+)
 
 
 @dataclass(frozen=True)
@@ -136,11 +141,15 @@ class PlantConfig:
     drag_scale: float = setting(
         1.0,
         "-",
-        "plant drag / design drag (c_t, c_n, c_t2, c_n2, lambda2, lambda3)",
+        f"plant drag / design drag ({', '.join(coefficient_names(family='drag'))})",
         positive=True,
     )
     added_mass_scale: float = setting(
-        1.0, "-", "plant added mass / design added mass (mu_t, mu_n, lambda1)", positive=True
+        1.0,
+        "-",
+        "plant added mass / design added mass "
+        f"({', '.join(coefficient_names(family='added_mass'))})",
+        positive=True,
     )
     normal_drag_oscillation: float = setting(
         0.0,

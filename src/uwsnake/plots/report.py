@@ -24,6 +24,8 @@ from uwsnake.analysis.descriptions import METRIC_DESCRIPTIONS, describe
 from uwsnake.io import atomic_write
 from uwsnake.io.load import load_run, load_summary
 from uwsnake.io.png import DPI
+from uwsnake.params import PARAMETER_UNITS as SNAKE_PARAMETER_UNITS
+from uwsnake.params import unit_text
 from uwsnake.plots.captions import FIGURE_TITLES, figure_caption
 from uwsnake.plots.figures import standard_figures
 
@@ -39,21 +41,10 @@ METRIC_UNITS = {
 #: The two tracking errors of an L1 run, shown side by side above the metrics table.
 _TRACKING_PAIR = ("rms_y_minus_y_id", "rms_tracking_error")
 
-#: Units of the :class:`~uwsnake.params.SnakeParams` fields (SI).
+#: Units of the :class:`~uwsnake.params.SnakeParams` fields (SI), from the coefficient table
+#: (:data:`uwsnake.params.PARAMETER_UNITS`), with superscript powers.
 PARAMETER_UNITS = {
-    "n_links": "",
-    "link_length": "m",
-    "mass": "kg",
-    "c_t": "N s/m",
-    "c_n": "N s/m",
-    "c_t2": "N s\u00b2/m\u00b2",
-    "c_n2": "N s\u00b2/m\u00b2",
-    "mu_t": "kg",
-    "mu_n": "kg",
-    "lambda1": "kg m\u00b2",
-    "lambda2": "N m s",
-    "lambda3": "N m s\u00b2",
-    "current": "m/s",
+    name: "" if unit == "-" else unit_text(unit) for name, unit in SNAKE_PARAMETER_UNITS.items()
 }
 
 _CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; base-uri 'none'"
