@@ -20,7 +20,7 @@ from uwsnake.envs.kernel import sum_squares
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT, MAX_RATE
 from uwsnake.models.full import FullModel
 from uwsnake.references.commanded import CommandedUndulation
-from uwsnake.sim import Actuators, SampledLoop, Simulation
+from uwsnake.sim import Actuators, Integration, SampledLoop, Simulation
 
 __all__ = ["HeldTorque", "advance", "agent_simulation", "python_step"]
 
@@ -85,9 +85,8 @@ def agent_simulation(
         reference=gait,
         duration=controller.sample_time,
         actuators=Actuators(torque_limit=torque_limit),
-        integrator="rk4",  # the physics step of the env's contract
-        substeps=loop_substeps,
-        max_rate=MAX_RATE,
+        # the physics step of the env's contract
+        integration=Integration(integrator="rk4", substeps=loop_substeps, max_rate=MAX_RATE),
     )
     return controller, gait, simulation
 

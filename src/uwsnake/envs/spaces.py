@@ -14,6 +14,7 @@ import numpy as np
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
+from uwsnake.sim.integration import DEFAULT_MAX_RATE
 from uwsnake.validation import check_real
 
 __all__ = [
@@ -52,7 +53,7 @@ GAIT_PHASE_SHIFT = math.pi / 4
 #: Initial joint-angle noise as a fraction of ``reset_noise_scale``.
 JOINT_NOISE_FRACTION = 0.1
 #: Divergence bound on every link rate [rad/s] and CM velocity component [m/s] (as simulate).
-MAX_RATE = 1e3
+MAX_RATE = DEFAULT_MAX_RATE
 #: Bound of the CM position entries of the observation [m] (the observation is clipped there).
 POSITION_BOUND = 1e4
 

@@ -20,13 +20,14 @@ from uwsnake.experiments.schema import ScenarioError
 from uwsnake.models.full import FullModel
 from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams, coefficient_names
-from uwsnake.sim import Actuators, JointQuantiser, JointSensorNoise, Simulation
+from uwsnake.sim import Actuators, Integration, JointQuantiser, JointSensorNoise, Simulation
 
 __all__ = [
     "actuator_efficiency",
     "actuators",
     "gait",
     "initial_state",
+    "integration",
     "joint_sensors",
     "normal_drag_schedule",
     "plant_params",
@@ -147,6 +148,17 @@ def actuators(scenario: Scenario, n_links: int) -> Actuators:
     )
 
 
+def integration(scenario: Scenario) -> Integration:
+    """The plant's :class:`~uwsnake.sim.Integration` from the ``simulation`` table."""
+    simulation = scenario.simulation
+    return Integration(
+        integrator=simulation.integrator,
+        substeps=simulation.substeps,
+        rtol=simulation.rtol,
+        atol=simulation.atol,
+    )
+
+
 def plant_parts(scenario: Scenario, nominal: SnakeParams) -> PlantParts:
     """Return the simulated plant of ``scenario``: its model and its drag schedule.
 
@@ -213,10 +225,7 @@ def setup_run(scenario: Scenario) -> RunSetup:
             sensors=joint_sensors(scenario, n),
             disturbance=disturbance,
             plant_schedule=plant.schedule,
-            integrator=scenario.simulation.integrator,
-            rtol=scenario.simulation.rtol,
-            atol=scenario.simulation.atol,
-            substeps=scenario.simulation.substeps,
+            integration=integration(scenario),
             seed=scenario.seed,
             metadata={"scenario": scenario.name, "transient": scenario.simulation.transient},
         )

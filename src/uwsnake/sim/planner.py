@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -23,10 +24,11 @@ from uwsnake.progress import wants_progress
 from uwsnake.sim.actuators import Actuators
 from uwsnake.sim.compiled_loop import run_chunks
 from uwsnake.sim.disturbance import Disturbance
+from uwsnake.sim.integration import Integration
 from uwsnake.sim.python_loop import PROGRESS_SAMPLES, run_python, with_disturbance_post
 from uwsnake.sim.recorder import MemoryStore, read_rows
 from uwsnake.sim.result import Result
-from uwsnake.sim.simulation import Simulation, SimulationDiverged
+from uwsnake.sim.simulation import Simulation, SimulationDiverged, integration_from_keywords
 from uwsnake.sim.streaming import store_result, write_reference_rows
 
 __all__ = ["compiled_obstacles", "run_many", "run_simulation", "simulate"]
@@ -126,11 +128,7 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         a.sample_time,
         a.n_samples,
         a.t0,
-        a.integrator,
-        a.substeps,
-        a.rtol,
-        a.atol,
-        a.max_rate,
+        a.integration,
         a.model.n_links,
         a.model.params.link_length,
         a.disturbance is None,
@@ -138,11 +136,7 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         b.sample_time,
         b.n_samples,
         b.t0,
-        b.integrator,
-        b.substeps,
-        b.rtol,
-        b.atol,
-        b.max_rate,
+        b.integration,
         b.model.n_links,
         b.model.params.link_length,
         b.disturbance is None,
@@ -234,11 +228,11 @@ def _run_compiled(
         sample_time=first.sample_time,
         inputs=inputs,
         sink=sink,
-        integrator=first.integrator,
-        substeps=first.substeps,
+        integrator=first.integration.integrator,
+        substeps=first.integration.substeps,
         rtol=first.rtol,
         atol=first.atol,
-        max_rate=first.max_rate,
+        max_rate=first.integration.max_rate,
         progress=progress,
     )
     has_heading = any(headings)
@@ -273,10 +267,7 @@ def simulate(
     duration: float,
     x0: np.ndarray | None = None,
     t0: float = 0.0,
-    integrator: str = "adaptive",
-    substeps: int = 1,
-    rtol: float | None = None,
-    atol: float | None = None,
+    integration: Integration | None = None,
     torque_limit: float | np.ndarray | None = None,
     actuator_efficiency: np.ndarray | None = None,
     actuators: Actuators | None = None,
@@ -284,10 +275,10 @@ def simulate(
     sensor: Callable | Sequence[Callable] | None = None,
     plant_schedule: Callable[[float], SnakeParams] | None = None,
     seed: int = 0,
-    max_rate: float = 1e3,
     progress: bool | None = None,
-    metadata: dict | None = None,
+    metadata: dict[str, Any] | None = None,
     compiled: bool | None = None,
+    **deprecated: Any,
 ) -> Result:
     """Run the sampled-data closed loop of ``controller`` on the full model.
 
@@ -296,8 +287,8 @@ def simulate(
 
     Parameters
     ----------
-    model, controller, reference, duration, x0, t0, integrator, substeps, rtol, atol
-        As in :class:`~uwsnake.sim.Simulation`.
+    model, controller, reference, duration, x0, t0, integration
+        As in :class:`~uwsnake.sim.Simulation` (default integration: ``Integration()``).
     torque_limit : float or ndarray, shape (n - 1,), optional
         Symmetric actuator saturation [N m] (shorthand for ``actuators``).
     actuator_efficiency : ndarray, shape (n - 1,), optional
@@ -306,13 +297,16 @@ def simulate(
         The whole actuator stage (saturation, rate limit, delay, efficiency).
     sensor : callable or sequence of callable, optional
         ``sensor(t, x, rng) -> measured x`` (e.g. :class:`~uwsnake.sim.JointSensorNoise`).
-    disturbance, plant_schedule, seed, max_rate, metadata
+    disturbance, plant_schedule, seed, metadata
         As in :class:`~uwsnake.sim.Simulation`.
     progress : bool, optional
         Show a progress bar; default: on a terminal for runs of 5000 samples or more.
     compiled : bool, optional
         ``True`` demands the compiled executor (ValueError naming what prevents it),
         ``False`` the Python one; default: the planner's choice.
+    **deprecated
+        ``integrator``, ``substeps``, ``rtol``, ``atol``, ``max_rate``: the fields of
+        ``integration``, accepted for one release with a DeprecationWarning.
 
     Returns
     -------
@@ -323,6 +317,11 @@ def simulate(
     SimulationDiverged
         With the time, the last state and the partial result.
     """
+    integration = integration_from_keywords(integration, deprecated, caller="simulate")
+    if deprecated:
+        raise TypeError(
+            f"simulate() got an unexpected keyword argument {next(iter(deprecated))!r}"
+        )
     if actuators is not None and (torque_limit is not None or actuator_efficiency is not None):
         raise ValueError("give torque_limit and actuator_efficiency inside actuators, not beside")
     if actuators is None:
@@ -342,12 +341,8 @@ def simulate(
         sensors=sensors,
         disturbance=disturbance,
         plant_schedule=plant_schedule,
-        integrator=integrator,
-        substeps=substeps,
-        rtol=rtol,
-        atol=atol,
+        integration=Integration() if integration is None else integration,
         seed=seed,
-        max_rate=max_rate,
         metadata=metadata or {},
     )
     return run_simulation(simulation, compiled=compiled, progress=progress)

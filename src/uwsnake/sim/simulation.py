@@ -10,10 +10,14 @@ The executors (:mod:`uwsnake.sim.python_loop`, :mod:`uwsnake.sim.compiled_loop`)
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -24,16 +28,23 @@ from uwsnake.params import SnakeParams
 from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators, ActuatorState
 from uwsnake.sim.disturbance import Disturbance
+from uwsnake.sim.integration import ADAPTIVE_ATOL, ADAPTIVE_RTOL, INTEGRATORS, Integration
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer, check_real, check_sample_count
 
-__all__ = ["ADAPTIVE_ATOL", "ADAPTIVE_RTOL", "INTEGRATORS", "Simulation", "SimulationDiverged"]
+__all__ = [
+    "ADAPTIVE_ATOL",
+    "ADAPTIVE_RTOL",
+    "INTEGRATION_KEYWORDS",
+    "INTEGRATORS",
+    "Simulation",
+    "SimulationDiverged",
+]
 
-#: Plant integrators: Dormand-Prince 5(4) with error control in every sample interval (the
-#: default), fixed-step classical RK4 (both compiled), or scipy's DOP853 for verification.
-INTEGRATORS = ("adaptive", "rk4", "solve_ivp")
-#: Default local error tolerances of the ``"adaptive"`` integrator (docs/performance.md).
-ADAPTIVE_RTOL, ADAPTIVE_ATOL = 1e-8, 1e-10
+#: The former keyword arguments of :class:`Simulation` and :func:`~uwsnake.sim.simulate` that
+#: are now fields of :class:`~uwsnake.sim.integration.Integration` (accepted, with a
+#: DeprecationWarning, for one release).
+INTEGRATION_KEYWORDS = ("integrator", "substeps", "rtol", "atol", "max_rate")
 
 
 class SimulationDiverged(RuntimeError):
@@ -99,21 +110,13 @@ class Simulation:
     plant_schedule : callable, optional
         ``plant_schedule(t) -> SnakeParams`` held over ``[t, t + T)`` (same n and link
         length): a time-varying plant.
-    integrator : {"adaptive", "rk4", "solve_ivp"}
-        ``"adaptive"`` (default): compiled Dormand-Prince 5(4) steps controlled to ``rtol``,
-        ``atol`` inside each sample interval (the inputs are held, so the steps restart at
-        every sample); ``"rk4"``: compiled fixed-step RK4 with ``substeps`` steps per period;
-        ``"solve_ivp"``: scipy's DOP853 with ``rtol``, ``atol`` restarted every period (for
-        verification).
-    substeps : int
-        RK4 steps per period (>= 1; ``"rk4"`` only); the step divides T exactly.
-    rtol, atol : float, optional
-        Local error tolerances of ``"adaptive"`` (default :data:`ADAPTIVE_RTOL`,
-        :data:`ADAPTIVE_ATOL`) and ``"solve_ivp"`` (default 1e-10, 1e-12).
+    integration : Integration
+        How the plant is integrated (integrator, substeps, tolerances) and the divergence
+        bound ``max_rate`` (default ``Integration()``: adaptive Dormand-Prince 5(4)).
+        ``integrator=``, ``substeps=``, ``rtol=``, ``atol=`` and ``max_rate=`` are still
+        accepted for one release (DeprecationWarning) and read as attributes.
     seed : int
         Seed of the run's ``numpy.random.Generator`` (sensor and disturbance draws).
-    max_rate : float
-        Divergence bound on every link rate [rad/s] and CM speed component [m/s].
     metadata : dict
         Copied into ``Result.metadata``.
     """
@@ -128,13 +131,9 @@ class Simulation:
     sensors: Sequence[Callable] = ()
     disturbance: Disturbance | None = None
     plant_schedule: Callable[[float], SnakeParams] | None = None
-    integrator: str = "adaptive"
-    substeps: int = 1
-    rtol: float | None = None
-    atol: float | None = None
+    integration: Integration = field(default_factory=Integration)
     seed: int = 0
-    max_rate: float = 1e3
-    metadata: dict = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, FullModel):
@@ -142,22 +141,12 @@ class Simulation:
         if not isinstance(self.actuators, Actuators):
             raise ValueError(f"actuators={self.actuators!r} is not an Actuators")
         self._check_components()
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"integrator={self.integrator!r}; valid: {INTEGRATORS}")
-        check_integer("substeps", self.substeps, minimum=1)
-        if self.substeps != 1 and self.integrator != "rk4":
+        if not isinstance(self.integration, Integration):
             raise ValueError(
-                f"substeps={self.substeps!r} is for integrator='rk4'; the "
-                f"{self.integrator!r} integrator chooses its own steps (set rtol, atol)"
+                f"integration={self.integration!r} is not an Integration; valid: "
+                "uwsnake.sim.Integration(integrator=..., substeps=..., rtol=..., atol=...)"
             )
-        adaptive = self.integrator == "adaptive"
-        defaults = (ADAPTIVE_RTOL, ADAPTIVE_ATOL) if adaptive else (1e-10, 1e-12)
-        for name, default in zip(("rtol", "atol"), defaults, strict=True):
-            value = getattr(self, name)
-            value = default if value is None else check_real(name, value, positive=True)
-            object.__setattr__(self, name, value)
         check_integer("seed", self.seed, minimum=0)
-        check_real("max_rate", self.max_rate, positive=True)
         check_real("t0", self.t0, unit="s")
         sample_time = getattr(self.controller, "sample_time", None)
         check_real("controller.sample_time", sample_time, positive=True, unit="s")
@@ -252,6 +241,31 @@ class Simulation:
                     f"this reference give {inputs} inputs and need {n - 1} torques"
                 )
 
+    @property
+    def integrator(self) -> str:
+        """``integration.integrator``."""
+        return self.integration.integrator
+
+    @property
+    def substeps(self) -> int:
+        """``integration.substeps``."""
+        return self.integration.substeps
+
+    @property
+    def rtol(self) -> float:
+        """``integration.rtol``, resolved to its default."""
+        return self.integration.tolerances[0]
+
+    @property
+    def atol(self) -> float:
+        """``integration.atol``, resolved to its default."""
+        return self.integration.tolerances[1]
+
+    @property
+    def max_rate(self) -> float:
+        """``integration.max_rate``: the divergence bound [rad/s, m/s]."""
+        return self.integration.max_rate
+
     @cached_property
     def linear_form(self) -> LinearForm | None:
         """The controller's :class:`~uwsnake.control.LinearForm` (computed once), or None."""
@@ -311,3 +325,53 @@ class Simulation:
         if not math.isfinite(fastest) or not np.all(np.isfinite(x)):
             return "non-finite state"
         return f"a rate exceeded max_rate={self.max_rate:g}"
+
+
+def integration_from_keywords(
+    integration: Integration | None, keywords: dict[str, Any], *, caller: str
+) -> Integration | None:
+    """``integration`` with the deprecated ``INTEGRATION_KEYWORDS`` of ``keywords`` applied.
+
+    Pops them from ``keywords``; warns once if any was given. ``None`` when neither was.
+
+    Parameters
+    ----------
+    integration : Integration or None
+        The settings given as an object, if any.
+    keywords : dict
+        The caller's keyword arguments (modified: the deprecated ones are removed).
+    caller : str
+        Named in the warning.
+
+    Returns
+    -------
+    Integration or None
+    """
+    old = {name: keywords.pop(name) for name in INTEGRATION_KEYWORDS if name in keywords}
+    if not old:
+        return integration
+    warnings.warn(
+        f"{caller}({', '.join(f'{name}=' for name in old)}) is deprecated; pass "
+        f"integration=uwsnake.sim.Integration({', '.join(f'{name}=...' for name in old)})",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    if integration is None:
+        return Integration(**old)
+    return dataclasses.replace(integration, **old)
+
+
+_dataclass_init = Simulation.__init__
+
+
+@functools.wraps(_dataclass_init)
+def _init_accepting_integration_keywords(self: Simulation, **keywords: Any) -> None:
+    integration = integration_from_keywords(
+        keywords.pop("integration", None), keywords, caller="Simulation"
+    )
+    if integration is not None:
+        keywords["integration"] = integration
+    _dataclass_init(self, **keywords)
+
+
+Simulation.__init__ = _init_accepting_integration_keywords  # type: ignore[method-assign]
