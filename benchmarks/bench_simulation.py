@@ -270,7 +270,7 @@ def budget_model() -> dict:
     figures = {}
     for n in BUDGET_SIZES:
         model = FullModel(SnakeParams(n_links=n))
-        x = model.layout.straight(0.0, (0.0, 0.0), (0.0, 0.0))
+        x = model.layout.straight(0.0, position=(0.0, 0.0), velocity=(0.0, 0.0))
         u, w = np.zeros(n - 1), np.zeros(model.state_size)
         args = (model.coefficient_vector, model.geometry)
         rk4_interval(x, u, w, 1e-4, 1, *args)  # compile or load

@@ -26,7 +26,9 @@ def command(args: argparse.Namespace) -> int:
     workers = 1 if args.scheduler else min(check_workers(args.workers), total)
     for case in cases:  # every run within the budget, before the first starts
         for controller in controllers:
-            scenario = benchmark_scenario(case, controller, args.duration, args.set)
+            scenario = benchmark_scenario(
+                case, controller, duration=args.duration, overrides=args.set
+            )
             check_budget(scenario, copies=workers, **limits)
     ensure_directory(out)  # fail before the runs, not after
     done = []

@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.validation import check_array, check_integer, check_real
 
 __all__ = ["MAX_DELAY_SAMPLES", "ActuatorModel", "allocate", "limit_command"]
@@ -179,10 +180,20 @@ def allocate(command, low, high, weight: np.ndarray) -> np.ndarray:
     return np.clip(fit.x, low, high)
 
 
+@keyword_only_after
 def limit_command(
-    actuators: ActuatorModel, command, weight: np.ndarray
+    actuators: ActuatorModel, command, *, weight: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Allocate ``command`` into the actuators' box and advance the model by one sample.
+
+    Parameters
+    ----------
+    actuators : ActuatorModel
+        The controller's model of its actuators (advanced by one sample).
+    command : ndarray, shape (n - 1,)
+        The torque the law asks for [N m].
+    weight : ndarray, shape (n - 1, n - 1)
+        Keyword-only. The metric of the allocation (:func:`allocate`).
 
     Returns
     -------

@@ -55,6 +55,17 @@ def signal_names(base: str, count: int) -> list[str]:
 
     ``interconnect`` accepts the base name (``"phi"``) for all of them and slices
     (``"phi[0:3]"``). Index ``i`` is joint ``i + 1`` of docs/conventions.md.
+
+    Parameters
+    ----------
+    base : str
+        The signal's name.
+    count : int
+        Its number of entries.
+
+    Returns
+    -------
+    list of str
     """
     return [f"{base}[{i}]" for i in range(count)]
 
@@ -165,11 +176,36 @@ class Controller(ABC):
 
     @abstractmethod
     def reset(self, t0: float, x0: np.ndarray, reference: Reference) -> None:
-        """Clear the internal state before a run."""
+        """Clear the internal state before a run.
+
+        Parameters
+        ----------
+        t0 : float
+            Initial time [s].
+        x0 : ndarray, shape (2n + 4,)
+            The measured initial state.
+        reference : Reference
+            The reference at ``t0``.
+        """
 
     @abstractmethod
     def update(self, t: float, x: np.ndarray, reference: Reference) -> np.ndarray:
-        """Return the joint torques to hold over ``[t, t + T)``."""
+        """Return the joint torques to hold over ``[t, t + T)``.
+
+        Parameters
+        ----------
+        t : float
+            The sample instant [s].
+        x : ndarray, shape (2n + 4,)
+            The measured state (what the sensors give, never the plant's truth).
+        reference : Reference
+            The reference at ``t``.
+
+        Returns
+        -------
+        ndarray, shape (n - 1,)
+            The commanded joint torques [N m].
+        """
 
     def signals(self) -> dict[str, np.ndarray]:
         """Return the signals logged at the last update (none by default)."""

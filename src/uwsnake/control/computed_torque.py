@@ -172,7 +172,7 @@ class ComputedTorqueController(Controller):
         u = m.J1 @ (v + m.Mv1 @ phi + m.mu * dphi)
         self._signals = {"error": error, "error_rate": error_rate, "acceleration_command": v}
         if self.actuators is not None:
-            u = limit_command(self.actuators, u, self._j1_inv)[0]
+            u = limit_command(self.actuators, u, weight=self._j1_inv)[0]
         return u
 
     def signals(self) -> dict[str, np.ndarray]:

@@ -111,7 +111,15 @@ class HeadingController(Controller):
         return finite_heading(reference, controller="HeadingController")
 
     def offset(self, x: np.ndarray, reference: Reference) -> float:
-        """Return ``gamma`` [rad] for the measured state ``x`` and ``reference.heading``."""
+        """Return ``gamma`` [rad] for the measured state ``x`` and ``reference.heading``.
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            The measured state.
+        reference : Reference
+            The reference; its ``heading`` is the target [rad].
+        """
         varphi = float(StateLayout((np.size(x) - 4) // 2).heading(x))  # e^T theta / n, measured
         gamma = self.gain * wrap_angle(varphi - self._target(reference))  # Sec. 4.2
         return min(max(gamma, -self.gamma_max), self.gamma_max)

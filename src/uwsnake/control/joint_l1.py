@@ -330,7 +330,7 @@ class JointL1Controller(Controller):
         def applied(u_l1: np.ndarray) -> np.ndarray:
             # u_bar = u - K x, moved into the actuators' box (closest joint accelerations,
             # J1^-1 of eq. (1)); u_a = (what the actuators deliver) + K x
-            sent, received = limit_command(self.actuators, u_l1 - feedback, self._j1_inv)
+            sent, received = limit_command(self.actuators, u_l1 - feedback, weight=self._j1_inv)
             command.append(sent)
             delivered.append(received)
             return received + feedback

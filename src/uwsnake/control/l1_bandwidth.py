@@ -41,6 +41,18 @@ def scaled_filters(controller: JointL1Controller, scale: float) -> JointL1Contro
     stays stable over the whole set (its poles are multiplied by ``scale``). For ``D = 1/s``
     this is ``K -> scale K`` with ``D`` unchanged (the scenario key ``<section>.filter_gain``);
     ``D``'s extra poles (``<section>.d_poles``) are multiplied by ``scale``.
+
+    Parameters
+    ----------
+    controller : JointL1Controller
+        The design.
+    scale : float
+        The time scale (> 0): filter poles and bandwidths are multiplied by it.
+
+    Returns
+    -------
+    JointL1Controller
+        A new controller; ``controller`` is unchanged.
     """
     if not isinstance(controller, JointL1Controller):
         raise ValueError(f"controller={controller!r} is not a JointL1Controller")

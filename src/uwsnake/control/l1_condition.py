@@ -362,7 +362,15 @@ def _filter_bank(filters: tuple[LowPassFilter, ...]) -> tuple[np.ndarray, ...]:
 
 
 def matched_system(l1, filters: tuple[LowPassFilter, ...]) -> tuple[np.ndarray, ...]:
-    """``G_m = H_xm (I - C1)`` as ``(A, B, C, D)`` (states ``[x; q]``, output ``x``)."""
+    """``G_m = H_xm (I - C1)`` as ``(A, B, C, D)`` (states ``[x; q]``, output ``x``).
+
+    Parameters
+    ----------
+    l1 : L1Controller
+        The generic L1 controller (its state predictor's matrices).
+    filters : tuple of LowPassFilter
+        The matched filters C1, one per channel.
+    """
     n, m = l1.b_m.shape
     a_c, b_c, c_c = _filter_bank(filters)
     # x' = A_m x + b_m (f_m - C1 f_m), q' = A_c q + B_c f_m
@@ -378,6 +386,13 @@ def unmatched_system(l1, filters: tuple[LowPassFilter, ...] | None) -> tuple[np.
     Channels sharing a filter share one realisation of ``C2 H_m^-1 H_um``
     (:func:`~uwsnake.control.normal_form.unmatched_filter`, no cancellation); a channel
     takes its row of the realisation of its own filter.
+
+    Parameters
+    ----------
+    l1 : L1Controller
+        The generic L1 controller (its state predictor's matrices).
+    filters : tuple of LowPassFilter or None
+        The unmatched filters C2, one per channel (``None``: no unmatched channel).
     """
     n, m = l1.b_m.shape
     n_um = n - m

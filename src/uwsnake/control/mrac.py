@@ -294,7 +294,7 @@ class ModelReferenceAdaptiveController(Controller):
         # reference model x_m' = A_m x_m + b K_g r, exact for r held over [t, t + T)
         self.x_m = self._a_d @ self.x_m + self._b_d @ r
         if self.actuators is not None:
-            sent, delivered = limit_command(self.actuators, u, self._j1_inv)
+            sent, delivered = limit_command(self.actuators, u, weight=self._j1_inv)
             self.x_m += self._hedge @ (delivered - u)  # [5]: x_m sees the deficit
             u = sent
         return u

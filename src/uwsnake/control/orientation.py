@@ -301,7 +301,15 @@ class OrientationL1Controller(Controller):
         return finite_heading(reference, controller="OrientationL1Controller")
 
     def bias(self, x: np.ndarray, reference: Reference) -> tuple[float, float, float]:
-        """Return ``(nu, dnu, ddnu)`` for the measured state and advance the bias state."""
+        """Return ``(nu, dnu, ddnu)`` for the measured state and advance the bias state.
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            The measured state.
+        reference : Reference
+            The reference; its ``heading`` is the heading schedule [rad].
+        """
         layout = self._layout
         target = self._check_heading(reference)
         varphi = float(layout.heading(x))  # docs/conventions.md: varphi = e^T theta / n (measured)

@@ -158,6 +158,20 @@ def heading_loop_roots(
     The paper's bound ``mu^2 >= eta1 >= 0`` is necessary, not sufficient: this checks the
     values actually chosen (same parameters as :func:`closed_loop_polynomial`).
 
+    Parameters
+    ----------
+    mu : float
+        The heading loop's gain mu of the paper's eq. (9) [1/s].
+    bias_gain : float
+        The bias law's gain.
+    eta1, eta2, kappa, bias_form : optional
+        Keyword-only; as in :func:`closed_loop_polynomial`.
+
+    Returns
+    -------
+    ndarray
+        The closed-loop roots [1/s].
+
     Raises
     ------
     ValueError

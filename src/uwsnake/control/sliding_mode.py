@@ -141,7 +141,15 @@ class SlidingModeController(Controller):
         return self._measure @ x
 
     def sliding_variable(self, x: np.ndarray, reference: Reference) -> np.ndarray:
-        """Return ``s = de + lambda e`` for a measured full state, shape (n - 1,)."""
+        """Return ``s = de + lambda e`` for a measured full state, shape (n - 1,).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            A measured full state.
+        reference : Reference
+            The reference at the sample.
+        """
         z = self._measure @ x
         error = reference.joint_angles - z[: self._k]
         return reference.joint_rates - z[self._k :] + self.slope * error  # S&L (7.3)
@@ -173,7 +181,7 @@ class SlidingModeController(Controller):
         )
         self._signals = {"sliding_variable": s, "error": error, "switching": switching}
         if self.actuators is not None:
-            u = limit_command(self.actuators, u, self._j1_inv)[0]
+            u = limit_command(self.actuators, u, weight=self._j1_inv)[0]
         return u
 
     def signals(self) -> dict[str, np.ndarray]:

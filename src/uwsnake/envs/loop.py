@@ -16,6 +16,7 @@ import numpy as np
 
 from uwsnake.control.base import Controller
 from uwsnake.control.pd import JointPD
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.envs.kernel import sum_squares
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT, MAX_RATE
 from uwsnake.models.full import FullModel
@@ -26,7 +27,15 @@ __all__ = ["HeldTorque", "advance", "agent_simulation", "python_step"]
 
 
 class HeldTorque(Controller):
-    """The agent as a controller: returns the torque it was last given (``torque``, [N m])."""
+    """The agent as a controller: returns the torque it was last given (``torque``, [N m]).
+
+    Parameters
+    ----------
+    n_links : int
+        Number of links n.
+    sample_time : float
+        The control period T [s].
+    """
 
     def __init__(self, n_links: int, sample_time: float) -> None:
         self.n_links, self.sample_time = n_links, sample_time
@@ -92,7 +101,15 @@ def agent_simulation(
 
 
 def advance(loop: SampledLoop, samples: int) -> tuple[bool, float]:
-    """Step ``loop`` ``samples`` periods; return (diverged, mean of ``sum(u^2)`` [(N m)^2])."""
+    """Step ``loop`` ``samples`` periods; return (diverged, mean of ``sum(u^2)`` [(N m)^2]).
+
+    Parameters
+    ----------
+    loop : SampledLoop
+        The agent's loop.
+    samples : int
+        Sample periods to step.
+    """
     effort = 0.0
     for j in range(samples):
         diverged = loop.step() is not None
@@ -102,8 +119,9 @@ def advance(loop: SampledLoop, samples: int) -> tuple[bool, float]:
     return False, effort / samples
 
 
+@keyword_only_after
 def python_step(
-    loop: SampledLoop, controller: Controller, gait: CommandedUndulation, physical, *, substeps
+    loop: SampledLoop, controller: Controller, *, gait: CommandedUndulation, physical, substeps
 ) -> tuple[bool, float]:
     """One env step of ``loop`` under the physical action; return (diverged, mean effort).
 
@@ -124,7 +142,7 @@ def python_step(
     if isinstance(controller, HeldTorque):
         controller.torque = physical
         return advance(loop, 1)
-    amplitude, frequency, offset = physical
-    omega = 2.0 * math.pi * frequency
+    amplitude, frequency_hz, offset = physical
+    omega = 2.0 * math.pi * frequency_hz
     gait.command(loop.time, amplitude=amplitude, frequency=omega, offset=offset)
     return advance(loop, substeps)

@@ -15,6 +15,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.models import FullModel
 from uwsnake.plots.robot import (
     CurrentArrowStyle,
@@ -114,7 +115,8 @@ class SwimRenderer:
         )
         draw_current(ax, params.current, _CURRENT_ARROW)
 
-    def render(self, state: np.ndarray, trail: np.ndarray, time: float) -> np.ndarray:
+    @keyword_only_after
+    def render(self, state: np.ndarray, trail: np.ndarray, *, time: float) -> np.ndarray:
         """Return the image of ``state`` with the CM ``trail`` (N, 2) at ``time`` [s].
 
         Parameters

@@ -11,6 +11,7 @@ from numbers import Integral
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
@@ -59,7 +60,15 @@ POSITION_BOUND = 1e4
 
 
 def plant_params(params: SnakeParams | None, current) -> SnakeParams:
-    """The env's robot: ``params`` (the paper's by default) with ``current`` (V_x, V_y) [m/s]."""
+    """The env's robot: ``params`` (the paper's by default) with ``current`` (V_x, V_y) [m/s].
+
+    Parameters
+    ----------
+    params : SnakeParams or None
+        The robot (``None``: the paper's).
+    current : tuple of float or None
+        The ocean current (V_x, V_y) [m/s] (``None``: that of ``params``).
+    """
     if params is None:
         params = SnakeParams()
     if not isinstance(params, SnakeParams):
@@ -77,7 +86,17 @@ def plant_params(params: SnakeParams | None, current) -> SnakeParams:
 def episode_options(
     reset_noise_scale: float, joint_limit: float | None, *, include_position: bool
 ) -> tuple[float, float | None, bool]:
-    """Validated initial-heading bound [rad], joint limit [rad] or None, position flag."""
+    """Validated initial-heading bound [rad], joint limit [rad] or None, position flag.
+
+    Parameters
+    ----------
+    reset_noise_scale : float
+        Bound of the initial heading [rad] (>= 0).
+    joint_limit : float or None
+        Bound of the joint angles that ends an episode [rad].
+    include_position : bool
+        Keyword-only. Whether the observation holds the CM position.
+    """
     scale = check_real(
         "reset_noise_scale", reset_noise_scale, minimum=0.0, maximum=math.pi, unit="rad"
     )
@@ -91,7 +110,15 @@ def episode_options(
 
 
 def physics_substeps(sample_time: float, substeps: int | None) -> int:
-    """RK4 steps per control period: the fewest with a step <= MAX_PHYSICS_STEP by default."""
+    """RK4 steps per control period: the fewest with a step <= MAX_PHYSICS_STEP by default.
+
+    Parameters
+    ----------
+    sample_time : float
+        The control period [s].
+    substeps : int or None
+        RK4 steps per period (``None``: the fewest with a step <= MAX_PHYSICS_STEP).
+    """
     minimum = max(1, math.ceil(sample_time / MAX_PHYSICS_STEP - 1e-9))
     if substeps is None:
         return minimum
@@ -120,8 +147,19 @@ class ActionScale:
     half_range: np.ndarray
 
     @classmethod
-    def for_action(cls, action_type: str, n_links: int, torque_limit: float) -> ActionScale:
-        """Joint torques [N m] in +-torque_limit, or (A [rad], f [Hz], gamma [rad])."""
+    @keyword_only_after
+    def for_action(cls, action_type: str, n_links: int, *, torque_limit: float) -> ActionScale:
+        """Joint torques [N m] in +-torque_limit, or (A [rad], f [Hz], gamma [rad]).
+
+        Parameters
+        ----------
+        action_type : {'torque', 'gait'}
+            The env's action type.
+        n_links : int
+            Number of links n.
+        torque_limit : float
+            Keyword-only. The joint torque bound [N m] (torque actions).
+        """
         if action_type == "torque":
             return cls(np.zeros(n_links - 1), np.full(n_links - 1, torque_limit))
         half = np.array([GAIT_AMPLITUDE_MAX / 2, GAIT_FREQUENCY_MAX_HZ / 2, GAIT_OFFSET_MAX])
@@ -148,7 +186,15 @@ class ActionScale:
 
 
 def observation_bound(n_links: int, *, include_position: bool) -> np.ndarray:
-    """Symmetric bound of every observation entry (the Box's ``high``)."""
+    """Symmetric bound of every observation entry (the Box's ``high``).
+
+    Parameters
+    ----------
+    n_links : int
+        Number of links n.
+    include_position : bool
+        Keyword-only. Whether the observation holds the CM position.
+    """
     speed = math.sqrt(2.0) * MAX_RATE
     return np.concatenate(
         [
@@ -160,11 +206,21 @@ def observation_bound(n_links: int, *, include_position: bool) -> np.ndarray:
     )
 
 
-def initial_state(rng: np.random.Generator, n_links: int, scale: float) -> np.ndarray:
+@keyword_only_after
+def initial_state(rng: np.random.Generator, n_links: int, *, scale: float) -> np.ndarray:
     """A straight robot at rest at the origin (SwimEnv's Starting State), drawn from ``rng``.
 
     Heading uniform in ``[-scale, scale]`` rad, joint angles uniform in ``[-f scale, f scale]``
     with ``f = JOINT_NOISE_FRACTION``, lifted to link angles by ``theta = T phi + e varphi``.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The episode's generator.
+    n_links : int
+        Number of links n.
+    scale : float
+        Keyword-only. The heading bound [rad].
     """
     heading = rng.uniform(-scale, scale)
     joints = rng.uniform(-JOINT_NOISE_FRACTION * scale, JOINT_NOISE_FRACTION * scale, n_links - 1)

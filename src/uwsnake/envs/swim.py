@@ -16,6 +16,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.envs.batch import SwimBatch, checked_actions
 from uwsnake.envs.kernel import FACT_REWARD, FACTS, describe, pack_settings
 from uwsnake.envs.loop import agent_simulation, python_step
@@ -247,10 +248,12 @@ class SwimEnv(gymnasium.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
+    @keyword_only_after
     def __init__(
         self,
         params: SnakeParams | None = None,
         sample_time: float = 0.05,
+        *,
         substeps: int | None = None,
         torque_limit: float = 0.5,
         action_type: str = "torque",
@@ -303,7 +306,8 @@ class SwimEnv(gymnasium.Env):
         self.model = FullModel(params)
         self._h = self.sample_time / self.substeps
         self._layout = self.model.layout
-        self._scale = ActionScale.for_action(action_type, params.n_links, self.torque_limit)
+        limit = self.torque_limit
+        self._scale = ActionScale.for_action(action_type, params.n_links, torque_limit=limit)
         self.action_space = spaces.Box(-1.0, 1.0, self._scale.centre.shape, dtype=np.float32)
         self._controller, self._gait, self._simulation = agent_simulation(
             self.model,
@@ -370,7 +374,7 @@ class SwimEnv(gymnasium.Env):
         info : dict
         """
         super().reset(seed=seed)
-        state = initial_state(self.np_random, self.model.n_links, self.reset_noise_scale)
+        state = initial_state(self.np_random, self.model.n_links, scale=self.reset_noise_scale)
         self._batch.reset_rows([0], state[None])
         self._steps, self._ended = 0, None
         if not self.compiled:
@@ -411,8 +415,9 @@ class SwimEnv(gymnasium.Env):
             batch.step(action[None])
         else:
             physical = self._scale.physical(action)
+            loop, gait, substeps = self._loop, self._gait, self.substeps
             diverged, effort = python_step(
-                self._loop, self._controller, self._gait, physical, substeps=self.substeps
+                loop, self._controller, gait=gait, physical=physical, substeps=substeps
             )
             if batch.gait:
                 batch.physical[0] = physical
@@ -452,7 +457,7 @@ class SwimEnv(gymnasium.Env):
                 path_heading=self.target_heading if self.reward_type == "path" else None,
             )
         return self._renderer.render(
-            self._state, np.array(self._trail), self._steps * self.sample_time
+            self._state, np.array(self._trail), time=self._steps * self.sample_time
         )
 
     def new_batch(self, size: int) -> SwimBatch:

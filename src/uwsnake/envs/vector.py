@@ -199,7 +199,7 @@ class SwimVectorEnv(VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
             n = self.prototype.model.n_links
-            states.append(initial_state(self._rngs[i], n, self.prototype.reset_noise_scale))
+            states.append(initial_state(self._rngs[i], n, scale=self.prototype.reset_noise_scale))
         self._batch.reset_rows(indices, np.array(states))
         self._steps[indices] = 0
         self._ended[indices] = False

@@ -53,7 +53,15 @@ def robot_params(scenario: Scenario) -> SnakeParams:
 
 
 def gait(scenario: Scenario, n_links: int):
-    """Return the gait reference of ``gait.kind`` from the ``gait`` table."""
+    """Return the gait reference of ``gait.kind`` from the ``gait`` table.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    n_links : int
+        Number of links n.
+    """
     config = scenario.gait
     return GAITS[config.kind](
         n_links - 1,
@@ -65,9 +73,19 @@ def gait(scenario: Scenario, n_links: int):
 
 
 def initial_state(scenario: Scenario, n_links: int) -> np.ndarray:
-    """Straight robot at ``initial.heading``, ``initial.position``, ``initial.velocity``."""
+    """Straight robot at ``initial.heading``, ``initial.position``, ``initial.velocity``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    n_links : int
+        Number of links n.
+    """
     initial = scenario.initial
-    return StateLayout(n_links).straight(initial.heading, initial.position, initial.velocity)
+    return StateLayout(n_links).straight(
+        initial.heading, position=initial.position, velocity=initial.velocity
+    )
 
 
 def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:
@@ -76,6 +94,13 @@ def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:
     ``plant.drag_scale`` multiplies the ``drag`` family of the coefficient table
     (:data:`uwsnake.params.COEFFICIENTS`: c_t, c_n, c_t2, c_n2, lambda2, lambda3);
     ``plant.added_mass_scale`` the ``added_mass`` family (mu_t, mu_n, lambda1).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    nominal : SnakeParams
+        The design robot.
     """
     plant = scenario.plant
     scales = (
@@ -96,6 +121,13 @@ def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
 
     ``a = plant.normal_drag_oscillation``, ``f = plant.normal_drag_oscillation_frequency_hz``; the
     coefficients are held over each sample period. ``None`` when ``a = 0``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    plant : SnakeParams
+        The simulated plant whose normal drag oscillates.
     """
     amplitude = scenario.plant.normal_drag_oscillation
     if amplitude == 0.0:
@@ -111,7 +143,15 @@ def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
 
 
 def actuator_efficiency(scenario: Scenario, n_links: int) -> np.ndarray | None:
-    """Return ``plant.actuator_efficiency`` as an array of n - 1 entries (``None``: all 1)."""
+    """Return ``plant.actuator_efficiency`` as an array of n - 1 entries (``None``: all 1).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    n_links : int
+        Number of links n.
+    """
     efficiency = scenario.plant.actuator_efficiency
     if efficiency is None:
         return None
@@ -124,13 +164,25 @@ def actuator_efficiency(scenario: Scenario, n_links: int) -> np.ndarray | None:
 
 
 def joint_sensors(scenario: Scenario, n_links: int) -> tuple:
-    """The sensor stage of the ``sensor`` table: encoder noise, then quantisation."""
+    """The sensor stage of the ``sensor`` table: encoder noise, then quantisation.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    n_links : int
+        Number of links n.
+    """
     sensor, stages = scenario.sensor, []
     if sensor.joint_angle_noise or sensor.joint_rate_noise:
-        stages.append(JointSensorNoise(n_links, sensor.joint_angle_noise, sensor.joint_rate_noise))
+        stages.append(
+            JointSensorNoise(n_links, sensor.joint_angle_noise, rate_std=sensor.joint_rate_noise)
+        )
     if sensor.joint_angle_resolution is not None:
         stages.append(
-            JointQuantiser(n_links, sensor.joint_angle_resolution, sensor.joint_rate_resolution)
+            JointQuantiser(
+                n_links, sensor.joint_angle_resolution, rate_step=sensor.joint_rate_resolution
+            )
         )
     elif sensor.joint_rate_resolution is not None:
         raise ScenarioError("sensor.joint_rate_resolution needs sensor.joint_angle_resolution")
@@ -138,7 +190,15 @@ def joint_sensors(scenario: Scenario, n_links: int) -> tuple:
 
 
 def actuators(scenario: Scenario, n_links: int) -> Actuators:
-    """The actuator stage of the ``simulation`` table and ``plant.actuator_efficiency``."""
+    """The actuator stage of the ``simulation`` table and ``plant.actuator_efficiency``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    n_links : int
+        Number of links n.
+    """
     simulation = scenario.simulation
     return Actuators(
         torque_limit=simulation.torque_limit,

@@ -78,6 +78,13 @@ def setups(scenarios: list[Scenario], designs: dict | None = None) -> list[RunSe
     run the compiled executor takes, reuses that one's design (module docstring).
     ``designs`` (filled here) keeps them for later calls: a sweep's worker designs once
     for all its tasks. It holds at most :data:`KEPT_DESIGNS`, the newest.
+
+    Parameters
+    ----------
+    scenarios : list of Scenario
+        The runs.
+    designs : dict, optional
+        Designs kept between calls (filled here).
     """
     built: list[RunSetup] = []
     designs = {} if designs is None else designs

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.experiments.assembly import robot_params
 from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, run_parallel
 from uwsnake.experiments.registry import CONTROLLERS, JOINT_CONTROLLERS
@@ -173,9 +174,11 @@ CASES: dict[str, Case] = {
 }
 
 
+@keyword_only_after
 def benchmark_scenario(
     case: Case | str,
     controller: str,
+    *,
     duration: float = 20.0,
     overrides: Sequence[str] | dict | None = None,
 ) -> Scenario:
@@ -289,7 +292,11 @@ def run_benchmark(
             raise ValueError(f"{label} has duplicates: {chosen}")
     check_real("duration", duration, positive=True, unit="s")
     tasks = [
-        (case, controller, benchmark_scenario(case, controller, duration, overrides))
+        (
+            case,
+            controller,
+            benchmark_scenario(case, controller, duration=duration, overrides=overrides),
+        )
         for case in cases
         for controller in controllers
     ]

@@ -24,6 +24,20 @@ def run_scenario(
 ) -> Result:
     """Build and simulate ``scenario`` (``compiled`` as in :func:`uwsnake.sim.simulate`).
 
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    progress : bool, optional
+        Show a progress bar (default: on a terminal, for long runs).
+    compiled : bool, optional
+        Demand (``True``) or refuse (``False``) the compiled executor.
+
+    Returns
+    -------
+    Result
+        The post-processed run.
+
     Raises
     ------
     uwsnake.sim.SimulationDiverged
@@ -45,6 +59,20 @@ def simulate_setup(
     ``store`` receives the rows (:mod:`uwsnake.sim.recorder`; default in memory); a run
     recorded on disk is post-processed window by window
     (:func:`uwsnake.sim.streaming.post_signals`).
+
+    Parameters
+    ----------
+    setup : RunSetup
+        The built scenario (:func:`~uwsnake.experiments.assembly.setup_run`).
+    progress, compiled : bool, optional
+        As in :func:`run_scenario`.
+    store : optional
+        The store of the rows (default in memory).
+
+    Returns
+    -------
+    Result
+        The post-processed run.
 
     Raises
     ------

@@ -116,6 +116,13 @@ class SparseTable(NamedTuple):
         """Return the C arrays ``prefix_values``, ``prefix_columns``, ``prefix_row_start``.
 
         ``index`` is the C type of the indices (:func:`index_type`).
+
+        Parameters
+        ----------
+        prefix : str
+            The C names' prefix.
+        index : str
+            Keyword-only. The C type of the indices.
         """
         return (
             c_array(f"{prefix}_values", self.values, per_line=3)
@@ -183,6 +190,15 @@ def initial_state_matrix(
     initial_state: Callable[[np.ndarray], np.ndarray], n_joints: int, *, n_states: int
 ) -> np.ndarray:
     """Return Z0 (q, 2 (n - 1)) with ``initial_state(y0) = Z0 y0``.
+
+    Parameters
+    ----------
+    initial_state : callable
+        ``initial_state(y0) -> z0`` of a :class:`~uwsnake.control.LinearForm`.
+    n_joints : int
+        Number of joints n - 1.
+    n_states : int
+        Keyword-only. The controller's state size q.
 
     Raises
     ------

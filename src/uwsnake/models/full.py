@@ -134,6 +134,21 @@ class FullModel:
         ``rtol``, ``atol`` the local error tolerances
         (:func:`uwsnake.models.compiled.dopri_interval`).
 
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            The state.
+        torque : ndarray, shape (n - 1,)
+            Joint torques held over the interval [N m].
+        duration : float
+            Keyword-only. The interval [s].
+        step : float
+            Keyword-only. The first trial step [s].
+        rtol, atol : float
+            Keyword-only. Local error tolerances.
+        state_rate, coefficients : ndarray, optional
+            Keyword-only. As in :meth:`advance`.
+
         Returns
         -------
         x : ndarray, shape (2n + 4,)
@@ -294,6 +309,13 @@ class FullModel:
         ``sum_i m |v_i|^2 / 2 + (m l^2/3) dtheta_i^2 / 2``, plus, with ``include_added_mass``,
         ``v_ri^T M_i v_ri / 2 + lambda1 dtheta_i^2 / 2`` with ``M_i = mu_t t t^T + mu_n n n^T``
         and ``v_ri = v_i - V_c`` (Kelasidi et al. 2014 added mass).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,) or (N, 2n + 4)
+            State(s).
+        include_added_mass : bool
+            Add the fluid's added-mass energy.
         """
         p = self.params
         theta, _, dtheta, _ = self._split(x)

@@ -7,6 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.validation import check_integer
 
 __all__ = ["StateLayout"]
@@ -93,10 +94,25 @@ class StateLayout:
         """Heading ``varphi = e^T theta / n`` [rad] (docs/errata.md, erratum 1)."""
         return np.asarray(x)[..., self.link_angles].mean(axis=-1)
 
+    @keyword_only_after
     def straight(
-        self, heading: float = 0.0, position=(0.0, 0.0), velocity=(0.0, 0.0)
+        self, heading: float = 0.0, *, position=(0.0, 0.0), velocity=(0.0, 0.0)
     ) -> np.ndarray:
-        """A straight robot at rest in its joints: every link at ``heading`` [rad]."""
+        """A straight robot at rest in its joints: every link at ``heading`` [rad].
+
+        Parameters
+        ----------
+        heading : float
+            Every link's angle [rad].
+        position : tuple of float
+            Keyword-only. CM position (x, y) [m].
+        velocity : tuple of float
+            Keyword-only. CM velocity [m/s].
+
+        Returns
+        -------
+        ndarray, shape (2n + 4,)
+        """
         x = np.zeros(self.size)
         x[self.link_angles] = heading
         x[self.position] = position

@@ -41,7 +41,19 @@ class CommandedUndulation:
         self._phase, self._since = 0.0, 0.0
 
     def command(self, t: float, *, amplitude: float, frequency: float, offset: float) -> None:
-        """From time ``t`` [s] on, follow amplitude [rad], frequency [rad/s] >= 0, offset [rad]."""
+        """From time ``t`` [s] on, follow amplitude [rad], frequency [rad/s] >= 0, offset [rad].
+
+        Parameters
+        ----------
+        t : float
+            The time the new gait starts [s].
+        amplitude : float
+            Keyword-only. Joint amplitude [rad].
+        frequency : float
+            Keyword-only. Angular frequency [rad/s] (>= 0).
+        offset : float
+            Keyword-only. Joint offset [rad].
+        """
         frequency = check_real("frequency", frequency, minimum=0.0, unit="rad/s")
         if frequency != self.frequency:  # keep the phase continuous at t
             self._phase += self.frequency * (t - self._since)

@@ -182,7 +182,22 @@ class WaypointLOS:
         return -(position[0] - x0) * math.sin(alpha) + (position[1] - y0) * math.cos(alpha)
 
     def step(self, position: Sequence[float], dt: float) -> float:
-        """Return the heading reference [rad] for ``position``; advance the state by ``dt``."""
+        """Return the heading reference [rad] for ``position``; advance the state by ``dt``.
+
+        Parameters
+        ----------
+        position : sequence of float
+            The CM position (x, y) [m].
+        dt : float
+            The time to the next call [s].
+
+        Parameters
+        ----------
+        position : sequence of float
+            The CM position (x, y) [m].
+        dt : float
+            The time to the next call [s].
+        """
         last = len(self.waypoints) - 1
         target = self.waypoints[self.segment + 1]
         if math.hypot(position[0] - target[0], position[1] - target[1]) <= self.acceptance_radius:

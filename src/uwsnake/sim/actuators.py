@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwsnake._compiled import njit
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.validation import check_array, check_real
 
 __all__ = ["ActuatorState", "Actuators", "actuator_stage"]
@@ -79,6 +80,13 @@ class Actuators:
     def bind(self, n_joints: int, sample_time: float) -> ActuatorState:
         """Return the stage's arrays for ``n_joints`` joints at ``sample_time`` [s].
 
+        Parameters
+        ----------
+        n_joints : int
+            Number of joints n - 1.
+        sample_time : float
+            The sample period [s].
+
         Raises
         ------
         ValueError
@@ -108,7 +116,7 @@ class Actuators:
                 f"sample_time={sample_time!r} s; valid: a multiple of sample_time"
             )
         try:
-            return ActuatorState(limit, rate_step, efficiency, samples)
+            return ActuatorState(limit, rate_step, efficiency=efficiency, delay_samples=samples)
         except (MemoryError, ValueError):  # the queue of torques in transit cannot be made
             raise ValueError(
                 f"delay={self.delay!r} s is {samples:.3g} sample periods: its queue of "
@@ -120,15 +128,27 @@ class Actuators:
 class ActuatorState:
     """The bound stage of one run: its parameters as arrays and its memory.
 
+    Made by :meth:`Actuators.bind`.
+
+    Parameters
+    ----------
+    limit, rate_step : ndarray, shape (n - 1,)
+        Saturation [N m] and largest change per sample [N m] (``inf``: none).
+    efficiency : ndarray, shape (n - 1,)
+        Keyword-only. Fraction of the torque each joint delivers.
+    delay_samples : int
+        Keyword-only. Transport delay in samples.
+
     Attributes
     ----------
     limit, rate_step, efficiency : ndarray, shape (n - 1,)
-        Saturation [N m], largest change per sample [N m] (``inf``: none), efficiency.
+        As given.
     delay_samples : int
-        Transport delay in samples.
+        As given.
     """
 
-    def __init__(self, limit, rate_step, efficiency, delay_samples: int) -> None:
+    @keyword_only_after
+    def __init__(self, limit, rate_step, *, efficiency, delay_samples: int) -> None:
         self.limit, self.rate_step, self.efficiency = limit, rate_step, efficiency
         self.delay_samples = delay_samples
         self.reset()
@@ -142,7 +162,15 @@ class ActuatorState:
         self.delivered = np.zeros(size)
 
     def step(self, k: int, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(limited, delivered)`` torques of sample ``k`` (views, overwritten next)."""
+        """Return ``(limited, delivered)`` torques of sample ``k`` (views, overwritten next).
+
+        Parameters
+        ----------
+        k : int
+            The sample index.
+        command : ndarray, shape (n - 1,)
+            The controller's torque [N m].
+        """
         actuator_stage(
             command,
             self.limit,

@@ -41,11 +41,29 @@ class Disturbance(ABC):
 
     @abstractmethod
     def reset(self, model: FullModel, rng: np.random.Generator) -> None:
-        """Prepare for a run."""
+        """Prepare for a run.
+
+        Parameters
+        ----------
+        model : FullModel
+            The simulated plant.
+        rng : numpy.random.Generator
+            The run's random generator (seeded by ``Simulation.seed``).
+        """
 
     @abstractmethod
     def sample(self, t: float, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(torque (n - 1,), state_rate (2n + 4,))`` held over ``[t, t + T)``."""
+        """Return ``(torque (n - 1,), state_rate (2n + 4,))`` held over ``[t, t + T)``.
+
+        Parameters
+        ----------
+        t : float
+            The sample instant [s].
+        x : ndarray, shape (2n + 4,)
+            The plant's true state.
+        u : ndarray, shape (n - 1,)
+            The torque the actuators deliver [N m].
+        """
 
     def signals(self) -> dict[str, np.ndarray]:
         """Return the signals to log at the last sample (none by default)."""
@@ -54,6 +72,11 @@ class Disturbance(ABC):
     def post(self, result: Result, torques: np.ndarray) -> dict[str, np.ndarray]:
         """Return signals (N, k) computed once from the recorded run (none by default).
 
-        ``torques`` (N, n - 1) are the torques the actuators delivered.
+        Parameters
+        ----------
+        result : Result
+            The recorded run.
+        torques : ndarray, shape (N, n - 1)
+            The torques the actuators delivered [N m].
         """
         return {}

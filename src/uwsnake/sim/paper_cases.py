@@ -23,6 +23,7 @@ import numpy as np
 from uwsnake._compiled import njit
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.joint_l1 import JointL1Controller
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.compiled import accelerations_along
 from uwsnake.models.full import FullModel
@@ -126,11 +127,23 @@ class PaperCaseDisturbance(Disturbance):
         rate[:, :n] = _rows_times(noise[:, :k], self._T)
         return _rows_times(noise[:, k:], self.design.J1), rate
 
-    def sigma_true(self, states: np.ndarray, torques: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    @keyword_only_after
+    def sigma_true(
+        self, states: np.ndarray, torques: np.ndarray, *, noise: np.ndarray
+    ) -> np.ndarray:
         """The total uncertainty ``sigma = dx/dt - (A_p x + b u_bar)`` along rows (N, 2n - 2).
 
         ``states`` (N, 2n + 4) are the plant's, ``torques`` (N, n - 1) the actuators'
         (before the noise torque is added), ``noise`` (N, 2n - 2) the noise rows.
+
+        Parameters
+        ----------
+        states : ndarray, shape (N, 2n + 4)
+            The plant's states.
+        torques : ndarray, shape (N, n - 1)
+            The actuators' torques before the noise torque is added [N m].
+        noise : ndarray, shape (N, 2n - 2)
+            Keyword-only. The noise rows.
         """
         n, k = self._n, self._n - 1
         torque, _ = self.inputs(noise)
@@ -161,7 +174,9 @@ class PaperCaseDisturbance(Disturbance):
 
     def post(self, result: Result, torques: np.ndarray) -> dict[str, np.ndarray]:
         """``sigma_true`` along the run, from its states, delivered torques and noise."""
-        return {"sigma_true": self.sigma_true(result.states, torques, result.signals["noise"])}
+        return {
+            "sigma_true": self.sigma_true(result.states, torques, noise=result.signals["noise"])
+        }
 
 
 def ideal_signals(controller: JointL1Controller, result: Result) -> dict[str, np.ndarray]:
@@ -197,18 +212,19 @@ def ideal_signals(controller: JointL1Controller, result: Result) -> dict[str, np
     signals, _ = ideal_rows(
         controller,
         result.signals["r"],
-        result.signals["sigma_true"],
+        sigma_true=result.signals["sigma_true"],
         x_first=controller.joint_state(result.states[0]),
         sample_time=result.sample_time,
     )
     return signals
 
 
+@keyword_only_after
 def ideal_rows(
     controller: JointL1Controller,
     r: np.ndarray,
-    sigma_true: np.ndarray,
     *,
+    sigma_true: np.ndarray,
     x_first: np.ndarray,
     sample_time: float,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:

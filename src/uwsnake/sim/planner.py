@@ -64,6 +64,21 @@ def run_simulation(
     ``store`` receives the rows (:mod:`uwsnake.sim.recorder`; default in memory): a
     :class:`~uwsnake.sim.recorder.DiskStore` records a long run on disk chunk by chunk.
 
+    Parameters
+    ----------
+    simulation : Simulation
+        The run.
+    compiled : bool, optional
+        Demand (``True``) or refuse (``False``) the compiled executor.
+    progress : bool, optional
+        Show a progress bar (default: on a terminal, for long runs).
+    store : optional
+        The store of the rows (default in memory).
+
+    Returns
+    -------
+    Result
+
     Raises
     ------
     ValueError
@@ -92,6 +107,13 @@ def run_many(
 
     ``derived=False`` leaves out the signals a disturbance derives from the whole run (the
     paper cases' true uncertainty ``sigma_true``), for a caller that does not read them.
+
+    Parameters
+    ----------
+    simulations : sequence of Simulation
+        The runs.
+    derived : bool
+        Keyword-only. Add the disturbance's whole-run signals.
 
     Returns
     -------

@@ -58,7 +58,19 @@ class PlantSide:
         self.failure: str | None = None  # why the last integration failed, if it did
 
     def apply(self, k: int, t: float, x: np.ndarray, command: np.ndarray):
-        """Steps 4-5: return ``(recorded torque, applied torque, state rate, signals)``."""
+        """Steps 4-5: return ``(recorded torque, applied torque, state rate, signals)``.
+
+        Parameters
+        ----------
+        k : int
+            The sample index.
+        t : float
+            The sample instant [s].
+        x : ndarray, shape (2n + 4,)
+            The true state.
+        command : ndarray, shape (n - 1,)
+            The controller's torque [N m].
+        """
         if self.ideal_actuators:
             limited = delivered = command
         else:
@@ -73,6 +85,17 @@ class PlantSide:
         """Step 7: the state at ``t + T`` (non-finite if the integration failed).
 
         A failure of the adaptive integrator (too many steps) is kept in :attr:`failure`.
+
+        Parameters
+        ----------
+        t : float
+            The sample instant [s].
+        x : ndarray, shape (2n + 4,)
+            The state at ``t``.
+        applied : ndarray, shape (n - 1,)
+            The torque the plant receives [N m].
+        rate : ndarray, shape (2n + 4,)
+            The disturbance's state-derivative term.
         """
         simulation = self.simulation
         schedule = simulation.plant_schedule
@@ -338,6 +361,21 @@ def run_python(
 
     ``store`` receives the rows (default in memory; :mod:`uwsnake.sim.recorder`);
     ``derived=False`` leaves out the signals the disturbance derives from the whole run.
+
+    Parameters
+    ----------
+    simulation : Simulation
+        The run.
+    progress : bool, optional
+        Show a progress bar.
+    store : optional
+        The store of the rows (default in memory).
+    derived : bool
+        Add the disturbance's whole-run signals.
+
+    Returns
+    -------
+    Result
 
     Raises
     ------

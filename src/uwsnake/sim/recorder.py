@@ -68,7 +68,15 @@ def series_name(file: str) -> str | None:
 
 
 def spans(rows: int, size: int):
-    """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``."""
+    """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``.
+
+    Parameters
+    ----------
+    rows : int
+        Number of rows.
+    size : int
+        Rows per piece.
+    """
     for start in range(0, rows, size):
         yield start, min(start + size, rows)
 
@@ -88,6 +96,17 @@ def read_rows(array: np.ndarray, start: int, stop: int) -> np.ndarray:
 
     A memory map opened by :class:`DiskStore` (or ``numpy.load(..., mmap_mode="r")``) is
     read from its file, so that its pages are not kept resident; anything else is sliced.
+
+    Parameters
+    ----------
+    array : ndarray or memory map
+        The recorded array.
+    start, stop : int
+        The half-open row range.
+
+    Returns
+    -------
+    ndarray
     """
     if not isinstance(array, np.memmap) or array.filename is None or array.base is None:
         return array[start:stop]
@@ -118,7 +137,17 @@ class MemoryStore:
         self._arrays: dict[str, np.ndarray] = {}
 
     def write(self, name: str, start: int, values: np.ndarray) -> None:
-        """Put ``values`` (rows, ...) at rows ``start..`` of the array ``name``."""
+        """Put ``values`` (rows, ...) at rows ``start..`` of the array ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The array's name.
+        start : int
+            Its first row to write.
+        values : ndarray, shape (rows, ...)
+            The rows.
+        """
         array = self._arrays.get(name)
         if array is None:
             array = self._arrays[name] = np.full((self.rows, *np.shape(values)[1:]), np.nan)
@@ -155,6 +184,15 @@ class DiskStore:
 
     def write(self, name: str, start: int, values: np.ndarray) -> None:
         """Append ``values`` (rows, ...) to the array ``name``; ``start`` must continue it.
+
+        Parameters
+        ----------
+        name : str
+            The array's name.
+        start : int
+            Its first row to write.
+        values : ndarray, shape (rows, ...)
+            The rows.
 
         Raises
         ------

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.layout import StateLayout
 from uwsnake.validation import check_array, check_real
@@ -66,7 +67,8 @@ class JointSensorNoise(_JointSensor):
         Standard deviation of each joint-rate reading [rad/s], >= 0.
     """
 
-    def __init__(self, n_links: int, angle_std: float = 0.0, rate_std: float = 0.0) -> None:
+    @keyword_only_after
+    def __init__(self, n_links: int, angle_std: float = 0.0, *, rate_std: float = 0.0) -> None:
         super().__init__(n_links)
         self.angle_std = check_real("angle_std", angle_std, minimum=0.0, unit="rad")
         self.rate_std = check_real("rate_std", rate_std, minimum=0.0, unit="rad/s")
@@ -91,7 +93,8 @@ class JointQuantiser(_JointSensor):
         Resolution of a joint-rate reading [rad/s] (> 0); rates exact if None.
     """
 
-    def __init__(self, n_links: int, angle_step: float, rate_step: float | None = None) -> None:
+    @keyword_only_after
+    def __init__(self, n_links: int, angle_step: float, *, rate_step: float | None = None) -> None:
         super().__init__(n_links)
         self.angle_step = check_real("angle_step", angle_step, positive=True, unit="rad")
         self.rate_step = (

@@ -165,7 +165,19 @@ def _build_joint_controller(
 
 
 def build_computed_torque(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "computed_torque"`` from ``computed_torque.*``."""
+    """Build ``controller = "computed_torque"`` from ``computed_torque.*``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+
+    Returns
+    -------
+    ControllerParts
+    """
     config = scenario.computed_torque
     return _build_joint_controller(
         "computed_torque",
@@ -178,7 +190,19 @@ def build_computed_torque(scenario, context: BuildContext) -> ControllerParts:
 
 
 def build_mrac(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "mrac"`` from ``mrac.*``."""
+    """Build ``controller = "mrac"`` from ``mrac.*``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+
+    Returns
+    -------
+    ControllerParts
+    """
     config = scenario.mrac
     return _build_joint_controller(
         "mrac",
@@ -197,7 +221,19 @@ def build_mrac(scenario, context: BuildContext) -> ControllerParts:
 
 
 def build_sliding_mode(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "sliding_mode"`` from ``sliding_mode.*``."""
+    """Build ``controller = "sliding_mode"`` from ``sliding_mode.*``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+
+    Returns
+    -------
+    ControllerParts
+    """
     config = scenario.sliding_mode
     return _build_joint_controller(
         "sliding_mode",

@@ -225,19 +225,55 @@ def _run_outputs(scenario, parts: ControllerParts, **changes) -> ControllerParts
 
 
 def build_orientation(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "orientation_l1"``: ``l1.*``, ``orientation.*`` and the schedule."""
+    """Build ``controller = "orientation_l1"``: ``l1.*``, ``orientation.*`` and the schedule.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+
+    Returns
+    -------
+    ControllerParts
+    """
     parts = _orientation(scenario, context)
     return _run_outputs(scenario, parts, reference=_schedule(scenario, context.reference))
 
 
 def build_heading(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "heading_p"``: ``heading.*`` and the ``orientation`` schedule."""
+    """Build ``controller = "heading_p"``: ``heading.*`` and the ``orientation`` schedule.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+
+    Returns
+    -------
+    ControllerParts
+    """
     parts = _heading(scenario, context)
     return _run_outputs(scenario, parts, reference=_schedule(scenario, context.reference))
 
 
 def build_los(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "los"``: ``los.*`` guidance over ``los.direction``."""
+    """Build ``controller = "los"``: ``los.*`` guidance over ``los.direction``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+
+    Returns
+    -------
+    ControllerParts
+    """
     config = scenario.los
     build = {"orientation_l1": _orientation, "heading_p": _heading}[config.direction]
     direction = build(scenario, context)
@@ -328,6 +364,13 @@ def extra_metrics(result: Result, scenario) -> dict[str, float]:
     LOS runs: :func:`~uwsnake.analysis.direction.los_metrics`; orientation and heading runs:
     :func:`~uwsnake.analysis.direction.window_metrics` of the heading schedule; both over one
     gait period. Empty for other controllers.
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+    scenario : Scenario
+        The scenario.
     """
     period = 2.0 * math.pi / scenario.gait.frequency
     if scenario.controller == "los":
@@ -343,6 +386,13 @@ def extra_metrics(result: Result, scenario) -> dict[str, float]:
 
 def direction_figures(result: Result, scenario) -> dict:
     """Figures for the run directory of a direction-control or LOS scenario.
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+    scenario : Scenario
+        The scenario.
 
     Returns
     -------

@@ -204,7 +204,15 @@ def component_error(
 
 
 def design_model(scenario, nominal: SnakeParams) -> SimplifiedModel:
-    """Return the simplified design model: the nominal robot at ``design.v_ref``."""
+    """Return the simplified design model: the nominal robot at ``design.v_ref``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    nominal : SnakeParams
+        The design robot.
+    """
     try:
         return SimplifiedModel(nominal, v_ref=scenario.design.v_ref)
     except ValueError as error:
@@ -214,7 +222,19 @@ def design_model(scenario, nominal: SnakeParams) -> SimplifiedModel:
 
 
 def build_pd(scenario, context: BuildContext) -> ControllerParts:
-    """Build ``controller = "pd"`` from ``pd.*``."""
+    """Build ``controller = "pd"`` from ``pd.*``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+
+    Returns
+    -------
+    ControllerParts
+    """
     config = scenario.pd
     try:
         controller = JointPD(
@@ -264,6 +284,15 @@ def actuator_model(scenario, n_joints: int, *, enabled: bool = True) -> Actuator
 
     None when not ``enabled`` (``<section>.actuator_model = false``) or when they change
     nothing (no limit, no delay).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    n_joints : int
+        Number of joints n - 1.
+    enabled : bool
+        Keyword-only. The section's ``actuator_model`` key.
     """
     simulation = scenario.simulation
     limits = (simulation.torque_limit, simulation.torque_rate_limit, simulation.actuator_delay)
@@ -282,6 +311,19 @@ def build_l1(scenario, context: BuildContext, *, section: str = "l1") -> Control
     """Build ``controller = "l1"`` from ``l1.*`` (or another ``section`` of the same keys).
 
     A paper-case run adds eq. (12)'s signals.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; the builder reads its own table.
+    context : BuildContext
+        The plant, the design robot, the gait and the disturbance built before it.
+    section : str
+        Keyword-only. The table of the keys (``l1`` or ``l1_tracking``).
+
+    Returns
+    -------
+    ControllerParts
     """
     config = getattr(scenario, section)
     model = design_model(scenario, context.nominal)
@@ -312,10 +354,28 @@ def build_l1(scenario, context: BuildContext, *, section: str = "l1") -> Control
 
 
 def no_disturbance(scenario, nominal: SnakeParams) -> None:
-    """``disturbance.kind = "none"``."""
+    """``disturbance.kind = "none"``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    nominal : SnakeParams
+        The design robot (unused).
+    """
     return None
 
 
 def paper_case_disturbance(scenario, nominal: SnakeParams, *, case: int) -> PaperCaseDisturbance:
-    """``disturbance.kind = "paper_case<case>"``: the paper's Sec. 4.1 Case 1, 2 or 3."""
+    """``disturbance.kind = "paper_case<case>"``: the paper's Sec. 4.1 Case 1, 2 or 3.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    nominal : SnakeParams
+        The design robot, whose simplified model the disturbance is written in.
+    case : int
+        Keyword-only. 1, 2 or 3.
+    """
     return PaperCaseDisturbance(case, design_model(scenario, nominal))

@@ -1,0 +1,348 @@
+"""The stated API conventions, checked on every public name (python-control's meta-tests).
+
+In the style of python-control's ``kwargs_test.py`` and ``docstrings_test.py``: the public
+API is walked (every module's ``__all__``), each rule lists its offenders precisely, and the
+exceptions to a rule are written here with their reason. The rules (docs/architecture.md,
+"Conventions that hold everywhere"):
+
+1. Public functions, methods and constructors take keyword-only arguments after the first
+   two. Restated with its exceptions: records (dataclasses and named tuples, whose fields
+   are positional by construction), exceptions (raised by the package), and the callbacks of
+   a contract, whose argument order is the contract (``Controller.reset(t0, x0,
+   reference)``, ``update(t, x, reference)``, ``Disturbance.sample(t, x, torque)``,
+   ``rhs(t, x, torque)``, as python-control's ``(t, x, u, params)``).
+2. A public function of two or more arguments has a numpydoc ``Parameters`` section
+   (a method may inherit its contract's).
+3. A value in Hz has a name ending in ``_hz`` (angular frequencies are rad/s): parameters
+   documented in Hz, scenario keys in Hz, and the Hz locals at the env boundary.
+
+A name listed in a ``PENDING`` set is a known offender in a module another branch owned
+while these tests were written; the set may only shrink (a fixed name still listed fails).
+"""
+
+import ast
+import dataclasses
+import importlib
+import inspect
+import pkgutil
+import re
+import warnings
+from pathlib import Path
+
+import pytest
+
+import uwsnake
+from uwsnake.control.base import Controller
+from uwsnake.sim.disturbance import Disturbance
+
+SOURCE = Path(uwsnake.__file__).parent
+
+
+def _modules():
+    modules = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # the moved-name shims
+        for info in pkgutil.walk_packages(uwsnake.__path__, "uwsnake."):
+            try:
+                modules.append(importlib.import_module(info.name))
+            except ImportError as error:  # an optional extra that is not installed
+                if (error.name or "").startswith("uwsnake"):
+                    raise
+    return modules
+
+
+def _public():
+    """``{qualified name: object}`` of the public functions, classes and their methods."""
+    found = {}
+    for module in _modules():
+        for name in getattr(module, "__all__", ()):
+            value = getattr(module, name, None)
+            if not (inspect.isfunction(value) or inspect.isclass(value)):
+                continue
+            if not getattr(value, "__module__", "").startswith("uwsnake"):
+                continue
+            found.setdefault(f"{value.__module__}.{value.__qualname__}", value)
+    for qualified, value in list(found.items()):
+        if inspect.isclass(value):
+            for name, member in vars(value).items():
+                if isinstance(member, staticmethod | classmethod):
+                    member = member.__func__
+                if not name.startswith("_") and inspect.isfunction(member):
+                    found[f"{qualified}.{name}"] = member
+    return found
+
+
+PUBLIC = _public()
+
+
+def _is_record(value) -> bool:
+    return inspect.isclass(value) and (
+        dataclasses.is_dataclass(value)
+        or issubclass(value, tuple)
+        or issubclass(value, BaseException)
+    )
+
+
+def _is_contract_callback(qualified: str) -> bool:
+    """A method whose argument order is a contract's (module docstring, rule 1)."""
+    owner_name, _, method = qualified.rpartition(".")
+    owner = PUBLIC.get(owner_name)
+    if not inspect.isclass(owner):
+        return False
+    for contract in (Controller, Disturbance):
+        if issubclass(owner, contract) and method in vars(contract):
+            return True
+    return method == "rhs"  # the dynamics f(t, x, u) of a model
+
+
+def _parameters(value):
+    try:
+        signature = inspect.signature(value)
+    except (TypeError, ValueError):
+        return None
+    return [p for p in signature.parameters.values() if p.name not in ("self", "cls")]
+
+
+def _offenders(rule) -> list[str]:
+    return sorted(name for name, value in PUBLIC.items() if rule(name, value))
+
+
+def _check(offenders: list[str], pending: set[str], what: str) -> None:
+    new = sorted(set(offenders) - pending)
+    fixed = sorted(pending - set(offenders))
+    assert not new, f"{len(new)} public names break the rule ({what}):\n  " + "\n  ".join(new)
+    assert not fixed, "these keep the rule now; remove them from PENDING:\n  " + "\n  ".join(fixed)
+
+
+# -- 1. keyword-only after the first two ---------------------------------------------------
+
+
+#: Signatures whose positional order is a contract or a standard form (rule 1's exceptions).
+POSITIONAL_BY_DESIGN = {
+    "uwsnake.sim.planner.simulate": "the closed loop (plant, controller, reference), as "
+    "scipy's solve_ivp(fun, t_span, y0)",
+    "uwsnake.control.actuator_model.allocate": "a box (command, low, high), as numpy.clip",
+    "uwsnake.sim.recorder.read_rows": "a row slice (array, start, stop)",
+    "uwsnake.sim.recorder.MemoryStore.write": "the store contract write(name, start, rows)",
+    "uwsnake.sim.recorder.DiskStore.write": "the store contract write(name, start, rows)",
+    "uwsnake.sim.python_loop.PlantSide.apply": "a step of the sample period, (k, t, x, u)",
+    "uwsnake.sim.python_loop.PlantSide.integrate": "the plant's dynamics order (t, x, u, rate)",
+    "uwsnake.models.simplified.SimplifiedModel.heading_acceleration": "dynamics (x, dx, u)",
+}
+
+
+def _too_many_positional(name, value) -> bool:
+    if _is_record(value) or _is_contract_callback(name) or name in POSITIONAL_BY_DESIGN:
+        return False
+    parameters = _parameters(value)
+    if parameters is None:
+        return False
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return sum(p.kind in kinds for p in parameters) > 2
+
+
+#: Offenders in modules owned by other branches while this was written (module docstring).
+PENDING_KEYWORD_ONLY = {
+    "uwsnake.analysis.direction.running_mean",  # analysis/: reliability branch
+    "uwsnake.envs.batch.SwimBatch.conclude",  # envs/batch.py: performance branch
+    "uwsnake.experiments.margin_studies.filter_bandwidth_study",  # studies: sweeps branch
+    "uwsnake.experiments.margin_studies.margin_figure",
+    "uwsnake.experiments.studies.sample_time_study",
+    "uwsnake.experiments.studies.write_study",
+    "uwsnake.experiments.sweep.distributions.draw_sample",  # sweep/: sweeps branch
+    "uwsnake.experiments.sweep.run.balanced_chunks",
+    "uwsnake.experiments.sweep.writers.write_csv",
+    "uwsnake.experiments.sweep.writers.write_sweep",
+    "uwsnake.experiments.settings.section_config",  # settings.py: reliability branch
+    "uwsnake.experiments.settings.setting",
+    "uwsnake.identification.replay.window_states",  # identification/: its branch
+    "uwsnake.io.consistency.check_table",  # io/: reliability branch
+    "uwsnake.io.manifest.read_verified",
+    "uwsnake.io.rundir.write_run",
+    "uwsnake.plots.animation.frame_indices",  # plots/: performance branch
+    "uwsnake.plots.figures.plot_joint_angles",
+    "uwsnake.plots.figures.plot_joint_detail",
+    "uwsnake.plots.figures.plot_torques",
+    "uwsnake.plots.figures.standard_figures",
+    "uwsnake.plots.l1.plot_uncertainty_estimates",
+    "uwsnake.plots.panels.check_overlays",
+    "uwsnake.plots.panels.joint_panels",
+    "uwsnake.plots.robot.draw_current",
+    "uwsnake.plots.scale.mark_clipped",
+    "uwsnake.sim.batch_runs.run_linear_form",  # batch_runs, compiled_loop: performance
+    "uwsnake.sim.batch_runs.simulate_batch",
+    "uwsnake.sim.compiled_loop.chunk_rows",
+    "uwsnake.sim.compiled_loop.run_chunks",
+    "uwsnake.sim.streaming.post_signals",  # streaming.py: reliability branch
+    "uwsnake.sim.streaming.store_result",
+    "uwsnake.sim.streaming.write_reference_rows",
+    "uwsnake.validation.check_array",  # validation.py: reliability branch
+}
+
+
+def test_keyword_only_after_the_first_two():
+    _check(_offenders(_too_many_positional), PENDING_KEYWORD_ONLY, "keyword-only after two")
+
+
+# -- 2. a Parameters section ---------------------------------------------------------------
+
+
+def _documents(value) -> bool:
+    return bool(re.search(r"^Parameters\n-{3,}$", inspect.getdoc(value) or "", re.M))
+
+
+def _undocumented(name, value) -> bool:
+    if inspect.isclass(value) and _is_record(value):
+        return False  # a record documents its fields as Attributes
+    parameters = _parameters(value)
+    if parameters is None:
+        return False
+    if len([p for p in parameters if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]) < 2:
+        return False
+    if _documents(value):
+        return False
+    owner = PUBLIC.get(name.rpartition(".")[0])
+    if inspect.isclass(owner):  # a method may inherit its contract's section
+        method = name.rpartition(".")[2]
+        for base in owner.__mro__[1:]:
+            if method in vars(base) and _documents(vars(base)[method]):
+                return False
+    return True
+
+
+#: Offenders in modules owned by other branches while this was written (module docstring).
+PENDING_PARAMETERS = {
+    "uwsnake.analysis.direction.running_mean",
+    "uwsnake.analysis.direction.settling_time",
+    "uwsnake.analysis.metrics.locomotion_metrics",
+    "uwsnake.envs.batch.SwimBatch.conclude",
+    "uwsnake.envs.batch.SwimBatch.reset_rows",
+    "uwsnake.envs.batch.SwimBatch.state_info",
+    "uwsnake.envs.batch.SwimBatch.step",
+    "uwsnake.envs.batch.SwimBatch.step_info",
+    "uwsnake.envs.batch.checked_actions",
+    "uwsnake.envs.kernel.pack_settings",
+    # budget.py is at the 500-line limit: these need its split first
+    "uwsnake.experiments.budget.check_samples",
+    "uwsnake.experiments.budget.estimate_run",
+    "uwsnake.experiments.budget.fitting_batch",
+    "uwsnake.experiments.budget.parse_memory",
+    "uwsnake.experiments.budget.parse_seconds",
+    "uwsnake.experiments.budget.resolve_limits",
+    "uwsnake.experiments.margin_studies.margin_figure",
+    "uwsnake.experiments.schema.flatten",
+    "uwsnake.experiments.settings.section_config",
+    "uwsnake.experiments.sweep.distributions.sample_scenario",
+    "uwsnake.experiments.sweep.run.balanced_chunks",
+    "uwsnake.experiments.sweep.writers.write_csv",
+    "uwsnake.identification.problem.FitProblem.unknowns",
+    "uwsnake.identification.replay.initial_poses",
+    "uwsnake.identification.replay.make_windows",
+    "uwsnake.identification.replay.window_coordinates",
+    "uwsnake.identification.solve.reduced_jacobian",
+    "uwsnake.identification.synthetic.perturbed",
+    "uwsnake.io.files.write_json",
+    "uwsnake.io.files.write_timeseries",
+    "uwsnake.io.leftovers.log_leftover",
+    "uwsnake.io.manifest.verify",
+    "uwsnake.io.replace.install",
+    "uwsnake.io.replace.sibling_pattern",
+    "uwsnake.io.rundir.open_run_directory",
+    "uwsnake.io.rundir.summarise",
+    "uwsnake.plots.panels.check_overlays",
+    "uwsnake.plots.panels.grid",
+    "uwsnake.plots.panels.select_joints",
+    "uwsnake.plots.style.check_result",
+    "uwsnake.plots.style.figure_legend",
+    "uwsnake.plots.style.new_figure",
+    "uwsnake.plots.style.style_axes",
+    "uwsnake.sim.batch_runs.run_linear_form",
+    "uwsnake.sim.compiled_loop.chunk_rows",
+    "uwsnake.sim.compiled_loop.run_chunks",
+    "uwsnake.sim.compiled_loop.sparse_rows",
+    "uwsnake.sim.result.Result.window",
+    "uwsnake.sim.streaming.post_signals",
+    "uwsnake.sim.streaming.store_result",
+    "uwsnake.sim.streaming.write_reference_rows",
+    "uwsnake.validation.check_array",
+    "uwsnake.validation.check_integer",
+    "uwsnake.validation.check_sample_count",
+}
+
+
+def test_public_functions_of_two_or_more_arguments_have_a_parameters_section():
+    _check(_offenders(_undocumented), PENDING_PARAMETERS, "a numpydoc Parameters section")
+
+
+# -- 3. Hz names end in _hz ----------------------------------------------------------------
+
+
+def _hz_parameters(value) -> list[str]:
+    """The parameters ``value``'s docstring gives in Hz."""
+    doc = inspect.getdoc(value) or ""
+    match = re.search(r"^Parameters\n-{3,}\n(.*?)(?:\n\n[A-Z][a-z]+\n-{3,}|\Z)", doc, re.M | re.S)
+    if match is None:
+        return []
+    found, names = [], []
+    for line in match.group(1).splitlines():
+        header = re.match(r"^(\w[\w, ]*?)\s*:", line)
+        if header and not line.startswith(" "):
+            names = [name.strip() for name in header.group(1).split(",")]
+        elif re.search(r"\[Hz\]|\bHz\b", line) and not re.search(r"\[(?!Hz\])[^]]*\]", line):
+            found.extend(names)  # in Hz, and no other unit on the line
+    return found
+
+
+def test_parameters_in_hz_end_in_hz():
+    offenders = sorted(
+        f"{name}({parameter})"
+        for name, value in PUBLIC.items()
+        for parameter in _hz_parameters(value)
+        if not parameter.endswith("_hz")
+    )
+    assert not offenders, "parameters documented in Hz:\n  " + "\n  ".join(offenders)
+
+
+def test_scenario_keys_in_hz_end_in_hz():
+    from uwsnake.experiments import SCHEMA
+
+    offenders = [
+        path for path, key in SCHEMA.items() if key.unit == "Hz" and not path.endswith("_hz")
+    ]
+    assert not offenders, offenders
+    assert any(key.unit == "Hz" for key in SCHEMA.values())  # the rule has a case to check
+
+
+#: Env modules owned by other branches while this was written (module docstring).
+PENDING_HZ_LOCALS = {"envs/batch.py:169 frequency"}
+
+
+def test_hz_locals_at_the_env_boundary_end_in_hz():
+    """In ``envs/`` a gait frequency comes from the action in Hz: no local is ``frequency``."""
+    offenders = set()
+    for path in sorted((SOURCE / "envs").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+                if "frequency" in node.id and not node.id.endswith("_hz"):
+                    offenders.add(f"envs/{path.name}:{node.lineno} {node.id}")
+    _check(sorted(offenders), PENDING_HZ_LOCALS, "Hz locals end in _hz")
+
+
+# -- the deprecation shim the fixes use ----------------------------------------------------
+
+
+def test_the_former_positional_form_still_works_with_a_warning():
+    from uwsnake.deprecation import keyword_only_after
+
+    @keyword_only_after
+    def scaled(a, b, *, c=1.0, d=0.0):
+        return (a + b) * c + d
+
+    assert str(inspect.signature(scaled)) == "(a, b, *, c=1.0, d=0.0)"
+    assert scaled(1, 2, c=2.0) == 6.0
+    with pytest.warns(DeprecationWarning, match=r"passing c, d by position is deprecated"):
+        assert scaled(1, 2, 2.0, 1.0) == 7.0
+    with pytest.raises(TypeError, match="multiple values for c"):
+        scaled(1, 2, 2.0, c=3.0)
+    with pytest.raises(TypeError, match="takes 4 arguments; 5 were given"):
+        scaled(1, 2, 3, 4, 5)
