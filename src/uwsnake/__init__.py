@@ -6,7 +6,21 @@ python-control, scipy.signal and matplotlib load only when something needs them.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from uwsnake._lazy import lazy_exports
+
+if TYPE_CHECKING:  # what a type checker reads; at run time the names load lazily
+    from uwsnake.models.chain import chain_matrices as chain_matrices
+    from uwsnake.models.full import FullModel as FullModel
+    from uwsnake.models.simplified import SimplifiedModel as SimplifiedModel
+    from uwsnake.params import SnakeParams as SnakeParams
+    from uwsnake.references.gaits import EelLike as EelLike
+    from uwsnake.references.gaits import LateralUndulation as LateralUndulation
+    from uwsnake.references.gaits import Reference as Reference
+    from uwsnake.sim.planner import simulate as simulate
+    from uwsnake.sim.result import Result as Result
+    from uwsnake.sim.simulation import SimulationDiverged as SimulationDiverged
 
 _load, __dir__, _NAMES = lazy_exports(
     __name__,

@@ -15,8 +15,10 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+from collections.abc import Callable, Iterator
 from functools import cache
 from pathlib import Path
+from typing import Any, TypeVar, overload
 
 import numba
 
@@ -43,7 +45,7 @@ def cache_directory() -> Path:
 
 
 @contextlib.contextmanager
-def _cache_in(directory: Path):
+def _cache_in(directory: Path) -> Iterator[None]:
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = str(directory)
     try:
@@ -52,12 +54,37 @@ def _cache_in(directory: Path):
         numba.config.CACHE_DIR = previous
 
 
-def njit(*args, **kwargs):
-    """``numba.njit`` with ``cache=True`` in :func:`cache_directory` (same arguments)."""
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+@overload
+def njit(function: _F, /) -> _F: ...
+
+
+@overload
+def njit(**kwargs: Any) -> Callable[[_F], _F]: ...
+
+
+def njit(*args: Any, **kwargs: Any) -> Any:
+    """``numba.njit`` with ``cache=True`` in :func:`cache_directory` (same arguments).
+
+    Parameters
+    ----------
+    *args : callable, optional
+        The function, when used as ``@njit`` without arguments.
+    **kwargs
+        ``numba.njit``'s options.
+
+    Returns
+    -------
+    callable
+        The compiled function, or a decorator that compiles one (typed as the function: a
+        checker sees its Python signature).
+    """
     kwargs.setdefault("cache", True)
     decorator = numba.njit(**kwargs)
 
-    def compile_cached(function):
+    def compile_cached(function: Any) -> Any:
         with _cache_in(cache_directory()):  # numba picks the cache location here
             return decorator(function)
 

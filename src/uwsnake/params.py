@@ -12,6 +12,7 @@ import math
 import sys
 from collections.abc import Callable
 from dataclasses import KW_ONLY, dataclass, field, fields
+from typing import cast
 
 from uwsnake.validation import check_integer, check_real
 
@@ -243,13 +244,14 @@ class SnakeParams:
     mass: float = 6.75 / 9
     c_t: float = 0.2209
     c_n: float = 9.375
-    c_t2: float | None = None
-    c_n2: float | None = None
+    # None: derived from the other fields in __post_init__, so a float on every instance
+    c_t2: float = None  # type: ignore[assignment]
+    c_n2: float = None  # type: ignore[assignment]
     mu_t: float = 0.0
     mu_n: float = 0.5522
-    lambda1: float | None = None
-    lambda2: float | None = None
-    lambda3: float | None = None
+    lambda1: float = None  # type: ignore[assignment]
+    lambda2: float = None  # type: ignore[assignment]
+    lambda3: float = None  # type: ignore[assignment]
     current: tuple[float, float] = (0.0, 0.0)
     derived: frozenset[str] = field(default=frozenset(), init=False, repr=False, compare=False)
 
@@ -278,7 +280,7 @@ class SnakeParams:
         for name in coefficient_names(derived=True):  # in table order: lambda3 after c_n2
             if getattr(self, name) is None:
                 derived.add(name)
-                derive = _BY_NAME[name].derive
+                derive = cast(Callable[[SnakeParams, float], float], _BY_NAME[name].derive)
                 try:
                     object.__setattr__(self, name, derive(self, half))
                 except OverflowError:  # a huge link length: refused as not finite below
@@ -297,7 +299,7 @@ class SnakeParams:
                 ) from None
             object.__setattr__(self, name, value)
         object.__setattr__(self, "derived", frozenset(derived))
-        current = self.current
+        current: tuple[float, ...] = self.current
         try:
             current = tuple(current)
         except TypeError:

@@ -8,7 +8,29 @@ Snake joint controllers: :class:`JointPD`, :class:`JointL1Controller`,
 line-of-sight guidance of :mod:`uwsnake.references.guidance`.
 """
 
+from typing import TYPE_CHECKING
+
 from uwsnake._lazy import lazy_exports
+
+if TYPE_CHECKING:  # what a type checker reads; at run time the names load lazily
+    from uwsnake.control.base import Controller as Controller
+    from uwsnake.control.base import LinearForm as LinearForm
+    from uwsnake.control.base import check_controller as check_controller
+    from uwsnake.control.computed_torque import (
+        ComputedTorqueController as ComputedTorqueController,
+    )
+    from uwsnake.control.filters import LowPassFilter as LowPassFilter
+    from uwsnake.control.guided import GuidedController as GuidedController
+    from uwsnake.control.heading import HeadingController as HeadingController
+    from uwsnake.control.joint_l1 import JointL1Controller as JointL1Controller
+    from uwsnake.control.l1 import L1AdaptiveController as L1AdaptiveController
+    from uwsnake.control.mrac import (
+        ModelReferenceAdaptiveController as ModelReferenceAdaptiveController,
+    )
+    from uwsnake.control.orientation import OrientationL1Controller as OrientationL1Controller
+    from uwsnake.control.pd import DEFAULT_PD_GAINS as DEFAULT_PD_GAINS
+    from uwsnake.control.pd import JointPD as JointPD
+    from uwsnake.control.sliding_mode import SlidingModeController as SlidingModeController
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

@@ -46,7 +46,7 @@ class LinearForm(NamedTuple):
     C: np.ndarray
     D: np.ndarray
     reference_vector: Callable[[Reference], np.ndarray]
-    logged: dict
+    logged: dict[str, slice]
     initial_state: Callable[[np.ndarray], np.ndarray]
 
 
@@ -248,7 +248,7 @@ class Controller(ABC):
         )
 
 
-def _torque(value) -> np.ndarray:
+def _torque(value: object) -> np.ndarray:
     """A controller's output as a float array (non-numbers become NaN, refused by rule 3)."""
     try:
         return np.asarray(value, dtype=float)

@@ -1,6 +1,31 @@
 """Declarative scenarios: the schema, the registry, built-in scenarios, and running them."""
 
+from typing import TYPE_CHECKING
+
 from uwsnake._lazy import lazy_exports
+
+if TYPE_CHECKING:  # what a type checker reads; at run time the names load lazily
+    from uwsnake.experiments.assembly import plant_parts as plant_parts
+    from uwsnake.experiments.assembly import setup_run as setup_run
+    from uwsnake.experiments.builtin import builtin_names as builtin_names
+    from uwsnake.experiments.parts import BuildContext as BuildContext
+    from uwsnake.experiments.parts import ControllerParts as ControllerParts
+    from uwsnake.experiments.parts import PlantParts as PlantParts
+    from uwsnake.experiments.parts import RunSetup as RunSetup
+    from uwsnake.experiments.registry import CONTROLLERS as CONTROLLERS
+    from uwsnake.experiments.registry import DISTURBANCES as DISTURBANCES
+    from uwsnake.experiments.registry import GAITS as GAITS
+    from uwsnake.experiments.registry import JOINT_CONTROLLERS as JOINT_CONTROLLERS
+    from uwsnake.experiments.registry import register_controller as register_controller
+    from uwsnake.experiments.registry import unregister_controller as unregister_controller
+    from uwsnake.experiments.running import run_scenario as run_scenario
+    from uwsnake.experiments.running import simulate_setup as simulate_setup
+    from uwsnake.experiments.scenario import Scenario as Scenario
+    from uwsnake.experiments.scenario import load_scenario as load_scenario
+    from uwsnake.experiments.schema import SCHEMA as SCHEMA
+    from uwsnake.experiments.schema import Key as Key
+    from uwsnake.experiments.schema import ScenarioError as ScenarioError
+    from uwsnake.experiments.settings import setting as setting
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

@@ -173,7 +173,8 @@ def joint_sensors(scenario: Scenario, n_links: int) -> tuple:
     n_links : int
         Number of links n.
     """
-    sensor, stages = scenario.sensor, []
+    sensor = scenario.sensor
+    stages: list[JointSensorNoise | JointQuantiser] = []
     if sensor.joint_angle_noise or sensor.joint_rate_noise:
         stages.append(
             JointSensorNoise(n_links, sensor.joint_angle_noise, rate_std=sensor.joint_rate_noise)

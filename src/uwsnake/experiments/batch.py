@@ -61,7 +61,7 @@ def run_scenarios(
     outcomes = run_many([setup.simulation for setup in built], derived=post_process)
     if not post_process:
         return outcomes
-    finished = []
+    finished: list[Result | SimulationDiverged] = []
     for setup, outcome in zip(built, outcomes, strict=True):
         if isinstance(outcome, SimulationDiverged):
             outcome.result = setup.finish(outcome.result)

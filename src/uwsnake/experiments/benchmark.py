@@ -39,6 +39,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -305,7 +306,7 @@ def run_benchmark(
         tasks,
         workers=workers,
         scheduler=scheduler,
-        on_result=None if progress is None else (lambda _position, row: progress(row)),
+        on_result=None if progress is None else (lambda _position, row: progress(cast(dict, row))),
         connect_timeout=connect_timeout,
     )
 

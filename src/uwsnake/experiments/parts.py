@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 
@@ -112,7 +113,7 @@ class RunSetup:
         As in :class:`ControllerParts`.
     """
 
-    scenario: object
+    scenario: Any  # a Scenario (experiments.scenario imports this module's builders' registry)
     simulation: Simulation
     nominal: SnakeParams
     transient: float
@@ -138,7 +139,7 @@ class RunSetup:
     @property
     def x0(self) -> np.ndarray:
         """Initial state, shape (2n + 4,)."""
-        return self.simulation.x0
+        return cast(np.ndarray, self.simulation.x0)  # resolved by Simulation
 
     @property
     def disturbance(self) -> Disturbance | None:

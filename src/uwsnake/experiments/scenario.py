@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import difflib
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import tomli_w
 
@@ -68,10 +70,10 @@ class Scenario:
     explicit: frozenset
     # the typed tables, of which with_values passes the ones it keeps (so dataclasses.replace
     # of values would keep stale ones: use with_values or with_overrides)
-    _sections: dict | None = field(default=None, repr=False, compare=False)
+    _sections: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        known = self._sections or {}
+        known = self._sections
         typed = {
             name: known[name] if name in known else section_config(config, name, self.values)
             for name, config in sections().items()
@@ -91,7 +93,7 @@ class Scenario:
         """Value of the key ``path``."""
         return self.values[path]
 
-    def section(self, name: str) -> object:
+    def section(self, name: str) -> Any:
         """The typed config of the table ``name`` (``""``: the top-level keys).
 
         Raises
@@ -103,7 +105,7 @@ class Scenario:
             raise ScenarioError(f"no scenario table {name!r}; valid: {sorted(self._sections)}")
         return self._sections[name]
 
-    def __getattr__(self, name: str) -> object:
+    def __getattr__(self, name: str) -> Any:
         typed = self.__dict__.get("_sections")
         if typed is None or name.startswith("_"):  # during unpickling, or a private name
             raise AttributeError(name)
@@ -126,7 +128,7 @@ class Scenario:
         known = {name: typed for name, typed in self._sections.items() if name not in tables}
         return Scenario({**self.values, **values}, self.explicit | frozenset(values), known)
 
-    def with_overrides(self, overrides: list[str] | dict) -> Scenario:
+    def with_overrides(self, overrides: Sequence[str] | dict[str, Any]) -> Scenario:
         """Return a copy with ``key=value`` strings (or a dict of paths) applied."""
         items = (
             overrides.items() if isinstance(overrides, dict) else map(parse_override, overrides)

@@ -189,8 +189,11 @@ def parse_number(text: str) -> float:
     return value
 
 
+_T = typing.TypeVar("_T")
+
+
 def setting(
-    default: object,
+    default: _T,
     unit: str,
     doc: str,
     *,
@@ -201,7 +204,7 @@ def setting(
     choices: tuple[str, ...] | None = None,
     size: int = 0,
     check: Callable[[str], str | None] | None = None,
-) -> dataclasses.Field:
+) -> _T:
     """Declare one field of a config section (the arguments are those of :class:`Key`).
 
     Parameters
@@ -226,6 +229,8 @@ def setting(
     Returns
     -------
     dataclasses.Field
+        Typed as its default's type, as :func:`dataclasses.field` is, so that a checker
+        reads ``gain: float = setting(2.0, ...)`` as a float field.
     """
     metadata = {
         "unit": unit,
@@ -238,7 +243,8 @@ def setting(
         "size": size,
         "check": check,
     }
-    return dataclasses.field(default=default, metadata=metadata)
+    declared: _T = dataclasses.field(default=default, metadata=metadata)
+    return declared
 
 
 _KINDS = {float: "float", int: "int", str: "str", bool: "bool", tuple: "vector"}

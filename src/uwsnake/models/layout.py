@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -96,7 +97,11 @@ class StateLayout:
 
     @keyword_only_after
     def straight(
-        self, heading: float = 0.0, *, position=(0.0, 0.0), velocity=(0.0, 0.0)
+        self,
+        heading: float = 0.0,
+        *,
+        position: Sequence[float] = (0.0, 0.0),
+        velocity: Sequence[float] = (0.0, 0.0),
     ) -> np.ndarray:
         """A straight robot at rest in its joints: every link at ``heading`` [rad].
 

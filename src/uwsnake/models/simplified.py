@@ -124,6 +124,19 @@ class SimplifiedModel:
     All arrays are read-only. See the module docstring for the derivation of eqs. (1)-(2).
     """
 
+    # set by __init__ through one loop (read-only arrays; the Attributes above)
+    J1: np.ndarray
+    J2: np.ndarray
+    J1_inv: np.ndarray
+    Mv1: np.ndarray
+    Mv2: np.ndarray
+    qv: np.ndarray
+    p_v: np.ndarray
+    b_v: np.ndarray
+    A_p: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+
     def __init__(self, params: SnakeParams, v_ref: float = 0.2) -> None:
         if not isinstance(params, SnakeParams):
             raise ValueError(f"params={params!r} is not a SnakeParams; valid: a SnakeParams")

@@ -22,7 +22,17 @@ __all__ = ["ActuatorState", "Actuators", "actuator_stage"]
 
 
 @njit(cache=True)
-def actuator_stage(command, limit, rate_step, efficiency, previous, queue, k, limited, delivered):
+def actuator_stage(
+    command: np.ndarray,
+    limit: np.ndarray,
+    rate_step: np.ndarray,
+    efficiency: np.ndarray,
+    previous: np.ndarray,
+    queue: np.ndarray,
+    k: int,
+    limited: np.ndarray,
+    delivered: np.ndarray,
+) -> None:
     """One sample of the actuator stage (module docstring): fill ``limited`` and ``delivered``.
 
     ``limit`` and ``rate_step`` hold ``inf`` where there is no bound; ``previous`` (n - 1) is
@@ -148,7 +158,14 @@ class ActuatorState:
     """
 
     @keyword_only_after
-    def __init__(self, limit, rate_step, *, efficiency, delay_samples: int) -> None:
+    def __init__(
+        self,
+        limit: np.ndarray,
+        rate_step: np.ndarray,
+        *,
+        efficiency: np.ndarray,
+        delay_samples: int,
+    ) -> None:
         self.limit, self.rate_step, self.efficiency = limit, rate_step, efficiency
         self.delay_samples = delay_samples
         self.reset()

@@ -100,7 +100,7 @@ class PaperCaseDisturbance(Disturbance):
             noise[:, k:] = (np.sin(5 * np.pi * np.asarray(times) + np.pi / 4) + 3.7)[:, None]
         return noise  # Case 3: zero
 
-    def tabulate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
+    def tabulate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Torque, state-rate term and logged signals for every sample (the compiled loop).
 
         Returns
@@ -298,7 +298,17 @@ def _ideal_map(controller: JointL1Controller) -> np.ndarray:
 
 
 @njit(cache=True)
-def _ideal_into(a_d, b_d, values, starts, columns, r, sigma, x, out):
+def _ideal_into(
+    a_d: np.ndarray,
+    b_d: np.ndarray,
+    values: np.ndarray,
+    starts: np.ndarray,
+    columns: np.ndarray,
+    r: np.ndarray,
+    sigma: np.ndarray,
+    x: np.ndarray,
+    out: np.ndarray,
+) -> None:
     """Row by row: ``out[i] = G [x[i]; r[i]; sigma[i]]``, ``x[i + 1] = a_d x[i] + b_d r[i]``.
 
     The reference system of eq. (12) (``y_id = H_m K_g r``, ZOH-exact) and the map ``G`` of

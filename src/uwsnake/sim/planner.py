@@ -12,21 +12,22 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from uwsnake.blas import one_blas_thread
-from uwsnake.control.base import Controller
+from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.progress import wants_progress
+from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators
 from uwsnake.sim.compiled_loop import run_chunks
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.integration import Integration
 from uwsnake.sim.python_loop import PROGRESS_SAMPLES, run_python, with_disturbance_post
-from uwsnake.sim.recorder import MemoryStore, read_rows
+from uwsnake.sim.recorder import MemoryStore, RowStore, read_rows
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation, SimulationDiverged, integration_from_keywords
 from uwsnake.sim.streaming import store_result, write_reference_rows
@@ -57,7 +58,7 @@ def run_simulation(
     *,
     compiled: bool | None = None,
     progress: bool | None = None,
-    store=None,
+    store: RowStore | None = None,
 ) -> Result:
     """Run one simulation in the executor the planner picks (``compiled`` forces a choice).
 
@@ -94,7 +95,9 @@ def run_simulation(
         if obstacles:
             return run_python(simulation, progress=progress, store=store)
         show = wants_progress(progress, simulation.n_samples, threshold=PROGRESS_SAMPLES)
-        outcome = _run_compiled([simulation], progress=show, stores=store and [store])[0]
+        outcome = _run_compiled(
+            [simulation], progress=show, stores=None if store is None else [store]
+        )[0]
     if isinstance(outcome, SimulationDiverged):
         raise outcome
     return outcome
@@ -121,7 +124,7 @@ def run_many(
         Per simulation, in order, its :class:`Result` or the :class:`SimulationDiverged`
         carrying the partial result.
     """
-    outcomes: list = [None] * len(simulations)
+    outcomes: list[Result | SimulationDiverged | None] = [None] * len(simulations)
     batches: list[list[int]] = []
     with one_blas_thread():
         for i, simulation in enumerate(simulations):
@@ -141,7 +144,7 @@ def run_many(
             batch = _run_compiled([simulations[i] for i in members], derived=derived)
             for i, outcome in zip(members, batch, strict=True):
                 outcomes[i] = outcome
-    return outcomes
+    return cast(list[Result | SimulationDiverged], outcomes)  # every index filled
 
 
 def _same_batch(a: Simulation, b: Simulation) -> bool:
@@ -166,7 +169,8 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         return False
     if not all(_equal(getattr(a.actuators, f), getattr(b.actuators, f)) for f in _ACTUATOR_FIELDS):
         return False
-    form_a, form_b = a.linear_form, b.linear_form
+    form_a = cast(LinearForm, a.linear_form)  # both linear: no compiled obstacle
+    form_b = cast(LinearForm, b.linear_form)
     if form_a.logged != form_b.logged or not all(
         _equal(p, q) for p, q in zip(form_a[:4], form_b[:4], strict=True)
     ):
@@ -180,7 +184,7 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
     )
 
 
-def _references_equal(a, b) -> bool:
+def _references_equal(a: object, b: object) -> bool:
     """Equal reference generators (frozen dataclasses such as gaits compare by value)."""
     try:
         return type(a) is type(b) and bool(a == b)
@@ -191,7 +195,7 @@ def _references_equal(a, b) -> bool:
 _ACTUATOR_FIELDS = [f.name for f in dataclasses.fields(Actuators)]
 
 
-def _equal(a, b) -> bool:
+def _equal(a: Any, b: Any) -> bool:
     if a is None or b is None:
         return a is b
     return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
@@ -201,7 +205,7 @@ def _run_compiled(
     simulations: list[Simulation],
     *,
     progress: bool = False,
-    stores: list | None = None,
+    stores: list[RowStore] | None = None,
     derived: bool = True,
 ) -> list[Result | SimulationDiverged]:
     """One compiled batch of simulations that share a batch key, recorded into ``stores``.
@@ -210,16 +214,19 @@ def _run_compiled(
     draws in the order of successive samples), so a run recorded on disk holds one chunk.
     """
     first = simulations[0]
-    form, k, rows = first.linear_form, first.model.n_links - 1, first.n_samples + 1
+    form = cast(LinearForm, first.linear_form)  # compiled_obstacles: a linear controller
+    k, rows = first.model.n_links - 1, first.n_samples + 1
     stores = stores or [MemoryStore(rows) for _ in simulations]
-    disturbances = [s.disturbance for s in simulations if s.disturbance is not None]
-    for simulation in simulations if disturbances else ():
-        simulation.disturbance.reset(simulation.model, np.random.default_rng(simulation.seed))
-    headings, drawn_signals = [], []
+    # a batch shares "has a disturbance" (_same_batch); each one can tabulate
+    disturbances: list[Any] = [s.disturbance for s in simulations if s.disturbance is not None]
+    for simulation, disturbance in zip(simulations, disturbances, strict=False):
+        disturbance.reset(simulation.model, np.random.default_rng(simulation.seed))
+    headings: list[bool] = []
+    drawn_signals: list[dict[str, np.ndarray]] = []
 
-    def inputs(start: int, stop: int):
+    def inputs(start: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         time = first.t0 + first.sample_time * np.arange(start, stop)  # = Simulation.time rows
-        table = first.reference.tabulate(time)
+        table = getattr(first.reference, "tabulate")(time)  # noqa: B009 (checked by the planner)
         headings.extend(write_reference_rows(s, start, time, table) for s in stores)
         torque = np.zeros((len(simulations), 0, k))
         rate = np.zeros((len(simulations), 0, first.model.state_size))
@@ -243,7 +250,7 @@ def _run_compiled(
         first.model,
         form,
         first.actuator_state(),
-        x0=np.stack([simulation.x0 for simulation in simulations]),
+        x0=np.stack([cast(np.ndarray, simulation.x0) for simulation in simulations]),
         coefficients=np.stack([s.model.coefficient_vector for s in simulations]),
         t0=first.t0,
         rows=rows,
@@ -258,7 +265,7 @@ def _run_compiled(
         progress=progress,
     )
     has_heading = any(headings)
-    outcomes = []
+    outcomes: list[Result | SimulationDiverged] = []
     for j, simulation in enumerate(simulations):
         end = rows if diverged[j] < 0 else int(diverged[j]) + 1
         result = store_result(simulation, stores[j], end, "compiled", has_heading=has_heading)
@@ -284,7 +291,7 @@ def _run_compiled(
 def simulate(
     model: FullModel,
     controller: Controller,
-    reference: Callable,
+    reference: Callable[[float], Reference],
     *,
     duration: float,
     x0: np.ndarray | None = None,
@@ -294,7 +301,7 @@ def simulate(
     actuator_efficiency: np.ndarray | None = None,
     actuators: Actuators | None = None,
     disturbance: Disturbance | None = None,
-    sensor: Callable | Sequence[Callable] | None = None,
+    sensor: Callable[..., np.ndarray] | Sequence[Callable[..., np.ndarray]] | None = None,
     plant_schedule: Callable[[float], SnakeParams] | None = None,
     seed: int = 0,
     progress: bool | None = None,
@@ -348,10 +355,7 @@ def simulate(
         raise ValueError("give torque_limit and actuator_efficiency inside actuators, not beside")
     if actuators is None:
         actuators = Actuators(torque_limit=torque_limit, efficiency=actuator_efficiency)
-    if sensor is None:
-        sensors = ()
-    else:
-        sensors = sensor  # one callable or a sequence of them (Simulation checks each)
+    sensors: Any = () if sensor is None else sensor  # one or a sequence (Simulation checks)
     simulation = Simulation(
         model=model,
         controller=controller,

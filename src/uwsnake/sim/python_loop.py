@@ -8,13 +8,14 @@ environment both step it, so the loop's logic exists once.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
 from uwsnake.models.compiled import MAX_ADAPTIVE_STEPS, state_derivative
 from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.references.gaits import Reference
-from uwsnake.sim.recorder import MemoryStore
+from uwsnake.sim.recorder import MemoryStore, RowStore
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation, SimulationDiverged
 from uwsnake.sim.streaming import post_signals, store_result
@@ -53,11 +54,14 @@ class PlantSide:
             self.disturbance.reset(self.model, rng)
         self._no_rate = np.zeros(self.model.state_size)
         self._params = self.model.params
-        self._coefficients = None  # the model's own unless the schedule changes them
+        # the model's own unless the schedule changes them
+        self._coefficients: np.ndarray | None = None
         self.step_size = simulation.sample_time / simulation.substeps
         self.failure: str | None = None  # why the last integration failed, if it did
 
-    def apply(self, k: int, t: float, x: np.ndarray, command: np.ndarray):
+    def apply(
+        self, k: int, t: float, x: np.ndarray, command: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Steps 4-5: return ``(recorded torque, applied torque, state rate, signals)``.
 
         Parameters
@@ -81,7 +85,9 @@ class PlantSide:
         torque, rate = self.disturbance.sample(t, x, delivered)
         return limited, delivered + torque, rate, self.disturbance.signals()
 
-    def integrate(self, t: float, x: np.ndarray, applied: np.ndarray, rate: np.ndarray):
+    def integrate(
+        self, t: float, x: np.ndarray, applied: np.ndarray, rate: np.ndarray
+    ) -> np.ndarray:
         """Step 7: the state at ``t + T`` (non-finite if the integration failed).
 
         A failure of the adaptive integrator (too many steps) is kept in :attr:`failure`.
@@ -129,13 +135,15 @@ class PlantSide:
             x_next = self._solve_interval(t, x, applied, rate)
         return x_next
 
-    def _solve_interval(self, t, x, applied, rate) -> np.ndarray:
+    def _solve_interval(
+        self, t: float, x: np.ndarray, applied: np.ndarray, rate: np.ndarray
+    ) -> np.ndarray:
         """DOP853 over one period; NaN (and :attr:`failure` set) past :data:`SOLVE_IVP_WORK`."""
         model, simulation = self.model, self.simulation
         coef = model.coefficient_vector if self._coefficients is None else self._coefficients
         geometry, out, calls = model.geometry, np.empty_like(x), [0]
 
-        def rhs(_t, y):
+        def rhs(_t: float, y: np.ndarray) -> np.ndarray:
             calls[0] += 1
             if calls[0] > SOLVE_IVP_WORK:
                 raise _TooMuchWork
@@ -167,7 +175,7 @@ RECORD_CHUNK = 4096
 class _Recorder:
     """The sampled signals of a run, buffered and written to its store chunk by chunk."""
 
-    def __init__(self, simulation: Simulation, store) -> None:
+    def __init__(self, simulation: Simulation, store: RowStore) -> None:
         n = simulation.model.n_links
         self.simulation, self.store = simulation, store
         self.chunk = min(RECORD_CHUNK, simulation.n_samples + 1)
@@ -180,7 +188,9 @@ class _Recorder:
         self.count = self.written = 0
         self.has_heading = False
 
-    def record(self, x, u, reference: Reference, signals: dict) -> None:
+    def record(
+        self, x: np.ndarray, u: np.ndarray, reference: Reference, signals: dict[str, np.ndarray]
+    ) -> None:
         k, i, buffers = self.count, self.count - self.written, self.buffers
         buffers["states"][i] = x
         buffers["torques"][i] = u
@@ -219,20 +229,23 @@ class _Recorder:
         return with_disturbance_post(result, simulation, self.store) if derived else result
 
 
-def with_disturbance_post(result: Result, simulation: Simulation, store=None) -> Result:
+def with_disturbance_post(
+    result: Result, simulation: Simulation, store: RowStore | None = None
+) -> Result:
     """``result`` with the signals its disturbance computes from the whole run (rule 3).
 
     A run recorded on disk is post-processed window by window
     (:func:`uwsnake.sim.streaming.post_signals`) into ``store``.
     """
-    if simulation.disturbance is None:
+    disturbance = simulation.disturbance
+    if disturbance is None:
         return result
     stage = simulation.actuator_state()
     ideal = simulation.actuators.ideal
 
-    def post(part: Result) -> dict:
+    def post(part: Result) -> dict[str, np.ndarray]:
         delivered = part.torques if ideal else stage.delivered_along(part.torques)
-        return simulation.disturbance.post(part, delivered)
+        return disturbance.post(part, delivered)
 
     return post_signals(result, post, store)
 
@@ -244,7 +257,7 @@ class _References:
         self.simulation = simulation
         self.tabulates = hasattr(simulation.reference, "tabulate")
         self.start = self.stop = 0
-        self.table = None
+        self.table: tuple[Reference, np.ndarray] | None = None
 
     def __call__(self, k: int) -> Reference:
         simulation = self.simulation
@@ -253,8 +266,9 @@ class _References:
         if not self.start <= k < self.stop:
             self.start, self.stop = k, min(k + RECORD_CHUNK, simulation.n_samples + 1)
             time = simulation.t0 + simulation.sample_time * np.arange(self.start, self.stop)
-            table = simulation.reference.tabulate(time)
+            table: Reference = getattr(simulation.reference, "tabulate")(time)  # noqa: B009
             self.table = (table, np.broadcast_to(table.heading, time.shape))
+        assert self.table is not None  # filled above
         (table, heading), i = self.table, k - self.start
         return Reference(
             table.joint_angles[i], table.joint_rates[i], table.joint_accelerations[i], heading[i]
@@ -277,7 +291,9 @@ class SampledLoop:
         Where the samples go (:mod:`uwsnake.sim.recorder`; default in memory).
     """
 
-    def __init__(self, simulation: Simulation, *, record: bool = True, store=None) -> None:
+    def __init__(
+        self, simulation: Simulation, *, record: bool = True, store: RowStore | None = None
+    ) -> None:
         self.simulation = simulation
         self.rng = np.random.default_rng(simulation.seed)
         self.plant = PlantSide(simulation, self.rng)
@@ -285,7 +301,7 @@ class SampledLoop:
         store = MemoryStore(simulation.n_samples + 1) if store is None else store
         self.recorder = _Recorder(simulation, store) if record else None
         self.n_joints = simulation.model.n_links - 1
-        self.state = simulation.x0
+        self.state = cast(np.ndarray, simulation.x0)  # resolved by Simulation
         self.count = 0
         self.torque = np.zeros(self.n_joints)
 
@@ -351,11 +367,17 @@ class SampledLoop:
 
     def result(self, derived: bool = True) -> Result:
         """The recorded run so far, with the disturbance's post-processed signals (``derived``)."""
+        if self.recorder is None:
+            raise ValueError("this loop does not record (record=False): it has no result")
         return self.recorder.result(derived)
 
 
 def run_python(
-    simulation: Simulation, *, progress: bool | None = None, store=None, derived: bool = True
+    simulation: Simulation,
+    *,
+    progress: bool | None = None,
+    store: RowStore | None = None,
+    derived: bool = True,
 ) -> Result:
     """Run ``simulation`` in the Python loop (any controller, sensor, plant schedule).
 
@@ -395,7 +417,7 @@ def run_python(
                     raise SimulationDiverged(loop.time, loop.state, loop.result(derived), reason)
                 bar.update()
         except KeyboardInterrupt as interrupt:
-            interrupt.time = loop.time  # where the run stopped, for the caller's message
+            interrupt.time = loop.time  # type: ignore[attr-defined]  # where the run stopped, for the caller's message
             raise
     loop.sample()  # the last instant is recorded, not integrated
     return loop.result(derived)

@@ -20,12 +20,15 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any, TypeAlias
 
 import numpy as np
 
 __all__ = [
     "HEADER_BYTES",
+    "RowStore",
     "SERIES_PREFIX",
     "DiskStore",
     "MemoryStore",
@@ -67,7 +70,7 @@ def series_name(file: str) -> str | None:
     return None
 
 
-def spans(rows: int, size: int):
+def spans(rows: int, size: int) -> Iterator[tuple[int, int]]:
     """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``.
 
     Parameters
@@ -177,10 +180,12 @@ class DiskStore:
 
     streamed = True
 
-    def __init__(self, directory: str | os.PathLike, rows: int) -> None:
+    def __init__(self, directory: str | os.PathLike[str], rows: int) -> None:
         self.directory = Path(directory)
         self.rows = rows
-        self._files: dict[str, tuple] = {}  # name -> (handle, width shape, rows written)
+        self._files: dict[
+            str, tuple[Any, tuple[int, ...], int]
+        ] = {}  # name -> (handle, width shape, rows written)
 
     def write(self, name: str, start: int, values: np.ndarray) -> None:
         """Append ``values`` (rows, ...) to the array ``name``; ``start`` must continue it.
@@ -214,7 +219,7 @@ class DiskStore:
         handle.write(values.tobytes())
         self._files[name] = (handle, shape, written + len(values))
 
-    def finish(self, rows: int) -> dict[str, np.memmap]:
+    def finish(self, rows: int) -> dict[str, np.ndarray]:
         """Close every file cut to ``rows`` rows; return them as read-only memory maps.
 
         Raises
@@ -222,7 +227,7 @@ class DiskStore:
         ValueError
             If an array has fewer than ``rows`` rows.
         """
-        arrays = {}
+        arrays: dict[str, np.ndarray] = {}
         for name, (handle, shape, written) in self._files.items():
             if written < rows:
                 raise ValueError(f"array {name!r} has {written} rows; the run has {rows}")
@@ -245,7 +250,7 @@ class DiskStore:
         self._files.clear()
 
 
-def open_series(path: str | os.PathLike) -> np.ndarray:
+def open_series(path: str | os.PathLike[str]) -> np.ndarray:
     """Open a recorded ``.npy`` array read-only (a memory map; an empty array is read).
 
     Raises
@@ -277,3 +282,8 @@ def open_series(path: str | os.PathLike) -> np.ndarray:
     if 0 in shape:
         return np.empty(shape)
     return np.memmap(path, dtype="<f8", mode="r", offset=offset, shape=shape)
+
+
+#: Where an executor writes a run's rows: in memory or on disk (the store contract
+#: ``write(name, start, rows)``, ``finish(rows)``, ``streamed``).
+RowStore: TypeAlias = MemoryStore | DiskStore

@@ -123,12 +123,12 @@ class Simulation:
 
     model: FullModel
     controller: Controller
-    reference: Callable
+    reference: Callable[[float], Reference]
     duration: float
     x0: np.ndarray | None = None
     t0: float = 0.0
     actuators: Actuators = field(default_factory=Actuators)
-    sensors: Sequence[Callable] = ()
+    sensors: Sequence[Callable[..., np.ndarray]] = ()
     disturbance: Disturbance | None = None
     plant_schedule: Callable[[float], SnakeParams] | None = None
     integration: Integration = field(default_factory=Integration)
@@ -192,7 +192,8 @@ class Simulation:
                 f"plant_schedule={self.plant_schedule!r} is not callable; valid: None or "
                 "plant_schedule(t) -> SnakeParams"
             )
-        sensors = (self.sensors,) if callable(self.sensors) else self.sensors
+        given: Any = self.sensors
+        sensors = (given,) if callable(given) else given
         try:
             sensors = tuple(sensors)
         except TypeError:
@@ -275,7 +276,8 @@ class Simulation:
     @cached_property
     def reference_table(self) -> Reference:
         """The reference tabulated at :attr:`time` (computed once; needs ``tabulate``)."""
-        return self.reference.tabulate(self.time)
+        table: Reference = getattr(self.reference, "tabulate")(self.time)  # noqa: B009
+        return table
 
     @property
     def sample_time(self) -> float:
@@ -296,7 +298,7 @@ class Simulation:
         """A fresh actuator stage bound to this plant and sample time."""
         return self.actuators.bind(self.model.n_links - 1, self.sample_time)
 
-    def run_metadata(self, loop: str) -> dict:
+    def run_metadata(self, loop: str) -> dict[str, Any]:
         """The Result's metadata: seed, integrator settings, the executor and the caller's."""
         return {
             "seed": self.seed,

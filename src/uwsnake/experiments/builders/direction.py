@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass
 from functools import partial
 
@@ -34,6 +35,7 @@ import numpy as np
 from uwsnake.analysis.direction import los_metrics, running_mean, window_metrics
 from uwsnake.control.guided import GuidedController
 from uwsnake.control.heading import DEFAULT_GAMMA_MAX, DEFAULT_HEADING_GAIN, HeadingController
+from uwsnake.control.joint_l1 import JointL1Controller
 from uwsnake.control.orientation import (
     BIAS_FORMS,
     DEFAULT_ETA1,
@@ -177,11 +179,12 @@ def _orientation(scenario, context: BuildContext) -> ControllerParts:
             f"give orientation.kappa_* or orientation.eta1/eta2, not both (the scenario sets "
             f"{' and '.join(both)} as well as orientation.kappa_num/kappa_den)"
         )
+    l1 = typing.cast(JointL1Controller, joint.controller)  # build_l1's
     if kappa is None:
-        _check_eta1(scenario, context.nominal, joint.controller.model.mu)
+        _check_eta1(scenario, context.nominal, l1.model.mu)
     try:
         controller = OrientationL1Controller(
-            joint.controller,
+            l1,
             eta1=None if kappa is not None else config.eta1,
             eta2=None if kappa is not None else config.eta2,
             beta=config.beta,
@@ -284,6 +287,7 @@ def build_los(scenario, context: BuildContext) -> ControllerParts:
             "of equal lengths (>= 2)"
         )
     try:
+        guidance: StraightLineLOS | WaypointLOS
         if config.path == "straight":
             guidance = StraightLineLOS(config.lookahead, config.sigma)
         else:
