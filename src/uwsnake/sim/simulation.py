@@ -37,9 +37,23 @@ __all__ = [
     "ADAPTIVE_RTOL",
     "INTEGRATION_KEYWORDS",
     "INTEGRATORS",
+    "SAMPLE_PERIOD",
     "Simulation",
     "SimulationDiverged",
 ]
+
+#: The order of one sample period ``[t_k, t_k + T)``, step by step, as every executor keeps it
+#: (the Python loop, the compiled loop, the env's kernel; docs/sample-period.md says why there
+#: are three and ``tests/test_sample_period.py`` binds each to this order).
+SAMPLE_PERIOD = (
+    "reference",  # 1. the reference at t_k
+    "sensors",  # 2. the sensors measure the true state, in order
+    "controller",  # 3. the controller updates and returns the torque command
+    "actuators",  # 4. the actuator stage: recorded torque and torque delivered to the plant
+    "disturbance",  # 5. the disturbance at t_k (true state, delivered torque)
+    "record",  # 6. state, recorded torque, reference and signals are recorded
+    "plant",  # 7. the plant is integrated to t_k + T with everything held
+)
 
 #: The former keyword arguments of :class:`Simulation` and :func:`~uwsnake.sim.simulate` that
 #: are now fields of :class:`~uwsnake.sim.integration.Integration` (accepted, with a
@@ -76,7 +90,7 @@ class Simulation:
     """One closed-loop run: its components and settings (validated on construction).
 
     Order of one sample period ``[t_k, t_k + T)``, ``T = controller.sample_time``, in every
-    executor:
+    executor (:data:`SAMPLE_PERIOD`):
 
     1. the reference is evaluated at ``t_k``;
     2. the sensors measure the true state, in order;
