@@ -24,8 +24,8 @@ from uwsnake._compiled import njit
 from uwsnake.control import JointPD
 from uwsnake.control.joint_l1 import JointL1Controller
 from uwsnake.experiments import load_scenario
+from uwsnake.experiments.assembly import setup_run
 from uwsnake.experiments.budget import rk4_step_seconds
-from uwsnake.experiments.scenario import setup_run
 from uwsnake.models import _full_kernel as kernel
 from uwsnake.models.compiled import rk4_interval
 from uwsnake.models.simplified import SimplifiedModel

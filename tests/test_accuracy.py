@@ -26,6 +26,7 @@ def joint_error(model, gains, duration, **kwargs):
     return float(np.max(np.abs(run.joint_angles - exact.joint_angles)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gains", [{}, STIFF_PD], ids=["default-pd", "kp10-kd0.07"])
 def test_the_default_is_as_accurate_as_the_naive_way(gains):
     # the naive way (solve_ivp RK45 at rtol 1e-6 restarted every sample) is 7.5e-9 (default

@@ -136,6 +136,7 @@ def test_trail_length_and_current_arrow(run):
 # -- files ---------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_mp4_is_valid_with_the_expected_frame_count(run, tmp_path):
     out = tmp_path / "swim.mp4"
     fps = 10
@@ -169,6 +170,7 @@ def test_gif_is_valid_with_the_expected_frames_and_head(run, tmp_path):
     assert _leftovers(tmp_path, {"swim.gif"}) == []
 
 
+@pytest.mark.slow
 def test_run_directory_input_and_cli_default_output(run_dir, capsys):
     parser = argparse.ArgumentParser()
     add_cli(parser.add_subparsers(dest="command", required=True))

@@ -141,6 +141,7 @@ def test_computed_torque_imposes_the_error_dynamics_exactly(design, gait):
     assert np.abs(residual).max() < 1e-9  # measured 7e-13
 
 
+@pytest.mark.slow
 def test_computed_torque_error_decays_like_the_chosen_poles(design, gait):
     # between samples the torque is held, so the sampled loop follows e'' + K_d e' + K_p e = 0
     # to first order in T: the deviation shrinks tenfold with T

@@ -74,6 +74,7 @@ def test_the_estimate_scales_exactly_as_documented():
     assert estimate_run(scenario(sample_time=1e-300)).rows == pytest.approx(1.2e302)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform != "linux", reason="the peak is read from /proc/self/status")
 def test_peak_resident_memory_is_the_child_own_not_its_parent():
     # a child started by a 1 GiB process: ru_maxrss there reports the parent's size carried

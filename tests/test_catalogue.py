@@ -173,6 +173,7 @@ _MAIN = "import sys; from uwsnake.cli import main; sys.exit(main())"
 SUBPROCESS_CASES = [pytest.param(case, id=case.id) for case in CASES if case.subprocess]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", SUBPROCESS_CASES)
 def test_cli_in_a_real_process(case, run_dir, tmp_path):
     values = _scratch(tmp_path, run_dir)

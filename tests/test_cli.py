@@ -9,6 +9,7 @@ from uwsnake.experiments import ScenarioError, builtin_names, load_scenario
 from uwsnake.experiments.schema import parse_number
 
 
+@pytest.mark.slow
 def test_run_end_to_end_writes_documented_files(tmp_path, capsys):
     out = tmp_path / "run"
     status = main(

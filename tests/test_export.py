@@ -135,6 +135,7 @@ def values(messages, topic, extract):
     return np.array([extract(message) for _, _, _, message in messages[topic]], dtype=float)
 
 
+@pytest.mark.slow
 def test_channels_schemas_and_message_counts(mcap_content, csv_columns):
     summary, schemas, messages, _ = mcap_content
     signals = signal_stems(csv_columns)

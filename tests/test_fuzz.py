@@ -203,6 +203,7 @@ def outcome(paths: list[str], changes) -> str:
     return "ok"
 
 
+@pytest.mark.slow
 @settings(
     max_examples=1000,
     deadline=None,

@@ -60,6 +60,7 @@ def fitted(clean_run):
 # -- replay -------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_replay_agrees_with_the_simulation_pipeline(clean_run):
     # independent path: a Simulation whose controller replays the torques (Python executor)
     n = PAPER.n_links
@@ -211,6 +212,7 @@ def test_problem_rejects_bad_arguments(small_problem):
 # -- accuracy and the report ------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_identified_coefficients_are_within_five_percent(fitted):
     assert fitted.converged, fitted.message
     identifiable = [e for e in fitted.estimates if e.identifiable]
@@ -242,6 +244,7 @@ def test_intervals_and_identifiability_report_agree(fitted):
     assert np.allclose(vt @ vt.T, np.eye(sigma.size), atol=1e-10)
 
 
+@pytest.mark.slow
 def test_current_is_recovered(clean_run):
     truth = TRUTH.replace(current=(0.05, -0.03))
     run = synthetic_run(truth, duration=6.0)
@@ -254,6 +257,7 @@ def test_current_is_recovered(clean_run):
     assert abs(result.estimate("c_n").value / truth.c_n - 1) < 0.01
 
 
+@pytest.mark.slow
 def test_written_files(fitted, tmp_path):
     written = write_identification(fitted, tmp_path / "out")
     record = json.loads(written["report"].read_text())
@@ -329,6 +333,7 @@ def test_cli_bad_data_exits_2_with_one_line(tmp_path, short_run, capsys):
     assert "--fit" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_cli_end_to_end(tmp_path, capsys):
     run = synthetic_run(TRUTH, duration=6.0)
     scenario = load_scenario("pd-lateral-undulation").with_overrides({"plant.drag_scale": 1.2})

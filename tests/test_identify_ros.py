@@ -343,6 +343,7 @@ def test_cli_bad_ros_log_exits_2_naming_file_and_topic(tmp_path, short_run, caps
 # -- end to end: the CLI on a ROS 2 MCAP fits what the run directory fits -----------------
 
 
+@pytest.mark.slow
 def test_cli_on_a_ros_mcap_fits_what_the_csv_path_fits(tmp_path, capsys):
     run = synthetic_run(TRUTH, duration=4.0)  # two windows of 2 s
     # the robot recorded with the truth's fixed coefficients, the fitted ones at the paper's

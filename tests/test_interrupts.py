@@ -101,6 +101,7 @@ def stop(process: subprocess.Popen, workers: set[int] = frozenset()) -> None:
 # -- uwsnake run -----------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "scenario",
     [
@@ -166,6 +167,7 @@ def workers_started(process: subprocess.Popen, count: int):
     return check
 
 
+@pytest.mark.slow
 def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
     process = start(sweep_args(tmp_path / "sweep", "--workers", "2"))
     workers = set()
@@ -185,6 +187,7 @@ def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
     assert not survivors, f"workers {survivors} outlived the sweep"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("group", [True, False], ids=["ctrl-c", "kill-int-parent"])
 def test_sigint_of_a_parallel_sweep_stops_it_and_its_workers_at_once(tmp_path, group):
     # Ctrl-C in a terminal signals the process group (parent and workers); ``kill -INT``
@@ -214,6 +217,7 @@ def test_sigint_of_a_parallel_sweep_stops_it_and_its_workers_at_once(tmp_path, g
     assert not (out / LOCK_FILE).exists()
 
 
+@pytest.mark.slow
 def test_second_sweep_into_a_busy_directory_is_refused_then_takes_over_a_dead_lock(tmp_path):
     out = tmp_path / "sweep"
     process = start(sweep_args(out, "--workers", "1"))

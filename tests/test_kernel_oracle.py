@@ -44,6 +44,7 @@ def new_accelerations(model, x, u):
     return out
 
 
+@pytest.mark.slow
 @settings(max_examples=80, deadline=None)
 @given(
     n=st.integers(2, 50),

@@ -119,6 +119,7 @@ def test_gain_and_delay_margins_of_a_hand_solvable_loop():
     assert not loop_margins(control.tf([3.0], [1.0, -a], period)).stable  # pole a - g = -1.5
 
 
+@pytest.mark.slow
 def test_margins_agree_with_python_control_frequency_data(design, margins):
     loop = joint_loop(design, joint=8)
     omega = np.logspace(-2, math.log10(math.pi / design.sample_time), 3000)[:-1]
@@ -160,6 +161,7 @@ def test_delay_margin_predicts_instability(design, margins):
     assert _grows(delayed_loop(design, joint=worst, delay=0.0, efficiency=efficiency))
 
 
+@pytest.mark.slow
 def test_proposed_bandwidth_meets_its_target(design):
     bounds = UncertaintySet(1.0, 0.0)
     proposal = propose_bandwidth(design, 0.04, rtol=2e-2, scales=(0.5, 8.0), uncertainty=bounds)
@@ -203,6 +205,7 @@ def tracking():
     return setup_run(scenario).simulation.controller
 
 
+@pytest.mark.slow
 def test_condition_reads_the_input_gain_filter_from_the_design(tracking):
     chosen = design_filter(tracking)
     assert isinstance(chosen, InputGainFilter) and chosen.unmatched
@@ -231,6 +234,7 @@ def test_scaling_the_input_gain_filter_scales_c_at_every_gain(tracking):
         assert scaled.input_gain.filter(omega).dc_gain == pytest.approx(1.0)
 
 
+@pytest.mark.slow
 def test_margins_of_the_tracking_design_predict_its_delay_limit(tracking):
     margins = joint_margins(tracking)
     worst = min(margins, key=lambda j: margins[j].delay_margin)
@@ -264,6 +268,7 @@ def test_margins_of_a_limited_design_are_those_of_its_linear_regime(tracking):
         joint_margins(delayed)
 
 
+@pytest.mark.slow
 def test_studies_accept_the_tracking_controller(tmp_path, capsys):
     out = tmp_path / "bandwidth"
     argv = ["study", "filter-bandwidth", "paper-case3", "--out", str(out), "--values", "0.5", "1"]

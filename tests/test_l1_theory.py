@@ -207,6 +207,7 @@ def reference_input_norm(l1, gain, omega):
 # -- (a) the L1-norm condition -------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_when_the_condition_holds_the_adaptive_loop_is_stable_within_the_bound(design):
     # f_m = c dphi, a negative joint damping (L = c in the infinity norm) that destabilises
     # the state feedback alone; input gain omega = 0.6 on u, inside the design's set [0.5, 1]
@@ -236,6 +237,7 @@ def test_when_the_condition_holds_the_adaptive_loop_is_stable_within_the_bound(d
     assert np.abs(states[-400:]).max() > 0.5  # it tracks the gait (not a decayed state)
 
 
+@pytest.mark.slow
 def test_condition_falls_as_the_filter_bandwidth_grows(design):
     # G_m = H_xm (1 - C), C = omega K / (s + omega K): a faster filter passes less of f_m;
     # over the set the worst case is the slowest filter, so lambda depends on omega_l K only
@@ -254,6 +256,7 @@ def test_condition_falls_as_the_filter_bandwidth_grows(design):
 # -- (b) the distance to the reference system as T shrinks --------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("architecture", ["fixed", "input_gain"])
 def test_distance_to_the_reference_system_is_first_order_in_the_sample_time(design, architecture):
     # the theory: |x_hat - x| <= gamma_0(T) and |x - x_ref| <= gamma_1(T), both -> 0 as

@@ -92,6 +92,7 @@ def test_a_sample_is_the_scenario_with_the_perturbed_keys_overridden(distributio
         assert all(sample.section(name) == expected.section(name) for name in sections())
 
 
+@pytest.mark.slow
 def test_sweep_rows_do_not_depend_on_workers_or_batch_size():
     scenario = load_scenario("paper-case1").with_overrides({"duration": 1.0})
     runs = [
@@ -162,6 +163,7 @@ print(json.dumps([threads, values, vars(pool), vars(here)]))
 """
 
 
+@pytest.mark.slow
 def test_pool_forks_past_tqdm_monitor_and_counts_the_workers_cpu():
     done = subprocess.run(
         [sys.executable, "-c", FORK_PAST_TQDM], capture_output=True, text=True, check=True

@@ -312,6 +312,7 @@ def test_save_figure_rejects_other_formats(run, tmp_path):
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_standard_figures(run_with_ideal, tmp_path):
     figures = plots.standard_figures(run_with_ideal)
     standard = {"joint_angles", "torques", "trajectory", "heading", "cm_velocity"}
@@ -426,6 +427,7 @@ def _with_signals(run: Result, names) -> Result:
     return dataclasses.replace(run, signals=signals)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("signals", "expected"),
     [
@@ -446,6 +448,7 @@ def test_l1_figures_exist_exactly_when_their_signals_do(run, signals, expected):
     assert set(figures) == standard | expected
 
 
+@pytest.mark.slow
 def test_l1_figure_of_a_signal_of_the_wrong_shape_is_left_out(run):
     r = dataclasses.replace(run, signals={"sigma_hat_m": np.zeros((run.time.size, 3))})
     assert "uncertainty_matched" not in plots.standard_figures(r)

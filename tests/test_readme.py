@@ -59,6 +59,7 @@ def test_every_console_command_runs_as_written(tmp_path):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("snippet", blocks("python"))
 def test_every_python_snippet_runs_as_written(snippet, tmp_path):
     done = subprocess.run(

@@ -83,6 +83,7 @@ def _metric_cells(text: str) -> dict[str, str]:
 # -- content ---------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_report_is_self_contained(report):
     text = report.read_text(encoding="utf-8")
     tags = _tags(text)
@@ -123,6 +124,7 @@ def test_report_contains_summary_metrics_parameters_and_scenario(report, run_dir
     assert "duration = 3.0" in toml and "duration = 3.0" in text
 
 
+@pytest.mark.slow
 def test_extra_png_figures_are_embedded_and_diverged_runs_flagged(run_dir, tmp_path):
     copy = tmp_path / "run"
     shutil.copytree(run_dir, copy)
@@ -137,6 +139,7 @@ def test_extra_png_figures_are_embedded_and_diverged_runs_flagged(run_dir, tmp_p
     assert "simulation diverged" in text
 
 
+@pytest.mark.slow
 def test_write_report_is_atomic_and_errors_name_the_path(run_dir, tmp_path, monkeypatch):
     out = tmp_path / "shared.html"
     assert write_report(run_dir, out) == out
@@ -165,6 +168,7 @@ def test_write_report_is_atomic_and_errors_name_the_path(run_dir, tmp_path, monk
     assert "missing" in str(info.value)
 
 
+@pytest.mark.slow
 def test_cli_writes_the_default_report(run_dir, capsys):
     parser = argparse.ArgumentParser()
     add_cli(parser.add_subparsers(dest="command", required=True))
@@ -198,6 +202,7 @@ def _captions(text: str) -> dict[str, str]:
     return {key: html.unescape(re.sub(r"<[^>]+>", "", caption)) for key, caption in found}
 
 
+@pytest.mark.slow
 def test_captions_are_words_with_units(report, l1_run_dir):
     for text in (report.read_text(encoding="utf-8"), render_report(l1_run_dir)):
         captions = _captions(text)
@@ -213,6 +218,7 @@ def test_captions_are_words_with_units(report, l1_run_dir):
     )
 
 
+@pytest.mark.slow
 def test_l1_report_shows_both_tracking_errors_with_their_meaning(l1_run_dir, report):
     text, pd_text = render_report(l1_run_dir), report.read_text(encoding="utf-8")
     metrics = json.loads((l1_run_dir / "summary.json").read_text())["metrics"]
@@ -242,6 +248,7 @@ def test_metrics_table_gives_unit_and_meaning_of_every_metric(l1_run_dir):
         assert (unit, html.unescape(meaning)) == (describe(name).unit, describe(name).text())
 
 
+@pytest.mark.slow
 def test_report_embeds_the_run_directorys_own_figures(l1_run_dir):
     text = render_report(l1_run_dir)
     for name in ("torques", *L1_FIGURES):

@@ -115,6 +115,7 @@ def _partial_holding(target: Path, name: str | None):
     return find
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("moment", "old"),
     [(None, True), ("timeseries.csv", True), ("timeseries.csv", False), ("manifest.json", True)],
@@ -146,6 +147,7 @@ def test_a_killed_run_leaves_the_old_run_or_nothing(tmp_path, monkeypatch, momen
     assert _siblings(target) == []
 
 
+@pytest.mark.slow
 def test_a_run_killed_between_the_two_renames_is_restored(tmp_path, monkeypatch):
     """Without RENAME_EXCHANGE the old directory is renamed aside first; a kill there."""
     monkeypatch.chdir(tmp_path)
@@ -185,6 +187,7 @@ def _figure():
     return figure
 
 
+@pytest.mark.slow
 def test_a_rerun_replaces_the_directory_as_a_whole(run, tmp_path):
     target = tmp_path / "run"
     write_run(run, target, figures={"custom": _figure(), "torques": _figure()})

@@ -18,6 +18,7 @@ def test_import_uwsnake_loads_nothing_heavy():
     assert not loaded_after("import uwsnake") & set(HEAVY)
 
 
+@pytest.mark.slow
 def test_a_public_name_loads_what_it_needs():
     assert "numba" in loaded_after("from uwsnake import simulate")
 
@@ -36,6 +37,7 @@ def test_the_cli_help_and_list_load_nothing_heavy(argv):
     assert not loaded_after(code) & set(HEAVY)
 
 
+@pytest.mark.slow
 def test_a_sweep_of_a_paper_case_loads_only_what_it_simulates_with():
     # the work of each sample, in the process that runs it: the parser, the scenario, the
     # design and a short run (no figures); scipy.signal/optimize/integrate load ~0.8 s more

@@ -162,6 +162,7 @@ def _peak_bytes(duration: float, out: Path) -> int:
     return figures["peak"]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform != "linux", reason="the peak is read from /proc/self/status")
 def test_peak_memory_does_not_grow_with_the_simulated_time(tmp_path):
     # 2000 s is 200001 rows, about 1.1 GB if the run were held in memory (5.8 kB a row
@@ -200,6 +201,7 @@ def _recording(out: Path) -> subprocess.Popen:
     raise AssertionError("the run did not start recording")
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform != "linux", reason="sends signals")
 def test_ctrl_c_or_kill_during_a_run_on_disk_leaves_no_run_directory(tmp_path):
     out = tmp_path / "run"

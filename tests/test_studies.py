@@ -22,6 +22,7 @@ def test_torque_error_shrinks_with_the_sample_time():
         assert np.all(np.diff(outputs) < 0)
 
 
+@pytest.mark.slow
 def test_study_cli_writes_table(tmp_path, capsys):
     out = tmp_path / "study"
     status = main(
@@ -44,6 +45,7 @@ def test_study_cli_writes_table(tmp_path, capsys):
     assert (out / "study.png").read_bytes().startswith(b"\x89PNG")
 
 
+@pytest.mark.slow
 def test_filter_bandwidth_study_trades_delay_margin_for_the_l1_condition(tmp_path, capsys):
     # faster filters: smaller delay margin and upper gain limit, smaller L1-norm condition value
     out = tmp_path / "bandwidth"
@@ -59,6 +61,7 @@ def test_filter_bandwidth_study_trades_delay_margin_for_the_l1_condition(tmp_pat
     assert (out / "study.png").read_bytes().startswith(b"\x89PNG")
 
 
+@pytest.mark.slow
 def test_input_gain_study_one_joint_below_its_gain_limit_is_unstable():
     # joint 8's lower gain limit is 0.31 (paper design): at 0.25 its loop has no margin left
     scenario = load_scenario("paper-case3").with_overrides({"duration": 1.0})

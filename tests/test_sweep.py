@@ -147,6 +147,7 @@ def local_cluster():
         cluster.close()
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_identical_samples(local_cluster, reference_rows, tmp_path):
     address = local_cluster.scheduler_address
     assert address.startswith("tcp://127.0.0.1:")
@@ -173,6 +174,7 @@ def stop_after(k):
     return callback
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
 def test_interrupted_sweep_resumes_to_the_uninterrupted_result(tmp_path, reference_rows, workers):
     with pytest.raises(SweepInterrupted, match="after 2 of 5") as info:
@@ -208,6 +210,7 @@ def test_interrupted_sweep_resumes_to_the_uninterrupted_result(tmp_path, referen
         assert (tmp_path / name).read_bytes() == (tmp_path / "ref" / name).read_bytes()
 
 
+@pytest.mark.slow
 def test_rerun_into_same_dir_skips_finished_and_extends(tmp_path, reference_rows):
     run_sweep(short_scenario(), 3, seed=7, out_dir=tmp_path, workers=1)
     with open(tmp_path / JOURNAL, "ab") as handle:  # a crash in the middle of a line
@@ -231,6 +234,7 @@ def test_rerun_into_same_dir_skips_finished_and_extends(tmp_path, reference_rows
     assert len((tmp_path / "samples.csv").read_text().splitlines()) == 3
 
 
+@pytest.mark.slow
 def test_journal_of_another_sweep_is_refused(tmp_path):
     run_sweep(short_scenario(), 1, seed=7, out_dir=tmp_path, workers=1, plots=False)
     with pytest.raises(ValueError, match=r"different sweep \(differs in \['seed'\]\)"):
@@ -273,6 +277,7 @@ def _sweep_command(out, *extra, samples=40):
     ]
 
 
+@pytest.mark.slow
 def test_sigint_keeps_finished_samples_and_resume_completes(tmp_path):
     # 2000 samples (~10 s of work): the signal lands after the first ones, long before the end
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -333,6 +338,7 @@ def test_percentiles_on_known_data():
     assert empty["diverged_fraction"] == 1.0 and math.isnan(empty["metrics"]["energy"]["p95"])
 
 
+@pytest.mark.slow
 def test_files_written(tmp_path, reference_rows):
     result = run_sweep(short_scenario(), 5, seed=7, out_dir=tmp_path, workers=1)
     names = sorted(os.listdir(tmp_path))
@@ -353,6 +359,7 @@ def test_files_written(tmp_path, reference_rows):
     assert result.summary["diverged"] == 0
 
 
+@pytest.mark.slow
 def test_diverged_samples_are_counted(tmp_path):
     scenario = short_scenario().with_overrides(
         {"controller": "pd", "pd.proportional_gain": 200.0, "pd.derivative_gain": 5.0}
@@ -398,6 +405,7 @@ def _closed_port():
         return sock.getsockname()[1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("address", ["tcp://127.0.0.1:{port}", "nonsense://nowhere"])
 def test_bad_scheduler_address_fails_fast_naming_it(address):
     address = address.format(port=_closed_port())
@@ -408,6 +416,7 @@ def test_bad_scheduler_address_fails_fast_naming_it(address):
     assert time.monotonic() - start < 15
 
 
+@pytest.mark.slow
 def test_cli_reports_errors_and_summary(tmp_path, capsys):
     parser = argparse.ArgumentParser()
     sweep_cli.add_parser(parser.add_subparsers())
