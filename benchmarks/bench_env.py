@@ -112,7 +112,9 @@ def rows(single: dict, skipped: str | None, vector: dict) -> list[dict]:
     """The table rows (ratios: bigger is faster)."""
     swimmer = single.get("Swimmer-v5")
     torque = single["torque"]
-    same = "bit-identical to the SampledLoop path over 600 steps (tests/test_envs_compiled.py)"
+    same = (
+        "bit-identical to the SampledLoop path over 600 steps (tests/envs/test_envs_compiled.py)"
+    )
     out = [
         row(
             "`Swim-v0` torque mode, `gymnasium.make`, random actions",
@@ -151,7 +153,7 @@ def rows(single: dict, skipped: str | None, vector: dict) -> list[dict]:
                 peer_value=vector[1],
                 target=">= 2x" if n == BATCHES[-1] else None,
                 holds=vector[n] >= 2.0 * vector[1] if n == BATCHES[-1] else None,
-                accuracy="each row bit-identical to a single env (tests/test_envs_vector.py)",
+                accuracy="each row bit-identical to a single env (tests/envs/test_envs_vector.py)",
             )
         )
     return out

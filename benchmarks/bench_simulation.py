@@ -1,8 +1,8 @@
 """Speed of the sampled-data simulator against the way a user would do it by hand.
 
 Built-in scenario: the paper's robot (n = 9), PD lateral undulation, 120 s, T = 0.01 s. Also the
-model kernel alone against the dense formulation it replaced (tests/dense_kernel.py), the cost
-of a long robot against the paper's, one RK4 step against the run budget's cost model, and
+model kernel alone against the dense formulation it replaced (tests/oracles/dense_kernel.py), the
+cost of a long robot against the paper's, one RK4 step against the run budget's cost model, and
 paper Case 1 (the L1 controller) in real time.
 """
 
@@ -31,10 +31,9 @@ from uwsnake.models.compiled import rk4_interval
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import run_simulation
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
-from performance_page import row  # noqa: E402
-
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests" / "oracles"))
 import dense_kernel  # noqa: E402  (the former O(n^3) kernel, kept as the tests' oracle)
+from performance_page import row  # noqa: E402
 from reference_model import reference_rhs  # noqa: E402  (plain numpy, maximal coordinates)
 
 DURATION = 120.0

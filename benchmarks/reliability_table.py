@@ -68,10 +68,10 @@ Each point holds for every row of the catalogue below.
   each, one `write` and `fsync` per finished task), so a killed sweep, run again with the
   same arguments (or `--resume`), takes the journalled samples and loses at most the tasks
   being run or written;
-  `tests/test_interrupts.py` sends the signals to real processes (a run recorded on disk
+  `tests/cli/test_interrupts.py` sends the signals to real processes (a run recorded on disk
   removes what it had recorded; after kill -9 the next run into the same directory removes it).
-- **Fuzzed.** `tests/test_fuzz.py` draws scenario keys with values of the right and wrong
-  types and of extreme magnitudes; every draw must run, be refused by a ValueError naming a
+- **Fuzzed.** `tests/experiments/test_fuzz.py` draws scenario keys with values of the right and
+  wrong types and of extreme magnitudes; every draw must run, be refused by a ValueError naming a
   drawn key, or be reported as diverged.
 
 ## The catalogue

@@ -1,12 +1,20 @@
-"""Fixtures shared by the controller tests: the paper's design model and gait."""
+"""Fixtures shared by the controller tests: the paper's design model and gait.
+
+``tests/oracles`` (the independent formulations the tests compare against) goes on the path, so
+that a test anywhere under ``tests/`` imports them by name.
+"""
 
 import math
+import sys
+from pathlib import Path
 
 import pytest
 
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
 from uwsnake.references import LateralUndulation
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "oracles"))
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ the torque between eqs. (1) and (2) (erratum 4) gives
 
 so with ``phi = beta nu`` slow, ``ddvarphi + mu dvarphi ~ (b^T beta) nu``. For the paper's
 robot ``b^T e = -11.1 1/s^2 < 0``: **a positive common joint offset turns the robot clockwise
-(the heading decreases)** -- pinned on the full model in ``tests/test_orientation.py``
+(the heading decreases)** -- pinned on the full model in ``tests/control/test_orientation.py``
 (``gamma = 0.1 rad`` under joint PD turns the heading at about -0.086 rad/s).
 
 Sign and unit conventions: angles [rad], heading ``varphi = mean(theta)`` (counter-clockwise

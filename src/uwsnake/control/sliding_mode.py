@@ -106,7 +106,7 @@ class SlidingModeController(Controller):
     2) are met on the full model, where ``s`` enters the layer within 0.16 s; the RMS
     tracking errors are 0.0027 rad (Case 3), 0.0083 (Case 2) and 0.066 (Case 1, whose mean
     ``n1 = 0.5`` rad/s leaves the offset ``n1 / lambda``). Narrower layers reduce the error
-    and increase the torque's total variation (``tests/test_baselines.py``).
+    and increase the torque's total variation (``tests/control/test_baselines.py``).
 
     Measurements: ``phi = D theta``, ``dphi = D dtheta`` from the measured full state.
     Logged signals: ``sliding_variable`` (``s``, n - 1), ``error`` (``e``), and

@@ -114,7 +114,7 @@ def _with_samples(template: RunSetup, scenario: Scenario) -> RunSetup:
 
     ``scenario`` differs from ``template.scenario`` only in :data:`SAMPLE_KEYS`; what
     :func:`~uwsnake.experiments.assembly.setup_run` builds from those keys is built again
-    here, the same way (``tests/test_parallel_sweep.py`` checks that the runs are
+    here, the same way (``tests/experiments/test_parallel_sweep.py`` checks that the runs are
     bit-identical); the controller, reference, disturbance (a fresh one of the same
     configuration) and post-processing are the template's, which the builders make from the
     design keys alone.

@@ -11,7 +11,7 @@ and in joint angles ``phi = D theta`` (n-1,) and heading ``varphi = e^T theta / 
     ddphi    + mu dphi    + M_v1 phi = J1^{-1} u                 (eq. 1)
     ddvarphi + mu dvarphi + M_v2 phi = q_v^T J1^{-1} u           (eq. 2, erratum 4)
 
-Derivation (checked numerically in ``tests/test_simplified.py``). Substitute
+Derivation (checked numerically in ``tests/models/test_simplified.py``). Substitute
 ``theta = W [phi; varphi]`` with ``W = [T, e]`` and multiply by ``W^T`` from the left:
 
 * ``W^T D^T = (D W)^T = [D T, D e]^T = [I; 0]`` because ``D T = I`` and ``D e = 0``, so the

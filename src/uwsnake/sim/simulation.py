@@ -44,7 +44,7 @@ __all__ = [
 
 #: The order of one sample period ``[t_k, t_k + T)``, step by step, as every executor keeps it
 #: (the Python loop, the compiled loop, the env's kernel; docs/sample-period.md says why there
-#: are three and ``tests/test_sample_period.py`` binds each to this order).
+#: are three and ``tests/sim/test_sample_period.py`` binds each to this order).
 SAMPLE_PERIOD = (
     "reference",  # 1. the reference at t_k
     "sensors",  # 2. the sensors measure the true state, in order

@@ -152,7 +152,7 @@ def test_messages_name_the_scenario_keys(tmp_path, capsys, scenario, override, n
     assert not (tmp_path / "out").exists()
 
 
-# -- Ctrl-C: one line, exit 130 (the signal itself: tests/test_interrupts.py) ------------------
+# -- Ctrl-C: one line, exit 130 (the signal itself: tests/cli/test_interrupts.py) ----------------
 
 
 class _Interrupt(KeyboardInterrupt):

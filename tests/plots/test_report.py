@@ -179,7 +179,7 @@ def test_cli_writes_the_default_report(run_dir, capsys):
 
 # -- words: metric meanings and figure captions ---------------------------------------------
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 L1_FIGURES = ("ideal_deviation", "uncertainty_matched", "uncertainty_unmatched")
 
 

@@ -224,7 +224,7 @@ def reference_rhs(params, x, u, current_added_mass="kelasidi"):
 
 
 def kinetic_energy(params, x, include_added_mass=True):
-    """Kinetic energy as defined by the FullModel API (see tests/test_full_model.py)."""
+    """Kinetic energy as defined by the FullModel API (see tests/models/test_full_model.py)."""
     P = params
     theta, _, dtheta, _ = _split(P, x)
     _, vel = link_kinematics(P, x)

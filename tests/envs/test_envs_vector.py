@@ -168,8 +168,8 @@ def test_bad_actions_and_step_before_reset():
 
 def test_the_documented_snippet_runs():
     """The make_vec code block of docs/interop.md, with warnings as errors."""
-    text = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "interop.md").read_text()
-    marker = "<!-- executed by tests/test_envs_vector.py: make_vec -->\n```python\n"
+    text = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "interop.md").read_text()
+    marker = "<!-- executed by tests/envs/test_envs_vector.py: make_vec -->\n```python\n"
     assert marker in text, "docs/interop.md lost the make_vec snippet"
     code = text.split(marker, 1)[1].split("\n```", 1)[0]
     namespace: dict = {}

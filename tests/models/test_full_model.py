@@ -1,7 +1,8 @@
 """Physics tests of the full nonlinear model ``uwsnake.FullModel``.
 
 The model is checked against an independent maximal-coordinate formulation
-(tests/reference_model.py: per-link Newton-Euler + joint constraint forces, one KKT solve) and
+(tests/oracles/reference_model.py: per-link Newton-Euler + joint constraint forces, one KKT solve)
+and
 against conservation laws, power balances, symmetries, exact solutions and the convergence
 order of RK4. Conventions and the fluid model: shared/paper-notes.md.
 
@@ -25,7 +26,7 @@ from scipy.integrate import solve_ivp
 
 from uwsnake.params import SnakeParams
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "oracles"))
 import reference_model as ref  # noqa: E402
 
 if os.environ.get("UWSNAKE_TEST_MODEL", "") == "reference":

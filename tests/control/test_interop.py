@@ -50,7 +50,7 @@ def test_design_pieces_are_lti_objects():
 
 # -- signal names: the loop closes by name (docs/interop.md, "python-control") ---------------
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 PAPER = SnakeParams.paper()
 REFS_INVERSE = ["phi_ref", "dphi_ref", "ddphi_ref"]
 
@@ -58,7 +58,7 @@ REFS_INVERSE = ["phi_ref", "dphi_ref", "ddphi_ref"]
 def doc_snippet(name: str) -> dict:
     """Run the code block of docs/interop.md marked ``name`` with warnings as errors."""
     text = (ROOT / "docs" / "interop.md").read_text()
-    marker = f"<!-- executed by tests/test_interop.py: {name} -->\n```python\n"
+    marker = f"<!-- executed by tests/control/test_interop.py: {name} -->\n```python\n"
     assert marker in text, f"docs/interop.md lost the snippet {name!r}"
     code = text.split(marker, 1)[1].split("\n```", 1)[0]
     namespace: dict = {}

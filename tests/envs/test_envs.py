@@ -534,8 +534,8 @@ def test_render_size_is_the_width_and_height_arguments():
 
 def test_the_documented_snippet_runs():
     """The code block of docs/interop.md's Gymnasium section, with warnings as errors."""
-    text = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "interop.md").read_text()
-    marker = "<!-- executed by tests/test_envs.py: gymnasium -->\n```python\n"
+    text = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "interop.md").read_text()
+    marker = "<!-- executed by tests/envs/test_envs.py: gymnasium -->\n```python\n"
     assert marker in text, "docs/interop.md lost the Gymnasium snippet"
     code = text.split(marker, 1)[1].split("\n```", 1)[0]
     namespace: dict = {}

@@ -1,11 +1,11 @@
 """The O(n) kernel of the full model against the dense formulation it replaced and the reference.
 
 ``uwsnake.models._full_kernel`` solves Newton-Euler per link with the joint forces from a block
-tridiagonal system; ``tests/dense_kernel.py`` is the former kernel (generalised coordinates,
-dense mass matrix, Cholesky) and ``tests/reference_model.py`` the maximal-coordinates model
-with one KKT solve. The new kernel must agree with the former to 1e-10 (relative) on random
-states, torques, rates, currents and state-rate disturbances for n from 2 to 50, and keep the
-conservation laws at the long chains the older tests do not reach.
+tridiagonal system; ``tests/oracles/dense_kernel.py`` is the former kernel (generalised
+coordinates, dense mass matrix, Cholesky) and ``tests/oracles/reference_model.py`` the
+maximal-coordinates model with one KKT solve. The new kernel must agree with the former to
+1e-10 (relative) on random states, torques, rates, currents and state-rate disturbances for n
+from 2 to 50, and keep the conservation laws at the long chains the older tests do not reach.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from uwsnake import FullModel
 from uwsnake.models import _full_kernel as kernel
 from uwsnake.models.compiled import state_derivative
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "oracles"))
 import dense_kernel  # noqa: E402
 import reference_model as ref  # noqa: E402
 from test_full_model import (  # noqa: E402
