@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uwsnake.experiments import load_scenario
-from uwsnake.experiments.scenario import Scenario, robot_params
+from uwsnake.experiments.assembly import robot_params
+from uwsnake.experiments.scenario import Scenario
 from uwsnake.identification.coefficients import COEFFICIENTS
 from uwsnake.identification.data import LogError, MeasuredLog, NoiseLevels
 from uwsnake.identification.sources import is_run_directory, read_log

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from uwsnake.cli.identify_inputs import coefficient_names, noise_levels
 from uwsnake.experiments import load_scenario
-from uwsnake.experiments.scenario import robot_params
+from uwsnake.experiments.assembly import robot_params
 from uwsnake.identification.plan import DEFAULT_CANDIDATES, Candidate, plan_experiment
 from uwsnake.io.files import ensure_directory, write_json
 

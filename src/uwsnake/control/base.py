@@ -46,7 +46,7 @@ class LinearForm(NamedTuple):
     C: np.ndarray
     D: np.ndarray
     reference_vector: Callable[[Reference], np.ndarray]
-    logged: dict
+    logged: dict[str, slice]
     initial_state: Callable[[np.ndarray], np.ndarray]
 
 
@@ -55,6 +55,17 @@ def signal_names(base: str, count: int) -> list[str]:
 
     ``interconnect`` accepts the base name (``"phi"``) for all of them and slices
     (``"phi[0:3]"``). Index ``i`` is joint ``i + 1`` of docs/conventions.md.
+
+    Parameters
+    ----------
+    base : str
+        The signal's name.
+    count : int
+        Its number of entries.
+
+    Returns
+    -------
+    list of str
     """
     return [f"{base}[{i}]" for i in range(count)]
 
@@ -186,7 +197,8 @@ class Controller(ABC):
         t : float
             The sample instant t_k [s].
         x : ndarray, shape (2n + 4,)
-            The measured state ``[theta, p, dtheta, dp]`` at ``t``.
+            The measured state ``[theta, p, dtheta, dp]`` at ``t`` (what the sensors give,
+            never the plant's truth).
         reference : Reference
             The reference at ``t``.
 
@@ -237,7 +249,7 @@ class Controller(ABC):
         )
 
 
-def _torque(value) -> np.ndarray:
+def _torque(value: object) -> np.ndarray:
     """A controller's output as a float array (non-numbers become NaN, refused by rule 3)."""
     try:
         return np.asarray(value, dtype=float)

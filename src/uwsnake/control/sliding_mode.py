@@ -107,7 +107,7 @@ class SlidingModeController(Controller):
     2) are met on the full model, where ``s`` enters the layer within 0.16 s; the RMS
     tracking errors are 0.0027 rad (Case 3), 0.0083 (Case 2) and 0.066 (Case 1, whose mean
     ``n1 = 0.5`` rad/s leaves the offset ``n1 / lambda``). Narrower layers reduce the error
-    and increase the torque's total variation (``tests/test_baselines.py``).
+    and increase the torque's total variation (``tests/control/test_baselines.py``).
 
     Measurements: ``phi = D theta``, ``dphi = D dtheta`` from the measured full state.
     Logged signals: ``sliding_variable`` (``s``, n - 1), ``error`` (``e``), and
@@ -142,7 +142,15 @@ class SlidingModeController(Controller):
         return self._measure @ x
 
     def sliding_variable(self, x: np.ndarray, reference: Reference) -> np.ndarray:
-        """Return ``s = de + lambda e`` for a measured full state, shape (n - 1,)."""
+        """Return ``s = de + lambda e`` for a measured full state, shape (n - 1,).
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            A measured full state.
+        reference : Reference
+            The reference at the sample.
+        """
         z = self._measure @ x
         error = reference.joint_angles - z[: self._k]
         return reference.joint_rates - z[self._k :] + self.slope * error  # S&L (7.3)
@@ -174,7 +182,7 @@ class SlidingModeController(Controller):
         )
         self._signals = {"sliding_variable": s, "error": error, "switching": switching}
         if self.actuators is not None:
-            u = limit_command(self.actuators, u, self._j1_inv)[0]
+            u = limit_command(self.actuators, u, weight=self._j1_inv)[0]
         return u
 
     def signals(self) -> dict[str, np.ndarray]:

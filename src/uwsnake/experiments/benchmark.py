@@ -39,12 +39,15 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
+from uwsnake.experiments.assembly import robot_params
 from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, run_parallel
 from uwsnake.experiments.registry import CONTROLLERS, JOINT_CONTROLLERS
-from uwsnake.experiments.scenario import Scenario, load_scenario, robot_params
+from uwsnake.experiments.scenario import Scenario, load_scenario
 from uwsnake.experiments.schema import ScenarioError
 from uwsnake.experiments.sweep.evaluation import METRIC_UNITS, METRICS, evaluate
 from uwsnake.experiments.sweep.writers import format_number, write_csv
@@ -172,9 +175,11 @@ CASES: dict[str, Case] = {
 }
 
 
+@keyword_only_after
 def benchmark_scenario(
     case: Case | str,
     controller: str,
+    *,
     duration: float = 20.0,
     overrides: Sequence[str] | dict | None = None,
 ) -> Scenario:
@@ -256,7 +261,7 @@ def run_benchmark(
     ----------
     controllers : sequence of str, optional
         Default: every registered joint controller
-        (``uwsnake.experiments.builders.JOINT_CONTROLLERS``).
+        (:data:`uwsnake.experiments.registry.JOINT_CONTROLLERS`).
     cases : sequence of str, optional
         Names in :data:`CASES`; default all.
     duration : float
@@ -288,7 +293,11 @@ def run_benchmark(
             raise ValueError(f"{label} has duplicates: {chosen}")
     check_real("duration", duration, positive=True, unit="s")
     tasks = [
-        (case, controller, benchmark_scenario(case, controller, duration, overrides))
+        (
+            case,
+            controller,
+            benchmark_scenario(case, controller, duration=duration, overrides=overrides),
+        )
         for case in cases
         for controller in controllers
     ]
@@ -297,7 +306,7 @@ def run_benchmark(
         tasks,
         workers=workers,
         scheduler=scheduler,
-        on_result=None if progress is None else (lambda _position, row: progress(row)),
+        on_result=None if progress is None else (lambda _position, row: progress(cast(dict, row))),
         connect_timeout=connect_timeout,
     )
 

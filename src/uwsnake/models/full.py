@@ -145,6 +145,21 @@ class FullModel:
         ``rtol``, ``atol`` the local error tolerances
         (:func:`uwsnake.models.compiled.dopri_interval`).
 
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            The state.
+        torque : ndarray, shape (n - 1,)
+            Joint torques held over the interval [N m].
+        duration : float
+            Keyword-only. The interval [s].
+        step : float
+            Keyword-only. The first trial step [s].
+        rtol, atol : float
+            Keyword-only. Local error tolerances.
+        state_rate, coefficients : ndarray, optional
+            Keyword-only. As in :meth:`advance`.
+
         Returns
         -------
         x : ndarray, shape (2n + 4,)

@@ -11,7 +11,7 @@ and in joint angles ``phi = D theta`` (n-1,) and heading ``varphi = e^T theta / 
     ddphi    + mu dphi    + M_v1 phi = J1^{-1} u                 (eq. 1)
     ddvarphi + mu dvarphi + M_v2 phi = q_v^T J1^{-1} u           (eq. 2, erratum 4)
 
-Derivation (checked numerically in ``tests/test_simplified.py``). Substitute
+Derivation (checked numerically in ``tests/models/test_simplified.py``). Substitute
 ``theta = W [phi; varphi]`` with ``W = [T, e]`` and multiply by ``W^T`` from the left:
 
 * ``W^T D^T = (D W)^T = [D T, D e]^T = [I; 0]`` because ``D T = I`` and ``D e = 0``, so the
@@ -130,6 +130,19 @@ class SimplifiedModel:
     >>> design.n, design.state_space().nstates  # 8 joints: 16 joint states
     (9, 16)
     """
+
+    # set by __init__ through one loop (read-only arrays; the Attributes above)
+    J1: np.ndarray
+    J2: np.ndarray
+    J1_inv: np.ndarray
+    Mv1: np.ndarray
+    Mv2: np.ndarray
+    qv: np.ndarray
+    p_v: np.ndarray
+    b_v: np.ndarray
+    A_p: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
 
     def __init__(self, params: SnakeParams, v_ref: float = 0.2) -> None:
         if not isinstance(params, SnakeParams):

@@ -15,13 +15,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwsnake._compiled import njit
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.validation import check_array, check_real
 
 __all__ = ["ActuatorState", "Actuators", "actuator_stage"]
 
 
 @njit(cache=True)
-def actuator_stage(command, limit, rate_step, efficiency, previous, queue, k, limited, delivered):
+def actuator_stage(
+    command: np.ndarray,
+    limit: np.ndarray,
+    rate_step: np.ndarray,
+    efficiency: np.ndarray,
+    previous: np.ndarray,
+    queue: np.ndarray,
+    k: int,
+    limited: np.ndarray,
+    delivered: np.ndarray,
+) -> None:
     """One sample of the actuator stage (module docstring): fill ``limited`` and ``delivered``.
 
     ``limit`` and ``rate_step`` hold ``inf`` where there is no bound; ``previous`` (n - 1) is
@@ -87,6 +98,13 @@ class Actuators:
     def bind(self, n_joints: int, sample_time: float) -> ActuatorState:
         """Return the stage's arrays for ``n_joints`` joints at ``sample_time`` [s].
 
+        Parameters
+        ----------
+        n_joints : int
+            Number of joints n - 1.
+        sample_time : float
+            The sample period [s].
+
         Raises
         ------
         ValueError
@@ -116,7 +134,7 @@ class Actuators:
                 f"sample_time={sample_time!r} s; valid: a multiple of sample_time"
             )
         try:
-            return ActuatorState(limit, rate_step, efficiency, samples)
+            return ActuatorState(limit, rate_step, efficiency=efficiency, delay_samples=samples)
         except (MemoryError, ValueError):  # the queue of torques in transit cannot be made
             raise ValueError(
                 f"delay={self.delay!r} s is {samples:.3g} sample periods: its queue of "
@@ -128,15 +146,34 @@ class Actuators:
 class ActuatorState:
     """The bound stage of one run: its parameters as arrays and its memory.
 
+    Made by :meth:`Actuators.bind`.
+
+    Parameters
+    ----------
+    limit, rate_step : ndarray, shape (n - 1,)
+        Saturation [N m] and largest change per sample [N m] (``inf``: none).
+    efficiency : ndarray, shape (n - 1,)
+        Keyword-only. Fraction of the torque each joint delivers.
+    delay_samples : int
+        Keyword-only. Transport delay in samples.
+
     Attributes
     ----------
     limit, rate_step, efficiency : ndarray, shape (n - 1,)
-        Saturation [N m], largest change per sample [N m] (``inf``: none), efficiency.
+        As given.
     delay_samples : int
-        Transport delay in samples.
+        As given.
     """
 
-    def __init__(self, limit, rate_step, efficiency, delay_samples: int) -> None:
+    @keyword_only_after
+    def __init__(
+        self,
+        limit: np.ndarray,
+        rate_step: np.ndarray,
+        *,
+        efficiency: np.ndarray,
+        delay_samples: int,
+    ) -> None:
         self.limit, self.rate_step, self.efficiency = limit, rate_step, efficiency
         self.delay_samples = delay_samples
         self.reset()
@@ -150,7 +187,15 @@ class ActuatorState:
         self.delivered = np.zeros(size)
 
     def step(self, k: int, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(limited, delivered)`` torques of sample ``k`` (views, overwritten next)."""
+        """Return ``(limited, delivered)`` torques of sample ``k`` (views, overwritten next).
+
+        Parameters
+        ----------
+        k : int
+            The sample index.
+        command : ndarray, shape (n - 1,)
+            The controller's torque [N m].
+        """
         actuator_stage(
             command,
             self.limit,

@@ -12,21 +12,24 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
+from typing import Any, cast
 
 import numpy as np
 
 from uwsnake.blas import one_blas_thread
-from uwsnake.control.base import Controller
+from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.progress import wants_progress
+from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators
 from uwsnake.sim.compiled_loop import run_chunks
 from uwsnake.sim.disturbance import Disturbance
+from uwsnake.sim.integration import Integration
 from uwsnake.sim.python_loop import PROGRESS_SAMPLES, run_python, with_disturbance_post
-from uwsnake.sim.recorder import MemoryStore, read_rows
+from uwsnake.sim.recorder import MemoryStore, RowStore, read_rows
 from uwsnake.sim.result import Result
-from uwsnake.sim.simulation import Simulation, SimulationDiverged
+from uwsnake.sim.simulation import Simulation, SimulationDiverged, integration_from_keywords
 from uwsnake.sim.streaming import store_result, write_reference_rows
 
 __all__ = ["compiled_obstacles", "run_many", "run_simulation", "simulate"]
@@ -66,7 +69,7 @@ def run_simulation(
     *,
     compiled: bool | None = None,
     progress: bool | None = None,
-    store=None,
+    store: RowStore | None = None,
 ) -> Result:
     """Run one simulation in the executor the planner picks (``compiled`` forces a choice).
 
@@ -116,7 +119,9 @@ def run_simulation(
         if obstacles:
             return run_python(simulation, progress=progress, store=store)
         show = wants_progress(progress, simulation.n_samples, threshold=PROGRESS_SAMPLES)
-        outcome = _run_compiled([simulation], progress=show, stores=store and [store])[0]
+        outcome = _run_compiled(
+            [simulation], progress=show, stores=None if store is None else [store]
+        )[0]
     if isinstance(outcome, SimulationDiverged):
         raise outcome
     return outcome
@@ -130,13 +135,20 @@ def run_many(
     ``derived=False`` leaves out the signals a disturbance derives from the whole run (the
     paper cases' true uncertainty ``sigma_true``), for a caller that does not read them.
 
+    Parameters
+    ----------
+    simulations : sequence of Simulation
+        The runs.
+    derived : bool
+        Keyword-only. Add the disturbance's whole-run signals.
+
     Returns
     -------
     list
         Per simulation, in order, its :class:`Result` or the :class:`SimulationDiverged`
         carrying the partial result.
     """
-    outcomes: list = [None] * len(simulations)
+    outcomes: list[Result | SimulationDiverged | None] = [None] * len(simulations)
     batches: list[list[int]] = []
     with one_blas_thread():
         for i, simulation in enumerate(simulations):
@@ -156,7 +168,7 @@ def run_many(
             batch = _run_compiled([simulations[i] for i in members], derived=derived)
             for i, outcome in zip(members, batch, strict=True):
                 outcomes[i] = outcome
-    return outcomes
+    return cast(list[Result | SimulationDiverged], outcomes)  # every index filled
 
 
 def _same_batch(a: Simulation, b: Simulation) -> bool:
@@ -165,11 +177,7 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         a.sample_time,
         a.n_samples,
         a.t0,
-        a.integrator,
-        a.substeps,
-        a.rtol,
-        a.atol,
-        a.max_rate,
+        a.integration,
         a.model.n_links,
         a.model.params.link_length,
         a.disturbance is None,
@@ -177,11 +185,7 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         b.sample_time,
         b.n_samples,
         b.t0,
-        b.integrator,
-        b.substeps,
-        b.rtol,
-        b.atol,
-        b.max_rate,
+        b.integration,
         b.model.n_links,
         b.model.params.link_length,
         b.disturbance is None,
@@ -189,7 +193,8 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
         return False
     if not all(_equal(getattr(a.actuators, f), getattr(b.actuators, f)) for f in _ACTUATOR_FIELDS):
         return False
-    form_a, form_b = a.linear_form, b.linear_form
+    form_a = cast(LinearForm, a.linear_form)  # both linear: no compiled obstacle
+    form_b = cast(LinearForm, b.linear_form)
     if form_a.logged != form_b.logged or not all(
         _equal(p, q) for p, q in zip(form_a[:4], form_b[:4], strict=True)
     ):
@@ -203,7 +208,7 @@ def _same_batch(a: Simulation, b: Simulation) -> bool:
     )
 
 
-def _references_equal(a, b) -> bool:
+def _references_equal(a: object, b: object) -> bool:
     """Equal reference generators (frozen dataclasses such as gaits compare by value)."""
     try:
         return type(a) is type(b) and bool(a == b)
@@ -214,7 +219,7 @@ def _references_equal(a, b) -> bool:
 _ACTUATOR_FIELDS = [f.name for f in dataclasses.fields(Actuators)]
 
 
-def _equal(a, b) -> bool:
+def _equal(a: Any, b: Any) -> bool:
     if a is None or b is None:
         return a is b
     return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
@@ -224,7 +229,7 @@ def _run_compiled(
     simulations: list[Simulation],
     *,
     progress: bool = False,
-    stores: list | None = None,
+    stores: list[RowStore] | None = None,
     derived: bool = True,
 ) -> list[Result | SimulationDiverged]:
     """One compiled batch of simulations that share a batch key, recorded into ``stores``.
@@ -233,16 +238,19 @@ def _run_compiled(
     draws in the order of successive samples), so a run recorded on disk holds one chunk.
     """
     first = simulations[0]
-    form, k, rows = first.linear_form, first.model.n_links - 1, first.n_samples + 1
+    form = cast(LinearForm, first.linear_form)  # compiled_obstacles: a linear controller
+    k, rows = first.model.n_links - 1, first.n_samples + 1
     stores = stores or [MemoryStore(rows) for _ in simulations]
-    disturbances = [s.disturbance for s in simulations if s.disturbance is not None]
-    for simulation in simulations if disturbances else ():
-        simulation.disturbance.reset(simulation.model, np.random.default_rng(simulation.seed))
-    headings, drawn_signals = [], []
+    # a batch shares "has a disturbance" (_same_batch); each one can tabulate
+    disturbances: list[Any] = [s.disturbance for s in simulations if s.disturbance is not None]
+    for simulation, disturbance in zip(simulations, disturbances, strict=False):
+        disturbance.reset(simulation.model, np.random.default_rng(simulation.seed))
+    headings: list[bool] = []
+    drawn_signals: list[dict[str, np.ndarray]] = []
 
-    def inputs(start: int, stop: int):
+    def inputs(start: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         time = first.t0 + first.sample_time * np.arange(start, stop)  # = Simulation.time rows
-        table = first.reference.tabulate(time)
+        table = getattr(first.reference, "tabulate")(time)  # noqa: B009 (checked by the planner)
         headings.extend(write_reference_rows(s, start, time, table) for s in stores)
         torque = np.zeros((len(simulations), 0, k))
         rate = np.zeros((len(simulations), 0, first.model.state_size))
@@ -266,22 +274,22 @@ def _run_compiled(
         first.model,
         form,
         first.actuator_state(),
-        x0=np.stack([simulation.x0 for simulation in simulations]),
+        x0=np.stack([cast(np.ndarray, simulation.x0) for simulation in simulations]),
         coefficients=np.stack([s.model.coefficient_vector for s in simulations]),
         t0=first.t0,
         rows=rows,
         sample_time=first.sample_time,
         inputs=inputs,
         sink=sink,
-        integrator=first.integrator,
-        substeps=first.substeps,
+        integrator=first.integration.integrator,
+        substeps=first.integration.substeps,
         rtol=first.rtol,
         atol=first.atol,
-        max_rate=first.max_rate,
+        max_rate=first.integration.max_rate,
         progress=progress,
     )
     has_heading = any(headings)
-    outcomes = []
+    outcomes: list[Result | SimulationDiverged] = []
     for j, simulation in enumerate(simulations):
         end = rows if diverged[j] < 0 else int(diverged[j]) + 1
         result = store_result(simulation, stores[j], end, "compiled", has_heading=has_heading)
@@ -307,26 +315,23 @@ def _run_compiled(
 def simulate(
     model: FullModel,
     controller: Controller,
-    reference: Callable,
+    reference: Callable[[float], Reference],
     *,
     duration: float,
     x0: np.ndarray | None = None,
     t0: float = 0.0,
-    integrator: str = "adaptive",
-    substeps: int = 1,
-    rtol: float | None = None,
-    atol: float | None = None,
+    integration: Integration | None = None,
     torque_limit: float | np.ndarray | None = None,
     actuator_efficiency: np.ndarray | None = None,
     actuators: Actuators | None = None,
     disturbance: Disturbance | None = None,
-    sensor: Callable | Sequence[Callable] | None = None,
+    sensor: Callable[..., np.ndarray] | Sequence[Callable[..., np.ndarray]] | None = None,
     plant_schedule: Callable[[float], SnakeParams] | None = None,
     seed: int = 0,
-    max_rate: float = 1e3,
     progress: bool | None = None,
-    metadata: dict | None = None,
+    metadata: dict[str, Any] | None = None,
     compiled: bool | None = None,
+    **deprecated: Any,
 ) -> Result:
     """Run the sampled-data closed loop of ``controller`` on the full model.
 
@@ -348,18 +353,13 @@ def simulate(
         Initial state ``[theta, p, dtheta, dp]``; default straight, at rest, at the origin.
     t0 : float, optional
         Initial time [s] (default 0).
-    integrator : {"adaptive", "rk4", "solve_ivp"}, optional
-        ``"adaptive"`` (default): compiled Dormand-Prince 5(4) steps controlled to ``rtol``,
-        ``atol`` inside each sample interval; ``"rk4"``: compiled fixed-step RK4 with
-        ``substeps`` steps per period; ``"solve_ivp"``: scipy's DOP853 restarted every period
-        (for verification).
-    substeps : int, optional
-        RK4 steps per period (>= 1, default 1; ``"rk4"`` only).
-    rtol, atol : float, optional
-        Local error tolerances of ``"adaptive"`` (default
-        :data:`~uwsnake.sim.simulation.ADAPTIVE_RTOL`,
-        :data:`~uwsnake.sim.simulation.ADAPTIVE_ATOL`) and ``"solve_ivp"`` (default 1e-10,
-        1e-12).
+    integration : Integration, optional
+        How the plant is integrated between samples (:class:`~uwsnake.sim.Integration`:
+        ``integrator`` "adaptive" (default, compiled Dormand-Prince 5(4) to ``rtol``/``atol``),
+        "rk4" (``substeps`` fixed steps a period) or "solve_ivp" (scipy, for verification),
+        and the divergence bound ``max_rate``). The 0.1.0 keywords ``integrator=``,
+        ``substeps=``, ``rtol=``, ``atol=`` and ``max_rate=`` still work, with a
+        DeprecationWarning.
     torque_limit : float or ndarray, shape (n - 1,), optional
         Symmetric actuator saturation [N m] (shorthand for ``actuators``).
     actuator_efficiency : ndarray, shape (n - 1,), optional
@@ -376,8 +376,6 @@ def simulate(
         length): a time-varying plant.
     seed : int, optional
         Seed of the run's ``numpy.random.Generator`` (sensor and disturbance draws; default 0).
-    max_rate : float, optional
-        Divergence bound on every link rate [rad/s] and CM speed component [m/s] (default 1e3).
     progress : bool, optional
         Show a progress bar; default: on a terminal for runs of 5000 samples or more.
     metadata : dict, optional
@@ -385,6 +383,9 @@ def simulate(
     compiled : bool, optional
         ``True`` demands the compiled executor (ValueError naming what prevents it),
         ``False`` the Python one; default: the planner's choice.
+    **deprecated
+        ``integrator``, ``substeps``, ``rtol``, ``atol``, ``max_rate``: the fields of
+        ``integration``, accepted for one release with a DeprecationWarning.
 
     Returns
     -------
@@ -418,14 +419,16 @@ def simulate(
     >>> round(float(np.sqrt(np.mean(error**2))), 3)  # RMS joint tracking error [rad]
     0.049
     """
+    integration = integration_from_keywords(integration, deprecated, caller="simulate")
+    if deprecated:
+        raise TypeError(
+            f"simulate() got an unexpected keyword argument {next(iter(deprecated))!r}"
+        )
     if actuators is not None and (torque_limit is not None or actuator_efficiency is not None):
         raise ValueError("give torque_limit and actuator_efficiency inside actuators, not beside")
     if actuators is None:
         actuators = Actuators(torque_limit=torque_limit, efficiency=actuator_efficiency)
-    if sensor is None:
-        sensors = ()
-    else:
-        sensors = sensor  # one callable or a sequence of them (Simulation checks each)
+    sensors: Any = () if sensor is None else sensor  # one or a sequence (Simulation checks)
     simulation = Simulation(
         model=model,
         controller=controller,
@@ -437,12 +440,8 @@ def simulate(
         sensors=sensors,
         disturbance=disturbance,
         plant_schedule=plant_schedule,
-        integrator=integrator,
-        substeps=substeps,
-        rtol=rtol,
-        atol=atol,
+        integration=Integration() if integration is None else integration,
         seed=seed,
-        max_rate=max_rate,
         metadata=metadata or {},
     )
     return run_simulation(simulation, compiled=compiled, progress=progress)

@@ -20,12 +20,15 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any, TypeAlias
 
 import numpy as np
 
 __all__ = [
     "HEADER_BYTES",
+    "RowStore",
     "SERIES_PREFIX",
     "DiskStore",
     "MemoryStore",
@@ -67,7 +70,7 @@ def series_name(file: str) -> str | None:
     return None
 
 
-def spans(rows: int, size: int):
+def spans(rows: int, size: int) -> Iterator[tuple[int, int]]:
     """The half-open row ranges ``(start, stop)`` of ``rows`` rows in pieces of ``size``.
 
     Parameters
@@ -101,6 +104,17 @@ def read_rows(array: np.ndarray, start: int, stop: int) -> np.ndarray:
 
     A memory map opened by :class:`DiskStore` (or ``numpy.load(..., mmap_mode="r")``) is
     read from its file, so that its pages are not kept resident; anything else is sliced.
+
+    Parameters
+    ----------
+    array : ndarray or memory map
+        The recorded array.
+    start, stop : int
+        The half-open row range.
+
+    Returns
+    -------
+    ndarray
     """
     if not isinstance(array, np.memmap) or array.filename is None or array.base is None:
         return array[start:stop]
@@ -131,7 +145,17 @@ class MemoryStore:
         self._arrays: dict[str, np.ndarray] = {}
 
     def write(self, name: str, start: int, values: np.ndarray) -> None:
-        """Put ``values`` (rows, ...) at rows ``start..`` of the array ``name``."""
+        """Put ``values`` (rows, ...) at rows ``start..`` of the array ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The array's name.
+        start : int
+            Its first row to write.
+        values : ndarray, shape (rows, ...)
+            The rows.
+        """
         array = self._arrays.get(name)
         if array is None:
             array = self._arrays[name] = np.full((self.rows, *np.shape(values)[1:]), np.nan)
@@ -161,13 +185,24 @@ class DiskStore:
 
     streamed = True
 
-    def __init__(self, directory: str | os.PathLike, rows: int) -> None:
+    def __init__(self, directory: str | os.PathLike[str], rows: int) -> None:
         self.directory = Path(directory)
         self.rows = rows
-        self._files: dict[str, tuple] = {}  # name -> (handle, width shape, rows written)
+        self._files: dict[
+            str, tuple[Any, tuple[int, ...], int]
+        ] = {}  # name -> (handle, width shape, rows written)
 
     def write(self, name: str, start: int, values: np.ndarray) -> None:
         """Append ``values`` (rows, ...) to the array ``name``; ``start`` must continue it.
+
+        Parameters
+        ----------
+        name : str
+            The array's name.
+        start : int
+            Its first row to write.
+        values : ndarray, shape (rows, ...)
+            The rows.
 
         Raises
         ------
@@ -189,7 +224,7 @@ class DiskStore:
         handle.write(values.tobytes())
         self._files[name] = (handle, shape, written + len(values))
 
-    def finish(self, rows: int) -> dict[str, np.memmap]:
+    def finish(self, rows: int) -> dict[str, np.ndarray]:
         """Close every file cut to ``rows`` rows; return them as read-only memory maps.
 
         Raises
@@ -197,7 +232,7 @@ class DiskStore:
         ValueError
             If an array has fewer than ``rows`` rows.
         """
-        arrays = {}
+        arrays: dict[str, np.ndarray] = {}
         for name, (handle, shape, written) in self._files.items():
             if written < rows:
                 raise ValueError(f"array {name!r} has {written} rows; the run has {rows}")
@@ -220,7 +255,7 @@ class DiskStore:
         self._files.clear()
 
 
-def open_series(path: str | os.PathLike) -> np.ndarray:
+def open_series(path: str | os.PathLike[str]) -> np.ndarray:
     """Open a recorded ``.npy`` array read-only (a memory map; an empty array is read).
 
     Raises
@@ -252,3 +287,8 @@ def open_series(path: str | os.PathLike) -> np.ndarray:
     if 0 in shape:
         return np.empty(shape)
     return np.memmap(path, dtype="<f8", mode="r", offset=offset, shape=shape)
+
+
+#: Where an executor writes a run's rows: in memory or on disk (the store contract
+#: ``write(name, start, rows)``, ``finish(rows)``, ``streamed``).
+RowStore: TypeAlias = MemoryStore | DiskStore
