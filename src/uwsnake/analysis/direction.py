@@ -41,12 +41,28 @@ def gait_period(result: Result) -> float:
     return float(1.0 / freqs[k])
 
 
+def _largest(values: np.ndarray) -> float:
+    """The largest finite-or-inf entry of ``values``, ignoring NaN; NaN if there is none.
+
+    (``np.nanmax`` warns on an all-NaN slice: the ends of a running mean, a diverged run.)
+    """
+    kept = values[~np.isnan(values)]
+    return float(kept.max()) if kept.size else math.nan
+
+
+@np.errstate(over="ignore", invalid="ignore")  # a diverged run's sums: inf or NaN, quietly
 def running_mean(time: np.ndarray, values: np.ndarray, period: float) -> np.ndarray:
-    """Centred moving average over ``round(period / dt)`` samples; NaN where incomplete."""
-    dt = float(np.median(np.diff(time)))
-    window = max(1, round(period / dt))
+    """Centred moving average over ``round(period / dt)`` samples; NaN where incomplete.
+
+    All NaN when the run is shorter than the window (or holds fewer than two samples, as a
+    run that diverged in its first interval does).
+    """
     out = np.full(values.shape, np.nan)
-    if window > values.size:
+    if time.size < 2:
+        return out
+    dt = float(np.median(np.diff(time)))
+    window = max(1, round(period / dt)) if dt > 0 and math.isfinite(period / dt) else 0
+    if window == 0 or window > values.size:
         return out
     csum = np.concatenate([[0.0], np.cumsum(values)])
     mean = (csum[window:] - csum[:-window]) / window
@@ -141,8 +157,9 @@ def window_metrics(
             float(np.hypot(*displacement) / span) if span > 0 else 0.0
         )
         deviation = np.abs(heading - mean)[half]
-        metrics[f"window{k}_heading_oscillation"] = float(np.nanmax(deviation))
-        metrics[f"window{k}_rms_torque"] = float(np.sqrt(np.mean(result.torques[half] ** 2)))
+        metrics[f"window{k}_heading_oscillation"] = _largest(deviation)
+        with np.errstate(over="ignore"):  # a diverged run's torques: inf, quietly
+            metrics[f"window{k}_rms_torque"] = float(np.sqrt(np.mean(result.torques[half] ** 2)))
         if math.isfinite(target):
             band = fraction * abs(target - previous)
             if band > 0:
@@ -202,7 +219,7 @@ def los_metrics(
             t, mean, target=0.0, band=band, t_start=float(t[0]), t_end=float(t[-1]) - 0.5 * period
         ),
         "cross_track_steady_mean": float(e[steady].mean()),
-        "cross_track_steady_oscillation": float(np.nanmax(np.abs(e - mean)[steady])),
+        "cross_track_steady_oscillation": _largest(np.abs(e - mean)[steady]),
         "cross_track_max": float(np.max(np.abs(e))),
     }
     if "segment" in result.signals:

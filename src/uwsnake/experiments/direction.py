@@ -302,9 +302,11 @@ def direction_figures(result: Result, scenario) -> dict:
         shown = dataclasses.replace(
             result, heading_references=result.signals["heading_ref"][:, 0].copy()
         )
+    # a run shorter than one gait period (or diverged at once) has no running mean to draw
+    fits = result.time.size > 1 and period <= float(result.time[-1] - result.time[0])
     figures = {
         "trajectory": plots.plot_trajectory(result, body_every=23.0),
-        "heading": plots.plot_heading(shown, running_mean_period=period),
+        "heading": plots.plot_heading(shown, running_mean_period=period if fits else None),
         "cm_velocity": plots.plot_cm_velocity(result),
     }
     if scenario.controller == "los":
