@@ -215,7 +215,8 @@ def test_ctrl_c_or_kill_during_a_run_on_disk_leaves_no_run_directory(tmp_path):
     process.kill()  # SIGKILL: no clean-up at all
     process.communicate(timeout=60)
     assert not out.exists()
-    assert [p.name for p in tmp_path.iterdir()][0].startswith(".run.partial-")
+    left = sorted(p.name for p in tmp_path.iterdir())  # the partial, and the writer's lock file
+    assert left[0] == ".run.lock" and left[1].startswith(".run.partial-") and len(left) == 2
     # the next run, a process started after the dead writer's last write, removes its partial
     again = [sys.executable, "-c", DRIVER, "run", "paper-case1", "--no-plots", "--out", str(out)]
     done = subprocess.run([*again, "--set", "duration=1"], capture_output=True, text=True)

@@ -7,16 +7,34 @@ Every check raises :class:`ValueError` as ``"<name>=<value!r> <what is wrong>; v
 from __future__ import annotations
 
 import math
+import os
 from numbers import Integral, Real
 
 import numpy as np
 
 __all__ = [
+    "EPSILON",
+    "MAX_SAMPLES",
     "check_array",
+    "check_finite_reference",
     "check_integer",
+    "check_memory",
+    "check_positions",
     "check_real",
     "check_sample_count",
+    "check_time_resolution",
+    "check_tolerance",
+    "physical_memory",
 ]
+
+#: Most sample periods a run may have (far beyond any memory, disk or lifetime budget).
+MAX_SAMPLES = 10**15
+#: Machine precision of a float: the smallest relative tolerance an integrator can meet.
+EPSILON = float(np.finfo(float).eps)
+#: A sample instant ``t0 + k T`` must be known to this fraction of the period ``T``.
+TIME_RESOLUTION = 1e-4
+#: A position must be known to this fraction of a link's length.
+POSITION_RESOLUTION = 1e-8
 
 
 def _unit(unit: str) -> str:
@@ -84,14 +102,20 @@ def check_array(
 ) -> np.ndarray:
     """Return ``value`` as a finite float array of ``shape`` within the bounds.
 
-    A scalar is broadcast to ``shape``. Raises ValueError naming the shape or the entries.
+    A scalar is broadcast to ``shape`` (the same value for every entry); an array must have
+    ``shape`` itself (a list of one entry is not stretched over every joint: the one rule of
+    every vector key and argument). Raises ValueError naming the shape or the entries.
     """
     bounds = _describe(positive, minimum, maximum)
     try:
-        array = np.array(np.broadcast_to(np.asarray(value, dtype=float), shape))
+        given = np.asarray(value, dtype=float)
+        if given.ndim and given.shape != tuple(shape):
+            raise ValueError(f"shape {given.shape}")
+        array = np.array(np.broadcast_to(given, shape))
     except (TypeError, ValueError):
         raise ValueError(
-            f"{name}={value!r} does not fit shape {shape}; valid: finite floats{_unit(unit)}"
+            f"{name}={value!r} does not fit shape {shape}; valid: one number for every entry, "
+            f"or finite floats of shape {shape}{_unit(unit)}"
         ) from None
     bad = ~np.isfinite(array)
     if positive:
@@ -116,13 +140,175 @@ def check_sample_count(duration: object, sample_time: object) -> int:
     """
     duration = check_real("duration", duration, positive=True, unit="s")
     sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
-    n_samples = round(duration / sample_time)
+    ratio = duration / sample_time
+    if not ratio <= MAX_SAMPLES:  # inf too: a subnormal sample_time
+        raise ValueError(
+            f"duration={duration!r} s / sample_time={sample_time!r} s gives {ratio:.3g} "
+            f"sample periods; valid: at most {MAX_SAMPLES:.0e}"
+        )
+    n_samples = round(ratio)
     if n_samples < 1 or abs(n_samples * sample_time - duration) > 1e-9 * duration:
         raise ValueError(
             f"duration={duration!r} s is not a whole number of sample periods "
             f"sample_time={sample_time!r} s; valid: a multiple of sample_time"
         )
     return n_samples
+
+
+def check_tolerance(name: str, value: object) -> float:
+    """Check a relative tolerance: finite, at least machine precision and at most 1.
+
+    A tolerance below machine precision cannot be met (the integrator's steps shrink until it
+    gives up); one above 1 accepts any step, a result that has nothing to do with the model.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name in the message (``rtol``).
+    value : object
+        The tolerance [-].
+
+    Returns
+    -------
+    float
+        ``value``.
+    """
+    value = check_real(name, value, positive=True)
+    if not EPSILON <= value <= 1.0:
+        raise ValueError(
+            f"{name}={value!r} cannot be met or means nothing; valid: between machine "
+            f"precision {EPSILON:.3g} and 1"
+        )
+    return value
+
+
+def check_time_resolution(t0: float, duration: float, sample_time: float) -> None:
+    """Check that every sample instant ``t0 + k T`` up to ``t0 + duration`` is resolved.
+
+    Floats near a large start time are far apart: beyond about ``1e-4 T / 2.2e-16`` (4.5e9 s
+    at ``T = 0.01 s``) neighbouring sample instants collapse or drift by a sizeable part of
+    the period, so the run would be integrated over intervals other than ``T``.
+
+    Parameters
+    ----------
+    t0 : float
+        Start time [s].
+    duration : float
+        Length of the run [s].
+    sample_time : float
+        Sample period [s].
+
+    Raises
+    ------
+    ValueError
+        Naming ``t0`` (and ``duration``) and the largest valid magnitude.
+    """
+    end = abs(t0) + abs(duration)
+    if math.ulp(end) > TIME_RESOLUTION * sample_time:
+        largest = TIME_RESOLUTION * sample_time / EPSILON
+        raise ValueError(
+            f"t0={t0!r} s with duration={duration!r} s: floats near {end:.3g} s are "
+            f"{math.ulp(end):.3g} s apart, too coarse for sample_time={sample_time!r} s; valid: "
+            f"|t0| + duration below about {largest:.3g} s [s]"
+        )
+
+
+def check_positions(name: str, positions: object, link_length: float) -> None:
+    """Check that positions are resolved to a small part of a link (not lost to rounding).
+
+    At ``|p| = 1e20`` m neighbouring floats are 16 km apart: the robot could not move at all.
+
+    Parameters
+    ----------
+    name : str
+        The positions' name in the message (``x0``, ``initial.position``).
+    positions : array_like
+        Positions [m], finite.
+    link_length : float
+        Length of one link [m].
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, the entry and the largest valid magnitude.
+    """
+    values = np.abs(np.asarray(positions, dtype=float)).ravel()
+    spacing = np.spacing(values)
+    bad = np.flatnonzero(spacing > POSITION_RESOLUTION * link_length)
+    if bad.size:
+        largest = POSITION_RESOLUTION * link_length / EPSILON
+        raise ValueError(
+            f"{name}[{bad[0]}]={float(values[bad[0]]):g} m: floats there are "
+            f"{float(spacing[bad[0]]):.3g} m apart, too coarse for links of {link_length:g} m; "
+            f"valid: positions within about {largest:.3g} m of the origin [m]"
+        )
+
+
+def check_finite_reference(source: object, table, times) -> None:
+    """Check that a reference's joint angles, rates and accelerations are finite.
+
+    Parameters
+    ----------
+    source : object
+        The reference, named in the message (a NaN there is its fault, not the controller's).
+    table : Reference
+        Its values at ``times`` (arrays (N, n - 1), or (n - 1,) at one instant).
+    times : float or ndarray
+        The instants [s].
+
+    Raises
+    ------
+    ValueError
+        Naming the reference, the first instant and the quantity that is not finite.
+    """
+    parts = zip(("joint angle", "joint rate", "joint acceleration"), table[:3], strict=True)
+    for what, values in parts:
+        values = np.asarray(values, dtype=float)
+        if np.isfinite(values).all():
+            continue
+        rows = values.reshape(np.size(times), -1) if np.ndim(times) else values.reshape(1, -1)
+        row = int(np.flatnonzero(~np.isfinite(rows).all(axis=1))[0])
+        at = float(np.ravel(times)[row])
+        bad = float(rows[row][~np.isfinite(rows[row])][0])
+        raise ValueError(
+            f"reference {type(source).__name__} gave the {what} {bad!r} at t = {at:.6g} s; "
+            "valid: finite angles, rates and accelerations (the reference is at fault, not "
+            "the controller)"
+        )
+
+
+def physical_memory() -> float | None:
+    """The machine's physical memory [bytes], or None where the system does not say."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def check_memory(duration: float, sample_time: float, row_bytes: int) -> None:
+    """Refuse a run whose rows cannot fit in this machine's memory, before any is allocated.
+
+    Parameters
+    ----------
+    duration, sample_time : float
+        The run's length and period [s].
+    row_bytes : int
+        Bytes recorded per sample.
+
+    Raises
+    ------
+    ValueError
+        Naming ``duration`` and ``sample_time``, the memory needed and the memory there is.
+    """
+    memory = physical_memory()
+    rows = check_sample_count(duration, sample_time) + 1
+    if memory is not None and rows * row_bytes > memory:
+        raise ValueError(
+            f"duration={duration!r} s at sample_time={sample_time!r} s records {rows:.3g} "
+            f"samples of {row_bytes} B in memory: {rows * row_bytes:.3g} B, more than this "
+            f"machine's {memory:.3g} B; valid: a shorter duration (or `uwsnake run --stream`, "
+            "which records on disk)"
+        )
 
 
 def _describe(positive: bool, minimum: float | None, maximum: float | None) -> str:

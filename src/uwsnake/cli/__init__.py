@@ -68,6 +68,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, RuntimeError) as error:  # ScenarioError is a ValueError
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except OSError as error:  # a write the system refused (full disk, file-size limit)
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:  # a command without its own message: one line, no traceback
         print(f"interrupted: uwsnake {args.command} stopped before it finished", file=sys.stderr)
         return 130

@@ -35,8 +35,10 @@ def command(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, known: dict) -> int:
-    from uwsnake.experiments import ScenarioError
+    from uwsnake.experiments import ScenarioError, setup_run
     from uwsnake.experiments.budget import check_budget
+    from uwsnake.io import ensure_directory
+    from uwsnake.io.lock import writer_lock
     from uwsnake.io.paths import name_problem
     from uwsnake.io.rundir import check_run_target, open_run_directory
 
@@ -54,22 +56,25 @@ def _run(args: argparse.Namespace, known: dict) -> int:
             "file cannot hold; drop --mat (numpy reads the run's timeseries.*.npy files) or "
             "shorten duration"
         )
-    check_run_target(out, force=args.force)  # fail before a long run, not after
-    if not estimate.streamed:
-        return _simulate_and_write(args, scenario, out, None)
-    with open_run_directory(out, force=args.force) as partial:
-        return _simulate_and_write(args, scenario, out, partial)
+    target = check_run_target(out, force=args.force)  # fail before a long run, not after
+    setup = setup_run(scenario)
+    ensure_directory(target.parent)
+    with writer_lock(target):  # a second writer of --out is refused, naming this process
+        if not estimate.streamed:
+            return _simulate_and_write(args, setup, out, None)
+        with open_run_directory(out, force=args.force) as partial:
+            return _simulate_and_write(args, setup, out, partial)
 
 
-def _simulate_and_write(args, scenario, out: Path, partial: Path | None) -> int:
-    """Run ``scenario`` (recorded on disk into ``partial`` if given) and write ``out``."""
-    from uwsnake.experiments import setup_run, simulate_setup
+def _simulate_and_write(args, setup, out: Path, partial: Path | None) -> int:
+    """Run ``setup`` (recorded on disk into ``partial`` if given) and write ``out``."""
+    from uwsnake.experiments import simulate_setup
     from uwsnake.io.rundir import write_run
     from uwsnake.sim import SimulationDiverged
     from uwsnake.sim.recorder import DiskStore
 
     start = time.perf_counter()
-    setup = setup_run(scenario)
+    scenario = setup.scenario
     store = None if partial is None else DiskStore(partial, setup.simulation.n_samples + 1)
     try:
         result = simulate_setup(setup, store=store)

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uwsnake.experiments.settings import ScenarioError
+from uwsnake.validation import check_sample_count
 
 __all__ = [
     "DEFAULT_MAX_TIME",
@@ -154,7 +155,8 @@ def estimate_run(scenario, *, stream: bool | None = False) -> RunEstimate:
     from uwsnake.sim.streaming import POST_WARMUP_ROWS
 
     n = robot_params(scenario).n_links
-    rows = scenario.duration / scenario.sample_time + 1.0  # inf when it overflows
+    check_sample_count(scenario.duration, scenario.sample_time)  # a count that exists
+    rows = scenario.duration / scenario.sample_time + 1.0
     rk4 = rk4_step_seconds(n)
     integrator = scenario.simulation.integrator
     if integrator == "solve_ivp":

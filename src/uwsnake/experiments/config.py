@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from uwsnake.experiments.settings import setting
 from uwsnake.io.paths import name_problem
+from uwsnake.validation import EPSILON
 
 __all__ = [
     "DesignConfig",
@@ -111,7 +112,8 @@ class SimulationConfig:
         None,
         "-",
         "relative local error tolerance (adaptive: 1e-8, solve_ivp: 1e-10)",
-        positive=True,
+        minimum=EPSILON,  # below machine precision it cannot be met
+        maximum=1.0,  # above 1 any step passes
     )
     atol: float | None = setting(
         None,

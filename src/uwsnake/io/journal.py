@@ -12,6 +12,7 @@ naming the file and the line number, never silently skipped.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from pathlib import Path
@@ -147,11 +148,29 @@ class Journal:
         return False
 
     def _append(self, *records: dict) -> None:
+        """Append the lines of ``records`` whole, or nothing (a failed write is cut back).
+
+        Raises
+        ------
+        OSError
+            If the system refuses the write (a full disk, a file-size limit), naming the
+            journal; the file is cut back to its last complete line first.
+        """
         data = "".join(json.dumps(record, allow_nan=True) + "\n" for record in records).encode()
-        written = os.write(self._fd, data)  # one write: O_APPEND puts it whole at the end
-        while written < len(data):  # only on a full disk or a signal
-            written += os.write(self._fd, data[written:])
-        os.fsync(self._fd)
+        size = os.fstat(self._fd).st_size
+        try:
+            written = os.write(self._fd, data)  # one write: O_APPEND puts it whole at the end
+            while written < len(data):  # only on a full disk or a signal
+                written += os.write(self._fd, data[written:])
+            os.fsync(self._fd)
+        except OSError as error:
+            with contextlib.suppress(OSError):  # no partial line left behind
+                os.ftruncate(self._fd, size)
+            raise OSError(
+                error.errno,
+                f"cannot append to the journal {str(self.path)!r}: {error.strerror}; it keeps "
+                "the records written before",
+            ) from None
 
     def add(self, *records: dict) -> None:
         """Append ``records`` (JSON-serialisable dicts with an integer ``index`` >= 0) at once.

@@ -146,13 +146,15 @@ def _read_table(directory: Path, manifest: dict | None) -> tuple[list[str], np.n
     file = directory / "timeseries.csv"
     header, _, body = _read(directory, "timeseries.csv", manifest).partition("\n")
     header = header.strip()
+    names = header.split(",") if header else []
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
             table = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)
-    except ValueError as error:
-        raise RunDirectoryError(f"{str(file)!r} is not a numeric CSV table: {error}") from error
-    names = header.split(",") if header else []
+    except ValueError:  # numpy's message gives advice (usecols) that is not ours: say where
+        raise RunDirectoryError(
+            f"{str(file)!r} is not a numeric CSV table: {_table_problem(names, body)}"
+        ) from None
     if not names or names[0] != "t":
         raise RunDirectoryError(f"{str(file)!r}: the header must start with column 't'")
     if len(set(names)) != len(names):
@@ -164,6 +166,29 @@ def _read_table(directory: Path, manifest: dict | None) -> tuple[list[str], np.n
             f"{str(file)!r}: {table.shape[1]} values per row but {len(names)} column names"
         )
     return names, table
+
+
+def _table_problem(names: list[str], body: str) -> str:
+    """Where the CSV ``body`` (below the header ``names``) stops being a table of numbers."""
+    width = None
+    for number, line in enumerate(body.splitlines(), start=2):
+        if not line.strip():
+            continue
+        cells = line.split(",")
+        width = len(cells) if width is None else width
+        if len(cells) != width:
+            return f"line {number} has {len(cells)} values, the lines above {width}"
+        for column, cell in enumerate(cells):
+            try:
+                float(cell)
+            except ValueError:
+                name = names[column] if column < len(names) else f"number {column + 1}"
+                return f"line {number}, column {name!r}: {_short(cell)} is not a number"
+    return "it cannot be read as numbers"
+
+
+def _short(text: str) -> str:
+    return repr(text) if len(text) <= 40 else repr(text[:37] + "...")
 
 
 def _transient(directory: Path, manifest: dict | None, transient: object) -> object:

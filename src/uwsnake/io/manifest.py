@@ -17,7 +17,15 @@ from pathlib import Path
 from uwsnake.io.errors import RunDirectoryError
 from uwsnake.io.files import write_json
 
-__all__ = ["MANIFEST", "file_digest", "read_manifest", "read_verified", "verify", "write_manifest"]
+__all__ = [
+    "MANIFEST",
+    "file_digest",
+    "not_a_run_directory",
+    "read_manifest",
+    "read_verified",
+    "verify",
+    "write_manifest",
+]
 
 #: File name of the manifest inside a run directory.
 MANIFEST = "manifest.json"
@@ -129,6 +137,18 @@ def _mismatch(file: Path, size: int, data_digest: str | None, entry: dict) -> No
         )
 
 
+def _check_inside(directory: Path, file: Path) -> None:
+    """Refuse a symbolic link that leads out of the run directory (it is not read)."""
+    if not file.is_symlink():
+        return
+    real, home = os.path.realpath(file), os.path.realpath(directory)
+    if os.path.commonpath([real, home]) != home:
+        raise RunDirectoryError(
+            f"{str(file)!r} is a symbolic link to {real!r}, outside the run directory; a run "
+            "directory is read only from its own files (copy the file in instead)"
+        )
+
+
 def read_verified(directory: str | os.PathLike, name: str, manifest: dict | None) -> bytes:
     """Read the file ``name`` of ``directory``, checked against ``manifest`` when there is one.
 
@@ -157,6 +177,7 @@ def read_verified(directory: str | os.PathLike, name: str, manifest: dict | None
     directory = Path(directory)
     file = directory / name
     entry = None if manifest is None else manifest["files"].get(name)
+    _check_inside(directory, file)
     try:
         data = file.read_bytes()
     except FileNotFoundError:
@@ -184,6 +205,7 @@ def verify(directory: str | os.PathLike, manifest: dict, *, skip: tuple[str, ...
         if name in skip:
             continue
         file = directory / name
+        _check_inside(directory, file)
         try:
             size = file.stat().st_size
             _mismatch(file, size, None, entry)
@@ -192,3 +214,49 @@ def verify(directory: str | os.PathLike, manifest: dict, *, skip: tuple[str, ...
             raise RunDirectoryError(f"{str(file)!r} is listed in {MANIFEST} but missing") from None
         except OSError as error:
             raise RunDirectoryError(f"{str(file)!r} cannot be read: {error}") from error
+
+
+def not_a_run_directory(directory: str | os.PathLike) -> str | None:
+    """Why ``directory`` is not a run directory uwsnake wrote, or None if it is one.
+
+    A run directory is recognised by its own manifest, not by the names of its files: a
+    ``manifest.json`` of this format that lists ``summary.json``, every listed file present
+    as a regular file (not a symbolic link) of the listed size, and ``summary.json`` matching
+    its SHA-256 digest. (The other files' digests are left to the loaders: a long run's
+    arrays take gigabytes to hash.)
+
+    Parameters
+    ----------
+    directory : str or PathLike
+        An existing directory.
+
+    Returns
+    -------
+    str or None
+        What is missing or differs (to follow the directory's name in a message), or None.
+    """
+    directory = Path(directory)
+    try:
+        manifest = read_manifest(directory)
+    except RunDirectoryError:
+        return f"its {MANIFEST} is not a uwsnake manifest"
+    if manifest is None:
+        return f"it has no {MANIFEST}"
+    if "summary.json" not in manifest["files"]:
+        return f"its {MANIFEST} does not list summary.json"
+    for name, entry in manifest["files"].items():
+        try:
+            status = os.lstat(directory / name)
+        except OSError:
+            return f"{name!r}, listed in its {MANIFEST}, is missing"
+        if not os.path.isfile(directory / name) or os.path.islink(directory / name):
+            return f"{name!r}, listed in its {MANIFEST}, is not a regular file"
+        if status.st_size != entry["size"]:
+            return f"{name!r} is not of the size its {MANIFEST} lists"
+    try:
+        digest = file_digest(directory / "summary.json")
+    except OSError:
+        return "its summary.json cannot be read"
+    if digest != manifest["files"]["summary.json"]["sha256"]:
+        return f"its summary.json does not match the digest in its {MANIFEST}"
+    return None

@@ -30,6 +30,7 @@ from pathlib import Path
 
 from uwsnake.io.files import ensure_directory
 from uwsnake.io.leftovers import TAG_PATTERN, is_stale, log_leftover, writer_tag
+from uwsnake.io.manifest import not_a_run_directory
 
 __all__ = ["clean_siblings", "install", "new_partial", "resolve_target", "sibling_pattern"]
 
@@ -86,8 +87,26 @@ def _fsync_directory(path: Path) -> None:
             os.close(fd)
 
 
-def _is_run_directory(path: Path) -> bool:
-    return (path / "summary.json").is_file() or (path / "manifest.json").is_file()
+def _link_problem(given: str, path: Path) -> str | None:
+    """Why the symbolic link ``given`` (resolving to ``path``) may not be written through."""
+    try:
+        os.stat(given)
+    except OSError as error:
+        if error.errno == errno.ELOOP:
+            return f"output directory {given!r} is a loop of symbolic links"
+        return (
+            f"output directory {given!r} is a broken symbolic link (to "
+            f"{os.readlink(given)!r}); uwsnake does not create a run directory at a link's "
+            "target: remove the link or give the directory itself"
+        )
+    why = not_a_run_directory(path) if path.is_dir() else "it is not a directory"
+    if why is None:
+        return None  # resolved explicitly: the run directory it points to is replaced
+    return (
+        f"output directory {given!r} is a symbolic link to {str(path)!r}, which is not a "
+        f"uwsnake run directory ({why}); uwsnake writes through a link only into a run "
+        "directory it wrote: give the directory itself"
+    )
 
 
 def resolve_target(
@@ -96,8 +115,10 @@ def resolve_target(
     """Check that a run directory may be written at ``target``; return its real path.
 
     ``target`` may be missing (its parents are created), an empty directory, or a uwsnake run
-    directory (one with ``summary.json`` or ``manifest.json``), which is replaced as a whole.
-    A symbolic link is followed: the directory it points to is replaced.
+    directory (recognised by its manifest: :func:`uwsnake.io.manifest.not_a_run_directory`),
+    which is replaced as a whole. A symbolic link is resolved explicitly: it is followed
+    only to a uwsnake run directory (which is replaced); a broken link, a loop of links, or a
+    link to anything else is refused, with ``force`` too.
 
     Parameters
     ----------
@@ -120,10 +141,13 @@ def resolve_target(
     ValueError
         If ``target`` is a file, the root, the home directory, the current directory or one
         of its parents, a non-empty directory that is not a run directory (without
-        ``force``), or its parent cannot be created or written; the message names it.
+        ``force``), a symbolic link refused as above, or its parent cannot be created or
+        written; the message names it.
     """
     given = str(target)
     path = Path(os.path.realpath(target))
+    if os.path.islink(given) and (problem := _link_problem(given, path)):
+        raise ValueError(problem)
     try:
         home = Path.home().resolve()
     except (KeyError, RuntimeError):  # no home directory known
@@ -138,7 +162,8 @@ def resolve_target(
         )
     if path.exists() and not path.is_dir():
         raise ValueError(f"output directory {given!r} exists and is not a directory")
-    if path.is_dir() and not _is_run_directory(path):
+    why = not_a_run_directory(path) if path.is_dir() else None
+    if why is not None:
         try:
             occupied = next(path.iterdir(), None) is not None
         except OSError as error:
@@ -146,9 +171,9 @@ def resolve_target(
         if occupied and not force:
             raise ValueError(
                 f"output directory {given!r} is not empty and not a uwsnake run directory "
-                "(no summary.json or manifest.json); writing the run replaces it as a whole: "
-                "choose another directory, or pass --force (force=True) to replace it and "
-                "delete what it holds"
+                f"({why}); writing the run replaces it as a whole: choose another "
+                "directory, or pass --force (force=True) to replace it and delete what it "
+                "holds"
             )
     if not create_parents:
         problem = _creation_problem(path.parent)

@@ -23,6 +23,7 @@ from typing import Protocol
 from uwsnake import __version__
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
 from uwsnake.io.files import atomic_write, write_json, write_timeseries
+from uwsnake.io.lock import writer_lock
 from uwsnake.io.manifest import MANIFEST, write_manifest
 from uwsnake.io.png import save_figure
 from uwsnake.io.replace import clean_siblings, install, new_partial, resolve_target
@@ -115,18 +116,22 @@ def open_run_directory(out_dir: str | Path, *, force: bool = False) -> Iterator[
     :class:`~uwsnake.sim.recorder.DiskStore` and to :func:`write_run` (``partial=``), which
     puts it in place. Ctrl-C or an error inside the block leaves ``out_dir`` as it was.
 
+    The block holds the lock of ``out_dir`` (:func:`uwsnake.io.lock.writer_lock`).
+
     Raises
     ------
     ValueError
-        If ``out_dir`` may not be replaced (:func:`check_run_target`).
+        If ``out_dir`` may not be replaced (:func:`check_run_target`);
+        :class:`~uwsnake.io.lock.RunDirectoryBusy` if another process writes it.
     """
     target = resolve_target(out_dir, force=force)
-    clean_siblings(target)
-    partial = new_partial(target)
-    try:
-        yield partial
-    finally:
-        shutil.rmtree(partial, ignore_errors=True)  # gone already once write_run installed it
+    with writer_lock(target):
+        clean_siblings(target)
+        partial = new_partial(target)
+        try:
+            yield partial
+        finally:
+            shutil.rmtree(partial, ignore_errors=True)  # gone once write_run installed it
 
 
 def _series_in(result: Result, partial: Path | None) -> bool:
@@ -215,22 +220,50 @@ def write_run(
         ):
             raise ValueError(f"extra_files: {name!r} is not a free, plain file name")
     streamed = _series_in(result, partial)
-    if partial is None:
-        clean_siblings(target)
-        partial = new_partial(target)
+    summary = summarise(result, scenario, **(extra_metrics or {}))
+    if streamed:  # the order of the logged signals, which the file names lose
+        summary["signals"] = list(result.signals)
+    with writer_lock(target):
+        if partial is None:
+            clean_siblings(target)
+            partial = new_partial(target)
+        _write_into(
+            partial,
+            target,
+            result=None if streamed else result,
+            summary=summary,
+            scenario=scenario,
+            figures=(figures or {}) if plots else {},
+            extra_files=extra_files,
+        )
+    return summary
+
+
+def _write_into(
+    partial: Path,
+    target: Path,
+    *,
+    result: Result | None,
+    summary: dict,
+    scenario: ScenarioRecord | None,
+    figures: Mapping[str, object],
+    extra_files: Mapping[str, Callable[[Path], object]],
+) -> None:
+    """Write the files of a run into ``partial``, then put it at ``target``.
+
+    ``result`` is written as ``timeseries.csv`` (None: its arrays are in ``partial``
+    already). On any error ``partial`` is removed; an :class:`OSError` becomes a ValueError
+    naming ``target``.
+    """
     try:
-        if not streamed:
+        if result is not None:
             write_timeseries(partial / "timeseries.csv", result)
-        summary = summarise(result, scenario, **(extra_metrics or {}))
-        if streamed:  # the order of the logged signals, which the file names lose
-            summary["signals"] = list(result.signals)
         write_json(partial / "summary.json", summary)
         if scenario is not None:
             with atomic_write(partial / "scenario.toml") as handle:
                 handle.write(scenario.to_toml())
-        if plots:
-            for name, figure in (figures or {}).items():
-                save_figure(figure, partial / f"{name}.png")
+        for name, figure in figures.items():
+            save_figure(figure, partial / f"{name}.png")
         for name, writer in extra_files.items():
             writer(partial / name)
         write_manifest(partial)
@@ -240,4 +273,3 @@ def write_run(
         if isinstance(error, OSError):
             raise ValueError(f"cannot write the run directory {str(target)!r}: {error}") from error
         raise
-    return summary

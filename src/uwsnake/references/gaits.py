@@ -75,6 +75,13 @@ class LateralUndulation:
         }
         for name, bound in bounds.items():
             object.__setattr__(self, name, check_real(name, getattr(self, name), **bound))
+        peak = self.amplitude * self.frequency * self.frequency  # ddphi_ref = -A w^2 sin
+        if not math.isfinite(peak):
+            raise ValueError(
+                f"frequency={self.frequency!r} rad/s with amplitude={self.amplitude!r} rad gives "
+                "joint accelerations amplitude * frequency^2 beyond floating point; valid: a "
+                "finite product [rad/s^2]"
+            )
         object.__setattr__(self, "_profile", self.amplitude * self.amplitude_profile())
         object.__setattr__(self, "_phases", np.arange(self.n_joints) * self.phase_shift)
 

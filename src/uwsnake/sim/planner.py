@@ -28,6 +28,7 @@ from uwsnake.sim.recorder import MemoryStore, read_rows
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation, SimulationDiverged
 from uwsnake.sim.streaming import store_result, write_reference_rows
+from uwsnake.validation import check_finite_reference, check_memory
 
 __all__ = ["compiled_obstacles", "run_many", "run_simulation", "simulate"]
 
@@ -204,6 +205,7 @@ def _run_compiled(
     def inputs(start: int, stop: int):
         time = first.t0 + first.sample_time * np.arange(start, stop)  # = Simulation.time rows
         table = first.reference.tabulate(time)
+        check_finite_reference(first.reference, table, time)
         headings.extend(write_reference_rows(s, start, time, table) for s in stores)
         torque = np.zeros((len(simulations), 0, k))
         rate = np.zeros((len(simulations), 0, first.model.state_size))
@@ -350,4 +352,7 @@ def simulate(
         max_rate=max_rate,
         metadata=metadata or {},
     )
+    # the rows it records in memory: time, state, torques, joint references (at least)
+    floats = 1 + simulation.model.state_size + 2 * (simulation.model.n_links - 1)
+    check_memory(duration, simulation.sample_time, 8 * floats)
     return run_simulation(simulation, compiled=compiled, progress=progress)

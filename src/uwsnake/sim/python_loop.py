@@ -18,6 +18,7 @@ from uwsnake.sim.recorder import MemoryStore
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation, SimulationDiverged
 from uwsnake.sim.streaming import post_signals, store_result
+from uwsnake.validation import check_finite_reference
 
 __all__ = ["PlantSide", "SampledLoop", "run_python"]
 
@@ -226,11 +227,15 @@ class _References:
     def __call__(self, k: int) -> Reference:
         simulation = self.simulation
         if not self.tabulates:
-            return simulation.reference(simulation.t0 + k * simulation.sample_time)
+            t = simulation.t0 + k * simulation.sample_time
+            reference = simulation.reference(t)
+            check_finite_reference(simulation.reference, reference, t)
+            return reference
         if not self.start <= k < self.stop:
             self.start, self.stop = k, min(k + RECORD_CHUNK, simulation.n_samples + 1)
             time = simulation.t0 + simulation.sample_time * np.arange(self.start, self.stop)
             table = simulation.reference.tabulate(time)
+            check_finite_reference(simulation.reference, table, time)
             self.table = (table, np.broadcast_to(table.heading, time.shape))
         (table, heading), i = self.table, k - self.start
         return Reference(

@@ -163,17 +163,23 @@ class DiskStore:
         """
         values = np.ascontiguousarray(values, dtype="<f8")
         entry = self._files.get(name)
-        if entry is None:
-            handle = open(self.directory / series_file(name), "wb")  # noqa: SIM115 (kept open)
-            handle.write(_header((0, *values.shape[1:])))
-            entry = (handle, values.shape[1:], 0)
-        handle, shape, written = entry
-        if start != written or values.shape[1:] != shape:
-            raise ValueError(
-                f"array {name!r}: rows from {start} of shape {values.shape[1:]}; expected "
-                f"row {written} of shape {shape} (a disk store is written in order)"
-            )
-        handle.write(values.tobytes())
+        path = self.directory / series_file(name)
+        try:
+            if entry is None:
+                handle = open(path, "wb")  # noqa: SIM115 (kept open)
+                self._files[name] = entry = (handle, values.shape[1:], 0)
+                handle.write(_header((0, *values.shape[1:])))
+            handle, shape, written = entry
+            if start != written or values.shape[1:] != shape:
+                raise ValueError(
+                    f"array {name!r}: rows from {start} of shape {values.shape[1:]}; expected "
+                    f"row {written} of shape {shape} (a disk store is written in order)"
+                )
+            handle.write(values.tobytes())
+        except OSError as error:  # a full disk, a file-size limit: say which file
+            raise OSError(
+                error.errno, f"cannot record the run in {str(path)!r}: {error.strerror}"
+            ) from None
         self._files[name] = (handle, shape, written + len(values))
 
     def finish(self, rows: int) -> dict[str, np.memmap]:

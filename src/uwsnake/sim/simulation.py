@@ -25,7 +25,15 @@ from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators, ActuatorState
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.result import Result
-from uwsnake.validation import check_integer, check_real, check_sample_count
+from uwsnake.validation import (
+    check_finite_reference,
+    check_integer,
+    check_positions,
+    check_real,
+    check_sample_count,
+    check_time_resolution,
+    check_tolerance,
+)
 
 __all__ = ["ADAPTIVE_ATOL", "ADAPTIVE_RTOL", "INTEGRATORS", "Simulation", "SimulationDiverged"]
 
@@ -53,7 +61,7 @@ class SimulationDiverged(RuntimeError):
         self.time = time
         self.state = state
         self.result = result
-        with np.printoptions(precision=4, threshold=64):
+        with np.printoptions(precision=4, threshold=64, linewidth=10**6):  # one line
             super().__init__(
                 f"simulation diverged in the sample interval starting at t = {time:.6g} s "
                 f"({reason}); last finite state x = {state}"
@@ -155,6 +163,7 @@ class Simulation:
         for name, default in zip(("rtol", "atol"), defaults, strict=True):
             value = getattr(self, name)
             value = default if value is None else check_real(name, value, positive=True)
+            value = check_tolerance(name, value) if name == "rtol" else value
             object.__setattr__(self, name, value)
         check_integer("seed", self.seed, minimum=0)
         check_real("max_rate", self.max_rate, positive=True)
@@ -162,6 +171,7 @@ class Simulation:
         sample_time = getattr(self.controller, "sample_time", None)
         check_real("controller.sample_time", sample_time, positive=True, unit="s")
         check_sample_count(self.duration, sample_time)
+        check_time_resolution(self.t0, self.duration, sample_time)
         n, size = self.model.n_links, self.model.state_size
         try:
             x0 = np.zeros(size) if self.x0 is None else np.array(self.x0, dtype=float)
@@ -175,6 +185,7 @@ class Simulation:
                 f"x0 has shape {x0.shape} (finite: {bool(np.all(np.isfinite(x0)))}); "
                 f"the plant with n_links={n} needs a finite state of shape ({size},)"
             )
+        check_positions("x0 position", x0[self.model.layout.position], self.model.params.link_length)
         object.__setattr__(self, "x0", x0)
         self._check_sizes(n)
         self.actuator_state()  # validates shapes and the delay
@@ -261,7 +272,9 @@ class Simulation:
     @cached_property
     def reference_table(self) -> Reference:
         """The reference tabulated at :attr:`time` (computed once; needs ``tabulate``)."""
-        return self.reference.tabulate(self.time)
+        table = self.reference.tabulate(self.time)
+        check_finite_reference(self.reference, table, self.time)
+        return table
 
     @property
     def sample_time(self) -> float:
