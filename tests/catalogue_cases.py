@@ -46,6 +46,7 @@ __all__ = [
 #: The outcomes a row may expect: CLI exit statuses, exception names, or success.
 OUTCOMES = (
     "exit 0",
+    "exit 1",
     "exit 2",
     "exit 3",
     "ok",
@@ -63,7 +64,8 @@ class Edit:
     """One change to a file of a run directory before it is loaded.
 
     ``action`` is ``"delete"``, ``"write"`` (``data`` replaces the file), ``"cut"`` (keep the
-    first ``data`` bytes) or ``"replace"`` (``data = (old, new)``, once).
+    first ``data`` bytes), ``"replace"`` (``data = (old, new)``, once) or ``"link"`` (the
+    file becomes a symbolic link to an identical copy outside the run directory).
     """
 
     file: str
@@ -75,6 +77,8 @@ class Edit:
             return f"{self.file} deleted"
         if self.action == "cut":
             return f"{self.file} cut to {self.data} bytes"
+        if self.action == "link":
+            return f"{self.file} a symbolic link to a copy outside"
         if self.action == "write":
             return f"{self.file} = {_short(self.data)}"
         old, new = self.data
@@ -126,6 +130,12 @@ class Case:
         How the docs show the input (default: from ``input``).
     subprocess : bool
         Also run it as a real ``uwsnake`` process (``cli`` rows).
+    fault : str
+        ``"ENOSPC"``: every ``fsync`` fails with "No space left on device" while the row runs
+        (in-process ``cli`` rows), as a full disk reports a write it could not keep.
+    file_size_limit : int
+        Run only as a real process whose files may not grow beyond this many bytes
+        (``RLIMIT_FSIZE``: a write past it fails with EFBIG, "File too large").
     """
 
     id: str
@@ -135,6 +145,8 @@ class Case:
     name: str
     shown: str = ""
     subprocess: bool = False
+    fault: str = ""
+    file_size_limit: int = 0
 
 
 def _short(value: object, limit: int = 40) -> str:
@@ -151,7 +163,12 @@ def shown_input(case: Case) -> str:
         for i in range(len(args) - len(QUICK), -1, -1):  # QUICK is shown as "…"
             if tuple(args[i : i + len(QUICK)]) == QUICK:
                 args[i : i + len(QUICK)] = ["…"]
-        return " ".join(["uwsnake", *(_quote(arg) for arg in args)])
+        shown = " ".join(["uwsnake", *(_quote(arg) for arg in args)])
+        if case.fault:
+            shown += f" (every fsync fails: {case.fault})"
+        if case.file_size_limit:
+            shown += f" (files limited to {case.file_size_limit} B)"
+        return shown
     if case.kind == "toml":
         text = case.input if isinstance(case.input, str) else repr(case.input)
         return text.strip().replace("\n", " ⏎ ") if text else "(empty file)"
@@ -1520,6 +1537,484 @@ JOURNAL_CASES = [
     ),
 ]
 
+
+# -- reliability II (issue 22): what is uwsnake's, divergence, write errors, representable ----
+
+
+def _out(target: str, *settings: str, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """A short run written to ``--out target``."""
+    return _run(*settings, extra=(*extra, "--out", target))
+
+
+#: A 0.5 s run with figures (the divergence rows check the figures of a partial run).
+FIGURES = ("--set", "duration=0.5")
+
+OWNERSHIP_CASES = [
+    # a run directory is recognised by its manifest, not by the names of its files
+    Case("own-junk-manifest", "cli", _out("{junk_manifest}"), "exit 2", "not a uwsnake manifest"),
+    Case(
+        "own-manifest-lists-nothing",
+        "cli",
+        _out("{empty_manifest}"),
+        "exit 2",
+        "does not list summary.json",
+    ),
+    Case("own-summary-only", "cli", _out("{summary_only}"), "exit 2", "has no manifest.json"),
+    Case(
+        "own-cut-file", "cli", _out("{cut_run}"), "exit 2", "'timeseries.csv' is not of the size"
+    ),
+    Case(
+        "own-edited-summary", "cli", _out("{edited_run}"), "exit 2", "summary.json does not match"
+    ),
+    Case(
+        "own-listed-file-linked",
+        "cli",
+        _out("{linked_run}"),
+        "exit 2",
+        "'summary.json', listed in its manifest.json, is not a regular file",
+    ),
+    Case("own-force-replaces", "cli", _out("{junk_manifest}", extra=("--force",)), "exit 0", ""),
+    Case("own-a-run-is-replaced", "cli", _out("{run_copy}"), "exit 0", ""),
+    # a symbolic --out: refused, or resolved to a run directory uwsnake wrote
+    Case("out-link-dangling", "cli", _out("{dangling}"), "exit 2", "broken symbolic link"),
+    Case("out-link-loop", "cli", _out("{loop}"), "exit 2", "loop of symbolic links"),
+    Case("out-link-to-foreign", "cli", _out("{link_foreign}"), "exit 2", "give the directory"),
+    Case(
+        "out-link-to-foreign-force",
+        "cli",
+        _out("{link_foreign}", extra=("--force",)),
+        "exit 2",
+        "writes through a link only into a run directory",
+    ),
+    Case("out-link-to-empty", "cli", _out("{link_empty}"), "exit 2", "is a symbolic link to"),
+    Case("out-link-to-file", "cli", _out("{link_file}"), "exit 2", "it is not a directory"),
+    Case("out-link-to-run", "cli", _out("{link_run}"), "exit 0", ""),
+    Case(
+        "out-link-stream-dangling",
+        "cli",
+        _out("{dangling}", extra=("--stream",)),
+        "exit 2",
+        "broken symbolic link",
+    ),
+    Case(
+        "export-c-out-dangling",
+        "cli",
+        ("export-c", "pd-lateral-undulation", "--out", "{dangling}"),
+        "exit 2",
+        "broken symbolic link",
+    ),
+    # two writers of one --out: the second is refused, naming the first
+    Case("out-locked", "cli", _out("{locked}"), "exit 2", "is being written by process"),
+    Case(
+        "out-locked-stream",
+        "cli",
+        _out("{locked}", extra=("--stream",)),
+        "exit 2",
+        "is being written by process",
+    ),
+]
+
+DIVERGENCE_CASES = [
+    # every controller: exit 3, the partial run written (checked), no crash in the metrics
+    *(
+        Case(
+            f"diverges-{name}-at-once",
+            "cli",
+            _out("out", f"controller={name}", "gait.amplitude=1e300"),
+            "exit 3",
+            "simulation diverged in the sample interval starting at t = 0 s",
+        )
+        for name in ("heading_p", "los", "orientation_l1")
+    ),
+    *(
+        Case(
+            f"diverges-{name}-midway",
+            "cli",
+            _out(
+                "out",
+                f"controller={name}",
+                "simulation.integrator=rk4",
+                "gait.amplitude=30",
+                "duration=0.5",
+            ),
+            "exit 3",
+            "starting at t = 0.2 s",
+        )
+        for name in ("los", "orientation_l1")
+    ),
+    Case(
+        "diverges-with-figures",
+        "cli",
+        (
+            *RUN,
+            "--set",
+            "duration=0.5",
+            "--set",
+            "controller=orientation_l1",
+            "--set",
+            "gait.amplitude=1e300",
+            "--out",
+            "out",
+        ),
+        "exit 3",
+        "simulation diverged",
+    ),
+    Case(
+        "short-los-run-with-figures",
+        "cli",
+        (*RUN, "--set", "duration=0.5", "--set", "controller=los", "--out", "out"),
+        "exit 0",
+        "",
+    ),
+    Case(
+        "diverged-state-one-line",
+        "cli",
+        _out("out", "initial.velocity=[1e300,0]"),
+        "exit 3",
+        "last finite state x = [",
+    ),
+]
+
+WRITE_ERROR_CASES = [
+    Case("enospc-run", "cli", _out("out"), "exit 2", "No space left on device", fault="ENOSPC"),
+    Case(
+        "enospc-replacing-a-run",
+        "cli",
+        _out("{run_copy}"),
+        "exit 2",
+        "cannot write the run directory",
+        fault="ENOSPC",
+    ),
+    Case(
+        "enospc-stream",
+        "cli",
+        _out("out", extra=("--stream",)),
+        "exit 2",
+        "cannot record the run in",
+        fault="ENOSPC",
+    ),
+    Case(
+        "enospc-export-mat",
+        "cli",
+        ("export", "{run}", "--format", "mat", "--out", "x.mat"),
+        "exit 2",
+        "x.mat",
+        fault="ENOSPC",
+    ),
+    Case(
+        "enospc-export-mcap",
+        "cli",
+        ("export", "{run}", "--format", "mcap", "--out", "x.mcap"),
+        "exit 2",
+        "x.mcap",
+        fault="ENOSPC",
+    ),
+    Case(
+        "enospc-report",
+        "cli",
+        ("report", "{run}", "--out", "r.html"),
+        "exit 2",
+        "No space left on device",
+        fault="ENOSPC",
+    ),
+    Case(
+        "enospc-export-c",
+        "cli",
+        ("export-c", "pd-lateral-undulation", "--out", "c"),
+        "exit 2",
+        "No space left on device",
+        fault="ENOSPC",
+    ),
+    Case(
+        "efbig-stream",
+        "cli",
+        (*RUN, "--set", "duration=3", "--no-plots", "--stream", "--out", "out"),
+        "exit 2",
+        "File too large",
+        subprocess=True,
+        file_size_limit=20_000,
+    ),
+    Case(
+        "efbig-journal",
+        "cli",
+        (
+            "sweep",
+            "pd-lateral-undulation",
+            "--samples",
+            "30",
+            "--workers",
+            "1",
+            *QUICK,
+            "--out",
+            "sweep",
+        ),
+        "exit 1",
+        "cannot append to the journal",
+        subprocess=True,
+        file_size_limit=3_000,
+    ),
+    Case(
+        "efbig-export-mcap",
+        "cli",
+        ("export", "{run}", "--format", "mcap", "--out", "x.mcap"),
+        "exit 2",
+        "File too large",
+        subprocess=True,
+        file_size_limit=3_000,
+    ),
+]
+
+REPRESENTABLE_CLI_CASES = [
+    Case("set-rtol-above-one", "cli", _run("simulation.rtol=2"), "exit 2", "simulation.rtol=2.0"),
+    Case("set-rtol-below-eps", "cli", _run("simulation.rtol=1e-20"), "exit 2", "rtol=1e-20"),
+    Case(
+        "set-position-far", "cli", _run("initial.position=[1e20,0]"), "exit 2", "position[0]=1e+20"
+    ),
+    Case("set-position-max", "cli", _run("initial.position=[1e308,0]"), "exit 2", "position[0]"),
+    Case("set-frequency-huge", "cli", _run("gait.frequency=1e300"), "exit 2", "frequency=1e+300"),
+    Case(
+        "set-sample-time-subnormal",
+        "cli",
+        _run("sample_time=5e-324"),
+        "exit 2",
+        "sample_time=5e-324 s gives inf sample periods",
+    ),
+    Case("set-heading-huge", "cli", _run("initial.heading=1e300"), "exit 2", "initial.heading"),
+    Case("set-offset-huge", "cli", _run("gait.offset=1e300"), "exit 2", "gait.offset=1e+300"),
+    Case(
+        "set-schedule-heading-huge",
+        "cli",
+        _run("controller=heading_p", "orientation.schedule_headings=[1e300]"),
+        "exit 2",
+        "orientation.schedule_headings[0]",
+    ),
+    Case(
+        "set-beta-one-entry",
+        "cli",
+        _run("controller=orientation_l1", "orientation.beta=[0.5]"),
+        "exit 2",
+        "orientation.beta",
+    ),
+    Case(
+        "set-efficiency-one-entry",
+        "cli",
+        _run("plant.actuator_efficiency=[0.5]"),
+        "exit 2",
+        "plant.actuator_efficiency",
+    ),
+]
+
+REPRESENTABLE_TOML_CASES = [
+    Case("toml-rtol-above-one", "toml", "[simulation]\nrtol = 1.5\n", "exit 2", "rtol=1.5"),
+    Case(
+        "toml-position-far",
+        "toml",
+        "[initial]\nposition = [0.0, -1e19]\n",
+        "exit 2",
+        "position[1]",
+    ),
+    Case(
+        "toml-deep-nesting",
+        "toml",
+        "description = " + "[" * 5000 + "]" * 5000 + "\n",
+        "exit 2",
+        "case.toml' nests arrays or tables too deep",
+        shown="description = [[[[ ... ]]]] (5000 deep)",
+    ),
+    Case(
+        "toml-nested-vector",
+        "toml",
+        "[initial]\nposition = [[1, 2]]\n",
+        "exit 2",
+        "initial.position=[[1, 2]] must have 2 entries",
+    ),
+]
+
+REPRESENTABLE_API_CASES = [
+    Case(
+        "sim-rtol-above-one",
+        "api",
+        "simulate(M, C, R, duration=0.05, rtol=2)",
+        "ValueError",
+        "rtol=2",
+    ),
+    Case(
+        "sim-rtol-below-eps",
+        "api",
+        "simulate(M, C, R, duration=0.05, rtol=1e-20)",
+        "ValueError",
+        "rtol=1e-20",
+    ),
+    Case(
+        "sim-rtol-solve-ivp",
+        "api",
+        "simulate(M, C, R, duration=0.05, integrator='solve_ivp', rtol=10.0)",
+        "ValueError",
+        "rtol=10.0",
+    ),
+    Case(
+        "sim-t0-huge", "api", "simulate(M, C, R, duration=0.05, t0=1e20)", "ValueError", "t0=1e+20"
+    ),
+    Case(
+        "sim-t0-collapsing",
+        "api",
+        "simulate(M, C, R, duration=0.05, t0=1e12)",
+        "ValueError",
+        "t0=",
+    ),
+    Case(
+        "sim-duration-beyond-memory",
+        "api",
+        "simulate(M, C, R, duration=1e9)",
+        "ValueError",
+        "duration=1000000000.0",
+    ),
+    Case(
+        "sim-sample-count-overflow",
+        "api",
+        "simulate(M, C, R, duration=1e300)",
+        "ValueError",
+        "sample periods",
+    ),
+    Case(
+        "sim-x0-position-far",
+        "api",
+        "simulate(M, C, R, duration=0.05, x0=np.r_[np.zeros(3), 1e20, 0, np.zeros(5)])",
+        "ValueError",
+        "position[0]=1e+20",
+    ),
+    Case(
+        "simulation-t0-huge",
+        "api",
+        "Simulation(model=M, controller=C, reference=R, duration=0.05, t0=-1e18)",
+        "ValueError",
+        "t0=-1e+18",
+    ),
+    Case(
+        "gait-frequency-overflow",
+        "api",
+        "LateralUndulation(3, frequency=1e300)",
+        "ValueError",
+        "frequency=1e+300",
+    ),
+    Case(
+        "gait-eel-frequency-overflow",
+        "api",
+        "EelLike(3, amplitude=1e200, frequency=1e100)",
+        "ValueError",
+        "frequency=1e+100",
+    ),
+    # the right culprit: a reference that turns NaN is blamed on the reference
+    Case(
+        "sim-reference-nan",
+        "api",
+        "simulate(M, C, NaNGait(2), duration=0.05)",
+        "ValueError",
+        "reference NaNGait gave the joint angle nan at t = 0.03 s",
+    ),
+    Case(
+        "sim-reference-nan-python",
+        "api",
+        "simulate(M, C, NaNGait(2), duration=0.05, compiled=False)",
+        "ValueError",
+        "reference NaNGait",
+    ),
+    Case(
+        "sim-reference-nan-l1",
+        "api",
+        "simulate(M, J, NaNGait(2), duration=0.05, compiled=False)",
+        "ValueError",
+        "reference NaNGait",
+    ),
+    Case(
+        "sim-reference-nan-untabulated",
+        "api",
+        "simulate(M, C, lambda t: NaNGait(2)(t), duration=0.05)",
+        "ValueError",
+        "reference function gave the joint angle nan",
+    ),
+    # one rule for every vector: a scalar for all entries, or the full shape
+    Case(
+        "orientation-beta-one-entry",
+        "api",
+        "OrientationL1Controller(J, beta=[0.5])",
+        "ValueError",
+        "beta=[0.5] does not fit shape (2,)",
+    ),
+    Case(
+        "sim-efficiency-one-entry",
+        "api",
+        "simulate(M, C, R, duration=0.05, actuator_efficiency=[0.5])",
+        "ValueError",
+        "efficiency=[0.5]",
+    ),
+    Case(
+        "actuators-limit-one-entry",
+        "api",
+        "simulate(M, C, R, duration=0.05, torque_limit=[1.0])",
+        "ValueError",
+        "torque_limit=[1.0]",
+    ),
+    Case(
+        "orientation-beta-scalar",
+        "api",
+        "OrientationL1Controller(J, beta=0.5)",
+        "ok",
+        "",
+    ),
+]
+
+LINK_LOADER_CASES = [
+    Case(
+        "load-summary-link-out",
+        "loader",
+        Load("load_summary", (_NO_MANIFEST, Edit("summary.json", "link"))),
+        "RunDirectoryError",
+        "outside the run directory",
+    ),
+    Case(
+        "load-table-link-out",
+        "loader",
+        Load("load_run", (_NO_MANIFEST, Edit("timeseries.csv", "link"))),
+        "RunDirectoryError",
+        "outside the run directory",
+    ),
+    Case(
+        "load-listed-link-out",
+        "loader",
+        Load("load_run", (Edit("summary.json", "link"),)),
+        "RunDirectoryError",
+        "is a symbolic link to",
+    ),
+    Case(
+        "load-csv-ragged-row",
+        "loader",
+        Load(
+            "load_run",
+            (_NO_MANIFEST, Edit("timeseries.csv", "replace", (b"\n0.01,", b"\n0.01,7,"))),
+        ),
+        "RunDirectoryError",
+        "line 3 has",
+    ),
+    Case(
+        "load-csv-word",
+        "loader",
+        Load(
+            "load_run", (_NO_MANIFEST, Edit("timeseries.csv", "replace", (b"\n0.02,", b"\nzero,")))
+        ),
+        "RunDirectoryError",
+        "line 4, column 't': 'zero' is not a number",
+    ),
+    Case(
+        "load-csv-empty-cell",
+        "loader",
+        Load("load_run", (_NO_MANIFEST, Edit("timeseries.csv", "replace", (b"\n0.01,", b"\n,")))),
+        "RunDirectoryError",
+        "line 3, column 't': '' is not a number",
+    ),
+]
+
+
 #: Every row of the catalogue, in the order of the docs.
 CASES: list[Case] = [
     *CLI_CASES,
@@ -1528,6 +2023,13 @@ CASES: list[Case] = [
     *ENV_CASES,
     *LOADER_CASES,
     *JOURNAL_CASES,
+    *OWNERSHIP_CASES,
+    *DIVERGENCE_CASES,
+    *WRITE_ERROR_CASES,
+    *REPRESENTABLE_CLI_CASES,
+    *REPRESENTABLE_TOML_CASES,
+    *REPRESENTABLE_API_CASES,
+    *LINK_LOADER_CASES,
 ]
 
 
@@ -1584,6 +2086,15 @@ def api_namespace() -> dict:
             self.calls += 1
             return np.full(2, float(self.calls))
 
+    class NaNGait(LateralUndulation):
+        """The lateral undulation until t = 0.02 s, then NaN joint angles."""
+
+        def tabulate(self, times):
+            table = super().tabulate(times)
+            angles = np.array(table.joint_angles, dtype=float)
+            angles[np.asarray(times) > 0.02] = np.nan
+            return table._replace(joint_angles=angles)
+
     params = SnakeParams(n_links=3)
     design = SimplifiedModel(params)
     names = {name: getattr(control, name) for name in control.__all__}
@@ -1613,6 +2124,7 @@ def api_namespace() -> dict:
         ReturnsNaN=ReturnsNaN,
         ReturnsText=ReturnsText,
         Forgetful=Forgetful,
+        NaNGait=NaNGait,
     )
     return names
 

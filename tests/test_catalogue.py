@@ -10,6 +10,7 @@ writes.
 
 from __future__ import annotations
 
+import errno
 import importlib.util
 import json
 import os
@@ -96,6 +97,69 @@ def _scratch(tmp_path: Path, run: Path) -> dict[str, str]:
     }
 
 
+def _copy_run(run: Path, target: Path, edit=None) -> Path:
+    shutil.copytree(run, target)
+    if edit is not None:
+        edit(target)
+    return target
+
+
+def _relink(file: Path, outside: Path) -> None:
+    """Replace ``file`` by a symbolic link to an identical copy at ``outside``."""
+    shutil.copyfile(file, outside)
+    file.unlink()
+    file.symlink_to(outside)
+
+
+def _same_size_edit(file: Path) -> None:
+    data = file.read_bytes()
+    file.write_bytes(data.replace(b'"duration": 0.1', b'"duration": 0.2', 1))
+
+
+#: Placeholders made only for the rows that name them: (tmp_path, valid run) -> path.
+LAZY = {
+    "junk_manifest": lambda tmp, run: _dir(tmp / "junk", {"manifest.json": b"{}", "notes": b"x"}),
+    "empty_manifest": lambda tmp, run: _dir(
+        tmp / "fake", {"manifest.json": b'{"format": 1, "files": {}}', "notes": b"x"}
+    ),
+    "summary_only": lambda tmp, run: _dir(tmp / "old", {"summary.json": b"{}", "notes": b"x"}),
+    "cut_run": lambda tmp, run: _copy_run(
+        run, tmp / "cut", lambda d: (d / "timeseries.csv").write_bytes(b"t\n")
+    ),
+    "edited_run": lambda tmp, run: _copy_run(
+        run, tmp / "edited", lambda d: _same_size_edit(d / "summary.json")
+    ),
+    "linked_run": lambda tmp, run: _copy_run(
+        run, tmp / "linked", lambda d: _relink(d / "summary.json", tmp / "elsewhere.json")
+    ),
+    "run_copy": lambda tmp, run: _copy_run(run, tmp / "copy"),
+    "dangling": lambda tmp, run: _link(tmp / "dangling", tmp / "nowhere"),
+    "loop": lambda tmp, run: _link(tmp / "loop", tmp / "loop"),
+    "link_foreign": lambda tmp, run: _link(tmp / "to-foreign", tmp / "foreign"),
+    "link_empty": lambda tmp, run: _link(tmp / "to-empty", tmp / "empty"),
+    "link_file": lambda tmp, run: _link(tmp / "to-file", tmp / "plain.txt"),
+    "link_run": lambda tmp, run: _link(tmp / "to-run", _copy_run(run, tmp / "real-run")),
+}
+
+
+def _dir(path: Path, files: dict[str, bytes]) -> Path:
+    path.mkdir()
+    for name, data in files.items():
+        (path / name).write_bytes(data)
+    return path
+
+
+def _link(path: Path, target: Path) -> Path:
+    path.symlink_to(target)
+    return path
+
+
+def _lazy(argv: tuple[str, ...], tmp_path: Path, run: Path) -> dict[str, str]:
+    """The lazy placeholders ``argv`` names, made now."""
+    text = " ".join(argv)
+    return {key: str(make(tmp_path, run)) for key, make in LAZY.items() if f"{{{key}}}" in text}
+
+
 def _fill(argv: tuple[str, ...], values: dict[str, str]) -> list[str]:
     """``argv`` with the placeholders ``{run}``, ``{file}``, ... replaced."""
     filled = []
@@ -110,9 +174,42 @@ def _snapshot(*roots: Path) -> dict[str, bytes | None]:
     """Every path under ``roots`` with its content (None for a directory)."""
     seen = {}
     for root in roots:
-        for path in sorted(root.rglob("*")):
-            seen[str(path)] = None if path.is_dir() else path.read_bytes()
+        for top, dirs, files in os.walk(root):  # links are not followed (a loop, a dangling one)
+            for name in sorted(dirs + files):
+                path = Path(top) / name
+                if path.is_symlink():
+                    seen[str(path)] = ("link", os.readlink(path))
+                else:
+                    seen[str(path)] = None if path.is_dir() else path.read_bytes()
     return seen
+
+
+def _leftovers(root: Path) -> list[str]:
+    """Temporary files or directories of uwsnake's writers under ``root``."""
+    return [
+        os.path.join(top, name)
+        for top, dirs, files in os.walk(root)
+        for name in dirs + files
+        if ".partial-" in name or ".old-" in name or ".tmp" in name or name.endswith(".lock")
+    ]
+
+
+@pytest.fixture
+def lock_holder(tmp_path):
+    """Start a process holding the writer lock of ``tmp_path/locked``; yield its pid."""
+    code = (
+        "import sys; from pathlib import Path; from uwsnake.io.lock import writer_lock\n"
+        f"with writer_lock(Path({str(tmp_path / 'locked')!r})):\n"
+        "    print('held', flush=True); sys.stdin.read()"
+    )
+    process = subprocess.Popen(
+        [sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert process.stdout.readline().strip() == "held"
+        yield process.pid
+    finally:
+        process.communicate("", timeout=30)
 
 
 def _expected_exit(case: Case) -> int:
@@ -155,18 +252,46 @@ def default_budget(monkeypatch):
         monkeypatch.delenv(name, raising=False)
 
 
-@pytest.mark.parametrize("case", _params("cli"))
-def test_cli(case, run_dir, tmp_path, monkeypatch, capsys):
+def _no_space(fd):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def _check_partial_run(argv: list[str]) -> None:
+    """A diverged run's directory holds its partial result, marked diverged."""
+    if "--out" in argv:
+        out = Path(argv[argv.index("--out") + 1])
+        assert loaders.load_summary(out)["diverged"] is True
+        assert loaders.load_run(out).time.size >= 1
+
+
+@pytest.mark.parametrize("case", [c for c in _params("cli") if not c.values[0].file_size_limit])
+def test_cli(case, run_dir, tmp_path, monkeypatch, capsys, request):
     monkeypatch.chdir(tmp_path)
-    values = _scratch(tmp_path, run_dir)
+    values = _scratch(tmp_path, run_dir) | _lazy(case.input, tmp_path, run_dir)
+    if "{locked}" in " ".join(case.input):
+        values["locked"] = str(tmp_path / "locked")
+        holder = request.getfixturevalue("lock_holder")
     argv = _fill(case.input, values)
     before = _snapshot(tmp_path, run_dir)
-    code, err, by_argparse = _run_cli(argv, capsys)
+    with pytest.MonkeyPatch.context() as patch:
+        if case.fault == "ENOSPC":
+            patch.setattr(os, "fsync", _no_space)
+        code, err, by_argparse = _run_cli(argv, capsys)
     _check_cli_answer(case, code, err)
     if code != 0 and not by_argparse:  # uwsnake's own errors: exactly one line
         assert len(err.strip().splitlines()) == 1, err
+    if "{locked}" in " ".join(case.input):
+        assert f"process {holder}" in err, err  # the first writer, named
     if code == 2:
-        assert _snapshot(tmp_path, run_dir) == before, "a refused command changed files"
+        now = _snapshot(tmp_path, run_dir)
+        if "{locked}" in " ".join(case.input):  # the holder's lock file is its own
+            now = {k: v for k, v in now.items() if not k.endswith(".locked.lock")}
+            before = {k: v for k, v in before.items() if not k.endswith(".locked.lock")}
+        assert now == before, "a refused command changed files"
+    if code == 3:
+        _check_partial_run(argv)
+    if case.fault:
+        assert _leftovers(tmp_path) == [], "a failed write left temporary files"
 
 
 _MAIN = "import sys; from uwsnake.cli import main; sys.exit(main())"
@@ -175,12 +300,13 @@ SUBPROCESS_CASES = [pytest.param(case, id=case.id) for case in CASES if case.sub
 
 @pytest.mark.parametrize("case", SUBPROCESS_CASES)
 def test_cli_in_a_real_process(case, run_dir, tmp_path):
-    values = _scratch(tmp_path, run_dir)
+    values = _scratch(tmp_path, run_dir) | _lazy(case.input, tmp_path, run_dir)
     argv = _fill(case.input, values)
     env = {k: v for k, v in os.environ.items() if k not in (MEMORY_ENV, TIME_ENV)}
     env["MPLBACKEND"] = "Agg"
     script = Path(sys.executable).with_name("uwsnake")  # the installed command
     command = [str(script)] if script.is_file() else [sys.executable, "-c", _MAIN]
+    before = _snapshot(tmp_path, run_dir)
     done = subprocess.run(
         [*command, *argv],
         cwd=tmp_path,
@@ -188,10 +314,30 @@ def test_cli_in_a_real_process(case, run_dir, tmp_path):
         capture_output=True,
         text=True,
         timeout=120,
+        preexec_fn=_file_size_limit(case.file_size_limit),  # noqa: PLW1509 - one call, no threads
     )
     _check_cli_answer(case, done.returncode, done.stderr)
     assert len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert done.stderr.startswith("error: ")
+    if case.file_size_limit:
+        assert _leftovers(tmp_path) == [], "a failed write left temporary files"
+        if done.returncode == 2:
+            assert _snapshot(tmp_path, run_dir) == before, "a failed write changed files"
+
+
+def _file_size_limit(limit: int):
+    """A ``preexec_fn`` limiting the files of the child to ``limit`` bytes (0: none)."""
+    if not limit:
+        return None
+
+    def limit_files():
+        import resource
+
+        resource.setrlimit(
+            resource.RLIMIT_FSIZE, (limit, resource.getrlimit(resource.RLIMIT_FSIZE)[1])
+        )
+
+    return limit_files
 
 
 # -- scenario files ---------------------------------------------------------------------------
@@ -280,6 +426,8 @@ def _edited_run(case: Case, run: Path, tmp_path: Path) -> Path:
             file.write_bytes(edit.data)
         elif edit.action == "cut":
             file.write_bytes(file.read_bytes()[: edit.data])
+        elif edit.action == "link":
+            _relink(file, tmp_path / f"outside-{edit.file}")
         else:
             old, new = edit.data
             data = file.read_bytes()
@@ -293,6 +441,10 @@ def test_loader(case, run_dir, tmp_path):
     path = _edited_run(case, run_dir, tmp_path)
     loader = getattr(loaders, case.input.loader)
     _check_raised(case, lambda: loader(path))
+    if case.outcome != "ok":  # uwsnake's words, not numpy's advice
+        with pytest.raises(Exception) as info:
+            loader(path)
+        assert "usecols" not in str(info.value) and "\n" not in str(info.value)
 
 
 @pytest.mark.parametrize("case", _params("journal"))

@@ -14,6 +14,7 @@ import numpy as np
 
 __all__ = [
     "EPSILON",
+    "MAX_ANGLE",
     "MAX_SAMPLES",
     "check_array",
     "check_finite_reference",
@@ -33,6 +34,8 @@ MAX_SAMPLES = 10**15
 EPSILON = float(np.finfo(float).eps)
 #: A sample instant ``t0 + k T`` must be known to this fraction of the period ``T``.
 TIME_RESOLUTION = 1e-4
+#: Largest magnitude of an angle key [rad]: floats there are 1.2e-10 rad apart.
+MAX_ANGLE = 1e6
 #: A position must be known to this fraction of a link's length.
 POSITION_RESOLUTION = 1e-8
 

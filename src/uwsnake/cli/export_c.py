@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 
 from uwsnake.experiments import CONTROLLERS, ScenarioError, load_scenario, setup_run
 from uwsnake.export import (
@@ -43,12 +45,19 @@ def command(args: argparse.Namespace) -> int:
             f"has no C export (exportable: {EXPORTABLE}); exportable controllers: "
             f"{', '.join(_exportable_names(scenario))}"
         )
-    out = ensure_directory(args.out)
     title = f"scenario {scenario.name!r}, controller {name!r}"
     sources = c_controller_sources(controller, n_links=setup.model.n_links, title=title)
-    for file_name, text in ((HEADER_NAME, sources.header), (SOURCE_NAME, sources.source)):
-        with atomic_write(out / file_name) as handle:
-            handle.write(text)
+    created = not os.path.lexists(args.out)
+    out = ensure_directory(args.out)
+    try:  # both files or neither: each renamed into place only once both are written
+        with contextlib.ExitStack() as files:
+            for file_name, text in ((HEADER_NAME, sources.header), (SOURCE_NAME, sources.source)):
+                files.enter_context(atomic_write(out / file_name)).write(text)
+    except BaseException:
+        if created:  # a failed write leaves no empty directory behind
+            with contextlib.suppress(OSError):
+                out.rmdir()
+        raise
     summary = sources.summary
     print(
         f"{name} ({summary.controller}) of scenario {scenario.name!r}: n = {summary.n_links}, "

@@ -37,7 +37,6 @@ def command(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, known: dict) -> int:
     from uwsnake.experiments import ScenarioError, setup_run
     from uwsnake.experiments.budget import check_budget
-    from uwsnake.io import ensure_directory
     from uwsnake.io.lock import writer_lock
     from uwsnake.io.paths import name_problem
     from uwsnake.io.rundir import check_run_target, open_run_directory
@@ -58,8 +57,8 @@ def _run(args: argparse.Namespace, known: dict) -> int:
         )
     target = check_run_target(out, force=args.force)  # fail before a long run, not after
     setup = setup_run(scenario)
-    ensure_directory(target.parent)
-    with writer_lock(target):  # a second writer of --out is refused, naming this process
+    # a second writer of --out is refused, naming this process
+    with writer_lock(target, make_parents=True):
         if not estimate.streamed:
             return _simulate_and_write(args, setup, out, None)
         with open_run_directory(out, force=args.force) as partial:

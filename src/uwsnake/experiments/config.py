@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from uwsnake.experiments.settings import setting
 from uwsnake.io.paths import name_problem
-from uwsnake.validation import EPSILON
+from uwsnake.validation import EPSILON, MAX_ANGLE
 
 __all__ = [
     "DesignConfig",
@@ -92,8 +92,16 @@ class GaitConfig:
     kind: str = setting("lateral_undulation", "-", "gait pattern")
     amplitude: float = setting(math.pi / 8, "rad", "joint amplitude A", minimum=0.0)
     frequency: float = setting(0.3 * math.pi, "rad/s", "angular frequency omega", positive=True)
-    phase_shift: float = setting(math.pi / 4, "rad", "phase shift delta between joints")
-    offset: float = setting(0.0, "rad", "joint offset gamma")
+    phase_shift: float = setting(
+        math.pi / 4,
+        "rad",
+        "phase shift delta between joints",
+        minimum=-MAX_ANGLE,  # beyond, floats are too far apart to hold an angle
+        maximum=MAX_ANGLE,
+    )
+    offset: float = setting(
+        0.0, "rad", "joint offset gamma", minimum=-MAX_ANGLE, maximum=MAX_ANGLE
+    )
 
 
 @dataclass(frozen=True)
@@ -177,7 +185,13 @@ class SensorConfig:
 class InitialConfig:
     """``initial.*``: the initial state (a straight robot)."""
 
-    heading: float = setting(0.0, "rad", "initial heading (all links at this angle)")
+    heading: float = setting(
+        0.0,
+        "rad",
+        "initial heading (all links at this angle)",
+        minimum=-MAX_ANGLE,
+        maximum=MAX_ANGLE,
+    )
     position: tuple[float, ...] = setting((0.0, 0.0), "m", "initial CM position", size=2)
     velocity: tuple[float, ...] = setting((0.0, 0.0), "m/s", "initial CM velocity", size=2)
 

@@ -47,6 +47,7 @@ from uwsnake.experiments.settings import ScenarioError, setting
 from uwsnake.references.guidance import StraightLineLOS, WaypointLOS
 from uwsnake.references.heading import HeadingSchedule
 from uwsnake.sim.result import Result
+from uwsnake.validation import MAX_ANGLE
 
 __all__ = [
     "HeadingConfig",
@@ -83,7 +84,11 @@ class OrientationConfig:
     nu_max: float | None = setting(None, "rad", "clip |nu| (default: none)", positive=True)
     schedule_times: tuple[float, ...] = setting((), "s", "instants where varphi_0 switches")
     schedule_headings: tuple[float, ...] = setting(
-        (0.0,), "rad", "varphi_0 before, between and after the switching instants"
+        (0.0,),
+        "rad",
+        "varphi_0 before, between and after the switching instants",
+        minimum=-MAX_ANGLE,  # beyond, floats are too far apart to hold an angle
+        maximum=MAX_ANGLE,
     )
 
 

@@ -250,6 +250,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {error}") from None
+    except RecursionError:  # arrays or tables nested thousands deep
+        raise ScenarioError(
+            f"scenario {str(name_or_path)!r} nests arrays or tables too deep to read"
+        ) from None
     return Scenario.from_dict(table)
 
 

@@ -41,6 +41,11 @@ def ensure_directory(path: str | os.PathLike) -> Path:
         If it cannot be created or written, naming the path.
     """
     path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise ValueError(
+            f"output directory {str(path)!r} is a broken symbolic link (to "
+            f"{os.readlink(path)!r}); remove it or give the directory itself"
+        )
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as error:

@@ -94,14 +94,18 @@ def _alive(pid: int) -> bool:
 
 
 @contextlib.contextmanager
-def writer_lock(target: str | os.PathLike) -> Iterator[Path]:
+def writer_lock(target: str | os.PathLike, *, make_parents: bool = False) -> Iterator[Path]:
     """Hold the lock of the run directory ``target`` for the block; yield the lock file.
 
     Parameters
     ----------
     target : str or PathLike
         The run directory, as an absolute path with links resolved
-        (:func:`uwsnake.io.replace.resolve_target`); its parent exists.
+        (:func:`uwsnake.io.replace.resolve_target`).
+    make_parents : bool
+        Create the missing parents of ``target`` (else they must exist); those created are
+        removed again if the block raises and leaves them empty, so that a refused command
+        leaves no trace.
 
     Yields
     ------
@@ -116,11 +120,38 @@ def writer_lock(target: str | os.PathLike) -> Iterator[Path]:
         If the lock file cannot be created (naming it).
     """
     target = Path(target)
+    created = _missing_parents(target) if make_parents else []
+    try:
+        for directory in reversed(created):
+            os.mkdir(directory)
+    except OSError as error:
+        raise ValueError(f"output directory {str(target)!r} cannot be created: {error}") from None
+    try:
+        with _locked(target):
+            yield lock_file(target)
+    except BaseException:
+        for directory in created:  # innermost first; a directory that holds files stays
+            with contextlib.suppress(OSError):
+                os.rmdir(directory)
+        raise
+
+
+def _missing_parents(target: Path) -> list[Path]:
+    """The parents of ``target`` that do not exist, innermost first."""
+    missing, parent = [], target.parent
+    while not parent.exists() and parent != parent.parent:
+        missing.append(parent)
+        parent = parent.parent
+    return missing
+
+
+@contextlib.contextmanager
+def _locked(target: Path) -> Iterator[None]:
     path = lock_file(target)
     if target in _HELD:
         _HELD[target] += 1
         try:
-            yield path
+            yield
         finally:
             _HELD[target] -= 1
         return
@@ -134,7 +165,7 @@ def writer_lock(target: str | os.PathLike) -> Iterator[Path]:
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode("ascii"))
         _HELD[target] = 1
-        yield path
+        yield
     finally:
         _HELD.pop(target, None)
         with contextlib.suppress(FileNotFoundError):

@@ -195,12 +195,19 @@ class DiskStore:
             if written < rows:
                 raise ValueError(f"array {name!r} has {written} rows; the run has {rows}")
             width = int(np.prod(shape, dtype=np.int64))
-            handle.truncate(HEADER_BYTES + rows * width * 8)
-            handle.seek(0)
-            handle.write(_header((rows, *shape)))
-            handle.flush()
-            os.fsync(handle.fileno())
-            handle.close()
+            try:
+                handle.truncate(HEADER_BYTES + rows * width * 8)
+                handle.seek(0)
+                handle.write(_header((rows, *shape)))
+                handle.flush()
+                os.fsync(handle.fileno())
+                handle.close()
+            except OSError as error:  # a full disk, a file-size limit: say which file
+                raise OSError(
+                    error.errno,
+                    f"cannot record the run in {str(self.directory / series_file(name))!r}: "
+                    f"{error.strerror}",
+                ) from None
             arrays[name] = open_series(self.directory / series_file(name))
         self._files.clear()
         return arrays

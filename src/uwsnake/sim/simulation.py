@@ -185,7 +185,9 @@ class Simulation:
                 f"x0 has shape {x0.shape} (finite: {bool(np.all(np.isfinite(x0)))}); "
                 f"the plant with n_links={n} needs a finite state of shape ({size},)"
             )
-        check_positions("x0 position", x0[self.model.layout.position], self.model.params.link_length)
+        check_positions(
+            "x0 position", x0[self.model.layout.position], self.model.params.link_length
+        )
         object.__setattr__(self, "x0", x0)
         self._check_sizes(n)
         self.actuator_state()  # validates shapes and the delay
