@@ -10,12 +10,15 @@ one of the drawn keys (:class:`~uwsnake.experiments.ScenarioError` is one), or a
 divergence (:class:`~uwsnake.sim.SimulationDiverged`): never another exception.
 
 The draws are derandomized (the same examples on every run) and bounded, so the test takes
-a few seconds.
+a few seconds. Every numeric key also gets every extreme float (1e308, -1e308, the smallest
+subnormal, -0.0, nan, inf, -inf) in turn, and a few dozen draws put extreme values on two or
+three keys at once; there a numpy warning is a failure too.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 
 import pytest
 from hypothesis import HealthCheck, event, given, settings
@@ -213,6 +216,52 @@ def outcome(paths: list[str], changes) -> str:
 def test_any_key_and_value_runs_or_is_refused_by_name(drawn):
     paths, changes = drawn
     event(outcome(paths, changes))  # --hypothesis-show-statistics shows the split
+
+
+#: The extreme floats every numeric key is given: the largest, its negative, the smallest
+#: subnormal, negative zero, and the non-finite ones.
+EXTREME_FLOATS = [1e308, -1e308, 5e-324, -5e-324, -0.0, math.nan, math.inf, -math.inf]
+NUMERIC_KEYS = [path for path in KEYS if SCHEMA[path].kind in ("float", "int", "vector")]
+
+
+def _extreme(path: str, value: float):
+    """``value`` as the key ``path`` takes it: every entry of a vector of the base's length."""
+    if SCHEMA[path].kind != "vector":
+        return value
+    current = BASE[path]
+    size = len(current) if isinstance(current, tuple) and current else SCHEMA[path].size or 2
+    return [value] * size
+
+
+@pytest.mark.parametrize("path", NUMERIC_KEYS)
+def test_every_numeric_key_takes_every_extreme_value(path):
+    # the controller that reads the key's table is chosen, so its builder sees the value;
+    # a numpy warning is a failure (the outcome must be a result, a refusal or a divergence)
+    section = path.partition(".")[0]
+    chosen = {"controller": READER[section]} if section in READER else {}
+    for value in EXTREME_FLOATS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            event(outcome([path], {**chosen, path: _extreme(path, value)}))
+
+
+@settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(
+    st.lists(st.sampled_from(NUMERIC_KEYS), min_size=2, max_size=3, unique=True),
+    st.data(),
+)
+def test_extreme_values_together(paths, data):
+    # two or three keys at extreme values at once: products of extremes (a huge mass with a
+    # huge current, a tiny step with a huge gain) are refused by name, run, or diverge
+    changes = {path: _extreme(path, data.draw(st.sampled_from(EXTREME_FLOATS))) for path in paths}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        event(outcome(paths, changes))
 
 
 def test_the_fuzz_reaches_every_outcome():

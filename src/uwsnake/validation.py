@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from numbers import Integral, Real
 
 import numpy as np
@@ -16,6 +17,8 @@ __all__ = [
     "EPSILON",
     "MAX_ANGLE",
     "MAX_SAMPLES",
+    "MAX_SCALE",
+    "MIN_RESOLUTION",
     "check_array",
     "check_finite_reference",
     "check_integer",
@@ -26,6 +29,7 @@ __all__ = [
     "check_time_resolution",
     "check_tolerance",
     "physical_memory",
+    "subnormal",
 ]
 
 #: Most sample periods a run may have (far beyond any memory, disk or lifetime budget).
@@ -36,6 +40,11 @@ EPSILON = float(np.finfo(float).eps)
 TIME_RESOLUTION = 1e-4
 #: Largest magnitude of an angle key [rad]: floats there are 1.2e-10 rad apart.
 MAX_ANGLE = 1e6
+#: Largest factor on a coefficient or gain (a drag scale, a damping ratio, a Lyapunov weight):
+#: beyond, its products with the other coefficients leave floating point.
+MAX_SCALE = 1e100
+#: Finest resolution of a quantised reading [rad, rad/s]: a reading / resolution stays finite.
+MIN_RESOLUTION = 1e-200
 #: A position must be known to this fraction of a link's length.
 POSITION_RESOLUTION = 1e-8
 
@@ -80,7 +89,20 @@ def check_real(
         or (maximum is not None and value > maximum)
     ):
         raise ValueError(f"{name}={value!r} is out of range; valid: {bounds}{_unit(unit)}")
+    if (problem := subnormal(value)) is not None:
+        raise ValueError(f"{name}={value!r} {problem}; valid: {bounds}{_unit(unit)}")
     return value
+
+
+def subnormal(value: float) -> str | None:
+    """What is wrong with a subnormal ``value`` (nonzero, below the smallest normal float).
+
+    Such a number has lost most of its precision, and arithmetic on it is up to a hundred
+    times slower; None for 0 and for normal floats.
+    """
+    if value != 0.0 and abs(value) < sys.float_info.min:
+        return f"is subnormal (below {sys.float_info.min:.3g}): it has lost its precision"
+    return None
 
 
 def check_integer(name: str, value: object, *, minimum: int | None = None) -> int:

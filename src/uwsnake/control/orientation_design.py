@@ -166,7 +166,13 @@ def heading_loop_roots(
     poly = closed_loop_polynomial(
         mu, bias_gain, eta1=eta1, eta2=eta2, kappa=kappa, bias_form=bias_form
     )
-    roots = np.roots(poly)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # refused just below
+        roots = np.roots(poly)
+    if not np.all(np.isfinite(roots)):
+        raise ValueError(
+            f"eta1={eta1!r}, eta2={eta2!r}: the heading loop's polynomial {poly.tolist()} has "
+            "roots beyond floating point; valid: eta1 and eta2 of ordinary magnitude"
+        )
     if roots.size and np.max(roots.real) >= 0:
         worst = roots[np.argmax(roots.real)]
         if kappa is not None:

@@ -34,6 +34,7 @@ from uwsnake.experiments.builders import (
 )
 from uwsnake.experiments.parts import BuildContext, ControllerParts
 from uwsnake.experiments.settings import setting
+from uwsnake.validation import MAX_SCALE
 
 __all__ = [
     "ComputedTorqueConfig",
@@ -60,6 +61,7 @@ class ComputedTorqueConfig:
         "-",
         "damping ratio zeta of the imposed error dynamics (K_d = 2 zeta w)",
         positive=True,
+        maximum=MAX_SCALE,  # K_d = 2 zeta w stays finite
     )
     actuator_model: bool = actuator_model_setting("the law itself is static")
 
@@ -75,7 +77,11 @@ class MRACConfig:
         positive=True,
     )
     damping: float = setting(
-        DEFAULT_DAMPING, "-", "reference-model damping ratio zeta", positive=True
+        DEFAULT_DAMPING,
+        "-",
+        "reference-model damping ratio zeta",
+        positive=True,
+        maximum=MAX_SCALE,
     )
     state_rate: float = setting(
         DEFAULT_MRAC_RATES[0], "SI", "adaptation rate gamma_x of K_x (0 freezes it)", minimum=0.0
@@ -90,7 +96,11 @@ class MRACConfig:
         minimum=0.0,
     )
     q_scale: float = setting(
-        1.0, "-", "q of the Lyapunov weight Q = q blkdiag(w^2 J1^2, J1^2)", positive=True
+        1.0,
+        "-",
+        "q of the Lyapunov weight Q = q blkdiag(w^2 J1^2, J1^2)",
+        positive=True,
+        maximum=MAX_SCALE,
     )
     leakage: float = setting(
         DEFAULT_LEAKAGE,

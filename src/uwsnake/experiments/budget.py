@@ -46,7 +46,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uwsnake.experiments.settings import ScenarioError
-from uwsnake.validation import check_sample_count
 
 __all__ = [
     "DEFAULT_MAX_TIME",
@@ -155,8 +154,7 @@ def estimate_run(scenario, *, stream: bool | None = False) -> RunEstimate:
     from uwsnake.sim.streaming import POST_WARMUP_ROWS
 
     n = robot_params(scenario).n_links
-    check_sample_count(scenario.duration, scenario.sample_time)  # a count that exists
-    rows = scenario.duration / scenario.sample_time + 1.0
+    rows = scenario.duration / scenario.sample_time + 1.0  # inf when it overflows
     rk4 = rk4_step_seconds(n)
     integrator = scenario.simulation.integrator
     if integrator == "solve_ivp":

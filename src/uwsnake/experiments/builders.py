@@ -37,6 +37,7 @@ from uwsnake.experiments.settings import ScenarioError, setting
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
 from uwsnake.sim.paper_cases import PaperCaseDisturbance, ideal_signals
+from uwsnake.validation import MAX_SCALE
 
 __all__ = [
     "L1Config",
@@ -83,7 +84,11 @@ class L1Config:
         DEFAULT_BANDWIDTH, "rad/s", "reference-system natural frequency w", positive=True
     )
     damping: float = setting(
-        DEFAULT_DAMPING, "-", "reference-system damping ratio zeta", positive=True
+        DEFAULT_DAMPING,
+        "-",
+        "reference-system damping ratio zeta",
+        positive=True,
+        maximum=MAX_SCALE,
     )
     poles: tuple[float, ...] | None = setting(
         None, "rad/s", "real closed-loop poles (2n - 2), instead of w, zeta"

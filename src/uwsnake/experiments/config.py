@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from uwsnake.experiments.settings import setting
 from uwsnake.io.paths import name_problem
-from uwsnake.validation import EPSILON, MAX_ANGLE
+from uwsnake.validation import EPSILON, MAX_ANGLE, MAX_SCALE, MIN_RESOLUTION
 
 __all__ = [
     "DesignConfig",
@@ -148,9 +148,14 @@ class PlantConfig:
         "-",
         "plant drag / design drag (c_t, c_n, c_t2, c_n2, lambda2, lambda3)",
         positive=True,
+        maximum=MAX_SCALE,  # the scaled coefficients stay finite
     )
     added_mass_scale: float = setting(
-        1.0, "-", "plant added mass / design added mass (mu_t, mu_n, lambda1)", positive=True
+        1.0,
+        "-",
+        "plant added mass / design added mass (mu_t, mu_n, lambda1)",
+        positive=True,
+        maximum=MAX_SCALE,
     )
     normal_drag_oscillation: float = setting(
         0.0,
@@ -171,13 +176,25 @@ class PlantConfig:
 class SensorConfig:
     """``sensor.*``: white noise on the joint readings the controller sees."""
 
-    joint_angle_noise: float = setting(0.0, "rad", "std of the joint-angle readings", minimum=0.0)
-    joint_rate_noise: float = setting(0.0, "rad/s", "std of the joint-rate readings", minimum=0.0)
+    joint_angle_noise: float = setting(
+        0.0, "rad", "std of the joint-angle readings", minimum=0.0, maximum=MAX_ANGLE
+    )
+    joint_rate_noise: float = setting(
+        0.0, "rad/s", "std of the joint-rate readings", minimum=0.0, maximum=MAX_ANGLE
+    )
     joint_angle_resolution: float | None = setting(
-        None, "rad", "encoder resolution of the joint angles (unset: exact)", positive=True
+        None,
+        "rad",
+        "encoder resolution of the joint angles (unset: exact)",
+        minimum=MIN_RESOLUTION,  # finer, a reading / resolution overflows
+        maximum=MAX_ANGLE,
     )
     joint_rate_resolution: float | None = setting(
-        None, "rad/s", "resolution of the joint-rate readings (unset: exact)", positive=True
+        None,
+        "rad/s",
+        "resolution of the joint-rate readings (unset: exact)",
+        minimum=MIN_RESOLUTION,
+        maximum=MAX_ANGLE,
     )
 
 

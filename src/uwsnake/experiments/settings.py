@@ -20,6 +20,8 @@ import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
+from uwsnake.validation import subnormal
+
 __all__ = [
     "MAX_EXPRESSION_LENGTH",
     "Key",
@@ -138,6 +140,8 @@ class Key:
             raise ScenarioError(f"{name}={value!r} must be >= {self.minimum} [{self.unit}]")
         if self.maximum is not None and value > self.maximum:
             raise ScenarioError(f"{name}={value!r} must be <= {self.maximum} [{self.unit}]")
+        if (problem := subnormal(value)) is not None:
+            raise ScenarioError(f"{name}={value!r} {problem} [{self.unit}]")
 
 
 #: Longest number expression :func:`parse_number` evaluates (the parser's recursion is bounded).

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwsnake._compiled import njit
-from uwsnake.validation import check_array, check_real
+from uwsnake.validation import MAX_SAMPLES, check_array, check_real
 
 __all__ = ["ActuatorState", "Actuators", "actuator_stage"]
 
@@ -101,7 +101,13 @@ class Actuators:
             efficiency = check_array(
                 "actuator_efficiency", self.efficiency, shape, positive=True, maximum=1.0
             )
-        samples = round(self.delay / sample_time)
+        ratio = self.delay / sample_time
+        if not ratio <= MAX_SAMPLES:
+            raise ValueError(
+                f"delay={self.delay!r} s is {ratio:.3g} sample periods of sample_time="
+                f"{sample_time!r} s; valid: at most {MAX_SAMPLES:.0e} periods [s]"
+            )
+        samples = round(ratio)
         if abs(samples * sample_time - self.delay) > 1e-9 * max(self.delay, sample_time):
             raise ValueError(
                 f"delay={self.delay!r} s is not a whole number of sample periods "
