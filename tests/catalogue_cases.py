@@ -1818,7 +1818,7 @@ REPRESENTABLE_TOML_CASES = [
         "toml",
         "description = " + "[" * 5000 + "]" * 5000 + "\n",
         "exit 2",
-        "case.toml' nests arrays or tables too deep",
+        "case.toml' is not valid TOML: it nests too deep",
         shown="description = [[[[ ... ]]]] (5000 deep)",
     ),
     Case(
@@ -1964,6 +1964,105 @@ REPRESENTABLE_API_CASES = [
     ),
 ]
 
+MAGNITUDE_CASES = [
+    # values refused by their key, not left to diverge, overflow or crawl through subnormals
+    Case("set-amplitude-subnormal", "cli", _run("gait.amplitude=5e-324"), "exit 2", "subnormal"),
+    Case(
+        "set-ct-bandwidth-subnormal",
+        "cli",
+        _run("controller=computed_torque", "computed_torque.bandwidth=5e-324"),
+        "exit 2",
+        "computed_torque.bandwidth=5e-324 is subnormal",
+    ),
+    Case(
+        "set-delay-overflow",
+        "cli",
+        _run("simulation.actuator_delay=1e308"),
+        "exit 2",
+        "delay=1e+308",
+    ),
+    Case(
+        "set-eta2-subnormal",
+        "cli",
+        _run("controller=orientation_l1", "orientation.eta2=5e-324"),
+        "exit 2",
+        "orientation.eta2=5e-324",
+    ),
+    Case(
+        "set-drag-scale-max", "cli", _run("plant.drag_scale=1e308"), "exit 2", "drag_scale=1e+308"
+    ),
+    Case(
+        "set-mrac-q-scale-max",
+        "cli",
+        _run("controller=mrac", "mrac.q_scale=1e308"),
+        "exit 2",
+        "mrac.q_scale=1e+308",
+    ),
+    Case(
+        "set-ct-damping-max",
+        "cli",
+        _run("controller=computed_torque", "computed_torque.damping=1e308"),
+        "exit 2",
+        "computed_torque.damping=1e+308",
+    ),
+    Case(
+        "set-angle-noise-max",
+        "cli",
+        _run("sensor.joint_angle_noise=1e308"),
+        "exit 2",
+        "sensor.joint_angle_noise=1e+308",
+    ),
+    Case(
+        "set-resolution-tiny",
+        "cli",
+        _run("sensor.joint_angle_resolution=1e-250"),
+        "exit 2",
+        "sensor.joint_angle_resolution=1e-250",
+    ),
+    Case(
+        "gait-amplitude-subnormal",
+        "api",
+        "LateralUndulation(3, amplitude=5e-324)",
+        "ValueError",
+        "subnormal",
+    ),
+    Case(
+        "sim-delay-overflow",
+        "api",
+        "simulate(M, C, R, duration=0.05, actuators=Actuators(delay=1e308))",
+        "ValueError",
+        "delay=1e+308",
+    ),
+    Case(
+        "load-sample-time-subnormal",
+        "loader",
+        Load(
+            "load_run",
+            (
+                _NO_MANIFEST,
+                Edit(
+                    "summary.json", "replace", (b'"sample_time": 0.01', b'"sample_time": 5e-324')
+                ),
+            ),
+        ),
+        "RunDirectoryError",
+        "'sample_time' must be a finite, normal number > 0",
+    ),
+    Case(
+        "load-sample-time-inf",
+        "loader",
+        Load(
+            "load_run",
+            (
+                _NO_MANIFEST,
+                Edit("summary.json", "replace", (b'"sample_time": 0.01', b'"sample_time": 1e400')),
+            ),
+        ),
+        "RunDirectoryError",
+        "not inf",
+    ),
+]
+
 LINK_LOADER_CASES = [
     Case(
         "load-summary-link-out",
@@ -2030,6 +2129,7 @@ CASES: list[Case] = [
     *REPRESENTABLE_TOML_CASES,
     *REPRESENTABLE_API_CASES,
     *LINK_LOADER_CASES,
+    *MAGNITUDE_CASES,
 ]
 
 

@@ -242,11 +242,12 @@ def test_every_numeric_key_takes_every_extreme_value(path):
     for value in EXTREME_FLOATS:
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            event(outcome([path], {**chosen, path: _extreme(path, value)}))
+            result = outcome([path], {**chosen, path: _extreme(path, value)})
+        assert result in ("ok", "refused", "diverged")
 
 
 @settings(
-    max_examples=60,
+    max_examples=100,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],

@@ -248,12 +248,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         )
     try:
         table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {error}") from None
-    except RecursionError:  # arrays or tables nested thousands deep
-        raise ScenarioError(
-            f"scenario {str(name_or_path)!r} nests arrays or tables too deep to read"
-        ) from None
+    except (tomllib.TOMLDecodeError, RecursionError) as error:  # or nested thousands deep
+        why = error if isinstance(error, tomllib.TOMLDecodeError) else "it nests too deep"
+        raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {why}") from None
     return Scenario.from_dict(table)
 
 

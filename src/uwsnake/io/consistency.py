@@ -6,7 +6,9 @@ naming the file and what is wrong.
 
 from __future__ import annotations
 
+import math
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -76,11 +78,15 @@ def check_summary(summary: object, file: Path) -> dict:
     if summary.get("diverged") is not None and not isinstance(summary["diverged"], bool):
         raise wrong("diverged", "true or false")
     sample_time = summary.get("sample_time")
-    if sample_time is not None and not (_is_number(sample_time) and sample_time > 0):
-        raise wrong("sample_time", "a number > 0 [s]")
+    if sample_time is not None and not (
+        _is_number(sample_time) and sys.float_info.min <= sample_time < math.inf
+    ):  # a subnormal period would give more rows than floats can count
+        raise wrong("sample_time", "a finite, normal number > 0 [s]")
     duration = summary.get("duration")
-    if duration is not None and not (_is_number(duration) and duration >= 0):
-        raise wrong("duration", "a number >= 0 [s]")
+    if duration is not None and not (_is_number(duration) and 0 <= duration < math.inf):
+        raise wrong("duration", "a finite number >= 0 [s]")
+    if sample_time is not None and duration is not None and duration / sample_time > 1e15:
+        raise wrong("duration", f"at most 1e15 periods of sample_time={sample_time!r} s")
     if not isinstance(summary.get("parameters"), dict):
         if "parameters" not in summary:
             raise RunDirectoryError(f"{name!r} has no 'parameters' object")
