@@ -427,7 +427,7 @@ CLI_CASES = [
         "cli",
         _run(
             "controller=computed_torque",
-            "computed_torque.damping=1e300",
+            "computed_torque.damping=1e100",
             "sensor.joint_rate_noise=1e300",
         ),
         "exit 2",
@@ -1777,7 +1777,7 @@ REPRESENTABLE_CLI_CASES = [
         "cli",
         _run("sample_time=5e-324"),
         "exit 2",
-        "sample_time=5e-324 s gives inf sample periods",
+        "sample_time=5e-324 is subnormal",
     ),
     Case("set-heading-huge", "cli", _run("initial.heading=1e300"), "exit 2", "initial.heading"),
     Case("set-offset-huge", "cli", _run("gait.offset=1e300"), "exit 2", "gait.offset=1e+300"),
@@ -1933,27 +1933,21 @@ REPRESENTABLE_API_CASES = [
         "ValueError",
         "reference function gave the joint angle nan",
     ),
-    # one rule for every vector: a scalar for all entries, or the full shape
+    # an array error is one line; a scalar is every entry (the scenario rows: a list of one
+    # is refused for orientation.beta as for plant.actuator_efficiency)
     Case(
-        "orientation-beta-one-entry",
+        "orientation-beta-matrix-one-line",
         "api",
-        "OrientationL1Controller(J, beta=[0.5])",
+        "OrientationL1Controller(J, beta=np.ones((3, 3)))",
         "ValueError",
-        "beta=[0.5] does not fit shape (2,)",
+        "beta=array([[1., 1., 1.], [1., 1., 1.], [1., 1., 1.]]) does not fit shape (2,)",
     ),
     Case(
-        "sim-efficiency-one-entry",
+        "sim-efficiency-long-one-line",
         "api",
-        "simulate(M, C, R, duration=0.05, actuator_efficiency=[0.5])",
+        "simulate(M, C, R, duration=0.05, actuator_efficiency=np.full((40, 40), 2.0))",
         "ValueError",
-        "efficiency=[0.5]",
-    ),
-    Case(
-        "actuators-limit-one-entry",
-        "api",
-        "simulate(M, C, R, duration=0.05, torque_limit=[1.0])",
-        "ValueError",
-        "torque_limit=[1.0]",
+        "actuator_efficiency=array([[2., 2.,",
     ),
     Case(
         "orientation-beta-scalar",

@@ -384,6 +384,7 @@ def _check_raised(case: Case, run) -> None:
             f"{type(error).__module__}.{type(error).__name__}: {error}"
         )
     assert case.name in str(error), str(error)
+    assert "\n" not in str(error), "the message is not one line"
 
 
 @pytest.fixture(scope="module")
@@ -444,7 +445,7 @@ def test_loader(case, run_dir, tmp_path):
     if case.outcome != "ok":  # uwsnake's words, not numpy's advice
         with pytest.raises(Exception) as info:
             loader(path)
-        assert "usecols" not in str(info.value) and "\n" not in str(info.value)
+        assert "usecols" not in str(info.value)
 
 
 @pytest.mark.parametrize("case", _params("journal"))

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
@@ -49,6 +50,12 @@ MIN_RESOLUTION = 1e-200
 POSITION_RESOLUTION = 1e-8
 
 
+def _shown(value: object, limit: int = 120) -> str:
+    """``repr(value)`` on one line (an array's rows joined), cut to ``limit`` characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _unit(unit: str) -> str:
     return f" [{unit}]" if unit and unit != "-" else ""
 
@@ -79,18 +86,20 @@ def check_real(
     """
     bounds = _describe(positive, minimum, maximum)
     if isinstance(value, bool) or not isinstance(value, Real):
-        raise ValueError(f"{name}={value!r} is not a real number; valid: {bounds}{_unit(unit)}")
+        raise ValueError(
+            f"{name}={_shown(value)} is not a real number; valid: {bounds}{_unit(unit)}"
+        )
     value = float(value)
     if not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not finite; valid: {bounds}{_unit(unit)}")
+        raise ValueError(f"{name}={_shown(value)} is not finite; valid: {bounds}{_unit(unit)}")
     if (
         (positive and value <= 0.0)
         or (minimum is not None and value < minimum)
         or (maximum is not None and value > maximum)
     ):
-        raise ValueError(f"{name}={value!r} is out of range; valid: {bounds}{_unit(unit)}")
+        raise ValueError(f"{name}={_shown(value)} is out of range; valid: {bounds}{_unit(unit)}")
     if (problem := subnormal(value)) is not None:
-        raise ValueError(f"{name}={value!r} {problem}; valid: {bounds}{_unit(unit)}")
+        raise ValueError(f"{name}={_shown(value)} {problem}; valid: {bounds}{_unit(unit)}")
     return value
 
 
@@ -109,9 +118,9 @@ def check_integer(name: str, value: object, *, minimum: int | None = None) -> in
     """Return ``value`` as an int ``>= minimum`` (bools refused), or raise ValueError."""
     bounds = "an integer" + ("" if minimum is None else f" >= {minimum}")
     if isinstance(value, bool) or not isinstance(value, Integral):
-        raise ValueError(f"{name}={value!r} is not an integer; valid: {bounds}")
+        raise ValueError(f"{name}={_shown(value)} is not an integer; valid: {bounds}")
     if minimum is not None and value < minimum:
-        raise ValueError(f"{name}={value!r} is out of range; valid: {bounds}")
+        raise ValueError(f"{name}={_shown(value)} is out of range; valid: {bounds}")
     return int(value)
 
 
@@ -128,19 +137,28 @@ def check_array(
     """Return ``value`` as a finite float array of ``shape`` within the bounds.
 
     A scalar is broadcast to ``shape`` (the same value for every entry); an array must have
-    ``shape`` itself (a list of one entry is not stretched over every joint: the one rule of
-    every vector key and argument). Raises ValueError naming the shape or the entries.
+    ``shape`` itself. An array of one entry is still stretched over ``shape``, with a
+    DeprecationWarning: the next release refuses it, as the scenario's vector keys do.
+    Raises ValueError naming the shape or the entries.
     """
     bounds = _describe(positive, minimum, maximum)
     try:
         given = np.asarray(value, dtype=float)
-        if given.ndim and given.shape != tuple(shape):
+        if given.ndim and given.shape != tuple(shape) and given.size == 1:
+            warnings.warn(
+                f"{name}={_shown(value)} has one entry for shape {shape}: it is stretched over "
+                f"every entry, which the next release refuses (as the scenario keys do); give "
+                "a number for every entry, or all of them",
+                DeprecationWarning,
+                stacklevel=3,
+            )
+        elif given.ndim and given.shape != tuple(shape):
             raise ValueError(f"shape {given.shape}")
         array = np.array(np.broadcast_to(given, shape))
     except (TypeError, ValueError):
         raise ValueError(
-            f"{name}={value!r} does not fit shape {shape}; valid: one number for every entry, "
-            f"or finite floats of shape {shape}{_unit(unit)}"
+            f"{name}={_shown(value)} does not fit shape {shape}; valid: one number for every "
+            f"entry, or finite floats of shape {shape}{_unit(unit)}"
         ) from None
     bad = ~np.isfinite(array)
     if positive:
@@ -150,8 +168,9 @@ def check_array(
     if maximum is not None:
         bad |= array > maximum
     if np.any(bad):
+        where = _shown(np.flatnonzero(bad).tolist(), 60)
         raise ValueError(
-            f"{name}={value!r} has entries out of range at {np.flatnonzero(bad).tolist()}; "
+            f"{name}={_shown(value)} has entries out of range at {where}; "
             f"valid: finite{'' if bounds == _ANY else ' and ' + bounds}{_unit(unit)}"
         )
     return array
@@ -201,7 +220,7 @@ def check_tolerance(name: str, value: object) -> float:
     value = check_real(name, value, positive=True)
     if not EPSILON <= value <= 1.0:
         raise ValueError(
-            f"{name}={value!r} cannot be met or means nothing; valid: between machine "
+            f"{name}={_shown(value)} cannot be met or means nothing; valid: between machine "
             f"precision {EPSILON:.3g} and 1"
         )
     return value

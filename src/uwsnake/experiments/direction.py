@@ -181,6 +181,12 @@ def _orientation(scenario, context: BuildContext) -> ControllerParts:
         )
     if kappa is None:
         _check_eta1(scenario, context.nominal, joint.controller.model.mu)
+    joints = context.model.n_links - 1
+    if config.beta is not None and len(config.beta) != joints:  # as plant.actuator_efficiency
+        raise ScenarioError(
+            f"orientation.beta={config.beta!r} has {len(config.beta)} entries; expected n - 1 = "
+            f"{joints}"
+        )
     try:
         controller = OrientationL1Controller(
             joint.controller,
