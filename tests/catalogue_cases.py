@@ -64,8 +64,9 @@ class Edit:
     """One change to a file of a run directory before it is loaded.
 
     ``action`` is ``"delete"``, ``"write"`` (``data`` replaces the file), ``"cut"`` (keep the
-    first ``data`` bytes), ``"replace"`` (``data = (old, new)``, once) or ``"link"`` (the
-    file becomes a symbolic link to an identical copy outside the run directory).
+    first ``data`` bytes), ``"replace"`` (``data = (old, new)``, once), ``"link"`` (the
+    file becomes a symbolic link to an identical copy outside the run directory) or
+    ``"fifo"`` (a named pipe in its place, which a reader would wait on forever).
     """
 
     file: str
@@ -79,6 +80,8 @@ class Edit:
             return f"{self.file} cut to {self.data} bytes"
         if self.action == "link":
             return f"{self.file} a symbolic link to a copy outside"
+        if self.action == "fifo":
+            return f"{self.file} a FIFO"
         if self.action == "write":
             return f"{self.file} = {_short(self.data)}"
         old, new = self.data
@@ -1818,7 +1821,7 @@ REPRESENTABLE_TOML_CASES = [
         "toml",
         "description = " + "[" * 5000 + "]" * 5000 + "\n",
         "exit 2",
-        "case.toml' is not valid TOML: it nests too deep",
+        "case.toml' is not valid TOML: maximum recursion depth exceeded",
         shown="description = [[[[ ... ]]]] (5000 deep)",
     ),
     Case(
@@ -1955,6 +1958,33 @@ REPRESENTABLE_API_CASES = [
         "OrientationL1Controller(J, beta=0.5)",
         "ok",
         "",
+    ),
+]
+
+HANG_CASES = [
+    # readers that would wait forever on a FIFO (or read /dev/zero without end)
+    Case("run-scenario-fifo", "cli", ("run", "{fifo}", *QUICK), "exit 2", "not a regular file"),
+    Case("run-scenario-device", "cli", ("run", "/dev/zero", *QUICK), "exit 2", "'/dev/zero'"),
+    Case(
+        "sweep-journal-fifo",
+        "cli",
+        ("sweep", "pd-lateral-undulation", "--samples", "2", *QUICK, "--out", "{fifo_journal}"),
+        "exit 2",
+        "journal.jsonl' cannot be read",
+    ),
+    Case(
+        "load-table-fifo",
+        "loader",
+        Load("load_run", (_NO_MANIFEST, Edit("timeseries.csv", "fifo"))),
+        "RunDirectoryError",
+        "timeseries.csv' is not a regular file",
+    ),
+    Case(
+        "load-listed-fifo",
+        "loader",
+        Load("load_run", (Edit("summary.json", "fifo"),)),
+        "RunDirectoryError",
+        "summary.json' is not a regular file",
     ),
 ]
 
@@ -2124,6 +2154,7 @@ CASES: list[Case] = [
     *REPRESENTABLE_API_CASES,
     *LINK_LOADER_CASES,
     *MAGNITUDE_CASES,
+    *HANG_CASES,
 ]
 
 

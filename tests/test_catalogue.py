@@ -139,7 +139,14 @@ LAZY = {
     "link_empty": lambda tmp, run: _link(tmp / "to-empty", tmp / "empty"),
     "link_file": lambda tmp, run: _link(tmp / "to-file", tmp / "plain.txt"),
     "link_run": lambda tmp, run: _link(tmp / "to-run", _copy_run(run, tmp / "real-run")),
+    "fifo": lambda tmp, run: _fifo(tmp / "fifo.toml"),
+    "fifo_journal": lambda tmp, run: _fifo(_dir(tmp / "sweep", {}) / "journal.jsonl").parent,
 }
+
+
+def _fifo(path: Path) -> Path:
+    os.mkfifo(path)
+    return path
 
 
 def _dir(path: Path, files: dict[str, bytes]) -> Path:
@@ -179,6 +186,8 @@ def _snapshot(*roots: Path) -> dict[str, bytes | None]:
                 path = Path(top) / name
                 if path.is_symlink():
                     seen[str(path)] = ("link", os.readlink(path))
+                elif path.is_fifo():
+                    seen[str(path)] = "fifo"
                 else:
                     seen[str(path)] = None if path.is_dir() else path.read_bytes()
     return seen
@@ -429,6 +438,9 @@ def _edited_run(case: Case, run: Path, tmp_path: Path) -> Path:
             file.write_bytes(file.read_bytes()[: edit.data])
         elif edit.action == "link":
             _relink(file, tmp_path / f"outside-{edit.file}")
+        elif edit.action == "fifo":
+            file.unlink()
+            os.mkfifo(file)
         else:
             old, new = edit.data
             data = file.read_bytes()

@@ -25,6 +25,7 @@ from uwsnake.experiments.parts import BuildContext, RunSetup
 from uwsnake.experiments.registry import CONTROLLERS, DISTURBANCES, GAITS, SECTIONS, sections
 from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
 from uwsnake.experiments.settings import section_config
+from uwsnake.io.files import MAX_SCENARIO_BYTES, read_regular
 from uwsnake.models.full import FullModel
 from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
@@ -229,7 +230,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         text = builtin_text(str(name_or_path))
     elif candidate.suffix == ".toml" or candidate.exists():
         try:
-            text = candidate.read_text(encoding="utf-8")
+            text = read_regular(candidate, limit=MAX_SCENARIO_BYTES).decode("utf-8")
         except OSError as error:
             raise ScenarioError(
                 f"scenario file {str(candidate)!r} cannot be read: {error}"
@@ -248,9 +249,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         )
     try:
         table = tomllib.loads(text)
-    except (tomllib.TOMLDecodeError, RecursionError) as error:  # or nested thousands deep
-        why = error if isinstance(error, tomllib.TOMLDecodeError) else "it nests too deep"
-        raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {why}") from None
+    except (tomllib.TOMLDecodeError, RecursionError) as error:  # RecursionError: nested deep
+        raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {error}") from None
     return Scenario.from_dict(table)
 
 

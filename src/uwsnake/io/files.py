@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import re
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,9 +20,11 @@ from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.sim.result import Result
 
 __all__ = [
+    "MAX_SCENARIO_BYTES",
     "atomic_path",
     "atomic_write",
     "ensure_directory",
+    "read_regular",
     "remove_stale_temporaries",
     "timeseries_columns",
     "write_json",
@@ -30,6 +34,44 @@ __all__ = [
 #: Rows per chunk of ``timeseries.csv``; a table of more than CSV_PROGRESS_ROWS rows shows a
 #: progress bar on a terminal.
 CSV_CHUNK_ROWS, CSV_PROGRESS_ROWS = 20_000, 200_000
+
+
+#: Largest scenario file read [bytes] (the built-in ones take a few kB).
+MAX_SCENARIO_BYTES = 16 << 20
+
+
+def read_regular(path: str | os.PathLike, *, limit: int | None = None) -> bytes:
+    """Read the regular file ``path`` whole; a FIFO, a device or a directory is refused.
+
+    Reading a FIFO or a terminal would wait forever for a writer, ``/dev/zero`` would never
+    end: the file is opened without blocking and checked to be a regular file first.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file.
+    limit : int, optional
+        Largest size accepted [bytes].
+
+    Returns
+    -------
+    bytes
+        Its content.
+
+    Raises
+    ------
+    OSError
+        If it cannot be opened or read, is not a regular file, or is larger than ``limit``
+        (the message says which).
+    """
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as handle:
+        status = os.fstat(fd)
+        if not stat.S_ISREG(status.st_mode):
+            raise OSError(errno.EINVAL, "not a regular file (a FIFO, a device or a directory)")
+        if limit is not None and status.st_size > limit:
+            raise OSError(errno.EFBIG, f"{status.st_size} bytes, more than the {limit} read")
+        return handle.read()
 
 
 def ensure_directory(path: str | os.PathLike) -> Path:

@@ -17,6 +17,8 @@ import json
 import os
 from pathlib import Path
 
+from uwsnake.io.files import read_regular
+
 __all__ = ["Journal", "JournalMismatch"]
 
 _FORMAT = 1
@@ -111,7 +113,7 @@ class Journal:
     def _load(self, config: dict) -> bool:
         """Read the journal; True if it is empty (to be started afresh)."""
         try:
-            data = self.path.read_bytes()
+            data = read_regular(self.path)  # a FIFO in its place would wait forever
         except OSError as error:
             raise ValueError(f"journal {str(self.path)!r} cannot be read: {error}") from None
         end = data.rfind(b"\n") + 1

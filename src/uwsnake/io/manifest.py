@@ -138,15 +138,16 @@ def _mismatch(file: Path, size: int, data_digest: str | None, entry: dict) -> No
 
 
 def _check_inside(directory: Path, file: Path) -> None:
-    """Refuse a symbolic link that leads out of the run directory (it is not read)."""
-    if not file.is_symlink():
-        return
-    real, home = os.path.realpath(file), os.path.realpath(directory)
-    if os.path.commonpath([real, home]) != home:
-        raise RunDirectoryError(
-            f"{str(file)!r} is a symbolic link to {real!r}, outside the run directory; a run "
-            "directory is read only from its own files (copy the file in instead)"
-        )
+    """Refuse a link out of the run directory, and a FIFO or device (reading would hang)."""
+    if file.is_symlink():
+        real, home = os.path.realpath(file), os.path.realpath(directory)
+        if os.path.commonpath([real, home]) != home:
+            raise RunDirectoryError(
+                f"{str(file)!r} is a symbolic link to {real!r}, outside the run directory; a "
+                "run directory is read only from its own files (copy the file in instead)"
+            )
+    if file.exists() and not file.is_file():
+        raise RunDirectoryError(f"{str(file)!r} is not a regular file (a FIFO or a device?)")
 
 
 def read_verified(directory: str | os.PathLike, name: str, manifest: dict | None) -> bytes:
