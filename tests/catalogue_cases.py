@@ -2044,9 +2044,9 @@ MAGNITUDE_CASES = [
         "sensor.joint_angle_resolution=1e-250",
     ),
     Case(
-        "gait-amplitude-subnormal",
+        "gait-frequency-subnormal",
         "api",
-        "LateralUndulation(3, amplitude=5e-324)",
+        "EelLike(3, frequency=5e-324)",
         "ValueError",
         "subnormal",
     ),
@@ -2070,7 +2070,7 @@ MAGNITUDE_CASES = [
             ),
         ),
         "RunDirectoryError",
-        "'sample_time' must be a finite, normal number > 0",
+        "'sample_time' must be a number > 0, finite and normal",
     ),
     Case(
         "load-sample-time-inf",

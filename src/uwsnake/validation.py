@@ -78,7 +78,8 @@ def check_real(
     value : object
         What was given.
     positive : bool
-        Require ``value > 0``.
+        Require ``value > 0`` (and a normal float: a subnormal one has lost its precision,
+        and dividing by it overflows).
     minimum, maximum : float, optional
         Inclusive bounds.
     unit : str
@@ -98,7 +99,7 @@ def check_real(
         or (maximum is not None and value > maximum)
     ):
         raise ValueError(f"{name}={_shown(value)} is out of range; valid: {bounds}{_unit(unit)}")
-    if (problem := subnormal(value)) is not None:
+    if positive and (problem := subnormal(value)) is not None:  # 1 / value would overflow
         raise ValueError(f"{name}={_shown(value)} {problem}; valid: {bounds}{_unit(unit)}")
     return value
 

@@ -81,10 +81,10 @@ def check_summary(summary: object, file: Path) -> dict:
     if sample_time is not None and not (
         _is_number(sample_time) and sys.float_info.min <= sample_time < math.inf
     ):  # a subnormal period would give more rows than floats can count
-        raise wrong("sample_time", "a finite, normal number > 0 [s]")
+        raise wrong("sample_time", "a number > 0, finite and normal [s]")
     duration = summary.get("duration")
     if duration is not None and not (_is_number(duration) and 0 <= duration < math.inf):
-        raise wrong("duration", "a finite number >= 0 [s]")
+        raise wrong("duration", "a number >= 0, finite [s]")
     if sample_time is not None and duration is not None and duration / sample_time > 1e15:
         raise wrong("duration", f"at most 1e15 periods of sample_time={sample_time!r} s")
     if not isinstance(summary.get("parameters"), dict):

@@ -206,6 +206,9 @@ def write_run(
         If ``out_dir`` may not be replaced (:func:`check_run_target`), an extra file name
         is not a plain file name, or a file cannot be written (a full disk: the
         :class:`OSError` is chained); ``out_dir`` is then unchanged.
+        :class:`~uwsnake.io.lock.RunDirectoryBusy` (a ValueError) if another process is
+        writing ``out_dir`` (its lock, :func:`uwsnake.io.lock.writer_lock`, is held while
+        the files are written and put in place).
     """
     target = resolve_target(out_dir, force=force)
     extra_files = dict(extra_files or {})
