@@ -1672,7 +1672,13 @@ DIVERGENCE_CASES = [
     Case(
         "diverged-state-one-line",
         "cli",
-        _out("out", "initial.velocity=[1e300,0]"),
+        (
+            "run",
+            "paper-case1",
+            *QUICK,
+            *("--set", "duration=0.5", "--set", "simulation.integrator=rk4"),
+            *("--set", "gait.amplitude=30", "--out", "out"),
+        ),
         "exit 3",
         "last finite state x = [",
     ),
@@ -1782,6 +1788,20 @@ REPRESENTABLE_CLI_CASES = [
         "exit 2",
         "sample_time=5e-324 is subnormal",
     ),
+    Case(
+        "set-current-overflow",
+        "cli",
+        _run("robot.current=[1e200,0]"),
+        "exit 2",
+        "current[0]=1e+200 m/s: the quadratic drag",
+    ),
+    Case(
+        "set-velocity-overflow",
+        "cli",
+        _run("initial.velocity=[0,-1e300]"),
+        "exit 2",
+        "x0 velocity[1]=1e+300",
+    ),
     Case("set-heading-huge", "cli", _run("initial.heading=1e300"), "exit 2", "initial.heading"),
     Case("set-offset-huge", "cli", _run("gait.offset=1e300"), "exit 2", "gait.offset=1e+300"),
     Case(
@@ -1885,6 +1905,20 @@ REPRESENTABLE_API_CASES = [
         "simulate(M, C, R, duration=0.05, x0=np.r_[np.zeros(3), 1e20, 0, np.zeros(5)])",
         "ValueError",
         "position[0]=1e+20",
+    ),
+    Case(
+        "sim-x0-velocity-overflow",
+        "api",
+        "simulate(M, C, R, duration=0.05, x0=np.r_[np.zeros(5), 1e300, np.zeros(4)])",
+        "ValueError",
+        "x0 link speed[0]=1.25e+299",
+    ),
+    Case(
+        "sim-current-overflow",
+        "api",
+        "simulate(FullModel(P.replace(current=(0.0, 1e160))), C, R, duration=0.05)",
+        "ValueError",
+        "current[1]=1e+160",
     ),
     Case(
         "simulation-t0-huge",

@@ -27,6 +27,7 @@ __all__ = [
     "check_positions",
     "check_real",
     "check_sample_count",
+    "check_speeds",
     "check_time_resolution",
     "check_tolerance",
     "physical_memory",
@@ -46,6 +47,8 @@ MAX_ANGLE = 1e6
 MAX_SCALE = 1e100
 #: Finest resolution of a quantised reading [rad, rad/s]: a reading / resolution stays finite.
 MIN_RESOLUTION = 1e-200
+#: Largest product of a coefficient with squared speeds: headroom for the sums over links.
+MAX_PRODUCT = 1e300
 #: A position must be known to this fraction of a link's length.
 POSITION_RESOLUTION = 1e-8
 
@@ -286,6 +289,34 @@ def check_positions(name: str, positions: object, link_length: float) -> None:
             f"{name}[{bad[0]}]={float(values[bad[0]]):g} m: floats there are "
             f"{float(spacing[bad[0]]):.3g} m apart, too coarse for links of {link_length:g} m; "
             f"valid: positions within about {largest:.3g} m of the origin [m]"
+        )
+
+
+def check_speeds(name: str, speeds: object, drag: float) -> None:
+    """Check that speeds keep the quadratic drag ``drag v^2`` within floating point.
+
+    Parameters
+    ----------
+    name : str
+        The speeds' name in the message (``x0 velocity``, ``current``).
+    speeds : array_like
+        Speeds [m/s], finite.
+    drag : float
+        The largest drag coefficient of the robot (at least 1) [N s^2/m^2].
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, the entry and the largest valid speed.
+    """
+    values = np.abs(np.asarray(speeds, dtype=float)).ravel()
+    largest = math.sqrt(MAX_PRODUCT / drag)
+    bad = np.flatnonzero(values > largest)
+    if bad.size:
+        raise ValueError(
+            f"{name}[{bad[0]}]={float(values[bad[0]]):g} m/s: the quadratic drag "
+            f"c v^2 (c = {drag:g}) leaves floating point; valid: speeds below about "
+            f"{largest:.3g} m/s [m/s]"
         )
 
 

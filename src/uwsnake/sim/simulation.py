@@ -31,6 +31,7 @@ from uwsnake.validation import (
     check_positions,
     check_real,
     check_sample_count,
+    check_speeds,
     check_time_resolution,
     check_tolerance,
 )
@@ -185,9 +186,12 @@ class Simulation:
                 f"x0 has shape {x0.shape} (finite: {bool(np.all(np.isfinite(x0)))}); "
                 f"the plant with n_links={n} needs a finite state of shape ({size},)"
             )
-        check_positions(
-            "x0 position", x0[self.model.layout.position], self.model.params.link_length
-        )
+        layout, params = self.model.layout, self.model.params
+        check_positions("x0 position", x0[layout.position], params.link_length)
+        drag = max(params.c_t, params.c_n, params.c_t2 or 0.0, params.c_n2 or 0.0, 1.0)
+        check_speeds("x0 velocity", x0[layout.velocity], drag)
+        check_speeds("x0 link speed", x0[layout.link_rates] * params.link_length, drag)
+        check_speeds("current", params.current, drag)
         object.__setattr__(self, "x0", x0)
         self._check_sizes(n)
         self.actuator_state()  # validates shapes and the delay
