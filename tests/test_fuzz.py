@@ -31,7 +31,7 @@ from uwsnake.sim import SimulationDiverged
 #: Magnitudes drawn within each number key's range: tiny to huge.
 MAGNITUDES = [1e-300, 1e-9, 1e-3, 0.5, 1.0, 3.0, 1e3, 1e12, 1e300]
 #: Values of extreme and boundary magnitude, for every number key.
-EXTREMES = [0.0, -0.0, -1.0, 1e-300, 1e-9, 0.5, 1.0, 3.0, 1e3, 1e12, 1e300, -1e300]
+EXTREMES = [0.0, -0.0, -1.0, 5e-324, 1e-300, 1e-9, 0.5, 1.0, 3.0, 1e3, 1e12, 1e300, 1e308, -1e308]
 NON_FINITE = [math.nan, math.inf, -math.inf]
 #: Right-typed values of the keys that set the run's length: long runs are left out (they are
 #: valid, only slow); the budget refuses the extreme ones.
