@@ -68,7 +68,7 @@ def test_an_integration_it_cannot_do_stops_and_names_what_to_change(compiled):
             GAIT,
             duration=0.1,
             x0=x0,
-            rtol=1e-16,  # below round-off: no step can meet it
+            rtol=3e-16,  # at round-off (rtol below machine precision is refused): no step meets it
             atol=1e-300,
             compiled=compiled,
         )
