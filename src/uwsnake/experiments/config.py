@@ -16,6 +16,7 @@ from dataclasses import dataclass, make_dataclass
 from uwsnake.experiments.settings import setting
 from uwsnake.io.paths import name_problem
 from uwsnake.params import COEFFICIENTS, Coefficient, coefficient_names
+from uwsnake.validation import EPSILON, MAX_ANGLE, MAX_SCALE, MIN_RESOLUTION
 
 __all__ = [
     "DesignConfig",
@@ -96,8 +97,16 @@ class GaitConfig:
     kind: str = setting("lateral_undulation", "-", "gait pattern")
     amplitude: float = setting(math.pi / 8, "rad", "joint amplitude A", minimum=0.0)
     frequency: float = setting(0.3 * math.pi, "rad/s", "angular frequency omega", positive=True)
-    phase_shift: float = setting(math.pi / 4, "rad", "phase shift delta between joints")
-    offset: float = setting(0.0, "rad", "joint offset gamma")
+    phase_shift: float = setting(
+        math.pi / 4,
+        "rad",
+        "phase shift delta between joints",
+        minimum=-MAX_ANGLE,  # beyond, floats are too far apart to hold an angle
+        maximum=MAX_ANGLE,
+    )
+    offset: float = setting(
+        0.0, "rad", "joint offset gamma", minimum=-MAX_ANGLE, maximum=MAX_ANGLE
+    )
 
 
 @dataclass(frozen=True)
@@ -116,7 +125,8 @@ class SimulationConfig:
         None,
         "-",
         "relative local error tolerance (adaptive: 1e-8, solve_ivp: 1e-10)",
-        positive=True,
+        minimum=EPSILON,  # below machine precision it cannot be met
+        maximum=1.0,  # above 1 any step passes
     )
     atol: float | None = setting(
         None,
@@ -143,6 +153,7 @@ class PlantConfig:
         "-",
         f"plant drag / design drag ({', '.join(coefficient_names(family='drag'))})",
         positive=True,
+        maximum=MAX_SCALE,  # the scaled coefficients stay finite
     )
     added_mass_scale: float = setting(
         1.0,
@@ -150,6 +161,7 @@ class PlantConfig:
         "plant added mass / design added mass "
         f"({', '.join(coefficient_names(family='added_mass'))})",
         positive=True,
+        maximum=MAX_SCALE,
     )
     normal_drag_oscillation: float = setting(
         0.0,
@@ -170,13 +182,25 @@ class PlantConfig:
 class SensorConfig:
     """``sensor.*``: white noise on the joint readings the controller sees."""
 
-    joint_angle_noise: float = setting(0.0, "rad", "std of the joint-angle readings", minimum=0.0)
-    joint_rate_noise: float = setting(0.0, "rad/s", "std of the joint-rate readings", minimum=0.0)
+    joint_angle_noise: float = setting(
+        0.0, "rad", "std of the joint-angle readings", minimum=0.0, maximum=MAX_ANGLE
+    )
+    joint_rate_noise: float = setting(
+        0.0, "rad/s", "std of the joint-rate readings", minimum=0.0, maximum=MAX_ANGLE
+    )
     joint_angle_resolution: float | None = setting(
-        None, "rad", "encoder resolution of the joint angles (unset: exact)", positive=True
+        None,
+        "rad",
+        "encoder resolution of the joint angles (unset: exact)",
+        minimum=MIN_RESOLUTION,  # finer, a reading / resolution overflows
+        maximum=MAX_ANGLE,
     )
     joint_rate_resolution: float | None = setting(
-        None, "rad/s", "resolution of the joint-rate readings (unset: exact)", positive=True
+        None,
+        "rad/s",
+        "resolution of the joint-rate readings (unset: exact)",
+        minimum=MIN_RESOLUTION,
+        maximum=MAX_ANGLE,
     )
 
 
@@ -184,7 +208,13 @@ class SensorConfig:
 class InitialConfig:
     """``initial.*``: the initial state (a straight robot)."""
 
-    heading: float = setting(0.0, "rad", "initial heading (all links at this angle)")
+    heading: float = setting(
+        0.0,
+        "rad",
+        "initial heading (all links at this angle)",
+        minimum=-MAX_ANGLE,
+        maximum=MAX_ANGLE,
+    )
     position: tuple[float, ...] = setting((0.0, 0.0), "m", "initial CM position", size=2)
     velocity: tuple[float, ...] = setting((0.0, 0.0), "m/s", "initial CM velocity", size=2)
 

@@ -24,6 +24,7 @@ from uwsnake.experiments.builtin import builtin_names, builtin_text
 from uwsnake.experiments.registry import CONTROLLERS, SECTIONS, sections
 from uwsnake.experiments.schema import SCHEMA, ScenarioError, flatten, parse_override
 from uwsnake.experiments.settings import section_config
+from uwsnake.io.files import MAX_SCENARIO_BYTES, read_regular
 
 __all__ = ["Scenario", "builtin_names", "load_scenario"]
 
@@ -222,7 +223,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         text = builtin_text(str(name_or_path))
     elif candidate.suffix == ".toml" or candidate.exists():
         try:
-            text = candidate.read_text(encoding="utf-8")
+            text = read_regular(candidate, limit=MAX_SCENARIO_BYTES).decode("utf-8")
         except OSError as error:
             raise ScenarioError(
                 f"scenario file {str(candidate)!r} cannot be read: {error}"
@@ -241,6 +242,6 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         )
     try:
         table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
+    except (tomllib.TOMLDecodeError, RecursionError) as error:  # RecursionError: nested deep
         raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {error}") from None
     return Scenario.from_dict(table)

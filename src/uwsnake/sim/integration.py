@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from uwsnake.validation import check_integer, check_real
+from uwsnake.validation import check_integer, check_real, check_tolerance
 
 __all__ = [
     "ADAPTIVE_ATOL",
@@ -82,6 +82,7 @@ class Integration:
         for name, default in zip(("rtol", "atol"), defaults, strict=True):
             value = getattr(self, name)
             value = default if value is None else check_real(name, value, positive=True)
+            value = check_tolerance(name, value) if name == "rtol" else value
             object.__setattr__(self, name, value)
         check_real("max_rate", self.max_rate, positive=True)
 

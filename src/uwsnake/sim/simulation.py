@@ -30,7 +30,16 @@ from uwsnake.sim.actuators import Actuators, ActuatorState
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.integration import ADAPTIVE_ATOL, ADAPTIVE_RTOL, INTEGRATORS, Integration
 from uwsnake.sim.result import Result
-from uwsnake.validation import check_integer, check_real, check_sample_count
+from uwsnake.validation import (
+    check_finite_reference,
+    check_integer,
+    check_positions,
+    check_real,
+    check_sample_count,
+    check_speeds,
+    check_time_resolution,
+    check_tolerance,
+)
 
 __all__ = [
     "ADAPTIVE_ATOL",
@@ -78,7 +87,7 @@ class SimulationDiverged(RuntimeError):
         self.time = time
         self.state = state
         self.result = result
-        with np.printoptions(precision=4, threshold=64):
+        with np.printoptions(precision=4, threshold=64, linewidth=10**6):  # one line
             super().__init__(
                 f"simulation diverged in the sample interval starting at t = {time:.6g} s "
                 f"({reason}); last finite state x = {state}"
@@ -187,6 +196,7 @@ class Simulation:
         sample_time = getattr(self.controller, "sample_time", None)
         check_real("controller.sample_time", sample_time, positive=True, unit="s")
         check_sample_count(self.duration, sample_time)
+        check_time_resolution(self.t0, self.duration, sample_time)
         n, size = self.model.n_links, self.model.state_size
         try:
             x0 = np.zeros(size) if self.x0 is None else np.array(self.x0, dtype=float)
@@ -200,6 +210,12 @@ class Simulation:
                 f"x0 has shape {x0.shape} (finite: {bool(np.all(np.isfinite(x0)))}); "
                 f"the plant with n_links={n} needs a finite state of shape ({size},)"
             )
+        layout, params = self.model.layout, self.model.params
+        check_positions("x0 position", x0[layout.position], params.link_length)
+        drag = max(params.c_t, params.c_n, params.c_t2 or 0.0, params.c_n2 or 0.0, 1.0)
+        check_speeds("x0 velocity", x0[layout.velocity], drag)
+        check_speeds("x0 link speed", x0[layout.link_rates] * params.link_length, drag)
+        check_speeds("current", params.current, drag)
         object.__setattr__(self, "x0", x0)
         self._check_sizes(n)
         self.actuator_state()  # validates shapes and the delay
@@ -313,6 +329,7 @@ class Simulation:
     def reference_table(self) -> Reference:
         """The reference tabulated at :attr:`time` (computed once; needs ``tabulate``)."""
         table: Reference = getattr(self.reference, "tabulate")(self.time)  # noqa: B009
+        check_finite_reference(self.reference, table, self.time)
         return table
 
     @property

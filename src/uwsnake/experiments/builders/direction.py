@@ -49,6 +49,7 @@ from uwsnake.experiments.settings import ScenarioError, setting
 from uwsnake.references.guidance import StraightLineLOS, WaypointLOS
 from uwsnake.references.heading import HeadingSchedule
 from uwsnake.sim.result import Result
+from uwsnake.validation import MAX_ANGLE
 
 __all__ = [
     "HeadingConfig",
@@ -88,7 +89,11 @@ class OrientationConfig:
     nu_max: float | None = setting(None, "rad", "clip |nu| (default: none)", positive=True)
     schedule_times: tuple[float, ...] = setting((), "s", "instants where varphi_0 switches")
     schedule_headings: tuple[float, ...] = setting(
-        (0.0,), "rad", "varphi_0 before, between and after the switching instants"
+        (0.0,),
+        "rad",
+        "varphi_0 before, between and after the switching instants",
+        minimum=-MAX_ANGLE,  # beyond, floats are too far apart to hold an angle
+        maximum=MAX_ANGLE,
     )
 
 
@@ -182,6 +187,12 @@ def _orientation(scenario, context: BuildContext) -> ControllerParts:
     l1 = typing.cast(JointL1Controller, joint.controller)  # build_l1's
     if kappa is None:
         _check_eta1(scenario, context.nominal, l1.model.mu)
+    joints = context.model.n_links - 1
+    if config.beta is not None and len(config.beta) != joints:  # as plant.actuator_efficiency
+        raise ScenarioError(
+            f"orientation.beta={config.beta!r} has {len(config.beta)} entries; expected n - 1 = "
+            f"{joints}"
+        )
     try:
         controller = OrientationL1Controller(
             l1,
@@ -416,9 +427,11 @@ def direction_figures(result: Result, scenario) -> dict:
         shown = dataclasses.replace(
             result, heading_references=result.signals["heading_ref"][:, 0].copy()
         )
+    # a run shorter than one gait period (or diverged at once) has no running mean to draw
+    fits = result.time.size > 1 and period <= float(result.time[-1] - result.time[0])
     figures = {
         "trajectory": plots.plot_trajectory(result, body_every=23.0),
-        "heading": plots.plot_heading(shown, running_mean_period=period),
+        "heading": plots.plot_heading(shown, running_mean_period=period if fits else None),
         "cm_velocity": plots.plot_cm_velocity(result),
     }
     if scenario.controller == "los":
