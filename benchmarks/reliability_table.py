@@ -101,8 +101,8 @@ Each point holds for every row of the catalogue below.
   being run or written;
   `tests/cli/test_interrupts.py` sends the signals to real processes (a run recorded on disk
   removes what it had recorded; after kill -9 the next run into the same directory removes it).
-- **Fuzzed.** `tests/experiments/test_fuzz.py` draws scenario keys with values of the right and wrong
-  types and of extreme magnitudes, and gives every numeric key each of 1e308, -1e308, the
+- **Fuzzed.** `tests/experiments/test_fuzz.py` draws scenario keys with values of the right
+  and wrong types and of extreme magnitudes, and gives every numeric key each of 1e308, -1e308, the
   smallest subnormal, -0.0, nan, inf and -inf; every draw must run, be refused by a
   ValueError naming a drawn key, or be reported as diverged, without a numpy warning.
 

@@ -38,7 +38,6 @@ from uwsnake.validation import (
     check_sample_count,
     check_speeds,
     check_time_resolution,
-    check_tolerance,
 )
 
 __all__ = [
@@ -193,8 +192,12 @@ class Simulation:
             )
         check_integer("seed", self.seed, minimum=0)
         check_real("t0", self.t0, unit="s")
-        sample_time = getattr(self.controller, "sample_time", None)
-        check_real("controller.sample_time", sample_time, positive=True, unit="s")
+        sample_time = check_real(
+            "controller.sample_time",
+            getattr(self.controller, "sample_time", None),
+            positive=True,
+            unit="s",
+        )
         check_sample_count(self.duration, sample_time)
         check_time_resolution(self.t0, self.duration, sample_time)
         n, size = self.model.n_links, self.model.state_size
