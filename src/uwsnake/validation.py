@@ -240,7 +240,7 @@ def check_tolerance(name: str, value: object) -> float:
     return value
 
 
-def check_time_resolution(t0: float, duration: float, sample_time: float) -> None:
+def check_time_resolution(t0: float, duration: float, *, sample_time: float) -> None:
     """Check that every sample instant ``t0 + k T`` up to ``t0 + duration`` is resolved.
 
     Floats near a large start time are far apart: beyond about ``1e-4 T / 2.2e-16`` (4.5e9 s
@@ -271,7 +271,7 @@ def check_time_resolution(t0: float, duration: float, sample_time: float) -> Non
         )
 
 
-def check_positions(name: str, positions: object, link_length: float) -> None:
+def check_positions(name: str, positions: object, *, link_length: float) -> None:
     """Check that positions are resolved to a small part of a link (not lost to rounding).
 
     At ``|p| = 1e20`` m neighbouring floats are 16 km apart: the robot could not move at all.
@@ -302,7 +302,7 @@ def check_positions(name: str, positions: object, link_length: float) -> None:
         )
 
 
-def check_speeds(name: str, speeds: object, drag: float) -> None:
+def check_speeds(name: str, speeds: object, *, drag: float) -> None:
     """Check that speeds keep the quadratic drag ``drag v^2`` within floating point.
 
     Parameters
@@ -330,7 +330,7 @@ def check_speeds(name: str, speeds: object, drag: float) -> None:
         )
 
 
-def check_finite_reference(source: object, table, times) -> None:
+def check_finite_reference(source: object, table, *, times) -> None:
     """Check that a reference's joint angles, rates and accelerations are finite.
 
     Parameters
@@ -371,7 +371,7 @@ def physical_memory() -> float | None:
         return None
 
 
-def check_memory(duration: float, sample_time: float, row_bytes: int) -> None:
+def check_memory(duration: float, sample_time: float, *, row_bytes: int) -> None:
     """Refuse a run whose rows cannot fit in this machine's memory, before any is allocated.
 
     Parameters

@@ -252,7 +252,7 @@ def _run_compiled(
     def inputs(start: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         time = first.t0 + first.sample_time * np.arange(start, stop)  # = Simulation.time rows
         table = getattr(first.reference, "tabulate")(time)  # noqa: B009 (checked by the planner)
-        check_finite_reference(first.reference, table, time)
+        check_finite_reference(first.reference, table, times=time)
         headings.extend(write_reference_rows(s, start, time, table) for s in stores)
         torque = np.zeros((len(simulations), 0, k))
         rate = np.zeros((len(simulations), 0, first.model.state_size))
@@ -448,5 +448,5 @@ def simulate(
     )
     # the rows it records in memory: time, state, torques, joint references (at least)
     floats = 1 + simulation.model.state_size + 2 * (simulation.model.n_links - 1)
-    check_memory(duration, simulation.sample_time, 8 * floats)
+    check_memory(duration, simulation.sample_time, row_bytes=8 * floats)
     return run_simulation(simulation, compiled=compiled, progress=progress)

@@ -270,13 +270,13 @@ class _References:
         if not self.tabulates:
             t = simulation.t0 + k * simulation.sample_time
             reference = simulation.reference(t)
-            check_finite_reference(simulation.reference, reference, t)
+            check_finite_reference(simulation.reference, reference, times=t)
             return reference
         if not self.start <= k < self.stop:
             self.start, self.stop = k, min(k + RECORD_CHUNK, simulation.n_samples + 1)
             time = simulation.t0 + simulation.sample_time * np.arange(self.start, self.stop)
             table: Reference = getattr(simulation.reference, "tabulate")(time)  # noqa: B009
-            check_finite_reference(simulation.reference, table, time)
+            check_finite_reference(simulation.reference, table, times=time)
             self.table = (table, np.broadcast_to(table.heading, time.shape))
         assert self.table is not None  # filled above
         (table, heading), i = self.table, k - self.start

@@ -199,7 +199,7 @@ class Simulation:
             unit="s",
         )
         check_sample_count(self.duration, sample_time)
-        check_time_resolution(self.t0, self.duration, sample_time)
+        check_time_resolution(self.t0, self.duration, sample_time=sample_time)
         n, size = self.model.n_links, self.model.state_size
         try:
             x0 = np.zeros(size) if self.x0 is None else np.array(self.x0, dtype=float)
@@ -214,11 +214,11 @@ class Simulation:
                 f"the plant with n_links={n} needs a finite state of shape ({size},)"
             )
         layout, params = self.model.layout, self.model.params
-        check_positions("x0 position", x0[layout.position], params.link_length)
+        check_positions("x0 position", x0[layout.position], link_length=params.link_length)
         drag = max(params.c_t, params.c_n, params.c_t2 or 0.0, params.c_n2 or 0.0, 1.0)
-        check_speeds("x0 velocity", x0[layout.velocity], drag)
-        check_speeds("x0 link speed", x0[layout.link_rates] * params.link_length, drag)
-        check_speeds("current", params.current, drag)
+        check_speeds("x0 velocity", x0[layout.velocity], drag=drag)
+        check_speeds("x0 link speed", x0[layout.link_rates] * params.link_length, drag=drag)
+        check_speeds("current", params.current, drag=drag)
         object.__setattr__(self, "x0", x0)
         self._check_sizes(n)
         self.actuator_state()  # validates shapes and the delay
@@ -332,7 +332,7 @@ class Simulation:
     def reference_table(self) -> Reference:
         """The reference tabulated at :attr:`time` (computed once; needs ``tabulate``)."""
         table: Reference = getattr(self.reference, "tabulate")(self.time)  # noqa: B009
-        check_finite_reference(self.reference, table, self.time)
+        check_finite_reference(self.reference, table, times=self.time)
         return table
 
     @property
