@@ -8,7 +8,6 @@ paper Case 1 (the L1 controller) in real time.
 
 from __future__ import annotations
 
-import functools
 import os
 import pathlib
 import subprocess
@@ -35,7 +34,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 from performance_page import row  # noqa: E402
 
 import dense_kernel  # noqa: E402  (the former O(n^3) kernel, kept as the tests' oracle)
-from reference_model import reference_rhs  # noqa: E402  (plain numpy, maximal coordinates)
+from peers.numpy_model import NumpyModel  # noqa: E402  (vectorised plain numpy, tests/test_peers.py)
 
 DURATION = 120.0
 PERIOD = 0.01
@@ -57,7 +56,7 @@ def by_hand(model: FullModel, gait, duration: float, rhs=None) -> np.ndarray:
     """The MATLAB-style way: solve_ivp RK45 (rtol 1e-6) restarted every sample, torque held.
 
     ``rhs(t, x, u)`` defaults to uwsnake's compiled ``model.rhs`` (the favourable case for the
-    by-hand way); a plain-numpy right-hand side is what a user would write.
+    by-hand way); the vectorised numpy peer (benchmarks/peers/) is what a user would write.
     """
     rhs = model.rhs if rhs is None else rhs
     controller = JointPD(model.n_links, PERIOD)
@@ -112,7 +111,7 @@ def main() -> dict:
         substeps=2,
     )
     hand, wall_hand = _timed(by_hand, model, gait, DURATION)
-    numpy_rhs = functools.partial(lambda t, x, u, p: reference_rhs(p, x, u), p=model.params)
+    numpy_rhs = NumpyModel(model.params).rhs
     hand_numpy, wall_numpy = _timed(by_hand, model, gait, DURATION, numpy_rhs, repeats=1)
     exact, wall_exact = _timed(
         simulate,
@@ -162,7 +161,7 @@ def main() -> dict:
         f"{DURATION / wall_python:.0f}x real time"
     )
     print("  by hand (solve_ivp RK45 rtol 1e-6 restarted each T):")
-    for label, wall in (("uwsnake's compiled rhs", wall_hand), ("a plain-numpy rhs", wall_numpy)):
+    for label, wall in (("uwsnake's compiled rhs", wall_hand), ("the numpy peer rhs", wall_numpy)):
         print(f"    with {label:22s}: {wall:7.2f} s wall, {wall / wall_fast:6.1f}x slower")
     print(
         f"  max joint-angle error vs DOP853 rtol 1e-11 ({wall_exact:.1f} s): "
@@ -181,6 +180,7 @@ def main() -> dict:
         figures[f"real_time_factor_n{n}"] = 10.0 / wall
         print(f"    n = {n:3d}: {wall:6.3f} s wall, {10.0 / wall:6.0f}x real time")
     figures.update(kernel_costs())
+    figures.update(rhs_per_call())
     figures.update(long_robot())
     figures.update(budget_model())
     # a second round a minute after the first (the first is taken at the start): the shared
@@ -244,6 +244,36 @@ def kernel_costs() -> dict:
             f"({best['dense'] / best['new']:.1f}x)"
         )
     return figures
+
+
+def rhs_per_call(n_links: int = 9, calls: int = 2000) -> dict:
+    """One right-hand side called from Python: ``FullModel.rhs`` and the numpy peer, per call.
+
+    The by-hand loop calls its right-hand side this way (from ``solve_ivp``), so this is the
+    cost that loop pays per evaluation with each of them; interleaved, best of several.
+    """
+    model, _ = _setup(n_links)
+    peer = NumpyModel(model.params)
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.uniform(-1, 1, n_links + 2), rng.normal(0, 1, n_links + 2)])
+    u = rng.normal(0.0, 1.0, n_links - 1)
+    gap = np.max(np.abs(peer.rhs(0.0, x, u) - model.rhs(0.0, x, u)))
+    best = {"uwsnake": np.inf, "numpy": np.inf}
+    for _ in range(TARGET_REPEATS):
+        for name, rhs in (("uwsnake", model.rhs), ("numpy", peer.rhs)):
+            start = time.perf_counter()
+            for _ in range(calls):
+                rhs(0.0, x, u)
+            best[name] = min(best[name], (time.perf_counter() - start) / calls)
+    print(
+        f"  one rhs called from Python, n = {n_links}: FullModel.rhs {1e6 * best['uwsnake']:.2f} "
+        f"us, the numpy peer {1e6 * best['numpy']:.1f} us (max difference {gap:.1e})"
+    )
+    return {
+        "python_rhs_us": 1e6 * best["uwsnake"],
+        "numpy_peer_rhs_us": 1e6 * best["numpy"],
+        "numpy_peer_max_difference": float(gap),
+    }
 
 
 def long_robot() -> dict:
@@ -332,7 +362,8 @@ def rows(figures: dict) -> list[dict]:
             f"PD demo (n = 9, {DURATION:g} s): default (adaptive, compiled loop) vs by hand",
             figures["uwsnake_wall_s"],
             "s",
-            peer="by hand: solve_ivp RK45 rtol 1e-6 restarted every sample, plain-numpy rhs",
+            peer="by hand: solve_ivp RK45 rtol 1e-6 restarted every sample, vectorised numpy "
+            "rhs (benchmarks/peers/)",
             peer_value=figures["by_hand_numpy_wall_s"],
             ratio=speedup,
             target=">= 100x at equal accuracy",
@@ -350,6 +381,19 @@ def rows(figures: dict) -> list[dict]:
             accuracy=f"by hand {figures['by_hand_max_joint_error_rad']:.1e} rad",
         ),
     ]
+    out.append(
+        row(
+            "one right-hand side, n = 9, called from Python (`FullModel.rhs`, as solve_ivp calls "
+            "it)",
+            figures["python_rhs_us"],
+            "us",
+            peer="vectorised numpy rhs (benchmarks/peers/numpy_model.py)",
+            peer_value=figures["numpy_peer_rhs_us"],
+            ratio=figures["numpy_peer_rhs_us"] / figures["python_rhs_us"],
+            accuracy=f"max difference {figures['numpy_peer_max_difference']:.0e} "
+            "(tests/test_peers.py holds it to 1e-8)",
+        )
+    )
     for n in KERNEL_SIZES:
         new, dense = figures[f"rhs_us_n{n}"], figures[f"dense_rhs_us_n{n}"]
         out.append(
