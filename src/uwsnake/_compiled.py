@@ -52,15 +52,39 @@ def _cache_in(directory: Path):
         numba.config.CACHE_DIR = previous
 
 
-def njit(*args, **kwargs):
-    """``numba.njit`` with ``cache=True`` in :func:`cache_directory` (same arguments)."""
+def njit(*args, slp: bool = False, **kwargs):
+    """``numba.njit`` with ``cache=True`` in :func:`cache_directory` (same arguments).
+
+    ``slp=True`` compiles the function with LLVM's straight-line (SLP) vectoriser, which
+    numba leaves off by default: the lane kernels (``models/_lane_kernel.py``) need it to
+    pack the unrolled runs of a block into vector registers. It changes no rounding (no
+    fastmath): the same operations, several at a time.
+    """
     kwargs.setdefault("cache", True)
     decorator = numba.njit(**kwargs)
 
     def compile_cached(function):
         with _cache_in(cache_directory()):  # numba picks the cache location here
-            return decorator(function)
+            dispatcher = decorator(function)
+        if slp:
+            _compile_with_slp(dispatcher)
+        return dispatcher
 
     if args and callable(args[0]):
         return compile_cached(args[0])
     return compile_cached
+
+
+def _compile_with_slp(dispatcher) -> None:
+    """Make ``dispatcher`` compile its specialisations with numba's SLP vectoriser on."""
+    compile_one = dispatcher.compile
+
+    def compile_vectorised(signature):
+        previous = numba.config.SLP_VECTORIZE
+        numba.config.SLP_VECTORIZE = 1
+        try:
+            return compile_one(signature)
+        finally:
+            numba.config.SLP_VECTORIZE = previous
+
+    dispatcher.compile = compile_vectorised

@@ -19,6 +19,16 @@ O(n) (docs/model.md, "The O(n) formulation"):
     than ``MAX_ADAPTIVE_STEPS``, a stiff plant).
 ``max_abs(x, start) -> float``
     ``max |x[start:]|`` (NaN if any entry is NaN): the divergence check.
+
+B independent runs of one robot size at once, one run per vector lane (structure of arrays:
+``x[component, run]`` (2n + 4, B), ``u[joint, run]``, ``coef[COEF_*, run]``; ``half`` is the
+links' half-length, ``geometry[0]``; ``active`` (B,) bool leaves a run alone when False); each
+run's result is the single-run function's, bit for bit, whatever its batch, lane or B:
+
+``rk4_lanes(x, u, w, h, n_steps, coef, half, active)``
+    :func:`rk4_interval` of every active run, ``x`` advanced in place.
+``dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active) -> steps``
+    :func:`dopri_interval` of every active run, ``x`` and ``h`` (B,) advanced in place.
 """
 
 from uwsnake.models._full_kernel import (
@@ -30,13 +40,16 @@ from uwsnake.models._full_kernel import (
     rk4_interval,
     state_derivative,
 )
+from uwsnake.models._lane_integrators import dopri_lanes, rk4_lanes
 
 __all__ = [
     "MAX_ADAPTIVE_STEPS",
     "N_COEF",
     "accelerations_along",
     "dopri_interval",
+    "dopri_lanes",
     "max_abs",
     "rk4_interval",
+    "rk4_lanes",
     "state_derivative",
 ]

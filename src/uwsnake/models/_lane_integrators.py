@@ -1,0 +1,243 @@
+"""RK4 and Dormand-Prince 5(4) intervals of B independent runs, one run per vector lane.
+
+:func:`rk4_lanes` and :func:`dopri_lanes` are :func:`~uwsnake.models._full_kernel.rk4_interval`
+and :func:`~uwsnake.models._full_kernel.dopri_interval` with the state in structure-of-arrays
+form (``x[component, run]``) and the right-hand side of :mod:`uwsnake.models._lane_kernel`.
+Each run keeps its own step, its own accepted and rejected steps and its own stop (a
+non-finite RK4 stage; too many adaptive steps); the runs advance in lock step, a run that has
+finished idling (its lane computes values that are not kept), so a run's result is the
+single-run integrator's, bit for bit, whatever else is in the batch. The batch is taken in
+blocks of :data:`~uwsnake.models._lane_kernel.LANES` runs (the last one padded with copies of
+its first run, inactive), each block integrated on its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uwsnake._compiled import njit
+from uwsnake.models._full_kernel import _DP_A, _DP_B, _DP_E, MAX_ADAPTIVE_STEPS, N_COEF
+from uwsnake.models._lane_kernel import LANES, _lane_workspace, lane_derivative, lane_rows
+
+
+@njit(cache=True, inline="always")
+def _gather(source, start, block):
+    """``block[:, b] = source[:, start + b]``, padding past the last run with run ``start``."""
+    runs = source.shape[1]
+    for i in range(source.shape[0]):
+        for b in range(LANES):
+            block[i, b] = source[i, start + b] if start + b < runs else source[i, start]
+
+
+@njit(cache=True, inline="always")
+def _scatter(block, start, target):
+    """``target[:, start + b] = block[:, b]`` for the block's real runs."""
+    for b in range(min(LANES, target.shape[1] - start)):
+        for i in range(target.shape[0]):
+            target[i, start + b] = block[i, b]
+
+
+@njit(cache=True, inline="always")
+def _going(active, start, going):
+    """``going[0, b]`` = 1.0 for the block's active runs, 0.0 for the others and the padding."""
+    for b in range(LANES):
+        going[0, b] = 1.0 if start + b < active.shape[0] and active[start + b] else 0.0
+
+
+@njit(cache=True)
+def rk4_lanes(x, u, w, h, n_steps, coef, half, active):
+    """``n_steps`` classical RK4 steps of size ``h`` for every ``active`` run, in place.
+
+    ``x``, ``w`` (2n + 4, B), ``u`` (n - 1, B), ``coef`` (N_COEF, B), ``half`` the links'
+    half-length, ``active`` (B,) bool (False: the run is left as it is). A run stops after the
+    step whose result is not finite, as ``rk4_interval`` does; ``active`` is not changed.
+    """
+    for start in range(0, x.shape[1], LANES):
+        _rk4_block(x, u, w, h, n_steps, coef, half, active, start)
+
+
+@njit(cache=True, error_model="numpy", slp=True)
+def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
+    """:func:`rk4_lanes` of the block of :data:`LANES` runs from run ``start``."""
+    size = x_all.shape[0]
+    n = (size - 4) // 2
+    x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
+    k1, k2, k3, k4, tmp = (
+        lane_rows(size),
+        lane_rows(size),
+        lane_rows(size),
+        lane_rows(size),
+        lane_rows(size),
+    )
+    going = lane_rows(1)
+    work, carry = _lane_workspace(n)
+    _gather(x_all, start, x)
+    _gather(u_all, start, u)
+    _gather(w_all, start, w)
+    _gather(coef_all, start, coef)
+    _going(active, start, going)
+    for _ in range(n_steps):
+        # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6)
+        lane_derivative(x, u, w, coef, half, k1, work, carry)
+        for i in range(size):
+            for b in range(LANES):
+                tmp[i, b] = x[i, b] + 0.5 * h * k1[i, b]
+        lane_derivative(tmp, u, w, coef, half, k2, work, carry)
+        for i in range(size):
+            for b in range(LANES):
+                tmp[i, b] = x[i, b] + 0.5 * h * k2[i, b]
+        lane_derivative(tmp, u, w, coef, half, k3, work, carry)
+        for i in range(size):
+            for b in range(LANES):
+                tmp[i, b] = x[i, b] + h * k3[i, b]
+        lane_derivative(tmp, u, w, coef, half, k4, work, carry)
+        for i in range(size):
+            for b in range(LANES):
+                step = x[i, b] + h / 6.0 * (k1[i, b] + 2.0 * k2[i, b] + 2.0 * k3[i, b] + k4[i, b])
+                x[i, b] = step if going[0, b] != 0.0 else x[i, b]
+        anyone = False
+        for b in range(LANES):
+            if going[0, b] != 0.0:
+                for i in range(size):
+                    if not np.isfinite(x[i, b]):
+                        going[0, b] = 0.0
+                        break
+            anyone = anyone or going[0, b] != 0.0
+        if not anyone:
+            break
+    _scatter(x, start, x_all)
+
+
+@njit(cache=True)
+def dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active):
+    """Dormand-Prince 5(4) over ``duration`` for every ``active`` run, in place.
+
+    As ``dopri_interval`` per run (error norm, step control, clipping of the last step):
+    ``x`` (2n + 4, B) is advanced, ``h`` (B,) holds each run's first trial step and receives
+    its next one; the rest as in :func:`rk4_lanes`.
+
+    Returns
+    -------
+    steps : ndarray of int, shape (B,)
+        Accepted steps per run; ``-1`` when more than ``MAX_ADAPTIVE_STEPS`` were needed
+        (then the run's state is NaN); 0 for an inactive run.
+    """
+    runs = x.shape[1]
+    steps = np.zeros(runs, dtype=np.int64)
+    for start in range(0, runs, LANES):
+        _dopri_block(x, u, w, duration, h, rtol, atol, coef, half, active, start, steps)
+    return steps
+
+
+@njit(cache=True, error_model="numpy", slp=True)
+def _dopri_block(
+    x_all, u_all, w_all, duration, h_all, rtol, atol, coef_all, half, active, start, steps_all
+):
+    """:func:`dopri_lanes` of the block of :data:`LANES` runs from run ``start``."""
+    size = x_all.shape[0]
+    n = (size - 4) // 2
+    x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
+    stages = lane_rows(9 * size)
+    work, carry = _lane_workspace(n)
+    _gather(x_all, start, x)
+    _gather(u_all, start, u)
+    _gather(w_all, start, w)
+    _gather(coef_all, start, coef)
+    k = stages.reshape(9, size, LANES)  # k_0..k_6, then y_new and tmp
+    y_new = k[7]
+    tmp = k[8]
+    h = np.empty(LANES)
+    for b in range(LANES):
+        h[b] = h_all[start + b] if start + b < x_all.shape[1] else h_all[start]
+    going = np.zeros(LANES, dtype=np.bool_)
+    for b in range(min(LANES, x_all.shape[1] - start)):
+        going[b] = active[start + b]
+    t = np.zeros(LANES)
+    step = np.empty(LANES)
+    norm = np.empty(LANES)
+    steps = np.zeros(LANES, dtype=np.int64)
+    tries = np.zeros(LANES, dtype=np.int64)
+    last = np.zeros(LANES, dtype=np.bool_)
+    lane_derivative(x, u, w, coef, half, k[0], work, carry)  # u changed: no FSAL across intervals
+    remaining = 0
+    for b in range(LANES):
+        if going[b] and not t[b] < duration:
+            going[b] = False
+        remaining += going[b]
+    while remaining > 0:
+        for b in range(LANES):
+            if not going[b]:
+                step[b] = 0.0
+                continue
+            tries[b] += 1
+            if tries[b] > MAX_ADAPTIVE_STEPS:
+                x[:, b] = np.nan
+                steps[b] = -1
+                going[b] = False
+                step[b] = 0.0
+                continue
+            step[b] = h[b]
+            last[b] = t[b] + step[b] >= duration * (1.0 - 1e-12)
+            if last[b]:
+                step[b] = duration - t[b]
+        for s in range(5):
+            for i in range(size):
+                for b in range(LANES):
+                    total = 0.0
+                    for j in range(s + 1):
+                        total += _DP_A[s, j] * k[j, i, b]
+                    tmp[i, b] = x[i, b] + step[b] * total
+            lane_derivative(tmp, u, w, coef, half, k[s + 1], work, carry)
+        for i in range(size):
+            for b in range(LANES):
+                total = 0.0
+                for j in range(6):
+                    total += _DP_B[j] * k[j, i, b]
+                y_new[i, b] = x[i, b] + step[b] * total
+        lane_derivative(y_new, u, w, coef, half, k[6], work, carry)
+        norm[:] = 0.0
+        for i in range(size):
+            for b in range(LANES):
+                err = 0.0
+                for j in range(7):
+                    err += _DP_E[j] * k[j, i, b]
+                scale = atol + rtol * max(abs(x[i, b]), abs(y_new[i, b]))
+                ratio = step[b] * err / scale
+                norm[b] += ratio * ratio
+        remaining = 0
+        for b in range(LANES):
+            if not going[b]:
+                continue
+            _control(b, x, h, t, step, norm, steps, last, going, k, y_new, duration, size)
+            remaining += going[b]
+    _scatter(x, start, x_all)
+    for b in range(min(LANES, x_all.shape[1] - start)):
+        h_all[start + b] = h[b]
+        steps_all[start + b] = steps[b]
+
+
+@njit(cache=True, inline="always")
+def _control(b, x, h, t, step, norm, steps, last, going, k, y_new, duration, size):
+    """Accept or reject run ``b``'s trial step and choose its next one (Hairer et al. II.4)."""
+    error = np.sqrt(norm[b] / size)
+    if not np.isfinite(error):
+        if step[b] < 1e-14 * max(duration, 1.0):
+            x[:, b] = np.nan
+            steps[b] = -1
+            going[b] = False
+            return
+        h[b] = 0.2 * step[b]
+        return
+    factor = 5.0 if error == 0.0 else min(5.0, max(0.2, 0.9 * error**-0.2))
+    if error <= 1.0:
+        t[b] = duration if last[b] else t[b] + step[b]
+        for i in range(size):
+            x[i, b] = y_new[i, b]
+            k[0, i, b] = k[6, i, b]  # FSAL within the interval
+        steps[b] += 1
+        if not last[b] or factor < 1.0:
+            h[b] = step[b] * factor
+        if not t[b] < duration:
+            going[b] = False
+    else:
+        h[b] = step[b] * min(1.0, factor)
