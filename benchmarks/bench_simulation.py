@@ -26,7 +26,7 @@ from uwsnake.experiments import load_scenario
 from uwsnake.experiments.budget import rk4_step_seconds
 from uwsnake.experiments.scenario import setup_run
 from uwsnake.models import _full_kernel as kernel
-from uwsnake.models.compiled import rk4_interval
+from uwsnake.models.compiled import rk4_interval, rk4_lanes
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import run_simulation
 
@@ -181,6 +181,7 @@ def main() -> dict:
         print(f"    n = {n:3d}: {wall:6.3f} s wall, {10.0 / wall:6.0f}x real time")
     figures.update(kernel_costs())
     figures.update(rhs_per_call())
+    figures.update(lane_costs())
     figures.update(long_robot())
     figures.update(budget_model())
     # a second round a minute after the first (the first is taken at the start): the shared
@@ -274,6 +275,51 @@ def rhs_per_call(n_links: int = 9, calls: int = 2000) -> dict:
         "numpy_peer_rhs_us": 1e6 * best["numpy"],
         "numpy_peer_max_difference": float(gap),
     }
+
+
+#: Batch sizes of the lane kernel's cost row (runs advanced together, one per vector lane).
+LANE_BATCHES = (8, 16, 64)
+
+
+def lane_costs(n_links: int = 9, rounds: int = 2 * TARGET_REPEATS) -> dict:
+    """RK4 steps of B runs in vector lanes (``rk4_lanes``) against one run alone, per run.
+
+    Both advance the same states over the same steps; the rounds interleave the two, so
+    that both see the same load, and each keeps its best.
+    """
+    model, _ = _setup(n_links)
+    rng = np.random.default_rng(3)
+    size, half = model.state_size, model.geometry[0]
+    figures = {}
+    single_best = np.inf
+    steps = 2000
+    x0 = np.concatenate([rng.uniform(-0.3, 0.3, n_links + 2), rng.normal(0, 0.3, n_links + 2)])
+    u, w = np.zeros(n_links - 1), np.zeros(size)
+    rk4_interval(x0, u, w, 1e-4, 1, model.coefficient_vector, model.geometry)
+    for batch in LANE_BATCHES:
+        lanes = np.ascontiguousarray(np.tile(x0[:, None], (1, batch)))
+        coefs = np.ascontiguousarray(np.tile(model.coefficient_vector[:, None], (1, batch)))
+        lane_u, lane_w = np.zeros((n_links - 1, batch)), np.zeros((size, batch))
+        active = np.ones(batch, dtype=np.bool_)
+        rk4_lanes(lanes.copy(), lane_u, lane_w, 1e-4, 1, coefs, half, active)
+        best = np.inf
+        lane_steps = max(50, steps // batch)
+        for _ in range(rounds):
+            start = time.perf_counter()
+            rk4_interval(x0, u, w, 1e-4, steps, model.coefficient_vector, model.geometry)
+            single_best = min(single_best, (time.perf_counter() - start) / steps)
+            state = lanes.copy()
+            start = time.perf_counter()
+            rk4_lanes(state, lane_u, lane_w, 1e-4, lane_steps, coefs, half, active)
+            best = min(best, (time.perf_counter() - start) / (lane_steps * batch))
+        figures[f"lane_rk4_step_us_b{batch}"] = 1e6 * best
+    figures["lane_single_rk4_step_us"] = 1e6 * single_best
+    print(
+        "  one RK4 step per run in vector lanes, n = 9: "
+        + ", ".join(f"B = {b}: {figures[f'lane_rk4_step_us_b{b}']:.3f} us" for b in LANE_BATCHES)
+        + f"; one run alone {1e6 * single_best:.3f} us"
+    )
+    return figures
 
 
 def long_robot() -> dict:
@@ -406,6 +452,23 @@ def rows(figures: dict) -> list[dict]:
                 ratio=dense / new,
                 accuracy=f"relative difference {figures[f'rhs_relative_difference_n{n}']:.0e} "
                 "at the timed state (tests hold it to 1e-10)",
+            )
+        )
+    single = figures["lane_single_rk4_step_us"]
+    for batch in LANE_BATCHES:
+        lane = figures[f"lane_rk4_step_us_b{batch}"]
+        out.append(
+            row(
+                f"one RK4 step per run, n = 9, B = {batch} runs in vector lanes (`rk4_lanes`), "
+                "interleaved best of 10",
+                lane,
+                "us",
+                peer="one run alone (`rk4_interval`)",
+                peer_value=single,
+                ratio=lane / single,
+                target="<= 0.35x" if batch == 16 else None,
+                holds=bool(lane / single <= 0.35) if batch == 16 else None,
+                accuracy="each run bit-identical to it alone (tests/test_lanes.py)",
             )
         )
     cost = figures["pd20_wall_s_n50"] / figures["pd20_wall_s_n9"]

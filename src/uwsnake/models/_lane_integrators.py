@@ -19,6 +19,12 @@ from uwsnake._compiled import njit
 from uwsnake.models._full_kernel import _DP_A, _DP_B, _DP_E, MAX_ADAPTIVE_STEPS, N_COEF
 from uwsnake.models._lane_kernel import LANES, _lane_workspace, lane_derivative, lane_rows
 
+# the stage weights of Dormand-Prince (rows 0..4) and its 5th-order weights (row 5), so that
+# one loop (one call site of the inlined rhs) computes every stage
+_DP_AB = np.zeros((6, 6))
+_DP_AB[:5, :5] = _DP_A
+_DP_AB[5] = _DP_B
+
 
 @njit(cache=True, inline="always")
 def _gather(source, start, block):
@@ -62,13 +68,8 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
     size = x_all.shape[0]
     n = (size - 4) // 2
     x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
-    k1, k2, k3, k4, tmp = (
-        lane_rows(size),
-        lane_rows(size),
-        lane_rows(size),
-        lane_rows(size),
-        lane_rows(size),
-    )
+    k = lane_rows(4 * size).reshape(4, size, LANES)
+    tmp = lane_rows(size)
     going = lane_rows(1)
     work, carry = _lane_workspace(n)
     _gather(x_all, start, x)
@@ -77,23 +78,19 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
     _gather(coef_all, start, coef)
     _going(active, start, going)
     for _ in range(n_steps):
-        # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6)
-        lane_derivative(x, u, w, coef, half, k1, work, carry)
+        # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6);
+        # one call site of the inlined rhs for the four stages (compile time)
+        for stage in range(4):
+            lane_derivative(x if stage == 0 else tmp, u, w, coef, half, k[stage], work, carry)
+            if stage < 3:
+                factor = h if stage == 2 else 0.5 * h
+                for i in range(size):
+                    for b in range(LANES):
+                        tmp[i, b] = x[i, b] + factor * k[stage, i, b]
         for i in range(size):
             for b in range(LANES):
-                tmp[i, b] = x[i, b] + 0.5 * h * k1[i, b]
-        lane_derivative(tmp, u, w, coef, half, k2, work, carry)
-        for i in range(size):
-            for b in range(LANES):
-                tmp[i, b] = x[i, b] + 0.5 * h * k2[i, b]
-        lane_derivative(tmp, u, w, coef, half, k3, work, carry)
-        for i in range(size):
-            for b in range(LANES):
-                tmp[i, b] = x[i, b] + h * k3[i, b]
-        lane_derivative(tmp, u, w, coef, half, k4, work, carry)
-        for i in range(size):
-            for b in range(LANES):
-                step = x[i, b] + h / 6.0 * (k1[i, b] + 2.0 * k2[i, b] + 2.0 * k3[i, b] + k4[i, b])
+                total = k[0, i, b] + 2.0 * k[1, i, b] + 2.0 * k[2, i, b] + k[3, i, b]
+                step = x[i, b] + h / 6.0 * total
                 x[i, b] = step if going[0, b] != 0.0 else x[i, b]
         anyone = False
         for b in range(LANES):
@@ -158,7 +155,7 @@ def _dopri_block(
     steps = np.zeros(LANES, dtype=np.int64)
     tries = np.zeros(LANES, dtype=np.int64)
     last = np.zeros(LANES, dtype=np.bool_)
-    lane_derivative(x, u, w, coef, half, k[0], work, carry)  # u changed: no FSAL across intervals
+    first = -1  # the first pass evaluates k_0 at x (u changed: no FSAL across intervals)
     remaining = 0
     for b in range(LANES):
         if going[b] and not t[b] < duration:
@@ -180,21 +177,19 @@ def _dopri_block(
             last[b] = t[b] + step[b] >= duration * (1.0 - 1e-12)
             if last[b]:
                 step[b] = duration - t[b]
-        for s in range(5):
-            for i in range(size):
-                for b in range(LANES):
-                    total = 0.0
-                    for j in range(s + 1):
-                        total += _DP_A[s, j] * k[j, i, b]
-                    tmp[i, b] = x[i, b] + step[b] * total
-            lane_derivative(tmp, u, w, coef, half, k[s + 1], work, carry)
-        for i in range(size):
-            for b in range(LANES):
-                total = 0.0
-                for j in range(6):
-                    total += _DP_B[j] * k[j, i, b]
-                y_new[i, b] = x[i, b] + step[b] * total
-        lane_derivative(y_new, u, w, coef, half, k[6], work, carry)
+        # k_0 (first pass only), stages 2..6 (tmp), the 5th-order solution (y_new, FSAL): one
+        # call site of the inlined rhs (compile time)
+        for s in range(first, 6):
+            target = x if s < 0 else tmp if s < 5 else y_new
+            if s >= 0:
+                for i in range(size):
+                    for b in range(LANES):
+                        total = 0.0
+                        for j in range(s + 1):
+                            total += _DP_AB[s, j] * k[j, i, b]
+                        target[i, b] = x[i, b] + step[b] * total
+            lane_derivative(target, u, w, coef, half, k[s + 1], work, carry)
+        first = 0
         norm[:] = 0.0
         for i in range(size):
             for b in range(LANES):

@@ -1,0 +1,111 @@
+"""The lane kernels (uwsnake.models.compiled.rk4_lanes, dopri_lanes) against the single-run ones.
+
+A run's result must not depend on its batch, its lane or B: bit for bit the single-run
+kernel's (rk4_interval, dopri_interval), whatever runs sit beside it, including runs that stop
+(a non-finite state) and runs left inactive.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uwsnake import FullModel, SnakeParams
+from uwsnake.models.compiled import dopri_interval, dopri_lanes, rk4_interval, rk4_lanes
+
+
+def _runs(n_links, count, seed):
+    """``count`` runs of one robot size: states, torques, rate terms, coefficients (one a row)."""
+    rng = np.random.default_rng(seed)
+    base = SnakeParams.paper().replace(n_links=n_links)
+    model = FullModel(base)
+    states = np.array(
+        [
+            np.concatenate([rng.uniform(-1, 1, n_links + 2), rng.normal(0, 1, n_links + 2)])
+            for _ in range(count)
+        ]
+    )
+    torques = rng.normal(0.0, 1.0, (count, n_links - 1))
+    rates = rng.normal(0.0, 0.1, (count, 2 * n_links + 4))
+    coefs = np.array(
+        [
+            model.coefficients(
+                base.replace(
+                    c_n=base.c_n * rng.uniform(0.7, 1.3),
+                    mu_t=rng.uniform(0.0, 0.2),
+                    current=tuple(rng.uniform(-0.2, 0.2, 2)),
+                )
+            )
+            for _ in range(count)
+        ]
+    )
+    return model, states, torques, rates, coefs
+
+
+def _lanes(rows):
+    """Runs as rows -> the lane layout (component, run), contiguous."""
+    return np.array(rows.T, order="C")  # a copy: the kernels advance it in place
+
+
+@pytest.mark.parametrize(("n_links", "count"), [(2, 3), (9, 1), (9, 13), (20, 9)])
+def test_rk4_lanes_are_the_single_run_kernel_bit_for_bit(n_links, count):
+    model, states, torques, rates, coefs = _runs(n_links, count, seed=count)
+    x = _lanes(states)
+    active = np.ones(count, dtype=np.bool_)
+    active[count // 2] = count == 1  # one run left alone (unless it is the only one)
+    rk4_lanes(x, _lanes(torques), _lanes(rates), 2e-3, 7, _lanes(coefs), model.geometry[0], active)
+    for j in range(count):
+        expected = (
+            rk4_interval(states[j], torques[j], rates[j], 2e-3, 7, coefs[j], model.geometry)
+            if active[j]
+            else states[j]
+        )
+        assert np.array_equal(x[:, j], expected), j
+
+
+def test_a_run_s_bits_do_not_depend_on_its_lane_or_batch():
+    model, states, torques, rates, coefs = _runs(9, 11, seed=4)
+    half = model.geometry[0]
+    results = []
+    for order in (np.arange(11), np.arange(11)[::-1], np.roll(np.arange(11), 5)):
+        x = _lanes(states[order])
+        h = np.full(11, 0.01)
+        dopri_lanes(
+            x, _lanes(torques[order]), _lanes(rates[order]), 0.02, h, 1e-8, 1e-10,
+            _lanes(coefs[order]), half, np.ones(11, dtype=np.bool_),
+        )  # fmt: skip
+        results.append(x[:, np.argsort(order)])
+    assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], results[2])
+
+
+@pytest.mark.parametrize(("n_links", "count"), [(3, 5), (9, 17)])
+def test_dopri_lanes_are_the_single_run_integrator_bit_for_bit(n_links, count):
+    model, states, torques, rates, coefs = _runs(n_links, count, seed=10 + count)
+    x = _lanes(states)
+    h = np.linspace(0.002, 0.02, count)  # each run its own trial step, so their steps differ
+    first = h.copy()
+    steps = dopri_lanes(
+        x, _lanes(torques), _lanes(rates), 0.03, h, 1e-9, 1e-11, _lanes(coefs),
+        model.geometry[0], np.ones(count, dtype=np.bool_),
+    )  # fmt: skip
+    assert len(set(steps.tolist())) > 1  # the runs took different numbers of steps
+    for j in range(count):
+        y, h_next, taken = dopri_interval(
+            states[j], torques[j], rates[j], 0.03, first[j], 1e-9, 1e-11, coefs[j],
+            model.geometry,
+        )  # fmt: skip
+        assert np.array_equal(x[:, j], y) and h[j] == h_next and steps[j] == taken, j
+
+
+def test_a_run_that_blows_up_stops_as_alone_and_leaves_the_others():
+    model, states, torques, rates, coefs = _runs(9, 4, seed=1)
+    torques[2] = 1e200  # this run's state overflows in the first steps
+    x = _lanes(states)
+    rk4_lanes(x, _lanes(torques), _lanes(rates), 1e-3, 20, _lanes(coefs), model.geometry[0],
+              np.ones(4, dtype=np.bool_))  # fmt: skip
+    for j in range(4):
+        expected = rk4_interval(
+            states[j], torques[j], rates[j], 1e-3, 20, coefs[j], model.geometry
+        )
+        assert np.array_equal(x[:, j], expected, equal_nan=True), j
+    assert not np.all(np.isfinite(x[:, 2])) and np.all(np.isfinite(x[:, [0, 1, 3]]))
