@@ -134,24 +134,23 @@ def _dopri_block(
     size = x_all.shape[0]
     n = (size - 4) // 2
     x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
-    stages = lane_rows(9 * size)
+    stages = lane_rows(7 * size)
+    y_new, tmp = lane_rows(size), lane_rows(size)  # apart from k: LLVM sees they alias nothing
     work, carry = _lane_workspace(n)
     _gather(x_all, start, x)
     _gather(u_all, start, u)
     _gather(w_all, start, w)
     _gather(coef_all, start, coef)
-    k = stages.reshape(9, size, LANES)  # k_0..k_6, then y_new and tmp
-    y_new = k[7]
-    tmp = k[8]
-    h = np.empty(LANES)
+    k = stages.reshape(7, size, LANES)  # k_0..k_6
+    total = lane_rows(1)
+    per_run = lane_rows(4)  # h, t, step, norm of each run, on the stack (alias nothing)
+    h, t, step, norm = per_run[0], per_run[1], per_run[2], per_run[3]
+    t[:] = 0.0
     for b in range(LANES):
         h[b] = h_all[start + b] if start + b < x_all.shape[1] else h_all[start]
     going = np.zeros(LANES, dtype=np.bool_)
     for b in range(min(LANES, x_all.shape[1] - start)):
         going[b] = active[start + b]
-    t = np.zeros(LANES)
-    step = np.empty(LANES)
-    norm = np.empty(LANES)
     steps = np.zeros(LANES, dtype=np.int64)
     tries = np.zeros(LANES, dtype=np.int64)
     last = np.zeros(LANES, dtype=np.bool_)
@@ -184,20 +183,26 @@ def _dopri_block(
             if s >= 0:
                 for i in range(size):
                     for b in range(LANES):
-                        total = 0.0
-                        for j in range(s + 1):
-                            total += _DP_AB[s, j] * k[j, i, b]
-                        target[i, b] = x[i, b] + step[b] * total
+                        total[0, b] = 0.0
+                    for j in range(s + 1):  # the runs innermost: each run's sum in order of j
+                        weight = _DP_AB[s, j]
+                        for b in range(LANES):
+                            total[0, b] += weight * k[j, i, b]
+                    for b in range(LANES):
+                        target[i, b] = x[i, b] + step[b] * total[0, b]
             lane_derivative(target, u, w, coef, half, k[s + 1], work, carry)
         first = 0
         norm[:] = 0.0
         for i in range(size):
             for b in range(LANES):
-                err = 0.0
-                for j in range(7):
-                    err += _DP_E[j] * k[j, i, b]
+                total[0, b] = 0.0
+            for j in range(7):
+                weight = _DP_E[j]
+                for b in range(LANES):
+                    total[0, b] += weight * k[j, i, b]
+            for b in range(LANES):
                 scale = atol + rtol * max(abs(x[i, b]), abs(y_new[i, b]))
-                ratio = step[b] * err / scale
+                ratio = step[b] * total[0, b] / scale
                 norm[b] += ratio * ratio
         remaining = 0
         for b in range(LANES):

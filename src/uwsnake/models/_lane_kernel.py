@@ -86,6 +86,8 @@ _CARRY_ROWS = 24
 
 #: Runs per block: the lanes of one AVX-512 register of doubles.
 LANES = 8
+#: Most links a lane kernel takes: a block's arrays live on the stack (about 2 kB per link).
+MAX_LANE_LINKS = 64
 
 
 @intrinsic

@@ -23,7 +23,8 @@ O(n) (docs/model.md, "The O(n) formulation"):
 B independent runs of one robot size at once, one run per vector lane (structure of arrays:
 ``x[component, run]`` (2n + 4, B), ``u[joint, run]``, ``coef[COEF_*, run]``; ``half`` is the
 links' half-length, ``geometry[0]``; ``active`` (B,) bool leaves a run alone when False); each
-run's result is the single-run function's, bit for bit, whatever its batch, lane or B:
+run's result is the single-run function's, bit for bit, whatever its batch, lane or B
+(robots of at most ``MAX_LANE_LINKS`` links: a block of runs is kept on the stack):
 
 ``rk4_lanes(x, u, w, h, n_steps, coef, half, active)``
     :func:`rk4_interval` of every active run, ``x`` advanced in place.
@@ -41,9 +42,11 @@ from uwsnake.models._full_kernel import (
     state_derivative,
 )
 from uwsnake.models._lane_integrators import dopri_lanes, rk4_lanes
+from uwsnake.models._lane_kernel import MAX_LANE_LINKS
 
 __all__ = [
     "MAX_ADAPTIVE_STEPS",
+    "MAX_LANE_LINKS",
     "N_COEF",
     "accelerations_along",
     "dopri_interval",

@@ -15,7 +15,14 @@ import numpy as np
 
 from uwsnake._compiled import njit
 from uwsnake.control.base import LinearForm
-from uwsnake.models.compiled import dopri_interval, max_abs, rk4_interval
+from uwsnake.models.compiled import (
+    MAX_LANE_LINKS,
+    dopri_interval,
+    dopri_lanes,
+    max_abs,
+    rk4_interval,
+    rk4_lanes,
+)
 from uwsnake.models.full import FullModel
 from uwsnake.progress import progress_bar
 from uwsnake.sim.actuators import actuator_stage
@@ -93,6 +100,7 @@ def _run_batch(
     rate_step,
     efficiency,
     max_rate,
+    lanes,
     states,
     outputs,
     diverged,
@@ -109,7 +117,9 @@ def _run_batch(
     ``diverged[j] >= 0`` marks a run that diverged (it is skipped). ``outputs`` rows are
     ``[u; s]``: the recorded torque and the logged signals. The runs advance together, a
     sample at a time, so the controller's products serve all of them at once
-    (:func:`_affine_into`); each run's arithmetic is that of a run alone.
+    (:func:`_affine_into`), and their plants in vector lanes when ``lanes`` holds the lane
+    buffers of :func:`_integrate_lanes` (None: one run at a time); each run's arithmetic is
+    that of a run alone.
     """
     n_batch, size = states.shape[0], states.shape[2]
     n = geometry.shape[0]
@@ -170,33 +180,76 @@ def _run_batch(
                 continue
             for i in range(q):
                 z_now[j, i] = z_next[i, j]
-            # 5, 7. disturbance held, plant integrated to the next sample
+            # 5. disturbance held over the sample
             if disturbed:
                 for i in range(k):
                     delivered[j, i] += torque_d[j, r - base, i]
-            rate = rate_d[j, r - base] if disturbed else no_rate
-            if adaptive:  # the integrators return a new state; x_now[j] is updated below
-                x, h_now[j], steps = dopri_interval(
-                    x_now[j],
-                    delivered[j],
-                    rate,
-                    sample_time,
-                    h_now[j],
-                    rtol,
-                    atol,
-                    coefs[j],
-                    geometry,
-                )
-                stiff[j] = steps < 0
-            else:
-                h = sample_time / substeps
-                x = rk4_interval(x_now[j], delivered[j], rate, h, substeps, coefs[j], geometry)
-            for i in range(size):
-                x_now[j, i] = x[i]
-            if not max_abs(x, n + 2) <= max_rate:
+        if lanes is not None:  # 7. every run's plant at once, one per vector lane
+            _integrate_lanes(
+                x_now, delivered, rate_d, r - base, h_now, lanes, diverged, stiff,
+                sample_time, substeps, adaptive, rtol, atol, geometry,
+            )  # fmt: skip
+        for j in range(n_batch):
+            if diverged[j] >= 0:
+                continue
+            if lanes is None:  # 7. the plant integrated to the next sample
+                rate = rate_d[j, r - base] if disturbed else no_rate
+                if adaptive:  # the integrators return a new state
+                    x, h_now[j], steps = dopri_interval(
+                        x_now[j],
+                        delivered[j],
+                        rate,
+                        sample_time,
+                        h_now[j],
+                        rtol,
+                        atol,
+                        coefs[j],
+                        geometry,
+                    )
+                    stiff[j] = steps < 0
+                else:
+                    h = sample_time / substeps
+                    x = rk4_interval(x_now[j], delivered[j], rate, h, substeps, coefs[j], geometry)
+                for i in range(size):
+                    x_now[j, i] = x[i]
+            if not max_abs(x_now[j], n + 2) <= max_rate:
                 diverged[j] = r
                 states[j, r + 1 - base :] = np.nan
                 outputs[j, r + 1 - base :] = np.nan
+
+
+@njit(cache=True)
+def _integrate_lanes(
+    x_now, delivered, rate_d, row, h_now, lanes, diverged, stiff, sample_time, substeps,
+    adaptive, rtol, atol, geometry,
+):  # fmt: skip
+    """Step 7 of :func:`_run_batch` for every run that has not diverged, in vector lanes.
+
+    ``lanes = (x, u, w, coef)`` holds the lane-layout buffers (``coef`` (N_COEF, B) filled
+    once per chunk); each run's result is that of the single-run integrator, bit for bit.
+    """
+    x, u, w, coef = lanes
+    n_batch, size = x_now.shape
+    disturbed = rate_d.shape[1] > 0
+    active = np.empty(n_batch, dtype=np.bool_)
+    for j in range(n_batch):
+        active[j] = diverged[j] < 0
+        for i in range(size):
+            x[i, j] = x_now[j, i]
+            w[i, j] = rate_d[j, row, i] if disturbed else 0.0
+        for i in range(delivered.shape[1]):
+            u[i, j] = delivered[j, i]
+    if adaptive:
+        steps = dopri_lanes(x, u, w, sample_time, h_now, rtol, atol, coef, geometry[0], active)
+        for j in range(n_batch):
+            if active[j]:
+                stiff[j] = steps[j] < 0
+    else:
+        rk4_lanes(x, u, w, sample_time / substeps, substeps, coef, geometry[0], active)
+    for j in range(n_batch):
+        if active[j]:
+            for i in range(size):
+                x_now[j, i] = x[i, j]
 
 
 #: Work of one compiled chunk, in RK4 steps of a 9-link robot (~0.2 s of wall time).
@@ -261,6 +314,15 @@ def run_chunks(
         np.full(n_batch, sample_time),
     )
     patterns = (sparse_rows(form.A, form.B), sparse_rows(form.C, form.D))  # [A B], [C D]
+    lanes = None  # one run alone: the single-run integrators (no lane padding)
+    if n_batch > 1 and n <= MAX_LANE_LINKS:
+        size = model.state_size
+        lanes = (
+            np.empty((size, n_batch)),
+            np.empty((n - 1, n_batch)),
+            np.empty((size, n_batch)),
+            np.ascontiguousarray(np.asarray(coefficients, dtype=float).T),
+        )
     chunk = chunk_rows(n, n_batch, substeps)
     bar = progress_bar(rows - 1, unit="T", show=progress)  # sample periods, as the Python loop
     start = 0
@@ -291,6 +353,7 @@ def run_chunks(
                 stage.rate_step,
                 stage.efficiency,
                 max_rate,
+                lanes,
                 states,
                 outputs,
                 diverged,
