@@ -149,8 +149,8 @@ def rows(single: dict, skipped: str | None, vector: dict) -> list[dict]:
                 "env-steps/s",
                 peer="`make_vec` N = 1",
                 peer_value=vector[1],
-                target=">= 2x" if n == BATCHES[-1] else None,
-                holds=vector[n] >= 2.0 * vector[1] if n == BATCHES[-1] else None,
+                target=">= 20x" if n == BATCHES[-1] else None,
+                holds=vector[n] >= 20.0 * vector[1] if n == BATCHES[-1] else None,
                 accuracy="each row bit-identical to a single env (tests/test_envs_vector.py)",
             )
         )

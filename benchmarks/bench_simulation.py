@@ -31,10 +31,10 @@ from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import run_simulation
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+from peers.numpy_model import NumpyModel  # noqa: E402  (vectorised numpy, tests/test_peers.py)
 from performance_page import row  # noqa: E402
 
 import dense_kernel  # noqa: E402  (the former O(n^3) kernel, kept as the tests' oracle)
-from peers.numpy_model import NumpyModel  # noqa: E402  (vectorised plain numpy, tests/test_peers.py)
 
 DURATION = 120.0
 PERIOD = 0.01

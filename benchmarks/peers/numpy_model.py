@@ -7,7 +7,8 @@ the added mass and added inertia moved to the left-hand side, solved for the acc
 ``S = diag(sin theta)``, ``C = diag(cos theta)``, ``K = A^T (D D^T)^-1 D`` and the link CMs
 ``X = -l K^T cos theta + e p_x``, ``Y = -l K^T sin theta + e p_y`` (the paper's conventions):
 
-    Xdd = l K^T (S ddtheta + C dtheta^2) + e ddp_x,   Ydd = l K^T (-C ddtheta + S dtheta^2) + e ddp_y
+    Xdd = l K^T (S ddtheta + C dtheta^2) + e ddp_x
+    Ydd = l K^T (-C ddtheta + S dtheta^2) + e ddp_y
     J ddtheta + l S K (m Xdd - f_x) - l C K (m Ydd - f_y) - tau = D^T u       (torque balance)
     e^T (m Xdd - f_x) = 0,  e^T (m Ydd - f_y) = 0                             (force balance)
 

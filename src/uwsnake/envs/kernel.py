@@ -23,7 +23,7 @@ import numpy as np
 
 from uwsnake._compiled import njit
 from uwsnake.envs.spaces import MAX_RATE, POSITION_BOUND
-from uwsnake.models.compiled import max_abs, rk4_interval
+from uwsnake.models.compiled import MAX_LANE_LINKS, max_abs, rk4_interval, rk4_lanes
 from uwsnake.sim.actuators import actuator_stage
 
 __all__ = [
@@ -234,13 +234,36 @@ def _diverged(x, max_rate):
 
 
 @njit(cache=True)
+def _held_command(action, centre, half, command):
+    """The held torque ``centre + half clip(a, -1, 1)`` of an action (the env's scale)."""
+    for i in range(action.shape[0]):
+        command[i] = centre[i] + half[i] * min(max(action[i], -1.0), 1.0)
+
+
+@njit(cache=True)
+def _pd_command(x, gain, angles, rates, v, command):
+    """The joint PD's torque ``u = D v`` at state ``x`` and one reference sample."""
+    n = (x.shape[0] - 4) // 2
+    k = n - 1
+    for i in range(k):  # v = [phi; dphi; phi_ref; dphi_ref] (JointPD's LinearForm input)
+        v[i] = x[i] - x[i + 1]
+        v[k + i] = x[n + 2 + i] - x[n + 3 + i]
+        v[2 * k + i] = angles[i]
+        v[3 * k + i] = rates[i]
+    for i in range(k):  # u = D v (the static gain of LinearForm)
+        acc = 0.0
+        for c in range(4 * k):
+            acc += gain[i, c] * v[c]
+        command[i] = acc
+
+
+@njit(cache=True)
 def _torque_period(x, action, centre, half, actuators, count, limited, delivered, model, h, sub):
     """One sample of the held torque ``centre + half clip(a)``: (state, effort ``sum(u^2)``)."""
     limit, rate_step, efficiency, previous, queue = actuators
     no_rate, coef, geometry = model
     command = np.empty(action.shape[0])
-    for i in range(action.shape[0]):
-        command[i] = centre[i] + half[i] * min(max(action[i], -1.0), 1.0)
+    _held_command(action, centre, half, command)
     actuator_stage(
         command, limit, rate_step, efficiency, previous, queue, count, limited, delivered
     )
@@ -263,16 +286,7 @@ def _gait_period(x, gain, angles, rates, actuators, count, limited, delivered, m
     effort = 0.0
     samples = angles.shape[0]
     for j in range(samples):
-        for i in range(k):  # v = [phi; dphi; phi_ref; dphi_ref] (JointPD's LinearForm input)
-            v[i] = x[i] - x[i + 1]
-            v[k + i] = x[n + 2 + i] - x[n + 3 + i]
-            v[2 * k + i] = angles[j, i]
-            v[3 * k + i] = rates[j, i]
-        for i in range(k):  # u = D v (the static gain of LinearForm)
-            acc = 0.0
-            for c in range(4 * k):
-                acc += gain[i, c] * v[c]
-            command[i] = acc
+        _pd_command(x, gain, angles[j], rates[j], v, command)
         actuator_stage(
             command, limit, rate_step, efficiency, previous, queue, count + j, limited, delivered
         )
@@ -292,7 +306,12 @@ def step_rows(actions, active, states, counts, torque, memory, shared, settings,
     memory of each row; ``shared = (centre, half, limit, rate_step, efficiency, gain,
     ref_angles, ref_rates, coef, geometry)``: the action scale, the actuator stage's arrays,
     the PD gain and each row's reference table (gait), the plant's coefficients and geometry.
+    Two rows or more advance together, their plants in vector lanes (:func:`_step_lanes`);
+    each row's numbers are those of the row alone.
     """
+    if states.shape[0] > 1 and (states.shape[1] - 4) // 2 <= MAX_LANE_LINKS:
+        _step_lanes(actions, active, states, counts, torque, memory, shared, settings, obs, facts)
+        return
     previous, queue = memory
     centre, half, limit, rate_step, efficiency, gain, ref_angles, ref_rates, coef, geometry = (
         shared
@@ -343,3 +362,76 @@ def step_rows(actions, active, states, counts, torque, memory, shared, settings,
         counts[b] += done
         states[b] = x
         conclude(before, states[b], effort, diverged, settings, obs[b], facts[b])
+
+
+@njit(cache=True)
+def _step_lanes(actions, active, states, counts, torque, memory, shared, settings, obs, facts):
+    """:func:`step_rows` with every active row's plant integrated at once (``rk4_lanes``).
+
+    The order of a sample and every row's arithmetic are those of ``_torque_period`` and
+    ``_gait_period``; only the plants of the rows advance together, one per vector lane.
+    """
+    previous, queue = memory
+    centre, half, limit, rate_step, efficiency, gain, ref_angles, ref_rates, coef, geometry = (
+        shared
+    )
+    rows, size = states.shape
+    k = torque.shape[1]
+    gait = settings[SET_GAIT] != 0.0
+    max_rate = settings[SET_MAX_RATE]
+    samples = ref_angles.shape[1] if gait else 1
+    n_steps = 1 if gait else int(settings[SET_SUBSTEPS])  # a gait step: one RK4 step a sample
+    before = states.copy()
+    x, u = np.empty((size, rows)), np.empty((k, rows))
+    w = np.zeros((size, rows))
+    coefs = np.empty((coef.shape[0], rows))
+    for b in range(rows):
+        coefs[:, b] = coef
+    going = active.copy()
+    diverged = np.zeros(rows, dtype=np.bool_)
+    done = np.zeros(rows, dtype=np.int64)
+    effort = np.zeros(rows)
+    v, command, delivered = np.empty(4 * k), np.empty(k), np.empty(k)
+    for j in range(samples):
+        for b in range(rows):
+            if not going[b]:
+                continue
+            if gait:
+                _pd_command(states[b], gain, ref_angles[b, j], ref_rates[b, j], v, command)
+            else:
+                _held_command(actions[b], centre, half, command)
+            actuator_stage(
+                command,
+                limit,
+                rate_step,
+                efficiency,
+                previous[b],
+                queue[b],
+                counts[b] + j,
+                torque[b],
+                delivered,
+            )
+            effort[b] += sum_squares(torque[b])
+            for i in range(size):
+                x[i, b] = states[b, i]
+            for i in range(k):
+                u[i, b] = delivered[i]
+        rk4_lanes(x, u, w, settings[SET_STEP], n_steps, coefs, geometry[0], going)
+        for b in range(rows):
+            if not going[b]:
+                continue
+            if _diverged(x[:, b], max_rate):  # the state stays at the start of the step
+                diverged[b] = True
+                going[b] = False
+                continue
+            for i in range(size):
+                states[b, i] = x[i, b]
+            done[b] += 1
+    for b in range(rows):
+        if not active[b]:
+            continue
+        if diverged[b]:
+            states[b] = before[b]
+        mean = effort[b] / (done[b] + 1) if diverged[b] else effort[b] / samples
+        counts[b] += done[b]
+        conclude(before[b], states[b], mean, diverged[b], settings, obs[b], facts[b])
