@@ -13,7 +13,7 @@ from uwsnake.control import (
 from uwsnake.experiments import load_scenario, run_scenario
 from uwsnake.experiments.batch import run_scenarios
 from uwsnake.models.simplified import SimplifiedModel
-from uwsnake.sim.batch_runs import simulate_batch
+from uwsnake.sim._batch_runs import simulate_batch
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.paper_cases import PaperCaseDisturbance
 

@@ -109,3 +109,10 @@ def test_a_run_that_blows_up_stops_as_alone_and_leaves_the_others():
         )
         assert np.array_equal(x[:, j], expected, equal_nan=True), j
     assert not np.all(np.isfinite(x[:, 2])) and np.all(np.isfinite(x[:, [0, 1, 3]]))
+
+
+def test_the_old_batch_module_still_answers_with_a_deprecation_warning():
+    from uwsnake.sim import _batch_runs, batch_runs
+
+    with pytest.warns(DeprecationWarning, match="uwsnake.sim.batch_runs.simulate_batch"):
+        assert batch_runs.simulate_batch is _batch_runs.simulate_batch

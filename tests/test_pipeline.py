@@ -14,7 +14,7 @@ from uwsnake.sim import (
     compiled_obstacles,
     run_many,
 )
-from uwsnake.sim.batch_runs import simulate_batch
+from uwsnake.sim._batch_runs import simulate_batch
 
 PARAMS = SnakeParams.paper()
 MODEL = FullModel(PARAMS)

@@ -290,7 +290,7 @@ def run_chunks(
     reference vectors (c, m_w) and the disturbances (B, c, n - 1), (B, c, 2n + 4) (shapes
     (B, 0, .) for none); ``sink(start, states, outputs)`` takes the chunk's rows (B, c, 2n + 4)
     and (B, c, p) (``[u; s]``; NaN after a divergence). The rest as in
-    :func:`uwsnake.sim.batch_runs.run_linear_form`.
+    :func:`uwsnake.sim._batch_runs.run_linear_form`.
 
     Returns
     -------
