@@ -47,6 +47,7 @@ LONG_SAMPLES = 1000
 WORKERS = (1, 2)
 REPEATS = 3
 TARGET = 1.6  # the sweep on 2 workers against one warm run (issue 11)
+LONG_TARGET = 4.0  # the 1000-sample command against 1000 warm runs in one process (issue 23)
 
 
 def _scenario():
@@ -183,6 +184,7 @@ def rows(figures: dict) -> list[dict]:
     workload = f"{SAMPLES} x {DURATION:g} s {SCENARIO}"
     ratio = two["sim_s_per_wall_s"] / warm["sim_s_per_wall_s"]
     accuracy = "samples bit-identical for any number of workers and batch size"
+    long_run = figures["command_line_2_workers_long"]["sim_s_per_wall_s"]
     return [
         row(
             f"sweep on 2 workers ({workload}), best of {REPEATS}",
@@ -215,10 +217,12 @@ def rows(figures: dict) -> list[dict]:
         row(
             f"`uwsnake sweep` end to end, 2 workers ({LONG_SAMPLES} x {DURATION:g} s "
             f"{SCENARIO}, as above), once",
-            figures["command_line_2_workers_long"]["sim_s_per_wall_s"],
+            long_run,
             unit,
             peer="one warm run",
             peer_value=warm["sim_s_per_wall_s"],
+            target=f">= {LONG_TARGET:g}x",
+            holds=long_run >= LONG_TARGET * warm["sim_s_per_wall_s"],
         ),
     ]
 
