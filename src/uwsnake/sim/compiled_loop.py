@@ -134,6 +134,10 @@ def _run_batch(
     delivered = np.empty((n_batch, k))
     no_rate = np.zeros(size)
     disturbed = torque_d.shape[1] > 0
+    for j in range(n_batch):  # a run that diverged in an earlier chunk: NaN rows
+        if diverged[j] >= 0:
+            states[j] = np.nan
+            outputs[j] = np.nan
     for r in range(start, stop):
         # 1-2. reference and measured joint state [phi; dphi] = [D theta; D dtheta]
         for j in range(n_batch):
@@ -330,8 +334,9 @@ def run_chunks(
         for start, stop in spans(rows, chunk):  # Python sees Ctrl-C (and shows progress) between
             bar.update(max(0, min(stop, rows - 1) - start))
             w, torque_d, rate_d = inputs(start, stop)
-            states = np.full((n_batch, stop - start, model.state_size), np.nan)
-            outputs = np.full((n_batch, stop - start, form.C.shape[0]), np.nan)
+            # every row is written by the loop (NaN for the runs that diverged), so no fill
+            states = np.empty((n_batch, stop - start, model.state_size))
+            outputs = np.empty((n_batch, stop - start, form.C.shape[0]))
             _run_batch(
                 *loop_state,
                 start,
