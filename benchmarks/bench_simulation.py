@@ -8,7 +8,6 @@ paper Case 1 (the L1 controller) in real time.
 
 from __future__ import annotations
 
-import functools
 import os
 import pathlib
 import subprocess
@@ -27,14 +26,14 @@ from uwsnake.experiments import load_scenario
 from uwsnake.experiments.assembly import setup_run
 from uwsnake.experiments.budget import rk4_step_seconds
 from uwsnake.models import _full_kernel as kernel
-from uwsnake.models.compiled import rk4_interval
+from uwsnake.models.compiled import rk4_interval, rk4_lanes
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import run_simulation
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests" / "oracles"))
 import dense_kernel  # noqa: E402  (the former O(n^3) kernel, kept as the tests' oracle)
+from peers.numpy_model import NumpyModel  # noqa: E402  (vectorised numpy, tests/test_peers.py)
 from performance_page import row  # noqa: E402
-from reference_model import reference_rhs  # noqa: E402  (plain numpy, maximal coordinates)
 
 DURATION = 120.0
 PERIOD = 0.01
@@ -56,7 +55,7 @@ def by_hand(model: FullModel, gait, duration: float, rhs=None) -> np.ndarray:
     """The MATLAB-style way: solve_ivp RK45 (rtol 1e-6) restarted every sample, torque held.
 
     ``rhs(t, x, u)`` defaults to uwsnake's compiled ``model.rhs`` (the favourable case for the
-    by-hand way); a plain-numpy right-hand side is what a user would write.
+    by-hand way); the vectorised numpy peer (benchmarks/peers/) is what a user would write.
     """
     rhs = model.rhs if rhs is None else rhs
     controller = JointPD(model.n_links, PERIOD)
@@ -111,7 +110,7 @@ def main() -> dict:
         substeps=2,
     )
     hand, wall_hand = _timed(by_hand, model, gait, DURATION)
-    numpy_rhs = functools.partial(lambda t, x, u, p: reference_rhs(p, x, u), p=model.params)
+    numpy_rhs = NumpyModel(model.params).rhs
     hand_numpy, wall_numpy = _timed(by_hand, model, gait, DURATION, numpy_rhs, repeats=1)
     exact, wall_exact = _timed(
         simulate,
@@ -161,7 +160,7 @@ def main() -> dict:
         f"{DURATION / wall_python:.0f}x real time"
     )
     print("  by hand (solve_ivp RK45 rtol 1e-6 restarted each T):")
-    for label, wall in (("uwsnake's compiled rhs", wall_hand), ("a plain-numpy rhs", wall_numpy)):
+    for label, wall in (("uwsnake's compiled rhs", wall_hand), ("the numpy peer rhs", wall_numpy)):
         print(f"    with {label:22s}: {wall:7.2f} s wall, {wall / wall_fast:6.1f}x slower")
     print(
         f"  max joint-angle error vs DOP853 rtol 1e-11 ({wall_exact:.1f} s): "
@@ -180,6 +179,8 @@ def main() -> dict:
         figures[f"real_time_factor_n{n}"] = 10.0 / wall
         print(f"    n = {n:3d}: {wall:6.3f} s wall, {10.0 / wall:6.0f}x real time")
     figures.update(kernel_costs())
+    figures.update(rhs_per_call())
+    figures.update(lane_costs())
     figures.update(long_robot())
     figures.update(budget_model())
     # a second round a minute after the first (the first is taken at the start): the shared
@@ -242,6 +243,81 @@ def kernel_costs() -> dict:
             f"    n = {n:3d}: {1e6 * best['new']:6.3f} us, dense {1e6 * best['dense']:7.3f} us "
             f"({best['dense'] / best['new']:.1f}x)"
         )
+    return figures
+
+
+def rhs_per_call(n_links: int = 9, calls: int = 2000) -> dict:
+    """One right-hand side called from Python: ``FullModel.rhs`` and the numpy peer, per call.
+
+    The by-hand loop calls its right-hand side this way (from ``solve_ivp``), so this is the
+    cost that loop pays per evaluation with each of them; interleaved, best of several.
+    """
+    model, _ = _setup(n_links)
+    peer = NumpyModel(model.params)
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.uniform(-1, 1, n_links + 2), rng.normal(0, 1, n_links + 2)])
+    u = rng.normal(0.0, 1.0, n_links - 1)
+    gap = np.max(np.abs(peer.rhs(0.0, x, u) - model.rhs(0.0, x, u)))
+    best = {"uwsnake": np.inf, "numpy": np.inf}
+    for _ in range(TARGET_REPEATS):
+        for name, rhs in (("uwsnake", model.rhs), ("numpy", peer.rhs)):
+            start = time.perf_counter()
+            for _ in range(calls):
+                rhs(0.0, x, u)
+            best[name] = min(best[name], (time.perf_counter() - start) / calls)
+    print(
+        f"  one rhs called from Python, n = {n_links}: FullModel.rhs {1e6 * best['uwsnake']:.2f} "
+        f"us, the numpy peer {1e6 * best['numpy']:.1f} us (max difference {gap:.1e})"
+    )
+    return {
+        "python_rhs_us": 1e6 * best["uwsnake"],
+        "numpy_peer_rhs_us": 1e6 * best["numpy"],
+        "numpy_peer_max_difference": float(gap),
+    }
+
+
+#: Batch sizes of the lane kernel's cost row (runs advanced together, one per vector lane).
+LANE_BATCHES = (8, 16, 64)
+
+
+def lane_costs(n_links: int = 9, rounds: int = 2 * TARGET_REPEATS) -> dict:
+    """RK4 steps of B runs in vector lanes (``rk4_lanes``) against one run alone, per run.
+
+    Both advance the same states over the same steps; the rounds interleave the two, so
+    that both see the same load, and each keeps its best.
+    """
+    model, _ = _setup(n_links)
+    rng = np.random.default_rng(3)
+    size, half = model.state_size, model.geometry[0]
+    figures = {}
+    single_best = np.inf
+    steps = 2000
+    x0 = np.concatenate([rng.uniform(-0.3, 0.3, n_links + 2), rng.normal(0, 0.3, n_links + 2)])
+    u, w = np.zeros(n_links - 1), np.zeros(size)
+    rk4_interval(x0, u, w, 1e-4, 1, model.coefficient_vector, model.geometry)
+    for batch in LANE_BATCHES:
+        lanes = np.ascontiguousarray(np.tile(x0[:, None], (1, batch)))
+        coefs = np.ascontiguousarray(np.tile(model.coefficient_vector[:, None], (1, batch)))
+        lane_u, lane_w = np.zeros((n_links - 1, batch)), np.zeros((size, batch))
+        active = np.ones(batch, dtype=np.bool_)
+        rk4_lanes(lanes.copy(), lane_u, lane_w, 1e-4, 1, coefs, half, active)
+        best = np.inf
+        lane_steps = max(50, steps // batch)
+        for _ in range(rounds):
+            start = time.perf_counter()
+            rk4_interval(x0, u, w, 1e-4, steps, model.coefficient_vector, model.geometry)
+            single_best = min(single_best, (time.perf_counter() - start) / steps)
+            state = lanes.copy()
+            start = time.perf_counter()
+            rk4_lanes(state, lane_u, lane_w, 1e-4, lane_steps, coefs, half, active)
+            best = min(best, (time.perf_counter() - start) / (lane_steps * batch))
+        figures[f"lane_rk4_step_us_b{batch}"] = 1e6 * best
+    figures["lane_single_rk4_step_us"] = 1e6 * single_best
+    print(
+        "  one RK4 step per run in vector lanes, n = 9: "
+        + ", ".join(f"B = {b}: {figures[f'lane_rk4_step_us_b{b}']:.3f} us" for b in LANE_BATCHES)
+        + f"; one run alone {1e6 * single_best:.3f} us"
+    )
     return figures
 
 
@@ -331,7 +407,8 @@ def rows(figures: dict) -> list[dict]:
             f"PD demo (n = 9, {DURATION:g} s): default (adaptive, compiled loop) vs by hand",
             figures["uwsnake_wall_s"],
             "s",
-            peer="by hand: solve_ivp RK45 rtol 1e-6 restarted every sample, plain-numpy rhs",
+            peer="by hand: solve_ivp RK45 rtol 1e-6 restarted every sample, vectorised numpy "
+            "rhs (benchmarks/peers/)",
             peer_value=figures["by_hand_numpy_wall_s"],
             ratio=speedup,
             target=">= 100x at equal accuracy",
@@ -349,6 +426,19 @@ def rows(figures: dict) -> list[dict]:
             accuracy=f"by hand {figures['by_hand_max_joint_error_rad']:.1e} rad",
         ),
     ]
+    out.append(
+        row(
+            "one right-hand side, n = 9, called from Python (`FullModel.rhs`, as solve_ivp calls "
+            "it)",
+            figures["python_rhs_us"],
+            "us",
+            peer="vectorised numpy rhs (benchmarks/peers/numpy_model.py)",
+            peer_value=figures["numpy_peer_rhs_us"],
+            ratio=figures["numpy_peer_rhs_us"] / figures["python_rhs_us"],
+            accuracy=f"max difference {figures['numpy_peer_max_difference']:.0e} "
+            "(tests/test_peers.py holds it to 1e-8)",
+        )
+    )
     for n in KERNEL_SIZES:
         new, dense = figures[f"rhs_us_n{n}"], figures[f"dense_rhs_us_n{n}"]
         out.append(
@@ -361,6 +451,23 @@ def rows(figures: dict) -> list[dict]:
                 ratio=dense / new,
                 accuracy=f"relative difference {figures[f'rhs_relative_difference_n{n}']:.0e} "
                 "at the timed state (tests hold it to 1e-10)",
+            )
+        )
+    single = figures["lane_single_rk4_step_us"]
+    for batch in LANE_BATCHES:
+        lane = figures[f"lane_rk4_step_us_b{batch}"]
+        out.append(
+            row(
+                f"one RK4 step per run, n = 9, B = {batch} runs in vector lanes (`rk4_lanes`), "
+                "interleaved best of 10",
+                lane,
+                "us",
+                peer="one run alone (`rk4_interval`)",
+                peer_value=single,
+                ratio=lane / single,
+                target="<= 0.35x" if batch == 16 else None,
+                holds=bool(lane / single <= 0.35) if batch == 16 else None,
+                accuracy="each run bit-identical to it alone (tests/test_lanes.py)",
             )
         )
     cost = figures["pd20_wall_s_n50"] / figures["pd20_wall_s_n9"]

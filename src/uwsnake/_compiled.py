@@ -62,16 +62,21 @@ def njit(function: _F, /) -> _F: ...
 
 
 @overload
-def njit(**kwargs: Any) -> Callable[[_F], _F]: ...
+def njit(*, slp: bool = ..., **kwargs: Any) -> Callable[[_F], _F]: ...
 
 
-def njit(*args: Any, **kwargs: Any) -> Any:
+def njit(*args: Any, slp: bool = False, **kwargs: Any) -> Any:
     """``numba.njit`` with ``cache=True`` in :func:`cache_directory` (same arguments).
 
     Parameters
     ----------
     *args : callable, optional
         The function, when used as ``@njit`` without arguments.
+    slp : bool, optional
+        Compile with LLVM's straight-line (SLP) vectoriser, which numba leaves off by
+        default: the lane kernels (``models/_lane_kernel.py``) need it to pack the unrolled
+        runs of a block into vector registers. It changes no rounding (no fastmath): the
+        same operations, several at a time. Default False.
     **kwargs
         ``numba.njit``'s options.
 
@@ -86,8 +91,26 @@ def njit(*args: Any, **kwargs: Any) -> Any:
 
     def compile_cached(function: Any) -> Any:
         with _cache_in(cache_directory()):  # numba picks the cache location here
-            return decorator(function)
+            dispatcher = decorator(function)
+        if slp:
+            _compile_with_slp(dispatcher)
+        return dispatcher
 
     if args and callable(args[0]):
         return compile_cached(args[0])
     return compile_cached
+
+
+def _compile_with_slp(dispatcher) -> None:
+    """Make ``dispatcher`` compile its specialisations with numba's SLP vectoriser on."""
+    compile_one = dispatcher.compile
+
+    def compile_vectorised(signature):
+        previous = numba.config.SLP_VECTORIZE
+        numba.config.SLP_VECTORIZE = 1
+        try:
+            return compile_one(signature)
+        finally:
+            numba.config.SLP_VECTORIZE = previous
+
+    dispatcher.compile = compile_vectorised
