@@ -120,7 +120,23 @@ def _print_logs(result) -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    """Identify the coefficients ``args`` describe (or plan, ``--plan``); the exit status."""
+    """Identify the coefficients ``args`` describe (or plan the experiment, ``--plan``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake identify`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 2 for a ROS 2 log without the ``ros`` extra.
+
+    Raises
+    ------
+    ValueError
+        Bad input (missing DATA, an unreadable log or scenario), one line naming it.
+    """
     if args.plan:
         return plan_command(args)
     if not args.data:

@@ -32,6 +32,7 @@ class Inputs:
     Attributes
     ----------
     logs : tuple of MeasuredLog
+        The checked logs, in the order given.
     design : SnakeParams
         The robot the default fit starts from.
     design_source : str
@@ -48,7 +49,23 @@ class Inputs:
 
 
 def coefficient_names(text: str | None) -> tuple[str, ...]:
-    """The ``--fit`` list (default every coefficient), checked."""
+    """The ``--fit`` list (default every coefficient), checked.
+
+    Parameters
+    ----------
+    text : str or None
+        Comma-separated names of :data:`~uwsnake.identification.COEFFICIENTS`; None: all.
+
+    Returns
+    -------
+    tuple of str
+        The names, in the order given.
+
+    Raises
+    ------
+    ValueError
+        If a name is unknown or none is given.
+    """
     if text is None:
         return COEFFICIENTS
     names = tuple(name.strip() for name in text.split(",") if name.strip())
@@ -62,7 +79,19 @@ def coefficient_names(text: str | None) -> tuple[str, ...]:
 
 
 def noise_levels(args: argparse.Namespace) -> NoiseLevels:
-    """The ``--noise-*`` options as :class:`NoiseLevels`."""
+    """The ``--noise-*`` options as :class:`NoiseLevels`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``noise_angle`` [rad], ``noise_rate`` [rad/s], ``noise_heading`` [rad] and
+        ``noise_position`` [m].
+
+    Returns
+    -------
+    NoiseLevels
+        The sensor noise standard deviations (checked positive).
+    """
     return NoiseLevels(
         joint_angle=args.noise_angle,
         joint_rate=args.noise_rate,
@@ -72,7 +101,18 @@ def noise_levels(args: argparse.Namespace) -> NoiseLevels:
 
 
 def run_scenario_file(path: str | Path) -> Path | None:
-    """The ``scenario.toml`` of the run directory ``path`` (or of its ``timeseries.csv``)."""
+    """The ``scenario.toml`` of the run directory ``path`` (or of its ``timeseries.csv``).
+
+    Parameters
+    ----------
+    path : str or Path
+        A DATA argument of ``uwsnake identify``.
+
+    Returns
+    -------
+    Path or None
+        The file, or None if ``path`` is not a run directory or has no ``scenario.toml``.
+    """
     path = Path(path)
     directory = path.parent if path.name == "timeseries.csv" else path
     candidate = directory / "scenario.toml"
@@ -117,6 +157,7 @@ def read_inputs(args: argparse.Namespace) -> Inputs:
     Returns
     -------
     Inputs
+        The checked logs, the robot the fit starts from and the scenario to write.
 
     Raises
     ------

@@ -34,6 +34,12 @@ def parse_candidates(text: str | None) -> tuple[Candidate, ...]:
     Returns
     -------
     tuple of Candidate
+        The candidate runs, in the order given.
+
+    Raises
+    ------
+    ValueError
+        An unreadable file or a malformed candidate, one line naming it.
     """
     if text is None:
         return DEFAULT_CANDIDATES
@@ -78,7 +84,24 @@ def _width(value: float) -> str:
 
 
 def plan_command(args: argparse.Namespace) -> int:
-    """Plan the experiment ``args`` describe, print it, write ``plan.json``; exit status."""
+    """Plan the experiment ``args`` describe, print it and write ``plan.json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake identify --plan`` options (``base``, ``fit``, ``candidates``,
+        ``window``, the noise levels, ``threshold``, ``max_runs``, ``out``).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        Bad input (DATA given, ``--base`` missing, bad candidates), one line naming it.
+    """
     if args.data:
         raise ValueError(
             f"--plan takes no DATA (got {args.data[0]!r}); it plans the runs to log for "

@@ -94,7 +94,18 @@ class NoiseLevels:
             object.__setattr__(self, name, value)
 
     def channel_weights(self, n_joints: int) -> np.ndarray:
-        """Weights ``1 / std`` of one sample's residual ``[phi, dphi, heading, p_x, p_y]``."""
+        """Weights ``1 / std`` of one sample's residual ``[phi, dphi, heading, p_x, p_y]``.
+
+        Parameters
+        ----------
+        n_joints : int
+            Number of joints n - 1.
+
+        Returns
+        -------
+        ndarray, shape (2n + 1,)
+            Per channel [1/rad, s/rad, 1/rad, 1/m, 1/m].
+        """
         return np.concatenate(
             [
                 np.full(n_joints, 1.0 / self.joint_angle),
@@ -161,7 +172,13 @@ class MeasuredLog:
         return float(self.time[-1] - self.time[0])
 
     def measurements(self) -> np.ndarray:
-        """The measured channels per sample, ``[phi, dphi, heading, p_x, p_y]``, (N, 2n + 1)."""
+        """The measured channels per sample, ``[phi, dphi, heading, p_x, p_y]``.
+
+        Returns
+        -------
+        ndarray, shape (N, 2n + 1)
+            [rad, rad/s, rad, m, m]; a new array.
+        """
         return np.hstack(
             [self.joint_angles, self.joint_rates, self.heading[:, None], self.position]
         )
@@ -309,6 +326,7 @@ def checked_log(
     Returns
     -------
     MeasuredLog
+        The checked channels, ``has_pose`` False if neither pose channel is given.
 
     Raises
     ------
@@ -390,6 +408,7 @@ def log_from_result(
     Returns
     -------
     MeasuredLog
+        The run's joint angles and rates, heading, CM position and torques, checked.
 
     Raises
     ------
@@ -427,6 +446,7 @@ def load_log(path: str | os.PathLike, *, min_duration: float = 2.0) -> MeasuredL
     Returns
     -------
     MeasuredLog
+        The run's checked log, its source the ``timeseries.csv``.
 
     Raises
     ------

@@ -204,7 +204,23 @@ class Identification:
     needs_pose: tuple = ()
 
     def estimate(self, name: str) -> Estimate:
-        """The estimate of ``name`` (ValueError listing the fitted names otherwise)."""
+        """The estimate of one fitted quantity.
+
+        Parameters
+        ----------
+        name : str
+            A name of ``names`` (``c_t`` ... ``lambda3``, ``V_x``, ``V_y``).
+
+        Returns
+        -------
+        Estimate
+            Its value and 95 % interval.
+
+        Raises
+        ------
+        ValueError
+            If ``name`` was not fitted (the message lists the fitted names).
+        """
         for item in self.estimates:
             if item.name == name:
                 return item
@@ -314,6 +330,8 @@ def identify(
     Returns
     -------
     Identification
+        The estimates with their intervals, the fitted parameters, the residuals and the
+        directions the data do not determine.
 
     Raises
     ------

@@ -52,7 +52,21 @@ class LogFit:
 
 
 def channel_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
-    """RMS of ``errors`` (R, 2n + 1) per channel group, in its unit."""
+    """RMS of simulated minus measured channels per channel group, in its unit.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The problem the errors belong to (its number of joints).
+    errors : ndarray, shape (R, 2n + 1)
+        Simulated minus measured ``[phi, dphi, heading, p]``
+        (:meth:`~uwsnake.identification.problem.FitProblem.errors`).
+
+    Returns
+    -------
+    dict of str to float
+        Per name of :data:`~uwsnake.identification.data.CHANNELS`: the RMS [rad, rad/s, rad, m].
+    """
     k = problem.layout.n_joints
     columns = {
         "joint_angles": slice(0, k),
@@ -64,7 +78,20 @@ def channel_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
 
 
 def overall_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
-    """RMS per channel group over every log (the pose channels over the logs with a pose)."""
+    """RMS per channel group over every log (the pose channels over the logs with a pose).
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The problem the errors belong to (its logs and ``row_log``).
+    errors : ndarray, shape (R, 2n + 1)
+        Simulated minus measured channels of all its compared samples.
+
+    Returns
+    -------
+    dict of str to float
+        As :func:`channel_rms`; nan for the pose channels if no log has the pose.
+    """
     rms = channel_rms(problem, errors)
     with_pose = np.array([log.has_pose for log in problem.logs])[problem.row_log]
     if not with_pose.all():
@@ -75,7 +102,18 @@ def overall_rms(problem: FitProblem, errors: np.ndarray) -> dict[str, float]:
 
 
 def noise_stds(noise: NoiseLevels) -> dict[str, float]:
-    """The noise std of each channel group (:data:`CHANNELS`)."""
+    """The noise std of each channel group (:data:`CHANNELS`).
+
+    Parameters
+    ----------
+    noise : NoiseLevels
+        The sensor noise levels.
+
+    Returns
+    -------
+    dict of str to float
+        Per name of :data:`~uwsnake.identification.data.CHANNELS`: the std [rad, rad/s, rad, m].
+    """
     return {
         "joint_angles": noise.joint_angle,
         "joint_rates": noise.joint_rate,
@@ -116,6 +154,7 @@ def log_fits(problem, reduced, errors, values, scale, joint_half) -> tuple[LogFi
     Returns
     -------
     tuple of LogFit
+        One per log of ``problem``, in its order.
     """
     names = problem.global_names
     stds = noise_stds(problem.noise)

@@ -39,13 +39,13 @@ class Candidate:
     Parameters
     ----------
     amplitude : float
-        A [rad].
+        Amplitude A [rad].
     frequency : float
-        omega [rad/s].
+        Angular frequency omega [rad/s].
     offset : float
-        gamma [rad] (a turn).
+        Joint offset gamma [rad] (a turn).
     duration : float
-        [s].
+        Length of the run [s].
     """
 
     amplitude: float
@@ -154,6 +154,7 @@ def candidate_information(
     design : SnakeParams
         The design robot (where the information is evaluated).
     candidate : Candidate
+        The gait run simulated.
     coefficients : sequence of str
         The coefficients fitted (keyword-only, as the rest).
     window : float
@@ -166,6 +167,7 @@ def candidate_information(
     Returns
     -------
     CandidateInformation
+        Its information about the coefficients at ``design``, ``log det`` and half-widths.
     """
     segments = ((candidate.duration, candidate.amplitude, candidate.frequency, candidate.offset),)
     run = synthetic_run(
@@ -216,6 +218,7 @@ def plan_experiment(
     Returns
     -------
     Plan
+        The candidates ranked, and the runs proposed with the half-widths predicted.
     """
     candidates = tuple(candidates)
     if not candidates:

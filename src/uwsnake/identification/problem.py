@@ -11,12 +11,12 @@ One robot, one or more logs. Unknowns ``z``, all scaled to order one:
   without the pose leaves its windows' heading and position out (with no current the
   joints do not depend on them: the plant is invariant to rotating and moving the robot).
 
-Residuals: ``(simulated - measured) / std`` of the joint angles, joint rates, heading and
-CM position at every compared sample (:data:`~uwsnake.identification.data.CHANNELS`; the
-pose channels weigh 0 in a log without the pose). The Jacobian is by forward differences;
-a window start moves only that window's residuals, so one replay perturbs the same entry
-of every window's start at once (column grouping, Curtis, Powell & Reid 1974): a Jacobian
-costs ``n_global + 2n + 4`` replays, all simulated as one batch
+Residuals: ``(simulated - measured) / std`` of the joint angles, joint rates, heading and CM
+position at every compared sample (:data:`~uwsnake.identification.data.CHANNELS`; the pose
+channels weigh 0 in a log without the pose). The Jacobian is by forward differences; a window
+start moves only that window's residuals, so one replay perturbs the same entry of every
+window's start at once (column grouping, Curtis, Powell & Reid 1974): a Jacobian costs
+``n_global + 2n + 4`` replays, all simulated as one batch
 (:func:`~uwsnake.identification.replay.replay_batch`).
 """
 
@@ -28,19 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from uwsnake.identification._stacking import checked_arguments, stack_logs, start_estimates
 from uwsnake.identification.coefficients import COEFFICIENTS, CURRENT_NAMES
-from uwsnake.identification.data import LogError, MeasuredLog, NoiseLevels
-from uwsnake.identification.replay import (
-    ReplayPlan,
-    Windows,
-    dead_reckoned_poses,
-    initial_poses,
-    make_windows,
-    replay_batch,
-    window_coordinates,
-    window_states,
-)
-from uwsnake.models.full import CURRENT_ADDED_MASS_FORMS, FullModel
+from uwsnake.identification.data import NoiseLevels
+from uwsnake.identification.replay import replay_batch, window_coordinates, window_states
+from uwsnake.models.full import FullModel
 from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
 from uwsnake.references.angles import wrap_angle
@@ -64,8 +56,6 @@ POSE_SCALES = np.array([0.01, 0.005, 0.005, 0.05, 0.01, 0.01])
 _STEP = 1e-6
 #: Most replayed states held at once when a batch is simulated (memory bound, floats).
 _BATCH_FLOATS = 1_000_000
-#: The geometry and mass every log of one fit shares.
-_GEOMETRY = ("n_links", "link_length", "mass")
 
 
 @dataclass(frozen=True)
@@ -78,44 +68,13 @@ class Linearisation:
         The weighted residual there.
     global_columns : ndarray, shape (m, n_global)
         Its derivatives by the global unknowns.
-    blocks : list of ndarray
-        Per window, the derivatives of that window's rows by its own start unknowns,
-        (rows_j, n_free_j).
+    blocks : list of ndarray, shape (rows_j, n_free_j)
+        Per window j, the derivatives of its rows by its own start unknowns.
     """
 
     residual: np.ndarray
     global_columns: np.ndarray
     blocks: list
-
-
-def _check_names(names: tuple, fit_current: bool) -> None:
-    unknown = sorted(set(names) - set(COEFFICIENTS))
-    if unknown or len(set(names)) != len(names):
-        raise ValueError(
-            f"coefficients={list(names)!r} has unknown or repeated names {unknown}; "
-            f"valid: distinct names among {list(COEFFICIENTS)}"
-        )
-    if not names and not fit_current:
-        raise ValueError("nothing to fit: give at least one coefficient or fit_current")
-
-
-def _check_initial(initial, logs: tuple, names: tuple) -> None:
-    if not isinstance(initial, SnakeParams):
-        raise ValueError(f"initial={initial!r} is not a SnakeParams")
-    for log in logs:
-        if any(getattr(initial, g) != getattr(log.params, g) for g in _GEOMETRY):
-            raise ValueError(
-                f"{log.source}: the robot's geometry and mass (n_links, link_length, mass) = "
-                f"{tuple(getattr(log.params, g) for g in _GEOMETRY)} differ from the initial "
-                f"parameters' {tuple(getattr(initial, g) for g in _GEOMETRY)}; valid: logs "
-                "of one robot"
-            )
-    for name in names:
-        if getattr(initial, name) <= 0.0:
-            raise ValueError(
-                f"initial {name}={getattr(initial, name)!r} is not positive; the fit works "
-                "on log(coefficient), so give a positive starting value"
-            )
 
 
 class FitProblem:
@@ -155,24 +114,9 @@ class FitProblem:
         current_added_mass: str = "kelasidi",
         substeps: int = 1,
     ) -> None:
-        logs = (logs,) if isinstance(logs, MeasuredLog) else tuple(logs)
-        if not logs:
-            raise ValueError("logs is empty; valid: at least one MeasuredLog")
-        names = tuple(coefficients)
-        _check_names(names, fit_current)
-        if current_added_mass not in CURRENT_ADDED_MASS_FORMS:
-            raise ValueError(
-                f"current_added_mass={current_added_mass!r}; valid: {CURRENT_ADDED_MASS_FORMS}"
-            )
-        initial = logs[0].params if initial is None else initial
-        _check_initial(initial, logs, names)
-        if fit_current:
-            for log in logs:
-                if not log.has_pose:
-                    raise LogError(
-                        f"{log.source}: a current can only be fitted from logs with the pose "
-                        "(heading and CM position); this log has joint data only"
-                    )
+        logs, names, initial = checked_arguments(
+            logs, coefficients, fit_current, initial, current_added_mass
+        )
         window = check_real("window", window, positive=True, unit="s")
         self.logs, self.log = logs, logs[0]
         self.names = names
@@ -185,94 +129,28 @@ class FitProblem:
         self.model = FullModel(self.initial, current_added_mass=current_added_mass)
         self.layout = StateLayout(logs[0].n_links)
         self.n_global = len(names) + (2 if self.fit_current else 0)
-        self._build_windows(window)
-        self._build_starts()
-        self.n_channels = self.measured.shape[1]
-        self.size = self.n_global + int(self.free.sum())
-        #: Number of replays run so far (one per residual evaluation or Jacobian column).
-        self.replays = 0
-        self._last: tuple[np.ndarray, np.ndarray] | None = None
-
-    # -- construction -------------------------------------------------------------------------
-
-    def _build_windows(self, window: float) -> None:
-        """Every log's windows, on the samples of all logs laid end to end."""
-        starts, ends, steps, owner, measured, torques = [], [], [], [], [], []
-        offset = 0
-        for index, log in enumerate(self.logs):
-            T = log.sample_time
-            count = int(round(window / T))
-            if count < 2 or window > log.duration / 2 + 1e-9:
-                raise LogError(
-                    f"{log.source}: window={window:g} s does not fit a {log.duration:.6g} s "
-                    f"log sampled at {T:g} s; valid: {2 * T:g} s <= window <= "
-                    f"{log.duration / 2:.6g} s"
-                )
-            local = make_windows(log.n_samples, count)
-            starts.append(local.starts + offset)
-            ends.append(local.ends + offset)
-            steps.append(np.full(local.count, T / self.substeps))
-            owner.append(np.full(local.count, index))
-            measured.append(log.measurements()[1 : local.ends[-1] + 1])
-            torques.append(log.torques)
-            offset += log.n_samples
-        self.window = int(round(window / self.log.sample_time)) * self.log.sample_time
-        self.windows = Windows(np.concatenate(starts), np.concatenate(ends))
+        stacked = stack_logs(logs, window, substeps=self.substeps, noise=self.noise)
+        self.window, self.windows, self.plan = stacked.window, stacked.windows, stacked.plan
+        self.measured, self.weights = stacked.measured, stacked.weights
         #: The log of each window.
-        self.window_log = np.concatenate(owner)
-        self.plan = ReplayPlan(
-            windows=self.windows,
-            steps=np.concatenate(steps),
-            torques=np.ascontiguousarray(np.vstack(torques)),
-            substeps=self.substeps,
-        )
-        self.measured = np.vstack(measured)
-        k = self.layout.n_joints
-        weights = self.noise.channel_weights(k)
-        no_pose = weights.copy()
-        no_pose[2 * k :] = 0.0
-        row_log = np.repeat(self.window_log, self.windows.lengths)
-        poses = np.array([log.has_pose for log in self.logs])
-        self.weights = (
-            weights if poses.all() else np.where(poses[row_log][:, None], weights, no_pose)
-        )
+        self.window_log = stacked.window_log
         #: The log of every compared sample (row of ``measured``).
-        self.row_log = row_log
-
-    def _build_starts(self) -> None:
-        """The estimated window starts, their units and which of their entries are fitted."""
+        self.row_log = stacked.row_log
+        #: Estimated window starts in window coordinates [phi, dphi, pose], and which of their
+        #: entries are unknowns (row-major in ``z``), both (n_windows, 2n + 4).
+        self.estimates, self.free = start_estimates(self.model, self.initial, logs, stacked)
+        self.width = self.free.shape[1]
         k = self.layout.n_joints
-        estimates, free = [], []
-        width = 2 * k + 6
-        for index, log in enumerate(self.logs):
-            mine = self.window_log == index
-            first = int(np.flatnonzero(mine)[0])
-            local = Windows(
-                self.windows.starts[mine] - self.windows.starts[first],
-                self.windows.ends[mine] - self.windows.starts[first],
-            )
-            mask = np.ones((local.count, width), dtype=bool)
-            if log.has_pose:
-                joints, poses = initial_poses(log, local)
-            else:
-                joints = np.hstack([log.joint_angles[local.starts], log.joint_rates[local.starts]])
-                poses = dead_reckoned_poses(self.model, self.initial, log, local, joints)
-                mask[:, 2 * k : 2 * k + 3] = False  # heading and position: not observed
-            estimates.append(np.hstack([joints, poses]))
-            free.append(mask)
-        #: Estimated window starts in window coordinates [phi, dphi, pose] (n_windows, 2n + 4).
-        self.estimates = np.vstack(estimates)
-        #: Which window-start entries are unknowns (n_windows, 2n + 4); row-major in ``z``.
-        self.free = np.vstack(free)
-        self.width = width
         #: One unit of each window-start offset (its noise level, or POSE_SCALES).
         self.start_scales = np.concatenate(
             [np.full(k, self.noise.joint_angle), np.full(k, self.noise.joint_rate), POSE_SCALES]
         )
         counts = self.free.sum(axis=1)
         self._first_unknown = self.n_global + np.concatenate([[0], np.cumsum(counts)[:-1]])
-
-    # -- unknowns ----------------------------------------------------------------------------
+        self.n_channels, self.size = self.measured.shape[1], self.n_global + int(self.free.sum())
+        #: Number of replays run so far (one per residual evaluation or Jacobian column).
+        self.replays = 0
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def global_names(self) -> tuple[str, ...]:
@@ -280,11 +158,28 @@ class FitProblem:
         return self.names + (CURRENT_NAMES if self.fit_current else ())
 
     def start(self) -> np.ndarray:
-        """The starting point: every unknown 0 (initial coefficients, estimated starts)."""
+        """The starting point: every unknown 0 (initial coefficients, estimated starts).
+
+        Returns
+        -------
+        ndarray, shape (size,)
+            Zeros.
+        """
         return np.zeros(self.size)
 
     def params(self, z: np.ndarray) -> SnakeParams:
-        """The parameter set of the unknowns ``z``."""
+        """The parameter set of the unknowns ``z``.
+
+        Parameters
+        ----------
+        z : ndarray, shape (size,)
+            The scaled unknowns.
+
+        Returns
+        -------
+        SnakeParams
+            ``initial`` with the coefficients ``c_0 exp(z_i)`` (and the current) of ``z``.
+        """
         k = len(self.names)
         changes = {
             name: getattr(self.initial, name) * float(np.exp(z[i]))
@@ -297,7 +192,18 @@ class FitProblem:
         return self.initial.replace(**changes)
 
     def window_starts(self, z: np.ndarray) -> np.ndarray:
-        """The state of every window start, shape (n_windows, 2n + 4)."""
+        """The state of every window start.
+
+        Parameters
+        ----------
+        z : ndarray, shape (size,)
+            The scaled unknowns.
+
+        Returns
+        -------
+        ndarray, shape (n_windows, 2n + 4)
+            Full states ``[theta, p, dtheta, dp]``: the estimates plus the scaled offsets.
+        """
         offsets = np.zeros(self.free.shape)
         offsets[self.free] = z[self.n_global :]
         values = self.estimates + offsets * self.start_scales
@@ -305,22 +211,42 @@ class FitProblem:
         return window_states(self.layout.n_links, values[:, : 2 * k], values[:, 2 * k :])
 
     def unknowns(self, global_values: np.ndarray, states: np.ndarray) -> np.ndarray:
-        """The unknowns ``z`` of given global unknowns and window-start states (n_windows, 2n + 4).
+        """The unknowns ``z`` of given global unknowns and window-start states.
 
         For starting from another fit (e.g. one with shorter windows); the entries that are
         not unknowns keep their estimates.
+
+        Parameters
+        ----------
+        global_values : ndarray, shape (n_global,)
+            The global unknowns (scaled, as in ``z``).
+        states : ndarray, shape (n_windows, 2n + 4)
+            Full state at each window start.
+
+        Returns
+        -------
+        ndarray, shape (size,)
+            The scaled unknowns.
         """
         values = window_coordinates(self.layout.n_links, states)
         offsets = (values - self.estimates) / self.start_scales
         return np.concatenate([np.asarray(global_values, dtype=float), offsets[self.free]])
 
-    # -- simulation and residuals --------------------------------------------------------------
-
     def simulate(self, zs: np.ndarray) -> np.ndarray:
-        """Replayed states at the compared samples of each row of ``zs``, (B, R, 2n + 4).
+        """Replayed states at the compared samples of each row of ``zs``.
 
         Every replay of the fit (residuals and Jacobian columns) goes through this one
         batch (:func:`~uwsnake.identification.replay.replay_batch`).
+
+        Parameters
+        ----------
+        zs : ndarray, shape (B, size) or (size,)
+            Scaled unknowns, one set per row.
+
+        Returns
+        -------
+        ndarray, shape (B, R, 2n + 4)
+            The state at each of the R compared samples (NaN in a window that blew up).
         """
         zs = np.atleast_2d(zs)
         self.replays += len(zs)
@@ -329,7 +255,18 @@ class FitProblem:
         return replay_batch(self.model, coefficients, starts=starts, plan=self.plan)
 
     def channels(self, states: np.ndarray) -> np.ndarray:
-        """The compared channels ``[phi, dphi, heading, p]`` of states, (..., 2n + 1)."""
+        """The compared channels ``[phi, dphi, heading, p]`` of states.
+
+        Parameters
+        ----------
+        states : ndarray, shape (..., 2n + 4)
+            Full states.
+
+        Returns
+        -------
+        ndarray, shape (..., 2n + 1)
+            [rad, rad/s, rad, m, m].
+        """
         layout = self.layout
         return np.concatenate(
             [
@@ -342,7 +279,18 @@ class FitProblem:
         )
 
     def errors(self, z: np.ndarray) -> np.ndarray:
-        """Simulated minus measured channels (heading difference wrapped), (R, 2n + 1)."""
+        """Simulated minus measured channels (heading difference wrapped).
+
+        Parameters
+        ----------
+        z : ndarray, shape (size,)
+            The scaled unknowns.
+
+        Returns
+        -------
+        ndarray, shape (R, 2n + 1)
+            Per compared sample [rad, rad/s, rad, m, m] (the pose unweighted but present).
+        """
         return self._errors(np.asarray(z, dtype=float)[None])[0]
 
     def _errors(self, zs: np.ndarray) -> np.ndarray:
@@ -364,7 +312,18 @@ class FitProblem:
         return out
 
     def residual(self, z: np.ndarray) -> np.ndarray:
-        """Weighted residual vector, shape (m,) with ``m = R (2n + 1)``."""
+        """Weighted residual vector (the last one is cached).
+
+        Parameters
+        ----------
+        z : ndarray, shape (size,)
+            The scaled unknowns.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            ``(simulated - measured) / std``, ``m = R (2n + 1)``, sample by sample.
+        """
         z = np.asarray(z, dtype=float)
         if self._last is not None and np.array_equal(self._last[0], z):
             return self._last[1].copy()
@@ -378,6 +337,16 @@ class FitProblem:
         One batch of ``n_global + 2n + 4`` replays: one per global unknown, and one per
         window-start entry, perturbed in every window at once. They are simulated a bounded
         chunk at a time, each chunk's columns stored in place (memory linear in the log).
+
+        Parameters
+        ----------
+        z : ndarray, shape (size,)
+            The scaled unknowns.
+
+        Returns
+        -------
+        Linearisation
+            The residual at ``z``, its global columns and each window's block.
         """
         z = np.asarray(z, dtype=float)
         base = self.residual(z)
@@ -412,14 +381,23 @@ class FitProblem:
         return Linearisation(base, global_columns, blocks)
 
     def jacobian(self, z: np.ndarray) -> sparse.csr_matrix:
-        """The Jacobian of :meth:`residual` at ``z`` as one sparse (m, size) matrix."""
+        """The Jacobian of :meth:`residual` at ``z`` as one sparse matrix.
+
+        Parameters
+        ----------
+        z : ndarray, shape (size,)
+            The scaled unknowns.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix, shape (m, size)
+            The global columns, then the window blocks block-diagonally.
+        """
         lin = self.linearise(z)
         m = lin.residual.size
-        dense = sparse.csr_matrix(lin.global_columns)
-        parts = [dense]
-        blocks = sparse.block_diag(lin.blocks, format="csr") if lin.blocks else None
-        if blocks is not None:
-            parts.append(blocks)
+        parts = [sparse.csr_matrix(lin.global_columns)]
+        if lin.blocks:
+            parts.append(sparse.block_diag(lin.blocks, format="csr"))
         jac = sparse.hstack(parts, format="csr")
         if jac.shape != (m, self.size):
             raise RuntimeError(f"Jacobian of shape {jac.shape}; expected {(m, self.size)}")
@@ -428,7 +406,10 @@ class FitProblem:
     def sample_rows(self) -> np.ndarray:
         """The row of :meth:`simulate`'s output of every sample of the logs end to end.
 
-        -1 for a log's first sample, which is never compared.
+        Returns
+        -------
+        ndarray of int, shape (N,)
+            -1 for a log's first sample, which is never compared.
         """
         total = int(self.plan.torques.shape[0])
         rows = np.full(total, -1)
@@ -440,7 +421,13 @@ class FitProblem:
         return rows
 
     def row_blocks(self) -> list[slice]:
-        """The rows of the residual vector that belong to each window."""
+        """The rows of the residual vector that belong to each window.
+
+        Returns
+        -------
+        list of slice
+            One per window, in order.
+        """
         c = self.n_channels
         return [slice(b.start * c, b.stop * c) for b in self.windows.row_blocks()]
 
@@ -448,6 +435,16 @@ class FitProblem:
         """Each window's block of the sparse ``jac``: its rows, its start unknowns (dense).
 
         Deprecated: :meth:`linearise` returns the blocks directly.
+
+        Parameters
+        ----------
+        jac : scipy.sparse.csr_matrix, shape (m, size)
+            A Jacobian such as :meth:`jacobian`'s.
+
+        Returns
+        -------
+        list of ndarray
+            As :meth:`blocks_of`.
         """
         warnings.warn(
             "FitProblem.start_columns is deprecated; use FitProblem.linearise(z).blocks",
@@ -457,7 +454,18 @@ class FitProblem:
         return self.blocks_of(jac)
 
     def blocks_of(self, jac: sparse.csr_matrix) -> list[np.ndarray]:
-        """Each window's block of a sparse (m, size) Jacobian such as :meth:`jacobian`'s."""
+        """Each window's block of a sparse Jacobian.
+
+        Parameters
+        ----------
+        jac : scipy.sparse.csr_matrix, shape (m, size)
+            A Jacobian such as :meth:`jacobian`'s.
+
+        Returns
+        -------
+        list of ndarray
+            Per window, its rows by its own start unknowns, dense (rows_j, n_free_j).
+        """
         blocks, first = [], self.n_global
         for j, rows in enumerate(self.row_blocks()):
             count = int(self.free[j].sum())
@@ -466,10 +474,27 @@ class FitProblem:
         return blocks
 
     def log_rows(self, index: int) -> np.ndarray:
-        """The rows of the residual vector that belong to log ``index`` (boolean, (m,))."""
+        """The rows of the residual vector that belong to one log.
+
+        Parameters
+        ----------
+        index : int
+            The log's position in ``logs``.
+
+        Returns
+        -------
+        ndarray of bool, shape (m,)
+            True on its rows.
+        """
         return np.repeat(self.row_log == index, self.n_channels)
 
     def dof(self) -> int:
-        """Residuals that carry data (non-zero weight) minus unknowns (at least 1)."""
+        """Degrees of freedom of the fit.
+
+        Returns
+        -------
+        int
+            Residuals that carry data (non-zero weight) minus unknowns, at least 1.
+        """
         weighted = np.broadcast_to(self.weights, self.measured.shape)
         return max(int(np.count_nonzero(weighted)) - self.size, 1)

@@ -97,6 +97,7 @@ class Windows:
     Attributes
     ----------
     starts, ends : ndarray of int, shape (n_windows,)
+        The sample at which each window starts and ends.
     """
 
     starts: np.ndarray
@@ -113,7 +114,13 @@ class Windows:
         return self.ends - self.starts
 
     def row_blocks(self) -> list[slice]:
-        """The residual samples of each window as slices of the compared samples 1 .. N - 1."""
+        """The residual samples of each window as slices of the compared samples 1 .. N - 1.
+
+        Returns
+        -------
+        list of slice
+            Window j's rows ``sum(lengths[:j]) .. sum(lengths[:j + 1]) - 1``, in order.
+        """
         edges = np.concatenate([[0], np.cumsum(self.lengths)])
         return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
 
@@ -123,9 +130,17 @@ def make_windows(n_samples: int, samples_per_window: int) -> Windows:
 
     A last window shorter than half a window is merged into the one before it.
 
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples N of the log (at least 2).
+    samples_per_window : int
+        Sample intervals per window (at least 1).
+
     Returns
     -------
     Windows
+        Covering samples 0 .. N - 1, each window ending where the next starts.
     """
     n_samples = check_integer("n_samples", n_samples, minimum=2)
     length = check_integer("samples_per_window", samples_per_window, minimum=1)
@@ -142,6 +157,13 @@ def initial_poses(log: MeasuredLog, windows: Windows) -> tuple[np.ndarray, np.nd
     The joint angles and rates as logged; the heading, the CM position and their rates from
     a cubic Savitzky-Golay fit over 0.5 s (Savitzky & Golay 1964; the rates are the
     derivative of the local fit).
+
+    Parameters
+    ----------
+    log : MeasuredLog
+        The log, with the pose.
+    windows : Windows
+        Windows on the log's samples (:func:`make_windows`).
 
     Returns
     -------
@@ -183,6 +205,7 @@ def window_states(n_links: int, joints: np.ndarray, poses: np.ndarray) -> np.nda
     Returns
     -------
     ndarray, shape (W, 2n + 4)
+        One full state ``[theta, p, dtheta, dp]`` per row [rad, m, rad/s, m/s].
     """
     layout = StateLayout(n_links)
     lift = chain_matrices(n_links).T
@@ -196,7 +219,21 @@ def window_states(n_links: int, joints: np.ndarray, poses: np.ndarray) -> np.nda
 
 
 def window_coordinates(n_links: int, states: np.ndarray) -> np.ndarray:
-    """The inverse of :func:`window_states`: ``[phi, dphi, pose]`` of full states, per row."""
+    """The inverse of :func:`window_states`: ``[phi, dphi, pose]`` of full states, per row.
+
+    Parameters
+    ----------
+    n_links : int
+        Number of links n.
+    states : ndarray, shape (W, 2n + 4) or (2n + 4,)
+        Full states ``[theta, p, dtheta, dp]``.
+
+    Returns
+    -------
+    ndarray, shape (W, 2n + 4)
+        ``[phi, dphi, heading, p_x, p_y, heading rate, v_x, v_y]`` per row [rad, rad/s, rad,
+        m, m, rad/s, m/s, m/s]; the heading rate is the mean link rate.
+    """
     layout = StateLayout(n_links)
     states = np.atleast_2d(states)
     return np.column_stack(
@@ -276,6 +313,7 @@ def replay_batch(
     starts : ndarray, shape (B, n_windows, 2n + 4)
         Initial state of each window of each run (keyword-only, as the rest).
     plan : ReplayPlan
+        The windows, time steps and torques every run shares.
 
     Returns
     -------

@@ -47,6 +47,16 @@ def identification_record(identification: Identification) -> dict:
     it narrowed each interval: the half-width without it over the joint one; null:
     unbounded); ``fit`` (window, windows, residuals, noise scale, iterations, replays,
     converged, message, seconds).
+
+    Parameters
+    ----------
+    identification : Identification
+        The result of :func:`~uwsnake.identification.identify`.
+
+    Returns
+    -------
+    dict
+        The record; every infinite or NaN float is None (null: unbounded, not measured).
     """
     ident = identification
     coefficients, current = {}, {}
@@ -140,7 +150,18 @@ def _finite(value):
 
 
 def robot_keys(identification: Identification) -> dict:
-    """The fitted robot as scenario keys ``robot.*`` (``uwsnake show --keys``), every one set."""
+    """The fitted robot as scenario keys ``robot.*`` (``uwsnake show --keys``), every one set.
+
+    Parameters
+    ----------
+    identification : Identification
+        The result of :func:`~uwsnake.identification.identify`.
+
+    Returns
+    -------
+    dict
+        Dotted key (``robot.c_t``, ...) to value, in SI units.
+    """
     params = identification.params
     keys = {
         "robot.n_links": params.n_links,
@@ -155,7 +176,19 @@ def robot_keys(identification: Identification) -> dict:
 
 
 def robot_toml(identification: Identification) -> str:
-    """A scenario TOML holding the fitted robot; every other key takes its default."""
+    """A scenario TOML holding the fitted robot; every other key takes its default.
+
+    Parameters
+    ----------
+    identification : Identification
+        The result of :func:`~uwsnake.identification.identify`.
+
+    Returns
+    -------
+    str
+        The TOML text: ``name``, ``description`` and the ``[robot]`` table of
+        :func:`robot_keys`.
+    """
     table: dict = {
         "name": "identified",
         "description": f"robot identified from {identification.source}",
@@ -182,6 +215,7 @@ def fit_figure(identification: Identification, *, joints: tuple[int, ...] | None
     Returns
     -------
     matplotlib.figure.Figure
+        Three rows: joint angles, a joint rate, then the heading and the CM path.
     """
     ident = identification
     k = (ident.measured.shape[1] - 3) // 2

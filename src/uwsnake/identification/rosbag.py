@@ -76,6 +76,16 @@ class Recording:
 
         A JSON message is a dict; a CDR message a ``rosbags`` message object (attributes).
 
+        Parameters
+        ----------
+        topic : Topic
+            A topic of ``topics``, with its messages read.
+
+        Returns
+        -------
+        list of (int, object)
+            (log time [ns], decoded message) per message.
+
         Raises
         ------
         LogError
@@ -117,13 +127,35 @@ def _typestore():
 
 
 def message_type(name: str) -> str:
-    """``name`` as ``package/msg/Type``: ROS 1 style ``package/Type`` gets the ``msg``."""
+    """``name`` as ``package/msg/Type``: ROS 1 style ``package/Type`` gets the ``msg``.
+
+    Parameters
+    ----------
+    name : str
+        A message type, ``package/Type`` or ``package/msg/Type``.
+
+    Returns
+    -------
+    str
+        ``package/msg/Type`` (any other form unchanged).
+    """
     parts = name.split("/")
     return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
 
 
 def is_ros_log(path: str | Path) -> bool:
-    """Whether ``path`` is an MCAP or ``.db3`` file or a rosbag2 directory."""
+    """Whether ``path`` is an MCAP or ``.db3`` file or a rosbag2 directory.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file or directory (need not exist).
+
+    Returns
+    -------
+    bool
+        A directory with a ``metadata.yaml``, or a name ending in ``.mcap`` or ``.db3``.
+    """
     path = Path(path)
     if path.is_dir():
         return (path / "metadata.yaml").is_file()
@@ -143,6 +175,7 @@ def read_recording(path: str | Path, keep: Collection[str]) -> Recording:
     Returns
     -------
     Recording
+        Every topic, the messages of those of a type in ``keep``, and uwsnake's parameters.
 
     Raises
     ------

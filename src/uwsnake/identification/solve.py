@@ -98,7 +98,21 @@ def reduced_jacobian(problem: FitProblem, linearisation: Linearisation) -> np.nd
 
     ``(P J_g)^T (P J_g)`` is the Schur complement of the window-start block of ``J^T J``: the
     information about the global unknowns that is left once the window starts are fitted.
-    ``linearisation`` as a sparse Jacobian (:meth:`FitProblem.jacobian`) is deprecated.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The problem (its number of global unknowns g).
+    linearisation : Linearisation
+        Its Jacobian at one point
+        (:meth:`~uwsnake.identification.problem.FitProblem.linearise`); a sparse (m, size)
+        Jacobian (:meth:`~uwsnake.identification.problem.FitProblem.jacobian`) still works,
+        with a DeprecationWarning.
+
+    Returns
+    -------
+    ndarray, shape (m, g)
+        The reduced Jacobian ``J_r`` (residuals in noise units, unknowns scaled).
     """
     if issparse(linearisation):
         warnings.warn(
@@ -215,6 +229,7 @@ def solve(
     Returns
     -------
     Solution
+        The unknowns where it stopped, the reduced Jacobian and residual there, the status.
     """
     g = problem.n_global
     z = problem.start() if start is None else np.array(start, dtype=float)

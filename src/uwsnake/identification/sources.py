@@ -24,7 +24,15 @@ __all__ = ["is_run_directory", "read_log"]
 def is_run_directory(path: str | os.PathLike) -> bool:
     """Whether ``path`` is a run directory of uwsnake (or its ``timeseries.csv``).
 
-    That is: a directory, or a ``timeseries.csv``, with a ``summary.json`` beside it.
+    Parameters
+    ----------
+    path : str or PathLike
+        A file or directory (need not exist).
+
+    Returns
+    -------
+    bool
+        A directory, or a ``timeseries.csv``, with a ``summary.json`` beside it.
     """
     path = Path(path)
     directory = path.parent if path.name == "timeseries.csv" else path
@@ -64,6 +72,7 @@ def read_log(
     Returns
     -------
     MeasuredLog
+        The log's channels, checked (:func:`~uwsnake.identification.data.checked_log`).
 
     Raises
     ------

@@ -45,6 +45,7 @@ def stds_from_singular(sigma: np.ndarray, vt: np.ndarray, scale: float) -> np.nd
     Returns
     -------
     ndarray, shape (g,)
+        The standard deviation of each unknown (in its scaled units).
     """
     sigma = np.asarray(sigma, dtype=float)
     if sigma.size == 0:
@@ -65,6 +66,18 @@ def stds_from_information(information: np.ndarray, scale: float) -> np.ndarray:
 
     ``I = J_r^T J_r``; its eigenvectors and the square roots of its eigenvalues are the
     right singular vectors and singular values of ``J_r`` (:func:`stds_from_singular`).
+
+    Parameters
+    ----------
+    information : ndarray, shape (g, g)
+        ``I = J_r^T J_r`` (residuals in noise units).
+    scale : float
+        ``s``, the noise scale.
+
+    Returns
+    -------
+    ndarray, shape (g,)
+        The standard deviation of each unknown; inf where ``I`` leaves it undetermined.
     """
     information = np.asarray(information, dtype=float)
     if information.size == 0:
@@ -87,9 +100,13 @@ def log_interval(value: float, std: float) -> tuple[float, float, float]:
 
     Returns
     -------
-    low, high, half_width : float
-        ``(0, inf, inf)`` when the half-width in log units exceeds
-        :data:`UNBOUNDED_LOG_WIDTH` (unbounded).
+    low : float
+        Lower end ``value exp(-1.96 std)``.
+    high : float
+        Upper end ``value exp(+1.96 std)``.
+    half_width : float
+        Relative half-width ``sinh(1.96 std)``. All three are ``(0, inf, inf)`` when the
+        half-width in log units exceeds :data:`UNBOUNDED_LOG_WIDTH` (unbounded).
     """
     width = Z_95 * float(std)
     if not np.isfinite(width) or width > UNBOUNDED_LOG_WIDTH:

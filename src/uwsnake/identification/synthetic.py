@@ -89,7 +89,18 @@ class GaitSchedule:
         return float(sum(row[0] for row in self.segments))
 
     def tabulate(self, times: np.ndarray) -> Reference:
-        """The reference at every time, arrays (len(times), n - 1)."""
+        """The reference at every time (the segments repeat with ``period``).
+
+        Parameters
+        ----------
+        times : array_like, shape (M,)
+            Times [s].
+
+        Returns
+        -------
+        Reference
+            Joint angles [rad], rates [rad/s] and accelerations [rad/s^2], each (M, n - 1).
+        """
         times = np.atleast_1d(np.asarray(times, dtype=float))
         table = np.array(self.segments)
         edges = np.concatenate([[0.0], np.cumsum(table[:, 0])])
@@ -114,7 +125,25 @@ class GaitSchedule:
 
 
 def perturbed(params: SnakeParams, factors: dict[str, float]) -> SnakeParams:
-    """``params`` with each named coefficient multiplied by its factor, every one explicit."""
+    """``params`` with each named coefficient multiplied by its factor, every one explicit.
+
+    Parameters
+    ----------
+    params : SnakeParams
+        The robot.
+    factors : dict of str to float
+        Factor by name of :data:`~uwsnake.identification.COEFFICIENTS`; the others are 1.
+
+    Returns
+    -------
+    SnakeParams
+        ``params`` with every coefficient set explicitly (none re-derived from another).
+
+    Raises
+    ------
+    ValueError
+        If ``factors`` names an unknown coefficient.
+    """
     names = COEFFICIENTS
     unknown = sorted(set(factors) - set(names))
     if unknown:

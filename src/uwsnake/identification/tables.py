@@ -103,6 +103,7 @@ class ColumnMap:
         Returns
         -------
         str
+            The column's name in the CSV header.
         """
         if joint is not None and f"{key}_{joint}" in self.columns:
             return self.columns[f"{key}_{joint}"]
@@ -120,6 +121,7 @@ class ColumnMap:
         Returns
         -------
         float
+            The column's values times this are in SI units (1 without a unit given).
         """
         unit = self.units.get(key)
         return 1.0 if unit is None else UNITS[key][unit]
@@ -167,6 +169,7 @@ def parse_columns(spec: list[str] | str | os.PathLike | None) -> ColumnMap:
     Returns
     -------
     ColumnMap
+        The columns named by ``spec``; every key it leaves out keeps uwsnake's name.
 
     Raises
     ------
@@ -275,6 +278,7 @@ def load_csv_log(
     Returns
     -------
     MeasuredLog
+        The log's channels in SI units, checked (``has_pose`` False without pose columns).
 
     Raises
     ------
