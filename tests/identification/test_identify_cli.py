@@ -118,7 +118,7 @@ def test_intervals_are_in_log_space_and_unbounded_when_too_wide():
         assert log_interval(0.3, std) == (0.0, math.inf, math.inf)
     # a null direction makes exactly the unknowns in it unbounded
     vt = np.array([[1.0, 0.0, 0.0], [0.0, 0.6, 0.8], [0.0, 0.8, -0.6]])
-    std = stds_from_singular(np.array([4.0, 2.0, 0.0]), vt, 1.0)
+    std = stds_from_singular(np.array([4.0, 2.0, 0.0]), vt, scale=1.0)
     assert std[0] == pytest.approx(0.25) and np.all(np.isinf(std[1:]))
 
 

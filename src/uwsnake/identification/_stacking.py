@@ -239,7 +239,7 @@ def start_estimates(
             joints, poses = initial_poses(log, local)
         else:
             joints = np.hstack([log.joint_angles[local.starts], log.joint_rates[local.starts]])
-            poses = dead_reckoned_poses(model, initial, log, local, joints)
+            poses = dead_reckoned_poses(model, initial, log=log, windows=local, joints=joints)
             mask[:, 2 * k : 2 * k + 3] = False  # heading and position: not observed
         estimates.append(np.hstack([joints, poses]))
         free.append(mask)

@@ -379,7 +379,7 @@ def identify(
         raise LogError(f"{shortest.source}: the fit left a replay that diverges")
     scale = math.sqrt(float(residual @ residual) / problem.dof())
     _, sigma, vt = svd(reduced, full_matrices=False)
-    std = stds_from_singular(sigma, vt, scale)
+    std = stds_from_singular(sigma, vt, scale=scale)
     fitted = problem.params(z)
     estimates = _estimates(problem, fitted, std, threshold, current_threshold)
     with np.errstate(divide="ignore"):
@@ -425,7 +425,9 @@ def identify(
         window_starts=_sample_times(problem, first),
         source=" + ".join(item.source for item in logs),
         current_added_mass=current_added_mass,
-        logs=log_fits(problem, reduced, errors, values, scale, joint_half),
+        logs=log_fits(
+            problem, reduced, errors=errors, values=values, scale=scale, joint_half=joint_half
+        ),
         note=note,
         needs_pose=needs_pose,
     )

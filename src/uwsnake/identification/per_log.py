@@ -133,7 +133,7 @@ def _half_widths(problem: FitProblem, values: np.ndarray, std: np.ndarray) -> np
     return out
 
 
-def log_fits(problem, reduced, errors, values, scale, joint_half) -> tuple[LogFit, ...]:
+def log_fits(problem, reduced, *, errors, values, scale, joint_half) -> tuple[LogFit, ...]:
     """Per log: residuals, and its information alone and left out (module docstring).
 
     Parameters

@@ -243,7 +243,9 @@ def plan_experiment(
     total = np.zeros((len(names), len(names)))
     # a ridge far below any run's information makes log det finite for the first pick
     ridge = 1e-9 * max(float(np.trace(info.information)) for info in infos) * np.eye(len(names))
-    runs, predicted, complete = [], [], False
+    runs: list[Candidate] = []
+    predicted: list = []
+    complete = False
     while len(runs) < max_runs and not complete:
         best = max(infos, key=lambda info: _log_det(total + info.information + ridge))
         total = total + best.information

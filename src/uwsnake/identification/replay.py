@@ -400,7 +400,7 @@ def replay_windows(
 
 
 def dead_reckoned_poses(
-    model: FullModel, params, log: MeasuredLog, windows: Windows, joints: np.ndarray
+    model: FullModel, params, *, log: MeasuredLog, windows: Windows, joints: np.ndarray
 ) -> np.ndarray:
     """Window-start poses of a log without the pose, replayed from rest window after window.
 

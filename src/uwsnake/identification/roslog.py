@@ -111,7 +111,7 @@ def load_ros_log(
     keep = _overlap(source, j_stamps, p_stamps, min_duration)
     stamps = j_stamps[keep]
     at = (stamps - stamps[0]) * 1e-9  # the stamps [s] from the first, exact differences
-    sample_time = grid_step(f"{recording.path}: topic {joints.name}", at, max_jitter)
+    sample_time = grid_step(f"{recording.path}: topic {joints.name}", at, max_jitter=max_jitter)
     p_at = (p_stamps - stamps[0]) * 1e-9
     _check_pose_gaps(f"{recording.path}: topic {pose.name}", p_at, at, max_pose_gap)
     return checked_log(
@@ -304,7 +304,7 @@ def _overlap(source: str, joints: np.ndarray, poses: np.ndarray, min_duration: f
     return slice(start, stop)
 
 
-def grid_step(where: str, at: np.ndarray, max_jitter: float) -> float:
+def grid_step(where: str, at: np.ndarray, *, max_jitter: float) -> float:
     """The mean sample time of the stamps ``at`` [s], if they lie on its uniform grid.
 
     Parameters

@@ -30,7 +30,7 @@ RELATIVE_RCOND = 1e-12
 UNBOUNDED_LOG_WIDTH = 50.0
 
 
-def stds_from_singular(sigma: np.ndarray, vt: np.ndarray, scale: float) -> np.ndarray:
+def stds_from_singular(sigma: np.ndarray, vt: np.ndarray, *, scale: float) -> np.ndarray:
     """``s sqrt(sum_k (v_ki / sigma_k)^2)`` per unknown i, inf where a null direction enters.
 
     Parameters
@@ -85,7 +85,7 @@ def stds_from_information(information: np.ndarray, scale: float) -> np.ndarray:
     values, vectors = np.linalg.eigh(0.5 * (information + information.T))
     order = np.argsort(values)[::-1]
     sigma = np.sqrt(np.clip(values[order], 0.0, None))
-    return stds_from_singular(sigma, vectors[:, order].T, scale)
+    return stds_from_singular(sigma, vectors[:, order].T, scale=scale)
 
 
 def log_interval(value: float, std: float) -> tuple[float, float, float]:

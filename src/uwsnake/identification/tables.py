@@ -129,6 +129,7 @@ class ColumnMap:
 
 def _split_value(key: str, text: str, where: str) -> tuple[str, str | None]:
     match = _VALUE.match(text.strip())
+    assert match is not None  # the pattern matches every text
     column, unit = match.group("column").strip(), match.group("unit")
     if not column:
         raise ValueError(f"{where}: {key}={text!r} names no column; valid: COLUMN or COLUMN[UNIT]")
@@ -187,6 +188,8 @@ def parse_columns(spec: list[str] | str | os.PathLike | None) -> ColumnMap:
             raise ValueError(f"--columns {where}: not a readable TOML file ({error})") from None
         items = dict(data.get("columns", data))
     else:
+        if isinstance(spec, os.PathLike):
+            raise ValueError(f"--columns {str(spec)!r}: a column map file is a .toml file")
         where = "--columns"
         for pair in [spec] if isinstance(spec, str) else list(spec):
             for part in filter(None, (p.strip() for p in str(pair).split(","))):
@@ -318,7 +321,7 @@ def load_csv_log(
         row = int(np.argmax(~np.isfinite(stamps)))
         raise LogError(f"{path}: line {row + 2}, column {names['t']}: not a finite time")
     at = stamps - stamps[0]
-    sample_time = grid_step(f"{path}: column {names['t']}", at, max_jitter)
+    sample_time = grid_step(f"{path}: column {names['t']}", at, max_jitter=max_jitter)
     joint = {
         key: np.column_stack([channel(f"{key}_{i}", key) for i in range(1, joints + 1)])
         for key in _JOINT_KEYS
