@@ -190,13 +190,6 @@ class WaypointLOS:
             The CM position (x, y) [m].
         dt : float
             The time to the next call [s].
-
-        Parameters
-        ----------
-        position : sequence of float
-            The CM position (x, y) [m].
-        dt : float
-            The time to the next call [s].
         """
         last = len(self.waypoints) - 1
         target = self.waypoints[self.segment + 1]
