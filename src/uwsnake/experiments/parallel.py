@@ -34,18 +34,23 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from uwsnake.blas import find_thread_pools, one_blas_thread, one_thread_from_now_on
-from uwsnake.validation import check_integer
+from uwsnake.validation import check_integer, check_real
 
 __all__ = [
     "DEFAULT_CONNECT_TIMEOUT",
+    "MAX_CONNECT_TIMEOUT",
     "SchedulerError",
     "Usage",
+    "check_connect_timeout",
     "check_workers",
     "run_parallel",
 ]
 
-#: Seconds to wait for a Dask scheduler before giving up.
+#: Seconds to wait for a Dask scheduler (and its workers' check) before giving up.
 DEFAULT_CONNECT_TIMEOUT = 10.0
+#: The longest ``connect_timeout`` accepted [s] (an hour: a cluster that takes longer to
+#: start is better waited for outside).
+MAX_CONNECT_TIMEOUT = 3600.0
 #: Seconds between a worker's checks that its parent still runs.
 PARENT_POLL = 0.5
 #: Seconds to wait for terminated workers to exit.
@@ -55,6 +60,18 @@ _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 class SchedulerError(ValueError):
     """The Dask scheduler cannot be reached (the message names its address)."""
+
+
+def check_connect_timeout(seconds: float) -> float:
+    """Return ``seconds`` if it is a valid ``connect_timeout``, or raise ValueError.
+
+    Parameters
+    ----------
+    seconds : float
+        Seconds to wait for the scheduler: finite, > 0 and at most
+        :data:`MAX_CONNECT_TIMEOUT`.
+    """
+    return check_real("connect_timeout", seconds, positive=True, maximum=MAX_CONNECT_TIMEOUT)
 
 
 def check_workers(workers: int | None) -> int:
@@ -150,22 +167,6 @@ def _timed(function: Callable, task: object) -> tuple[object, float]:
 def _in_worker(function: Callable, task: object) -> tuple[object, float]:
     one_thread_from_now_on()  # once per process
     return _timed(function, task)
-
-
-def _connect(scheduler: str, timeout: float):
-    try:
-        from distributed import Client
-    except ImportError:
-        raise SchedulerError(
-            f"--scheduler {scheduler!r} needs dask.distributed: pip install 'uwsnake[distributed]'"
-        ) from None
-    try:
-        return Client(scheduler, timeout=timeout, set_as_default=False)
-    except Exception as error:  # OSError, TimeoutError, ValueError of a bad address, ...
-        raise SchedulerError(
-            f"cannot connect to the Dask scheduler {scheduler!r} within {timeout:g} s: "
-            f"{type(error).__name__}: {error}"
-        ) from None
 
 
 @dataclass
@@ -264,6 +265,7 @@ def run_parallel(
     if not tasks:
         return values
     if scheduler is not None:
+        check_connect_timeout(connect_timeout)
         usage.workers, usage.start_method = 0, "dask"
         _run_dask(function, tasks, scheduler, connect_timeout, finished)
         return values
@@ -308,16 +310,6 @@ def _run_pool(function, tasks, workers, finished, usage: Usage) -> None:
 
 
 def _run_dask(function, tasks, scheduler, timeout, finished) -> None:
-    from distributed import as_completed
+    from uwsnake.experiments.dask_client import run_on_cluster
 
-    client = _connect(scheduler, timeout)
-    futures = []
-    try:
-        futures = [client.submit(_in_worker, function, task, pure=False) for task in tasks]
-        positions = {future.key: position for position, future in enumerate(futures)}
-        for future in as_completed(futures, loop=client.loop):
-            finished(positions[future.key], future.result())
-    finally:
-        if futures:
-            client.cancel(futures)
-        client.close()
+    run_on_cluster(function, tasks, scheduler, timeout, finished, _in_worker)

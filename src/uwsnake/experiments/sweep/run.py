@@ -15,10 +15,12 @@ from uwsnake.experiments.parallel import (
     DEFAULT_CONNECT_TIMEOUT,
     SchedulerError,
     Usage,
+    check_connect_timeout,
     check_workers,
     run_parallel,
 )
 from uwsnake.experiments.scenario import Scenario, load_scenario
+from uwsnake.experiments.sweep.design import Design, check_design_values
 from uwsnake.experiments.sweep.distributions import (
     ADDED_MASS_KEY,
     Distribution,
@@ -34,7 +36,7 @@ from uwsnake.io import ensure_directory
 from uwsnake.io.journal import Journal, JournalMismatch
 from uwsnake.validation import check_integer
 
-__all__ = ["DEFAULT_BATCH_SIZE", "JOURNAL", "balanced_chunks", "run_sweep"]
+__all__ = ["DEFAULT_BATCH_SIZE", "JOURNAL", "balanced_chunks", "key_columns", "run_sweep"]
 
 #: Most samples per task: a task draws its samples and runs them in one compiled batch where
 #: the scenario allows it (:func:`uwsnake.experiments.batch.run_scenarios`), sharing one design;
@@ -51,16 +53,39 @@ JOURNAL = "journal.jsonl"
 _DESIGNS: dict = {}
 
 
-def _task(task: tuple[Scenario, Distribution, int, list[int]]) -> list[dict]:
-    """The rows of samples ``indices`` of the sweep of ``scenario``, drawn and run here."""
-    scenario, distribution, seed, indices = task
-    samples = [sample_scenario(scenario, draw_sample(distribution, seed, i)) for i in indices]
+def _task(task: tuple) -> list[dict]:
+    """The rows of samples ``indices`` of the sweep of ``scenario``, drawn and run here.
+
+    ``task``: ``(scenario, distribution, seed, indices)`` (the default perturbations, drawn
+    here) or ``(scenario, None, seed, indices, values)`` (a design's validated values per
+    sample, drawn by the parent).
+    """
+    scenario, distribution, seed, indices, *values = task
+    if distribution is not None:
+        samples = [sample_scenario(scenario, draw_sample(distribution, seed, i)) for i in indices]
+    else:
+        samples = [scenario.with_values(v) for v in values[0]]
     # the metrics read no derived signal: no post-processing
     outcomes = run_scenarios(samples, post_process=False, designs=_DESIGNS)
+    row = _row if distribution is not None else _design_row
     return [
-        _row(index, sample, outcome_metrics(sample, outcome))
-        for index, sample, outcome in zip(indices, samples, outcomes, strict=True)
+        row(index, sample, outcome_metrics(sample, outcome), *v)
+        for index, sample, outcome, *v in zip(indices, samples, outcomes, *values, strict=True)
     ]
+
+
+def key_columns(key: str, value: object) -> dict:
+    """The ``samples.csv`` columns of a varied key: ``key``, or ``key[i]`` for a list."""
+    if isinstance(value, list | tuple):
+        return {f"{key}[{i}]": entry for i, entry in enumerate(value)}
+    return {key: value}
+
+
+def _design_row(index: int, scenario: Scenario, metrics: dict, values: dict) -> dict:
+    row = {"index": index, "seed": scenario["seed"]}
+    for key in values:
+        row.update(key_columns(key, scenario[key]))
+    return {**row, **metrics}
 
 
 def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
@@ -90,7 +115,14 @@ def balanced_chunks(indices: list[int], batch_size: int, workers: int) -> list[l
     return [indices[a:b] for a, b in zip(bounds, bounds[1:], strict=False)]
 
 
-def _config(scenario: Scenario, seed: int, distribution: Distribution) -> dict:
+def _config(scenario: Scenario, seed: int, distribution: Distribution, design) -> dict:
+    if design is not None:
+        return {
+            "scenario": scenario.to_toml(every_section=True),
+            "seed": seed,
+            "design": design.to_json(),
+            "metrics": list(METRICS),
+        }
     return {
         "scenario": scenario.to_toml(every_section=True),
         "seed": seed,
@@ -119,10 +151,11 @@ def _open_journal(out: Path, config: dict, resume: bool | None, fresh: bool) -> 
 
 def run_sweep(
     scenario: Scenario | str,
-    samples: int,
+    samples: int | None = None,
     *,
     seed: int = 0,
     distribution: Distribution | None = None,
+    design: Design | None = None,
     out_dir: str | os.PathLike | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
@@ -139,12 +172,17 @@ def run_sweep(
     ----------
     scenario : Scenario or str
         The scenario (or a built-in name / TOML path), overrides applied.
-    samples : int
-        Number of samples N (>= 1).
+    samples : int, optional
+        Number of samples N (>= 1); with ``design``, None or ``design.size``.
     seed : int
-        The sweep's seed (>= 0); the runs' seeds are drawn from it.
+        The sweep's seed (>= 0); the default perturbations draw the runs' seeds from it.
     distribution : Distribution, optional
-        Default ``Distribution()`` (log-normal sigma 0.1 on drag and added mass).
+        The default perturbations: ``Distribution()`` (log-normal sigma 0.1 on drag and
+        added mass). Not with ``design``.
+    design : Design, optional
+        The keys to vary instead (:mod:`~uwsnake.experiments.sweep.design`): only they vary,
+        every other key (the run's seed too) keeps the scenario's value. Every value is
+        validated before the first run.
     out_dir : str or PathLike, optional
         Write the journal, ``samples.csv``, ``sweep.json``, ``sweep.md`` and ``sweep.png``
         here; without it nothing is written and nothing resumed.
@@ -182,15 +220,25 @@ def run_sweep(
     SweepInterrupted
         On Ctrl-C (``KeyboardInterrupt``) or when ``on_sample`` raises; chained to the cause.
     """
-    samples = check_integer("samples", samples, minimum=1)
     seed = check_integer("seed", seed, minimum=0)
     batch_size = check_integer("batch_size", batch_size, minimum=1)
+    check_connect_timeout(connect_timeout)
+    values = None
+    if design is not None:
+        if distribution is not None:
+            raise ValueError("give a distribution (the default perturbations) or a design, not both")
+        if samples is not None and samples != design.size:
+            raise ValueError(f"samples={samples!r}: the design has {design.size} samples")
+        samples = design.size
+        values = check_design_values(design.points(seed))  # before anything runs
+    samples = check_integer("samples", samples, minimum=1)
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    distribution = Distribution() if distribution is None else distribution
+    if design is None and distribution is None:
+        distribution = Distribution()
     if workers is not None:
         check_workers(workers)
-    config = _config(scenario, seed, distribution)
+    config = _config(scenario, seed, distribution, design)
     usage, cpu_start = Usage(), time.process_time()
     # one sweep per directory, from before the journal is opened to the last file written
     lock = nullcontext() if out_dir is None else DirectoryLock(ensure_directory(out_dir))
@@ -206,6 +254,8 @@ def run_sweep(
             local = 1 if scheduler is not None else check_workers(workers)
             tasks = [
                 (scenario, distribution, seed, chunk)
+                if values is None
+                else (scenario, None, seed, chunk, [values[i] for i in chunk])
                 for chunk in balanced_chunks(missing, batch_size, local)
             ]
 
@@ -246,6 +296,6 @@ def run_sweep(
             usage=usage,
         )
         if out_dir is not None:
-            write_sweep(result, out_dir, distribution, plots=plots)
+            write_sweep(result, out_dir, distribution or design, plots=plots)
         cpu = time.process_time() - cpu_start + usage.remote_cpu_s
         return dataclasses.replace(result, cpu_s=cpu)

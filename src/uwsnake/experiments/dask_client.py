@@ -1,0 +1,270 @@
+"""The Dask side of :func:`uwsnake.experiments.parallel.run_parallel`: bounded, checked, fail-fast.
+
+Every wait ends within the connect timeout (plus a few seconds of diagnosis):
+
+- the connection (:func:`connect`): when :class:`distributed.Client` fails, :func:`diagnose`
+  says which it was: an unresolvable host, a refused port, a listener that accepts TCP but
+  says nothing (a Dask scheduler speaks first), or a peer that answers but not as a Dask
+  scheduler;
+- the workers (:func:`check_workers_of`): at least one within the timeout, and each imports
+  uwsnake at this process's version, and numpy and numba at this process's versions (a worker
+  without them would leave its tasks waiting for ever); workers that join later are checked
+  the same way while the tasks run (every :data:`WATCH_PERIOD` seconds), and a failing one
+  stops the run naming it and what it lacks.
+
+The check runs a function sent by value (its module is not importable on the workers), so it
+answers even where uwsnake cannot be imported. The scheduler is trusted: Dask moves pickles.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+from collections.abc import Callable
+
+from uwsnake.experiments.parallel import SchedulerError
+
+__all__ = ["WATCH_PERIOD", "check_workers_of", "connect", "diagnose", "run_on_cluster"]
+
+#: Seconds between the checks for workers that joined during the run.
+WATCH_PERIOD = 1.0
+#: Longest diagnosis of a failed connection [s] (on top of the connect timeout).
+DIAGNOSIS_TIMEOUT = 2.0
+#: What a worker must import, at this process's version.
+REQUIRED = ("uwsnake", "numpy", "numba")
+
+_PROBE_SOURCE = '''
+def probe(names):
+    found = {}
+    for name in names:
+        try:
+            module = __import__(name)
+            found[name] = str(getattr(module, "__version__", "unknown"))
+        except BaseException as error:
+            found[name] = None
+            found[name + ":error"] = type(error).__name__ + ": " + str(error)
+    return found
+'''
+
+
+def _probe() -> Callable:
+    """The check run on every worker, made here so that it is pickled by value."""
+    namespace: dict = {"__name__": "uwsnake_worker_probe"}  # not importable: sent by value
+    exec(compile(_PROBE_SOURCE, "<uwsnake worker check>", "exec"), namespace)  # noqa: S102
+    return namespace["probe"]
+
+
+def _expected() -> dict:
+    import numba
+    import numpy
+
+    import uwsnake
+
+    return {"uwsnake": uwsnake.__version__, "numpy": numpy.__version__, "numba": numba.__version__}
+
+
+def diagnose(address: str, seconds: float = DIAGNOSIS_TIMEOUT) -> str:
+    """Why ``address`` is not a reachable Dask scheduler (one phrase), within ``seconds``.
+
+    Parameters
+    ----------
+    address : str
+        ``tcp://host:port`` (or ``tls://``).
+    seconds : float
+        Longest wait for the host, the connection and the peer's first bytes [s].
+
+    Returns
+    -------
+    str
+        E.g. ``"host 'x' cannot be resolved"``, ``"nothing listens there (connection
+        refused)"``, ``"the peer accepts TCP but sends nothing (a silent listener, not a Dask
+        scheduler)"``, ``"the peer is not a Dask scheduler (it sent b'HTTP/1.0 ...')"``.
+    """
+    scheme, _, rest = address.partition("://")
+    if not rest or scheme not in ("tcp", "tls"):
+        return "not a tcp://host:port address"
+    host, _, port = rest.rpartition(":")
+    host = host.strip("[]")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        return "not a tcp://host:port address (no valid port)"
+    try:
+        infos = socket.getaddrinfo(host, int(port), type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError):
+        return f"host {host!r} cannot be resolved"
+    family, kind, proto, _, where = infos[0]
+    with socket.socket(family, kind, proto) as sock:
+        sock.settimeout(seconds)
+        try:
+            sock.connect(where)
+        except ConnectionRefusedError:
+            return "nothing listens there (connection refused)"
+        except TimeoutError:
+            return f"no answer to the TCP connection within {seconds:g} s (filtered or down)"
+        except OSError as error:
+            return f"the connection fails: {error.strerror or error}"
+        try:
+            first = sock.recv(64)
+        except TimeoutError:
+            return "the peer accepts TCP but sends nothing (a silent listener, not a Dask scheduler)"
+        except OSError as error:
+            return f"the peer drops the connection ({error.strerror or error}): not a Dask scheduler"
+    if not first:
+        return "the peer closes the connection at once: not a Dask scheduler"
+    return f"the peer is not a Dask scheduler (it sent {first[:24]!r})"
+
+
+def connect(scheduler: str, timeout: float):
+    """A :class:`distributed.Client` of ``scheduler``, or :class:`SchedulerError` in one line.
+
+    Parameters
+    ----------
+    scheduler : str
+        The scheduler's address.
+    timeout : float
+        Seconds to wait for it.
+    """
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SchedulerError(
+            f"--scheduler {scheduler!r} needs dask.distributed: pip install 'uwsnake[distributed]'"
+        ) from None
+    try:  # bounded here: a silent listener holds Client(..., timeout=...) for ever
+        return _bounded(
+            lambda: Client(scheduler, timeout=timeout, set_as_default=False),
+            timeout + 1.0,
+            "connect",
+        )
+    except SchedulerError:
+        why = diagnose(scheduler, min(DIAGNOSIS_TIMEOUT, timeout))
+        raise SchedulerError(
+            f"cannot connect to the Dask scheduler {scheduler!r} within {timeout:g} s: {why}"
+        ) from None
+
+
+def _bounded(call: Callable, seconds: float, what: str):
+    """``call()`` in a daemon thread, or :class:`SchedulerError` after ``seconds``."""
+    outcome: dict = {}
+
+    def target() -> None:
+        try:
+            outcome["value"] = call()
+        except BaseException as error:  # reported in the caller's thread
+            outcome["error"] = error
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    if thread.is_alive():
+        raise SchedulerError(f"{what}: no answer within {seconds:g} s")
+    if "error" in outcome:
+        error = outcome["error"]
+        raise SchedulerError(f"{what}: {type(error).__name__}: {error}") from None
+    return outcome["value"]
+
+
+def _problems(address: str, found: object, expected: dict) -> str | None:
+    """What worker ``address`` lacks (None if nothing), from its check's answer."""
+    if not isinstance(found, dict):
+        return f"its check failed ({found!r})"
+    for name, version in expected.items():
+        if found.get(name) is None:
+            return f"it cannot import {name} ({found.get(name + ':error', 'not found')})"
+        if found[name] != version:
+            return f"it has {name} {found[name]}, this process {version}"
+    return None
+
+
+def check_workers_of(client, timeout: float, addresses: list[str] | None = None) -> set[str]:
+    """Check that the workers can run uwsnake's tasks; return the addresses checked.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        A connected client.
+    timeout : float
+        Seconds to wait for a first worker and for the workers' answers.
+    addresses : list of str, optional
+        Only these workers (default: every worker, after waiting for at least one).
+
+    Raises
+    ------
+    SchedulerError
+        Naming the worker and what it lacks, or that no worker came or answered in time.
+    """
+    scheduler = client.scheduler.address
+    if addresses is None:
+        try:
+            _bounded(lambda: client.wait_for_workers(1, timeout=timeout), timeout + 1.0, "wait")
+        except SchedulerError:
+            raise SchedulerError(
+                f"the Dask scheduler {scheduler!r} has no worker after {timeout:g} s "
+                "(start one: dask worker " + scheduler + ")"
+            ) from None
+        addresses = sorted(client.nthreads())
+    if not addresses:
+        return set()
+    answers = _bounded(
+        lambda: client.run(_probe(), list(REQUIRED), workers=addresses, on_error="return"),
+        timeout,
+        f"the check of the workers of {scheduler!r}",
+    )
+    expected = _expected()
+    for address in addresses:
+        problem = _problems(address, answers.get(address, "no answer"), expected)
+        if problem is not None:
+            raise SchedulerError(
+                f"Dask worker {address} of {scheduler!r} cannot run uwsnake: {problem}; "
+                "install the same uwsnake (pip install 'uwsnake[distributed]') on every worker"
+            )
+    return set(addresses)
+
+
+def run_on_cluster(
+    function: Callable,
+    tasks: list,
+    scheduler: str,
+    timeout: float,
+    finished: Callable[[int, object], None],
+    wrapper: Callable,
+) -> None:
+    """Run ``wrapper(function, task)`` of every task on the cluster; ``finished`` as each ends.
+
+    Parameters
+    ----------
+    function : callable
+        The task function (module-level).
+    tasks : list
+        Its arguments.
+    scheduler : str
+        The scheduler's address.
+    timeout : float
+        Connect timeout [s] (also for the workers' check).
+    finished : callable
+        ``finished(position, value)`` in this process, in completion order.
+    wrapper : callable
+        What runs on a worker: ``wrapper(function, task)``.
+    """
+    from distributed import wait
+
+    client = connect(scheduler, timeout)
+    futures: list = []
+    try:
+        checked = check_workers_of(client, timeout)
+        futures = [client.submit(wrapper, function, task, pure=False) for task in tasks]
+        positions = {future.key: position for position, future in enumerate(futures)}
+        pending = set(futures)
+        while pending:
+            try:
+                done, pending = wait(pending, timeout=WATCH_PERIOD, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            for future in done:
+                finished(positions[future.key], future.result())
+            joined = sorted(set(client.nthreads()) - checked)
+            if joined:  # late joiners: the same check before they can hold up the run
+                checked |= check_workers_of(client, timeout, joined)
+    finally:
+        if futures:
+            client.cancel(futures)
+        client.close()
