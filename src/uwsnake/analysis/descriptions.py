@@ -92,6 +92,10 @@ METRIC_DESCRIPTIONS: dict[str, MetricDescription] = {
     "mean_velocity_y": _D("m/s", "mean CM velocity along y over the locomotion window"),
     "mean_heading": _D("rad", "mean heading mean(theta) over the locomotion window"),
     "distance_travelled": _D("m", "length of the CM path over the whole run"),
+    # uwsnake.analysis.transport.transport_metrics
+    "mean_power": _D("W", "actuator work over the run / the run's length"),
+    "energy_per_metre": _D("J/m", "actuator work over the run / distance_travelled"),
+    "cost_of_transport": _D("-", "actuator work / (total mass g distance_travelled), Tucker 1975"),
     # uwsnake.analysis.direction.window_metrics
     "heading_running_mean_period": _D(
         "s", "window of the heading's running mean: one gait period"

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from uwsnake.cli._common import add_budget_options, add_parallel_options, budget_limits
+from uwsnake.cli._design import add_design_options, design_from_args, sweep_seed
 from uwsnake.experiments.budget import check_budget, check_samples, fitting_batch
 from uwsnake.experiments.parallel import check_workers
 from uwsnake.experiments.scenario import load_scenario
@@ -27,6 +28,11 @@ def command(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.set:
         scenario = scenario.with_overrides(list(args.set))
+    design = design_from_args(args, args.scenario)
+    if design is None and args.samples is None:
+        raise ValueError("--samples N is needed (or --vary KEY=SPEC, or a [sweep] table)")
+    if design is not None:
+        args.samples = design.size
     if args.samples < 1:
         raise ValueError(f"--samples {args.samples} must be >= 1")
     # every sample has the scenario's sizes; a worker holds one batch of them at once (the
@@ -38,11 +44,13 @@ def command(args: argparse.Namespace) -> int:
     batch = fitting_batch(estimate, most, workers=workers, memory_bytes=limits["memory_bytes"])
     check_samples(args.samples, estimate, workers=workers, **limits)  # before they are drawn
     out = Path(args.out) if args.out else Path("results") / f"sweep-{scenario['name']}"
-    distribution = Distribution(
-        drag_sigma=args.drag_sigma,
-        added_mass_sigma=args.added_mass_sigma,
-        current_speed=args.current_speed,
-    )
+    distribution = None
+    if design is None:
+        distribution = Distribution(
+            drag_sigma=args.drag_sigma,
+            added_mass_sigma=args.added_mass_sigma,
+            current_speed=args.current_speed,
+        )
     from tqdm import tqdm
 
     bars = []  # made at the first sample: its monitor thread would keep workers from forking
@@ -58,8 +66,9 @@ def command(args: argparse.Namespace) -> int:
             result = run_sweep(
                 scenario,
                 args.samples,
-                seed=args.seed,
+                seed=sweep_seed(args, args.scenario),
                 distribution=distribution,
+                design=design,
                 out_dir=out,
                 workers=args.workers,
                 scheduler=args.scheduler,
@@ -93,12 +102,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     sweep = subparsers.add_parser(
         "sweep",
         help="Monte Carlo robustness sweep of a scenario",
-        description="Run N perturbed copies of a scenario (plant drag and added mass "
-        "log-normal, sigma 0.1; run seed drawn per sample) and report the metrics' spread.",
+        description="Run N perturbed copies of a scenario (by default plant drag and added "
+        "mass log-normal, sigma 0.1, run seed drawn per sample; with --vary only the listed "
+        "keys) and report the metrics' spread.",
     )
     sweep.add_argument("scenario", help="built-in scenario name or path to a .toml file")
-    sweep.add_argument("--samples", type=int, required=True, help="number of samples N")
-    sweep.add_argument("--seed", type=int, default=0, help="the sweep's seed (default 0)")
+    sweep.add_argument(
+        "--samples", type=int, help="number of samples N (draws of the --vary distributions)"
+    )
+    sweep.add_argument("--seed", type=int, help="the sweep's seed (default 0)")
+    add_design_options(sweep)
     sweep.add_argument("--out", help="results directory (default results/sweep-<name>)")
     add_parallel_options(sweep)
     add_budget_options(sweep)
@@ -107,7 +120,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sweep.add_argument("--fresh", action="store_true", help="discard a journal in --out")
     sweep.add_argument("--no-plots", action="store_true", help="skip sweep.png")
-    sweep.add_argument("--drag-sigma", type=float, default=0.1, help="log-sd of the drag factor")
+    sweep.add_argument(
+        "--drag-sigma", type=float, default=0.1, help="log-sd of the drag factor (no --vary)"
+    )
     sweep.add_argument(
         "--added-mass-sigma", type=float, default=0.1, help="log-sd of the added-mass factor"
     )

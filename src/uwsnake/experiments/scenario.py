@@ -250,6 +250,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"scenario {str(name_or_path)!r} is not valid TOML: {error}") from None
+    table.pop("sweep", None)  # the sweep's design (uwsnake.experiments.sweep.design), not a key
     return Scenario.from_dict(table)
 
 

@@ -29,35 +29,51 @@ Every finished sample is appended to ``journal.jsonl`` in the output directory
 finished task); a sweep interrupted by Ctrl-C or a crash keeps them, and running it again
 into the same directory (``resume``) runs only the missing samples.
 
-Modules: :mod:`~.distributions` (the draws), :mod:`~.evaluation` (the metrics of one run),
-:mod:`~.statistics` (their spread), :mod:`~.run` (:func:`run_sweep`), :mod:`~.result` and
-:mod:`~.writers` (the files).
+Any other keys: ``design=Design(...)`` (:mod:`~.design`, ``uwsnake sweep --vary KEY=SPEC``)
+varies only the keys it lists, on a grid or drawn from distributions (random, Latin
+hypercube or Sobol'), every value validated before the first run; with ``sensitivity`` the
+sweep reports Sobol' indices (:mod:`~.sensitivity`).
+
+Modules: :mod:`~.distributions` (the default draws), :mod:`~.design` (any key),
+:mod:`~.evaluation` (the metrics of one run), :mod:`~.statistics` (their spread),
+:mod:`~.sensitivity`, :mod:`~.run` (:func:`run_sweep`), :mod:`~.result`, :mod:`~.writers`
+(the files) and :mod:`~.table` (:func:`load_sweep`).
 """
 
 from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, SchedulerError, run_parallel
+from uwsnake.experiments.sweep.design import DESIGNS, DISTRIBUTIONS, Design, Factor, parse_factor
 from uwsnake.experiments.sweep.distributions import Distribution, draw_sample, sample_scenario
 from uwsnake.experiments.sweep.evaluation import METRIC_UNITS, METRICS, evaluate
 from uwsnake.experiments.sweep.result import SweepInterrupted, SweepResult
 from uwsnake.experiments.sweep.run import DEFAULT_BATCH_SIZE, JOURNAL, run_sweep
+from uwsnake.experiments.sweep.sensitivity import sobol_indices
 from uwsnake.experiments.sweep.statistics import PERCENTILES, summarise_samples
+from uwsnake.experiments.sweep.table import load_sweep
 from uwsnake.experiments.sweep.writers import write_csv, write_sweep
 
 __all__ = [
     "DEFAULT_BATCH_SIZE",
     "DEFAULT_CONNECT_TIMEOUT",
+    "DESIGNS",
+    "DISTRIBUTIONS",
     "JOURNAL",
     "METRICS",
     "METRIC_UNITS",
     "PERCENTILES",
+    "Design",
     "Distribution",
+    "Factor",
     "SchedulerError",
     "SweepInterrupted",
     "SweepResult",
     "draw_sample",
     "evaluate",
+    "load_sweep",
+    "parse_factor",
     "run_parallel",
     "run_sweep",
     "sample_scenario",
+    "sobol_indices",
     "summarise_samples",
     "write_csv",
     "write_sweep",

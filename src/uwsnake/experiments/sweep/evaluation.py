@@ -6,8 +6,9 @@ import math
 
 from uwsnake.analysis.descriptions import METRIC_DESCRIPTIONS
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
+from uwsnake.analysis.transport import transport_metrics
 from uwsnake.experiments.batch import run_scenarios
-from uwsnake.experiments.scenario import Scenario
+from uwsnake.experiments.scenario import Scenario, robot_params
 from uwsnake.sim import SimulationDiverged
 from uwsnake.sim.result import Result
 
@@ -21,6 +22,9 @@ METRICS = (
     "torque_total_variation",
     "energy",
     "mean_forward_speed",
+    "mean_power",
+    "energy_per_metre",
+    "cost_of_transport",
 )
 #: Units of :data:`METRICS` (from :data:`~uwsnake.analysis.descriptions.METRIC_DESCRIPTIONS`).
 METRIC_UNITS = {name: METRIC_DESCRIPTIONS[name].unit for name in METRICS}
@@ -40,8 +44,9 @@ def evaluate(scenario: Scenario) -> dict:
         ``diverged`` (bool), ``diverged_at`` [s] (NaN unless diverged), ``simulated`` [s]
         (simulated time reached) and every entry of :data:`METRICS`: from
         :func:`uwsnake.analysis.metrics.tracking_metrics` after ``simulation.transient`` and
-        :func:`uwsnake.analysis.metrics.locomotion_metrics` (second half of the run). A diverged
-        run has NaN metrics.
+        :func:`uwsnake.analysis.metrics.locomotion_metrics` (second half of the run), and
+        :func:`uwsnake.analysis.transport.transport_metrics` of the whole run. A diverged run
+        has NaN metrics.
     """
     return outcome_metrics(scenario, run_scenarios([scenario], post_process=False)[0])
 
@@ -72,9 +77,14 @@ def outcome_metrics(scenario: Scenario, outcome: Result | SimulationDiverged) ->
         **tracking_metrics(outcome, scenario["simulation.transient"]),
         **locomotion_metrics(outcome),
     }
+    simulated = float(outcome.time[-1] - outcome.time[0])
+    robot = robot_params(scenario)
+    metrics |= transport_metrics(
+        metrics["energy"], metrics["distance_travelled"], simulated, robot.n_links * robot.mass
+    )
     return {
         "diverged": False,
         "diverged_at": math.nan,
-        "simulated": float(outcome.time[-1] - outcome.time[0]),
+        "simulated": simulated,
         **{name: float(metrics.get(name, math.nan)) for name in METRICS},
     }

@@ -30,6 +30,7 @@ from uwsnake.experiments.sweep.distributions import (
 from uwsnake.experiments.sweep.evaluation import METRICS, outcome_metrics
 from uwsnake.experiments.sweep.lock import DirectoryLock
 from uwsnake.experiments.sweep.result import SweepInterrupted, SweepResult
+from uwsnake.experiments.sweep.sensitivity import sweep_sensitivity
 from uwsnake.experiments.sweep.statistics import summarise_samples
 from uwsnake.experiments.sweep.writers import write_sweep
 from uwsnake.io import ensure_directory
@@ -287,9 +288,13 @@ def run_sweep(
             if journal is not None:
                 journal.close()
         rows = [done[i] for i in range(samples)]
+        summary = summarise_samples(rows)
+        if design is not None and design.sensitivity:
+            keys = [factor.key for factor in design.drawn_factors]
+            summary["sensitivity"] = sweep_sensitivity(rows, keys, METRICS, seed=seed)
         result = SweepResult(
             rows=rows,
-            summary=summarise_samples(rows),
+            summary=summary,
             config=config,
             resumed=resumed,
             out_dir=None if out_dir is None else Path(out_dir),

@@ -18,7 +18,10 @@ import numpy as np
 
 from uwsnake.validation import check_integer, check_real
 
-__all__ = ["saltelli_points", "sobol_indices"]
+__all__ = ["CONFIDENCE", "saltelli_points", "sobol_indices", "sweep_sensitivity"]
+
+#: Level of the bootstrap intervals a sweep reports.
+CONFIDENCE = 0.95
 
 
 def saltelli_points(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -113,3 +116,45 @@ def sobol_indices(
         "base_points": len(blocks),
         "variance": variance,
     }
+
+
+def sweep_sensitivity(rows: list[dict], keys: list[str], metrics, *, seed: int = 0) -> dict:
+    """The Sobol' indices of every metric of a sensitivity sweep to each of its keys.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The sweep's rows, in the order of :func:`saltelli_points` (a diverged run has NaN
+        metrics and drops its base point).
+    keys : list of str
+        The varied keys (the drawn factors, in order).
+    metrics : sequence of str
+        The metrics to analyse.
+    seed : int
+        Seed of the bootstrap.
+
+    Returns
+    -------
+    dict
+        ``confidence`` and ``metrics``: per metric, per key, ``first``, ``total`` and their
+        ``first_interval``, ``total_interval`` (lists of two); a metric without enough finite
+        varying values is left out and named in ``skipped``.
+    """
+    table: dict = {"confidence": CONFIDENCE, "metrics": {}, "skipped": []}
+    for metric in metrics:
+        outputs = np.array([row[metric] for row in rows], dtype=float)
+        try:
+            found = sobol_indices(outputs, len(keys), confidence=CONFIDENCE, seed=seed)
+        except ValueError:
+            table["skipped"].append(metric)
+            continue
+        table["metrics"][metric] = {
+            key: {
+                "first": float(found["first"][k]),
+                "first_interval": [float(v) for v in found["first_interval"][k]],
+                "total": float(found["total"][k]),
+                "total_interval": [float(v) for v in found["total_interval"][k]],
+            }
+            for k, key in enumerate(keys)
+        }
+    return table
