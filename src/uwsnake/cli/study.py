@@ -1,17 +1,30 @@
-"""``uwsnake study KIND SCENARIO``: error against the sample time, or margins of the L1 design.
+"""``uwsnake study SCENARIO --vary KEY=SPEC ...``, or a preset ``uwsnake study KIND SCENARIO``.
 
-``filter-bandwidth`` and ``input-gain`` sweep the L1 filters' time scale and the actuators'
-efficiency (docs/l1-margins.md).
+With ``--vary`` (or a scenario file's ``[sweep]`` table) the study is a sweep of those keys
+(the batch engine, the journal, resume, Dask) and plots every metric against each key
+(:mod:`uwsnake.experiments.key_study`). The presets: ``sample-time`` (error against the
+sample time), ``filter-bandwidth`` and ``input-gain`` (the L1 filters' time scale and the
+actuators' efficiency, docs/l1-margins.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from uwsnake.cli._common import add_budget_options, budget_limits, load_scenario_args
+from uwsnake.cli._common import (
+    add_budget_options,
+    add_parallel_options,
+    budget_limits,
+    load_scenario_args,
+)
+from uwsnake.cli._design import add_design_options, design_from_args, sweep_seed
 
-__all__ = ["add_parser", "command"]
+__all__ = ["PRESETS", "add_parser", "command"]
+
+#: The preset studies, ``uwsnake study KIND SCENARIO``.
+PRESETS = ("sample-time", "filter-bandwidth", "input-gain")
 
 
 def _sample_time(args: argparse.Namespace, scenario) -> tuple:
@@ -70,10 +83,67 @@ def _check_budget(args: argparse.Namespace, scenario) -> None:
         check_budget(run, **limits)
 
 
+def _key_study(args: argparse.Namespace) -> int:
+    """The study of ``--vary``: a sweep, then every metric against each key."""
+    from uwsnake.experiments.budget import check_budget, check_samples
+    from uwsnake.experiments.key_study import study_figure, study_lines
+    from uwsnake.experiments.scenario import load_scenario
+    from uwsnake.experiments.sweep import SweepInterrupted, run_sweep
+    from uwsnake.experiments.sweep.run import key_columns
+    from uwsnake.io import atomic_write
+    from uwsnake.plots.figures import save_figure
+
+    scenario = load_scenario(args.scenario)
+    if args.set:
+        scenario = scenario.with_overrides(list(args.set))
+    design = design_from_args(args, args.scenario)
+    if design is None:
+        raise ValueError(
+            f"study {args.scenario!r}: give --vary KEY=SPEC (or a [sweep] table), or a preset "
+            f"KIND first: {list(PRESETS)}"
+        )
+    limits = budget_limits(args)
+    check_samples(design.size, check_budget(scenario, **limits), **limits)
+    out = Path(args.out) if args.out else Path("results") / f"study-{scenario['name']}"
+    try:
+        result = run_sweep(
+            scenario,
+            design=design,
+            seed=sweep_seed(args, args.scenario),
+            out_dir=out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            connect_timeout=args.connect_timeout,
+            plots=False,
+        )
+    except SweepInterrupted as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 130 if isinstance(error.__cause__, KeyboardInterrupt) else 1
+    first = design.points(0)[0]
+    keys = [next(iter(key_columns(key, first[key]))) for key in design.keys()]
+    title = f"{scenario['name']}: {design.size} samples"
+    save_figure(study_figure(result.rows, keys, title), out / "study.png")
+    with atomic_write(out / "study.md") as handle:
+        handle.write("\n".join([f"# Study of {title}", "", *study_lines(result.rows, keys)]))
+    print(f"study of {', '.join(keys)}: {design.size} samples; results written to {out.resolve()}")
+    return 0
+
+
 def command(args: argparse.Namespace) -> int:
     """Run the study of ``args`` and write its tables and figure; return 0."""
     from uwsnake.experiments.studies import write_study
 
+    if len(args.target) == 1:
+        args.scenario = args.target[0]
+        return _key_study(args)
+    if len(args.target) != 2 or args.target[0] not in PRESETS:
+        raise ValueError(
+            f"study {' '.join(args.target)!r}: give SCENARIO --vary KEY=SPEC, or KIND SCENARIO "
+            f"with KIND one of {list(PRESETS)}"
+        )
+    args.kind, args.scenario = args.target
+    if args.vary or args.seed is not None:
+        raise ValueError(f"study {args.kind}: --vary and --seed are for studies without a preset")
     scenario = load_scenario_args(args)
     _check_budget(args, scenario)
     run = _sample_time if args.kind == "sample-time" else _margins
@@ -86,16 +156,23 @@ def command(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``study KIND SCENARIO [--out DIR] [--periods T ...] [--values V ...] [--joint J]``."""
-    study = subparsers.add_parser("study", description="A parameter study.")
-    study.add_argument(
-        "kind", choices=["sample-time", "filter-bandwidth", "input-gain"], help="which study"
+    """Add ``study SCENARIO --vary KEY=SPEC ...`` and ``study KIND SCENARIO [options]``."""
+    study = subparsers.add_parser(
+        "study",
+        description="A parameter study: every metric against each --vary key, or a preset "
+        f"({', '.join(PRESETS)}) of an L1 scenario.",
     )
     study.add_argument(
-        "scenario",
-        help="an L1 scenario (controller l1 or l1_tracking, e.g. --set controller=l1_tracking)",
+        "target",
+        nargs="+",
+        metavar="[KIND] SCENARIO",
+        help="a scenario (with --vary), or a preset KIND and an L1 scenario (controller l1 or "
+        "l1_tracking, e.g. --set controller=l1_tracking)",
     )
     study.add_argument("--out", help="results directory")
+    add_design_options(study, sensitivity=False)
+    study.add_argument("--samples", type=int, help="draws of the --vary distributions")
+    study.add_argument("--seed", type=int, help="the design's seed (default 0)")
     study.add_argument("--periods", type=float, nargs="+", help="sample times [s]")
     study.add_argument(
         "--values",
@@ -104,7 +181,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="filter time scales (filter-bandwidth) or actuator efficiencies (input-gain)",
     )
     study.add_argument("--joint", type=int, help="input-gain: weaken only this joint (1 = tail)")
-    study.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+    add_parallel_options(study)
     add_budget_options(study)
     study.set_defaults(func=command)
     return study

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import socket
 import threading
+import time
 from collections.abc import Callable
 
 from uwsnake.experiments.parallel import SchedulerError
@@ -28,6 +29,8 @@ __all__ = ["WATCH_PERIOD", "check_workers_of", "connect", "diagnose", "run_on_cl
 
 #: Seconds between the checks for workers that joined during the run.
 WATCH_PERIOD = 1.0
+#: Seconds between looks for finished tasks.
+POLL = 0.01
 #: Longest diagnosis of a failed connection [s] (on top of the connect timeout).
 DIAGNOSIS_TIMEOUT = 2.0
 #: What a worker must import, at this process's version.
@@ -245,7 +248,7 @@ def run_on_cluster(
     wrapper : callable
         What runs on a worker: ``wrapper(function, task)``.
     """
-    from distributed import wait
+    from distributed import as_completed
 
     client = connect(scheduler, timeout)
     futures: list = []
@@ -253,17 +256,19 @@ def run_on_cluster(
         checked = check_workers_of(client, timeout)
         futures = [client.submit(wrapper, function, task, pure=False) for task in tasks]
         positions = {future.key: position for position, future in enumerate(futures)}
-        pending = set(futures)
-        while pending:
-            try:
-                done, pending = wait(pending, timeout=WATCH_PERIOD, return_when="FIRST_COMPLETED")
-            except TimeoutError:
-                done = set()
-            for future in done:
-                finished(positions[future.key], future.result())
-            joined = sorted(set(client.nthreads()) - checked)
-            if joined:  # late joiners: the same check before they can hold up the run
-                checked |= check_workers_of(client, timeout, joined)
+        running = as_completed(futures, loop=client.loop)
+        watched = time.monotonic()
+        while not running.is_empty():
+            if running.has_ready():
+                for future in running.next_batch(block=False):
+                    finished(positions[future.key], future.result())
+            else:
+                time.sleep(POLL)
+            if time.monotonic() - watched > WATCH_PERIOD:  # late joiners: the same check
+                watched = time.monotonic()
+                joined = sorted(set(client.nthreads()) - checked)
+                if joined:
+                    checked |= check_workers_of(client, timeout, joined)
     finally:
         if futures:
             client.cancel(futures)
