@@ -22,6 +22,7 @@ COMMANDS = {
     "study": ("uwsnake.cli.study", "add_parser", "run a parameter study"),
     "benchmark": ("uwsnake.cli.benchmark", "add_parser", "every joint controller on every case"),
     "sweep": ("uwsnake.cli.sweep", "add_parser", "Monte Carlo sweep of a scenario"),
+    "optimize": ("uwsnake.cli.optimize", "add_parser", "minimise a metric over scenario keys"),
     "animate": ("uwsnake.cli.animate", "add_parser", "render a run as MP4 or GIF"),
     "report": ("uwsnake.cli.report", "add_parser", "one self-contained HTML report of a run"),
     "export": ("uwsnake.cli.export", "add_parser", "a run as MCAP or MATLAB .mat"),

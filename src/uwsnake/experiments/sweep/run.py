@@ -37,7 +37,14 @@ from uwsnake.io import ensure_directory
 from uwsnake.io.journal import Journal, JournalMismatch
 from uwsnake.validation import check_integer
 
-__all__ = ["DEFAULT_BATCH_SIZE", "JOURNAL", "balanced_chunks", "key_columns", "run_sweep"]
+__all__ = [
+    "DEFAULT_BATCH_SIZE",
+    "JOURNAL",
+    "balanced_chunks",
+    "evaluate_points",
+    "key_columns",
+    "run_sweep",
+]
 
 #: Most samples per task: a task draws its samples and runs them in one compiled batch where
 #: the scenario allows it (:func:`uwsnake.experiments.batch.run_scenarios`), sharing one design;
@@ -114,6 +121,48 @@ def balanced_chunks(indices: list[int], batch_size: int, workers: int) -> list[l
     size, extra = divmod(len(indices), max(count, 1))
     bounds = [i * size + min(i, extra) for i in range(count + 1)]
     return [indices[a:b] for a, b in zip(bounds, bounds[1:], strict=False)]
+
+
+def evaluate_points(
+    scenario: Scenario,
+    points: list[dict],
+    *,
+    first_index: int = 0,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
+    batch_size: int = DEFAULT_BATCH_SIZE,
+) -> list[dict]:
+    """The sweep rows of ``scenario`` at each of ``points``, run as a sweep's tasks are.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    points : list of dict
+        Per run, its values by key (validated here by the schema first).
+    first_index : int
+        The ``index`` of the first row.
+    workers, scheduler, connect_timeout, batch_size
+        As :func:`run_sweep`.
+
+    Returns
+    -------
+    list of dict
+        The rows, in the order of ``points``.
+    """
+    values = check_design_values(points)
+    indices = list(range(first_index, first_index + len(values)))
+    local = 1 if scheduler is not None else check_workers(workers)
+    offsets = balanced_chunks(list(range(len(values))), batch_size, local)
+    tasks = [
+        (scenario, None, 0, [indices[k] for k in chunk], [values[k] for k in chunk])
+        for chunk in offsets
+    ]
+    chunks = run_parallel(
+        _task, tasks, workers=workers, scheduler=scheduler, connect_timeout=connect_timeout
+    )
+    return [row for chunk in chunks for row in chunk]
 
 
 def _config(scenario: Scenario, seed: int, distribution: Distribution, design) -> dict:
