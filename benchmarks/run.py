@@ -23,6 +23,7 @@ sys.path.insert(0, str(HERE))
 import performance_page  # noqa: E402
 
 MODULES = ["bench_startup", "bench_simulation", "bench_sweep", "bench_env", "bench_soak"]
+MODULES.append("bench_sweep_design")  # issue 20: a sweep of chosen keys (LHS) per sample
 
 
 def conditions() -> str:

@@ -120,12 +120,12 @@ class OptimizationResult:
     feasible : bool
         Whether it satisfies every constraint.
     history : list of dict
-        Per generation: ``generation``, ``evaluations`` (so far), ``best`` (objective) and
-        the best values by key.
+        Per generation: ``generation``, ``evaluations`` (distinct runs so far), ``best``
+        (objective), ``feasible`` and the best values by key.
     evaluations : int
-        Runs evaluated (journalled ones included).
+        Distinct runs the evolution asked for (journalled ones included).
     resumed : int
-        Runs taken from an earlier journal.
+        Runs of the journal of an earlier call (some may not have been asked for again).
     message : str
         The optimiser's message.
     """
@@ -145,6 +145,7 @@ class _Evaluator:
     def __init__(self, scenario: Scenario, factors: tuple, journal: Journal | None, run: Callable):
         self.scenario, self.factors, self.journal, self.run = scenario, factors, journal, run
         self.rows: dict[tuple, dict] = {}
+        self.seen: set[tuple] = set()  # the points asked for (journalled or not)
         for row in (journal.records if journal is not None else {}).values():
             self.rows[tuple(row["unit"])] = row
         self.resumed = len(self.rows)
@@ -155,6 +156,7 @@ class _Evaluator:
     def rows_of(self, population: np.ndarray) -> list[dict]:
         """The rows of the points of ``population`` (shape ``(d, S)``), running the new ones."""
         points = [tuple(float(u) for u in column) for column in np.atleast_2d(population.T)]
+        self.seen.update(points)
         missing = list(dict.fromkeys(p for p in points if p not in self.rows))
         if missing:
             rows = self.run(self.scenario, [self.values(np.array(p)) for p in missing], len(self.rows))
@@ -271,7 +273,7 @@ def optimize_scenario(
         row = evaluator.rows_of(np.asarray(intermediate_result.x)[:, None])[0]
         entry = {
             "generation": len(history) + 1,
-            "evaluations": len(evaluator.rows),
+            "evaluations": len(evaluator.seen),
             "best": float(row[minimize]),
             "feasible": all(c.holds(row) for c in constraints),
             **evaluator.values(intermediate_result.x),
@@ -302,8 +304,8 @@ def optimize_scenario(
         best_metrics=best_row,
         feasible=all(c.holds(best_row) for c in constraints),
         history=history,
-        evaluations=len(evaluator.rows),
-        resumed=evaluator.resumed,
+        evaluations=len(evaluator.seen),
+        resumed=min(evaluator.resumed, len(evaluator.seen)),
         message=str(found.message),
     )
 
