@@ -6,7 +6,8 @@ perturbations (drag and added mass log-normal, drawn in the workers) against a d
 ``--vary plant.drag_scale=lognormal(0,0.1) --vary plant.added_mass_scale=lognormal(0,0.1)
 --design lhs`` (drawn and validated in the parent, before the first run). Both keep one
 controller design for every sample. The two alternate in a fresh child process (its workers
-forked from it, warm; each goes first in turn); each figure is the best of :data:`REPEATS` rounds with its spread
+forked from it, warm; each goes first in turn); each figure is the best of
+:data:`REPEATS` rounds with its spread
 (worst / best - 1). The target: the design's sweep is no slower per sample than the default.
 """
 

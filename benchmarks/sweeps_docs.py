@@ -1,4 +1,4 @@
-"""The figures and numbers of docs/sweeps.md's worked examples: a two-key study and an optimisation.
+"""The figures and numbers of docs/sweeps.md's worked examples: a two-key study, an optimisation.
 
 ``python benchmarks/sweeps_docs.py`` (a few minutes on two cores) runs
 
@@ -39,11 +39,16 @@ def _study(scenario, workers: int) -> list[dict]:
     from uwsnake.plots.figures import save_figure
 
     design = Design(
-        (parse_factor(f"gait.amplitude={AMPLITUDES}"), parse_factor(f"gait.frequency={FREQUENCIES}"))
+        (
+            parse_factor(f"gait.amplitude={AMPLITUDES}"),
+            parse_factor(f"gait.frequency={FREQUENCIES}"),
+        )
     )
     rows = run_sweep(scenario, design=design, workers=workers, plots=False).rows
     keys = ["gait.amplitude", "gait.frequency"]
-    save_figure(study_figure(rows, keys, "paper-case1: 36 gaits"), ROOT / "docs/figures/study-gait.png")
+    save_figure(
+        study_figure(rows, keys, "paper-case1: 36 gaits"), ROOT / "docs/figures/study-gait.png"
+    )
     return rows
 
 
@@ -75,7 +80,9 @@ def _optimise(scenario, workers: int):
 
 
 def _text(rows: list[dict], result, baseline: dict) -> str:
-    best_row = min((r for r in rows if r["mean_forward_speed"] >= 0.1), key=lambda r: r["energy_per_metre"])
+    best_row = min(
+        (r for r in rows if r["mean_forward_speed"] >= 0.1), key=lambda r: r["energy_per_metre"]
+    )
     fastest = max(rows, key=lambda r: r["mean_forward_speed"])
     metrics = result.best_metrics
     keys = ", ".join(f"`{key}` = {value:.3f}" for key, value in result.best.items())
@@ -83,7 +90,8 @@ def _text(rows: list[dict], result, baseline: dict) -> str:
         [
             "![Every metric against gait amplitude and frequency](figures/study-gait.png)",
             "",
-            f"Of the 36 gaits of the grid, the fastest is amplitude {fastest['gait.amplitude']:g} rad at "
+            "Of the 36 gaits of the grid, the fastest is amplitude "
+            f"{fastest['gait.amplitude']:g} rad at "
             f"{fastest['gait.frequency']:g} rad/s ({fastest['mean_forward_speed']:.3f} m/s, "
             f"{fastest['energy_per_metre']:.1f} J/m); the cheapest at >= 0.1 m/s is amplitude "
             f"{best_row['gait.amplitude']:g} rad at {best_row['gait.frequency']:g} rad/s "
@@ -93,7 +101,8 @@ def _text(rows: list[dict], result, baseline: dict) -> str:
             "",
             f"The optimisation ({POPULATION} x 3 = {3 * POPULATION} gaits a generation, "
             f"{len(result.history)} generations, {result.evaluations} runs, seed {SEED}) finds "
-            f"{keys}: {metrics['energy_per_metre']:.2f} J/m at {metrics['mean_forward_speed']:.3f} m/s "
+            f"{keys}: {metrics['energy_per_metre']:.2f} J/m at "
+            f"{metrics['mean_forward_speed']:.3f} m/s "
             f"(cost of transport {metrics['cost_of_transport']:.3f}, mean power "
             f"{metrics['mean_power']:.3f} W), against the paper's gait (amplitude pi/10, "
             f"pi rad/s, phase shift pi/4): {baseline['energy_per_metre']:.2f} J/m at "
@@ -113,7 +122,9 @@ def main() -> None:
     page = PAGE.read_text(encoding="utf-8")
     head, _, rest = page.partition(BEGIN)
     _, _, tail = rest.partition(END)
-    PAGE.write_text(f"{head}{BEGIN}\n{_text(rows, result, baseline)}\n{END}{tail}", encoding="utf-8")
+    PAGE.write_text(
+        f"{head}{BEGIN}\n{_text(rows, result, baseline)}\n{END}{tail}", encoding="utf-8"
+    )
     print(_text(rows, result, baseline))
 
 

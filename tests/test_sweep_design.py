@@ -28,7 +28,10 @@ def test_grid_rows_equal_single_runs_of_the_same_keys(tmp_path):
     for row in result.rows:
         single = evaluate(
             short().with_overrides(
-                {"gait.amplitude": row["gait.amplitude"], "plant.drag_scale": row["plant.drag_scale"]}
+                {
+                    "gait.amplitude": row["gait.amplitude"],
+                    "plant.drag_scale": row["plant.drag_scale"],
+                }
             )
         )
         for name in METRICS:

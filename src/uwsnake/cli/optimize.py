@@ -91,11 +91,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("--minimize", required=True, metavar="METRIC", help="the objective")
     parser.add_argument(
-        "--constraint", action="append", metavar="METRIC>=VALUE", help="e.g. mean_forward_speed>=0.1"
+        "--constraint",
+        action="append",
+        metavar="METRIC>=VALUE",
+        help="e.g. mean_forward_speed>=0.1",
     )
     parser.add_argument("--seed", type=int, default=0, help="the evolution's seed (default 0)")
     parser.add_argument("--population", type=int, default=8, help="population per key (default 8)")
-    parser.add_argument("--generations", type=int, default=20, help="most generations (default 20)")
+    parser.add_argument(
+        "--generations", type=int, default=20, help="most generations (default 20)"
+    )
     parser.add_argument("--out", help="results directory (default results/optimize-<name>)")
     parser.add_argument("--fresh", action="store_true", help="discard the journal in --out")
     parser.add_argument("--no-plots", action="store_true", help="skip convergence.png")

@@ -23,9 +23,14 @@ import threading
 import time
 from collections.abc import Callable
 
-from uwsnake.experiments.parallel import SchedulerError
-
-__all__ = ["WATCH_PERIOD", "check_workers_of", "connect", "diagnose", "run_on_cluster"]
+__all__ = [
+    "WATCH_PERIOD",
+    "SchedulerError",
+    "check_workers_of",
+    "connect",
+    "diagnose",
+    "run_on_cluster",
+]
 
 #: Seconds between the checks for workers that joined during the run.
 WATCH_PERIOD = 1.0
@@ -36,7 +41,12 @@ DIAGNOSIS_TIMEOUT = 2.0
 #: What a worker must import, at this process's version.
 REQUIRED = ("uwsnake", "numpy", "numba")
 
-_PROBE_SOURCE = '''
+
+class SchedulerError(ValueError):
+    """The Dask cluster cannot run the tasks (the message names the address or the worker)."""
+
+
+_PROBE_SOURCE = """
 def probe(names):
     found = {}
     for name in names:
@@ -47,7 +57,7 @@ def probe(names):
             found[name] = None
             found[name + ":error"] = type(error).__name__ + ": " + str(error)
     return found
-'''
+"""
 
 
 def _probe() -> Callable:
@@ -108,9 +118,13 @@ def diagnose(address: str, seconds: float = DIAGNOSIS_TIMEOUT) -> str:
         try:
             first = sock.recv(64)
         except TimeoutError:
-            return "the peer accepts TCP but sends nothing (a silent listener, not a Dask scheduler)"
+            return (
+                "the peer accepts TCP but sends nothing (a silent listener, not a Dask scheduler)"
+            )
         except OSError as error:
-            return f"the peer drops the connection ({error.strerror or error}): not a Dask scheduler"
+            return (
+                f"the peer drops the connection ({error.strerror or error}): not a Dask scheduler"
+            )
     if not first:
         return "the peer closes the connection at once: not a Dask scheduler"
     return f"the peer is not a Dask scheduler (it sent {first[:24]!r})"

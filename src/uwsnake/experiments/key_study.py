@@ -104,8 +104,11 @@ def study_figure(rows: list[dict], keys: list[str], title: str, metrics=METRICS)
     metrics = list(metrics)
     if len(keys) == 2:
         fig = Figure(figsize=(11.0, 9.0), layout="constrained")
-        for ax, metric in zip(fig.subplots(3, -(-len(metrics) // 3)).ravel(), metrics):
+        axes = fig.subplots(3, -(-len(metrics) // 3)).ravel()
+        for ax, metric in zip(axes, metrics, strict=False):  # the spare panels stay empty
             _heat(ax, rows, keys, metric, fig)
+        for ax in axes[len(metrics) :]:
+            ax.set_visible(False)
         fig.suptitle(f"{title} (median over the samples of each cell)", fontsize=10)
         return fig
     fig = Figure(figsize=(3.2 * len(keys) + 1.0, 1.9 * len(metrics)), layout="constrained")

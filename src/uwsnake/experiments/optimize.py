@@ -151,7 +151,9 @@ class _Evaluator:
         self.resumed = len(self.rows)
 
     def values(self, unit: np.ndarray) -> dict:
-        return {f.key: f.transform(np.array([u]))[0] for f, u in zip(self.factors, unit, strict=True)}
+        return {
+            f.key: f.transform(np.array([u]))[0] for f, u in zip(self.factors, unit, strict=True)
+        }
 
     def rows_of(self, population: np.ndarray) -> list[dict]:
         """The rows of the points of ``population`` (shape ``(d, S)``), running the new ones."""
@@ -159,7 +161,9 @@ class _Evaluator:
         self.seen.update(points)
         missing = list(dict.fromkeys(p for p in points if p not in self.rows))
         if missing:
-            rows = self.run(self.scenario, [self.values(np.array(p)) for p in missing], len(self.rows))
+            rows = self.run(
+                self.scenario, [self.values(np.array(p)) for p in missing], len(self.rows)
+            )
             for point, row in zip(missing, rows, strict=True):
                 row["unit"] = list(point)
                 self.rows[point] = row
@@ -231,9 +235,10 @@ def optimize_scenario(
         raise ValueError(f"--minimize {minimize!r} is not a metric; valid: {METRICS}")
     for factor in factors:
         if not isinstance(factor, Factor) or factor.kind not in BOUNDED:
+            shown = factor.spec() if isinstance(factor, Factor) else repr(factor)
             raise ValueError(
-                f"--vary {getattr(factor, 'spec', lambda: factor)()}: the optimiser needs "
-                f"bounds: {' or '.join(f'{k}(lo,hi)' for k in BOUNDED)}"
+                f"--vary {shown}: the optimiser needs bounds: "
+                f"{' or '.join(f'{k}(lo,hi)' for k in BOUNDED)}"
             )
     seed = check_integer("seed", seed, minimum=0)
     population = check_integer("population", population, minimum=2)

@@ -1,4 +1,4 @@
-"""An optimisation's files: ``best.toml``, ``history.csv``, ``optimize.json``, ``convergence.png``."""
+"""An optimisation's files: ``best.toml``, ``history.csv``, ``optimize.json`` and its plot."""
 
 from __future__ import annotations
 
@@ -34,9 +34,18 @@ def convergence_figure(result: OptimizationResult, minimize: str, baseline: dict
     best = [entry["best"] for entry in result.history]
     ax.plot(generations, best, "-", color="C0")
     for feasible, style in ((True, "o"), (False, "x")):
-        kept = [(g, b) for g, b, e in zip(generations, best, result.history) if e["feasible"] == feasible]
+        kept = [
+            (g, b)
+            for g, b, e in zip(generations, best, result.history, strict=True)
+            if e["feasible"] == feasible
+        ]
         if kept:
-            ax.plot(*zip(*kept), style, color="C0", label="feasible" if feasible else "infeasible")
+            ax.plot(
+                *zip(*kept, strict=True),
+                style,
+                color="C0",
+                label="feasible" if feasible else "infeasible",
+            )
     if baseline is not None:
         ax.axhline(baseline[minimize], color="C3", linestyle="--", label="the scenario as given")
     ax.set_xlabel("generation")

@@ -34,6 +34,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from uwsnake.blas import find_thread_pools, one_blas_thread, one_thread_from_now_on
+from uwsnake.experiments.dask_client import SchedulerError
 from uwsnake.validation import check_integer, check_real
 
 __all__ = [
@@ -56,10 +57,6 @@ PARENT_POLL = 0.5
 #: Seconds to wait for terminated workers to exit.
 STOP_TIMEOUT = 5.0
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
-
-
-class SchedulerError(ValueError):
-    """The Dask scheduler cannot be reached (the message names its address)."""
 
 
 def check_connect_timeout(seconds: float) -> float:

@@ -219,7 +219,7 @@ def factor_from_toml(key: str, value: object) -> Factor:
         return parse_factor(f"{key}={value}")
     raise ValueError(
         f"[sweep.vary] {key}={value!r}: give a list of values or a distribution string "
-        "such as \"uniform(0.3, 0.7)\""
+        'such as "uniform(0.3, 0.7)"'
     )
 
 
@@ -335,7 +335,10 @@ class Design:
         unit = self.unit_points(seed)
         columns = [factor.transform(unit[:, k]) for k, factor in enumerate(self.drawn_factors)]
         drawn = [
-            {factor.key: column[j] for factor, column in zip(self.drawn_factors, columns, strict=True)}
+            {
+                factor.key: column[j]
+                for factor, column in zip(self.drawn_factors, columns, strict=True)
+            }
             for j in range(self.draws)
         ]
         grid_keys = [factor.key for factor in self.grid_factors]
@@ -351,8 +354,8 @@ class Design:
         if self.drawn_factors:
             how = {
                 "random": "independent uniforms, draw j from SeedSequence(seed, spawn_key=(j,))",
-                "lhs": "scrambled Latin hypercube (scipy.stats.qmc), seeded by SeedSequence(seed)",
-                "sobol": "scrambled Sobol' sequence (scipy.stats.qmc), seeded by SeedSequence(seed)",
+                "lhs": "scrambled Latin hypercube (scipy.stats.qmc), seeded: SeedSequence(seed)",
+                "sobol": "scrambled Sobol' sequence (scipy.stats.qmc), seeded: SeedSequence(seed)",
             }[self.method]
             lines.append(f"- {self.samples} draws: {how}, through each inverse CDF")
         if self.sensitivity:

@@ -276,7 +276,9 @@ def run_sweep(
     values = None
     if design is not None:
         if distribution is not None:
-            raise ValueError("give a distribution (the default perturbations) or a design, not both")
+            raise ValueError(
+                "give a distribution (the default perturbations) or a design, not both"
+            )
         if samples is not None and samples != design.size:
             raise ValueError(f"samples={samples!r}: the design has {design.size} samples")
         samples = design.size
