@@ -98,11 +98,11 @@ def test_a_bad_peer_ends_in_bounded_time_saying_which(peer, says):
 def test_connect_timeout_is_validated(value, capsys):
     with pytest.raises(ValueError, match="connect_timeout"):
         run_parallel(abs, [1], scheduler="tcp://127.0.0.1:1", connect_timeout=value)
-    status = main(
-        ["sweep", "paper-case1", "--samples", "1", "--scheduler", "tcp://127.0.0.1:1"]
-        + ["--connect-timeout", str(value), "--out", os.devnull + "-never"]
-    )
-    assert status == 2 and "connect_timeout" in capsys.readouterr().err
+    for command in (["sweep", "paper-case1", "--samples", "1"], ["benchmark"]):
+        with pytest.raises(SystemExit) as status:  # argparse refuses it, exit status 2
+            main([*command, "--connect-timeout", str(value)])
+        assert status.value.code == 2
+        assert f"connect_timeout={value!r}" in capsys.readouterr().err
 
 
 _NO_UWSNAKE_WORKER = (

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from uwsnake.experiments.budget import DEFAULT_MAX_TIME, MEMORY_ENV, TIME_ENV, resolve_limits
-from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT
+from uwsnake.experiments.parallel import DEFAULT_CONNECT_TIMEOUT, check_connect_timeout
 
 __all__ = ["add_budget_options", "add_parallel_options", "budget_limits"]
 
@@ -55,12 +55,20 @@ def add_parallel_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port")
     parser.add_argument(
         "--connect-timeout",
-        type=float,
+        type=_connect_timeout,
         default=DEFAULT_CONNECT_TIMEOUT,
         metavar="SECONDS",
         help=f"wait this long for the scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})",
     )
     parser.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
+
+
+def _connect_timeout(text: str) -> float:
+    """``--connect-timeout``'s value, validated (argparse reports the error, exit status 2)."""
+    try:
+        return check_connect_timeout(float(text))
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def load_scenario_args(args: argparse.Namespace):

@@ -256,6 +256,12 @@ class Design:
         if self.method not in DESIGNS:
             raise ValueError(f"--design {self.method!r} is not one of {list(DESIGNS)}")
         check_integer("samples", self.samples, minimum=1)
+        if self.method == "sobol" and self.drawn_factors and self.samples & (self.samples - 1):
+            low = 1 << (self.samples.bit_length() - 1)
+            raise ValueError(
+                f"--design sobol: --samples {self.samples} is not a power of 2, which the "
+                f"balance of Sobol' points needs; use {low} or {2 * low}"
+            )
         if self.sensitivity and (self.method != "sobol" or self.grid_factors):
             raise ValueError(
                 "--sensitivity needs --design sobol and distributions only (no grid lists)"
