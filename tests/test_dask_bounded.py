@@ -152,3 +152,35 @@ def test_a_scheduler_without_workers_ends_in_bounded_time():
         assert time.monotonic() - start < TIMEOUT + SLACK
     finally:
         cluster.close()
+
+
+def test_a_worker_without_uwsnake_that_joins_later_gets_no_task_and_is_named():
+    from distributed import LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    late = subprocess.Popen(  # joins once the sweep's first tasks run
+        [sys.executable, "-c", "import time; time.sleep(1); " + _NO_UWSNAKE_WORKER]
+        + [cluster.scheduler_address, "--nthreads", "1", "--no-nanny", "--no-dashboard"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        start = time.monotonic()
+        with pytest.raises(SchedulerError, match="cannot import uwsnake") as info:
+            # far more work than the test waits for: it ends at the check of the late joiner
+            run_sweep(
+                short().with_overrides({"duration": 10.0}),
+                5000,
+                scheduler=cluster.scheduler_address,
+                batch_size=5,
+            )
+        assert time.monotonic() - start < 30
+        assert "Dask worker tcp://" in str(info.value)
+    finally:
+        late.terminate()
+        late.wait(10)
+        cluster.close()

@@ -138,8 +138,8 @@ def command(args: argparse.Namespace) -> int:
         return _key_study(args)
     if len(args.target) != 2 or args.target[0] not in PRESETS:
         raise ValueError(
-            f"study {' '.join(args.target)!r}: give SCENARIO --vary KEY=SPEC, or KIND SCENARIO "
-            f"with KIND one of {list(PRESETS)}"
+            f"study: {args.target[0]!r} is not a preset; valid: {list(PRESETS)} (study KIND "
+            "SCENARIO), or study SCENARIO --vary KEY=SPEC"
         )
     args.kind, args.scenario = args.target
     if args.vary or args.seed is not None:

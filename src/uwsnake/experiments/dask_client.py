@@ -36,6 +36,8 @@ __all__ = [
 WATCH_PERIOD = 1.0
 #: Seconds between looks for finished tasks.
 POLL = 0.01
+#: Tasks kept submitted per thread of the checked workers.
+IN_FLIGHT = 2
 #: Longest diagnosis of a failed connection [s] (on top of the connect timeout).
 DIAGNOSIS_TIMEOUT = 2.0
 #: What a worker must import, at this process's version.
@@ -237,6 +239,46 @@ def check_workers_of(client, timeout: float, addresses: list[str] | None = None)
     return set(addresses)
 
 
+class _Feed:
+    """The tasks of a run, submitted a few per thread at a time to checked workers only.
+
+    A task is pinned to the workers checked when it is submitted (``allow_other_workers``
+    False), so a worker that joins later gets none before it passes the check; the queue
+    keeps :data:`IN_FLIGHT` tasks per thread of the checked workers so that it does, then.
+    """
+
+    def __init__(self, client, tasks: list, submit: Callable) -> None:
+        from distributed import as_completed
+
+        self.client, self.submit = client, submit
+        self.queue = list(enumerate(tasks))[::-1]  # popped from the end, in order
+        self.positions: dict = {}
+        self.futures: list = []
+        self.running = as_completed([], loop=client.loop)
+
+    def top_up(self, checked: dict) -> None:
+        """Submit tasks until ``IN_FLIGHT`` per thread of ``checked`` are pending or queued."""
+        target = IN_FLIGHT * max(1, sum(checked.values()))
+        while self.queue and len(self.positions) < target:
+            position, task = self.queue.pop()
+            future = self.submit(task, sorted(checked))
+            self.positions[future.key] = position
+            self.futures.append(future)
+            self.running.add(future)
+
+    def done(self) -> list[tuple[int, object]]:
+        """The tasks finished since the last call, as ``(position, value)``."""
+        if not self.running.has_ready():
+            return []
+        ended = self.running.next_batch(block=False)
+        return [(self.positions.pop(future.key), future.result()) for future in ended]
+
+    @property
+    def finished(self) -> bool:
+        """Whether every task has ended."""
+        return not self.queue and not self.positions
+
+
 def run_on_cluster(
     function: Callable,
     tasks: list,
@@ -246,6 +288,10 @@ def run_on_cluster(
     wrapper: Callable,
 ) -> None:
     """Run ``wrapper(function, task)`` of every task on the cluster; ``finished`` as each ends.
+
+    Only checked workers get tasks (:class:`_Feed`); the workers are looked at every
+    :data:`WATCH_PERIOD` seconds: a new one is checked (a failing one stops the run naming
+    it), and when no checked worker is left for ``timeout`` seconds the run stops too.
 
     Parameters
     ----------
@@ -262,28 +308,45 @@ def run_on_cluster(
     wrapper : callable
         What runs on a worker: ``wrapper(function, task)``.
     """
-    from distributed import as_completed
-
     client = connect(scheduler, timeout)
-    futures: list = []
+    feed = None
     try:
-        checked = check_workers_of(client, timeout)
-        futures = [client.submit(wrapper, function, task, pure=False) for task in tasks]
-        positions = {future.key: position for position, future in enumerate(futures)}
-        running = as_completed(futures, loop=client.loop)
-        watched = time.monotonic()
-        while not running.is_empty():
-            if running.has_ready():
-                for future in running.next_batch(block=False):
-                    finished(positions[future.key], future.result())
+        checked = dict.fromkeys(check_workers_of(client, timeout), 1)
+        checked = {address: client.nthreads().get(address, 1) for address in checked}
+
+        def submit(task, workers):
+            return client.submit(
+                wrapper, function, task, pure=False, workers=workers, allow_other_workers=False
+            )
+
+        feed = _Feed(client, tasks, submit)
+        feed.top_up(checked)
+        watched = alone_since = time.monotonic()
+        while not feed.finished:
+            ended = feed.done()
+            for position, value in ended:
+                finished(position, value)
+            if ended:
+                feed.top_up(checked)
             else:
                 time.sleep(POLL)
-            if time.monotonic() - watched > WATCH_PERIOD:  # late joiners: the same check
+            if time.monotonic() - watched > WATCH_PERIOD:
                 watched = time.monotonic()
-                joined = sorted(set(client.nthreads()) - checked)
-                if joined:
-                    checked |= check_workers_of(client, timeout, joined)
+                present = client.nthreads()
+                joined = sorted(set(present) - set(checked))
+                if joined:  # late joiners: the same check before they get a task
+                    for address in check_workers_of(client, timeout, joined):
+                        checked[address] = present[address]
+                checked = {a: n for a, n in checked.items() if a in present}
+                if checked:
+                    alone_since = watched
+                    feed.top_up(checked)
+                elif watched - alone_since > timeout:
+                    raise SchedulerError(
+                        f"the Dask scheduler {scheduler!r} has had no checked worker for "
+                        f"{timeout:g} s; {len(feed.positions) + len(feed.queue)} tasks wait"
+                    )
     finally:
-        if futures:
-            client.cancel(futures)
+        if feed is not None and feed.futures:
+            client.cancel(feed.futures)
         client.close()
