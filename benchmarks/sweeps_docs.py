@@ -47,7 +47,8 @@ def _study(scenario, workers: int) -> list[dict]:
     rows = run_sweep(scenario, design=design, workers=workers, plots=False).rows
     keys = ["gait.amplitude", "gait.frequency"]
     save_figure(
-        study_figure(rows, keys, "paper-case1: 36 gaits"), ROOT / "docs/figures/study-gait.png"
+        study_figure(rows, keys, title="paper-case1: 36 gaits"),
+        ROOT / "docs/figures/study-gait.png",
     )
     return rows
 
@@ -63,7 +64,7 @@ def _optimise(scenario, workers: int):
         result = optimize_scenario(
             scenario,
             tuple(parse_factor(text) for text in OPTIMISED),
-            "energy_per_metre",
+            minimize="energy_per_metre",
             constraints=(parse_constraint(CONSTRAINT),),
             seed=SEED,
             population=POPULATION,
@@ -73,7 +74,7 @@ def _optimise(scenario, workers: int):
         )
     baseline = evaluate_points(scenario, [{}], workers=1)[0]
     save_figure(
-        convergence_figure(result, "energy_per_metre", baseline),
+        convergence_figure(result, "energy_per_metre", baseline=baseline),
         ROOT / "docs/figures/optimize-gait.png",
     )
     return result, baseline

@@ -22,23 +22,35 @@ def test_the_optimum_is_seeded_resumable_and_on_the_active_constraint(tmp_path):
     # over this 1 s the work grows with the gait's amplitude and the rms torque (of the start's
     # transient) falls: unconstrained, the least amplitude wins; a most torque forces the
     # amplitude up to where that constraint holds with equality (about 0.3 rad)
-    free = optimize_scenario(short(), (AMPLITUDE,), "energy", population=4, generations=2)
+    free = optimize_scenario(short(), (AMPLITUDE,), minimize="energy", population=4, generations=2)
     assert free.best["gait.amplitude"] < 0.15 and free.feasible
     bound = parse_constraint("rms_torque<=1.0")
     kept = optimize_scenario(
-        short(), (AMPLITUDE,), "energy", constraints=(bound,), population=4, generations=3,
+        short(),
+        (AMPLITUDE,),
+        minimize="energy",
+        constraints=(bound,),
+        population=4,
+        generations=3,
         out_dir=tmp_path,
-    )  # fmt: skip
+    )
     assert kept.feasible and kept.best_metrics["rms_torque"] <= 1.0
     assert 0.25 < kept.best["gait.amplitude"] < 0.4
     again = optimize_scenario(
-        short(), (AMPLITUDE,), "energy", constraints=(bound,), population=4, generations=3,
+        short(),
+        (AMPLITUDE,),
+        minimize="energy",
+        constraints=(bound,),
+        population=4,
+        generations=3,
         out_dir=tmp_path,
-    )  # fmt: skip
+    )
     assert again.resumed == kept.evaluations  # every run from the journal
     assert again.best == kept.best and again.history == kept.history
     with pytest.raises(ValueError, match="holds another optimisation"):
-        optimize_scenario(short(), (AMPLITUDE,), "rms_torque", out_dir=tmp_path, generations=1)
+        optimize_scenario(
+            short(), (AMPLITUDE,), minimize="rms_torque", out_dir=tmp_path, generations=1
+        )
 
 
 @pytest.mark.parametrize(
@@ -53,7 +65,7 @@ def test_bad_constraints_are_refused(text, message):
 
 def test_optimize_needs_bounds():
     with pytest.raises(ValueError, match="needs bounds"):
-        optimize_scenario(short(), (parse_factor("gait.amplitude=0.1,0.2"),), "energy")
+        optimize_scenario(short(), (parse_factor("gait.amplitude=0.1,0.2"),), minimize="energy")
 
 
 def test_cli_optimize_writes_the_best_scenario_and_the_history(tmp_path, capsys):
@@ -85,6 +97,6 @@ def test_a_profile_is_the_median_and_quartiles_per_level():
         {"k": k, "diverged": d, "m": m}
         for k, d, m in [(1, False, 1.0), (1, False, 3.0), (1, True, 99.0), (2, False, 5.0)]
     ]
-    profile = key_profile(rows, "k", "m")
+    profile = key_profile(rows, "k", metric="m")
     assert profile["levels"] == [1, 2] and profile["median"] == [2.0, 5.0]
     assert profile["p25"] == [1.5, 5.0] and profile["count"] == [2, 1]

@@ -10,7 +10,7 @@ __all__ = ["STANDARD_GRAVITY", "transport_metrics"]
 STANDARD_GRAVITY = 9.80665
 
 
-def transport_metrics(energy: float, distance: float, duration: float, mass: float) -> dict:
+def transport_metrics(energy: float, distance: float, *, duration: float, mass: float) -> dict:
     """What swimming a distance costs, from the actuators' work over the whole run.
 
     Parameters
@@ -22,9 +22,9 @@ def transport_metrics(energy: float, distance: float, duration: float, mass: flo
         Length of the CM path over the same run [m] (``distance_travelled`` of
         :func:`uwsnake.analysis.metrics.locomotion_metrics`).
     duration : float
-        The run's length [s].
+        Keyword-only. The run's length [s].
     mass : float
-        The robot's total mass [kg].
+        Keyword-only. The robot's total mass [kg].
 
     Returns
     -------

@@ -41,7 +41,7 @@ def command(args: argparse.Namespace) -> int:
     result = optimize_scenario(
         scenario,
         factors,
-        args.minimize,
+        minimize=args.minimize,
         constraints=constraints,
         seed=args.seed,
         population=args.population,
@@ -57,7 +57,7 @@ def command(args: argparse.Namespace) -> int:
     write_optimization(
         result,
         out,
-        scenario,
+        scenario=scenario,
         minimize=args.minimize,
         constraints=constraints,
         baseline=baseline,

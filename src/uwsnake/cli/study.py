@@ -122,7 +122,7 @@ def _key_study(args: argparse.Namespace) -> int:
     first = design.points(0)[0]
     keys = [next(iter(key_columns(key, first[key]))) for key in design.keys()]
     title = f"{scenario['name']}: {design.size} samples"
-    save_figure(study_figure(result.rows, keys, title), out / "study.png")
+    save_figure(study_figure(result.rows, keys, title=title), out / "study.png")
     with atomic_write(out / "study.md") as handle:
         handle.write("\n".join([f"# Study of {title}", "", *study_lines(result.rows, keys)]))
     print(f"study of {', '.join(keys)}: {design.size} samples; results written to {out.resolve()}")

@@ -194,7 +194,7 @@ def _problems(address: str, found: object, expected: dict) -> str | None:
     return None
 
 
-def check_workers_of(client, timeout: float, addresses: list[str] | None = None) -> set[str]:
+def check_workers_of(client, timeout: float, *, addresses: list[str] | None = None) -> set[str]:
     """Check that the workers can run uwsnake's tasks; return the addresses checked.
 
     Parameters
@@ -204,7 +204,7 @@ def check_workers_of(client, timeout: float, addresses: list[str] | None = None)
     timeout : float
         Seconds to wait for a first worker and for the workers' answers.
     addresses : list of str, optional
-        Only these workers (default: every worker, after waiting for at least one).
+        Keyword-only. Only these workers (default: every worker, after waiting for at least one).
 
     Raises
     ------
@@ -282,6 +282,7 @@ class _Feed:
 def run_on_cluster(
     function: Callable,
     tasks: list,
+    *,
     scheduler: str,
     timeout: float,
     finished: Callable[[int, object], None],
@@ -300,7 +301,7 @@ def run_on_cluster(
     tasks : list
         Its arguments.
     scheduler : str
-        The scheduler's address.
+        Keyword-only. The scheduler's address.
     timeout : float
         Connect timeout [s] (also for the workers' check).
     finished : callable
@@ -311,8 +312,8 @@ def run_on_cluster(
     client = connect(scheduler, timeout)
     feed = None
     try:
-        checked = dict.fromkeys(check_workers_of(client, timeout), 1)
-        checked = {address: client.nthreads().get(address, 1) for address in checked}
+        threads = client.nthreads()
+        checked = {a: threads.get(a, 1) for a in check_workers_of(client, timeout)}
 
         def submit(task, workers):
             return client.submit(
@@ -335,7 +336,7 @@ def run_on_cluster(
                 present = client.nthreads()
                 joined = sorted(set(present) - set(checked))
                 if joined:  # late joiners: the same check before they get a task
-                    for address in check_workers_of(client, timeout, joined):
+                    for address in check_workers_of(client, timeout, addresses=joined):
                         checked[address] = present[address]
                 checked = {a: n for a, n in checked.items() if a in present}
                 if checked:

@@ -34,7 +34,7 @@ def _levels(values: list) -> tuple[np.ndarray, list]:
     return level, centres
 
 
-def key_profile(rows: list[dict], key: str, metric: str) -> dict:
+def key_profile(rows: list[dict], key: str, *, metric: str) -> dict:
     """``metric`` against ``key``: the median and the quartiles at each level of the key.
 
     Parameters
@@ -44,7 +44,7 @@ def key_profile(rows: list[dict], key: str, metric: str) -> dict:
     key : str
         The varied key (its column).
     metric : str
-        The metric.
+        Keyword-only. The metric.
 
     Returns
     -------
@@ -87,7 +87,7 @@ def _label(value: object) -> str:
     return f"{value:.3g}" if isinstance(value, float) else str(value)
 
 
-def study_figure(rows: list[dict], keys: list[str], title: str, metrics=METRICS) -> Figure:
+def study_figure(rows: list[dict], keys: list[str], *, title: str, metrics=METRICS) -> Figure:
     """Every metric against each key (median, 25-75 % band); heat maps for two keys.
 
     Parameters
@@ -97,7 +97,7 @@ def study_figure(rows: list[dict], keys: list[str], title: str, metrics=METRICS)
     keys : list of str
         The varied keys' columns (a list-valued key: one of its ``key[i]`` columns).
     title : str
-        The figure's title.
+        Keyword-only. The figure's title.
     metrics : sequence of str
         The metrics (default every sweep metric).
     """
@@ -115,7 +115,7 @@ def study_figure(rows: list[dict], keys: list[str], title: str, metrics=METRICS)
     axes = np.atleast_2d(fig.subplots(len(metrics), len(keys), squeeze=False))
     for column, key in enumerate(keys):
         for line, metric in enumerate(metrics):
-            ax, profile = axes[line, column], key_profile(rows, key, metric)
+            ax, profile = axes[line, column], key_profile(rows, key, metric=metric)
             numeric = all(isinstance(v, int | float) for v in profile["levels"])
             x = profile["levels"] if numeric else list(range(len(profile["levels"])))
             ax.fill_between(x, profile["p25"], profile["p75"], color="C0", alpha=0.25)
@@ -130,7 +130,7 @@ def study_figure(rows: list[dict], keys: list[str], title: str, metrics=METRICS)
     return fig
 
 
-def study_lines(rows: list[dict], keys: list[str], metrics=METRICS) -> list[str]:
+def study_lines(rows: list[dict], keys: list[str], *, metrics=METRICS) -> list[str]:
     """The profiles of :func:`key_profile` as Markdown tables, a table per key.
 
     Parameters
@@ -144,7 +144,7 @@ def study_lines(rows: list[dict], keys: list[str], metrics=METRICS) -> list[str]
     """
     lines: list[str] = []
     for key in keys:
-        profiles = {metric: key_profile(rows, key, metric) for metric in metrics}
+        profiles = {metric: key_profile(rows, key, metric=metric) for metric in metrics}
         levels = next(iter(profiles.values()))["levels"]
         lines += [
             f"## Against {key} (median [p25, p75])",

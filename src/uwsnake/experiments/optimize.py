@@ -179,8 +179,8 @@ def _finite(value: float, replacement: float) -> float:
 def optimize_scenario(
     scenario: Scenario,
     factors: tuple,
-    minimize: str,
     *,
+    minimize: str,
     constraints: tuple = (),
     seed: int = 0,
     population: int = 8,
@@ -201,9 +201,9 @@ def optimize_scenario(
     factors : tuple of Factor
         The keys, each ``uniform`` or ``loguniform`` (its bounds).
     minimize : str
-        A metric of :data:`~uwsnake.experiments.sweep.evaluation.METRICS`.
+        Keyword-only. A metric of :data:`~uwsnake.experiments.sweep.evaluation.METRICS`.
     constraints : tuple of Constraint
-        Keyword-only. Constraints on the runs' metrics.
+        Constraints on the runs' metrics.
     seed : int
         Seed of the evolution (>= 0).
     population : int

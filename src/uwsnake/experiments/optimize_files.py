@@ -16,7 +16,9 @@ from uwsnake.io import atomic_write, ensure_directory, write_json
 __all__ = ["convergence_figure", "write_optimization"]
 
 
-def convergence_figure(result: OptimizationResult, minimize: str, baseline: dict | None) -> Figure:
+def convergence_figure(
+    result: OptimizationResult, minimize: str, *, baseline: dict | None = None
+) -> Figure:
     """The best objective per generation (filled markers: feasible), with the baseline's.
 
     Parameters
@@ -26,7 +28,7 @@ def convergence_figure(result: OptimizationResult, minimize: str, baseline: dict
     minimize : str
         The objective metric.
     baseline : dict, optional
-        The unchanged scenario's row (a dashed line at its objective).
+        Keyword-only. The unchanged scenario's row (a dashed line at its objective).
     """
     fig = Figure(figsize=(6.0, 3.6), layout="constrained")
     ax = fig.subplots()
@@ -58,8 +60,8 @@ def convergence_figure(result: OptimizationResult, minimize: str, baseline: dict
 def write_optimization(
     result: OptimizationResult,
     out_dir: str | os.PathLike,
-    scenario: Scenario,
     *,
+    scenario: Scenario,
     minimize: str,
     constraints: tuple = (),
     baseline: dict | None = None,
@@ -74,9 +76,9 @@ def write_optimization(
     out_dir : str or PathLike
         The directory (created if needed).
     scenario : Scenario
-        The scenario optimised (``best.toml`` is it with the best values).
+        Keyword-only. The scenario optimised (``best.toml`` is it with the best values).
     minimize : str
-        Keyword-only. The objective metric.
+        The objective metric.
     constraints : tuple of Constraint
         The constraints.
     baseline : dict, optional
@@ -115,5 +117,7 @@ def write_optimization(
     if plots:
         from uwsnake.plots.figures import save_figure
 
-        save_figure(convergence_figure(result, minimize, baseline), out / "convergence.png")
+        save_figure(
+            convergence_figure(result, minimize, baseline=baseline), out / "convergence.png"
+        )
     return out

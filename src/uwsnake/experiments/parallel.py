@@ -309,4 +309,11 @@ def _run_pool(function, tasks, workers, finished, usage: Usage) -> None:
 def _run_dask(function, tasks, scheduler, timeout, finished) -> None:
     from uwsnake.experiments.dask_client import run_on_cluster
 
-    run_on_cluster(function, tasks, scheduler, timeout, finished, _in_worker)
+    run_on_cluster(
+        function,
+        tasks,
+        scheduler=scheduler,
+        timeout=timeout,
+        finished=finished,
+        wrapper=_in_worker,
+    )

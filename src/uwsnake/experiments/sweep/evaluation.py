@@ -80,7 +80,10 @@ def outcome_metrics(scenario: Scenario, outcome: Result | SimulationDiverged) ->
     simulated = float(outcome.time[-1] - outcome.time[0])
     robot = robot_params(scenario)
     metrics |= transport_metrics(
-        metrics["energy"], metrics["distance_travelled"], simulated, robot.n_links * robot.mass
+        metrics["energy"],
+        metrics["distance_travelled"],
+        duration=simulated,
+        mass=robot.n_links * robot.mass,
     )
     return {
         "diverged": False,

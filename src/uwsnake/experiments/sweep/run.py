@@ -342,7 +342,7 @@ def run_sweep(
         summary = summarise_samples(rows)
         if design is not None and design.sensitivity:
             keys = [factor.key for factor in design.drawn_factors]
-            summary["sensitivity"] = sweep_sensitivity(rows, keys, METRICS, seed=seed)
+            summary["sensitivity"] = sweep_sensitivity(rows, keys, metrics=METRICS, seed=seed)
         result = SweepResult(
             rows=rows,
             summary=summary,

@@ -118,7 +118,7 @@ def sobol_indices(
     }
 
 
-def sweep_sensitivity(rows: list[dict], keys: list[str], metrics, *, seed: int = 0) -> dict:
+def sweep_sensitivity(rows: list[dict], keys: list[str], *, metrics, seed: int = 0) -> dict:
     """The Sobol' indices of every metric of a sensitivity sweep to each of its keys.
 
     Parameters
@@ -129,7 +129,7 @@ def sweep_sensitivity(rows: list[dict], keys: list[str], metrics, *, seed: int =
     keys : list of str
         The varied keys (the drawn factors, in order).
     metrics : sequence of str
-        The metrics to analyse.
+        Keyword-only. The metrics to analyse.
     seed : int
         Seed of the bootstrap.
 
