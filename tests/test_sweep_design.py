@@ -137,3 +137,10 @@ def test_cli_sensitivity_sweep_and_the_sweep_table(tmp_path, capsys):
     assert main(["run", str(path), "--no-plots", "--out", str(tmp_path / "run")]) == 0
     assert main(["sweep", str(path), "--vary", "gait.amplitude=0.1,0.2", "--samples", "3"]) == 2
     assert "every --vary is a list" in capsys.readouterr().err
+
+
+def test_the_budget_covers_every_sample_that_changes_a_runs_cost(tmp_path, capsys):
+    argv = ["sweep", "paper-case1", "--vary", "duration=1,1e7", "--out", str(tmp_path / "s")]
+    assert main(argv) == 2
+    assert "sample 1 (duration=10000000.0)" in capsys.readouterr().err
+    assert not (tmp_path / "s" / "journal.jsonl").exists()

@@ -12,7 +12,7 @@ from uwsnake.experiments.sweep.design import (
     sweep_table,
 )
 
-__all__ = ["add_design_options", "design_from_args", "sweep_seed"]
+__all__ = ["add_design_options", "design_budget", "design_from_args", "sweep_seed"]
 
 #: The keys of a scenario file's ``[sweep]`` table.
 SWEEP_TABLE_KEYS = ("vary", "design", "samples", "seed", "sensitivity")
@@ -105,3 +105,56 @@ def sweep_seed(args: argparse.Namespace, scenario_path: str) -> int:
     if args.seed is not None:
         return args.seed
     return (sweep_table(scenario_path) or {}).get("seed", 0)
+
+
+def _sizes_run(key: str) -> bool:
+    """Whether ``key`` changes what a run costs (its length, rate, robot or integration)."""
+    return key in ("duration", "sample_time") or key.startswith(("robot.", "simulation."))
+
+
+def design_budget(scenario, design: Design | None, *, seed: int, copies: int, limits: dict):
+    """Check the budget of the scenario and of every sample whose values change a run's cost.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The swept scenario.
+    design : Design or None
+        The design (None: the default perturbations, which change no run's cost).
+    seed : int
+        Keyword-only. The sweep's seed (the design's draws).
+    copies : int
+        Runs held at once (the workers).
+    limits : dict
+        ``memory_bytes`` and ``seconds`` (:func:`uwsnake.cli._common.budget_limits`).
+
+    Returns
+    -------
+    RunEstimate
+        The estimate of the costliest run in memory.
+
+    Raises
+    ------
+    ValueError
+        For a run over the budget, naming the sample and its values.
+    """
+    from uwsnake.experiments.budget import check_budget
+    from uwsnake.experiments.sweep.design import check_design_values
+
+    worst = check_budget(scenario, copies=copies, **limits)
+    if design is None or not any(_sizes_run(key) for key in design.keys()):
+        return worst
+    seen = set()
+    for index, values in enumerate(check_design_values(design.points(seed))):
+        sizing = {k: v for k, v in values.items() if _sizes_run(k)}
+        marker = repr(sorted(sizing.items()))
+        if marker in seen:
+            continue
+        seen.add(marker)
+        try:
+            estimate = check_budget(scenario.with_values(sizing), copies=copies, **limits)
+        except ValueError as error:
+            shown = ", ".join(f"{k}={v!r}" for k, v in sizing.items())
+            raise ValueError(f"sample {index} ({shown}): {error}") from None
+        worst = max(worst, estimate, key=lambda e: e.memory_bytes)
+    return worst

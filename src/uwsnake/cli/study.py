@@ -19,7 +19,7 @@ from uwsnake.cli._common import (
     budget_limits,
     load_scenario_args,
 )
-from uwsnake.cli._design import add_design_options, design_from_args, sweep_seed
+from uwsnake.cli._design import add_design_options, design_budget, design_from_args, sweep_seed
 
 __all__ = ["PRESETS", "add_parser", "command"]
 
@@ -85,7 +85,7 @@ def _check_budget(args: argparse.Namespace, scenario) -> None:
 
 def _key_study(args: argparse.Namespace) -> int:
     """The study of ``--vary``: a sweep, then every metric against each key."""
-    from uwsnake.experiments.budget import check_budget, check_samples
+    from uwsnake.experiments.budget import check_samples
     from uwsnake.experiments.key_study import study_figure, study_lines
     from uwsnake.experiments.scenario import load_scenario
     from uwsnake.experiments.sweep import SweepInterrupted, run_sweep
@@ -102,14 +102,15 @@ def _key_study(args: argparse.Namespace) -> int:
             f"study {args.scenario!r}: give --vary KEY=SPEC (or a [sweep] table), or a preset "
             f"KIND first: {list(PRESETS)}"
         )
-    limits = budget_limits(args)
-    check_samples(design.size, check_budget(scenario, **limits), **limits)
+    limits, seed = budget_limits(args), sweep_seed(args, args.scenario)
+    estimate = design_budget(scenario, design, seed=seed, copies=1, limits=limits)
+    check_samples(design.size, estimate, **limits)
     out = Path(args.out) if args.out else Path("results") / f"study-{scenario['name']}"
     try:
         result = run_sweep(
             scenario,
             design=design,
-            seed=sweep_seed(args, args.scenario),
+            seed=seed,
             out_dir=out,
             workers=args.workers,
             scheduler=args.scheduler,

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 from uwsnake.cli._common import add_budget_options, add_parallel_options, budget_limits
-from uwsnake.cli._design import add_design_options, design_from_args, sweep_seed
-from uwsnake.experiments.budget import check_budget, check_samples, fitting_batch
+from uwsnake.cli._design import add_design_options, design_budget, design_from_args, sweep_seed
+from uwsnake.experiments.budget import check_samples, fitting_batch
 from uwsnake.experiments.parallel import check_workers
 from uwsnake.experiments.scenario import load_scenario
 from uwsnake.experiments.sweep import (
@@ -39,7 +39,8 @@ def command(args: argparse.Namespace) -> int:
     # batches are balanced over the workers), as many as the memory budget allows
     workers = 1 if args.scheduler else min(check_workers(args.workers), args.samples)
     limits = budget_limits(args)
-    estimate = check_budget(scenario, copies=workers, **limits)
+    seed = sweep_seed(args, args.scenario)
+    estimate = design_budget(scenario, design, seed=seed, copies=workers, limits=limits)
     most = min(DEFAULT_BATCH_SIZE, -(-args.samples // workers))
     batch = fitting_batch(estimate, most, workers=workers, memory_bytes=limits["memory_bytes"])
     check_samples(args.samples, estimate, workers=workers, **limits)  # before they are drawn
@@ -66,7 +67,7 @@ def command(args: argparse.Namespace) -> int:
             result = run_sweep(
                 scenario,
                 args.samples,
-                seed=sweep_seed(args, args.scenario),
+                seed=seed,
                 distribution=distribution,
                 design=design,
                 out_dir=out,
