@@ -144,3 +144,15 @@ def test_the_budget_covers_every_sample_that_changes_a_runs_cost(tmp_path, capsy
     assert main(argv) == 2
     assert "sample 1 (duration=10000000.0)" in capsys.readouterr().err
     assert not (tmp_path / "s" / "journal.jsonl").exists()
+
+
+def test_parquet_beside_the_csv_holds_the_same_table(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    design = Design((parse_factor("l1.law=choice(exact,euler)"),), "random", 2)
+    run_sweep(short(0.3), design=design, workers=1, out_dir=tmp_path, plots=False)
+    table = load_sweep(tmp_path, dataframe=False)
+    parquet = pq.read_table(tmp_path / "samples.parquet").to_pydict()
+    assert list(parquet) == list(table)
+    for name, column in table.items():
+        assert [str(v) for v in parquet[name]] == [str(v) for v in column.tolist()], name
+    assert set(table["l1.law"]) <= {"exact", "euler"} and table["l1.law"].dtype.kind == "U"
