@@ -5,6 +5,8 @@ not a Dask scheduler, a silent listener, a refused port, an unresolvable host, a
 scheduler whose only worker cannot import uwsnake.
 """
 
+import contextlib
+import json
 import os
 import socket
 import subprocess
@@ -111,76 +113,87 @@ _NO_UWSNAKE_WORKER = (
 )
 
 
-def test_a_worker_without_uwsnake_is_named_before_the_first_task():
-    from distributed import LocalCluster
-
-    cluster = LocalCluster(
-        n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None
-    )
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    worker = subprocess.Popen(
-        [sys.executable, "-c", _NO_UWSNAKE_WORKER, cluster.scheduler_address]
-        + ["--nworkers", "1", "--nthreads", "1", "--no-nanny", "--no-dashboard"],
-        env=env,
+@contextlib.contextmanager
+def scheduler_process(tmp_path):
+    """A Dask scheduler in its own process on 127.0.0.1 (no worker); its address."""
+    info = tmp_path / "scheduler.json"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1"]
+        + ["--port", "0", "--no-dashboard", "--scheduler-file", str(info)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     try:
-        start = time.monotonic()
-        with pytest.raises(SchedulerError) as info:
-            run_sweep(short(), 1, scheduler=cluster.scheduler_address, connect_timeout=20.0)
-        assert time.monotonic() - start < 20.0 + SLACK
-        message = str(info.value)
-        assert "cannot import uwsnake" in message and "Dask worker tcp://" in message
-        assert "\n" not in message
+        deadline = time.monotonic() + 30
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.1)  # the file is written whole, then the scheduler listens
+        yield json.loads(info.read_text())["address"]
     finally:
-        worker.terminate()
-        worker.wait(10)
-        cluster.close()
+        process.terminate()
+        process.wait(10)
 
 
-def test_a_scheduler_without_workers_ends_in_bounded_time():
-    from distributed import LocalCluster
+def test_a_worker_without_uwsnake_is_named_before_the_first_task(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    with scheduler_process(tmp_path) as address:
+        worker = subprocess.Popen(
+            [sys.executable, "-c", _NO_UWSNAKE_WORKER, address]
+            + ["--nthreads", "1", "--no-nanny", "--no-dashboard"],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        try:
+            start = time.monotonic()
+            with pytest.raises(SchedulerError) as info:
+                run_sweep(short(), 1, scheduler=address, connect_timeout=20.0)
+            assert time.monotonic() - start < 20.0 + SLACK
+            message = str(info.value)
+            assert "cannot import uwsnake" in message and "Dask worker tcp://" in message
+            assert "\n" not in message
+        finally:
+            worker.terminate()
+            worker.wait(10)
 
-    cluster = LocalCluster(
-        n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None
-    )
-    try:
+
+def test_a_scheduler_without_workers_ends_in_bounded_time(tmp_path):
+    with scheduler_process(tmp_path) as address:
         start = time.monotonic()
         with pytest.raises(SchedulerError, match="has no worker after 1.5 s"):
-            run_sweep(short(), 1, scheduler=cluster.scheduler_address, connect_timeout=TIMEOUT)
+            run_sweep(short(), 1, scheduler=address, connect_timeout=TIMEOUT)
         assert time.monotonic() - start < TIMEOUT + SLACK
-    finally:
-        cluster.close()
 
 
-def test_a_worker_without_uwsnake_that_joins_later_gets_no_task_and_is_named():
-    from distributed import LocalCluster
-
-    cluster = LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    )
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    late = subprocess.Popen(  # joins once the sweep's first tasks run
-        [sys.executable, "-c", "import time; time.sleep(1); " + _NO_UWSNAKE_WORKER]
-        + [cluster.scheduler_address, "--nthreads", "1", "--no-nanny", "--no-dashboard"],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        start = time.monotonic()
-        with pytest.raises(SchedulerError, match="cannot import uwsnake") as info:
-            # far more work than the test waits for: it ends at the check of the late joiner
-            run_sweep(
-                short().with_overrides({"duration": 10.0}),
-                5000,
-                scheduler=cluster.scheduler_address,
-                batch_size=5,
-            )
-        assert time.monotonic() - start < 30
-        assert "Dask worker tcp://" in str(info.value)
-    finally:
-        late.terminate()
-        late.wait(10)
-        cluster.close()
+def test_a_worker_without_uwsnake_that_joins_later_gets_no_task_and_is_named(tmp_path):
+    bare = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    with scheduler_process(tmp_path) as address:
+        options = [address, "--nthreads", "1", "--no-nanny", "--no-dashboard"]
+        good = subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", *options],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        late = subprocess.Popen(  # joins once the sweep's first tasks run
+            [sys.executable, "-c", "import time; time.sleep(3); " + _NO_UWSNAKE_WORKER, *options],
+            env=bare,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        try:
+            start = time.monotonic()
+            with pytest.raises(SchedulerError, match="cannot import uwsnake") as info:
+                # far more work than the test waits for: it ends at the late joiner's check
+                run_sweep(
+                    short().with_overrides({"duration": 10.0}),
+                    5000,
+                    scheduler=address,
+                    batch_size=5,
+                    connect_timeout=20.0,
+                )
+            assert time.monotonic() - start < 30
+            assert "Dask worker tcp://" in str(info.value)
+        finally:
+            for process in (late, good):
+                process.terminate()
+                process.wait(10)

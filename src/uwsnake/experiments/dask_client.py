@@ -129,7 +129,20 @@ def diagnose(address: str, seconds: float = DIAGNOSIS_TIMEOUT) -> str:
             )
     if not first:
         return "the peer closes the connection at once: not a Dask scheduler"
+    if _dask_frames(first):
+        return (
+            "the scheduler answers but the connection was not made in time (a busy "
+            "scheduler, or another version of distributed)"
+        )
     return f"the peer is not a Dask scheduler (it sent {first[:24]!r})"
+
+
+def _dask_frames(first: bytes) -> bool:
+    """Whether ``first`` starts as a Dask TCP message: its length, then its frame count."""
+    if len(first) < 16:
+        return False
+    total, count = int.from_bytes(first[:8], "little"), int.from_bytes(first[8:16], "little")
+    return 0 < count < 1 << 20 and 8 * (count + 1) <= total < 1 << 40
 
 
 def connect(scheduler: str, timeout: float):
