@@ -25,6 +25,7 @@ import performance_page  # noqa: E402
 MODULES = ["bench_startup", "bench_simulation", "bench_sweep", "bench_env", "bench_soak"]
 #: The identification benchmark (issue 19), kept on its own line.
 MODULES += ["bench_identify"]
+MODULES.append("bench_sweep_design")  # issue 20: a sweep of chosen keys (LHS) per sample
 
 
 def conditions() -> str:

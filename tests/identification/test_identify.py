@@ -9,7 +9,7 @@ import pytest
 
 from uwsnake.cli import main
 from uwsnake.experiments import load_scenario
-from uwsnake.experiments.scenario import robot_params
+from uwsnake.experiments.assembly import robot_params
 from uwsnake.identification import (
     COEFFICIENTS,
     FitProblem,

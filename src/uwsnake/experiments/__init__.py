@@ -44,12 +44,17 @@ if TYPE_CHECKING:  # what a type checker reads; at run time the names load lazil
     from uwsnake.experiments.schema import Key as Key
     from uwsnake.experiments.schema import ScenarioError as ScenarioError
     from uwsnake.experiments.settings import setting as setting
+    from uwsnake.experiments.sweep.design import Design as Design
+    from uwsnake.experiments.sweep.design import parse_factor as parse_factor
+    from uwsnake.experiments.sweep.run import run_sweep as run_sweep
+    from uwsnake.experiments.sweep.table import load_sweep as load_sweep
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,
     {
         "BuildContext": "uwsnake.experiments.parts",
         "CONTROLLERS": "uwsnake.experiments.registry",
+        "Design": "uwsnake.experiments.sweep.design",
         "ControllerParts": "uwsnake.experiments.parts",
         "DISTURBANCES": "uwsnake.experiments.registry",
         "GAITS": "uwsnake.experiments.registry",
@@ -62,9 +67,12 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "ScenarioError": "uwsnake.experiments.schema",
         "builtin_names": "uwsnake.experiments.builtin",
         "load_scenario": "uwsnake.experiments.scenario",
+        "load_sweep": "uwsnake.experiments.sweep.table",
+        "parse_factor": "uwsnake.experiments.sweep.design",
         "plant_parts": "uwsnake.experiments.assembly",
         "register_controller": "uwsnake.experiments.registry",
         "run_scenario": "uwsnake.experiments.running",
+        "run_sweep": "uwsnake.experiments.sweep.run",
         "setting": "uwsnake.experiments.settings",
         "setup_run": "uwsnake.experiments.assembly",
         "simulate_setup": "uwsnake.experiments.running",
