@@ -94,9 +94,9 @@ def design_from_args(args: argparse.Namespace, scenario_path: str) -> Design | N
     sensitivity = getattr(args, "sensitivity", False) or bool(table.get("sensitivity", False))
     return Design(
         factors,
-        args.design or table.get("design", "random"),
-        samples if drawn else 1,
-        sensitivity,
+        method=args.design or table.get("design", "random"),
+        samples=samples if drawn and samples is not None else 1,
+        sensitivity=sensitivity,
     )
 
 
