@@ -467,7 +467,7 @@ def rows(figures: dict) -> list[dict]:
                 ratio=lane / single,
                 target="<= 0.35x" if batch == 16 else None,
                 holds=bool(lane / single <= 0.35) if batch == 16 else None,
-                accuracy="each run bit-identical to it alone (tests/test_lanes.py)",
+                accuracy="each run bit-identical to it alone (tests/models/test_lanes.py)",
             )
         )
     cost = figures["pd20_wall_s_n50"] / figures["pd20_wall_s_n9"]
