@@ -1042,6 +1042,18 @@ API_CASES = [
         "link_length=1e+300",
     ),
     Case("params-mass-negative", "api", "SnakeParams(mass=-1)", "ValueError", "mass=-1"),
+    # masses whose products leave floating point (the joint-force system squares them)
+    Case("params-mass-huge", "api", "SnakeParams(mass=1e300)", "ValueError", "mass=1e+300"),
+    Case("params-mass-tiny", "api", "SnakeParams(mass=1e-300)", "ValueError", "mass=1e-300"),
+    Case("params-added-mass-huge", "api", "SnakeParams(mu_n=1e200)", "ValueError", "mu_n=1e+200"),
+    Case(
+        "params-inertia-tiny",
+        "api",
+        "SnakeParams(link_length=1e-100)",
+        "ValueError",
+        "moment of inertia",
+    ),
+    Case("set-mass-huge", "cli", _run("robot.mass=1e300"), "exit 2", "mass=1e+300"),
     Case("params-drag-text", "api", "SnakeParams(c_n='x')", "ValueError", "c_n='x'"),
     Case("params-current-short", "api", "SnakeParams(current=(1,))", "ValueError", "current=(1,)"),
     Case("params-current-scalar", "api", "SnakeParams(current=3)", "ValueError", "current=3"),

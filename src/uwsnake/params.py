@@ -9,7 +9,6 @@ tangential/normal drag [N s/m], ``c_t2``, ``c_n2`` nonlinear drag [N s^2/m^2], `
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable
 from dataclasses import KW_ONLY, dataclass, field, fields
 from typing import cast
@@ -129,6 +128,10 @@ COEFFICIENTS: tuple[Coefficient, ...] = (
 )
 
 _BY_NAME = {item.name: item for item in COEFFICIENTS}
+#: Range of a link's mass [kg] and inertia [kg m^2], and largest added mass: the joint-force
+#: system multiplies them pairwise, so beyond about the square root of the float range their
+#: products overflow or vanish (a mass of 1e160 kg or 1e-160 kg is no plant the model can hold).
+MASS_RANGE = (1e-150, 1e150)
 #: Units of the fields that are not fluid coefficients.
 _BODY_UNITS = {"n_links": "-", "link_length": "m", "mass": "kg", "current": "m/s"}
 
@@ -268,23 +271,26 @@ class SnakeParams:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_links", check_integer("n_links", self.n_links, minimum=2))
-        for name in ("link_length", "mass"):
-            value = check_real(
-                name, getattr(self, name), positive=True, unit=PARAMETER_UNITS[name]
-            )
-            object.__setattr__(self, name, value)
+        length = check_real("link_length", self.link_length, positive=True, unit="m")
+        object.__setattr__(self, "link_length", length)
+        low, high = MASS_RANGE
+        mass = check_real("mass", self.mass, minimum=low, maximum=high, unit="kg")
+        object.__setattr__(self, "mass", mass)
         try:
             inertia = self.inertia
         except OverflowError:
             inertia = math.inf
-        if not sys.float_info.min <= inertia < math.inf:  # the model divides by it
+        if not low <= inertia <= high:  # the model divides by it and squares it
             raise ValueError(
                 f"link_length={self.link_length!r} m with mass={self.mass!r} kg gives the moment "
-                f"of inertia m (link_length/2)^2 / 3 = {inertia!r} kg m^2, beyond floating "
-                "point; valid: a link whose inertia is a normal float"
+                f"of inertia m (link_length/2)^2 / 3 = {inertia!r} kg m^2; valid: an inertia "
+                f"within [{low:g}, {high:g}] kg m^2 (products of inertias stay in floating point)"
             )
         for name in coefficient_names(derived=False):
-            value = check_real(name, getattr(self, name), minimum=0.0, unit=PARAMETER_UNITS[name])
+            upper = high if _BY_NAME[name].family == "added_mass" else None
+            value = check_real(
+                name, getattr(self, name), minimum=0.0, maximum=upper, unit=PARAMETER_UNITS[name]
+            )
             object.__setattr__(self, name, value)
         derived = set()
         half = self.link_length / 2.0
