@@ -20,6 +20,7 @@ INTERSPHINX = {
     "control": ("https://python-control.readthedocs.io/en/latest", ("control",)),
     "gymnasium": ("https://gymnasium.farama.org", ("gymnasium",)),
     "matplotlib": ("https://matplotlib.org/stable", ("matplotlib", "mpl_toolkits")),
+    "pandas": ("https://pandas.pydata.org/docs", ("pandas",)),
 }
 
 

@@ -1,4 +1,4 @@
-"""``uwsnake identify DATA... --out DIR``: fluid coefficients from logged runs; ``--plan``.
+"""``uwsnake identify``: fluid coefficients from logged runs (``DATA --out DIR``); ``--plan``.
 
 DATA is any mix of run directories (or their ``timeseries.csv``), CSV logs, MCAP files and
 rosbag2 directories of one robot: one set of coefficients is fitted to all of them.
