@@ -8,14 +8,14 @@ an error and every cross-reference must resolve.
 
 Intersphinx without a network: the links into numpy, scipy, python-control, Gymnasium,
 matplotlib, pandas and Python's documentation need those projects' ``objects.inv``. No installed
-package ships one, so each project is looked up, in order, in ``docs/_inventories/NAME.inv``
-(a local copy: ``make docs-inventories`` fetches them where the network allows), in
-``UWSNAKE_INVENTORIES`` (a directory of NAME.inv files) and, only with
-``UWSNAKE_DOCS_ONLINE=1`` and when the project's site answers, online (the build makes no
-connection unless asked). A project with no inventory reachable is left out of ``intersphinx_mapping`` (the build
-says so), and references to its names are ignored by nitpicky mode (``nitpick_ignore_regex``
-below) instead of failing: they render as plain code, not links. Everything inside uwsnake must
-resolve in every case.
+package ships one, so each project is looked up, in order, in ``docs/_inventories/NAME.inv`` (a
+local copy: ``make docs-inventories`` fetches them where the network allows), in
+``UWSNAKE_INVENTORIES`` (a directory of NAME.inv files) and, only with ``UWSNAKE_DOCS_ONLINE=1``
+and when the project's site answers, online (the build makes no connection unless asked). A
+project with no inventory reachable is left out of ``intersphinx_mapping`` (the build says so),
+and references to its names are ignored by nitpicky mode (``nitpick_ignore_regex`` below)
+instead of failing: they render as plain code, not links. Everything inside uwsnake must resolve
+in every case.
 """
 
 from __future__ import annotations
