@@ -10,7 +10,9 @@ exceptions to a rule are written here with their reason. The rules (docs/archite
    are positional by construction), exceptions (raised by the package), and the callbacks of
    a contract, whose argument order is the contract (``Controller.reset(t0, x0,
    reference)``, ``update(t, x, reference)``, ``Disturbance.sample(t, x, torque)``,
-   ``rhs(t, x, torque)``, as python-control's ``(t, x, u, params)``).
+   ``rhs(t, x, torque)``, as python-control's ``(t, x, u, params)``); and the names a
+   deprecated alias still serves, which keep their old call form until the alias is removed
+   (``DEPRECATED_FORM``).
 2. A public function of two or more arguments has a numpydoc ``Parameters`` section
    (a method may inherit its contract's).
 3. A value in Hz has a name ending in ``_hz`` (angular frequencies are rad/s): parameters
@@ -130,9 +132,22 @@ POSITIONAL_BY_DESIGN = {
     "uwsnake.models.simplified.SimplifiedModel.heading_acceleration": "dynamics (x, dx, u)",
 }
 
+#: Names a deprecated alias serves: their signature is the one the alias promised, kept for its
+#: last release (a name defined in a private module is still checked like any other: the
+#: private modules' ``__all__`` are the package's internal API, and this one is reached from a
+#: public module).
+DEPRECATED_FORM = {
+    "uwsnake.sim._batch_runs.run_linear_form": "the 0.1.x uwsnake.sim.batch_runs form "
+    "(model, form, reference); the alias is removed in the next release",
+    "uwsnake.sim._batch_runs.simulate_batch": "the 0.1.x uwsnake.sim.batch_runs form "
+    "(model, controller, reference); the alias is removed in the next release",
+}
+
 
 def _too_many_positional(name, value) -> bool:
-    if _is_record(value) or _is_contract_callback(name) or name in POSITIONAL_BY_DESIGN:
+    if _is_record(value) or _is_contract_callback(name):
+        return False
+    if name in POSITIONAL_BY_DESIGN or name in DEPRECATED_FORM:
         return False
     parameters = _parameters(value)
     if parameters is None:
@@ -169,9 +184,7 @@ PENDING_KEYWORD_ONLY = {
     "uwsnake.plots.panels.joint_panels",
     "uwsnake.plots.robot.draw_current",
     "uwsnake.plots.scale.mark_clipped",
-    "uwsnake.sim.batch_runs.run_linear_form",  # batch_runs, compiled_loop: performance
-    "uwsnake.sim.batch_runs.simulate_batch",
-    "uwsnake.sim.compiled_loop.chunk_rows",
+    "uwsnake.sim.compiled_loop.chunk_rows",  # compiled_loop: performance
     "uwsnake.sim.compiled_loop.run_chunks",
     "uwsnake.sim.streaming.post_signals",  # streaming.py: reliability branch
     "uwsnake.sim.streaming.store_result",
@@ -215,13 +228,6 @@ PENDING_PARAMETERS = {
     "uwsnake.analysis.direction.running_mean",
     "uwsnake.analysis.direction.settling_time",
     "uwsnake.analysis.metrics.locomotion_metrics",
-    "uwsnake.envs.batch.SwimBatch.conclude",
-    "uwsnake.envs.batch.SwimBatch.reset_rows",
-    "uwsnake.envs.batch.SwimBatch.state_info",
-    "uwsnake.envs.batch.SwimBatch.step",
-    "uwsnake.envs.batch.SwimBatch.step_info",
-    "uwsnake.envs.batch.checked_actions",
-    "uwsnake.envs.kernel.pack_settings",
     # budget.py is at the 500-line limit: these need its split first
     "uwsnake.experiments.budget.check_samples",
     "uwsnake.experiments.budget.estimate_run",
@@ -256,17 +262,6 @@ PENDING_PARAMETERS = {
     "uwsnake.plots.style.figure_legend",
     "uwsnake.plots.style.new_figure",
     "uwsnake.plots.style.style_axes",
-    "uwsnake.sim.batch_runs.run_linear_form",
-    "uwsnake.sim.compiled_loop.chunk_rows",
-    "uwsnake.sim.compiled_loop.run_chunks",
-    "uwsnake.sim.compiled_loop.sparse_rows",
-    "uwsnake.sim.result.Result.window",
-    "uwsnake.sim.streaming.post_signals",
-    "uwsnake.sim.streaming.store_result",
-    "uwsnake.sim.streaming.write_reference_rows",
-    "uwsnake.validation.check_array",
-    "uwsnake.validation.check_integer",
-    "uwsnake.validation.check_sample_count",
 }
 
 
@@ -314,7 +309,7 @@ def test_scenario_keys_in_hz_end_in_hz():
 
 
 #: Env modules owned by other branches while this was written (module docstring).
-PENDING_HZ_LOCALS = {"envs/batch.py:169 frequency"}
+PENDING_HZ_LOCALS: set[str] = set()
 
 
 def test_hz_locals_at_the_env_boundary_end_in_hz():

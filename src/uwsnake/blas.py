@@ -22,6 +22,12 @@ def find_thread_pools():
 
     A process that forks workers calls it first: they inherit the lookup (in a fresh worker
     it costs 12-40 ms, importing threadpoolctl and touching the parent's pages; 5 ms here).
+
+    Returns
+    -------
+    threadpoolctl.ThreadpoolController
+        The controller of the thread pools the process has loaded (looked up again when
+        modules were imported since the last lookup).
     """
     if _CONTROLLER["modules"] != len(sys.modules):
         from threadpoolctl import ThreadpoolController
@@ -32,7 +38,13 @@ def find_thread_pools():
 
 
 def one_blas_thread():
-    """A context manager within which BLAS uses one thread (restored on exit)."""
+    """A context manager within which BLAS uses one thread (restored on exit).
+
+    Returns
+    -------
+    threadpoolctl.ThreadpoolLimiter
+        The limiter; use it in a ``with`` statement.
+    """
     return find_thread_pools().limit(limits=1, user_api="blas")
 
 

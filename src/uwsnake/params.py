@@ -136,6 +136,16 @@ _BODY_UNITS = {"n_links": "-", "link_length": "m", "mass": "kg", "current": "m/s
 def coefficient(name: str) -> Coefficient:
     """Return the :class:`Coefficient` called ``name``.
 
+    Parameters
+    ----------
+    name : str
+        A fluid coefficient's name, one of :data:`COEFFICIENTS` (e.g. ``"c_t"``).
+
+    Returns
+    -------
+    Coefficient
+        Its entry: name, unit, family and flags.
+
     Raises
     ------
     ValueError
@@ -169,6 +179,7 @@ def coefficient_names(
     Returns
     -------
     tuple of str
+        The matching coefficient names.
 
     Raises
     ------
@@ -198,6 +209,7 @@ def unit_text(unit: str) -> str:
     Returns
     -------
     str
+        The unit with ``^2`` and ``^3`` written as superscripts.
     """
     return unit.replace("^2", "\u00b2").replace("^3", "\u00b3")
 
@@ -353,6 +365,7 @@ class SnakeParams:
         Returns
         -------
         SnakeParams
+            A new, validated parameter set.
         """
         valid = {f.name for f in fields(self) if f.init}
         unknown = sorted(set(changes) - valid)

@@ -22,6 +22,7 @@ def wants_progress(progress: bool | None, amount: int, *, threshold: int) -> boo
     Returns
     -------
     bool
+        Whether to show a progress bar.
     """
     if progress is not None:
         return bool(progress)
@@ -41,6 +42,11 @@ def progress_bar(total: int, *, unit: str, show: bool, description: str | None =
         Keyword-only. Whether to show a bar.
     description : str, optional
         Keyword-only. The bar's label.
+
+    Returns
+    -------
+    tqdm.tqdm
+        The bar (disabled when ``show`` is False); call ``update(n)`` and ``close()``.
     """
     from tqdm import tqdm  # loaded on first use
 

@@ -88,6 +88,11 @@ def check_real(
     unit : str
         Unit shown in the message.
 
+    Returns
+    -------
+    float
+        ``value`` as a Python float.
+
     Examples
     --------
     >>> from uwsnake.validation import check_real
@@ -122,6 +127,16 @@ def subnormal(value: float) -> str | None:
 
     Such a number has lost most of its precision, and arithmetic on it is up to a hundred
     times slower; None for 0 and for normal floats.
+
+    Parameters
+    ----------
+    value : float
+        The number to look at.
+
+    Returns
+    -------
+    str or None
+        The end of an error message (``"is subnormal (below ...)..."``), or None.
     """
     if value != 0.0 and abs(value) < sys.float_info.min:
         return f"is subnormal (below {sys.float_info.min:.3g}): it has lost its precision"
@@ -129,7 +144,22 @@ def subnormal(value: float) -> str | None:
 
 
 def check_integer(name: str, value: object, *, minimum: int | None = None) -> int:
-    """Return ``value`` as an int ``>= minimum`` (bools refused), or raise ValueError."""
+    """Return ``value`` as an int ``>= minimum`` (bools refused), or raise ValueError.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, as the caller spells it.
+    value : object
+        What was given (an integral number; a float such as ``3.0`` is refused).
+    minimum : int, optional
+        Keyword-only. Inclusive lower bound; default none.
+
+    Returns
+    -------
+    int
+        ``value`` as a Python int.
+    """
     bounds = "an integer" + ("" if minimum is None else f" >= {minimum}")
     if isinstance(value, bool) or not isinstance(value, Integral):
         raise ValueError(f"{name}={_shown(value)} is not an integer; valid: {bounds}")
@@ -154,6 +184,26 @@ def check_array(
     ``shape`` itself. An array of one entry is still stretched over ``shape``, with a
     DeprecationWarning: the next release refuses it, as the scenario's vector keys do.
     Raises ValueError naming the shape or the entries.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, as the caller spells it.
+    value : object
+        What was given: a real scalar or an array-like.
+    shape : tuple of int
+        The shape of the result.
+    positive : bool, optional
+        Keyword-only. Require every entry ``> 0`` (and normal); default False.
+    minimum, maximum : float, optional
+        Keyword-only. Inclusive bounds on every entry.
+    unit : str, optional
+        Keyword-only. Unit shown in the message; default none.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float array of ``shape``.
     """
     bounds = _describe(positive, minimum, maximum)
     try:
@@ -195,6 +245,18 @@ def check_sample_count(duration: object, sample_time: object) -> int:
 
     ``duration`` and ``sample_time`` must be finite and > 0, and ``duration`` a whole number
     of periods (to 1e-9 relative).
+
+    Parameters
+    ----------
+    duration : float
+        The run's length [s].
+    sample_time : float
+        The sample period [s].
+
+    Returns
+    -------
+    int
+        ``round(duration / sample_time)``, the number of periods.
     """
     duration = check_real("duration", duration, positive=True, unit="s")
     sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
@@ -364,7 +426,13 @@ def check_finite_reference(source: object, table, *, times) -> None:
 
 
 def physical_memory() -> float | None:
-    """The machine's physical memory [bytes], or None where the system does not say."""
+    """The machine's physical memory [bytes], or None where the system does not say.
+
+    Returns
+    -------
+    float or None
+        Page size times the number of physical pages [bytes].
+    """
     try:
         return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (AttributeError, OSError, ValueError):

@@ -39,7 +39,20 @@ __all__ = ["SwimBatch", "checked_actions"]
 
 
 def checked_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """``actions`` as a float64 array of ``shape`` with finite entries, else a ValueError."""
+    """``actions`` as a float64 array of ``shape`` with finite entries, else a ValueError.
+
+    Parameters
+    ----------
+    actions : array_like
+        The agent's action(s).
+    shape : tuple of int
+        The action space's shape, (k,) or (B, k).
+
+    Returns
+    -------
+    ndarray
+        ``actions`` as float64, of ``shape``.
+    """
     try:
         array = np.asarray(actions, dtype=np.float64)
     except (TypeError, ValueError):
@@ -132,7 +145,15 @@ class SwimBatch:
         self._everyone = np.ones(size, dtype=bool)
 
     def reset_rows(self, rows: np.ndarray, states: np.ndarray) -> None:
-        """Start the robots ``rows`` (indices) at ``states``: actuators at rest, gait still."""
+        """Start the robots ``rows`` (indices) at ``states``: actuators at rest, gait still.
+
+        Parameters
+        ----------
+        rows : ndarray of int
+            The robots to reset.
+        states : ndarray, shape (len(rows), 2n + 4)
+            Their initial plant states.
+        """
         previous, queue = self._memory
         for row, state in zip(rows, states, strict=True):
             self.states[row] = state
@@ -145,7 +166,15 @@ class SwimBatch:
             describe(self.states[row], self.settings, self.obs[row], self.facts[row])
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
-        """One control period of the ``active`` rows (all by default) under checked actions."""
+        """One control period of the ``active`` rows (all by default) under checked actions.
+
+        Parameters
+        ----------
+        actions : ndarray, shape (B, k)
+            The actions (:func:`checked_actions`).
+        active : ndarray of bool, shape (B,), optional
+            The rows to step; default all.
+        """
         active = self._everyone if active is None else active
         if self.gait:
             self._command(actions, active)
@@ -166,13 +195,13 @@ class SwimBatch:
         """Command each active row's gait and tabulate it at the step's samples."""
         for row in np.flatnonzero(active):
             self.physical[row] = self.scale.physical(actions[row])
-            amplitude, frequency, offset = self.physical[row].tolist()
+            amplitude, frequency_hz, offset = self.physical[row].tolist()
             count = self.counts[row]
             gait = self.gaits[row]
             gait.command(
                 count * self._step,
                 amplitude=amplitude,
-                frequency=2.0 * math.pi * frequency,
+                frequency=2.0 * math.pi * frequency_hz,  # the action's f [Hz] to rad/s
                 offset=offset,
             )
             reference = gait(((count + self._offsets) * self._step)[:, None])
@@ -180,7 +209,24 @@ class SwimBatch:
             self._rates[row] = reference.joint_rates
 
     def conclude(self, row: int, state: np.ndarray, torque: np.ndarray, effort, diverged) -> bool:
-        """Record a step of row ``row`` stepped elsewhere (the Python path); True if it ended."""
+        """Record a step of row ``row`` stepped elsewhere (the Python path); True if it ended.
+
+        Parameters
+        ----------
+        row : int
+            The robot.
+        state, torque : ndarray
+            Its state at the step's end (2n + 4,) and last torque (n - 1,) [N m].
+        effort : float
+            Mean ``sum(u^2)`` of the step's samples [(N m)^2].
+        diverged : bool
+            Whether the plant diverged (then the state stays as it was).
+
+        Returns
+        -------
+        bool
+            Whether the episode ended (diverged or joint limit exceeded).
+        """
         before = self.states[row].copy()
         self.states[row] = before if diverged else state
         self.torque[row] = torque
@@ -195,11 +241,39 @@ class SwimBatch:
         )
 
     def state_info(self, row: int, time: float) -> dict[str, Any]:
-        """The ``info`` of a reset: position, speeds, heading, time, diverged (False)."""
+        """The ``info`` of a reset: position, speeds, heading, time, diverged (False).
+
+        Parameters
+        ----------
+        row : int
+            The robot.
+        time : float
+            Its time [s].
+
+        Returns
+        -------
+        dict
+            The entries by name.
+        """
         return _state_entries(self.facts[row].tolist(), time)
 
     def step_info(self, row: int, time: float, *, path: bool) -> dict[str, Any]:
-        """The ``info`` of a step (SwimEnv's Rewards lists the entries)."""
+        """The ``info`` of a step (SwimEnv's Rewards lists the entries).
+
+        Parameters
+        ----------
+        row : int
+            The robot.
+        time : float
+            Its time [s].
+        path : bool
+            Keyword-only. Add the path-following entries.
+
+        Returns
+        -------
+        dict
+            The entries by name.
+        """
         values = self.facts[row].tolist()
         info = _state_entries(values, time)
         info["joint_limit_exceeded"] = values[FACT_FOLDED] != 0.0

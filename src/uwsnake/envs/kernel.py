@@ -107,8 +107,25 @@ def pack_settings(
 ) -> np.ndarray:
     """The env's scalar settings as the ``settings`` vector of :func:`step_rows`.
 
-    ``reward`` is the env's :class:`~uwsnake.envs.rewards.Reward`; ``joint_limit`` None is
-    no limit; ``max_rate`` the divergence bound and ``position_bound`` the observation's.
+    Parameters
+    ----------
+    sample_time : float
+        The env's control period [s].
+    substeps : int
+        RK4 steps (torque) or PD samples (gait) per control period.
+    joint_limit : float or None
+        Largest joint angle [rad] before the episode ends; None: no limit.
+    reward : Reward
+        The env's :class:`~uwsnake.envs.rewards.Reward`.
+    include_position, gait : bool
+        Whether the observation ends with the CM position; whether the action is a gait.
+    max_rate, position_bound : float, optional
+        The divergence bound on the rates [rad/s, m/s] and the observed position's [m].
+
+    Returns
+    -------
+    ndarray, shape (N_SETTINGS,)
+        The settings at the ``SET_*`` indices.
     """
     settings = np.zeros(N_SETTINGS)
     settings[SET_SAMPLE_TIME] = sample_time
@@ -129,7 +146,13 @@ def pack_settings(
 
 @njit(cache=True)
 def all_finite(values):
-    """True when every entry of the 2-D array ``values`` is finite."""
+    """True when every entry of the 2-D array ``values`` is finite.
+
+    Parameters
+    ----------
+    values : ndarray, shape (r, c)
+        The array to check.
+    """
     for row in range(values.shape[0]):
         for i in range(values.shape[1]):
             if not math.isfinite(values[row, i]):
@@ -139,7 +162,13 @@ def all_finite(values):
 
 @njit(cache=True)
 def sum_squares(u):
-    """``sum(u_i^2)`` [(N m)^2]: the effort of one sample (the Rewards' control cost)."""
+    """``sum(u_i^2)`` [(N m)^2]: the effort of one sample (the Rewards' control cost).
+
+    Parameters
+    ----------
+    u : ndarray, shape (n - 1,)
+        The torques of the sample [N m].
+    """
     total = 0.0
     for i in range(u.shape[0]):
         total += u[i] * u[i]
@@ -154,7 +183,17 @@ def _wrap(angle):
 
 @njit(cache=True)
 def describe(x, settings, obs, facts):
-    """Write the observation of ``x`` (SwimEnv's Observation Space) and its state facts."""
+    """Write the observation of ``x`` (SwimEnv's Observation Space) and its state facts.
+
+    Parameters
+    ----------
+    x : ndarray, shape (2n + 4,)
+        The plant state.
+    settings : ndarray, shape (N_SETTINGS,)
+        :func:`pack_settings`.
+    obs, facts : ndarray
+        Outputs: the observation (m,) and the row of facts (len(FACTS),).
+    """
     n = (x.shape[0] - 4) // 2
     k = n - 1
     heading = 0.0
@@ -192,8 +231,18 @@ def describe(x, settings, obs, facts):
 def conclude(before, after, effort, diverged, settings, obs, facts):
     """Observation, facts and reward of a step from ``before`` to ``after``; True if it ended.
 
-    ``effort`` is the mean ``sum(u^2)`` of the step's samples; after a divergence ``after``
-    is ``before`` (the state stays). The reward terms are those of SwimEnv's Rewards.
+    The reward terms are those of SwimEnv's Rewards.
+
+    Parameters
+    ----------
+    before, after : ndarray, shape (2n + 4,)
+        The states at the step's start and end (after a divergence, ``after`` is ``before``).
+    effort : float
+        The mean ``sum(u^2)`` of the step's samples [(N m)^2].
+    diverged : bool
+        Whether the plant diverged in the step.
+    settings, obs, facts : ndarray
+        As in :func:`describe`.
     """
     n = (after.shape[0] - 4) // 2
     dt = settings[SET_SAMPLE_TIME]
@@ -302,12 +351,26 @@ def _gait_period(x, gain, angles, rates, actuators, count, limited, delivered, m
 def step_rows(actions, active, states, counts, torque, memory, shared, settings, obs, facts):
     """One control period of every ``active`` row: the states, counts, torques, obs and facts.
 
-    ``actions`` (B, k) are the agent's actions; ``memory = (previous, queue)`` the actuator
-    memory of each row; ``shared = (centre, half, limit, rate_step, efficiency, gain,
-    ref_angles, ref_rates, coef, geometry)``: the action scale, the actuator stage's arrays,
-    the PD gain and each row's reference table (gait), the plant's coefficients and geometry.
     Two rows or more advance together, their plants in vector lanes (:func:`_step_lanes`);
     each row's numbers are those of the row alone.
+
+    Parameters
+    ----------
+    actions : ndarray, shape (B, k)
+        The agent's actions (normalised; the gait's are commanded before the call).
+    active : ndarray of bool, shape (B,)
+        The rows to step.
+    states, counts, torque : ndarray
+        Each row's plant state (B, 2n + 4), samples done (B,) and last torque (B, n - 1)
+        [N m]; updated.
+    memory : tuple
+        ``(previous, queue)``: each row's actuator memory, (B, n - 1) and (B, d, n - 1).
+    shared : tuple
+        ``(centre, half, limit, rate_step, efficiency, gain, ref_angles, ref_rates, coef,
+        geometry)``: the action scale, the actuator stage's arrays, the PD gain and each
+        row's reference table (gait), the plant's coefficients and geometry.
+    settings, obs, facts : ndarray
+        As in :func:`describe`, obs (B, m) and facts (B, len(FACTS)).
     """
     if states.shape[0] > 1 and (states.shape[1] - 4) // 2 <= MAX_LANE_LINKS:
         _step_lanes(actions, active, states, counts, torque, memory, shared, settings, obs, facts)

@@ -75,6 +75,7 @@ def agent_simulation(
     Returns
     -------
     controller : HeldTorque or JointPD
+        The held torque (``"torque"``) or the joint PD (``"gait"``).
     gait : CommandedUndulation
         The commanded gait (zero, and unused by the held torque, for ``"torque"``).
     simulation : Simulation
@@ -109,6 +110,13 @@ def advance(loop: SampledLoop, samples: int) -> tuple[bool, float]:
         The agent's loop.
     samples : int
         Sample periods to step.
+
+    Returns
+    -------
+    diverged : bool
+        Whether the plant diverged (the loop stops there).
+    effort : float
+        Mean ``sum(u^2)`` over the samples stepped [(N m)^2].
     """
     effort = 0.0
     for j in range(samples):
@@ -138,6 +146,13 @@ def python_step(
         The action in physical units.
     substeps : int
         PD samples per env step (gait).
+
+    Returns
+    -------
+    diverged : bool
+        Whether the plant diverged.
+    effort : float
+        Mean ``sum(u^2)`` of the step's samples [(N m)^2].
     """
     if isinstance(controller, HeldTorque):
         controller.torque = physical

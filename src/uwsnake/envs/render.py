@@ -131,6 +131,7 @@ class SwimRenderer:
         Returns
         -------
         ndarray, shape (height, width, 3), uint8
+            The RGB frame, centred on the CM.
         """
         pose = robot_pose(self.model, state)
         self._robot.draw(pose.body, cm=pose.cm, trail=trail)

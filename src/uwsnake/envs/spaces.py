@@ -1,6 +1,19 @@
 """What the agent of ``uwsnake/Swim-v0`` sees and does: action scale, bounds, starting state.
 
 The observation itself is computed by the compiled step (:func:`uwsnake.envs.kernel.describe`).
+
+The default torque limit 0.5 N m is about 6 times the peak torque (0.086 N m, 0.039 N m RMS)
+the package's PD baseline (:class:`uwsnake.control.JointPD`) needs to track the paper's gait
+A = pi/8, omega = 0.3 pi rad/s, and 1.6 times its peak (0.31 N m, 0.13 N m RMS) for the faster
+gait A = pi/10, omega = pi rad/s of the paper's Figs. 3-6. At A = pi/8 the PD's peak torque
+reaches the limit near f = 0.65 Hz (0.44 N m at 0.6 Hz, 0.53 N m at 0.7 Hz; forward speed
+0.10 m/s at 0.15 Hz, 0.34 m/s at 0.6 Hz).
+
+The model has no joint limits. Under random torques at the default limit, joints pass pi/2
+within 2 to 6 steps and wind up several turns within 20 s (measured); the observation wraps
+the joint angles, which keeps it the true geometry, and the gait action stays within about
+1.2 rad. ``joint_limit`` (e.g. pi/2, the range of typical snake robot joints) ends such
+episodes.
 """
 
 from __future__ import annotations
@@ -68,6 +81,11 @@ def plant_params(params: SnakeParams | None, current) -> SnakeParams:
         The robot (``None``: the paper's).
     current : tuple of float or None
         The ocean current (V_x, V_y) [m/s] (``None``: that of ``params``).
+
+    Returns
+    -------
+    SnakeParams
+        The robot with the current.
     """
     if params is None:
         params = SnakeParams()
@@ -96,6 +114,11 @@ def episode_options(
         Bound of the joint angles that ends an episode [rad].
     include_position : bool
         Keyword-only. Whether the observation holds the CM position.
+
+    Returns
+    -------
+    tuple
+        ``(reset_noise_scale, joint_limit, include_position)`` as float, float or None, bool.
     """
     scale = check_real(
         "reset_noise_scale", reset_noise_scale, minimum=0.0, maximum=math.pi, unit="rad"
@@ -118,6 +141,11 @@ def physics_substeps(sample_time: float, substeps: int | None) -> int:
         The control period [s].
     substeps : int or None
         RK4 steps per period (``None``: the fewest with a step <= MAX_PHYSICS_STEP).
+
+    Returns
+    -------
+    int
+        The validated number of steps.
     """
     minimum = max(1, math.ceil(sample_time / MAX_PHYSICS_STEP - 1e-9))
     if substeps is None:
@@ -176,12 +204,35 @@ class ActionScale:
         return self.centre + self.half_range
 
     def physical(self, action: np.ndarray) -> np.ndarray:
-        """The physical value of ``action`` (clipped to [-1, 1] first)."""
+        """The physical value of ``action`` (clipped to [-1, 1] first).
+
+        Parameters
+        ----------
+        action : ndarray, shape (k,)
+            The agent's action, normalised.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            ``centre + half_range * clip(action, -1, 1)``: torques [N m] or a gait's
+            (A [rad], f [Hz], gamma [rad]).
+        """
         unit = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         return self.centre + self.half_range * unit
 
     def normalised(self, physical: np.ndarray) -> np.ndarray:
-        """The action whose physical value is ``physical`` (the inverse of :meth:`physical`)."""
+        """The action whose physical value is ``physical`` (the inverse of :meth:`physical`).
+
+        Parameters
+        ----------
+        physical : ndarray, shape (k,)
+            A value in physical units.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            ``(physical - centre) / half_range`` (not clipped).
+        """
         return (np.asarray(physical, dtype=np.float64) - self.centre) / self.half_range
 
 
@@ -194,6 +245,11 @@ def observation_bound(n_links: int, *, include_position: bool) -> np.ndarray:
         Number of links n.
     include_position : bool
         Keyword-only. Whether the observation holds the CM position.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        The bound of each entry, in the observation's order.
     """
     speed = math.sqrt(2.0) * MAX_RATE
     return np.concatenate(
@@ -221,6 +277,11 @@ def initial_state(rng: np.random.Generator, n_links: int, *, scale: float) -> np
         Number of links n.
     scale : float
         Keyword-only. The heading bound [rad].
+
+    Returns
+    -------
+    ndarray, shape (2n + 4,)
+        The initial plant state.
     """
     heading = rng.uniform(-scale, scale)
     joints = rng.uniform(-JOINT_NOISE_FRACTION * scale, JOINT_NOISE_FRACTION * scale, n_links - 1)

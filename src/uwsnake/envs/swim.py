@@ -1,10 +1,4 @@
-"""``uwsnake/Swim-v0``: a Gymnasium environment of the full nonlinear underwater snake model.
-
-A step is one period of the pipeline's sampled-data loop: an agent trains on exactly the loop
-and plant the controllers are simulated on. The compiled step (:mod:`uwsnake.envs.kernel`)
-runs it in one call, with the pipeline's actuator stage and RK4 kernel; ``compiled=False``
-steps :class:`uwsnake.sim.SampledLoop` itself (the same results, see ``compiled``).
-"""
+"""``uwsnake/Swim-v0``: a Gymnasium environment of the full nonlinear underwater snake model."""
 
 from __future__ import annotations
 
@@ -51,22 +45,21 @@ class SwimEnv(gymnasium.Env):
 
     ## Description
 
-    The robot is the n-link planar underwater snake of the paper ("Adaptive controller design
-    for underwater snake robot with unmatched uncertainties", Sec. 2 and App. A), simulated
-    with the full nonlinear model of :class:`uwsnake.models.FullModel`: n identical links of
-    length 2l joined by n - 1 actuated revolute joints, linear and quadratic fluid drag,
-    added mass and added inertia (Kelasidi et al. 2014), and an optional constant ocean
-    current. Link 1 is the tail, link n the head; ``theta_i`` is the absolute angle of link i
-    and ``phi_i = theta_i - theta_{i+1}`` the angle of joint i. The default robot is the
-    paper's (n = 9, 2l = 0.125 m, 0.75 kg per link, body length 1.125 m). Like Gymnasium's
-    Swimmer, the robot moves by pushing against the fluid; the goal is to swim as fast as
-    possible along the target direction (``reward_type="forward"``), or to follow the
-    straight line through the origin along that direction (``reward_type="path"``).
+    The robot is the n-link planar underwater snake of the paper (Sec. 2 and App. A), simulated
+    with the full nonlinear model of :class:`uwsnake.models.FullModel`: n identical links of length
+    2l joined by n - 1 actuated revolute joints, linear and quadratic fluid drag, added mass and
+    added inertia (Kelasidi et al. 2014), and an optional constant ocean current. Link 1 is the
+    tail, link n the head; ``theta_i`` is the absolute angle of link i and ``phi_i = theta_i -
+    theta_{i+1}`` the angle of joint i. The default robot is the paper's (n = 9, 2l = 0.125 m, 0.75
+    kg per link, body length 1.125 m). Like Gymnasium's Swimmer, the robot moves by pushing against
+    the fluid; the goal is to swim as fast as possible along the target direction
+    (``reward_type="forward"``), or to follow the straight line through the origin along that
+    direction (``reward_type="path"``).
 
-    One environment step is one control period ``dt = sample_time`` (default 0.05 s,
-    20 Hz): the action is held while the model is integrated with ``substeps`` classical
-    RK4 steps of ``dt / substeps`` <= 0.01 s by the compiled kernel that
-    :func:`uwsnake.simulate` uses, so the environment is the simulator's plant.
+    One environment step is one control period ``dt = sample_time`` (default 0.05 s, 20 Hz): the
+    action is held while the model is integrated with ``substeps`` classical RK4 steps of ``dt /
+    substeps`` <= 0.01 s by the compiled kernel that :func:`uwsnake.simulate` uses, so the
+    environment is the simulator's plant.
 
     ## Action Space
 
@@ -74,19 +67,12 @@ class SwimEnv(gymnasium.Env):
     environment scales the action ``a`` to physical units and reports them in ``info``.
 
     ``action_type="torque"`` (default, k = n - 1): the joint torques held over the period,
-    ``u = torque_limit * a``, in ``info["torque"]`` [N m]:
+    ``u = torque_limit * a``, in ``info["torque"]`` [N m] (default: :mod:`uwsnake.envs.spaces`):
 
     | Num       | Action                                   | Min | Max | Physical value [N m] |
     |-----------|------------------------------------------|-----|-----|----------------------|
     | 0 .. n-2  | torque u_{i+1} of joint i + 1 (tail      | -1  | 1   | torque_limit * a_i   |
     |           | first): +u on link i + 1, -u on link i+2 |     |     |                      |
-
-    The default limit 0.5 N m is about 6 times the peak torque (0.086 N m, 0.039 N m RMS)
-    the package's PD baseline (:class:`uwsnake.control.JointPD`) needs to track the paper's
-    gait A = pi/8, omega = 0.3 pi rad/s, and 1.6 times its peak (0.31 N m, 0.13 N m RMS) for
-    the faster gait A = pi/10, omega = pi rad/s of the paper's Figs. 3-6. At A = pi/8 the
-    PD's peak torque reaches the limit near f = 0.65 Hz (0.44 N m at 0.6 Hz, 0.53 N m at
-    0.7 Hz; forward speed 0.10 m/s at 0.15 Hz, 0.34 m/s at 0.6 Hz).
 
     ``action_type="gait"`` (k = 3): the parameters of the lateral undulation
     ``phi_ref,i = A sin(psi + (i - 1) pi/4) + gamma``
@@ -139,12 +125,9 @@ class SwimEnv(gymnasium.Env):
 
     The reward is the sum of the ``info["reward_*"]`` terms: ``reward_forward + reward_ctrl``
     (forward) or ``reward_forward + reward_cross_track + reward_ctrl`` (path; the forward term
-    is then the along-track progress rate). Default weights (:mod:`uwsnake.envs.rewards`,
-    where the measurements behind them are): 1 (m/s) per m/s; 0.01 (m/s)/(N m)^2, so the
-    paper's gait (gait action (0, -0.7, 0)) nets 0.102 per step (its cost 1.2e-4), the fast
-    gait A = pi/8, f = 1 Hz nets 0.405 (cost 0.007), the zero torque earns exactly 0 and a
-    fresh Gaussian policy's exploring torques (about 1.04 (N m)^2) cost 0.010; and
-    1 (m/s)/m, so 0.1 m of cross-track error cancels the paper gait's forward reward.
+    is then the along-track progress rate). Default weights (:mod:`uwsnake.envs.rewards` says
+    why): 1 (m/s) per m/s; 0.01 (m/s)/(N m)^2 (the paper's gait nets 0.102 per step);
+    1 (m/s)/m (0.1 m of cross-track error cancels the paper gait's forward reward).
 
     ``info`` also holds ``torque`` [N m] and ``gait`` (step only; see Action Space),
     ``x_position``, ``y_position``, ``distance_from_origin`` [m], ``x_velocity``,
@@ -155,10 +138,9 @@ class SwimEnv(gymnasium.Env):
     ## Starting State
 
     A straight robot at rest with its CM at the origin: heading varphi uniform in
-    ``[-reset_noise_scale, reset_noise_scale]`` rad and joint angles uniform in
-    ``[-0.1 reset_noise_scale, 0.1 reset_noise_scale]`` rad, drawn from ``self.np_random``
-    (seeded by ``reset(seed=...)``); all rates zero. The same seed and actions give
-    bit-identical rollouts.
+    ``[-reset_noise_scale, reset_noise_scale]`` rad and joint angles uniform in ``[-0.1
+    reset_noise_scale, 0.1 reset_noise_scale]`` rad, drawn from ``self.np_random`` (seeded by
+    ``reset(seed=...)``); all rates zero. The same seed and actions give bit-identical rollouts.
 
     ## Episode End
 
@@ -172,24 +154,18 @@ class SwimEnv(gymnasium.Env):
     ``terminated=True``, ``info["joint_limit_exceeded"]=True`` (the step is kept).
 
     After a termination, as before the first :meth:`reset`, :meth:`step` raises
-    ``gymnasium.error.ResetNeeded``: Gymnasium's ``Env.step`` requires a reset at the end of an
-    episode, and the environment never carries on from the state it stopped at.
+    ``gymnasium.error.ResetNeeded`` (Gymnasium's ``Env.step`` needs a reset after an end).
 
-    The model has no joint limits: links may pass through each other. Under random torques
-    at the default limit, joints pass pi/2 within 2 to 6 steps and wind up several turns
-    within 20 s (measured); the observation wraps the joint angles, which keeps it the true
-    geometry, and the gait action stays within about 1.2 rad. Set ``joint_limit`` (e.g.
-    pi/2, the range of typical snake robot joints) to end such episodes, as Gymnasium's
-    locomotion tasks end "unhealthy" ones.
+    The model has no joint limits: links may pass through each other (random torques wind
+    them up within seconds; :mod:`uwsnake.envs.spaces`). Set ``joint_limit`` (e.g. pi/2) to
+    end such episodes, as Gymnasium's locomotion tasks end "unhealthy" ones.
 
     ### Truncation
-    Registered with ``max_episode_steps=1000`` (50 s at the default dt, 7.5 periods of the
-    paper's gait).
+    Registered with ``max_episode_steps=1000`` (50 s at the default dt; 7.5 paper gait periods).
 
     ## Arguments
 
-    Pass them to ``gymnasium.make``, e.g.
-    ``gymnasium.make("uwsnake.envs:uwsnake/Swim-v0", action_type="gait")``; see Parameters.
+    See Parameters; e.g. ``gymnasium.make("uwsnake.envs:uwsnake/Swim-v0", action_type="gait")``.
 
     ## Version History
 
@@ -217,8 +193,7 @@ class SwimEnv(gymnasium.Env):
     cross_track_weight : float
         Weight of the cross-track term [(m/s)/m], >= 0 (path reward only); default 1.
     target_heading : float
-        Direction of the target (forward) or of the path (path) [rad], finite; default 0
-        (+x).
+        Direction of the target (forward) or of the path (path) [rad], finite; default 0 (+x).
     reset_noise_scale : float
         Bound of the initial heading [rad], in [0, pi]; default 0.1.
     include_position : bool
@@ -298,11 +273,9 @@ class SwimEnv(gymnasium.Env):
         self.width = check_integer("width", width, minimum=16)
         self.height = check_integer("height", height, minimum=16)
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.sample_time))}
-
         if not isinstance(compiled, bool | np.bool_):
             raise ValueError(f"compiled={compiled!r}; valid: True or False")
         self.compiled = bool(compiled)
-
         self.model = FullModel(params)
         self._h = self.sample_time / self.substeps
         self._layout = self.model.layout
@@ -317,7 +290,6 @@ class SwimEnv(gymnasium.Env):
             torque_limit=self.torque_limit,
         )
         self._loop: SampledLoop | None = None  # the Python path's loop (compiled=False)
-
         high = observation_bound(params.n_links, include_position=self.include_position)
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
         self._batch = self.new_batch(1)
@@ -326,8 +298,6 @@ class SwimEnv(gymnasium.Env):
         self._ended: str | None = "no episode has started"  # step refuses to run until reset
         self._trail: deque = deque(maxlen=TRAIL_LENGTH)
         self._renderer = None
-
-    # -- properties -------------------------------------------------------------------------
 
     @property
     def dt(self) -> float:
@@ -354,8 +324,6 @@ class SwimEnv(gymnasium.Env):
         """A copy of the full-model state ``[theta, p, dtheta, dp]`` (see FullModel)."""
         return self._state.copy()
 
-    # -- Gymnasium API ----------------------------------------------------------------------
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -371,7 +339,9 @@ class SwimEnv(gymnasium.Env):
         Returns
         -------
         observation : ndarray
+            The first observation (see Observation Space).
         info : dict
+            State information (see Rewards; no reward terms).
         """
         super().reset(seed=seed)
         state = initial_state(self.np_random, self.model.n_links, scale=self.reset_noise_scale)
@@ -391,17 +361,16 @@ class SwimEnv(gymnasium.Env):
         Parameters
         ----------
         action : array_like
-            In [-1, 1] (clipped there): scaled joint torques (n - 1,) or gait parameters
-            (3,); see Action Space and :meth:`physical_action`.
+            In [-1, 1] (clipped): scaled torques (n - 1,) or gait (3,); :meth:`physical_action`.
 
         Returns
         -------
         observation : ndarray
+            The observation at the period's end (see Observation Space).
         reward : float
+            The sum of the ``info["reward_*"]`` terms (see Rewards).
         terminated : bool
-            True when the simulation diverged or a joint left ``joint_limit``; the next
-            :meth:`step` then raises ``gymnasium.error.ResetNeeded`` (as one before the first
-            :meth:`reset` does) until :meth:`reset` starts a new episode.
+            True when the simulation diverged or a joint left ``joint_limit`` (Episode End).
         truncated : bool
             Always False (the registered TimeLimit truncates).
         info : dict
@@ -461,7 +430,18 @@ class SwimEnv(gymnasium.Env):
         )
 
     def new_batch(self, size: int) -> SwimBatch:
-        """``size`` robots of this configuration, stepped together (the vector env's core)."""
+        """``size`` robots of this configuration, stepped together (the vector env's core).
+
+        Parameters
+        ----------
+        size : int
+            Number of robots B.
+
+        Returns
+        -------
+        SwimBatch
+            Their loop state and step outputs (reset them before stepping).
+        """
         return SwimBatch(
             size,
             self._simulation,
@@ -478,11 +458,33 @@ class SwimEnv(gymnasium.Env):
         )
 
     def physical_action(self, action: np.ndarray) -> np.ndarray:
-        """Torques [N m] or (A [rad], f [Hz], gamma [rad]) of ``action`` (clipped to +-1)."""
+        """Torques [N m] or (A [rad], f [Hz], gamma [rad]) of ``action`` (clipped to +-1).
+
+        Parameters
+        ----------
+        action : ndarray, shape (k,)
+            An action of :attr:`action_space`.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            Its physical value (see Action Space).
+        """
         return self._scale.physical(action)
 
     def normalised_action(self, physical: np.ndarray) -> np.ndarray:
-        """The float32 action of physical torques or gait parameters (inverse of the above)."""
+        """The float32 action of physical torques or gait parameters (inverse of the above).
+
+        Parameters
+        ----------
+        physical : ndarray, shape (k,)
+            Torques [N m] or (A [rad], f [Hz], gamma [rad]).
+
+        Returns
+        -------
+        ndarray of float32, shape (k,)
+            The action (not clipped).
+        """
         return self._scale.normalised(physical).astype(np.float32)
 
     def close(self) -> None:
@@ -490,8 +492,6 @@ class SwimEnv(gymnasium.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-    # -- internals --------------------------------------------------------------------------
 
     def _observation(self) -> np.ndarray:
         """The observation of the current state (computed afresh)."""

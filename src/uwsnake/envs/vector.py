@@ -113,7 +113,10 @@ class SwimVectorEnv(VectorEnv):
         Returns
         -------
         observations : ndarray, shape (N, m)
+            Each robot's observation (a robot not reset keeps its last).
         infos : dict
+            The :class:`~uwsnake.envs.SwimEnv` reset ``info`` entries as arrays of shape
+            (N,), each with its ``_``-prefixed mask of the robots reset.
         """
         if seed is None or isinstance(seed, Integral):
             seed = [None if seed is None else seed + i for i in range(self.num_envs)]
@@ -143,7 +146,18 @@ class SwimVectorEnv(VectorEnv):
 
         Returns
         -------
-        observations, rewards, terminations, truncations, infos
+        observations : ndarray, shape (N, m)
+            Each robot's observation, as :meth:`uwsnake.envs.SwimEnv.step`'s.
+        rewards : ndarray, shape (N,)
+            Each robot's reward (0 for one not stepped).
+        terminations : ndarray of bool, shape (N,)
+            Diverged or past ``joint_limit``.
+        truncations : ndarray of bool, shape (N,)
+            Reached ``max_episode_steps``.
+        infos : dict
+            The ``info`` entries as arrays of shape (N, ...) with their masks; with
+            ``SAME_STEP`` autoreset also ``final_obs`` and ``final_info`` of the robots that
+            ended.
         """
         if not self._started:
             raise gymnasium.error.ResetNeeded("no episode has started: call reset() first")

@@ -252,6 +252,21 @@ def state_derivative(x, u, w, coef, geometry, out):
     """Write ``dx = [dtheta, dp, ddtheta, ddp] + w`` into ``out``.
 
     ``w`` is an additive state-derivative disturbance (length 2n + 4), held over a sample.
+
+    Parameters
+    ----------
+    x : ndarray, shape (2n + 4,)
+        The state.
+    u : ndarray, shape (n - 1,)
+        The joint torques [N m].
+    w : ndarray, shape (2n + 4,)
+        The state-derivative term.
+    coef : ndarray, shape (N_COEF,)
+        Packed coefficients (:attr:`uwsnake.models.FullModel.coefficient_vector`).
+    geometry : ndarray, shape (n,)
+        The links' half-lengths [m] (:attr:`uwsnake.models.FullModel.geometry`).
+    out : ndarray, shape (2n + 4,)
+        Output: ``dx/dt``.
     """
     _derivative_into(x, u, w, coef, geometry, out, workspace(geometry.shape[0]))
 
@@ -272,6 +287,22 @@ def rk4_interval(x, u, w, h, n_steps, coef, geometry):
 
     Returns the new state (a new array); stops early with the last finite state if a stage
     becomes non-finite (the caller checks finiteness).
+
+    Parameters
+    ----------
+    x, u, w : ndarray
+        As in :func:`state_derivative`.
+    h : float
+        The step [s].
+    n_steps : int
+        Number of steps.
+    coef, geometry : ndarray
+        As in :func:`state_derivative`.
+
+    Returns
+    -------
+    ndarray, shape (2n + 4,)
+        The state after ``n_steps`` steps.
     """
     size = x.shape[0]
     y = x.copy()
@@ -302,7 +333,20 @@ def rk4_interval(x, u, w, h, n_steps, coef, geometry):
 
 @njit(cache=True)
 def max_abs(x, start):
-    """Return ``max |x[start:]|`` (NaN if any entry is NaN): the divergence check."""
+    """Return ``max |x[start:]|`` (NaN if any entry is NaN): the divergence check.
+
+    Parameters
+    ----------
+    x : ndarray, shape (2n + 4,)
+        A state.
+    start : int
+        The first entry looked at (``n + 2``: the rates).
+
+    Returns
+    -------
+    float
+        The largest magnitude, or NaN.
+    """
     largest = 0.0
     for i in range(start, x.shape[0]):
         v = abs(x[i])
@@ -313,7 +357,19 @@ def max_abs(x, start):
 
 @njit(cache=True)
 def accelerations_along(states, torques, coef, geometry, out):
-    """Write the accelerations of every row of ``states`` (N, 2n + 4) under ``torques``."""
+    """Write the accelerations of every row of ``states`` (N, 2n + 4) under ``torques``.
+
+    Parameters
+    ----------
+    states : ndarray, shape (N, 2n + 4)
+        A run's states.
+    torques : ndarray, shape (N, n - 1)
+        The torques the plant received [N m].
+    coef, geometry : ndarray
+        As in :func:`state_derivative`.
+    out : ndarray, shape (N, n + 2)
+        Output: ``[ddtheta, ddp]`` of each row.
+    """
     work = workspace(geometry.shape[0])
     for r in range(states.shape[0]):
         accelerations_into(states[r], torques[r], coef, geometry, out[r], work)
@@ -356,6 +412,19 @@ def dopri_interval(x, u, w, duration, h, rtol, atol, coef, geometry):
     ``sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2))``, is <= 1 (Hairer et al.,
     Sec. II.4, with safety factor 0.9 and step ratios in [0.2, 5]); the last step is clipped to
     end on ``duration``. ``h`` is the first trial step.
+
+    Parameters
+    ----------
+    x, u, w : ndarray
+        As in :func:`state_derivative`.
+    duration : float
+        The interval [s].
+    h : float
+        The first trial step [s].
+    rtol, atol : float
+        Relative and absolute local error tolerances.
+    coef, geometry : ndarray
+        As in :func:`state_derivative`.
 
     Returns
     -------

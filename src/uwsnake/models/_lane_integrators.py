@@ -57,6 +57,25 @@ def rk4_lanes(x, u, w, h, n_steps, coef, half, active):
     ``x``, ``w`` (2n + 4, B), ``u`` (n - 1, B), ``coef`` (N_COEF, B), ``half`` the links'
     half-length, ``active`` (B,) bool (False: the run is left as it is). A run stops after the
     step whose result is not finite, as ``rk4_interval`` does; ``active`` is not changed.
+
+    Parameters
+    ----------
+    x : ndarray, shape (2n + 4, B)
+        The states, advanced in place.
+    u : ndarray, shape (n - 1, B)
+        The joint torques [N m].
+    w : ndarray, shape (2n + 4, B)
+        The state-derivative terms.
+    h : float
+        The step [s].
+    n_steps : int
+        Number of steps.
+    coef : ndarray, shape (N_COEF, B)
+        Each run's packed coefficients.
+    half : float
+        The links' half-length [m].
+    active : ndarray of bool, shape (B,)
+        The runs to advance.
     """
     for start in range(0, x.shape[1], LANES):
         _rk4_block(x, u, w, h, n_steps, coef, half, active, start)
@@ -112,6 +131,23 @@ def dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active):
     As ``dopri_interval`` per run (error norm, step control, clipping of the last step):
     ``x`` (2n + 4, B) is advanced, ``h`` (B,) holds each run's first trial step and receives
     its next one; the rest as in :func:`rk4_lanes`.
+
+    Parameters
+    ----------
+    x, u, w : ndarray
+        As in :func:`rk4_lanes`.
+    duration : float
+        The interval [s].
+    h : ndarray, shape (B,)
+        Each run's first trial step [s]; receives its next one.
+    rtol, atol : float
+        Relative and absolute local error tolerances.
+    coef : ndarray, shape (N_COEF, B)
+        As in :func:`rk4_lanes`.
+    half : float
+        As in :func:`rk4_lanes`.
+    active : ndarray of bool, shape (B,)
+        As in :func:`rk4_lanes`.
 
     Returns
     -------

@@ -125,6 +125,7 @@ def joint_state_matrix(n_links: int) -> np.ndarray:
     Returns
     -------
     ndarray, shape (2n - 2, 2n + 4)
+        ``S``, read-only.
     """
     d = chain_matrices(n_links).D
     s = np.zeros((2 * n_links - 2, 2 * n_links + 4))

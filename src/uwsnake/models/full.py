@@ -180,9 +180,15 @@ class FullModel:
 
         Used by the simulator for a plant whose coefficients vary in time.
 
+        Parameters
+        ----------
+        params : SnakeParams
+            The plant's parameters, with this model's ``n_links`` and ``link_length``.
+
         Returns
         -------
         ndarray, shape (kernel.N_COEF,)
+            The packed coefficients, as :attr:`coefficient_vector`.
         """
         if params.n_links != self.params.n_links or params.link_length != self.params.link_length:
             raise ValueError(
@@ -227,6 +233,7 @@ class FullModel:
         Returns
         -------
         ndarray, shape (2n + 4,)
+            ``[dtheta, dp, ddtheta, ddp]``.
         """
         x = _as_vector("x", x, self.state_size)
         u = _as_vector("u", u, self.n_links - 1)

@@ -80,19 +80,63 @@ class StateLayout:
         return np.eye(n - 1, n) - np.eye(n - 1, n, 1)
 
     def joint_angles(self, x: np.ndarray) -> np.ndarray:
-        """Joint angles ``phi = D theta`` [rad], shape (..., n - 1)."""
+        """Joint angles ``phi = D theta`` [rad], shape (..., n - 1).
+
+        Parameters
+        ----------
+        x : ndarray, shape (..., 2n + 4)
+            Full state(s).
+
+        Returns
+        -------
+        ndarray, shape (..., n - 1)
+            ``phi`` [rad].
+        """
         return np.asarray(x)[..., self.link_angles] @ self.joint_matrix.T
 
     def joint_rates(self, x: np.ndarray) -> np.ndarray:
-        """Joint rates ``dphi = D dtheta`` [rad/s], shape (..., n - 1)."""
+        """Joint rates ``dphi = D dtheta`` [rad/s], shape (..., n - 1).
+
+        Parameters
+        ----------
+        x : ndarray, shape (..., 2n + 4)
+            Full state(s).
+
+        Returns
+        -------
+        ndarray, shape (..., n - 1)
+            ``dphi`` [rad/s].
+        """
         return np.asarray(x)[..., self.link_rates] @ self.joint_matrix.T
 
     def joint_state(self, x: np.ndarray) -> np.ndarray:
-        """What the joint encoders read: ``[phi; dphi]``, shape (..., 2n - 2)."""
+        """What the joint encoders read: ``[phi; dphi]``, shape (..., 2n - 2).
+
+        Parameters
+        ----------
+        x : ndarray, shape (..., 2n + 4)
+            Full state(s).
+
+        Returns
+        -------
+        ndarray, shape (..., 2n - 2)
+            ``[phi; dphi]`` [rad, rad/s].
+        """
         return np.concatenate([self.joint_angles(x), self.joint_rates(x)], axis=-1)
 
     def heading(self, x: np.ndarray) -> np.ndarray | float:
-        """Heading ``varphi = e^T theta / n`` [rad] (docs/errata.md, erratum 1)."""
+        """Heading ``varphi = e^T theta / n`` [rad] (docs/errata.md, erratum 1).
+
+        Parameters
+        ----------
+        x : ndarray, shape (..., 2n + 4)
+            Full state(s).
+
+        Returns
+        -------
+        float or ndarray, shape (...)
+            ``varphi`` [rad] of each state.
+        """
         return np.asarray(x)[..., self.link_angles].mean(axis=-1)
 
     @keyword_only_after
@@ -117,6 +161,7 @@ class StateLayout:
         Returns
         -------
         ndarray, shape (2n + 4,)
+            The state (joint angles and rates zero).
         """
         x = np.zeros(self.size)
         x[self.link_angles] = heading

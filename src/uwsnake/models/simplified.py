@@ -216,6 +216,7 @@ class SimplifiedModel:
         Returns
         -------
         ndarray, shape (2n - 2,)
+            ``[dphi; ddphi]`` [rad/s, rad/s^2].
         """
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)

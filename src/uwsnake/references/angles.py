@@ -12,6 +12,17 @@ __all__ = ["wrap_angle"]
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
     """Wrap ``angle`` [rad] to ``[-pi, pi)`` (scalars stay scalars).
 
+    Parameters
+    ----------
+    angle : float or numpy.ndarray
+        Angle(s) [rad], any shape.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        ``angle`` wrapped to ``[-pi, pi)`` [rad]: a float for a scalar, else an array of the
+        same shape.
+
     Examples
     --------
     >>> import numpy as np

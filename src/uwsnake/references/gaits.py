@@ -95,7 +95,13 @@ class LateralUndulation:
         object.__setattr__(self, "_phases", np.arange(self.n_joints) * self.phase_shift)
 
     def amplitude_profile(self) -> np.ndarray:
-        """Relative amplitude ``g_i`` of joint i, shape (n - 1,); 1 for lateral undulation."""
+        """Relative amplitude ``g_i`` of joint i, shape (n - 1,); 1 for lateral undulation.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``g_i`` for every joint, shape (n - 1,), multiplying ``amplitude``.
+        """
         return np.ones(self.n_joints)
 
     @property
@@ -112,6 +118,17 @@ class LateralUndulation:
 
         Vectorised form of ``__call__`` that the simulator uses to precompute a run's
         references (a scalar ``times`` gives shape (n - 1,)).
+
+        Parameters
+        ----------
+        times : float or numpy.ndarray
+            Time(s) [s], shape (len(times),) or a scalar.
+
+        Returns
+        -------
+        Reference
+            Joint angles [rad], rates [rad/s] and accelerations [rad/s^2], each of shape
+            (len(times), n - 1); ``heading`` left at its default.
         """
         times = np.asarray(times, dtype=float)
         arg = self.frequency * times[..., None] + self._phases
@@ -155,7 +172,13 @@ class EelLike(LateralUndulation):
     """
 
     def amplitude_profile(self) -> np.ndarray:
-        """Relative amplitude ``(n - i) / (n + 1)`` of joint i (largest at the tail)."""
+        """Relative amplitude ``(n - i) / (n + 1)`` of joint i (largest at the tail).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``g_i`` for every joint, shape (n - 1,).
+        """
         n = self.n_joints + 1
         i = np.arange(1, n)
         return (n - i) / (n + 1)

@@ -167,7 +167,14 @@ class WaypointLOS:
         self.reset()
 
     def reset(self, position: Sequence[float] | None = None) -> None:
-        """Start on the first segment with a zero integral state."""
+        """Start on the first segment with a zero integral state.
+
+        Parameters
+        ----------
+        position : sequence of float, optional
+            The CM position (x, y) [m] at the start; unused here (the state starts the same
+            anywhere), accepted so every guidance law resets alike.
+        """
         self.segment = 0
         self.integral = 0.0
         self.finished = False
@@ -175,7 +182,18 @@ class WaypointLOS:
         self.integral_used = 0.0
 
     def cross_track_error(self, position: Sequence[float]) -> float:
-        """Return the cross-track error [m] of ``position`` to the active segment's line."""
+        """Return the cross-track error [m] of ``position`` to the active segment's line.
+
+        Parameters
+        ----------
+        position : sequence of float
+            The CM position (x, y) [m].
+
+        Returns
+        -------
+        float
+            The signed distance [m] to the line through the segment (left of it positive).
+        """
         x0, y0 = self.waypoints[self.segment]
         alpha = self.path_angles[self.segment]
         # cross-track error in the segment frame (left positive)
@@ -190,6 +208,12 @@ class WaypointLOS:
             The CM position (x, y) [m].
         dt : float
             The time to the next call [s].
+
+        Returns
+        -------
+        float
+            The heading reference ``varphi_ref`` [rad]: the segment's angle plus the (I)LOS
+            correction.
         """
         last = len(self.waypoints) - 1
         target = self.waypoints[self.segment + 1]
@@ -228,7 +252,20 @@ class StraightLineLOS(WaypointLOS):
         super().__init__([[0.0, 0.0], [1.0, 0.0]], lookahead, sigma=sigma, acceptance_radius=1.0)
 
     def step(self, position: Sequence[float], dt: float) -> float:
-        """Return ``varphi_ref`` [rad] for ``position``; advance ``y_int`` by ``dt``."""
+        """Return ``varphi_ref`` [rad] for ``position``; advance ``y_int`` by ``dt``.
+
+        Parameters
+        ----------
+        position : sequence of float
+            The CM position (x, y) [m]; ``y`` is the cross-track error.
+        dt : float
+            The time to the next call [s].
+
+        Returns
+        -------
+        float
+            The heading reference ``varphi_ref`` [rad].
+        """
         e = float(position[1])  # cross-track error of the x axis
         self.cross_track = e
         self.integral_used = self.integral

@@ -59,7 +59,18 @@ class HeadingSchedule:
         object.__setattr__(self, "_headings", headings)
 
     def heading(self, t: float | np.ndarray) -> float | np.ndarray:
-        """Return ``varphi_0(t)`` [rad] (an array for an array ``t``)."""
+        """Return ``varphi_0(t)`` [rad] (an array for an array ``t``).
+
+        Parameters
+        ----------
+        t : float or numpy.ndarray
+            Time(s) [s].
+
+        Returns
+        -------
+        float or numpy.ndarray
+            The scheduled heading [rad]: a float for a scalar ``t``, else of ``t``'s shape.
+        """
         index = np.searchsorted(self._times, t, side="right")
         value = self._headings[index]
         return float(value) if np.ndim(value) == 0 else value
@@ -69,7 +80,18 @@ class HeadingSchedule:
         return self.gait(t)._replace(heading=self.heading(t))
 
     def tabulate(self, times: float | np.ndarray) -> Reference:
-        """Return the references at ``times``; ``heading`` is an array of shape (len(times),)."""
+        """Return the references at ``times``; ``heading`` is an array of shape (len(times),).
+
+        Parameters
+        ----------
+        times : float or numpy.ndarray
+            Times [s], shape (len(times),).
+
+        Returns
+        -------
+        Reference
+            The gait's joint references, shape (len(times), n - 1), and ``heading`` [rad].
+        """
         times = np.asarray(times, dtype=float)
         if hasattr(self.gait, "tabulate"):
             table = self.gait.tabulate(times)

@@ -111,6 +111,7 @@ def simulate_batch(
     Returns
     -------
     BatchResult
+        The B runs' rows, each run's divergence time and stiff flag.
     """
     form = controller.linear_form()
     if form is None:
@@ -160,9 +161,43 @@ def run_linear_form(
 ) -> BatchResult:
     """:func:`simulate_batch` for a controller given by its linear form ``form``.
 
-    ``sample_time`` is the controller's period, ``name`` names it in errors, ``table``
-    is the reference tabulated at the sample instants, if the caller has it already, and
-    ``progress`` shows a progress bar.
+    Parameters
+    ----------
+    model : FullModel
+        The plant (its coefficients unless ``coefficients`` gives one set per run).
+    form : LinearForm
+        The controller as a discrete linear system (:meth:`Controller.linear_form`).
+    reference : callable
+        A reference generator with ``tabulate(times)`` (e.g. a gait).
+    sample_time : float
+        Keyword-only. The controller's period [s].
+    duration : float
+        Keyword-only. Simulated time [s], a whole number of ``sample_time``.
+    x0 : ndarray, shape (B, 2n + 4)
+        Keyword-only. Initial states.
+    t0, coefficients, torque_disturbance, rate_disturbance : optional
+        Keyword-only. As in :func:`simulate_batch`; the disturbances have N = ``duration /
+        sample_time + 1`` rows.
+    integrator, substeps, rtol, atol, actuators, max_rate : optional
+        Keyword-only. As in :func:`simulate_batch`.
+    name : str, optional
+        Keyword-only. The controller's name in error messages; default ``"controller"``.
+    table : Reference, optional
+        Keyword-only. ``reference`` tabulated at the N sample instants, if the caller has it
+        already; tabulated here by default.
+    progress : bool, optional
+        Keyword-only. Show a progress bar; default False.
+
+    Returns
+    -------
+    BatchResult
+        The B runs' rows, each run's divergence time and stiff flag.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument whose value or shape does not fit the plant, the reference or
+        ``form``.
     """
     n_samples = check_sample_count(duration, sample_time)
     check_integer("substeps", substeps, minimum=1)

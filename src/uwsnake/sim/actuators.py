@@ -38,6 +38,27 @@ def actuator_stage(
     ``limit`` and ``rate_step`` hold ``inf`` where there is no bound; ``previous`` (n - 1) is
     the last limited torque and ``queue`` (d, n - 1) the torques in transit (d = delay in
     samples), both updated in place; ``k`` is the sample index.
+
+    Parameters
+    ----------
+    command : ndarray, shape (n - 1,)
+        The controller's torque [N m].
+    limit : ndarray, shape (n - 1,)
+        Symmetric saturation [N m] (``inf``: none).
+    rate_step : ndarray, shape (n - 1,)
+        Largest change from the previous sample [N m] (``inf``: none).
+    efficiency : ndarray, shape (n - 1,)
+        Fraction of the torque each joint delivers.
+    previous : ndarray, shape (n - 1,)
+        The last limited torque [N m]; overwritten with this sample's.
+    queue : ndarray, shape (d, n - 1)
+        The limited torques in transit [N m], a ring indexed by ``k % d``; updated in place.
+    k : int
+        The sample index.
+    limited : ndarray, shape (n - 1,)
+        Output: the saturated, rate-limited torque [N m] (the one recorded).
+    delivered : ndarray, shape (n - 1,)
+        Output: the torque the plant receives now [N m] (delayed, times ``efficiency``).
     """
     depth = queue.shape[0]
     for i in range(command.shape[0]):
@@ -104,6 +125,11 @@ class Actuators:
             Number of joints n - 1.
         sample_time : float
             The sample period [s].
+
+        Returns
+        -------
+        ActuatorState
+            The stage's arrays and memory, at rest.
 
         Raises
         ------
@@ -201,6 +227,13 @@ class ActuatorState:
             The sample index.
         command : ndarray, shape (n - 1,)
             The controller's torque [N m].
+
+        Returns
+        -------
+        limited : ndarray, shape (n - 1,)
+            The saturated, rate-limited torque [N m] (recorded as ``Result.torques``).
+        delivered : ndarray, shape (n - 1,)
+            The torque the plant receives in this sample [N m].
         """
         actuator_stage(
             command,
@@ -216,7 +249,19 @@ class ActuatorState:
         return self.limited, self.delivered
 
     def delivered_along(self, limited: np.ndarray) -> np.ndarray:
-        """The torques the plant received, from a recorded run's limited torques (N, n - 1)."""
+        """The torques the plant received, from a recorded run's limited torques (N, n - 1).
+
+        Parameters
+        ----------
+        limited : ndarray, shape (N, n - 1)
+            The limited torques of a run's N samples [N m], from its first sample.
+
+        Returns
+        -------
+        ndarray, shape (N, n - 1)
+            The delivered torques [N m]: ``limited`` delayed by ``delay_samples`` (zero before)
+            and scaled by ``efficiency``.
+        """
         d = self.delay_samples
         shifted = np.vstack([np.zeros((d, limited.shape[1])), limited])[: len(limited)]
         return shifted * self.efficiency

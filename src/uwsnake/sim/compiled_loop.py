@@ -38,6 +38,22 @@ def sparse_rows(
     """``[M N]`` in compressed sparse rows: ``(row_starts, columns, values)``.
 
     For :func:`_affine_into`; the L1 controller's matrices are about half zeros.
+
+    Parameters
+    ----------
+    matrix : ndarray, shape (p, q)
+        ``M``, e.g. a controller's ``A`` or ``C``.
+    other : ndarray, shape (p, m)
+        ``N``, placed to the right of ``M``.
+
+    Returns
+    -------
+    row_starts : ndarray of int64, shape (p + 1,)
+        Row i's nonzeros are ``row_starts[i]..row_starts[i + 1] - 1``.
+    columns : ndarray of int64
+        The column of each nonzero, in row-major order.
+    values : ndarray of float
+        The nonzeros of ``[M N]``, in the same order.
     """
     both = np.hstack([matrix, other])
     rows, columns = np.nonzero(both)
@@ -261,7 +277,22 @@ CHUNK_WORK = 30_000
 
 
 def chunk_rows(n_links: int, n_batch: int, substeps: int) -> int:
-    """Rows per compiled call: about :data:`CHUNK_WORK` 9-link RK4 steps (the rhs is O(n))."""
+    """Rows per compiled call: about :data:`CHUNK_WORK` 9-link RK4 steps (the rhs is O(n)).
+
+    Parameters
+    ----------
+    n_links : int
+        Number of links n of the plant.
+    n_batch : int
+        Number of runs B advanced together.
+    substeps : int
+        Integrator steps per sample period.
+
+    Returns
+    -------
+    int
+        The number of sample rows per chunk, at least 1.
+    """
     per_row = n_batch * substeps * max(1.0, n_links / 9.0)
     return max(1, int(CHUNK_WORK / per_row))
 
@@ -287,14 +318,33 @@ def run_chunks(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The compiled loop of B runs over ``rows`` sample instants, one chunk of rows at a time.
 
-    ``model`` gives the geometry (``coefficients`` (B, N_COEF) the plant of each run),
-    ``form`` the controller, ``stage`` the bound actuator stage; ``x0`` (B, 2n + 4) are the
-    initial states at ``t0``, the instants ``t0 + k T`` (k < ``rows``, ``T = sample_time``).
-    ``inputs(start, stop) -> (w, torque_d, rate_d)`` gives the rows ``start..stop - 1`` of the
-    reference vectors (c, m_w) and the disturbances (B, c, n - 1), (B, c, 2n + 4) (shapes
-    (B, 0, .) for none); ``sink(start, states, outputs)`` takes the chunk's rows (B, c, 2n + 4)
-    and (B, c, p) (``[u; s]``; NaN after a divergence). The rest as in
-    :func:`uwsnake.sim._batch_runs.run_linear_form`.
+    Parameters
+    ----------
+    model : FullModel
+        The plant's geometry (n links).
+    form : LinearForm
+        The controller as a discrete linear system.
+    stage : ActuatorState
+        The bound actuator stage (:meth:`~uwsnake.sim.Actuators.bind`).
+    x0 : ndarray, shape (B, 2n + 4)
+        Keyword-only. The initial states at ``t0``.
+    coefficients : ndarray, shape (B, N_COEF)
+        Keyword-only. The plant coefficients of each run.
+    t0 : float
+        Keyword-only. The first instant [s]; the rows are at ``t0 + k sample_time``.
+    rows : int
+        Keyword-only. Number of sample instants (k < ``rows``).
+    sample_time : float
+        Keyword-only. The controller's period [s].
+    inputs : callable
+        Keyword-only. ``inputs(start, stop) -> (w, torque_d, rate_d)``: rows
+        ``start..stop - 1`` (c of them) of the reference vectors (c, m_w) and of the
+        disturbances (B, c, n - 1) and (B, c, 2n + 4), or (B, 0, .) for none.
+    sink : callable
+        Keyword-only. ``sink(start, states, outputs)`` takes a chunk's rows (B, c, 2n + 4)
+        and (B, c, p) (``[u; s]``; NaN after a divergence).
+    integrator, substeps, rtol, atol, max_rate, progress : optional
+        Keyword-only. As in :func:`uwsnake.sim._batch_runs.run_linear_form`.
 
     Returns
     -------

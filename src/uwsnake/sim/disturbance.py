@@ -36,6 +36,11 @@ class Disturbance(ABC):
 
         By default a deep copy; a subclass shares what its runs only read (a sweep's batch
         takes one per sample).
+
+        Returns
+        -------
+        Disturbance
+            A new disturbance of the same type and configuration.
         """
         return copy.deepcopy(self)
 
@@ -66,7 +71,13 @@ class Disturbance(ABC):
         """
 
     def signals(self) -> dict[str, np.ndarray]:
-        """Return the signals to log at the last sample (none by default)."""
+        """Return the signals to log at the last sample (none by default).
+
+        Returns
+        -------
+        dict of str to ndarray
+            Signal name to its value at the last :meth:`sample` (an array of fixed shape).
+        """
         return {}
 
     def post(self, result: Result, torques: np.ndarray) -> dict[str, np.ndarray]:
@@ -78,5 +89,10 @@ class Disturbance(ABC):
             The recorded run.
         torques : ndarray, shape (N, n - 1)
             The torques the actuators delivered [N m].
+
+        Returns
+        -------
+        dict of str to ndarray
+            Signal name to its rows, shape (N, k).
         """
         return {}

@@ -65,7 +65,13 @@ class PaperCaseDisturbance(Disturbance):
         self._signals: dict[str, np.ndarray] = {}
 
     def fresh(self) -> PaperCaseDisturbance:
-        """The same case on the same design model (which the runs only read)."""
+        """The same case on the same design model (which the runs only read).
+
+        Returns
+        -------
+        PaperCaseDisturbance
+            A new, unbound disturbance of the same case.
+        """
         return PaperCaseDisturbance(self.case, self.design)
 
     def reset(self, model: FullModel, rng: np.random.Generator) -> None:
@@ -82,7 +88,18 @@ class PaperCaseDisturbance(Disturbance):
         self._measure_d = np.array(chain_matrices(n).D)
 
     def noise(self, t: float) -> np.ndarray:
-        """The paper's noise vector [n1; n2] at time ``t``, shape (2n - 2,)."""
+        """The paper's noise vector [n1; n2] at time ``t``, shape (2n - 2,).
+
+        Parameters
+        ----------
+        t : float
+            The sample instant [s].
+
+        Returns
+        -------
+        ndarray, shape (2n - 2,)
+            ``[n1; n2]`` (case 1 draws it from the run's generator).
+        """
         return self.noise_rows(np.array([t]))[0]
 
     def noise_rows(self, times: np.ndarray) -> np.ndarray:
@@ -90,6 +107,16 @@ class PaperCaseDisturbance(Disturbance):
 
         Case 1 draws from the run's generator in the same order as successive :meth:`noise`
         calls, so a tabulated run and a sampled run see the same numbers.
+
+        Parameters
+        ----------
+        times : ndarray, shape (N,)
+            The sample instants [s].
+
+        Returns
+        -------
+        ndarray, shape (N, 2n - 2)
+            The rows ``[n1; n2]``, one a sample.
         """
         k = self._n - 1
         if self.case == 1:
@@ -103,10 +130,17 @@ class PaperCaseDisturbance(Disturbance):
     def tabulate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Torque, state-rate term and logged signals for every sample (the compiled loop).
 
+        Parameters
+        ----------
+        times : ndarray, shape (N,)
+            The sample instants [s].
+
         Returns
         -------
         torque : ndarray, shape (N, n - 1)
+            The noise torque ``J1 n2`` held over each period [N m].
         rate : ndarray, shape (N, 2n + 4)
+            The state-derivative term ``[T n1; 0]`` held over each period.
         signals : dict
             ``noise`` (N, 2n - 2).
         """
@@ -117,10 +151,17 @@ class PaperCaseDisturbance(Disturbance):
     def inputs(self, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The torque ``J1 n2`` and the state-rate term ``[T n1; 0]`` for noise rows (N, 2n - 2).
 
+        Parameters
+        ----------
+        noise : ndarray, shape (N, 2n - 2)
+            Noise rows ``[n1; n2]`` (:meth:`noise_rows`).
+
         Returns
         -------
         torque : ndarray, shape (N, n - 1)
+            ``J1 n2`` [N m].
         rate : ndarray, shape (N, 2n + 4)
+            ``[T n1; 0]``, added to the state derivative.
         """
         n, k = self._n, self._n - 1
         rate = np.zeros((len(noise), 2 * n + 4))
@@ -144,6 +185,12 @@ class PaperCaseDisturbance(Disturbance):
             The actuators' torques before the noise torque is added [N m].
         noise : ndarray, shape (N, 2n - 2)
             Keyword-only. The noise rows.
+
+        Returns
+        -------
+        ndarray, shape (N, 2n - 2)
+            ``sigma`` along the rows: the unmatched part ``n1``, then the joint accelerations'
+            departure from the design model's prediction [rad/s^2].
         """
         n, k = self._n, self._n - 1
         torque, _ = self.inputs(noise)
@@ -169,11 +216,30 @@ class PaperCaseDisturbance(Disturbance):
         return torque[0], rate[0]
 
     def signals(self) -> dict[str, np.ndarray]:
-        """``noise`` of the last sample."""
+        """``noise`` of the last sample.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``{"noise": [n1; n2]}``, shape (2n - 2,).
+        """
         return self._signals
 
     def post(self, result: Result, torques: np.ndarray) -> dict[str, np.ndarray]:
-        """``sigma_true`` along the run, from its states, delivered torques and noise."""
+        """``sigma_true`` along the run, from its states, delivered torques and noise.
+
+        Parameters
+        ----------
+        result : Result
+            The recorded run; its signals include ``noise``.
+        torques : ndarray, shape (N, n - 1)
+            The torques the actuators delivered [N m].
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``{"sigma_true": ...}``, shape (N, 2n - 2) (:meth:`sigma_true`).
+        """
         return {
             "sigma_true": self.sigma_true(result.states, torques, noise=result.signals["noise"])
         }

@@ -80,6 +80,13 @@ class PlantSide:
             The true state.
         command : ndarray, shape (n - 1,)
             The controller's torque [N m].
+
+        Returns
+        -------
+        tuple
+            The torque recorded (after the actuators) and the one applied (delivered plus
+            the disturbance's) [N m], shape (n - 1,) each; the disturbance's state-rate term
+            (2n + 4,); and its signals (dict of str to ndarray).
         """
         if self.ideal_actuators:
             limited = delivered = command
@@ -108,6 +115,11 @@ class PlantSide:
             The torque the plant receives [N m].
         rate : ndarray, shape (2n + 4,)
             The disturbance's state-derivative term.
+
+        Returns
+        -------
+        ndarray, shape (2n + 4,)
+            The state at ``t + T``.
         """
         simulation = self.simulation
         schedule = simulation.plant_schedule
@@ -333,6 +345,13 @@ class SampledLoop:
         """Steps 1-6 at the current instant: return ``(applied torque, state rate)``.
 
         The recorded torque is kept in :attr:`torque`.
+
+        Returns
+        -------
+        applied : ndarray, shape (n - 1,)
+            The torque the plant receives over the period [N m].
+        rate : ndarray, shape (2n + 4,)
+            The disturbance's state-derivative term over the period.
         """
         simulation, controller, k, t, x = (
             self.simulation,
@@ -375,6 +394,11 @@ class SampledLoop:
         """One sample period: steps 1-7. Return why the plant diverged, or None.
 
         On divergence the state stays at the last finite one.
+
+        Returns
+        -------
+        str or None
+            The divergence's (or stiff integration's) reason, None if the step succeeded.
         """
         applied, rate = self.sample()
         x_next = self.plant.integrate(self.time, self.state, applied, rate)  # 7
@@ -385,7 +409,18 @@ class SampledLoop:
         return reason
 
     def result(self, derived: bool = True) -> Result:
-        """The recorded run so far, with the disturbance's post-processed signals (``derived``)."""
+        """The recorded run so far, with the disturbance's post-processed signals (``derived``).
+
+        Parameters
+        ----------
+        derived : bool, optional
+            Add the signals the disturbance derives from the whole run; default True.
+
+        Returns
+        -------
+        Result
+            The samples recorded so far.
+        """
         if self.recorder is None:
             raise ValueError("this loop does not record (record=False): it has no result")
         return self.recorder.result(derived)
@@ -417,6 +452,7 @@ def run_python(
     Returns
     -------
     Result
+        The recorded run.
 
     Raises
     ------

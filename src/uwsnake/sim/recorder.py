@@ -50,6 +50,16 @@ _NAME = re.compile(r"[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)?")
 def series_file(name: str) -> str:
     """The file name of the recorded array ``name``: ``timeseries.<name>.npy``.
 
+    Parameters
+    ----------
+    name : str
+        The array's name, e.g. ``"states"`` or ``"signal.sigma_hat_m"``.
+
+    Returns
+    -------
+    str
+        ``timeseries.<name>.npy``.
+
     Raises
     ------
     ValueError
@@ -64,7 +74,18 @@ def series_file(name: str) -> str:
 
 
 def series_name(file: str) -> str | None:
-    """The array name of a file called ``timeseries.<name>.npy``, or None for any other file."""
+    """The array name of a file called ``timeseries.<name>.npy``, or None for any other file.
+
+    Parameters
+    ----------
+    file : str
+        A file name (no directory).
+
+    Returns
+    -------
+    str or None
+        ``<name>``, or None.
+    """
     if file.startswith(SERIES_PREFIX) and file.endswith(".npy"):
         return file[len(SERIES_PREFIX) : -len(".npy")]
     return None
@@ -115,6 +136,7 @@ def read_rows(array: np.ndarray, start: int, stop: int) -> np.ndarray:
     Returns
     -------
     ndarray
+        The rows, shape (stop - start, ...) (fewer if ``array`` ends before ``stop``).
     """
     if not isinstance(array, np.memmap) or array.filename is None or array.base is None:
         return array[start:stop]
@@ -162,7 +184,18 @@ class MemoryStore:
         array[start : start + len(values)] = values
 
     def finish(self, rows: int) -> dict[str, np.ndarray]:
-        """The arrays, each cut to its first ``rows`` rows."""
+        """The arrays, each cut to its first ``rows`` rows.
+
+        Parameters
+        ----------
+        rows : int
+            The number of rows the run recorded.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Each array's name to its first ``rows`` rows (views).
+        """
         return {name: array[:rows] for name, array in self._arrays.items()}
 
     def close(self) -> None:
@@ -233,6 +266,16 @@ class DiskStore:
     def finish(self, rows: int) -> dict[str, np.ndarray]:
         """Close every file cut to ``rows`` rows; return them as read-only memory maps.
 
+        Parameters
+        ----------
+        rows : int
+            The number of rows the run recorded.
+
+        Returns
+        -------
+        dict of str to numpy.memmap
+            Each array's name to its file, opened by :func:`open_series`.
+
         Raises
         ------
         ValueError
@@ -270,6 +313,16 @@ class DiskStore:
 
 def open_series(path: str | os.PathLike[str]) -> np.ndarray:
     """Open a recorded ``.npy`` array read-only (a memory map; an empty array is read).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npy`` file.
+
+    Returns
+    -------
+    numpy.memmap or ndarray
+        The array, read-only.
 
     Raises
     ------

@@ -205,7 +205,18 @@ class Result:
         return _concatenate(parts)
 
     def window_rows(self, rows: np.ndarray) -> Result:
-        """The samples ``rows`` (indices) of a Result in memory."""
+        """The samples ``rows`` (indices) of a Result in memory.
+
+        Parameters
+        ----------
+        rows : ndarray of int or slice
+            The row indices to keep.
+
+        Returns
+        -------
+        Result
+            A Result of those samples (the same parameters and metadata).
+        """
         heading = self.heading_references
         return Result(
             time=self.time[rows],

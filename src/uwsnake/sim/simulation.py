@@ -72,6 +72,17 @@ INTEGRATION_KEYWORDS = ("integrator", "substeps", "rtol", "atol", "max_rate")
 class SimulationDiverged(RuntimeError):
     """The plant state became non-finite or exceeded the divergence bound.
 
+    Parameters
+    ----------
+    time : float
+        Start of the sample interval over which it diverged [s].
+    state : ndarray, shape (2n + 4,)
+        The last finite state.
+    result : Result
+        Everything computed up to ``time``.
+    reason : str
+        Why, for the message (e.g. ``"non-finite state"``).
+
     Attributes
     ----------
     time : float
@@ -351,11 +362,29 @@ class Simulation:
         return self.t0 + self.sample_time * np.arange(self.n_samples + 1)
 
     def actuator_state(self) -> ActuatorState:
-        """A fresh actuator stage bound to this plant and sample time."""
+        """A fresh actuator stage bound to this plant and sample time.
+
+        Returns
+        -------
+        ActuatorState
+            :meth:`Actuators.bind` of :attr:`actuators` for n - 1 joints.
+        """
         return self.actuators.bind(self.model.n_links - 1, self.sample_time)
 
     def run_metadata(self, loop: str) -> dict[str, Any]:
-        """The Result's metadata: seed, integrator settings, the executor and the caller's."""
+        """The Result's metadata: seed, integrator settings, the executor and the caller's.
+
+        Parameters
+        ----------
+        loop : str
+            The executor that ran it (``"python"``, ``"compiled"``).
+
+        Returns
+        -------
+        dict
+            ``seed``, ``integrator``, ``substeps``, ``rtol``, ``atol``, the entries of
+            :attr:`metadata`, and ``loop``.
+        """
         return {
             "seed": self.seed,
             "integrator": self.integrator,
@@ -367,7 +396,13 @@ class Simulation:
         }
 
     def stiff_reason(self) -> str:
-        """Why an adaptive interval failed: too many steps (a stiff plant), and what to change."""
+        """Why an adaptive interval failed: too many steps (a stiff plant), and what to change.
+
+        Returns
+        -------
+        str
+            The reason, naming the tolerances and what to change.
+        """
         return (
             f"the adaptive integrator needed more than {MAX_ADAPTIVE_STEPS} steps in one sample "
             f"interval at rtol={self.rtol:g}, atol={self.atol:g}: the plant is stiff (large drag "
@@ -376,7 +411,18 @@ class Simulation:
         )
 
     def diverged(self, x: np.ndarray) -> str | None:
-        """Why ``x`` counts as diverged (non-finite, or a rate beyond ``max_rate``), or None."""
+        """Why ``x`` counts as diverged (non-finite, or a rate beyond ``max_rate``), or None.
+
+        Parameters
+        ----------
+        x : ndarray, shape (2n + 4,)
+            A plant state.
+
+        Returns
+        -------
+        str or None
+            The reason, or None for a state within bounds.
+        """
         fastest = max_abs(x, self.model.n_links + 2)
         if fastest <= self.max_rate:  # False for NaN
             return None

@@ -34,7 +34,22 @@ _SIGNAL = "signal."
 def write_reference_rows(store, start: int, time: np.ndarray, table) -> bool:
     """Write the instants and the reference of rows ``start..`` to ``store``.
 
-    Returns whether any heading reference is set (not NaN).
+    Parameters
+    ----------
+    store : MemoryStore or DiskStore
+        The run's store (:data:`uwsnake.sim.recorder.RowStore`).
+    start : int
+        The first row to write.
+    time : ndarray, shape (c,)
+        The instants of the c rows [s].
+    table : Reference
+        The reference tabulated at ``time``: joint angles (c, n - 1) [rad], heading [rad]
+        (NaN where none).
+
+    Returns
+    -------
+    bool
+        Whether any heading reference is set (not NaN).
     """
     heading = np.broadcast_to(table.heading, time.shape)
     store.write("time", start, time)
@@ -46,7 +61,23 @@ def write_reference_rows(store, start: int, time: np.ndarray, table) -> bool:
 def store_result(simulation, store, rows: int, loop: str, *, has_heading: bool) -> Result:
     """The first ``rows`` rows of ``store`` as the :class:`Result` of ``simulation``.
 
-    ``has_heading`` says whether a heading reference was recorded (else it is dropped).
+    Parameters
+    ----------
+    simulation : Simulation
+        The run (its parameters, sample time and metadata).
+    store : MemoryStore or DiskStore
+        The store the run's rows were written to (:data:`uwsnake.sim.recorder.RowStore`).
+    rows : int
+        The number of rows recorded.
+    loop : str
+        The executor's name for the metadata (``"python"``, ``"compiled"``).
+    has_heading : bool
+        Keyword-only. Whether a heading reference was recorded (else it is dropped).
+
+    Returns
+    -------
+    Result
+        The run; on disk its arrays are read-only memory maps.
     """
     arrays = store.finish(rows)
     heading = arrays.pop("heading_references")
@@ -80,6 +111,22 @@ def post_signals(
     In memory ``function`` sees the whole run; on disk (``result.streamed``) it sees windows
     with ``warmup`` rows of history (default :data:`POST_WARMUP_ROWS`; module docstring)
     and its signals are written to ``store``.
+
+    Parameters
+    ----------
+    result : Result
+        The recorded run.
+    function : callable
+        ``function(result) -> {name: (N, k) array}``, causal in the rows.
+    store : MemoryStore or DiskStore, optional
+        The run's store; needed on disk, where the signals are written to it.
+    warmup : int, optional
+        Keyword-only. Rows of history before each window; default :data:`POST_WARMUP_ROWS`.
+
+    Returns
+    -------
+    Result
+        ``result`` with the new signals added.
 
     Raises
     ------
