@@ -114,7 +114,7 @@ def pack_settings(
     substeps : int
         RK4 steps (torque) or PD samples (gait) per control period.
     joint_limit : float or None
-        Largest joint angle [rad] before the episode ends; None: no limit.
+        Largest joint angle magnitude [rad] before the episode ends; None: no limit.
     reward : Reward
         The env's :class:`~uwsnake.envs.rewards.Reward`.
     include_position, gait : bool
@@ -190,7 +190,7 @@ def describe(x, settings, obs, facts):
     x : ndarray, shape (2n + 4,)
         The plant state.
     settings : ndarray, shape (N_SETTINGS,)
-        :func:`pack_settings`.
+        The packed settings (:func:`pack_settings`).
     obs, facts : ndarray
         Outputs: the observation (m,) and the row of facts (len(FACTS),).
     """

@@ -46,20 +46,20 @@ class SwimEnv(gymnasium.Env):
     ## Description
 
     The robot is the n-link planar underwater snake of the paper (Sec. 2 and App. A), simulated
-    with the full nonlinear model of :class:`uwsnake.models.FullModel`: n identical links of length
-    2l joined by n - 1 actuated revolute joints, linear and quadratic fluid drag, added mass and
-    added inertia (Kelasidi et al. 2014), and an optional constant ocean current. Link 1 is the
-    tail, link n the head; ``theta_i`` is the absolute angle of link i and ``phi_i = theta_i -
-    theta_{i+1}`` the angle of joint i. The default robot is the paper's (n = 9, 2l = 0.125 m, 0.75
-    kg per link, body length 1.125 m). Like Gymnasium's Swimmer, the robot moves by pushing against
-    the fluid; the goal is to swim as fast as possible along the target direction
-    (``reward_type="forward"``), or to follow the straight line through the origin along that
-    direction (``reward_type="path"``).
+    with the full nonlinear model of :class:`uwsnake.models.FullModel`: n identical links of
+    length 2l joined by n - 1 actuated revolute joints, linear and quadratic fluid drag, added
+    mass and added inertia (Kelasidi et al. 2014), and an optional constant ocean current.
+    Link 1 is the tail, link n the head; ``theta_i`` is the absolute angle of link i and
+    ``phi_i = theta_i - theta_{i+1}`` the angle of joint i. The default robot is the paper's
+    (n = 9, 2l = 0.125 m, 0.75 kg per link, body length 1.125 m). Like Gymnasium's Swimmer, the
+    robot moves by pushing against the fluid; the goal is to swim as fast as possible along the
+    target direction (``reward_type="forward"``), or to follow the straight line through the
+    origin along that direction (``reward_type="path"``).
 
-    One environment step is one control period ``dt = sample_time`` (default 0.05 s, 20 Hz): the
-    action is held while the model is integrated with ``substeps`` classical RK4 steps of ``dt /
-    substeps`` <= 0.01 s by the compiled kernel that :func:`uwsnake.simulate` uses, so the
-    environment is the simulator's plant.
+    One environment step is one control period ``dt = sample_time`` (default 0.05 s, 20 Hz):
+    the action is held while the model is integrated with ``substeps`` classical RK4 steps of
+    ``dt / substeps`` <= 0.01 s by the compiled kernel that :func:`uwsnake.simulate` uses (or,
+    with ``compiled=False``, by :class:`uwsnake.sim.SampledLoop`): the simulator's plant.
 
     ## Action Space
 
@@ -138,9 +138,9 @@ class SwimEnv(gymnasium.Env):
     ## Starting State
 
     A straight robot at rest with its CM at the origin: heading varphi uniform in
-    ``[-reset_noise_scale, reset_noise_scale]`` rad and joint angles uniform in ``[-0.1
-    reset_noise_scale, 0.1 reset_noise_scale]`` rad, drawn from ``self.np_random`` (seeded by
-    ``reset(seed=...)``); all rates zero. The same seed and actions give bit-identical rollouts.
+    ``[-reset_noise_scale, reset_noise_scale]`` rad and joint angles uniform in
+    ``[-0.1 reset_noise_scale, 0.1 reset_noise_scale]`` rad, drawn from ``self.np_random``
+    (seeded by ``reset(seed=...)``); all rates zero. Same seed and actions: bit-identical rollouts.
 
     ## Episode End
 
@@ -463,7 +463,7 @@ class SwimEnv(gymnasium.Env):
         Parameters
         ----------
         action : ndarray, shape (k,)
-            An action of :attr:`action_space`.
+            An action of ``action_space``.
 
         Returns
         -------

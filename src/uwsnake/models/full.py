@@ -188,7 +188,7 @@ class FullModel:
         Returns
         -------
         ndarray, shape (kernel.N_COEF,)
-            The packed coefficients, as :attr:`coefficient_vector`.
+            The packed coefficients, as :attr:`~uwsnake.models.FullModel.coefficient_vector`.
         """
         if params.n_links != self.params.n_links or params.link_length != self.params.link_length:
             raise ValueError(

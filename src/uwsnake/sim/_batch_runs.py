@@ -166,7 +166,8 @@ def run_linear_form(
     model : FullModel
         The plant (its coefficients unless ``coefficients`` gives one set per run).
     form : LinearForm
-        The controller as a discrete linear system (:meth:`Controller.linear_form`).
+        The controller as a discrete linear system
+        (:meth:`~uwsnake.control.Controller.linear_form`).
     reference : callable
         A reference generator with ``tabulate(times)`` (e.g. a gait).
     sample_time : float

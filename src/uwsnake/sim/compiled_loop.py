@@ -351,7 +351,7 @@ def run_chunks(
     diverged : ndarray of int, shape (B,)
         The row over whose interval each run diverged, -1 if it did not.
     stiff : ndarray of bool, shape (B,)
-        As :attr:`BatchResult.stiff`.
+        Whether each run stopped because the adaptive integrator needed too many steps.
     """
     n_batch, n = x0.shape[0], model.n_links
     joint_states = model.layout.joint_state(x0)  # the encoders: y0 = [D theta0; D dtheta0]

@@ -367,7 +367,7 @@ class Simulation:
         Returns
         -------
         ActuatorState
-            :meth:`Actuators.bind` of :attr:`actuators` for n - 1 joints.
+            :meth:`~uwsnake.sim.Actuators.bind` of ``actuators`` for n - 1 joints.
         """
         return self.actuators.bind(self.model.n_links - 1, self.sample_time)
 
@@ -383,7 +383,7 @@ class Simulation:
         -------
         dict
             ``seed``, ``integrator``, ``substeps``, ``rtol``, ``atol``, the entries of
-            :attr:`metadata`, and ``loop``.
+            ``metadata``, and ``loop``.
         """
         return {
             "seed": self.seed,
