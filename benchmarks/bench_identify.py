@@ -44,7 +44,7 @@ def _write_log(directory: Path, duration: float) -> Path:
     run = noisy_log(synthetic_run(truth, duration=duration), seed=0, recorded=paper)
     scenario = load_scenario("pd-lateral-undulation").with_overrides({"duration": duration})
     path = directory / f"log-{duration:g}s"
-    write_run(run, path, scenario, plots=False)
+    write_run(run, path, scenario=scenario, plots=False)
     return path
 
 

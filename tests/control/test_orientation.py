@@ -339,5 +339,5 @@ def test_scenario_keys_build_and_refuse():
 def test_running_mean_removes_a_sine():
     t = np.arange(0.0, 30.0, T)
     y = 0.3 + 0.1 * np.sin(OMEGA * t)
-    mean = running_mean(t, y, PERIOD)
+    mean = running_mean(t, y, period=PERIOD)
     assert np.nanmax(np.abs(mean - 0.3)) < 2e-3

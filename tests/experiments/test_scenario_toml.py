@@ -20,7 +20,7 @@ def _tables(text: str) -> set[str]:
 
 def test_orientation_l1_run_writes_its_tables_only_and_loads_back(tmp_path):
     scenario = load_scenario("paper-orientation").with_overrides(["duration=0.5"])
-    write_run(run_scenario(scenario), tmp_path, scenario, plots=False)
+    write_run(run_scenario(scenario), tmp_path, scenario=scenario, plots=False)
     file = tmp_path / "scenario.toml"
     tables = _tables(file.read_text(encoding="utf-8"))
     assert {"l1", "orientation"} <= tables

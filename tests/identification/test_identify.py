@@ -338,7 +338,9 @@ def test_cli_end_to_end(tmp_path, capsys):
     # the log records the true robot except for the three coefficients fitted, which start
     # at the paper's values (the fixed ones must be right: they are not fitted)
     recorded = TRUTH.replace(c_n=PAPER.c_n, mu_n=PAPER.mu_n, lambda2=PAPER.lambda2)
-    write_run(noisy_log(run, seed=4, recorded=recorded), tmp_path / "run", scenario, plots=False)
+    write_run(
+        noisy_log(run, seed=4, recorded=recorded), tmp_path / "run", scenario=scenario, plots=False
+    )
     out = tmp_path / "fit"
     status = main(
         [

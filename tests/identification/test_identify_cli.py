@@ -97,7 +97,7 @@ def test_every_builtin_scenario_fits_or_is_refused_in_one_line(tmp_path, capsys)
     for name in builtin_names():
         scenario = load_scenario(name).with_overrides({"duration": 2.2})
         directory = tmp_path / name
-        write_run(run_scenario(scenario), directory, scenario, plots=False)
+        write_run(run_scenario(scenario), directory, scenario=scenario, plots=False)
         args = ["identify", str(directory), "--out", str(tmp_path / f"fit-{name}"), *FAST]
         outcomes[name] = main([*args, "--max-iterations", "2"])
         if outcomes[name] == 2:
@@ -128,7 +128,7 @@ def test_intervals_are_in_log_space_and_unbounded_when_too_wide():
 def test_default_start_is_the_design_robot_not_the_plant(tmp_path, capsys):
     scenario = load_scenario(BASE).with_overrides({"duration": 3.0, "plant.drag_scale": 1.3})
     directory = tmp_path / "run"
-    write_run(run_scenario(scenario), directory, scenario, plots=False)
+    write_run(run_scenario(scenario), directory, scenario=scenario, plots=False)
     assert main(["identify", str(directory), "--out", str(tmp_path / "fit"), *FAST]) == 0
     printed = capsys.readouterr().out
     assert "start: the robot table of" in printed
@@ -228,7 +228,11 @@ def test_a_log_without_pose_fits_the_joint_data_and_names_what_needs_the_pose(
 def test_several_logs_fit_one_robot_and_report_what_each_contributed(tmp_path, noisy, capsys):
     second = noisy_log(synthetic_run(TRUTH, duration=4.5, gains=(3.0, 0.08)), seed=2)
     scenario = load_scenario(BASE).with_overrides({"duration": 4.5})
-    write_run(second.__class__(**{**second.__dict__, "params": PAPER}), tmp_path / "run", scenario)
+    write_run(
+        second.__class__(**{**second.__dict__, "params": PAPER}),
+        tmp_path / "run",
+        scenario=scenario,
+    )
     path = _uwsnake_csv(tmp_path / "robot.csv", noisy)
     out = tmp_path / "fit"
     fitted = ("c_t", "c_n", "mu_n", "c_t2")

@@ -405,7 +405,7 @@ def test_a_run_directory_and_an_mcap_fit_together(tmp_path, capsys):
     base.write_text(scenario.to_toml())
     first = noisy_log(synthetic_run(TRUTH, duration=3.0), seed=5, recorded=recorded)
     second = noisy_log(synthetic_run(TRUTH, duration=3.0, gains=(3.0, 0.08)), seed=6)
-    write_run(first, tmp_path / "run", scenario, plots=False)
+    write_run(first, tmp_path / "run", scenario=scenario, plots=False)
     path = _write_mcap(tmp_path / "robot.mcap", _streams(second))
     out = tmp_path / "fit"
     args = ["identify", str(tmp_path / "run"), str(path), "--out", str(out), "--base", str(base)]

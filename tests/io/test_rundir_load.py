@@ -86,7 +86,7 @@ def test_round_trip_without_references_and_with_scenario(tmp_path):
     )
     run = dataclasses.replace(run, joint_references=None)
     scenario = load_scenario("pd-lateral-undulation").with_overrides(["simulation.transient=0.7"])
-    write_run(run, tmp_path, scenario, plots=False)
+    write_run(run, tmp_path, scenario=scenario, plots=False)
     loaded = load_run(tmp_path)
     assert loaded.joint_references is None and loaded.heading_references is None
     assert loaded.signals == {}
@@ -150,7 +150,9 @@ def _copy(run_dir, tmp_path, *, manifest=True):
 
 
 def test_manifest_lists_every_file_with_size_and_digest(result, tmp_path):
-    write_run(result, tmp_path / "run", load_scenario("pd-lateral-undulation"), plots=False)
+    write_run(
+        result, tmp_path / "run", scenario=load_scenario("pd-lateral-undulation"), plots=False
+    )
     out = tmp_path / "run"
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["format"] == 1
@@ -387,7 +389,7 @@ def test_parameters_of_the_wrong_type_are_named(run_dir, tmp_path):
 @pytest.mark.parametrize("name", ["summary.json", "timeseries.csv", "scenario.toml"])
 def test_files_that_are_not_utf8_are_named(result, tmp_path, name):
     out = tmp_path / "run"
-    write_run(result, out, load_scenario("pd-lateral-undulation"), plots=False)
+    write_run(result, out, scenario=load_scenario("pd-lateral-undulation"), plots=False)
     (out / "manifest.json").unlink()
     data = (out / name).read_bytes()
     (out / name).write_bytes(data[:20] + b"\xff\xfe" + data[20:])

@@ -58,19 +58,19 @@ def _leftovers(directory, keep: set[str]) -> list[str]:
 
 def test_frame_indices_subsample_to_fps_over_speed():
     time = np.round(np.arange(1001) * 0.01, 10)  # 10 s at 100 Hz
-    assert np.array_equal(frame_indices(time, 25, 1.0), np.arange(0, 1001, 4))
-    assert np.array_equal(frame_indices(time, 25, 2.0), np.arange(0, 1001, 8))
-    assert np.array_equal(frame_indices(time, 10, 0.5), np.arange(0, 1001, 5))
+    assert np.array_equal(frame_indices(time, 25, speed=1.0), np.arange(0, 1001, 4))
+    assert np.array_equal(frame_indices(time, 25, speed=2.0), np.arange(0, 1001, 8))
+    assert np.array_equal(frame_indices(time, 10, speed=0.5), np.arange(0, 1001, 5))
     # faster than the sample rate: samples repeat, the count follows duration * fps / speed
-    slow = frame_indices(time, 50, 0.25)
+    slow = frame_indices(time, 50, speed=0.25)
     assert slow.size == 2001 and slow[-1] == 1000 and np.all(np.diff(slow) >= 0)
     # the nearest sample is taken when the frame instants fall between samples
-    assert list(frame_indices(time, 30, 1.0)[:4]) == [0, 3, 7, 10]
+    assert list(frame_indices(time, 30, speed=1.0)[:4]) == [0, 3, 7, 10]
     for bad in (0, -1, float("nan"), True):
         with pytest.raises(ValueError, match="fps"):
             frame_indices(time, bad)
         with pytest.raises(ValueError, match="speed"):
-            frame_indices(time, 25, bad)
+            frame_indices(time, 25, speed=bad)
 
 
 # -- artists -------------------------------------------------------------------------------

@@ -96,7 +96,8 @@ def test_joint_angles_subset_and_default_ideal_overlay(run_with_ideal):
     assert len(fig.legends) == 1
     # explicit overlays replace the defaults; {} means none
     assert all(
-        len(ax.get_lines()) == 2 for ax in plots.plot_joint_angles(run_with_ideal, [1], {}).axes
+        len(ax.get_lines()) == 2
+        for ax in plots.plot_joint_angles(run_with_ideal, [1], overlays={}).axes
     )
     extra = {
         "a": np.zeros_like(run_with_ideal.joint_angles),

@@ -48,7 +48,7 @@ CHROMIUM_FLAGS = (
 def run_dir(tmp_path_factory) -> Path:
     scenario = load_scenario("pd-lateral-undulation").with_overrides(["duration=3"])
     out = tmp_path_factory.mktemp("run")
-    write_run(run_scenario(scenario), out, scenario, plots=False)
+    write_run(run_scenario(scenario), out, scenario=scenario, plots=False)
     return out
 
 
@@ -191,7 +191,7 @@ def l1_run_dir(tmp_path_factory) -> Path:
     scenario = load_scenario("paper-case1").with_overrides(["duration=3"])
     result = run_scenario(scenario)
     out = tmp_path_factory.mktemp("l1-run")
-    write_run(result, out, scenario, figures=standard_figures(result))
+    write_run(result, out, scenario=scenario, figures=standard_figures(result))
     return out
 
 

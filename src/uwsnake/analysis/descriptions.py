@@ -50,7 +50,18 @@ class MetricDescription:
     ideal_note: str = ""
 
     def text(self, *, ideal: bool = True) -> str:
-        """The meaning, with :attr:`ideal_note` if ``ideal`` (the run logs ``y_id``)."""
+        """The meaning, with :attr:`ideal_note` if ``ideal`` (the run logs ``y_id``).
+
+        Parameters
+        ----------
+        ideal : bool, optional
+            Whether the run logs the ideal signals ``y_id``; default True.
+
+        Returns
+        -------
+        str
+            The one-line meaning, with the ideal-signal note appended where it applies.
+        """
         return f"{self.meaning}; {self.ideal_note}" if ideal and self.ideal_note else self.meaning
 
 
@@ -206,7 +217,13 @@ def summary_lines(metrics: dict[str, float], names=SUMMARY_METRICS) -> list[str]
 
 
 def metrics_markdown() -> str:
-    """The metric table of ``docs/results.md``: key, unit, meaning (a Markdown table)."""
+    """The metric table of ``docs/results.md``: key, unit, meaning (a Markdown table).
+
+    Returns
+    -------
+    str
+        The Markdown table, one row per metric, ending in a newline.
+    """
     rows = ["| metric | unit | meaning |", "|---|---|---|"]
     for name, description in METRIC_DESCRIPTIONS.items():
         meaning = description.text().replace("|", "\\|")

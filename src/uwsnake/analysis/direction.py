@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.sim.result import Result
 
 __all__ = [
@@ -30,7 +31,18 @@ CROSS_TRACK_BAND = 0.05
 
 
 def gait_period(result: Result) -> float:
-    """Return the gait period [s]: the dominant period of the first joint's reference."""
+    """Return the gait period [s]: the dominant period of the first joint's reference.
+
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        A run that logs oscillating joint references (at least four samples).
+
+    Returns
+    -------
+    float
+        The period [s] of the largest non-zero FFT peak of joint 1's reference.
+    """
     ref = None if result.joint_references is None else result.joint_references[:, 0]
     if ref is None or result.time.size < 4 or np.ptp(ref) == 0:
         raise ValueError("the run has no oscillating joint reference to take a period from")
@@ -50,12 +62,27 @@ def _largest(values: np.ndarray) -> float:
     return float(kept.max()) if kept.size else math.nan
 
 
+@keyword_only_after
 @np.errstate(over="ignore", invalid="ignore")  # a diverged run's sums: inf or NaN, quietly
-def running_mean(time: np.ndarray, values: np.ndarray, period: float) -> np.ndarray:
+def running_mean(time: np.ndarray, values: np.ndarray, *, period: float) -> np.ndarray:
     """Centred moving average over ``round(period / dt)`` samples; NaN where incomplete.
 
     All NaN when the run is shorter than the window (or holds fewer than two samples, as a
     run that diverged in its first interval does).
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Sample times [s], shape (N,), uniformly spaced (``dt`` is their median step).
+    values : numpy.ndarray
+        The signal, shape (N,).
+    period : float
+        Averaging window [s] (a gait period, :func:`gait_period`).
+
+    Returns
+    -------
+    numpy.ndarray
+        The running mean, shape (N,); NaN where the window does not fit.
     """
     out = np.full(values.shape, np.nan)
     if time.size < 2:
@@ -83,6 +110,25 @@ def settling_time(
     """Time after ``t_start`` [s] from which ``|values - target| <= band`` up to ``t_end``.
 
     NaN samples (e.g. the ends of a running mean) are ignored; ``inf`` if never settled.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Sample times [s], shape (N,).
+    values : numpy.ndarray
+        The signal, shape (N,), in the units of ``target``.
+    target : float
+        The value to settle at.
+    band : float
+        Half-width of the settling band, in the units of ``values``.
+    t_start, t_end : float
+        The window ``[t_start, t_end)`` [s] searched.
+
+    Returns
+    -------
+    float
+        Settling time [s] after ``t_start``: 0 if always inside, ``inf`` if outside at the
+        last sample, NaN if the window holds no finite sample.
     """
     mask = (time >= t_start - 1e-9) & (time < t_end) & np.isfinite(values)
     tt, vv = time[mask], values[mask]
@@ -136,7 +182,7 @@ def window_metrics(
     refs = result.heading_references
     if refs is None:
         refs = np.full(t.shape, np.nan)
-    mean = running_mean(t, heading, period)
+    mean = running_mean(t, heading, period=period)
     edges = [float(t[0]), *[float(v) for v in times], float(t[-1]) + 1e-9]
     metrics: dict[str, float] = {"heading_running_mean_period": period}
     previous = float(heading[0])  # window 0 settles from the initial heading
@@ -210,7 +256,7 @@ def los_metrics(
     period = gait_period(result) if period is None else float(period)
     t = result.time
     e = result.signals["cross_track_error"][:, 0]
-    mean = running_mean(t, e, period)
+    mean = running_mean(t, e, period=period)
     steady = t >= t[-1] - steady_fraction * (t[-1] - t[0])
     displacement = result.cm_position[steady][-1] - result.cm_position[steady][0]
     span = float(t[steady][-1] - t[steady][0])

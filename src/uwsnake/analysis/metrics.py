@@ -98,6 +98,13 @@ def tracking_metrics(result: Result, transient: float) -> dict[str, float]:
 def locomotion_metrics(result: Result, t_start: float | None = None) -> dict[str, float]:
     """CM motion over ``[t_start, t_end]`` (default: the second half of the run).
 
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        The run.
+    t_start : float, optional
+        Start of the averaging window [s]; default None, the run's midpoint.
+
     Returns
     -------
     dict

@@ -96,7 +96,7 @@ def _simulate_and_write(args, setup, out: Path, partial: Path | None) -> int:
     summary = write_run(
         result,
         out,
-        scenario,
+        scenario=scenario,
         figures=figures,
         extra_metrics=extra_metrics,
         extra_files=_mat_file(result) if getattr(args, "mat", False) else None,

@@ -113,7 +113,7 @@ class SwimRenderer:
         self._text = ax.text(
             0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left", fontsize=8
         )
-        draw_current(ax, params.current, _CURRENT_ARROW)
+        draw_current(ax, params.current, style=_CURRENT_ARROW)
 
     @keyword_only_after
     def render(self, state: np.ndarray, trail: np.ndarray, *, time: float) -> np.ndarray:

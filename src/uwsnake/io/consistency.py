@@ -185,7 +185,7 @@ def _check_time(time: np.ndarray, summary: dict, csv_name: str, summary_name: st
 
 
 def check_table(
-    names: list[str], table: np.ndarray, summary: dict, *, n_links: int, files: tuple[Path, Path]
+    names: list[str], table: np.ndarray, *, summary: dict, n_links: int, files: tuple[Path, Path]
 ) -> None:
     """Check ``timeseries.csv`` (``names``, ``table``) against its ``summary.json``.
 

@@ -77,6 +77,16 @@ def read_regular(path: str | os.PathLike, *, limit: int | None = None) -> bytes:
 def ensure_directory(path: str | os.PathLike) -> Path:
     """Create ``path`` (and parents) and check that it is writable.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output directory.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, existing and writable.
+
     Raises
     ------
     ValueError
@@ -209,7 +219,15 @@ def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator:
 
 
 def write_json(path: str | os.PathLike, data: dict) -> None:
-    """Write ``data`` as indented JSON atomically (NaN and inf become null)."""
+    """Write ``data`` as indented JSON atomically (NaN and inf become null).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write (replaced whole).
+    data : dict
+        JSON-serialisable content (numpy scalars and arrays are converted).
+    """
     with atomic_write(path) as handle:
         json.dump(_jsonable(data), handle, indent=2, sort_keys=False, allow_nan=False)
         handle.write("\n")
@@ -236,6 +254,18 @@ def timeseries_columns(result: Result) -> tuple[list[str], np.ndarray]:
     ``dp_y``, ``heading``, ``phi_1..phi_{n-1}``, ``dphi_1..``, ``u_1..u_{n-1}``,
     ``phi_ref_1..`` and ``heading_ref`` where references exist, then every logged signal
     ``<name>_<k>`` (``<name>`` when it is a scalar).
+
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        The run (or a window of it).
+
+    Returns
+    -------
+    names : list of str
+        The column names.
+    table : numpy.ndarray
+        The values, shape (N, len(names)).
     """
     n = result.n_links
     joints = range(1, n)
@@ -272,6 +302,13 @@ def write_timeseries(path: str | os.PathLike, result: Result) -> None:
 
     The rows are built and written a window at a time (:meth:`Result.windows`), so a run
     recorded on disk is not read into memory whole.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write (replaced whole).
+    result : ~uwsnake.sim.result.Result
+        The run; the columns are those of :func:`timeseries_columns`.
     """
     rows = len(result.time)
     show = wants_progress(None, rows, threshold=CSV_PROGRESS_ROWS)

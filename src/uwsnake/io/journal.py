@@ -43,6 +43,13 @@ def _record_problem(record: object) -> str | None:
 class JournalMismatch(ValueError):
     """The journal at ``path`` belongs to another job: its config differs in ``differs``.
 
+    Parameters
+    ----------
+    path : pathlib.Path
+        The journal.
+    differs : list of str
+        The config keys whose values differ, sorted.
+
     Attributes
     ----------
     path : Path
@@ -180,6 +187,11 @@ class Journal:
         One ``write`` and one ``fsync`` for all of them (a sweep journals a task's samples
         together: on a disk whose ``fsync`` takes milliseconds, one per sample would hold
         up the sweep).
+
+        Parameters
+        ----------
+        *records : dict
+            The records to append.
 
         Raises
         ------

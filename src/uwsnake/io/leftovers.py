@@ -30,12 +30,24 @@ _HOST = hashlib.sha256(socket.gethostname().encode("utf-8", "replace")).hexdiges
 
 
 def writer_tag() -> str:
-    """The tag of the calling process, ``<host>-<pid>`` (see :data:`TAG_PATTERN`)."""
+    """The tag of the calling process, ``<host>-<pid>`` (see :data:`TAG_PATTERN`).
+
+    Returns
+    -------
+    str
+        ``<host>-<pid>``: six hex digits of a hash of the host name, then the process id.
+    """
     return f"{_HOST}-{os.getpid()}"
 
 
 def process_start() -> float:
-    """When the current process imported :mod:`uwsnake.io` [s since the epoch]."""
+    """When the current process imported :mod:`uwsnake.io` [s since the epoch].
+
+    Returns
+    -------
+    float
+        The import time [s since the epoch].
+    """
     return _PROCESS_START
 
 
@@ -85,7 +97,16 @@ def is_stale(path: Path, match: re.Match | None) -> bool:
 
 
 def log_leftover(path: Path, match: re.Match | None) -> None:
-    """Log that ``path`` was left in place, and why (it is not stale)."""
+    """Log that ``path`` was left in place, and why (it is not stale).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The leftover sibling.
+    match : re.Match or None
+        Its name matched against its sibling pattern (the writer's host and pid); None if
+        the name does not match.
+    """
     if match is None:
         why = "its name does not say which process wrote it"
     elif match["host"] != _HOST:

@@ -74,7 +74,7 @@ def _read(directory: Path, name: str, manifest: dict | None) -> str:
     """The text of the run file ``name``, checked against the manifest."""
     file = directory / name
     try:
-        data = read_verified(directory, name, manifest)
+        data = read_verified(directory, name, manifest=manifest)
     except FileNotFoundError:
         raise RunDirectoryError(
             f"{str(file)!r} is missing (not a uwsnake run directory?)"
@@ -363,7 +363,7 @@ def _csv_arrays(directory: Path, manifest: dict | None, summary: dict, n: int) -
     """The arrays of ``timeseries.csv``, checked (:func:`check_table`), by Result field."""
     csv_file, summary_file = directory / "timeseries.csv", directory / "summary.json"
     names, table = _read_table(directory, manifest)
-    check_table(names, table, summary, n_links=n, files=(csv_file, summary_file))
+    check_table(names, table, summary=summary, n_links=n, files=(csv_file, summary_file))
     column = {name: j for j, name in enumerate(names)}
 
     def take(wanted: list[str]) -> np.ndarray:

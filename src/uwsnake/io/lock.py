@@ -33,7 +33,18 @@ class RunDirectoryBusy(ValueError):
 
 
 def lock_file(target: Path) -> Path:
-    """The lock file of the run directory ``target``: ``<parent>/.<name>.lock``."""
+    """The lock file of the run directory ``target``: ``<parent>/.<name>.lock``.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The run directory.
+
+    Returns
+    -------
+    pathlib.Path
+        ``<parent>/.<name>.lock``.
+    """
     return target.parent / f".{target.name}.lock"
 
 

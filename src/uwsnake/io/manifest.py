@@ -36,7 +36,18 @@ _CHUNK = 1 << 20
 
 
 def file_digest(path: str | os.PathLike) -> str:
-    """The SHA-256 digest of the file ``path`` as 64 hex digits."""
+    """The SHA-256 digest of the file ``path`` as 64 hex digits.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (read in chunks).
+
+    Returns
+    -------
+    str
+        64 lower-case hex digits.
+    """
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
         while chunk := handle.read(_CHUNK):
@@ -87,6 +98,16 @@ def _check_entries(file: Path, files: object) -> dict:
 
 def read_manifest(directory: str | os.PathLike) -> dict | None:
     """Read and check ``manifest.json`` of ``directory``; None if there is none.
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        The run directory.
+
+    Returns
+    -------
+    dict or None
+        The manifest (``format`` and ``files``: name -> size and digest); None if absent.
 
     Raises
     ------
@@ -150,7 +171,7 @@ def _check_inside(directory: Path, file: Path) -> None:
         raise RunDirectoryError(f"{str(file)!r} is not a regular file (a FIFO or a device?)")
 
 
-def read_verified(directory: str | os.PathLike, name: str, manifest: dict | None) -> bytes:
+def read_verified(directory: str | os.PathLike, name: str, *, manifest: dict | None) -> bytes:
     """Read the file ``name`` of ``directory``, checked against ``manifest`` when there is one.
 
     Parameters
@@ -195,6 +216,15 @@ def read_verified(directory: str | os.PathLike, name: str, manifest: dict | None
 
 def verify(directory: str | os.PathLike, manifest: dict, *, skip: tuple[str, ...] = ()) -> None:
     """Check every file ``manifest`` lists (except those in ``skip``): present, size, digest.
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        The run directory.
+    manifest : dict
+        Its manifest (:func:`read_manifest`).
+    skip : tuple of str, optional
+        File names not checked; default none.
 
     Raises
     ------

@@ -56,7 +56,20 @@ _RENAMEAT2 = _load_renameat2()
 
 
 def sibling_pattern(target: Path, kind: str) -> re.Pattern:
-    """Names of the ``kind`` (``"partial"`` or ``"old"``) siblings of ``target``."""
+    """Names of the ``kind`` (``"partial"`` or ``"old"``) siblings of ``target``.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The directory.
+    kind : {"partial", "old"}
+        Which siblings.
+
+    Returns
+    -------
+    re.Pattern
+        A pattern whose ``fullmatch`` of a name gives the writer's ``host`` and ``pid``.
+    """
     return re.compile(rf"\.{re.escape(target.name)}\.{kind}-{TAG_PATTERN}-[0-9a-f]+")
 
 
@@ -207,6 +220,11 @@ def clean_siblings(target: Path) -> None:
     A stale ``.old-`` sibling (a crash between the two renames of :func:`install`) is renamed
     back to ``target`` when ``target`` is missing (the newest one, if several); every other
     stale sibling is deleted. Siblings that are not stale are logged and left alone.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The directory whose siblings are cleaned.
     """
     found = []
     with contextlib.suppress(OSError):
@@ -246,6 +264,16 @@ def new_partial(target: Path) -> Path:
 
     Its permissions are those of the ``target`` it replaces (else ``0o777`` less the umask).
 
+    Parameters
+    ----------
+    target : pathlib.Path
+        The directory to be written.
+
+    Returns
+    -------
+    pathlib.Path
+        The new empty sibling, ``.<name>.partial-<tag>-<hex>``.
+
     Raises
     ------
     ValueError
@@ -267,6 +295,13 @@ def new_partial(target: Path) -> Path:
 
 def install(partial: Path, target: Path) -> None:
     """Put the complete directory ``partial`` at ``target`` in one step, replacing the old one.
+
+    Parameters
+    ----------
+    partial : pathlib.Path
+        The complete new directory (from :func:`new_partial`).
+    target : pathlib.Path
+        Where it goes.
 
     Raises
     ------

@@ -22,6 +22,7 @@ from typing import Protocol
 
 from uwsnake import __version__
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.io.files import atomic_write, write_json, write_timeseries
 from uwsnake.io.lock import writer_lock
 from uwsnake.io.manifest import MANIFEST, write_manifest
@@ -48,6 +49,11 @@ class ScenarioRecord(Protocol):
 
     ``record["name"]`` and ``record["description"]`` go into ``summary.json``,
     ``record.to_toml()`` becomes ``scenario.toml``.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        Not used: a protocol describes a type and is not instantiated.
     """
 
     def __getitem__(self, key: str) -> object:
@@ -62,7 +68,22 @@ class ScenarioRecord(Protocol):
 def summarise(
     result: Result, scenario: ScenarioRecord | None = None, **extra_metrics: float
 ) -> dict:
-    """Return the content of ``summary.json``: scenario, parameters, seed, version, metrics."""
+    """Return the content of ``summary.json``: scenario, parameters, seed, version, metrics.
+
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        The run.
+    scenario : ScenarioRecord, optional
+        The scenario run (its name and description); default None.
+    **extra_metrics : float
+        Further metrics, merged over the tracking and locomotion ones.
+
+    Returns
+    -------
+    dict
+        The summary, JSON-serialisable by :func:`~uwsnake.io.files.write_json`.
+    """
     transient = result.metadata.get("transient", 2.0)
     metrics = {
         **tracking_metrics(result, transient),
@@ -160,11 +181,12 @@ def _series_in(result: Result, partial: Path | None) -> bool:
     return True
 
 
+@keyword_only_after
 def write_run(
     result: Result,
     out_dir: str | Path,
-    scenario: ScenarioRecord | None = None,
     *,
+    scenario: ScenarioRecord | None = None,
     figures: Mapping[str, object] | None = None,
     plots: bool = True,
     extra_metrics: Mapping[str, float] | None = None,

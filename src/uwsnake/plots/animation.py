@@ -1,18 +1,10 @@
 """Animate a run: the swimming robot as an MP4 video or an animated GIF.
 
-Each frame shows the robot as :class:`uwsnake.plots.robot.RobotDrawer` draws it (the body
-through the ``n + 1`` link end points, tail to head, with the head link and the head end in
-red), its CM and CM trail, a time stamp, and an arrow for the ocean current when it is
-nonzero. The axes either follow the robot (``view="follow"``) or are fixed to the whole path
-(``view="fixed"``).
-
-Frames are rendered with matplotlib's Agg canvas (no pyplot, nothing shown) and encoded by
-:func:`uwsnake.plots.video.write_video` (ffmpeg; H.264 MP4, or a GIF with one fixed
-256-colour palette taken from the first and last frames), atomically.
-
-Frame ``k`` shows the sample nearest to ``t0 + k speed / fps``: a video of ``fps`` frames per
-second playing ``speed`` times faster than real time has ``floor(duration fps / speed) + 1``
-frames.
+Each frame shows the robot as :class:`uwsnake.plots.robot.RobotDrawer` draws it, its CM
+and CM trail, a time stamp and the ocean current's arrow; the axes follow the robot or are
+fixed to the whole path. Frames are rendered on matplotlib's Agg canvas (no pyplot) and
+encoded by :func:`uwsnake.plots.video.write_video` (ffmpeg: H.264 MP4 or a GIF), atomically.
+Frame ``k`` shows the sample nearest to ``t0 + k speed / fps`` (:func:`frame_indices`).
 """
 
 from __future__ import annotations
@@ -29,6 +21,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.io.load import load_run
 from uwsnake.models import FullModel
 from uwsnake.plots.robot import (
@@ -44,13 +37,7 @@ from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_real
 
-__all__ = [
-    "VIEWS",
-    "FrameData",
-    "SwimAnimation",
-    "animate_run",
-    "frame_indices",
-]
+__all__ = ["VIEWS", "FrameData", "SwimAnimation", "animate_run", "frame_indices"]
 
 #: Axes modes: follow the robot's CM, or fixed to the whole path.
 VIEWS = ("follow", "fixed")
@@ -59,12 +46,15 @@ ANIMATION_PROGRESS_FRAMES = 100
 
 _MOVING = ("trail", "body", "head_link", "head", "cm", "time")  # redrawn at every frame
 _AXES_RECT = (0.1, 0.09, 0.86, 0.82)  # left, bottom, width, height (figure fraction)
+_STAMP = {"ha": "left", "va": "top", "fontsize": 11, "family": "monospace", "zorder": 7}
+_STAMP_BOX = {"boxstyle": "round,pad=0.25", "facecolor": "white", "alpha": 0.8, "lw": 0}
 _CURRENT_ARROW = CurrentArrowStyle(
     anchor=(0.08, 0.80), length=30.0, linewidth=2.0, fontsize=9, zorder=7
 )
 
 
-def frame_indices(time: np.ndarray, fps: float = 25.0, speed: float = 1.0) -> np.ndarray:
+@keyword_only_after
+def frame_indices(time: np.ndarray, fps: float = 25.0, *, speed: float = 1.0) -> np.ndarray:
     """Sample index shown in each frame of a video of ``fps`` frames/s at ``speed`` x real time.
 
     Parameters
@@ -151,17 +141,14 @@ class SwimAnimation:
     speed : float
         Playback speed relative to real time.
     trail : float, optional
-        Length of the CM trail [s]; ``None`` (default) shows the whole path so far, ``0``
-        none.
+        Length of the CM trail [s]; ``None`` (default) the whole path so far, ``0`` none.
     view : {"follow", "fixed"}
-        ``"follow"`` centres the axes on the CM in every frame (a window 1.2 body lengths
-        high); ``"fixed"`` fits them to the whole path and every body drawn.
+        Axes centred on the CM (1.2 body lengths high), or fitted to the whole path.
     size : tuple of int
         Frame size (width, height) in pixels, both even (H.264 needs even sizes).
     dpi : float, optional
-        Resolution at which the figure is rendered [dots per inch], which sets the size of
-        the text and lines relative to the frame; default ``width / 8`` (an 8-inch figure, so
-        every frame size looks alike).
+        Render resolution [dots per inch] (text and line size relative to the frame);
+        default ``width / 8`` (an 8-inch figure, so every frame size looks alike).
 
     Raises
     ------
@@ -198,7 +185,7 @@ class SwimAnimation:
         self.view = view
         self.size = (width, height)
         self.dpi = width / 8.0 if dpi is None else check_real("dpi", dpi, positive=True)
-        self.indices = frame_indices(result.time, self.fps, self.speed)
+        self.indices = frame_indices(result.time, self.fps, speed=self.speed)
         self._bodies = robot_pose(FullModel(result.params), result.states[self.indices]).body
         self._cm = result.cm_position
         self._box_aspect = (_AXES_RECT[2] * width) / (_AXES_RECT[3] * height)
@@ -215,8 +202,6 @@ class SwimAnimation:
     def body_length(self) -> float:
         """Length of the robot, n times the link length [m]."""
         return self.result.params.n_links * self.result.params.link_length
-
-    # -- data ---------------------------------------------------------------------------------
 
     def _fit(self, centre: np.ndarray, half: np.ndarray) -> tuple[tuple, tuple]:
         """Limits around ``centre`` with at least ``half`` extents and the axes box's aspect."""
@@ -244,7 +229,18 @@ class SwimAnimation:
         return int(k) % len(self)
 
     def frame_data(self, k: int) -> FrameData:
-        """Return what frame ``k`` shows (computed from the result, not from the artists)."""
+        """Return what frame ``k`` shows (computed from the result, not from the artists).
+
+        Parameters
+        ----------
+        k : int
+            Frame number, ``0 <= k < len(self)`` (negative counts from the end).
+
+        Returns
+        -------
+        FrameData
+            The frame's sample, body, CM, trail and axes limits.
+        """
         k = self._check_frame(k)
         index = int(self.indices[k])
         t = self.result.time
@@ -272,8 +268,6 @@ class SwimAnimation:
             ylim=ylim,
         )
 
-    # -- artists ------------------------------------------------------------------------------
-
     def _build(self) -> tuple[Figure, Axes, RobotDrawer, dict[str, Artist]]:
         width, height = self.size
         fig = Figure(figsize=(width / self.dpi, height / self.dpi), dpi=self.dpi)
@@ -286,20 +280,9 @@ class SwimAnimation:
         # a fixed title position spares matplotlib re-placing it at every frame
         ax.set_title(str(name) if name else "uwsnake run", fontsize=11, loc="left", y=1.0, pad=6)
         robot = RobotDrawer(ax, RobotStyle())
-        stamp = ax.text(
-            0.02,
-            0.97,
-            "",
-            transform=ax.transAxes,
-            ha="left",
-            va="top",
-            fontsize=11,
-            family="monospace",
-            bbox={"boxstyle": "round,pad=0.25", "facecolor": "white", "alpha": 0.8, "lw": 0},
-            zorder=7,
-        )
+        stamp = ax.text(0.02, 0.97, "", transform=ax.transAxes, bbox=_STAMP_BOX, **_STAMP)
         artists: dict[str, Artist] = {**robot.artists, "time": stamp}
-        arrow = draw_current(ax, self.result.params.current, _CURRENT_ARROW)
+        arrow = draw_current(ax, self.result.params.current, style=_CURRENT_ARROW)
         if arrow is not None:
             artists["current"] = arrow
         # the legend sits above the axes, where it cannot hide the robot
@@ -323,6 +306,11 @@ class SwimAnimation:
     def draw(self, k: int) -> dict[str, Artist]:
         """Update the artists to frame ``k`` and return them by name.
 
+        Parameters
+        ----------
+        k : int
+            Frame number, ``0 <= k < len(self)`` (negative counts from the end).
+
         Returns
         -------
         dict of str to Artist
@@ -343,13 +331,17 @@ class SwimAnimation:
     def artist_data(self, k: int) -> dict[str, object]:
         """Draw frame ``k`` and read back what its artists hold.
 
+        Parameters
+        ----------
+        k : int
+            Frame number, ``0 <= k < len(self)`` (negative counts from the end).
+
         Returns
         -------
         dict
-            ``"trail"``, ``"body"``, ``"head_link"``, ``"head"``, ``"cm"``: the artists'
-            ``(m, 2)`` data [m]; ``"time"``: the time stamp's text; ``"xlim"``, ``"ylim"``:
-            the axes limits; ``"head_pixel"``: the head marker's centre in image pixels
-            (column, row from the top) of :meth:`render`.
+            ``"trail"``, ``"body"``, ``"head_link"``, ``"head"``, ``"cm"``: ``(m, 2)`` data
+            [m]; ``"time"``: the stamp's text; ``"xlim"``, ``"ylim"``; ``"head_pixel"``: the
+            head marker's centre in :meth:`render`'s pixels (column, row from the top).
         """
         artists = self.draw(k)
         data: dict[str, object] = {
@@ -364,7 +356,18 @@ class SwimAnimation:
         return data
 
     def render(self, k: int) -> np.ndarray:
-        """Draw frame ``k`` and return its pixels, shape (height, width, 3), uint8 RGB."""
+        """Draw frame ``k`` and return its pixels.
+
+        Parameters
+        ----------
+        k : int
+            Frame number, ``0 <= k < len(self)`` (negative counts from the end).
+
+        Returns
+        -------
+        numpy.ndarray
+            The RGB pixels, shape (height, width, 3), uint8.
+        """
         artists = self.draw(k)
         if self._fixed_limits is None:
             self._canvas.draw()
@@ -391,10 +394,13 @@ class SwimAnimation:
         for k in range(len(self)):
             yield self.render(k)
 
-    # -- output -------------------------------------------------------------------------------
-
     def save(self, out_path: str | os.PathLike) -> Path:
         """Write the animation to ``out_path`` (``.mp4`` or ``.gif``), atomically.
+
+        Parameters
+        ----------
+        out_path : str or os.PathLike
+            The video file; its suffix, ``.mp4`` or ``.gif``, chooses the format.
 
         Returns
         -------
@@ -404,8 +410,7 @@ class SwimAnimation:
         Raises
         ------
         ValueError
-            For an unknown suffix, a GIF above 50 frames/s, or a target directory that does
-            not exist or cannot be written; the message names the path.
+            For an unknown suffix, a GIF above 50 frames/s, or a directory not writable.
         RuntimeError
             If ffmpeg fails (with its error output).
         """
@@ -449,8 +454,7 @@ def animate_run(
     fps : float
         Frames per second of the video (at most 50 for a GIF).
     speed : float
-        Playback speed relative to real time; the video has
-        ``floor(duration fps / speed) + 1`` frames.
+        Playback speed relative to real time (``floor(duration fps / speed) + 1`` frames).
     trail : float, optional
         Length of the CM trail [s]; ``None`` shows the whole path so far, ``0`` none.
     view : {"follow", "fixed"}
@@ -468,8 +472,7 @@ def animate_run(
     Raises
     ------
     ValueError
-        For an unknown suffix, a missing or incomplete run directory, an output path that
-        cannot be written, or invalid options; the message names the path or option.
+        For an unknown suffix, a bad run directory, output path or option (named).
     RuntimeError
         If ffmpeg fails.
 

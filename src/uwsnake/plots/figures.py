@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.io.png import DPI, save_figure
 from uwsnake.plots.l1 import l1_figures, plot_ideal_deviation, plot_uncertainty_estimates
 from uwsnake.plots.panels import check_overlays, joint_panels, select_joints
@@ -72,9 +73,11 @@ _DEFAULT_TORQUE_OVERLAYS = {"u_id": "ideal"}
 # -- public API -----------------------------------------------------------------------------
 
 
+@keyword_only_after
 def plot_joint_angles(
     result: Result,
     joints: int | Iterable[int] | None = None,
+    *,
     overlays: Mapping[str, np.ndarray] | None = None,
 ) -> Figure:
     """Joint angles against their references, one panel per joint.
@@ -116,9 +119,9 @@ def plot_joint_angles(
     return joint_panels(
         result,
         result.joint_angles,
-        result.joint_references,
-        check_overlays(result, overlays, _DEFAULT_ANGLE_OVERLAYS),
-        select_joints(result, joints),
+        references=result.joint_references,
+        overlays=check_overlays(result, overlays, defaults=_DEFAULT_ANGLE_OVERLAYS),
+        joints=select_joints(result, joints),
         title="Joint angles",
         symbol=r"joint angle $\phi_i$",
         unit="rad",
@@ -126,9 +129,11 @@ def plot_joint_angles(
     )
 
 
+@keyword_only_after
 def plot_torques(
     result: Result,
     joints: int | Iterable[int] | None = None,
+    *,
     overlays: Mapping[str, np.ndarray] | None = None,
 ) -> Figure:
     """Joint torques, one panel per joint.
@@ -160,9 +165,9 @@ def plot_torques(
     return joint_panels(
         result,
         result.torques,
-        None,
-        check_overlays(result, overlays, _DEFAULT_TORQUE_OVERLAYS),
-        select_joints(result, joints),
+        references=None,
+        overlays=check_overlays(result, overlays, defaults=_DEFAULT_TORQUE_OVERLAYS),
+        joints=select_joints(result, joints),
         title="Joint torques",
         symbol="joint torque $u_i$",
         unit="N m",
@@ -171,9 +176,11 @@ def plot_torques(
     )
 
 
+@keyword_only_after
 def plot_joint_detail(
     result: Result,
     joint: int,
+    *,
     overlays: Mapping[str, np.ndarray] | None = None,
     torque_overlays: Mapping[str, np.ndarray] | None = None,
 ) -> Figure:
@@ -205,8 +212,8 @@ def plot_joint_detail(
     if isinstance(joint, bool) or not isinstance(joint, int | np.integer):
         raise ValueError(f"joint={joint!r} is not a 1-based joint number")
     (j,) = select_joints(result, int(joint))
-    angle_overlays = check_overlays(result, overlays, _DEFAULT_ANGLE_OVERLAYS)
-    u_overlays = check_overlays(result, torque_overlays, _DEFAULT_TORQUE_OVERLAYS)
+    angle_overlays = check_overlays(result, overlays, defaults=_DEFAULT_ANGLE_OVERLAYS)
+    u_overlays = check_overlays(result, torque_overlays, defaults=_DEFAULT_TORQUE_OVERLAYS)
     fig = new_figure(4.6)
     top, bottom = fig.subplots(2, 1, sharex=True)
     t = result.time
@@ -229,7 +236,7 @@ def plot_joint_detail(
     low, high, clipped = robust_limits(drawn)
     bottom.set_ylim(low, high)
     if clipped:
-        mark_clipped(bottom, t, result.torques[:, j - 1], (low, high), unit="N m")
+        mark_clipped(bottom, t, values=result.torques[:, j - 1], limits=(low, high), unit="N m")
     for ax in (top, bottom):
         style_axes(ax)
         axes_legend(ax)
@@ -386,9 +393,11 @@ def plot_cm_velocity(result: Result) -> Figure:
     return fig
 
 
+@keyword_only_after
 def standard_figures(
     result: Result,
     running_mean_period: float | None = None,
+    *,
     extra: Sequence[Callable[[Result], dict[str, Figure]]] = (),
 ) -> dict[str, Figure]:
     """Make the figures written to a run directory, by name (the file is ``<name>.png``).

@@ -104,9 +104,9 @@ def plot_ideal_deviation(result: Result, joints: int | Iterable[int] | None = No
     return joint_panels(
         result,
         result.joint_angles - y_id,
-        gait_error,
-        {},
-        selected,
+        references=gait_error,
+        overlays={},
+        joints=selected,
         title=title,
         symbol="error",
         unit="rad",
@@ -118,7 +118,7 @@ def plot_ideal_deviation(result: Result, joints: int | Iterable[int] | None = No
 
 
 def plot_uncertainty_estimates(
-    result: Result, part: str = "matched", joints: int | Iterable[int] | None = None
+    result: Result, part: str = "matched", *, joints: int | Iterable[int] | None = None
 ) -> Figure:
     """The L1 estimate of the matched or unmatched uncertainty, with the truth if logged.
 
@@ -161,9 +161,9 @@ def plot_uncertainty_estimates(
     return joint_panels(
         result,
         estimate,
-        None,
-        {} if truth is None else {"true": truth},
-        select_joints(result, joints),
+        references=None,
+        overlays={} if truth is None else {"true": truth},
+        joints=select_joints(result, joints),
         title=title + (": L1 estimate and true value" if truth is not None else ": L1 estimate"),
         symbol=symbol,
         unit=unit,
@@ -175,6 +175,11 @@ def plot_uncertainty_estimates(
 
 def l1_figures(result: Result) -> dict[str, Figure]:
     """The L1 figures whose signals ``result`` logs, by name.
+
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        The run.
 
     Returns
     -------

@@ -32,7 +32,25 @@ __all__ = ["check_overlays", "grid", "joint_panels", "select_joints"]
 
 
 def select_joints(result: Result, joints: int | Iterable[int] | None) -> list[int]:
-    """1-based joint numbers to draw, validated against the robot (``None``: all)."""
+    """1-based joint numbers to draw, validated against the robot (``None``: all).
+
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        The run (its number of joints, n - 1).
+    joints : int, iterable of int, or None
+        Joint numbers in ``1..n - 1`` (tail = 1); None for all.
+
+    Returns
+    -------
+    list of int
+        The joint numbers.
+
+    Raises
+    ------
+    ValueError
+        For an empty selection or a number that is not a joint.
+    """
     n_joints = result.n_links - 1
     if joints is None:
         return list(range(1, n_joints + 1))
@@ -48,12 +66,32 @@ def select_joints(result: Result, joints: int | Iterable[int] | None) -> list[in
 def check_overlays(
     result: Result,
     overlays: Mapping[str, np.ndarray] | None,
+    *,
     defaults: Mapping[str, str],
 ) -> dict[str, np.ndarray]:
     """Check the ``label -> (N, n - 1)`` overlays; ``None`` picks the default signals.
 
     ``defaults`` maps a signal name of ``result.signals`` to its legend label; a default
     signal of another shape is left out.
+
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        The run (its sample count N and joint count n - 1).
+    overlays : dict of str to numpy.ndarray, or None
+        Legend label -> series of shape (N, n - 1); None takes ``defaults``.
+    defaults : dict of str to str
+        Signal name -> legend label of the default overlays.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Label -> float array of shape (N, n - 1), at most ``len(OVERLAY_STYLES)`` of them.
+
+    Raises
+    ------
+    ValueError
+        For an overlay of another shape, or too many overlays.
     """
     shape = (result.time.size, result.n_links - 1)
     if overlays is None:
@@ -74,7 +112,20 @@ def check_overlays(
 
 
 def grid(fig: Figure, count: int) -> list[Axes]:
-    """``count`` panels sharing both axes, on a grid of up to 2 columns (3 for many)."""
+    """``count`` panels sharing both axes, on a grid of up to 2 columns (3 for many).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (resized to the grid's height).
+    count : int
+        Number of panels.
+
+    Returns
+    -------
+    list of matplotlib.axes.Axes
+        The panels, row by row; the bottom panel of each column has the time label.
+    """
     ncols = 1 if count == 1 else 2 if count <= 8 else 3
     nrows = math.ceil(count / ncols)
     fig.set_size_inches(WIDTH, 1.0 + 1.45 * nrows)
@@ -93,10 +144,10 @@ def grid(fig: Figure, count: int) -> list[Axes]:
 def joint_panels(
     result: Result,
     values: np.ndarray,
+    *,
     references: np.ndarray | None,
     overlays: dict[str, np.ndarray],
     joints: list[int],
-    *,
     title: str,
     symbol: str,
     unit: str,
@@ -134,7 +185,8 @@ def joint_panels(
 
     Returns
     -------
-    Figure
+    matplotlib.figure.Figure
+        The figure: one panel per joint, a shared legend below.
     """
     fig = new_figure(4.0)
     panels = grid(fig, len(joints))
@@ -157,7 +209,7 @@ def joint_panels(
         panels[0].set_ylim(low, high)  # shared by every panel
         if clipped:
             for ax, j in zip(panels, joints, strict=True):
-                mark_clipped(ax, t, values[:, j - 1], (low, high), unit=unit)
+                mark_clipped(ax, t, values=values[:, j - 1], limits=(low, high), unit=unit)
     fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
     fig.suptitle(title, fontsize=11)
     figure_legend(fig, panels[0])

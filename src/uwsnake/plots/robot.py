@@ -297,7 +297,7 @@ class CurrentArrowStyle:
 
 
 def draw_current(
-    ax: Axes, current: np.ndarray | tuple[float, float], style: CurrentArrowStyle
+    ax: Axes, current: np.ndarray | tuple[float, float], *, style: CurrentArrowStyle
 ) -> Annotation | None:
     """Draw an arrow along the ocean current, with its speed, if the current is nonzero.
 

@@ -93,9 +93,9 @@ def _excursions(outside: np.ndarray) -> list[tuple[int, int]]:
 def mark_clipped(
     ax: Axes,
     time: np.ndarray,
+    *,
     values: np.ndarray,
     limits: tuple[float, float],
-    *,
     unit: str,
     color: str = "C3",
 ) -> int:

@@ -46,12 +46,33 @@ RUNNING_MEAN = {"color": "C2", "linestyle": "-", "linewidth": 1.6}
 
 
 def new_figure(height: float, width: float = WIDTH) -> Figure:
-    """A new figure of ``width`` x ``height`` [in] with constrained layout (no pyplot)."""
+    """A new figure of ``width`` x ``height`` [in] with constrained layout (no pyplot).
+
+    Parameters
+    ----------
+    height : float
+        Figure height [in].
+    width : float, optional
+        Figure width [in]; default :data:`~uwsnake.plots.style.WIDTH` (7.2).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not registered with pyplot).
+    """
     return Figure(figsize=(width, height), layout="constrained")
 
 
 def style_axes(ax: Axes, *, tight_x: bool = True) -> None:
-    """Light grid and small tick labels; ``tight_x`` fits the x axis to the data."""
+    """Light grid and small tick labels; ``tight_x`` fits the x axis to the data.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    tight_x : bool, optional
+        Remove the x margins; default True.
+    """
     ax.grid(True, linewidth=0.4, alpha=0.5)
     ax.tick_params(labelsize=9)
     if tight_x:
@@ -59,7 +80,20 @@ def style_axes(ax: Axes, *, tight_x: bool = True) -> None:
 
 
 def check_result(result: object, *, purpose: str = "plot") -> Result:
-    """Return ``result`` if it is a Result with samples, else raise ValueError."""
+    """Return ``result`` if it is a Result with samples, else raise ValueError.
+
+    Parameters
+    ----------
+    result : object
+        The value to check.
+    purpose : str, optional
+        What the caller does with it, for the message; default ``"plot"``.
+
+    Returns
+    -------
+    ~uwsnake.sim.result.Result
+        ``result``.
+    """
     if not isinstance(result, Result):
         raise ValueError(f"result={result!r} is not a uwsnake Result")
     if result.time.size == 0:
@@ -68,7 +102,15 @@ def check_result(result: object, *, purpose: str = "plot") -> Result:
 
 
 def figure_legend(fig: Figure, ax: Axes) -> None:
-    """Draw one legend for the figure, below the panels, if ``ax`` has more than one series."""
+    """Draw one legend for the figure, below the panels, if ``ax`` has more than one series.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    ax : matplotlib.axes.Axes
+        The panel whose series the legend lists.
+    """
     handles, labels = ax.get_legend_handles_labels()
     if len(handles) > 1:
         fig.legend(
@@ -82,7 +124,13 @@ def figure_legend(fig: Figure, ax: Axes) -> None:
 
 
 def axes_legend(ax: Axes) -> None:
-    """Draw the axes' legend in one row just above it, right-aligned, if it has > 1 series."""
+    """Draw the axes' legend in one row just above it, right-aligned, if it has > 1 series.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    """
     handles, labels = ax.get_legend_handles_labels()
     if len(handles) > 1:
         ax.legend(

@@ -118,7 +118,7 @@ def plot_trajectory(
         gid="start",
         zorder=6,
     )
-    draw_current(ax, result.params.current, _CURRENT_ARROW)
+    draw_current(ax, result.params.current, style=_CURRENT_ARROW)
     ax.update_datalim([lo, hi])
     ax.autoscale_view()
     ax.set_aspect("equal", adjustable="datalim")

@@ -454,7 +454,7 @@ def _cross_track_figure(result: Result, period: float):
     ax.plot(result.time, e, color="C0", linewidth=1.2, label="cross-track error")
     ax.plot(
         result.time,
-        running_mean(result.time, e, period),
+        running_mean(result.time, e, period=period),
         color="C2",
         linewidth=1.6,
         label=f"running mean ({period:.3g} s)",
