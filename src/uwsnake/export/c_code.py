@@ -65,7 +65,17 @@ EXPORTABLE = (
 
 
 class CSources(NamedTuple):
-    """The generated files' text and their :class:`ExportSummary`."""
+    """The generated files' text and their :class:`~uwsnake.export.c_text.ExportSummary`.
+
+    Attributes
+    ----------
+    header : str
+        The text of the header file.
+    source : str
+        The text of the source file.
+    summary : ~uwsnake.export.c_text.ExportSummary
+        Sizes and costs of the export.
+    """
 
     header: str
     source: str
@@ -73,7 +83,18 @@ class CSources(NamedTuple):
 
 
 def exportable(controller: Controller) -> bool:
-    """True if :func:`c_controller_sources` can export ``controller``."""
+    """True if :func:`c_controller_sources` can export ``controller``.
+
+    Parameters
+    ----------
+    controller : object
+        Any value (a :class:`~uwsnake.control.base.Controller` to be exportable).
+
+    Returns
+    -------
+    bool
+        True for an orientation L1 controller or a controller with a linear form.
+    """
     if isinstance(controller, OrientationL1Controller):
         return True
     return isinstance(controller, Controller) and controller.linear_form() is not None
@@ -104,6 +125,7 @@ def c_controller_sources(controller: Controller, *, n_links: int, title: str = "
     Returns
     -------
     CSources
+        The header, the source and their summary.
 
     Raises
     ------

@@ -123,6 +123,7 @@ def bias_law_c(controller: OrientationL1Controller) -> BiasLawC:
     Returns
     -------
     BiasLawC
+        Its constants, C function, reset statements and sizes.
     """
     mode = controller._mode  # the law OrientationL1Controller.bias follows
     k = controller.joint.model.n - 1

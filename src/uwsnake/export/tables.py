@@ -35,6 +35,16 @@ LINEAR_RTOL = 1e-12
 def c_double(value: float) -> str:
     """Return ``value`` as a C double literal that reads back to the same double.
 
+    Parameters
+    ----------
+    value : float
+        A finite number.
+
+    Returns
+    -------
+    str
+        The shortest literal that round-trips (``repr``).
+
     Raises
     ------
     ValueError
@@ -59,6 +69,11 @@ def c_array(name: str, values, *, ctype: str = "double", per_line: int = 4) -> s
         C element type, e.g. ``"double"`` or ``"unsigned short"`` (keyword-only).
     per_line : int
         Entries per source line (keyword-only).
+
+    Returns
+    -------
+    str
+        The C definition, ending in a newline.
     """
     text = [c_double(v) if ctype == "double" else str(int(v)) for v in values]
     if not text:  # C99 has no zero-length array: one unused entry
@@ -92,6 +107,16 @@ class SparseTable(NamedTuple):
     def from_dense(cls, matrix: np.ndarray) -> SparseTable:
         """Compress ``matrix`` (2-d), leaving out its exact zeros.
 
+        Parameters
+        ----------
+        matrix : numpy.ndarray
+            A 2-d array of finite entries.
+
+        Returns
+        -------
+        SparseTable
+            Its non-zero entries in compressed rows, row after row.
+
         Raises
         ------
         ValueError
@@ -123,6 +148,11 @@ class SparseTable(NamedTuple):
             The C names' prefix.
         index : str
             Keyword-only. The C type of the indices.
+
+        Returns
+        -------
+        str
+            The three C array definitions.
         """
         return (
             c_array(f"{prefix}_values", self.values, per_line=3)
@@ -131,14 +161,36 @@ class SparseTable(NamedTuple):
         )
 
     def table_bytes(self, *, index: str) -> int:
-        """Bytes of the three arrays: 8 per double, 2 or 4 per index of type ``index``."""
+        """Bytes of the three arrays: 8 per double, 2 or 4 per index of type ``index``.
+
+        Parameters
+        ----------
+        index : str
+            The C type of the indices (:func:`index_type`).
+
+        Returns
+        -------
+        int
+            The size of the tables [bytes].
+        """
         width = 2 if index == "unsigned short" else 4
         entries = max(self.nonzeros, 1)
         return 8 * entries + width * (entries + self.shape[0] + 1)
 
 
 def index_type(*tables: SparseTable) -> str:
-    """The smallest portable unsigned C type for the indices of every table."""
+    """The smallest portable unsigned C type for the indices of every table.
+
+    Parameters
+    ----------
+    *tables : SparseTable
+        The tables (at least one).
+
+    Returns
+    -------
+    str
+        ``"unsigned short"`` if every index fits in 16 bits, else ``"unsigned long"``.
+    """
     largest = max(max(t.nonzeros, t.shape[1]) for t in tables)
     return "unsigned short" if largest <= 65535 else "unsigned long"
 
@@ -173,6 +225,11 @@ def reference_matrix(reference_vector: Callable[[Reference], np.ndarray], n_join
     n_joints : int
         Number of joints n - 1.
 
+    Returns
+    -------
+    numpy.ndarray
+        W, shape (m_w, 3 (n - 1)).
+
     Raises
     ------
     ValueError
@@ -199,6 +256,11 @@ def initial_state_matrix(
         Number of joints n - 1.
     n_states : int
         Keyword-only. The controller's state size q.
+
+    Returns
+    -------
+    numpy.ndarray
+        Z0, shape (q, 2 (n - 1)).
 
     Raises
     ------
@@ -234,6 +296,11 @@ def step_matrix(
         Keyword-only. A map from an extra input ``u_nu`` to ``w``: ``w = W rho + F u_nu``
         (the orientation controller's reference shift ``K_g^-1 u_nu``); adds the columns
         ``[D_uw F; B_w F]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        M, shape (n - 1 + q, q + 5 (n - 1)); n - 1 more columns with ``feedforward``.
 
     Raises
     ------
