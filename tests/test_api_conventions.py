@@ -143,7 +143,6 @@ def _too_many_positional(name, value) -> bool:
 
 #: Offenders in modules owned by other branches while this was written (module docstring).
 PENDING_KEYWORD_ONLY = {
-    "uwsnake.analysis.direction.running_mean",  # analysis/: reliability branch
     "uwsnake.envs.batch.SwimBatch.conclude",  # envs/batch.py: performance branch
     "uwsnake.experiments.margin_studies.filter_bandwidth_study",  # studies: sweeps branch
     "uwsnake.experiments.margin_studies.margin_figure",
@@ -155,20 +154,6 @@ PENDING_KEYWORD_ONLY = {
     "uwsnake.experiments.sweep.writers.write_sweep",
     "uwsnake.experiments.settings.section_config",  # settings.py: reliability branch
     "uwsnake.experiments.settings.setting",
-    "uwsnake.identification.replay.window_states",  # identification/: its branch
-    "uwsnake.io.consistency.check_table",  # io/: reliability branch
-    "uwsnake.io.manifest.read_verified",
-    "uwsnake.io.rundir.write_run",
-    "uwsnake.plots.animation.frame_indices",  # plots/: performance branch
-    "uwsnake.plots.figures.plot_joint_angles",
-    "uwsnake.plots.figures.plot_joint_detail",
-    "uwsnake.plots.figures.plot_torques",
-    "uwsnake.plots.figures.standard_figures",
-    "uwsnake.plots.l1.plot_uncertainty_estimates",
-    "uwsnake.plots.panels.check_overlays",
-    "uwsnake.plots.panels.joint_panels",
-    "uwsnake.plots.robot.draw_current",
-    "uwsnake.plots.scale.mark_clipped",
     "uwsnake.sim.batch_runs.run_linear_form",  # batch_runs, compiled_loop: performance
     "uwsnake.sim.batch_runs.simulate_batch",
     "uwsnake.sim.compiled_loop.chunk_rows",
@@ -212,9 +197,6 @@ def _undocumented(name, value) -> bool:
 
 #: Offenders in modules owned by other branches while this was written (module docstring).
 PENDING_PARAMETERS = {
-    "uwsnake.analysis.direction.running_mean",
-    "uwsnake.analysis.direction.settling_time",
-    "uwsnake.analysis.metrics.locomotion_metrics",
     "uwsnake.envs.batch.SwimBatch.conclude",
     "uwsnake.envs.batch.SwimBatch.reset_rows",
     "uwsnake.envs.batch.SwimBatch.state_info",
@@ -235,27 +217,6 @@ PENDING_PARAMETERS = {
     "uwsnake.experiments.sweep.distributions.sample_scenario",
     "uwsnake.experiments.sweep.run.balanced_chunks",
     "uwsnake.experiments.sweep.writers.write_csv",
-    "uwsnake.identification.problem.FitProblem.unknowns",
-    "uwsnake.identification.replay.initial_poses",
-    "uwsnake.identification.replay.make_windows",
-    "uwsnake.identification.replay.window_coordinates",
-    "uwsnake.identification.solve.reduced_jacobian",
-    "uwsnake.identification.synthetic.perturbed",
-    "uwsnake.io.files.write_json",
-    "uwsnake.io.files.write_timeseries",
-    "uwsnake.io.leftovers.log_leftover",
-    "uwsnake.io.manifest.verify",
-    "uwsnake.io.replace.install",
-    "uwsnake.io.replace.sibling_pattern",
-    "uwsnake.io.rundir.open_run_directory",
-    "uwsnake.io.rundir.summarise",
-    "uwsnake.plots.panels.check_overlays",
-    "uwsnake.plots.panels.grid",
-    "uwsnake.plots.panels.select_joints",
-    "uwsnake.plots.style.check_result",
-    "uwsnake.plots.style.figure_legend",
-    "uwsnake.plots.style.new_figure",
-    "uwsnake.plots.style.style_axes",
     "uwsnake.sim.batch_runs.run_linear_form",
     "uwsnake.sim.compiled_loop.chunk_rows",
     "uwsnake.sim.compiled_loop.run_chunks",

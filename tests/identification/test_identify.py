@@ -109,7 +109,7 @@ def test_window_coordinates_round_trip():
     n = 9
     states = rng.normal(size=(5, 2 * n + 4))
     coords = window_coordinates(n, states)
-    back = window_states(n, coords[:, : 2 * (n - 1)], coords[:, 2 * (n - 1) :])
+    back = window_states(n, coords[:, : 2 * (n - 1)], poses=coords[:, 2 * (n - 1) :])
     assert np.allclose(back, states, atol=1e-13)
 
 

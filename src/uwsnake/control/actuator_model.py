@@ -106,6 +106,13 @@ class ActuatorModel:
 
         Saturation intersected with the rate limit around the last limited torque; a command
         inside it is delivered unchanged (after the delay).
+
+        Returns
+        -------
+        low : numpy.ndarray
+            Lower bound [N m], shape (n_joints,).
+        high : numpy.ndarray
+            Upper bound [N m], shape (n_joints,).
         """
         low = np.maximum(-self._limit, self._previous - self._step)
         high = np.minimum(self._limit, self._previous + self._step)
@@ -129,6 +136,7 @@ class ActuatorModel:
         Returns
         -------
         ndarray, shape (n_joints,)
+            The delivered torque [N m]: limited, rate-limited and delayed.
         """
         u = np.clip(np.asarray(command, dtype=float), -self._limit, self._limit)
         # rate limit relative to the last limited torque (module docstring, sim/actuators.py)

@@ -66,6 +66,7 @@ def signal_names(base: str, count: int) -> list[str]:
     Returns
     -------
     list of str
+        ``["base[0]", ..., "base[count - 1]"]``.
     """
     return [f"{base}[{i}]" for i in range(count)]
 
@@ -209,7 +210,13 @@ class Controller(ABC):
         """
 
     def signals(self) -> dict[str, np.ndarray]:
-        """Return the signals logged at the last update (none by default)."""
+        """Return the signals logged at the last update (none by default).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            Signal name -> its value at the last update (a copy is not promised).
+        """
         return {}
 
     def linear_form(self) -> LinearForm | None:
@@ -229,6 +236,11 @@ class Controller(ABC):
         name : str, optional
             Keyword-only. The system's name (default :attr:`system_name`, else the class
             name).
+
+        Returns
+        -------
+        control.StateSpace
+            The discrete-time system, with named inputs and outputs.
 
         Raises
         ------

@@ -114,7 +114,18 @@ class ComputedTorqueController(Controller):
         self._signals: dict[str, np.ndarray] = {}
 
     def joint_state(self, x: np.ndarray) -> np.ndarray:
-        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,)."""
+        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            A measured full state, shape (2n + 4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[phi; dphi]`` [rad, rad/s], shape (2n - 2,).
+        """
         return self._measure @ x
 
     def reset(self, t0: float, x0: np.ndarray, reference: Reference) -> None:

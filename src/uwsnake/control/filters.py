@@ -70,6 +70,16 @@ def is_transfer_function(system) -> bool:
 
     A program that has not imported python-control cannot hold one of its objects, so the
     check costs no import (python-control and its plotting take about 0.5 s to load).
+
+    Parameters
+    ----------
+    system : object
+        Any value.
+
+    Returns
+    -------
+    bool
+        True for a ``control.TransferFunction``.
     """
     control = sys.modules.get("control")
     return control is not None and isinstance(system, control.TransferFunction)
@@ -305,8 +315,11 @@ class LowPassFilter:
         Returns
         -------
         A_d : ndarray, shape (channels*order, channels*order)
+            Discrete state matrix.
         B_d : ndarray, shape (channels*order, channels)
+            Discrete input matrix.
         C : ndarray, shape (channels, channels*order)
+            Output matrix.
         D : ndarray, shape (channels, channels)
             ``q_{k+1} = A_d q_k + B_d v_k`` and ``y(kT) = C q_k + D v_k`` (``D = 0``) for inputs
             held on ``[kT, (k+1)T)``; exact at the sample instants.

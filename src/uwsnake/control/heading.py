@@ -119,6 +119,11 @@ class HeadingController(Controller):
             The measured state.
         reference : Reference
             The reference; its ``heading`` is the target [rad].
+
+        Returns
+        -------
+        float
+            The gait offset ``gamma`` [rad], limited to ``[-gamma_max, gamma_max]``.
         """
         varphi = float(StateLayout((np.size(x) - 4) // 2).heading(x))  # e^T theta / n, measured
         gamma = self.gain * wrap_angle(varphi - self._target(reference))  # Sec. 4.2

@@ -56,6 +56,13 @@ def integrator_filter(poles=()) -> tuple[tuple[float, ...], tuple[float, ...]]:
     ----------
     poles : sequence of float
         Extra real poles [rad/s], each < 0 (none: ``D = 1/s``).
+
+    Returns
+    -------
+    num : tuple of float
+        ``D``'s numerator coefficients, highest power first.
+    den : tuple of float
+        ``D``'s denominator coefficients, highest power first.
     """
     values = np.asarray(poles, dtype=float).ravel()
     if not np.all(values < 0):  # NaN fails too
@@ -129,20 +136,53 @@ class InputGainDesign:
         self._check_stable()
 
     def characteristic(self, omega: float) -> np.ndarray:
-        """Coefficients of ``den_D(s) + omega K num_D(s)``, whose roots are C's poles."""
+        """Coefficients of ``den_D(s) + omega K num_D(s)``, whose roots are C's poles.
+
+        Parameters
+        ----------
+        omega : float
+            The input gain.
+
+        Returns
+        -------
+        numpy.ndarray
+            The polynomial's coefficients, highest power first.
+        """
         padded = np.zeros(self.D_den.size)
         padded[-self.D_num.size :] = self.D_num
         return self.D_den + omega * self.gain * padded  # 1 + omega K D = 0
 
     def filter(self, omega: float | None = None) -> LowPassFilter:
-        """``C(s) = omega K D (1 + omega K D)^-1`` for the input gain ``omega`` (None: omega_0)."""
+        """``C(s) = omega K D (1 + omega K D)^-1`` for the input gain ``omega`` (None: omega_0).
+
+        Parameters
+        ----------
+        omega : float, optional
+            The input gain, > 0; default None, the nominal gain omega_0.
+
+        Returns
+        -------
+        ~uwsnake.control.filters.LowPassFilter
+            The filter ``C``.
+        """
         omega = self.nominal if omega is None else check_real("omega", omega, positive=True)
         return LowPassFilter(
             (omega * self.gain * self.D_num, self.characteristic(omega)), name="C"
         )
 
     def loop(self, omega: float | None = None) -> control.TransferFunction:
-        """The loop ``omega K D(s)`` whose unity feedback gives :meth:`filter` (margins)."""
+        """The loop ``omega K D(s)`` whose unity feedback gives :meth:`filter` (margins).
+
+        Parameters
+        ----------
+        omega : float, optional
+            The input gain, > 0; default None, the nominal gain omega_0.
+
+        Returns
+        -------
+        control.TransferFunction
+            The continuous-time loop transfer.
+        """
         omega = self.nominal if omega is None else check_real("omega", omega, positive=True)
         import control  # python-control loads only when a system is asked for
 

@@ -79,6 +79,11 @@ class JointStateFeedback:
         """Return the prefilter ``K_g = -(c A_m^{-1} b_m)^{-1}`` (Sec. 3.1), shape (n-1, n-1).
 
         It makes the static gain of ``y = H_m K_g r`` the identity.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``K_g``, shape (n - 1, n - 1).
         """
         return -np.linalg.inv(self.c @ np.linalg.solve(self.A_m, self.b_m))  # Sec. 3.1: K_g
 
@@ -114,6 +119,16 @@ def _read_only(array: np.ndarray) -> np.ndarray:
 
 def check_design_model(model: object) -> SimplifiedModel:
     """Return ``model`` if it is a :class:`SimplifiedModel` (a controller's design model).
+
+    Parameters
+    ----------
+    model : object
+        The value to check.
+
+    Returns
+    -------
+    ~uwsnake.models.simplified.SimplifiedModel
+        ``model``.
 
     Raises
     ------
@@ -218,6 +233,7 @@ def pole_placement_gain(model: SimplifiedModel, poles: object) -> JointStateFeed
     Returns
     -------
     JointStateFeedback
+        The gain ``K`` and the reference model ``A_m = A_p - b K`` with the given poles.
 
     Raises
     ------

@@ -241,11 +241,33 @@ class JointL1Controller(Controller):
         )
 
     def joint_state(self, x: np.ndarray) -> np.ndarray:
-        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,)."""
+        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            A measured full state, shape (2n + 4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[phi; dphi]`` [rad, rad/s], shape (2n - 2,).
+        """
         return self._measure @ x
 
     def l1_reference(self, reference: Reference) -> np.ndarray:
-        """The reference ``r`` fed to ``K_g`` (see ``reference_mode``), (n - 1,) or (N, n - 1)."""
+        """The reference ``r`` fed to ``K_g`` (see ``reference_mode``), (n - 1,) or (N, n - 1).
+
+        Parameters
+        ----------
+        reference : Reference
+            The joint reference (one sample, or N samples stacked).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``r`` [rad], shape (n - 1,) or (N, n - 1) as ``reference``.
+        """
         if self.reference_mode == "gait":
             return reference.joint_angles
         angles, rates = reference.joint_angles, reference.joint_rates
@@ -323,6 +345,11 @@ class JointL1Controller(Controller):
             Keyword-only. An extra torque added to the L1 input ``u`` and seen by the state
             predictor, as ``J1 M_v1 beta nu`` in paper eq. (11); realised exactly as the
             reference shift ``r + K_g^-1 feedforward`` (``u = K_g r - ...`` is linear in ``r``).
+
+        Returns
+        -------
+        numpy.ndarray
+            The torque command ``u_bar`` [N m], shape (n - 1,).
         """
         z = self._measure @ x
         r = self.l1_reference(reference)

@@ -8,9 +8,8 @@ References
 .. [1] The paper, Sec. 3.1: state predictor, adaptive law, control law.
 .. [2] N. Hovakimyan and C. Cao, *L1 Adaptive Control Theory*, SIAM, 2010, Sec. 3.3
    (piecewise-constant adaptive law for systems with unmatched uncertainties).
-.. [3] A. Isidori, *Nonlinear Control Systems*, 3rd ed., Springer, 1995, Sec. 5.1
-   (normal form and zero dynamics of a square system with uniform vector relative degree;
-   Byrnes and Isidori 1991); realised in :mod:`uwsnake.control.normal_form`.
+.. [3] A. Isidori, *Nonlinear Control Systems*, 3rd ed., Springer, 1995, Sec. 5.1 (normal
+   form and zero dynamics, uniform vector relative degree; Byrnes and Isidori 1991).
 """
 
 from __future__ import annotations
@@ -40,10 +39,7 @@ _ORTHO_RTOL = 1e-9
 def _matrix(
     name: str, value, shape: tuple[int | None, int | None], hint: str, vector: str = ""
 ) -> np.ndarray:
-    """Return ``value`` as a finite float matrix of ``shape`` (None = any), or raise.
-
-    A 1-d ``value`` is taken as one column (``vector="column"``) or one row (``"row"``).
-    """
+    """``value`` as a finite float matrix of ``shape`` (None = any; 1-d: a ``vector``)."""
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -110,9 +106,8 @@ class L1AdaptiveController:
         SISO low-pass filter applied to each matched estimate (stable, strictly proper,
         C1(0) = 1).
     C2 : control.TransferFunction or tuple of (array_like, array_like) or LowPassFilter or None
-        SISO low-pass filter of the unmatched compensation, applied per channel; its relative
-        degree must make ``C2 H_m^-1 H_um`` proper. ``None`` switches the unmatched
-        compensation off (ablation).
+        Per-channel SISO low-pass filter of the unmatched compensation, of a relative degree
+        making ``C2 H_m^-1 H_um`` proper; ``None`` switches that compensation off (ablation).
     b_um : array_like, shape (N, N - M), optional
         Unmatched input directions with ``b_m^T b_um = 0`` and ``[b_m, b_um]`` invertible.
         Default: an orthonormal basis of the null space of ``b_m^T``.
@@ -149,10 +144,10 @@ class L1AdaptiveController:
     ------
     ValueError
         If a matrix has the wrong shape or a non-finite entry, ``A_m`` is not Hurwitz, ``H_m``
-        is not square, has no uniform vector relative degree or is not minimum phase,
-        ``b_um`` is not orthogonal to ``b_m`` or ``[b_m, b_um]`` is singular, a filter is
-        invalid (see :class:`~uwsnake.control.filters.LowPassFilter`), C2's relative degree is
-        too low, ``sample_time`` is not finite and > 0, or ``law`` is unknown.
+        is not square, has no uniform vector relative degree or is not minimum phase, ``b_um``
+        is not orthogonal to ``b_m`` or ``[b_m, b_um]`` singular, a filter invalid
+        (:class:`~uwsnake.control.filters.LowPassFilter`), C2's relative degree too low,
+        ``sample_time`` not finite and > 0, or ``law`` unknown.
 
     Notes
     -----
@@ -444,23 +439,19 @@ class L1AdaptiveController:
 
         The predictor, the adaptive law and the filters are linear, so one update is
         ``z+ = A z + B [x; r]``, ``u = C z + D [x; r]`` with ``z`` = (predictor state, filter
-        states); use it for loop transfer functions, margins and Bode plots with
-        python-control.
+        states): loop transfer functions, margins and Bode plots with python-control.
 
         Parameters
         ----------
         with_estimates : bool
-            Also output the estimates ``sigma_hat_m`` (M) and ``sigma_hat_um`` (N - M) that
-            the update uses.
+            Also output the estimates ``sigma_hat_m`` (M) and ``sigma_hat_um`` (N - M).
 
         Returns
         -------
         control.StateSpace
-            Inputs ``x[0..N-1]``, ``r[0..M-1]``, outputs ``u[0..M-1]`` (then
-            ``sigma_hat_m[i]``, ``sigma_hat_um[i]``), python-control's vector-signal names
-            (``interconnect`` takes the base name ``"r"`` for all ``r[i]``);
-            ``dt = sample_time``; starting from the zero state it reproduces :meth:`update` after
-            ``reset(0)``.
+            Inputs ``x[0..N-1]``, ``r[0..M-1]``, outputs ``u[0..M-1]`` (then the estimates),
+            python-control's vector-signal names; ``dt = sample_time``; from the zero state
+            it reproduces :meth:`update` after ``reset(0)``.
         """
         n, m = self._n, self._m
         outputs = [f"u[{i}]" for i in range(m)]
@@ -480,7 +471,18 @@ class L1AdaptiveController:
     def state_space_matrices(
         self, with_estimates: bool = False
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(A, B, C, D)`` of :meth:`as_state_space`, as numpy arrays (no python-control)."""
+        """``(A, B, C, D)`` of :meth:`as_state_space`, as numpy arrays (no python-control).
+
+        Parameters
+        ----------
+        with_estimates : bool, optional
+            As in :meth:`as_state_space`; default False.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(A, B, C, D)``: ``z+ = A z + B [x; r]``, ``[u (; estimates)] = C z + D [x; r]``.
+        """
         n, m = self._n, self._m
         nz = self._work.size - n - m
         big = self._big

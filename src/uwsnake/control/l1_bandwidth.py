@@ -73,7 +73,18 @@ def scaled_filters(controller: JointL1Controller, scale: float) -> JointL1Contro
 
 
 def filter_bandwidth(controller: JointL1Controller) -> float:
-    """The -3 dB bandwidth of the design's ``C1`` [rad/s] (python-control ``bandwidth``)."""
+    """The -3 dB bandwidth of the design's ``C1`` [rad/s] (python-control ``bandwidth``).
+
+    Parameters
+    ----------
+    controller : ~uwsnake.control.joint_l1.JointL1Controller
+        The design.
+
+    Returns
+    -------
+    float
+        The bandwidth of its matched filter ``C1`` [rad/s].
+    """
     return float(control.bandwidth(controller.l1.C1.as_transfer_function()))
 
 
@@ -133,6 +144,11 @@ def propose_bandwidth(
         Keyword-only. The search interval of the time scale, 0 < low < high.
     rtol : float
         Keyword-only. Relative width of the final bracket of the scale.
+
+    Returns
+    -------
+    BandwidthProposal
+        The scale, bandwidth, delay margin and controller of the proposal.
 
     Raises
     ------

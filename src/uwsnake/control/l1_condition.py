@@ -1,19 +1,16 @@
 """The L1-norm stability condition of an L1 design, and the L1 norm of a stable LTI system.
 
-For the reference system ``dx = A_m x + b_m (u + f_m(t, x)) + b_um f_um(t, x)`` with the
-uncertainties Lipschitz in ``x`` (constants ``L_m``, ``L_um`` in the infinity norm), the
-closed-loop reference system of the L1 controller is stable if (small-gain form of the
-L1-norm condition; Xargay, Hovakimyan & Cao, ACC 2010; Hovakimyan & Cao, *L1
-Adaptive Control Theory*, SIAM 2010, ch. 3)
+For ``dx = A_m x + b_m (u + f_m(t, x)) + b_um f_um(t, x)``, the uncertainties Lipschitz in
+``x`` (constants ``L_m``, ``L_um``, infinity norm), the L1 controller's closed-loop reference
+system is stable if (small-gain form; Xargay, Hovakimyan & Cao, ACC 2010; Hovakimyan & Cao,
+*L1 Adaptive Control Theory*, SIAM 2010, ch. 3)
 
     ||G_m||_L1 L_m + ||G_um||_L1 L_um < 1,
     G_m = H_xm (I - C1),  G_um = H_xum - H_xm C2 H_m^-1 H_um = (I - H_xm C2 H_m^-1 c) H_xum,
 
-with ``H_xm = (sI - A_m)^-1 b_m`` and ``H_xum = (sI - A_m)^-1 b_um``. The paper (Sec. 3.1)
-uses this architecture with fixed filters and refers to Xargay et al. for the condition; it
-states no condition of its own. With the unknown-input-gain architecture ``u = -K D(s)
-eta_hat`` the filter is ``C(s) = omega K D(s) (I + omega K D(s))^-1`` and the condition
-must hold for every ``omega`` of the set (:class:`InputGainFilter`).
+with ``H_xm = (sI - A_m)^-1 b_m``, ``H_xum = (sI - A_m)^-1 b_um``. The paper (Sec. 3.1) uses
+fixed filters and cites Xargay et al. for the condition (it states none of its own). With
+unknown input gain it must hold for every ``omega`` of the set (:class:`InputGainFilter`).
 """
 
 from __future__ import annotations
@@ -82,13 +79,11 @@ class FixedFilter:
 class InputGainFilter:
     """The unknown-input-gain architecture ``u = -K D(s) eta_hat`` with ``omega`` in a set.
 
-    ``C(s) = omega K D(s) (I + omega K D(s))^-1`` (Hovakimyan & Cao 2010, ch. 3): with a
-    diagonal ``K`` and a SISO ``D(s)`` each channel is ``omega_i k_i D / (1 + omega_i k_i D)``.
-    The condition is evaluated on a grid of uniform ``omega`` (all joints alike, ``grid``
-    points from ``omega_lower`` to ``omega_upper``) and at every vertex of the box when
-    ``2^M <= max_vertices``, else at the vertices with one joint at one end and the others
-    at the other end; each distinct point once. :func:`design_filter` builds it from a
-    design's :class:`~uwsnake.control.input_gain.InputGainDesign`.
+    ``C(s) = omega K D(s) (I + omega K D(s))^-1`` (Hovakimyan & Cao 2010, ch. 3); channel i
+    is ``omega_i k_i D / (1 + omega_i k_i D)`` (diagonal ``K``, SISO ``D(s)``). The condition
+    is evaluated at ``grid`` uniform ``omega`` (all joints alike) from ``omega_lower`` to
+    ``omega_upper``, and at every vertex of the box if ``2^M <= max_vertices``, else at the
+    vertices with one joint at one end, the others at the other; each distinct point once.
 
     Attributes
     ----------
@@ -104,8 +99,7 @@ class InputGainFilter:
     max_vertices : int
         Largest number of box vertices evaluated exhaustively.
     unmatched : bool
-        Whether the unmatched compensation uses the same filter (False: it is switched off,
-        ``G_um = H_xum``).
+        Whether the unmatched compensation uses the same filter (False: off, ``G_um = H_xum``).
     """
 
     K: object
@@ -232,9 +226,8 @@ class UncertaintySet:
     def from_state_matrices(cls, l1, matrices, *, source: str = "plants") -> UncertaintySet:
         """Bounds of linear uncertainties ``f(x) = B^-1 (A_k - A_m) x`` over plants ``A_k``.
 
-        ``[f_m; f_um] = [b_m, b_um]^-1 (A_k - A_m) x`` (paper eq. (4)); a linear map's
-        Lipschitz constant in the infinity norm is its induced norm (largest absolute row
-        sum, Horn & Johnson, Matrix Analysis, Sec. 5.6); the bounds are the maxima over ``k``.
+        ``[f_m; f_um] = [b_m, b_um]^-1 (A_k - A_m) x`` (paper eq. (4)); a linear map's infinity-
+        norm Lipschitz constant is its largest absolute row sum (Horn & Johnson, Sec. 5.6).
 
         Parameters
         ----------
@@ -266,10 +259,9 @@ class UncertaintySet:
     ) -> UncertaintySet:
         """Bounds over the simplified models of the design robot on a box of conditions.
 
-        The plants are the design robot's simplified model at the corners of ``v_ref`` x
-        ``drag_scale`` (``c_t``, ``c_n`` scaled), closed with the design's feedback ``K``.
-        ``A_k - A_m`` is affine in each of ``v_ref`` and the drag scale, so the induced norm,
-        a convex function of it, is largest at a corner.
+        The plants: the simplified model at the corners of ``v_ref`` x ``drag_scale`` (``c_t``,
+        ``c_n`` scaled) with the design's ``K``; ``A_k - A_m`` is affine in each, so the
+        induced norm (convex) is largest at a corner.
 
         Parameters
         ----------
@@ -280,18 +272,15 @@ class UncertaintySet:
         drag_scale : (float, float)
             Keyword-only. Range of the drag coefficients relative to the design, > 0.
         efficiency : float or array_like, shape (n - 1,), optional
-            Keyword-only. Actuator efficiencies ``Omega`` (> 0) of the plants: ``A_p x + b
-            Omega (u - K x) = (A_p - b Omega K) x + b Omega u``, so the state feedback's
-            ``(I - Omega) K x`` is part of the uncertainty and ``Omega`` is the input gain
-            on ``u`` (the ``omega`` of :class:`InputGainFilter`). Default 1.
+            Keyword-only. Actuator efficiencies ``Omega`` (> 0): ``(A_p - b Omega K) x + b
+            Omega u``, so ``(I - Omega) K x`` is uncertainty and ``Omega`` the input gain
+            (``omega`` of :class:`InputGainFilter`). Default 1.
         """
         model, gain = controller.model, controller.feedback.K
         k = model.n - 1
-        omega = (
-            np.ones(k)
-            if efficiency is None
-            else check_array("efficiency", efficiency, (k,), positive=True)
-        )
+        omega = np.ones(k)
+        if efficiency is not None:
+            omega = check_array("efficiency", efficiency, (k,), positive=True)
         corners = []
         for speed, scale in itertools.product(
             _interval("v_ref", v_ref, 0.0), _interval("drag_scale", drag_scale, None)
@@ -354,11 +343,7 @@ class L1Condition(NamedTuple):
 def _filter_bank(filters: tuple[LowPassFilter, ...]) -> tuple[np.ndarray, ...]:
     """Block-diagonal realisation of ``diag(C_i)`` (M x M)."""
     parts = [f.controllable_canonical() for f in filters]
-    return (
-        scipy.linalg.block_diag(*(p[0] for p in parts)),
-        scipy.linalg.block_diag(*(p[1] for p in parts)),
-        scipy.linalg.block_diag(*(p[2] for p in parts)),
-    )
+    return tuple(scipy.linalg.block_diag(*(p[i] for p in parts)) for i in range(3))
 
 
 def matched_system(l1, filters: tuple[LowPassFilter, ...]) -> tuple[np.ndarray, ...]:
@@ -370,6 +355,11 @@ def matched_system(l1, filters: tuple[LowPassFilter, ...]) -> tuple[np.ndarray, 
         The generic L1 controller (its state predictor's matrices).
     filters : tuple of LowPassFilter
         The matched filters C1, one per channel.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` of ``G_m``, input ``f_m`` (M), output ``x`` (N).
     """
     n, m = l1.b_m.shape
     a_c, b_c, c_c = _filter_bank(filters)
@@ -383,9 +373,8 @@ def matched_system(l1, filters: tuple[LowPassFilter, ...]) -> tuple[np.ndarray, 
 def unmatched_system(l1, filters: tuple[LowPassFilter, ...] | None) -> tuple[np.ndarray, ...]:
     """``G_um = H_xum - H_xm C2 H_m^-1 H_um`` as ``(A, B, C, D)`` (output ``x``).
 
-    Channels sharing a filter share one realisation of ``C2 H_m^-1 H_um``
-    (:func:`~uwsnake.control.normal_form.unmatched_filter`, no cancellation); a channel
-    takes its row of the realisation of its own filter.
+    Channels sharing a filter share one realisation of ``C2 H_m^-1 H_um`` (no cancellation,
+    :func:`~uwsnake.control.normal_form.unmatched_filter`); each takes its row of it.
 
     Parameters
     ----------
@@ -393,6 +382,11 @@ def unmatched_system(l1, filters: tuple[LowPassFilter, ...] | None) -> tuple[np.
         The generic L1 controller (its state predictor's matrices).
     filters : tuple of LowPassFilter or None
         The unmatched filters C2, one per channel (``None``: no unmatched channel).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` of ``G_um``, input ``f_um`` (N - M), output ``x`` (N).
     """
     n, m = l1.b_m.shape
     n_um = n - m
@@ -435,6 +429,16 @@ def design_filter(design) -> FixedFilter | InputGainFilter:
     A :class:`~uwsnake.control.joint_l1.JointL1Controller` built with ``input_gain=`` (e.g.
     ``controller = "l1_tracking"``) gives :meth:`InputGainFilter.from_design` of it, so the
     condition covers its whole gain set; otherwise the controller's own filters.
+
+    Parameters
+    ----------
+    design : L1AdaptiveController or JointL1Controller
+        The L1 design.
+
+    Returns
+    -------
+    FixedFilter or InputGainFilter
+        Its filter.
     """
     l1 = _generic(design)
     architecture = getattr(design, "input_gain", None)
@@ -446,8 +450,7 @@ def design_filter(design) -> FixedFilter | InputGainFilter:
 def l1_condition(design, uncertainty: UncertaintySet, *, filter=None, tol=1e-9) -> L1Condition:
     """Check the L1-norm condition ``||G_m||_L1 L_m + ||G_um||_L1 L_um < 1`` of a design.
 
-    Source: Xargay, Hovakimyan & Cao (ACC 2010); Hovakimyan & Cao (2010), ch. 3
-    (small-gain form for uncertainties Lipschitz in ``x``); see the module docstring.
+    Source: Xargay, Hovakimyan & Cao (ACC 2010) (small-gain form; module docstring).
 
     Parameters
     ----------
@@ -464,13 +467,13 @@ def l1_condition(design, uncertainty: UncertaintySet, *, filter=None, tol=1e-9) 
     Returns
     -------
     L1Condition
+        The worst case's value and norms, and every case.
 
     Raises
     ------
     ValueError
-        If ``design`` is not an L1 design, ``uncertainty`` is not an :class:`UncertaintySet`,
-        ``filter`` is of another type or a filter is invalid (unstable, not strictly proper,
-        DC gain not 1, non-finite).
+        If ``design`` is not an L1 design, ``uncertainty`` not an :class:`UncertaintySet`,
+        ``filter`` of another type or a filter invalid (unstable, not strictly proper, ...).
     """
     l1 = _generic(design)
     if not isinstance(uncertainty, UncertaintySet):

@@ -4,20 +4,17 @@ The loop is the design's linear closed loop: the simplified plant (paper Sec. 3.
 ``dx = A_p x + b Omega u``, ``Omega`` the actuator efficiencies) sampled with a zero-order
 hold at the controller's period T, and the controller in its exact discrete LTI form
 (:meth:`~uwsnake.control.base.Controller.as_state_space`). The loop is broken at joint i's
-actuator with the other joints closed: ``L_i(z)`` is the transfer from the torque applied
-at joint i to the torque commanded there, with the negative-feedback sign, so the loop is
-``1 / (1 + L_i)``. Everything is in discrete time, so no sampling approximation is made.
+actuator, the other joints closed: ``L_i(z)``, from the torque applied at joint i to the
+torque commanded there with the negative-feedback sign, so the loop is ``1 / (1 + L_i)``;
+all in discrete time (no sampling approximation).
 
-- Gain margins: the range ``(k_low, k_high)`` of a gain on joint i's actuator that keeps the
-  loop stable (the Nyquist plot's real-axis crossings, each confirmed by the closed loop's
-  eigenvalues). python-control's ``stability_margins`` is not used for the search: its
-  polynomial method returns spurious crossings for the 64-state L1 loop, and its
-  frequency-data method agrees with :func:`loop_margins` but is slower (docs/l1-margins.md).
+- Gain margins: the range ``(k_low, k_high)`` of a gain on joint i's actuator keeping the loop
+  stable (Nyquist real-axis crossings confirmed by eigenvalues; not python-control's
+  ``stability_margins``, whose polynomial method finds spurious crossings: docs/l1-margins.md).
 - Delay margin: ``min_c PM_c / omega_c`` over the gain crossovers (Astrom & Murray,
-  *Feedback Systems*, section on stability margins). It is exact for delays that are whole
-  sample periods (``z^-d``); for a fractional delay it treats the delay as the phase
-  ``e^{-j omega tau}`` on the sampled loop (:func:`delayed_loop` gives the exact
-  sampled-data loop).
+  *Feedback Systems*, section on stability margins): exact for whole sample periods
+  (``z^-d``); a fractional delay is the phase ``e^{-j omega tau}`` on the sampled loop
+  (:func:`delayed_loop` gives the exact sampled-data loop).
 
 A controller told its actuators' torque and rate limits (``JointL1Controller(...,
 actuators=...)``, e.g. ``controller = "l1_tracking"``) is nonlinear, but below the limits it
@@ -84,8 +81,7 @@ class Margins(NamedTuple):
     delay_margin_samples : float
         ``delay_margin / T``.
     regime : str
-        One of :data:`REGIMES`: the margins of a linear controller, or of a controller with
-        actuator limits below them (:func:`linear_regime`).
+        One of :data:`REGIMES`: of a linear controller, or below a limited one's limits.
     """
 
     stable: bool
@@ -109,6 +105,11 @@ def redesign(controller: JointL1Controller, **changes) -> JointL1Controller:
         law, reference mode, ``b_um`` and actuator model are kept unless changed.
     **changes
         Constructor arguments to replace (``C1``/``C2``, ``input_gain``, ``actuators``, ...).
+
+    Returns
+    -------
+    JointL1Controller
+        A new controller; ``controller`` is unchanged.
     """
     if not isinstance(controller, JointL1Controller):
         raise ValueError(f"controller={controller!r} is not a JointL1Controller")
@@ -135,10 +136,21 @@ def linear_regime(controller):
     """``(controller, regime)``: the linear controller whose margins describe ``controller``.
 
     A controller without an actuator model that limits is returned as it is (``"linear"``).
-    A :class:`JointL1Controller` whose actuator model only limits (torque, rate) allocates a
-    command inside the actuators' box unchanged and drives its predictor with it
-    (:meth:`JointL1Controller.update`), so below the limits it is :func:`redesign` with
-    ``actuators=None`` (``"below the actuator limits"``).
+    A :class:`JointL1Controller` whose actuator model only limits (torque, rate) sends a
+    command inside the actuators' box unchanged and drives its predictor with it, so below
+    the limits it is :func:`redesign` with ``actuators=None`` (``"below the actuator limits"``).
+
+    Parameters
+    ----------
+    controller : ~uwsnake.control.base.Controller
+        The joint controller.
+
+    Returns
+    -------
+    controller : ~uwsnake.control.base.Controller
+        The linear controller (``controller`` itself, or its redesign).
+    regime : str
+        An entry of :data:`REGIMES`.
 
     Raises
     ------
@@ -221,9 +233,8 @@ def _boundary(stable, gain: float) -> float | None:
 def _gain_limits(stable, critical) -> tuple[float, float]:
     """The stable gain interval around 1 from the candidate critical gains.
 
-    Each candidate (a real-axis crossing of the Nyquist plot) is confirmed and refined with
-    the closed loop's eigenvalues (``stable(gain)``); the first confirmed one on each side of
-    1 bounds the interval.
+    Each candidate (a real-axis crossing of the Nyquist plot) is confirmed by ``stable(gain)``
+    (eigenvalues); the first confirmed one on each side of 1 bounds the interval.
     """
     above = (_boundary(stable, g) for g in sorted(g for g in critical if g > 1.0))
     below = (_boundary(stable, g) for g in sorted((g for g in critical if g < 1.0), reverse=True))
@@ -235,9 +246,8 @@ def _gain_limits(stable, critical) -> tuple[float, float]:
 def _evaluator(a, b, c, sample_time: float):
     """``omega -> L(e^{j omega T}) = c (z I - a)^-1 b`` of a SISO discrete system.
 
-    Complex Schur form ``a = U T U^H`` once (backward stable; Golub & Van Loan, *Matrix
-    Computations*, ch. 7), then a back substitution of ``(z I - T) y = U^H b`` vectorised
-    over the frequencies.
+    Complex Schur form ``a = U T U^H`` once (backward stable; Golub & Van Loan, ch. 7), then
+    back substitution of ``(z I - T) y = U^H b``, vectorised over the frequencies.
     """
     t, u = scipy.linalg.schur(a, output="complex")
     rhs, out = u.conj().T @ b[:, 0], c[0] @ u
@@ -301,6 +311,7 @@ def loop_margins(system, *, gains: bool = True) -> Margins:
     Returns
     -------
     Margins
+        The gain limits, phase and delay margins and the crossing frequencies.
 
     Raises
     ------

@@ -205,6 +205,7 @@ def l1_norm(system, *, tol: float = 1e-10, name: str = "system") -> L1Norm:
     Returns
     -------
     L1Norm
+        The norm, its row sums, the truncation bound and the grid.
 
     Raises
     ------

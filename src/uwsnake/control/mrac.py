@@ -233,16 +233,49 @@ class ModelReferenceAdaptiveController(Controller):
         self.reset(0.0, np.zeros(2 * model.n + 4), None)
 
     def joint_state(self, x: np.ndarray) -> np.ndarray:
-        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,)."""
+        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            A measured full state, shape (2n + 4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[phi; dphi]`` [rad, rad/s], shape (2n - 2,).
+        """
         return self._measure @ x
 
     def regressor(self, z: np.ndarray) -> np.ndarray:
-        """Return ``Phi(x) = [1; dphi |dphi|]`` for a joint state ``z``, shape (n,)."""
+        """Return ``Phi(x) = [1; dphi |dphi|]`` for a joint state ``z``, shape (n,).
+
+        Parameters
+        ----------
+        z : numpy.ndarray
+            The joint state ``[phi; dphi]``, shape (2n - 2,).
+
+        Returns
+        -------
+        numpy.ndarray
+            The regressor, shape (n,).
+        """
         dphi = z[self._k :]
         return np.concatenate([[1.0], dphi * np.abs(dphi)])
 
     def model_reference(self, reference: Reference) -> np.ndarray:
-        """The reference ``r`` fed to the reference model (see ``reference_mode``)."""
+        """The reference ``r`` fed to the reference model (see ``reference_mode``).
+
+        Parameters
+        ----------
+        reference : Reference
+            The joint reference at the sample.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``r`` [rad], shape (n - 1,).
+        """
         if self.reference_mode == "gait":
             return np.asarray(reference.joint_angles, dtype=float)
         return self._inverse @ (

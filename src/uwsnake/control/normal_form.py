@@ -31,15 +31,34 @@ COND_MAX = 1e12
 
 
 class NormalForm(NamedTuple):
-    """Byrnes-Isidori normal form data of (A, b_m, c) with uniform vector relative degree."""
+    """Byrnes-Isidori normal form data of (A, b_m, c) with uniform vector relative degree.
 
-    rho: int  # vector relative degree
-    gamma: np.ndarray  # (M, M) high-frequency gain c A^{rho-1} b_m
-    c_powers: list[np.ndarray]  # [c, c A, ..., c A^rho], each (M, N)
-    zero_basis: np.ndarray  # (N - rho M, N) orthonormal rows L with L b_m = 0
-    x_from_xi: np.ndarray  # (N, rho M) columns of T^{-1} for xi = [c; ...; c A^{rho-1}] x
-    x_from_eta: np.ndarray  # (N, N - rho M) columns of T^{-1} for eta = L x
-    zero_dynamics: np.ndarray  # (N - rho M, N - rho M) L A T^{-1}[:, eta]; eig = zeros of H_m
+    Attributes
+    ----------
+    rho : int
+        The vector relative degree.
+    gamma : numpy.ndarray
+        The high-frequency gain ``c A^{rho-1} b_m``, shape (M, M).
+    c_powers : list of numpy.ndarray
+        ``[c, c A, ..., c A^rho]``, each shape (M, N).
+    zero_basis : numpy.ndarray
+        Orthonormal rows ``L`` with ``L b_m = 0``, shape (N - rho M, N).
+    x_from_xi : numpy.ndarray
+        The columns of ``T^-1`` for ``xi = [c; ...; c A^{rho-1}] x``, shape (N, rho M).
+    x_from_eta : numpy.ndarray
+        The columns of ``T^-1`` for ``eta = L x``, shape (N, N - rho M).
+    zero_dynamics : numpy.ndarray
+        ``L A T^-1[:, eta]``, shape (N - rho M, N - rho M); its eigenvalues are the zeros
+        of ``H_m``.
+    """
+
+    rho: int
+    gamma: np.ndarray
+    c_powers: list[np.ndarray]
+    zero_basis: np.ndarray
+    x_from_xi: np.ndarray
+    x_from_eta: np.ndarray
+    zero_dynamics: np.ndarray
 
 
 def normal_form(a: np.ndarray, b_m: np.ndarray, *, c: np.ndarray) -> NormalForm:
@@ -57,6 +76,7 @@ def normal_form(a: np.ndarray, b_m: np.ndarray, *, c: np.ndarray) -> NormalForm:
     Returns
     -------
     NormalForm
+        The relative degree, the high-frequency gain and the coordinates.
 
     Raises
     ------

@@ -309,6 +309,15 @@ class OrientationL1Controller(Controller):
             The measured state.
         reference : Reference
             The reference; its ``heading`` is the heading schedule [rad].
+
+        Returns
+        -------
+        nu : float
+            The bias [rad].
+        dnu : float
+            Its rate [rad/s].
+        ddnu : float
+            Its acceleration [rad/s^2].
         """
         layout = self._layout
         target = self._check_heading(reference)

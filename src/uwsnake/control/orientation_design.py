@@ -81,6 +81,18 @@ def kappa_coefficients(kappa) -> tuple[np.ndarray, np.ndarray]:
 def stable_kappa(kappa) -> tuple[np.ndarray, np.ndarray]:
     """Return :func:`kappa_coefficients` of ``kappa`` after checking that it is stable.
 
+    Parameters
+    ----------
+    kappa : object
+        The filter ``kappa(s)``, as :func:`kappa_coefficients` accepts it.
+
+    Returns
+    -------
+    num : numpy.ndarray
+        Numerator coefficients, highest power first.
+    den : numpy.ndarray
+        Monic denominator coefficients, highest power first.
+
     Raises
     ------
     ValueError
@@ -219,6 +231,13 @@ def second_order_generator(
         Damping ``mu`` [1/s].
     sample_time : float
         Period T [s] at which the generator is discretised.
+
+    Returns
+    -------
+    A : numpy.ndarray
+        State matrix of ``ds/dt = A s + B w`` (continuous time), ``s = [nu, dnu]``, (2, 2).
+    B : numpy.ndarray
+        Its input matrix, shape (2, 1).
 
     Raises
     ------

@@ -138,7 +138,18 @@ class SlidingModeController(Controller):
         self._signals: dict[str, np.ndarray] = {}
 
     def joint_state(self, x: np.ndarray) -> np.ndarray:
-        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,)."""
+        """Measured joint state ``[phi; dphi]`` from a full state, shape (2n - 2,).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            A measured full state, shape (2n + 4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[phi; dphi]`` [rad, rad/s], shape (2n - 2,).
+        """
         return self._measure @ x
 
     def sliding_variable(self, x: np.ndarray, reference: Reference) -> np.ndarray:
@@ -150,6 +161,11 @@ class SlidingModeController(Controller):
             A measured full state.
         reference : Reference
             The reference at the sample.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``s`` [rad/s], shape (n - 1,).
         """
         z = self._measure @ x
         error = reference.joint_angles - z[: self._k]

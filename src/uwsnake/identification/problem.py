@@ -208,7 +208,7 @@ class FitProblem:
         offsets[self.free] = z[self.n_global :]
         values = self.estimates + offsets * self.start_scales
         k = self.layout.n_joints
-        return window_states(self.layout.n_links, values[:, : 2 * k], values[:, 2 * k :])
+        return window_states(self.layout.n_links, values[:, : 2 * k], poses=values[:, 2 * k :])
 
     def unknowns(self, global_values: np.ndarray, states: np.ndarray) -> np.ndarray:
         """The unknowns ``z`` of given global unknowns and window-start states.

@@ -188,7 +188,7 @@ def initial_poses(log: MeasuredLog, windows: Windows) -> tuple[np.ndarray, np.nd
     return joints, poses
 
 
-def window_states(n_links: int, joints: np.ndarray, poses: np.ndarray) -> np.ndarray:
+def window_states(n_links: int, joints: np.ndarray, *, poses: np.ndarray) -> np.ndarray:
     """Full states ``[theta, p, dtheta, dp]`` from joint states and poses, one per row.
 
     ``theta = T phi + e varphi`` (docs/conventions.md; ``T = D^T (D D^T)^{-1}``).
@@ -432,7 +432,7 @@ def dead_reckoned_poses(
     poses = np.zeros((windows.count, 6))
     for j in range(windows.count - 1):
         one = Windows(windows.starts[j : j + 1], windows.ends[j : j + 1])
-        start = window_states(log.n_links, joints[j : j + 1], poses[j : j + 1])
+        start = window_states(log.n_links, joints[j : j + 1], poses=poses[j : j + 1])
         plan = ReplayPlan(
             windows=one,
             steps=np.array([log.sample_time]),
