@@ -109,7 +109,7 @@ def test_window_coordinates_round_trip():
     n = 9
     states = rng.normal(size=(5, 2 * n + 4))
     coords = window_coordinates(n, states)
-    back = window_states(n, coords[:, : 2 * (n - 1)], coords[:, 2 * (n - 1) :])
+    back = window_states(n, coords[:, : 2 * (n - 1)], poses=coords[:, 2 * (n - 1) :])
     assert np.allclose(back, states, atol=1e-13)
 
 
@@ -338,7 +338,9 @@ def test_cli_end_to_end(tmp_path, capsys):
     # the log records the true robot except for the three coefficients fitted, which start
     # at the paper's values (the fixed ones must be right: they are not fitted)
     recorded = TRUTH.replace(c_n=PAPER.c_n, mu_n=PAPER.mu_n, lambda2=PAPER.lambda2)
-    write_run(noisy_log(run, seed=4, recorded=recorded), tmp_path / "run", scenario, plots=False)
+    write_run(
+        noisy_log(run, seed=4, recorded=recorded), tmp_path / "run", scenario=scenario, plots=False
+    )
     out = tmp_path / "fit"
     status = main(
         [
