@@ -32,7 +32,19 @@ COMMANDS = {
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The parser of ``uwsnake``; only ``command``'s arguments are loaded (all if None)."""
+    """The parser of ``uwsnake``; only ``command``'s arguments are loaded (all if None).
+
+    Parameters
+    ----------
+    command : str or None, optional
+        The subcommand whose arguments are loaded; the others are listed by name only.
+        Default None: every subcommand's arguments.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``uwsnake`` parser, one subparser a command.
+    """
     parser = argparse.ArgumentParser(
         prog="uwsnake", description="Simulate and control planar underwater snake robots."
     )
@@ -65,6 +77,17 @@ class _WithHelp:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status.
+
+    Parameters
+    ----------
+    argv : list of str or None, optional
+        The arguments after ``uwsnake``; default None: ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status: the command's own, 2 for bad input or a refused write, 130 when
+        interrupted (see ``docs/reliability.md``).
 
     Examples
     --------
@@ -103,6 +126,11 @@ def console() -> int:
     objects: about 0.1 s); the process ends right after, so they go to the permanent
     generation (:func:`gc.freeze`) and are released with it. Files are closed by then
     (every writer closes and renames its file before the command returns).
+
+    Returns
+    -------
+    int
+        The exit status of :func:`main`.
     """
     status = main()
     gc.freeze()

@@ -101,7 +101,20 @@ def design_from_args(args: argparse.Namespace, scenario_path: str) -> Design | N
 
 
 def sweep_seed(args: argparse.Namespace, scenario_path: str) -> int:
-    """``--seed``, else the ``[sweep]`` table's ``seed``, else 0."""
+    """``--seed``, else the ``[sweep]`` table's ``seed``, else 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options; ``args.seed`` (int or None) is read.
+    scenario_path : str
+        The scenario's name or path, whose ``[sweep]`` table is read.
+
+    Returns
+    -------
+    int
+        The sweep's seed.
+    """
     if args.seed is not None:
         return args.seed
     return (sweep_table(scenario_path) or {}).get("seed", 0)

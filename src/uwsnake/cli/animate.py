@@ -11,7 +11,18 @@ __all__ = ["add_parser", "command"]
 
 
 def command(args: argparse.Namespace) -> int:
-    """Render the animation ``args`` describe; return the exit status."""
+    """Render the animation ``args`` describe; return the exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake animate`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the animation is written.
+    """
     out = Path(args.out) if args.out else Path(args.run_dir) / "animation.mp4"
     path = animate_run(
         args.run_dir, out, fps=args.fps, speed=args.speed, trail=args.trail, view=args.view

@@ -17,7 +17,18 @@ __all__ = ["add_parser", "command"]
 
 
 def command(args: argparse.Namespace) -> int:
-    """Run the benchmark ``args`` describe, printing each run; return the exit status."""
+    """Run the benchmark ``args`` describe, printing each run; return the exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake benchmark`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once every run is written, 130 if interrupted (Ctrl-C).
+    """
     out = Path(args.out) if args.out else Path("results") / "benchmark"
     controllers = args.controllers or list(JOINT_CONTROLLERS)
     cases = args.cases or list(CASES)
@@ -60,7 +71,19 @@ def command(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``benchmark`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`)."""
+    """Add the ``benchmark`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`).
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``benchmark`` parser; its ``func`` default is :func:`command`.
+    """
     bench = subparsers.add_parser(
         "benchmark",
         help="run every joint controller on every tracking case",

@@ -36,6 +36,16 @@ def command(args: argparse.Namespace) -> int:
 
     Errors (not a run directory, an unknown format, an output that cannot be written, the
     ``mcap`` package missing) print one line on stderr and return 2.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake export`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the file is written, 2 on an error above.
     """
     fmt = _format(args)
     run_dir = Path(args.run_dir)

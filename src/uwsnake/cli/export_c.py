@@ -33,7 +33,18 @@ def _exportable_names(scenario) -> list[str]:
 
 
 def command(args: argparse.Namespace) -> int:
-    """Write the scenario's controller as C into ``args.out``; return the exit status."""
+    """Write the scenario's controller as C into ``args.out``; return the exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake export-c`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the C files are written.
+    """
     scenario = load_scenario(args.scenario)
     if args.set:
         scenario = scenario.with_overrides(list(args.set))

@@ -11,7 +11,18 @@ __all__ = ["add_parser", "command"]
 
 
 def command(args: argparse.Namespace) -> int:
-    """Run the optimisation of ``args``, write its files, print the best; return 0."""
+    """Run the optimisation of ``args``, write its files, print the best; return 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake optimize`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the result files are written.
+    """
     from uwsnake.experiments.budget import check_budget
     from uwsnake.experiments.optimize import optimize_scenario, parse_constraint
     from uwsnake.experiments.optimize_files import write_optimization
@@ -75,7 +86,19 @@ def command(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``optimize`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`)."""
+    """Add the ``optimize`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`).
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``optimize`` parser; its ``func`` default is :func:`command`.
+    """
     parser = subparsers.add_parser(
         "optimize",
         help="minimise a metric over scenario keys (differential evolution)",

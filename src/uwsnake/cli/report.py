@@ -10,7 +10,18 @@ __all__ = ["add_parser", "command"]
 
 
 def command(args: argparse.Namespace) -> int:
-    """Write the report of ``args.run_dir`` (to ``args.out`` if given); return the exit status."""
+    """Write the report of ``args.run_dir`` (to ``args.out`` if given); return the exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake report`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the report is written.
+    """
     path = write_report(args.run_dir, args.out)
     print(f"report written to {path.resolve()}")
     return 0

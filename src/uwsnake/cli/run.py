@@ -24,6 +24,16 @@ def command(args: argparse.Namespace) -> int:
 
     Ctrl-C at any moment before the run directory is written: one line, exit 130, nothing
     written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake run`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the run directory is written, 3 if the run diverged, 130 if interrupted.
     """
     start, known = time.perf_counter(), {}
     try:
@@ -128,6 +138,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add ``run SCENARIO [--out DIR] [--force] [--seed N] [--set K=V] [--no-plots] ...``.
 
     The further options: ``--mat``, ``--stream`` and the budget's.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``run`` parser; its ``func`` default is :func:`command`.
     """
     run = subparsers.add_parser("run", description="Run a scenario and write its run directory.")
     run.add_argument("scenario", help="built-in scenario name or path to a .toml file")

@@ -10,7 +10,18 @@ __all__ = ["add_list_parser", "add_show_parser", "list_builtin", "show"]
 
 
 def list_builtin(args: argparse.Namespace) -> int:
-    """Print every built-in scenario with its description; return 0."""
+    """Print every built-in scenario with its description; return 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake list`` options (none are read).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     from uwsnake.experiments.builtin import builtin_description, builtin_names
 
     for name in builtin_names():
@@ -19,7 +30,19 @@ def list_builtin(args: argparse.Namespace) -> int:
 
 
 def show(args: argparse.Namespace) -> int:
-    """Print the scenario with every key resolved (and every valid key); return 0."""
+    """Print the scenario with every key resolved (and every valid key); return 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake show`` options: ``scenario``, ``set`` (``KEY=VALUE`` overrides)
+        and ``keys`` (also list every valid key).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     from uwsnake.experiments import SCHEMA
 
     scenario = load_scenario_args(args)
@@ -35,14 +58,38 @@ def show(args: argparse.Namespace) -> int:
 
 
 def add_list_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``list``."""
+    """Add ``list``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``list`` parser; its ``func`` default is :func:`list_builtin`.
+    """
     listing = subparsers.add_parser("list", description="The built-in scenarios.")
     listing.set_defaults(func=list_builtin)
     return listing
 
 
 def add_show_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``show SCENARIO [--set K=V ...] [--keys]``."""
+    """Add ``show SCENARIO [--set K=V ...] [--keys]``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``show`` parser; its ``func`` default is :func:`show`.
+    """
     parser = subparsers.add_parser("show", description="A scenario with every key resolved.")
     parser.add_argument("scenario")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE")

@@ -131,7 +131,18 @@ def _key_study(args: argparse.Namespace) -> int:
 
 
 def command(args: argparse.Namespace) -> int:
-    """Run the study of ``args`` and write its tables and figure; return 0."""
+    """Run the study of ``args`` and write its tables and figure; return 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake study`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the tables and figure are written.
+    """
     from uwsnake.experiments.studies import write_study
 
     if len(args.target) == 1:
@@ -157,7 +168,19 @@ def command(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``study SCENARIO --vary KEY=SPEC ...`` and ``study KIND SCENARIO [options]``."""
+    """Add ``study SCENARIO --vary KEY=SPEC ...`` and ``study KIND SCENARIO [options]``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``study`` parser; its ``func`` default is :func:`command`.
+    """
     study = subparsers.add_parser(
         "study",
         description="A parameter study: every metric against each --vary key, or a preset "

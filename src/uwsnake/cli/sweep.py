@@ -24,7 +24,18 @@ __all__ = ["add_parser", "command"]
 
 
 def command(args: argparse.Namespace) -> int:
-    """Run the sweep ``args`` describe, print its summary; return the exit status."""
+    """Run the sweep ``args`` describe, print its summary; return the exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake sweep`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the sweep is written, 1 if it stopped on an error, 130 if interrupted.
+    """
     scenario = load_scenario(args.scenario)
     if args.set:
         scenario = scenario.with_overrides(list(args.set))
@@ -99,7 +110,19 @@ def command(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``sweep`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`)."""
+    """Add the ``sweep`` subcommand to ``subparsers`` (of :func:`uwsnake.cli.build_parser`).
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``sweep`` parser; its ``func`` default is :func:`command`.
+    """
     sweep = subparsers.add_parser(
         "sweep",
         help="Monte Carlo robustness sweep of a scenario",
