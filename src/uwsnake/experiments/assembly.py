@@ -38,7 +38,23 @@ __all__ = [
 
 
 def robot_params(scenario: Scenario) -> SnakeParams:
-    """Return the design robot's :class:`SnakeParams` from the ``robot`` table."""
+    """Return the design robot's :class:`SnakeParams` from the ``robot`` table.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; its ``robot`` table is read (``preset`` and ``current_added_mass`` aside).
+
+    Returns
+    -------
+    SnakeParams
+        The robot the controllers are designed with.
+
+    Raises
+    ------
+    ScenarioError
+        If :class:`~uwsnake.params.SnakeParams` refuses the table's values.
+    """
     robot = scenario.robot
     fields = {
         item.name: getattr(robot, item.name)
@@ -61,6 +77,12 @@ def gait(scenario: Scenario, n_links: int):
         The scenario.
     n_links : int
         Number of links n.
+
+    Returns
+    -------
+    LateralUndulation or EelLike
+        The reference of the n - 1 joint angles [rad] (``gait.kind`` in
+        :data:`uwsnake.experiments.registry.GAITS`).
     """
     config = scenario.gait
     return GAITS[config.kind](
@@ -81,6 +103,11 @@ def initial_state(scenario: Scenario, n_links: int) -> np.ndarray:
         The scenario.
     n_links : int
         Number of links n.
+
+    Returns
+    -------
+    numpy.ndarray
+        The initial state, shape (2n + 4,) (:class:`~uwsnake.models.layout.StateLayout`).
     """
     initial = scenario.initial
     return StateLayout(n_links).straight(
@@ -101,6 +128,11 @@ def plant_params(scenario: Scenario, nominal: SnakeParams) -> SnakeParams:
         The scenario.
     nominal : SnakeParams
         The design robot.
+
+    Returns
+    -------
+    SnakeParams
+        The plant's parameters (``nominal`` itself when both scales are 1).
     """
     plant = scenario.plant
     scales = (
@@ -128,6 +160,11 @@ def normal_drag_schedule(scenario: Scenario, plant: SnakeParams):
         The scenario.
     plant : SnakeParams
         The simulated plant whose normal drag oscillates.
+
+    Returns
+    -------
+    callable or None
+        ``t [s] -> SnakeParams``, or ``None`` when ``plant.normal_drag_oscillation`` is 0.
     """
     amplitude = scenario.plant.normal_drag_oscillation
     if amplitude == 0.0:
@@ -151,6 +188,16 @@ def actuator_efficiency(scenario: Scenario, n_links: int) -> np.ndarray | None:
         The scenario.
     n_links : int
         Number of links n.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        The efficiency of each joint, shape (n - 1,); ``None`` when the key is unset.
+
+    Raises
+    ------
+    ScenarioError
+        If the key does not have n - 1 entries.
     """
     efficiency = scenario.plant.actuator_efficiency
     if efficiency is None:
@@ -172,6 +219,17 @@ def joint_sensors(scenario: Scenario, n_links: int) -> tuple:
         The scenario.
     n_links : int
         Number of links n.
+
+    Returns
+    -------
+    tuple
+        The :class:`~uwsnake.sim.JointSensorNoise` and :class:`~uwsnake.sim.JointQuantiser`
+        stages the table asks for, in that order (empty: ideal sensors).
+
+    Raises
+    ------
+    ScenarioError
+        If ``sensor.joint_rate_resolution`` is set without ``sensor.joint_angle_resolution``.
     """
     sensor = scenario.sensor
     stages: list[JointSensorNoise | JointQuantiser] = []
@@ -199,6 +257,11 @@ def actuators(scenario: Scenario, n_links: int) -> Actuators:
         The scenario.
     n_links : int
         Number of links n.
+
+    Returns
+    -------
+    Actuators
+        Torque limit [N m], torque rate limit [N m/s], delay [s] and efficiency.
     """
     simulation = scenario.simulation
     return Actuators(
@@ -210,7 +273,18 @@ def actuators(scenario: Scenario, n_links: int) -> Actuators:
 
 
 def integration(scenario: Scenario) -> Integration:
-    """The plant's :class:`~uwsnake.sim.Integration` from the ``simulation`` table."""
+    """The plant's :class:`~uwsnake.sim.Integration` from the ``simulation`` table.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; ``simulation.integrator``, ``substeps``, ``rtol`` and ``atol`` are read.
+
+    Returns
+    -------
+    Integration
+        The integrator settings of the plant.
+    """
     simulation = scenario.simulation
     return Integration(
         integrator=simulation.integrator,
@@ -255,6 +329,17 @@ def setup_run(scenario: Scenario) -> RunSetup:
     robot and the plant, the gait, the disturbance (``disturbance.kind``), then the
     controller (``controller``), whose parts may replace the reference and add
     post-processing, figures and metrics.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario, overrides applied.
+
+    Returns
+    -------
+    RunSetup
+        The :class:`~uwsnake.sim.Simulation` and the run's post-processing, figures and
+        metrics, ready for :func:`uwsnake.experiments.running.simulate_setup`.
 
     Raises
     ------

@@ -85,6 +85,11 @@ def setups(scenarios: list[Scenario], designs: dict | None = None) -> list[RunSe
         The runs.
     designs : dict, optional
         Designs kept between calls (filled here).
+
+    Returns
+    -------
+    list of RunSetup
+        One set-up a scenario, in order.
     """
     built: list[RunSetup] = []
     designs = {} if designs is None else designs

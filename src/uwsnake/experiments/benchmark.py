@@ -103,7 +103,18 @@ class Case:
     overrides: dict | Callable = field(default_factory=dict)
 
     def resolve(self, scenario: Scenario) -> dict:
-        """Return the overrides for ``scenario`` (the base with the user's overrides)."""
+        """Return the overrides for ``scenario`` (the base with the user's overrides).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The base scenario, the user's overrides applied.
+
+        Returns
+        -------
+        dict
+            ``key -> value`` overrides of the case.
+        """
         return self.overrides(scenario) if callable(self.overrides) else dict(self.overrides)
 
 
@@ -199,6 +210,8 @@ def benchmark_scenario(
     Returns
     -------
     Scenario
+        The base scenario with the case's overrides, then ``overrides``; ``controller``,
+        ``duration`` and ``name`` (``benchmark-CASE-CONTROLLER``) set.
     """
     if not isinstance(case, Case):
         if case not in CASES:
@@ -228,6 +241,16 @@ def controller_label(scenario: Scenario) -> str:
     two answer different questions: ``"l1 (r = gait, paper)"`` tracks the gait through the
     lagging ideal response y_id, ``"l1 (r = inverse)"`` the gait itself
     (:mod:`uwsnake.analysis.descriptions`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A benchmark scenario (:func:`benchmark_scenario`).
+
+    Returns
+    -------
+    str
+        The label, e.g. ``"pd"`` or ``"l1 (r = inverse)"``.
     """
     if scenario.controller == "l1":
         reference = scenario.l1.reference

@@ -15,6 +15,11 @@ def _folder():
 def builtin_names() -> list[str]:
     """Names of the built-in scenarios.
 
+    Returns
+    -------
+    list of str
+        The names, sorted.
+
     Examples
     --------
     >>> from uwsnake.experiments import builtin_names
@@ -27,10 +32,32 @@ def builtin_names() -> list[str]:
 
 
 def builtin_text(name: str) -> str:
-    """The TOML text of the built-in scenario ``name`` (one of :func:`builtin_names`)."""
+    """The TOML text of the built-in scenario ``name`` (one of :func:`builtin_names`).
+
+    Parameters
+    ----------
+    name : str
+        A built-in scenario's name.
+
+    Returns
+    -------
+    str
+        The scenario file's text.
+    """
     return (_folder() / f"{name}.toml").read_text(encoding="utf-8")
 
 
 def builtin_description(name: str) -> str:
-    """The ``description`` of the built-in scenario ``name`` (read, not validated)."""
+    """The ``description`` of the built-in scenario ``name`` (read, not validated).
+
+    Parameters
+    ----------
+    name : str
+        A built-in scenario's name.
+
+    Returns
+    -------
+    str
+        Its one-line description (empty if it has none).
+    """
     return str(tomllib.loads(builtin_text(name)).get("description", ""))

@@ -33,7 +33,24 @@ __all__ = [
 
 @dataclass(frozen=True)
 class RunConfig:
-    """The top-level keys: what is run, for how long, at which sample time."""
+    """The top-level keys: what is run, for how long, at which sample time.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name, one path component (results go to results/<name>); default
+        ``"unnamed"``.
+    description : str
+        One-line description; default ``""``.
+    controller : str
+        Controller (see uwsnake.experiments.registry); default ``"pd"``.
+    duration : float
+        Simulated time (a multiple of sample_time) [s]; default 120.
+    sample_time : float
+        Controller period T [s]; default 0.01.
+    seed : int
+        Seed of the run's random generator; default 0.
+    """
 
     name: str = setting(
         "unnamed",
@@ -75,6 +92,33 @@ def _coefficient_key(item: Coefficient) -> tuple[str, object, object]:
     return item.name, float | None, setting(None, item.unit, doc, minimum=0.0)
 
 
+_ROBOT_DOC = """``robot.*``: the design robot (:class:`~uwsnake.params.SnakeParams`; unset: preset).
+
+Attributes
+----------
+preset : str
+    Base parameter set; default ``"paper"``.
+current : tuple of float
+    Ocean current (V_x, V_y) [m/s]; default (0, 0).
+current_added_mass : str
+    Added-mass form in a current (kelasidi: published; invariant: Galilean invariant);
+    default ``"kelasidi"``.
+n_links : int or None
+    Number of links n (link 1 the tail); unset: the preset's.
+link_length : float or None
+    Full length 2l of one link [m]; unset: the preset's.
+mass : float or None
+    Mass of one link [kg]; unset: the preset's.
+"""
+
+
+def _coefficient_doc(item: Coefficient) -> str:
+    """The Attributes entry of ``robot.<coefficient>`` (its row of the coefficient table)."""
+    derived = f"; unset: {item.derivation}" if item.derivation else "; unset: the preset's"
+    text = item.description[:1].upper() + item.description[1:]
+    return f"{item.name} : float or None\n    {text} [{item.unit}]{derived}.\n"
+
+
 #: ``robot.*``: the design robot (:class:`uwsnake.params.SnakeParams`; unset: the preset);
 #: one key per fluid coefficient of :data:`uwsnake.params.COEFFICIENTS`.
 RobotConfig = make_dataclass(
@@ -83,8 +127,7 @@ RobotConfig = make_dataclass(
     bases=(_RobotBody,),
     frozen=True,
     namespace={
-        "__doc__": "``robot.*``: the design robot (:class:`uwsnake.params.SnakeParams`; "
-        "unset: the preset).",
+        "__doc__": _ROBOT_DOC + "".join(_coefficient_doc(item) for item in COEFFICIENTS),
         "__module__": __name__,
     },
 )
@@ -92,7 +135,21 @@ RobotConfig = make_dataclass(
 
 @dataclass(frozen=True)
 class GaitConfig:
-    """``gait.*``: the joint reference (paper eq. (13); kinds in the registry)."""
+    """``gait.*``: the joint reference (paper eq. (13); kinds in the registry).
+
+    Attributes
+    ----------
+    kind : str
+        Gait pattern; default ``"lateral_undulation"``.
+    amplitude : float
+        Joint amplitude A [rad]; default pi/8.
+    frequency : float
+        Angular frequency omega [rad/s]; default 0.3*pi.
+    phase_shift : float
+        Phase shift delta between joints [rad]; default pi/4.
+    offset : float
+        Joint offset gamma [rad]; default 0.
+    """
 
     kind: str = setting("lateral_undulation", "-", "gait pattern")
     amplitude: float = setting(math.pi / 8, "rad", "joint amplitude A", minimum=0.0)
@@ -111,7 +168,29 @@ class GaitConfig:
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """``simulation.*``: how the plant is integrated and what the metrics leave out."""
+    """``simulation.*``: how the plant is integrated and what the metrics leave out.
+
+    Attributes
+    ----------
+    integrator : str
+        Plant integrator (adaptive: compiled Dormand-Prince 5(4) with error control; rk4:
+        compiled fixed step; solve_ivp: DOP853 for verification); default ``"adaptive"``.
+    substeps : int
+        RK4 steps per sample period (rk4 only); default 1.
+    rtol : float or None
+        Relative local error tolerance (adaptive: 1e-8, solve_ivp: 1e-10); unset by default.
+    atol : float or None
+        Absolute local error tolerance (adaptive: 1e-10, solve_ivp: 1e-12) [SI]; unset by
+        default.
+    torque_limit : float or None
+        Actuator saturation [N m]; unset by default.
+    torque_rate_limit : float or None
+        Largest rate of change of each actuator's torque [N m/s]; unset by default.
+    actuator_delay : float
+        Actuator transport delay (a multiple of sample_time) [s]; default 0.
+    transient : float
+        Left out of the tracking metrics [s]; default 2.
+    """
 
     integrator: str = setting(
         "adaptive",
@@ -146,7 +225,21 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class PlantConfig:
-    """``plant.*``: how the simulated plant departs from the design robot."""
+    """``plant.*``: how the simulated plant departs from the design robot.
+
+    Attributes
+    ----------
+    drag_scale : float
+        Plant drag / design drag (c_t, c_n, c_t2, c_n2, lambda2, lambda3); default 1.
+    added_mass_scale : float
+        Plant added mass / design added mass (mu_t, mu_n, lambda1); default 1.
+    normal_drag_oscillation : float
+        Relative amplitude a of c_n(t) = c_n (1 + a sin 2 pi f t); default 0.
+    normal_drag_oscillation_frequency_hz : float
+        Frequency f of the normal-drag oscillation [Hz]; default 0.1.
+    actuator_efficiency : tuple of float or None
+        Fraction (0, 1] of the commanded torque each joint delivers; unset by default.
+    """
 
     drag_scale: float = setting(
         1.0,
@@ -180,7 +273,19 @@ class PlantConfig:
 
 @dataclass(frozen=True)
 class SensorConfig:
-    """``sensor.*``: white noise on the joint readings the controller sees."""
+    """``sensor.*``: white noise on the joint readings the controller sees.
+
+    Attributes
+    ----------
+    joint_angle_noise : float
+        Std of the joint-angle readings [rad]; default 0.
+    joint_rate_noise : float
+        Std of the joint-rate readings [rad/s]; default 0.
+    joint_angle_resolution : float or None
+        Encoder resolution of the joint angles (unset: exact) [rad]; unset by default.
+    joint_rate_resolution : float or None
+        Resolution of the joint-rate readings (unset: exact) [rad/s]; unset by default.
+    """
 
     joint_angle_noise: float = setting(
         0.0, "rad", "std of the joint-angle readings", minimum=0.0, maximum=MAX_ANGLE
@@ -206,7 +311,17 @@ class SensorConfig:
 
 @dataclass(frozen=True)
 class InitialConfig:
-    """``initial.*``: the initial state (a straight robot)."""
+    """``initial.*``: the initial state (a straight robot).
+
+    Attributes
+    ----------
+    heading : float
+        Initial heading (all links at this angle) [rad]; default 0.
+    position : tuple of float
+        Initial CM position [m]; default (0, 0).
+    velocity : tuple of float
+        Initial CM velocity [m/s]; default (0, 0).
+    """
 
     heading: float = setting(
         0.0,
@@ -221,7 +336,14 @@ class InitialConfig:
 
 @dataclass(frozen=True)
 class DisturbanceConfig:
-    """``disturbance.*``: the plant disturbance (kinds in the registry)."""
+    """``disturbance.*``: the plant disturbance (kinds in the registry).
+
+    Attributes
+    ----------
+    kind : str
+        Plant disturbance: none, or the paper's Sec. 4.1 Case 1/2/3 noise on the joints;
+        default ``"none"``.
+    """
 
     kind: str = setting(
         "none",
@@ -232,6 +354,12 @@ class DisturbanceConfig:
 
 @dataclass(frozen=True)
 class DesignConfig:
-    """``design.*``: the simplified design model every model-based controller uses."""
+    """``design.*``: the simplified design model every model-based controller uses.
+
+    Attributes
+    ----------
+    v_ref : float
+        Forward speed of the simplified design model [m/s]; default 0.2.
+    """
 
     v_ref: float = setting(0.2, "m/s", "forward speed of the simplified design model", minimum=0.0)

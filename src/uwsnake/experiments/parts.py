@@ -160,6 +160,11 @@ class RunSetup:
         store : optional
             The store the rows were written to; needed for a run on disk.
 
+        Returns
+        -------
+        Result
+            ``result`` with the signals of every function in :attr:`post` added.
+
         Raises
         ------
         ScenarioError
