@@ -154,6 +154,16 @@ def connect(scheduler: str, timeout: float):
         The scheduler's address.
     timeout : float
         Seconds to wait for it.
+
+    Returns
+    -------
+    distributed.Client
+        A client connected to ``scheduler`` (not set as the default client).
+
+    Raises
+    ------
+    SchedulerError
+        If dask.distributed is not installed or the scheduler does not answer in time.
     """
     try:
         from distributed import Client
@@ -218,6 +228,11 @@ def check_workers_of(client, timeout: float, *, addresses: list[str] | None = No
         Seconds to wait for a first worker and for the workers' answers.
     addresses : list of str, optional
         Keyword-only. Only these workers (default: every worker, after waiting for at least one).
+
+    Returns
+    -------
+    set of str
+        The addresses of the workers checked (empty if ``addresses`` is empty).
 
     Raises
     ------

@@ -100,6 +100,12 @@ def study_figure(rows: list[dict], keys: list[str], *, title: str, metrics=METRI
         Keyword-only. The figure's title.
     metrics : sequence of str
         The metrics (default every sweep metric).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A panel per metric and key (rows metrics, columns keys); for two keys a heat map per
+        metric.
     """
     metrics = list(metrics)
     if len(keys) == 2:
@@ -141,6 +147,12 @@ def study_lines(rows: list[dict], keys: list[str], *, metrics=METRICS) -> list[s
         The varied keys' columns.
     metrics : sequence of str
         The metrics.
+
+    Returns
+    -------
+    list of str
+        Markdown lines: per key a heading and a table with a row per level, a column per
+        metric (median [p25, p75]).
     """
     lines: list[str] = []
     for key in keys:

@@ -204,7 +204,25 @@ def input_gain_study(
 
 
 def margin_figure(rows: list, variable: str, label: str, title: str) -> Figure:
-    """RMS tracking error, smallest delay margin, worst lower gain limit against ``variable``."""
+    """RMS tracking error, smallest delay margin, worst lower gain limit against ``variable``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The study's rows, each with ``variable``, ``rms_tracking_error`` [rad],
+        ``delay_margin`` [s] and ``gain_lower`` [-].
+    variable : str
+        The row key on the x axis (logarithmic for ``"bandwidth"``).
+    label : str
+        The x axis label.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels side by side.
+    """
     fig = Figure(figsize=(10.0, 3.6), layout="constrained")
     axes = fig.subplots(1, 3)
     x = [row[variable] for row in rows]

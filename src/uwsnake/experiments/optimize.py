@@ -70,11 +70,28 @@ class Constraint:
     value: float
 
     def text(self) -> str:
-        """The constraint as ``--constraint`` spells it."""
+        """The constraint as ``--constraint`` spells it.
+
+        Returns
+        -------
+        str
+            E.g. ``"rms_tracking_error<=0.05"``.
+        """
         return f"{self.metric}{self.relation}{self.value:g}"
 
     def holds(self, metrics: dict) -> bool:
-        """Whether ``metrics`` (a run's) satisfy it (a NaN never does)."""
+        """Whether ``metrics`` (a run's) satisfy it (a NaN never does).
+
+        Parameters
+        ----------
+        metrics : dict
+            A run's row: metric values by name.
+
+        Returns
+        -------
+        bool
+            True if the metric meets the bound.
+        """
         got = metrics[self.metric]
         return bool(got >= self.value if self.relation == ">=" else got <= self.value)
 
@@ -86,6 +103,11 @@ def parse_constraint(text: str) -> Constraint:
     ----------
     text : str
         The constraint.
+
+    Returns
+    -------
+    Constraint
+        The metric, the relation and the bound.
 
     Raises
     ------
@@ -214,14 +236,20 @@ def optimize_scenario(
         Journal the runs here (``optimize.jsonl``); running again resumes.
     fresh : bool
         Discard the journal first.
-    workers, scheduler, connect_timeout
-        As :func:`uwsnake.experiments.sweep.run_sweep`.
+    workers : int, optional
+        Local worker processes (default: all cores), as in
+        :func:`uwsnake.experiments.sweep.run_sweep`.
+    scheduler : str, optional
+        Dask distributed scheduler address; the runs go to its cluster.
+    connect_timeout : float
+        Seconds to wait for the scheduler; default 10.
     progress : callable, optional
         ``progress(entry)`` with each generation's entry of the history.
 
     Returns
     -------
     OptimizationResult
+        The best point found, its metrics and the history per generation.
 
     Raises
     ------

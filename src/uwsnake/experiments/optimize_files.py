@@ -29,6 +29,11 @@ def convergence_figure(
         The objective metric.
     baseline : dict, optional
         Keyword-only. The unchanged scenario's row (a dashed line at its objective).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes: the best objective against the generation.
     """
     fig = Figure(figsize=(6.0, 3.6), layout="constrained")
     ax = fig.subplots()

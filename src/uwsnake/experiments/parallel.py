@@ -67,12 +67,32 @@ def check_connect_timeout(seconds: float) -> float:
     seconds : float
         Seconds to wait for the scheduler: finite, > 0 and at most
         :data:`MAX_CONNECT_TIMEOUT`.
+
+    Returns
+    -------
+    float
+        ``seconds``, as a float.
+
+    Raises
+    ------
+    ValueError
+        Naming ``connect_timeout`` and the valid range.
     """
     return check_real("connect_timeout", seconds, positive=True, maximum=MAX_CONNECT_TIMEOUT)
 
 
 def check_workers(workers: int | None) -> int:
     """Return the number of local workers: ``workers``, or :func:`os.cpu_count` for None.
+
+    Parameters
+    ----------
+    workers : int or None
+        Local worker processes, >= 1; None: one per CPU.
+
+    Returns
+    -------
+    int
+        The number of workers.
 
     Raises
     ------

@@ -172,13 +172,25 @@ JOINT_CONTROLLERS: Sequence[str] = _JointControllers()
 
 
 def sections() -> dict[str, type]:
-    """Every section of the schema: :data:`SECTIONS` and each controller's own."""
+    """Every section of the schema: :data:`SECTIONS` and each controller's own.
+
+    Returns
+    -------
+    dict of str to type
+        The config dataclass of each section, by table name.
+    """
     own = {e.section: e.config for e in CONTROLLERS.values() if e.config is not None}
     return {**SECTIONS, **own}
 
 
 def registered_choices() -> dict[str, tuple[str, ...]]:
-    """The valid values of the keys that name a registry table, by dotted path."""
+    """The valid values of the keys that name a registry table, by dotted path.
+
+    Returns
+    -------
+    dict of str to tuple of str
+        ``controller``, ``disturbance.kind`` and ``gait.kind`` -> the registered names.
+    """
     return {
         "controller": tuple(CONTROLLERS),
         "disturbance.kind": tuple(DISTURBANCES),
@@ -245,6 +257,11 @@ def register_controller(
 
 def unregister_controller(name: str) -> None:
     """Remove the controller ``name`` (and its section's keys) from the registry.
+
+    Parameters
+    ----------
+    name : str
+        A registered controller's name.
 
     Raises
     ------

@@ -59,6 +59,9 @@ class Scenario:
         Value of every key in :data:`uwsnake.experiments.schema.SCHEMA` by dotted path.
     explicit : frozenset of str
         The keys the scenario (or an override) set explicitly.
+    _sections : dict of str to object, optional
+        Internal: typed tables :meth:`with_values` carries over (the rest are built from
+        ``values``); leave it out.
 
     Notes
     -----
@@ -83,7 +86,23 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, table: dict) -> Scenario:
-        """Validate a nested TOML-like table."""
+        """Validate a nested TOML-like table.
+
+        Parameters
+        ----------
+        table : dict
+            Nested tables of keys as TOML reads them (``{"gait": {"amplitude": 0.4}}``).
+
+        Returns
+        -------
+        Scenario
+            The scenario, every key not in ``table`` at its default.
+
+        Raises
+        ------
+        ScenarioError
+            For an unknown key, a wrong type or a value out of range.
+        """
         flat = flatten(table)
         values = {path: key.default for path, key in SCHEMA.items()}
         for path, value in flat.items():
@@ -96,6 +115,16 @@ class Scenario:
 
     def section(self, name: str) -> Any:
         """The typed config of the table ``name`` (``""``: the top-level keys).
+
+        Parameters
+        ----------
+        name : str
+            The table's name, e.g. ``"gait"`` or ``"l1"``.
+
+        Returns
+        -------
+        object
+            The table's frozen config dataclass (e.g. :class:`~uwsnake.experiments.config.GaitConfig`).
 
         Raises
         ------
@@ -124,13 +153,39 @@ class Scenario:
 
         Equal to ``with_overrides(values)``; only the tables of ``values`` are typed again
         (a sweep makes a scenario per sample).
+
+        Parameters
+        ----------
+        values : dict of str to object
+            Validated values by dotted path.
+
+        Returns
+        -------
+        Scenario
+            The new scenario.
         """
         tables = {path.rpartition(".")[0] for path in values}
         known = {name: typed for name, typed in self._sections.items() if name not in tables}
         return Scenario({**self.values, **values}, self.explicit | frozenset(values), known)
 
     def with_overrides(self, overrides: Sequence[str] | dict[str, Any]) -> Scenario:
-        """Return a copy with ``key=value`` strings (or a dict of paths) applied."""
+        """Return a copy with ``key=value`` strings (or a dict of paths) applied.
+
+        Parameters
+        ----------
+        overrides : sequence of str or dict of str to object
+            ``"key=value"`` strings (``--set``) or values by dotted path.
+
+        Returns
+        -------
+        Scenario
+            The new scenario, validated again.
+
+        Raises
+        ------
+        ScenarioError
+            For an unknown key (with the closest valid one) or a bad value.
+        """
         items = (
             overrides.items() if isinstance(overrides, dict) else map(parse_override, overrides)
         )
@@ -146,7 +201,19 @@ class Scenario:
         return Scenario.from_dict(table)
 
     def to_dict(self, explicit_only: bool = True) -> dict:
-        """Nested table of the (explicit) keys, suitable for TOML."""
+        """Nested table of the (explicit) keys, suitable for TOML.
+
+        Parameters
+        ----------
+        explicit_only : bool, optional
+            Only the explicitly set keys (default True); False: every key. Unset keys (``None``)
+            are left out.
+
+        Returns
+        -------
+        dict
+            Nested tables of keys by path component.
+        """
         table: dict = {}
         for path in sorted(self.explicit if explicit_only else self.values):
             value = self.values[path]
@@ -167,6 +234,11 @@ class Scenario:
         (:data:`~uwsnake.experiments.registry.CONTROLLERS`) and the tables of the controllers
         it wraps (each entry's ``wraps``): ``orientation_l1`` reads ``l1``; ``heading_p`` the
         ``orientation`` schedule and ``heading.joint``'s; ``los`` ``los.direction``'s.
+
+        Returns
+        -------
+        frozenset of str
+            The table names (``""`` for the top-level keys).
         """
         used = set(SECTIONS)
         name, outermost = self.controller, True
@@ -182,7 +254,13 @@ class Scenario:
         return frozenset(used)
 
     def settings_text(self) -> str:
-        """The keys this scenario sets (its name and description left out), as one line."""
+        """The keys this scenario sets (its name and description left out), as one line.
+
+        Returns
+        -------
+        str
+            ``"the scenario sets key=value, ..."`` (or ``"... sets no keys"``).
+        """
         shown = [
             f"{path}={self[path]!r}"
             for path in sorted(self.explicit)
@@ -197,6 +275,16 @@ class Scenario:
         tables left out are those of controllers the run does not use, at their defaults
         unless the scenario set them. ``every_section=True`` writes every table (``uwsnake
         show``, the identity of a sweep).
+
+        Parameters
+        ----------
+        every_section : bool, optional
+            Keyword-only. Write every table (default False: only :meth:`used_sections`).
+
+        Returns
+        -------
+        str
+            The TOML text.
         """
         table = self.to_dict(explicit_only=False)
         if not every_section:
@@ -211,6 +299,16 @@ class Scenario:
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a built-in scenario by name or a TOML file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name of :func:`~uwsnake.experiments.builtin.builtin_names`, or a ``.toml`` file.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
 
     Raises
     ------

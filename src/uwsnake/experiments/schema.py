@@ -65,7 +65,26 @@ SCHEMA: Mapping[str, Key] = _Schema()
 
 
 def flatten(table: dict, prefix: str = "") -> dict[str, object]:
-    """Flatten nested TOML tables into dotted paths, checking every path against the schema."""
+    """Flatten nested TOML tables into dotted paths, checking every path against the schema.
+
+    Parameters
+    ----------
+    table : dict
+        Nested tables of keys (as TOML reads them).
+    prefix : str, optional
+        The dotted path of ``table`` itself, with a trailing dot; default ``""`` (the top).
+
+    Returns
+    -------
+    dict of str to object
+        The values by dotted path (``"gait.amplitude"``), not yet validated.
+
+    Raises
+    ------
+    ScenarioError
+        For a path that is not a key of the schema (with the closest one), or a table where
+        a key is expected.
+    """
     flat: dict[str, object] = {}
     for name, value in table.items():
         path = f"{prefix}{name}"
@@ -104,7 +123,23 @@ def _unknown(path: str) -> str:
 
 
 def parse_override(text: str) -> tuple[str, object]:
-    """Parse a ``--set key=value`` override; the value is read as a TOML value or a string."""
+    """Parse a ``--set key=value`` override; the value is read as a TOML value or a string.
+
+    Parameters
+    ----------
+    text : str
+        ``"key=value"``, e.g. ``"gait.amplitude=pi/8"``.
+
+    Returns
+    -------
+    tuple of (str, object)
+        The dotted path and the value (not yet validated).
+
+    Raises
+    ------
+    ScenarioError
+        Without ``=``, or for an unknown key (with the closest one).
+    """
     if "=" not in text:
         raise ScenarioError(f"--set {text!r} must look like key=value (e.g. gait.amplitude=pi/8)")
     path, raw = (part.strip() for part in text.split("=", 1))
@@ -118,7 +153,13 @@ def parse_override(text: str) -> tuple[str, object]:
 
 
 def schema_markdown() -> str:
-    """Return the Markdown table of every scenario key (kept in ``docs/scenarios.md``)."""
+    """Return the Markdown table of every scenario key (kept in ``docs/scenarios.md``).
+
+    Returns
+    -------
+    str
+        The table: key, type, unit, default and description (with the range), a row a key.
+    """
     lines = ["| key | type | unit | default | description |", "|---|---|---|---|---|"]
     for path in sorted(SCHEMA):
         key = SCHEMA[path]

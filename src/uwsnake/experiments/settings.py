@@ -55,6 +55,8 @@ class Key:
         One line for ``docs/scenarios.md`` and ``uwsnake show``.
     minimum, maximum : float, optional
         Inclusive bounds; ``positive`` makes the lower bound exclusive at 0.
+    positive : bool
+        Values must be > 0.
     choices : tuple of str, optional
         Valid values of a ``"str"`` key.
     size : int
@@ -77,7 +79,19 @@ class Key:
     check: Callable[[str], str | None] | None = field(default=None, compare=False, repr=False)
 
     def validate(self, value: object) -> object:
-        """Return ``value`` converted to this key's type, or raise :class:`ScenarioError`."""
+        """Return ``value`` converted to this key's type, or raise :class:`ScenarioError`.
+
+        Parameters
+        ----------
+        value : object
+            The value as TOML or ``--set`` gives it (``None``: unset); a float key also takes a
+            string of arithmetic on ``pi`` (:func:`parse_number`).
+
+        Returns
+        -------
+        object
+            The value as the key's type (a list of float for a vector), or ``None``.
+        """
         if value is None:
             return None
         if self.kind == "vector":
@@ -111,7 +125,13 @@ class Key:
         return value
 
     def bounds(self) -> list[str]:
-        """The key's range as text (``["> 0", "<= 0.99"]``; empty when unbounded)."""
+        """The key's range as text (``["> 0", "<= 0.99"]``; empty when unbounded).
+
+        Returns
+        -------
+        list of str
+            The bounds, lower first.
+        """
         text = ["> 0"] if self.positive else []
         if self.minimum is not None:
             text.append(f">= {self.minimum:g}")
@@ -159,7 +179,24 @@ _OPERATORS = {
 
 
 def parse_number(text: str) -> float:
-    """Evaluate arithmetic on numbers and ``pi`` (``"pi/8"``, ``"0.3*pi"``, ``"-1e-3"``)."""
+    """Evaluate arithmetic on numbers and ``pi`` (``"pi/8"``, ``"0.3*pi"``, ``"-1e-3"``).
+
+    Parameters
+    ----------
+    text : str
+        The expression: numbers, ``pi``, ``+ - * / **`` and parentheses.
+
+    Returns
+    -------
+    float
+        Its value.
+
+    Raises
+    ------
+    ValueError
+        For anything else, an expression over :data:`MAX_EXPRESSION_LENGTH` characters, or a
+        complex result.
+    """
 
     def evaluate(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
@@ -223,6 +260,8 @@ def setting(
         The TOML key when it differs from the field name (``lambda`` is a Python keyword).
     minimum, maximum : float, optional
         Inclusive bounds; ``positive`` makes the lower bound exclusive at 0.
+    positive : bool, optional
+        Values must be > 0; default False.
     choices : tuple of str, optional
         Valid values of a string field.
     size : int
@@ -334,6 +373,20 @@ def section_config(config: type, section: str, values: Mapping[str, object]) -> 
     """Build the frozen ``config`` section from validated ``values`` (by dotted path).
 
     Vectors become tuples; the values are not checked again (:meth:`Key.validate` did).
+
+    Parameters
+    ----------
+    config : type
+        A dataclass whose fields are declared with :func:`setting`.
+    section : str
+        The TOML table (``"gait"``); ``""`` for the top-level keys.
+    values : mapping of str to object
+        Validated values by dotted path (every key of the section).
+
+    Returns
+    -------
+    object
+        The ``config`` instance.
     """
     fields = {}
     for item in _settings(config):

@@ -143,8 +143,15 @@ def evaluate_points(
         Per run, its values by key (validated here by the schema first).
     first_index : int
         The ``index`` of the first row.
-    workers, scheduler, connect_timeout, batch_size
-        As :func:`run_sweep`.
+    workers : int, optional
+        Keyword-only. Local worker processes (default: all cores).
+    scheduler : str, optional
+        Keyword-only. Dask distributed scheduler address; the runs go to its cluster.
+    connect_timeout : float
+        Keyword-only. Seconds to wait for the scheduler; default 10.
+    batch_size : int
+        Keyword-only. Most runs per parallel task (>= 1), as in :func:`run_sweep`;
+        default 25.
 
     Returns
     -------
@@ -259,6 +266,7 @@ def run_sweep(
     Returns
     -------
     SweepResult
+        The rows by sample index, their summary and where they were written.
 
     Raises
     ------
