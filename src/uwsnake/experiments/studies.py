@@ -110,6 +110,11 @@ def write_study(
         Keyword-only. The table's columns (default: the sample-time study's).
     figure : matplotlib.figure.Figure, optional
         Keyword-only. The figure (default: the sample-time study's figure of ``rows``).
+
+    Returns
+    -------
+    Path
+        The results directory.
     """
     out = ensure_directory(out_dir)
     columns = ["law", "sample_time", "diverged", *STUDY_METRICS] if columns is None else columns

@@ -123,7 +123,13 @@ class Factor:
         return self.kind == "grid"
 
     def spec(self) -> str:
-        """The factor as ``--vary`` spells it."""
+        """The factor as ``--vary`` spells it.
+
+        Returns
+        -------
+        str
+            ``key=a,b,c`` for a grid, ``key=name(p1,p2)`` for a distribution.
+        """
         if self.is_grid:
             return f"{self.key}=" + ",".join(_text(v) for v in self.parameters)
         return f"{self.key}={self.kind}(" + ",".join(_text(v) for v in self.parameters) + ")"
@@ -179,6 +185,7 @@ def parse_factor(text: str) -> Factor:
     Returns
     -------
     Factor
+        The key, the kind (``"grid"`` or a distribution's name) and its parameters.
 
     Raises
     ------
@@ -294,7 +301,13 @@ class Design:
         return len(self._grid) * self.draws
 
     def keys(self) -> list[str]:
-        """The varied keys, in the order given."""
+        """The varied keys, in the order given.
+
+        Returns
+        -------
+        list of str
+            The factors' dotted paths.
+        """
         return [factor.key for factor in self.factors]
 
     def unit_points(self, seed: int) -> np.ndarray:
@@ -304,6 +317,12 @@ class Design:
         ----------
         seed : int
             The sweep's seed (>= 0).
+
+        Returns
+        -------
+        numpy.ndarray
+            Points in [0, 1), shape ``(draws, len(drawn_factors))``; ``(1, 0)`` when nothing is
+            drawn.
         """
         from scipy.stats import qmc
 
@@ -337,6 +356,11 @@ class Design:
         ----------
         seed : int
             The sweep's seed (>= 0).
+
+        Returns
+        -------
+        list of dict
+            Per sample, its values by dotted path (the grid's and the drawn keys').
         """
         unit = self.unit_points(seed)
         columns = [factor.transform(unit[:, k]) for k, factor in enumerate(self.drawn_factors)]
@@ -355,7 +379,13 @@ class Design:
         ]
 
     def describe(self) -> list[str]:
-        """The design as Markdown bullet lines."""
+        """The design as Markdown bullet lines.
+
+        Returns
+        -------
+        list of str
+            A line per factor, then how the draws and the grid are made.
+        """
         lines = [f"- {factor.spec()}" for factor in self.factors]
         if self.drawn_factors:
             how = {
@@ -372,7 +402,13 @@ class Design:
         return lines
 
     def to_json(self) -> dict:
-        """The design as ``sweep.json`` records it (:meth:`from_json` reads it back)."""
+        """The design as ``sweep.json`` records it (:meth:`from_json` reads it back).
+
+        Returns
+        -------
+        dict
+            ``method``, ``samples``, ``sensitivity``, ``factors``, ``spec`` and ``size``.
+        """
         return {
             "method": self.method,
             "samples": self.samples,
@@ -387,7 +423,18 @@ class Design:
 
     @classmethod
     def from_json(cls, table: dict) -> Design:
-        """The design :meth:`to_json` wrote."""
+        """The design :meth:`to_json` wrote.
+
+        Parameters
+        ----------
+        table : dict
+            The ``design`` entry of ``sweep.json`` (:meth:`to_json`).
+
+        Returns
+        -------
+        Design
+            The design it records.
+        """
         factors = tuple(
             Factor(f["key"], f["kind"], tuple(f["parameters"])) for f in table["factors"]
         )

@@ -47,7 +47,13 @@ class Distribution:
         return self.added_mass_sigma > 0
 
     def describe(self) -> list[str]:
-        """Return the distribution as Markdown bullet lines."""
+        """Return the distribution as Markdown bullet lines.
+
+        Returns
+        -------
+        list of str
+            A line per perturbed quantity, then how each sample is seeded.
+        """
         lines = [
             f"- plant drag family (c_t, c_n, c_t2, c_n2, lambda2, lambda3) scaled by "
             f"exp({self.drag_sigma:g} z), z ~ N(0, 1) (`plant.drag_scale`)",
@@ -116,6 +122,20 @@ def sample_scenario(scenario: Scenario, sample: dict) -> Scenario:
     The same scenario as ``scenario.with_overrides(...)`` of the perturbed keys, made by
     validating only those keys and typing only their tables
     (:meth:`~uwsnake.experiments.scenario.Scenario.with_values`): the rest is done already.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The sweep's scenario, overrides applied.
+    sample : dict
+        One sample of :func:`draw_sample`: ``seed``, ``drag_factor``,
+        ``added_mass_factor`` and ``current`` ((V_x, V_y) [m/s] or None).
+
+    Returns
+    -------
+    Scenario
+        The sample's scenario: ``seed`` replaced, ``plant.drag_scale`` and the added-mass
+        scale multiplied by the factors, ``robot.current`` set if drawn.
     """
     overrides = {
         "seed": sample["seed"],

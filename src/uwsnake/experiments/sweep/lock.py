@@ -72,7 +72,13 @@ class DirectoryLock:
         )
 
     def acquire(self) -> DirectoryLock:
-        """Take the lock (a stale one is taken over); return ``self``."""
+        """Take the lock (a stale one is taken over); return ``self``.
+
+        Returns
+        -------
+        DirectoryLock
+            ``self``, holding the lock.
+        """
         if fcntl is None:
             self._acquire_exclusive_create()
         else:

@@ -48,6 +48,17 @@ class SweepResult:
 class SweepInterrupted(RuntimeError):
     """A sweep stopped before its last sample; the finished ones are in the journal.
 
+    Parameters
+    ----------
+    done : int
+        Samples finished (journalled).
+    total : int
+        Samples asked for.
+    journal : Path or None
+        The journal holding them (None: a sweep that writes nothing).
+    cause : BaseException, optional
+        What stopped the sweep, named in the message unless it is a KeyboardInterrupt.
+
     Attributes
     ----------
     done, total : int

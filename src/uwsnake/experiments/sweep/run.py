@@ -83,7 +83,20 @@ def _task(task: tuple) -> list[dict]:
 
 
 def key_columns(key: str, value: object) -> dict:
-    """The ``samples.csv`` columns of a varied key: ``key``, or ``key[i]`` for a list."""
+    """The ``samples.csv`` columns of a varied key: ``key``, or ``key[i]`` for a list.
+
+    Parameters
+    ----------
+    key : str
+        The varied key's dotted path.
+    value : object
+        Its value in one sample (a list for a vector key).
+
+    Returns
+    -------
+    dict
+        The column names and their values.
+    """
     if isinstance(value, list | tuple):
         return {f"{key}[{i}]": entry for i, entry in enumerate(value)}
     return {key: value}
@@ -115,6 +128,20 @@ def balanced_chunks(indices: list[int], batch_size: int, workers: int) -> list[l
     The number of chunks is the least multiple of ``workers`` that keeps them within
     ``batch_size`` (or one per index, if fewer), so every worker gets as many chunks of
     about the same size and each chunk is one compiled batch.
+
+    Parameters
+    ----------
+    indices : list of int
+        The sample indices to run, in order.
+    batch_size : int
+        Most indices per chunk (>= 1).
+    workers : int
+        Worker processes (>= 1).
+
+    Returns
+    -------
+    list of list of int
+        The chunks, in order; their sizes differ by at most one.
     """
     count = -(-len(indices) // batch_size)
     count = min(len(indices), -(-count // workers) * workers)

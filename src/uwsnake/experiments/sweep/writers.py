@@ -39,6 +39,16 @@ def sample_columns(result: SweepResult) -> list[str]:
 
     A design's: ``index``, ``seed``, a column per varied key (``key[i]`` per entry of a
     list), ``diverged``, ``diverged_at``, ``simulated`` and the metrics.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep.
+
+    Returns
+    -------
+    list of str
+        The column names, in order.
     """
     if "design" not in result.config or not result.rows:
         return list(SAMPLE_COLUMNS)
@@ -67,14 +77,35 @@ def _cell(value) -> str:
 
 
 def format_number(value) -> str:
-    """Return ``value`` for a report: floats to 4 significant digits (``nan`` if not finite)."""
+    """Return ``value`` for a report: floats to 4 significant digits (``nan`` if not finite).
+
+    Parameters
+    ----------
+    value : object
+        A cell of a row (float, int, bool or str).
+
+    Returns
+    -------
+    str
+        The text of the cell.
+    """
     if isinstance(value, float):
         return f"{value:.4g}" if math.isfinite(value) else "nan"
     return str(value)
 
 
 def write_csv(path: Path, rows: Sequence[dict], columns: Sequence[str]) -> None:
-    """Write ``rows`` as CSV atomically (floats exactly, as Python's ``repr``)."""
+    """Write ``rows`` as CSV atomically (floats exactly, as Python's ``repr``).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write.
+    rows : sequence of dict
+        The rows; a column a row lacks is written ``None``.
+    columns : sequence of str
+        The header, in order.
+    """
     with atomic_write(path) as handle:
         handle.write(",".join(columns) + "\n")
         for row in rows:
