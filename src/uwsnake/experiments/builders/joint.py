@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import textwrap
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -56,14 +57,33 @@ __all__ = [
 
 @dataclass(frozen=True)
 class PDConfig:
-    """``pd.*``: decentralised PD joint control (:class:`~uwsnake.control.pd.JointPD`)."""
+    """``pd.*``: decentralised PD joint control (:class:`~uwsnake.control.pd.JointPD`).
+
+    Attributes
+    ----------
+    proportional_gain : float
+        PD gain k_p [N m/rad]; default 1.5.
+    derivative_gain : float
+        PD gain k_d [N m s/rad]; default 0.05.
+    """
 
     proportional_gain: float = setting(DEFAULT_PD_GAINS[0], "N m/rad", "PD gain k_p", minimum=0.0)
     derivative_gain: float = setting(DEFAULT_PD_GAINS[1], "N m s/rad", "PD gain k_d", minimum=0.0)
 
 
 def actuator_model_setting(effect: str):
-    """The ``<section>.actuator_model`` field: the controller knows its actuators (``effect``)."""
+    """The ``<section>.actuator_model`` field: the controller knows its actuators (``effect``).
+
+    Parameters
+    ----------
+    effect : str
+        What the design does with the actuators, the end of the key's doc.
+
+    Returns
+    -------
+    dataclasses.Field
+        A :func:`~uwsnake.experiments.settings.setting` of a bool, default True.
+    """
     return setting(
         True,
         "-",
@@ -126,6 +146,36 @@ class L1Config:
     )
 
 
+def _default_text(value: object) -> str:
+    if isinstance(value, tuple):
+        return "(" + ", ".join(f"{entry:g}" for entry in value) + ")"
+    if isinstance(value, str):
+        return f'``"{value}"``'
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _attributes_doc(config: type) -> str:
+    """The numpydoc Attributes section of ``config``'s fields, from their :func:`setting`."""
+    hints = typing.get_type_hints(config)
+    lines = ["", "", "Attributes", "----------"]
+    for item in dataclasses.fields(config):
+        hint = hints[item.name]
+        kind = hint.__name__ if isinstance(hint, type) else str(hint)
+        kind = re.sub(r"tuple\[(\w+), \.\.\.\]", r"tuple of \1", kind).replace(" | ", " or ")
+        unit = item.metadata["unit"]
+        unit = f" [{unit}]" if unit != "-" else ""
+        default = "unset" if item.default is None else f"default {_default_text(item.default)}"
+        text = f"{item.metadata['doc']}{unit}; {default}."
+        lines += [
+            f"{item.name} : {kind}",
+            textwrap.fill(text, 88, initial_indent="    ", subsequent_indent="    "),
+        ]
+    return "\n".join(lines) + "\n"
+
+
+L1Config.__doc__ += _attributes_doc(L1Config)
+
+
 def _with_defaults(config: type, name: str, doc: str, **defaults: object) -> type:
     """``config`` as a new frozen dataclass ``name`` whose fields have other ``defaults``."""
     hints = typing.get_type_hints(config)
@@ -142,7 +192,8 @@ def _with_defaults(config: type, name: str, doc: str, **defaults: object) -> typ
     if defaults:
         raise ValueError(f"{sorted(defaults)} are not fields of {config.__name__}")
     made = dataclasses.make_dataclass(name, fields, frozen=True)
-    made.__module__, made.__doc__ = __name__, doc
+    made.__module__ = __name__
+    made.__doc__ = doc + _attributes_doc(made)
     return made
 
 
@@ -193,6 +244,7 @@ def component_error(
     Returns
     -------
     ScenarioError
+        The error to raise (``from None``), its message in scenario keys.
     """
     text = str(error)
     name = re.match(r"[A-Za-z_]\w*", text)
@@ -217,6 +269,16 @@ def design_model(scenario, nominal: SnakeParams) -> SimplifiedModel:
         The scenario.
     nominal : SnakeParams
         The design robot.
+
+    Returns
+    -------
+    SimplifiedModel
+        The :class:`~uwsnake.models.simplified.SimplifiedModel` every design uses.
+
+    Raises
+    ------
+    ScenarioError
+        If the model refuses the robot or ``design.v_ref``.
     """
     try:
         return SimplifiedModel(nominal, v_ref=scenario.design.v_ref)
@@ -239,6 +301,7 @@ def build_pd(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The controller (:class:`~uwsnake.control.pd.JointPD`); no other part.
     """
     config = scenario.pd
     try:
@@ -298,6 +361,11 @@ def actuator_model(scenario, n_joints: int, *, enabled: bool = True) -> Actuator
         Number of joints n - 1.
     enabled : bool
         Keyword-only. The section's ``actuator_model`` key.
+
+    Returns
+    -------
+    ActuatorModel or None
+        The :class:`~uwsnake.control.actuator_model.ActuatorModel` of the limits and delay.
     """
     simulation = scenario.simulation
     limits = (simulation.torque_limit, simulation.torque_rate_limit, simulation.actuator_delay)
@@ -329,6 +397,8 @@ def build_l1(scenario, context: BuildContext, *, section: str = "l1") -> Control
     Returns
     -------
     ControllerParts
+        The :class:`~uwsnake.control.joint_l1.JointL1Controller`, with the ideal signals of
+        eq. (12) as post-processing on a paper-case run.
     """
     config = getattr(scenario, section)
     model = design_model(scenario, context.nominal)
@@ -382,5 +452,10 @@ def paper_case_disturbance(scenario, nominal: SnakeParams, *, case: int) -> Pape
         The design robot, whose simplified model the disturbance is written in.
     case : int
         Keyword-only. 1, 2 or 3.
+
+    Returns
+    -------
+    PaperCaseDisturbance
+        The :class:`~uwsnake.sim.paper_cases.PaperCaseDisturbance` of ``case``.
     """
     return PaperCaseDisturbance(case, design_model(scenario, nominal))
