@@ -15,6 +15,8 @@ import dataclasses
 import difflib
 import math
 import operator
+import re
+import textwrap
 import types
 import typing
 from collections.abc import Callable, Mapping, Sequence
@@ -26,6 +28,7 @@ __all__ = [
     "MAX_EXPRESSION_LENGTH",
     "Key",
     "ScenarioError",
+    "attributes_doc",
     "parse_number",
     "section_config",
     "section_keys",
@@ -393,3 +396,45 @@ def section_config(config: type, section: str, values: Mapping[str, object]) -> 
         value = values[_path(section, item)]
         fields[item.name] = tuple(value) if isinstance(value, list) else value
     return config(**fields)
+
+
+def _default_text(value: object) -> str:
+    if isinstance(value, tuple):
+        comma = "," if len(value) == 1 else ""
+        return "(" + ", ".join(f"{entry:g}" for entry in value) + comma + ")"
+    if isinstance(value, str):
+        return f'``"{value}"``'
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def attributes_doc(config: type) -> str:
+    """The numpydoc Attributes section of a config dataclass, from its fields' settings.
+
+    A section class appends it to its docstring (``Config.__doc__ += attributes_doc(Config)``)
+    so that its documentation and the schema (:func:`section_keys`) come from one place.
+
+    Parameters
+    ----------
+    config : type
+        A dataclass whose fields are declared with :func:`setting`.
+
+    Returns
+    -------
+    str
+        Two newlines, then the section: per field its type, doc, unit and default.
+    """
+    hints = typing.get_type_hints(config)
+    lines = ["", "", "Attributes", "----------"]
+    for item in dataclasses.fields(config):
+        hint = hints[item.name]
+        kind = hint.__name__ if isinstance(hint, type) else str(hint)
+        kind = re.sub(r"tuple\[(\w+), \.\.\.\]", r"tuple of \1", kind).replace(" | ", " or ")
+        unit = item.metadata["unit"]
+        unit = f" [{unit}]" if unit != "-" else ""
+        default = "unset" if item.default is None else f"default {_default_text(item.default)}"
+        text = f"{item.metadata['doc']}{unit}; {default}."
+        lines += [
+            f"{item.name} : {kind}",
+            textwrap.fill(text, 88, initial_indent="    ", subsequent_indent="    "),
+        ]
+    return "\n".join(lines) + "\n"

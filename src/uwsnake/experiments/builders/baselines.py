@@ -33,7 +33,7 @@ from uwsnake.experiments.builders.joint import (
     design_model,
 )
 from uwsnake.experiments.parts import BuildContext, ControllerParts
-from uwsnake.experiments.settings import setting
+from uwsnake.experiments.settings import attributes_doc, setting
 from uwsnake.validation import MAX_SCALE
 
 __all__ = [
@@ -64,6 +64,9 @@ class ComputedTorqueConfig:
         maximum=MAX_SCALE,  # K_d = 2 zeta w stays finite
     )
     actuator_model: bool = actuator_model_setting("the law itself is static")
+
+
+ComputedTorqueConfig.__doc__ += attributes_doc(ComputedTorqueConfig)
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,9 @@ class MRACConfig:
     )
 
 
+MRACConfig.__doc__ += attributes_doc(MRACConfig)
+
+
 @dataclass(frozen=True)
 class SlidingModeConfig:
     """``sliding_mode.*``: boundary-layer sliding-mode control."""
@@ -143,6 +149,9 @@ class SlidingModeConfig:
         positive=True,
     )
     actuator_model: bool = actuator_model_setting("the law itself is static")
+
+
+SlidingModeConfig.__doc__ += attributes_doc(SlidingModeConfig)
 
 
 #: Constructor arguments whose scenario key is not ``<table>.<argument>``.
@@ -187,6 +196,7 @@ def build_computed_torque(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The controller, designed on the nominal simplified model; no other part.
     """
     config = scenario.computed_torque
     return _build_joint_controller(
@@ -212,6 +222,7 @@ def build_mrac(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The controller, designed on the nominal simplified model; no other part.
     """
     config = scenario.mrac
     return _build_joint_controller(
@@ -243,6 +254,7 @@ def build_sliding_mode(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The controller, designed on the nominal simplified model; no other part.
     """
     config = scenario.sliding_mode
     return _build_joint_controller(

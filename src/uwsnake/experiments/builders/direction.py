@@ -45,7 +45,7 @@ from uwsnake.control.orientation import (
 )
 from uwsnake.experiments.builders.joint import DESIGN_KEYS, build_l1, build_pd, component_error
 from uwsnake.experiments.parts import BuildContext, ControllerParts
-from uwsnake.experiments.settings import ScenarioError, setting
+from uwsnake.experiments.settings import ScenarioError, attributes_doc, setting
 from uwsnake.references.guidance import StraightLineLOS, WaypointLOS
 from uwsnake.references.heading import HeadingSchedule
 from uwsnake.sim.result import Result
@@ -97,6 +97,9 @@ class OrientationConfig:
     )
 
 
+OrientationConfig.__doc__ += attributes_doc(OrientationConfig)
+
+
 @dataclass(frozen=True)
 class HeadingConfig:
     """``heading.*``: the proportional heading law on the gait offset (Sec. 4.2)."""
@@ -109,6 +112,9 @@ class HeadingConfig:
     )
     gamma_max: float = setting(DEFAULT_GAMMA_MAX, "rad", "clip |gamma|", positive=True)
     joint: str = setting("pd", "-", "joint controller under the heading law", choices=("pd", "l1"))
+
+
+HeadingConfig.__doc__ += attributes_doc(HeadingConfig)
 
 
 @dataclass(frozen=True)
@@ -132,6 +138,9 @@ class LOSConfig:
     acceptance_radius: float = setting(1.0, "m", "circle of acceptance R", positive=True)
     waypoints_x: tuple[float, ...] | None = setting(None, "m", "waypoint x coordinates")
     waypoints_y: tuple[float, ...] | None = setting(None, "m", "waypoint y coordinates")
+
+
+LOSConfig.__doc__ += attributes_doc(LOSConfig)
 
 
 #: The joint builders ``heading.joint`` chooses from.
@@ -251,6 +260,8 @@ def build_orientation(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The orientation L1 controller, the heading schedule as its reference, and the
+        direction figures and metrics (:func:`extra_metrics`).
     """
     parts = _orientation(scenario, context)
     return _run_outputs(scenario, parts, reference=_schedule(scenario, context.reference))
@@ -269,6 +280,8 @@ def build_heading(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The heading controller over its joint controller, the heading schedule as its
+        reference, and the direction figures and metrics (:func:`extra_metrics`).
     """
     parts = _heading(scenario, context)
     return _run_outputs(scenario, parts, reference=_schedule(scenario, context.reference))
@@ -287,6 +300,8 @@ def build_los(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The LOS-guided direction controller, and the direction figures and metrics
+        (:func:`extra_metrics`).
     """
     config = scenario.los
     build = {"orientation_l1": _orientation, "heading_p": _heading}[config.direction]
@@ -386,6 +401,11 @@ def extra_metrics(result: Result, scenario) -> dict[str, float]:
         The run.
     scenario : Scenario
         The scenario.
+
+    Returns
+    -------
+    dict of str to float
+        The metrics of ``los_metrics`` or ``window_metrics`` by name; empty otherwise.
     """
     period = 2.0 * math.pi / scenario.gait.frequency
     if scenario.controller == "los":

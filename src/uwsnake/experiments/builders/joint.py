@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import textwrap
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -34,7 +33,7 @@ from uwsnake.control.joint_l1 import (
 )
 from uwsnake.control.pd import DEFAULT_PD_GAINS, JointPD
 from uwsnake.experiments.parts import BuildContext, ControllerParts
-from uwsnake.experiments.settings import ScenarioError, setting
+from uwsnake.experiments.settings import ScenarioError, attributes_doc, setting
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
 from uwsnake.sim.paper_cases import PaperCaseDisturbance, ideal_signals
@@ -146,34 +145,7 @@ class L1Config:
     )
 
 
-def _default_text(value: object) -> str:
-    if isinstance(value, tuple):
-        return "(" + ", ".join(f"{entry:g}" for entry in value) + ")"
-    if isinstance(value, str):
-        return f'``"{value}"``'
-    return f"{value:g}" if isinstance(value, float) else str(value)
-
-
-def _attributes_doc(config: type) -> str:
-    """The numpydoc Attributes section of ``config``'s fields, from their :func:`setting`."""
-    hints = typing.get_type_hints(config)
-    lines = ["", "", "Attributes", "----------"]
-    for item in dataclasses.fields(config):
-        hint = hints[item.name]
-        kind = hint.__name__ if isinstance(hint, type) else str(hint)
-        kind = re.sub(r"tuple\[(\w+), \.\.\.\]", r"tuple of \1", kind).replace(" | ", " or ")
-        unit = item.metadata["unit"]
-        unit = f" [{unit}]" if unit != "-" else ""
-        default = "unset" if item.default is None else f"default {_default_text(item.default)}"
-        text = f"{item.metadata['doc']}{unit}; {default}."
-        lines += [
-            f"{item.name} : {kind}",
-            textwrap.fill(text, 88, initial_indent="    ", subsequent_indent="    "),
-        ]
-    return "\n".join(lines) + "\n"
-
-
-L1Config.__doc__ += _attributes_doc(L1Config)
+L1Config.__doc__ += attributes_doc(L1Config)
 
 
 def _with_defaults(config: type, name: str, doc: str, **defaults: object) -> type:
@@ -193,7 +165,7 @@ def _with_defaults(config: type, name: str, doc: str, **defaults: object) -> typ
         raise ValueError(f"{sorted(defaults)} are not fields of {config.__name__}")
     made = dataclasses.make_dataclass(name, fields, frozen=True)
     made.__module__ = __name__
-    made.__doc__ = doc + _attributes_doc(made)
+    made.__doc__ = doc + attributes_doc(made)
     return made
 
 
