@@ -33,7 +33,8 @@ def command(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit status: 0 once the run directory is written, 3 if the run diverged, 130 if interrupted.
+        The exit status: 0 once the run directory is written, 3 if the run diverged,
+        130 if interrupted.
     """
     start, known = time.perf_counter(), {}
     try:

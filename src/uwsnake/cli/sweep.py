@@ -34,7 +34,8 @@ def command(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit status: 0 once the sweep is written, 1 if it stopped on an error, 130 if interrupted.
+        The exit status: 0 once the sweep is written, 1 if it stopped on an error,
+        130 if interrupted.
     """
     scenario = load_scenario(args.scenario)
     if args.set:

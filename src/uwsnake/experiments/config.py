@@ -92,7 +92,7 @@ def _coefficient_key(item: Coefficient) -> tuple[str, object, object]:
     return item.name, float | None, setting(None, item.unit, doc, minimum=0.0)
 
 
-_ROBOT_DOC = """``robot.*``: the design robot (:class:`~uwsnake.params.SnakeParams`; unset: preset).
+_ROBOT_DOC = """``robot.*``: the design robot (:class:`~uwsnake.params.SnakeParams`).
 
 Attributes
 ----------

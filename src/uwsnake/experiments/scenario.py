@@ -124,7 +124,8 @@ class Scenario:
         Returns
         -------
         object
-            The table's frozen config dataclass (e.g. :class:`~uwsnake.experiments.config.GaitConfig`).
+            The table's frozen config dataclass, e.g.
+            :class:`~uwsnake.experiments.config.GaitConfig`.
 
         Raises
         ------
