@@ -7,34 +7,7 @@ memory). :func:`check_budget` refuses a run whose estimate exceeds a budget with
 :class:`ScenarioError` that names the keys to change. The command line calls it before
 every run (``uwsnake run``, each sample of ``uwsnake sweep``, each run of ``uwsnake
 benchmark``); the limits come from ``--max-memory`` / ``--max-time`` or the environment
-variables :data:`MEMORY_ENV` / :data:`TIME_ENV`.
-
-The cost model, measured on the development machine (2 cores; a faster one shifts the time
-by a small factor, not the scaling):
-
-* one RK4 step of the compiled model: ``0.3 us + 0.105 us n`` (0.6 us at n = 3, 1.3 us at 9,
-  10.7 us at 100, 43 us at 400; the kernel is O(n), docs/model.md);
-* per sample, the plant: ``simulation.substeps`` RK4 steps (``"rk4"``); two RK4 steps'
-  worth for the default ``"adaptive"`` integrator (measured 1.8-2.5 on the paper's gait at
-  n = 9-100: about one Dormand-Prince step of six stages per sample); 1.5 ms + 60 RK4
-  steps for ``"solve_ivp"`` (0.2-1.3 ms measured at n = 9);
-* per sample, the controller update and the loop: ``50 us + 0.1 us n^2`` (measured 40-90
-  us at n = 9 to 0.2-0.8 ms at n = 100 for the PD, L1 and orientation L1 controllers; an
-  upper estimate for the compiled executor's linear controllers at small n);
-* the controller design on the simplified model: ``0.16 ms n^2`` (3.5 s at n = 150, 16 s at
-  300, 49 s at 600 for the joint L1);
-* memory: ``8 * 82 n`` bytes per recorded sample: the result (``22 n`` floats of state,
-  torques and references, up to ``10 (n - 1) + 8`` of controller signals), its
-  post-processing, metrics, files and figures; the growth of the peak resident memory per
-  sample, measured at n = 9 with figures, is 1.6 kB for the PD, 2.8 kB for orientation L1
-  and 5.5 kB for the L1 on paper Case 1 (3.0 kB without figures), the estimate 5.8 kB. Plus
-  ``8 * 450 n^2`` bytes for the model and the design (400-470 n^2 floats measured for the L1
-  at n = 150-600). The interpreter and libraries (about 0.3 GB) are not counted.
-* a run recorded on disk (``uwsnake run`` when the recording would pass
-  :data:`STREAM_BYTES`, or ``--stream``): memory for one window of post-processing
-  (:data:`~uwsnake.sim.result.WINDOW_ROWS` rows plus their warm-up) instead of every row;
-  disk ``8 * 16 n`` bytes per sample (136 floats a row measured for paper Case 1 at n = 9,
-  144 estimated), checked against the free space of the results' file system.
+variables :data:`MEMORY_ENV` / :data:`TIME_ENV`. The cost model and its measurements: docs/cli.md.
 """
 
 from __future__ import annotations
@@ -77,14 +50,14 @@ TIME_ENV = "UWSNAKE_MAX_TIME"
 #: Fraction of the physical memory a run may take by default.
 MEMORY_FRACTION = 0.5
 
-_RK4_SECONDS = (0.3e-6, 0.105e-6)  # a + b n (module docstring)
+_RK4_SECONDS = (0.3e-6, 0.105e-6)  # a + b n (docs/cli.md)
 _CONTROL_SECONDS = (50e-6, 0.1e-6)  # a + b n^2 per sample
 _ADAPTIVE_STEPS = 2.0  # RK4 steps' worth of work per sample
 _SOLVE_IVP_SECONDS, _SOLVE_IVP_STEPS = 1.5e-3, 60.0
 _DESIGN_SECONDS = 0.16e-3  # times n^2
 _FLOATS_PER_ROW = 82.0  # times n
 _MODEL_FLOATS = 450.0  # times n^2
-_DISK_FLOATS_PER_ROW = 16.0  # times n, a run recorded on disk (module docstring)
+_DISK_FLOATS_PER_ROW = 16.0  # times n, a run recorded on disk (docs/cli.md)
 _SAMPLE_BYTES = 4096.0  # a sweep's sample in memory: its row of metrics and parameters
 #: ``uwsnake run`` records a run on disk when its rows would take more memory than this [B].
 STREAM_BYTES = float(2**30)
@@ -101,20 +74,16 @@ class RunEstimate:
         Recorded samples, ``duration / sample_time + 1`` (``inf`` when that overflows).
     n_links : int
         Links of the robot.
-    row_bytes : float
-        Memory per recorded sample [B].
+    row_bytes, disk_row_bytes : float
+        Memory per recorded sample, and disk space per sample of a run recorded on disk [B].
     model_bytes : float
         Memory of the model and the controller design [B].
-    step_seconds : float
-        Wall time of one sample period [s].
-    design_seconds : float
-        Wall time of building the run [s].
+    step_seconds, design_seconds : float
+        Wall time of one sample period, and of building the run [s].
     streamed : bool
         The run is recorded on disk (:class:`uwsnake.sim.recorder.DiskStore`).
     resident_rows : float
         Rows held in memory at once (``inf``: all of them).
-    disk_row_bytes : float
-        Disk space per sample of a run recorded on disk [B].
     """
 
     rows: float
@@ -144,10 +113,19 @@ class RunEstimate:
 
 
 def estimate_run(scenario, *, stream: bool | None = False) -> RunEstimate:
-    """Estimate the memory and wall time of ``scenario`` from its sizes (module docstring).
+    """Estimate the memory and wall time of ``scenario`` from its sizes (docs/cli.md).
 
-    ``stream``: the run is recorded on disk (True), in memory (False), or on disk when its
-    rows would take more than :data:`STREAM_BYTES` of memory (None, ``uwsnake run``).
+    Parameters
+    ----------
+    scenario : Scenario
+        The run, overrides applied (only its sizes are read).
+    stream : bool or None, optional
+        On disk (True), in memory (False, default), or on disk past :data:`STREAM_BYTES` (None).
+
+    Returns
+    -------
+    RunEstimate
+        Its rows, memory [B] and wall time [s].
     """
     from uwsnake.experiments.assembly import robot_params  # loaded with the scenario, not the CLI
     from uwsnake.sim.result import WINDOW_ROWS
@@ -181,7 +159,7 @@ def estimate_run(scenario, *, stream: bool | None = False) -> RunEstimate:
 
 
 def rk4_step_seconds(n_links: int) -> float:
-    """Modelled wall time [s] of one RK4 step of the compiled model (module docstring)."""
+    """Modelled wall time [s] of one RK4 step of the compiled model (docs/cli.md)."""
     a, b = _RK4_SECONDS
     return a + b * n_links
 
@@ -290,9 +268,21 @@ def fitting_batch(
 ) -> int:
     """The runs each of ``workers`` can hold at once within the memory budget: 1 to ``most``.
 
-    A sweep's worker holds the runs of one task (its batch); a budget that
-    :func:`check_budget` passed for one run per worker always fits a batch of 1.
-    ``memory_bytes`` as in :func:`check_budget`.
+    Parameters
+    ----------
+    estimate : RunEstimate
+        One run's estimate.
+    most : int
+        The batch size asked for.
+    workers : int, optional
+        Workers holding a batch each; default 1.
+    memory_bytes : float, optional
+        As in :func:`check_budget`.
+
+    Returns
+    -------
+    int
+        The batch a worker holds (a budget :func:`check_budget` passed fits 1 per worker).
     """
     memory_bytes = default_memory_budget() if memory_bytes is None else memory_bytes
     if not math.isfinite(memory_bytes):
@@ -310,9 +300,16 @@ def check_samples(
 ) -> None:
     """Refuse a sweep of ``samples`` runs of ``estimate`` before its samples are drawn.
 
-    The sweep holds a row per sample (about 4 KiB with its parameters) and takes ``samples``
-    runs on ``workers`` workers; the budgets are those of :func:`check_budget`, the time one
-    for the whole sweep.
+    Parameters
+    ----------
+    samples : int
+        The sweep's runs, each a row of about 4 KiB in memory.
+    estimate : RunEstimate
+        One run's estimate (:func:`check_budget`).
+    workers : int, optional
+        Workers running them; default 1.
+    memory_bytes, seconds : float, optional
+        As in :func:`check_budget`, the time for the whole sweep.
 
     Raises
     ------
@@ -409,7 +406,19 @@ def format_seconds(value: float) -> str:
 
 
 def parse_memory(text: str, *, name: str = "--max-memory") -> float:
-    """``"512M"``, ``"8G"``, ``"1.5T"``, ``"100000"`` (bytes) or ``"none"`` -> bytes.
+    """A memory size (``--max-memory``) in bytes.
+
+    Parameters
+    ----------
+    text : str
+        ``"512M"``, ``"8G"``, ``"1.5T"``, ``"100000"`` (bytes) or ``"none"``.
+    name : str, optional
+        The option named in the error; default ``"--max-memory"``.
+
+    Returns
+    -------
+    float
+        The size [B]; ``inf`` for ``"none"``.
 
     Raises
     ------
@@ -433,7 +442,19 @@ def parse_memory(text: str, *, name: str = "--max-memory") -> float:
 
 
 def parse_seconds(text: str, *, name: str = "--max-time") -> float:
-    """``"600"`` (seconds) or ``"none"`` -> seconds.
+    """A wall time (``--max-time``) in seconds.
+
+    Parameters
+    ----------
+    text : str
+        ``"600"`` (seconds) or ``"none"``.
+    name : str, optional
+        The option named in the error; default ``"--max-time"``.
+
+    Returns
+    -------
+    float
+        The time [s]; ``inf`` for ``"none"``.
 
     Raises
     ------
@@ -454,6 +475,11 @@ def parse_seconds(text: str, *, name: str = "--max-time") -> float:
 
 def resolve_limits(max_memory: str | None = None, max_time: str | None = None) -> dict:
     """The budgets: the arguments, else :data:`MEMORY_ENV` / :data:`TIME_ENV`, else defaults.
+
+    Parameters
+    ----------
+    max_memory, max_time : str, optional
+        ``--max-memory`` and ``--max-time`` as given (None: not given).
 
     Returns
     -------
