@@ -100,7 +100,7 @@ def stages(batch: int = DEFAULT_BATCH_SIZE, repeats: int = 3) -> dict:
     figures, state, kept = {}, {}, {}
     steps = {
         "draw": lambda: [
-            sample_scenario(base, draw_sample(distribution, 0, i)) for i in range(batch)
+            sample_scenario(base, draw_sample(distribution, 0, index=i)) for i in range(batch)
         ],
         "setup": lambda: setups(state["draw"], kept),
         "simulate": lambda: run_many(

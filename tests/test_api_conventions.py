@@ -145,16 +145,6 @@ def _too_many_positional(name, value) -> bool:
 PENDING_KEYWORD_ONLY = {
     "uwsnake.analysis.direction.running_mean",  # analysis/: reliability branch
     "uwsnake.envs.batch.SwimBatch.conclude",  # envs/batch.py: performance branch
-    "uwsnake.experiments.margin_studies.filter_bandwidth_study",  # studies: sweeps branch
-    "uwsnake.experiments.margin_studies.margin_figure",
-    "uwsnake.experiments.studies.sample_time_study",
-    "uwsnake.experiments.studies.write_study",
-    "uwsnake.experiments.sweep.distributions.draw_sample",  # sweep/: sweeps branch
-    "uwsnake.experiments.sweep.run.balanced_chunks",
-    "uwsnake.experiments.sweep.writers.write_csv",
-    "uwsnake.experiments.sweep.writers.write_sweep",
-    "uwsnake.experiments.settings.section_config",  # settings.py: reliability branch
-    "uwsnake.experiments.settings.setting",
     "uwsnake.identification.replay.window_states",  # identification/: its branch
     "uwsnake.io.consistency.check_table",  # io/: reliability branch
     "uwsnake.io.manifest.read_verified",
@@ -222,19 +212,6 @@ PENDING_PARAMETERS = {
     "uwsnake.envs.batch.SwimBatch.step_info",
     "uwsnake.envs.batch.checked_actions",
     "uwsnake.envs.kernel.pack_settings",
-    # budget.py is at the 500-line limit: these need its split first
-    "uwsnake.experiments.budget.check_samples",
-    "uwsnake.experiments.budget.estimate_run",
-    "uwsnake.experiments.budget.fitting_batch",
-    "uwsnake.experiments.budget.parse_memory",
-    "uwsnake.experiments.budget.parse_seconds",
-    "uwsnake.experiments.budget.resolve_limits",
-    "uwsnake.experiments.margin_studies.margin_figure",
-    "uwsnake.experiments.schema.flatten",
-    "uwsnake.experiments.settings.section_config",
-    "uwsnake.experiments.sweep.distributions.sample_scenario",
-    "uwsnake.experiments.sweep.run.balanced_chunks",
-    "uwsnake.experiments.sweep.writers.write_csv",
     "uwsnake.identification.problem.FitProblem.unknowns",
     "uwsnake.identification.replay.initial_poses",
     "uwsnake.identification.replay.make_windows",

@@ -19,7 +19,7 @@ from uwsnake.experiments.sweep.run import balanced_chunks
 def samples(name, count, overrides=None, distribution=None):
     base = load_scenario(name).with_overrides({"duration": 1.0, **(overrides or {})})
     distribution = distribution or Distribution(added_mass_sigma=0.2)
-    return [sample_scenario(base, draw_sample(distribution, 3, i)) for i in range(count)]
+    return [sample_scenario(base, draw_sample(distribution, 3, index=i)) for i in range(count)]
 
 
 @pytest.mark.parametrize(
@@ -79,7 +79,7 @@ def test_kept_designs_serve_later_calls_and_stay_bounded():
 def test_a_sample_is_the_scenario_with_the_perturbed_keys_overridden(distribution):
     base = load_scenario("paper-case2").with_overrides({"duration": 1.0, "plant.drag_scale": 1.5})
     for i in range(3):
-        draw = draw_sample(distribution, 11, i)
+        draw = draw_sample(distribution, 11, index=i)
         sample = sample_scenario(base, draw)
         overrides = {"seed": draw["seed"], "plant.drag_scale": 1.5 * draw["drag_factor"]}
         if distribution.perturbs_added_mass:
@@ -134,7 +134,7 @@ def test_sweep_metrics_need_no_post_processing(name):
 )
 def test_balanced_chunks(count, batch, workers, sizes):
     indices = list(range(100, 100 + count))
-    chunks = balanced_chunks(indices, batch, workers)
+    chunks = balanced_chunks(indices, batch, workers=workers)
     assert [len(chunk) for chunk in chunks] == sizes
     assert [i for chunk in chunks for i in chunk] == indices
 

@@ -27,7 +27,7 @@ from uwsnake.models.chain import chain_matrices
 
 @dataclass(frozen=True)
 class ToyConfig:
-    gain: float = setting(2.0, "N m/rad", "toy proportional gain k", positive=True)
+    gain: float = setting(2.0, "N m/rad", doc="toy proportional gain k", positive=True)
 
 
 class ToyP(Controller):

@@ -58,13 +58,13 @@ def test_distribution_is_documented():
 
 def test_draw_sample_is_deterministic_and_is_the_spawned_stream():
     dist = Distribution(drag_sigma=0.1, added_mass_sigma=0.1, current_speed=0.3)
-    assert draw_sample(dist, 3, 4) == draw_sample(dist, 3, 4)
-    assert draw_sample(dist, 3, 4) != draw_sample(dist, 3, 5)
-    assert draw_sample(dist, 3, 4) != draw_sample(dist, 4, 4)
+    assert draw_sample(dist, 3, index=4) == draw_sample(dist, 3, index=4)
+    assert draw_sample(dist, 3, index=4) != draw_sample(dist, 3, index=5)
+    assert draw_sample(dist, 3, index=4) != draw_sample(dist, 4, index=4)
     for n in (5, 50):  # sample i is SeedSequence(seed).spawn(N)[i], for any N > i
         rng = np.random.default_rng(np.random.SeedSequence(3).spawn(n)[4])
         z, u, run_seed = rng.standard_normal(2), rng.random(2), int(rng.integers(0, 2**32))
-        sample = draw_sample(dist, 3, 4)
+        sample = draw_sample(dist, 3, index=4)
         assert sample["drag_factor"] == math.exp(0.1 * z[0])
         assert sample["seed"] == run_seed
         speed = math.hypot(*sample["current"])
@@ -74,17 +74,17 @@ def test_draw_sample_is_deterministic_and_is_the_spawned_stream():
 
 
 def test_drag_factor_is_lognormal_with_sigma():
-    logs = np.log([draw_sample(Distribution(), 0, i)["drag_factor"] for i in range(4000)])
+    logs = np.log([draw_sample(Distribution(), 0, index=i)["drag_factor"] for i in range(4000)])
     assert abs(logs.mean()) < 0.01 and logs.std() == pytest.approx(0.1, rel=0.05)
-    seeds = {draw_sample(Distribution(), 0, i)["seed"] for i in range(200)}
+    seeds = {draw_sample(Distribution(), 0, index=i)["seed"] for i in range(200)}
     assert len(seeds) == 200
-    off = draw_sample(Distribution(drag_sigma=0.0), 0, 3)
+    off = draw_sample(Distribution(drag_sigma=0.0), 0, index=3)
     assert off["drag_factor"] == 1.0 and off["current"] is None
 
 
 def test_sample_scenario_applies_the_draws_to_the_plant():
     base = short_scenario().with_overrides({"plant.drag_scale": 2.0})
-    sample = draw_sample(Distribution(current_speed=0.2), 1, 0)
+    sample = draw_sample(Distribution(current_speed=0.2), 1, index=0)
     scenario = sweep_module.sample_scenario(base, sample)
     assert scenario["plant.drag_scale"] == 2.0 * sample["drag_factor"]
     assert scenario["seed"] == sample["seed"]
@@ -95,10 +95,10 @@ def test_sample_scenario_applies_the_draws_to_the_plant():
 def test_added_mass_is_perturbed():
     dist = Distribution()
     assert dist.perturbs_added_mass and "plant.added_mass_scale" in "\n".join(dist.describe())
-    sample = draw_sample(dist, 0, 1)
+    sample = draw_sample(dist, 0, index=1)
     assert (
         sample["drag_factor"]
-        == draw_sample(Distribution(added_mass_sigma=0.0), 0, 1)["drag_factor"]
+        == draw_sample(Distribution(added_mass_sigma=0.0), 0, index=1)["drag_factor"]
     )  # the streams do not depend on what else is perturbed
     scenario = sweep_module.sample_scenario(short_scenario(), sample)
     assert scenario["plant.added_mass_scale"] == sample["added_mass_factor"] != 1.0

@@ -67,7 +67,7 @@ def _margins(args: argparse.Namespace, scenario) -> tuple:
         x, label, what = "efficiency", f"actuator efficiency ({where}) [-]", "the input gain"
     title = f"{scenario['name']}: error and margins against {what}"
     columns = [variable, *(["bandwidth"] if bandwidth else []), *studies.MARGIN_COLUMNS]
-    figure = studies.margin_figure(rows, x, label, title)
+    figure = studies.margin_figure(rows, x, label=label, title=title)
     return rows, title, {"columns": columns, "figure": figure}
 
 
@@ -163,7 +163,7 @@ def command(args: argparse.Namespace) -> int:
     if args.kind == "sample-time":
         title = f"{scenario['name']}: {title}"
     out = Path(args.out) if args.out else Path("results") / f"study-{args.kind}-{scenario['name']}"
-    print(f"results written to {write_study(rows, out, title, **extra).resolve()}")
+    print(f"results written to {write_study(rows, out, title=title, **extra).resolve()}")
     return 0
 
 

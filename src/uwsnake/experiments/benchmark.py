@@ -397,7 +397,7 @@ def write_benchmark(
     cases = list(dict.fromkeys(row["case"] for row in rows))
     controllers = list(dict.fromkeys(_label(row) for row in rows))  # columns, by label
     columns = ["case", "controller", "diverged", "diverged_at", "simulated", *METRICS]
-    write_csv(out / "benchmark.csv", rows, columns)
+    write_csv(out / "benchmark.csv", rows, columns=columns)
     table = {(row["case"], _label(row)): row for row in rows}
 
     def rms(case: str, controller: str) -> str:

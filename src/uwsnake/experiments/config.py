@@ -55,33 +55,33 @@ class RunConfig:
     name: str = setting(
         "unnamed",
         "-",
-        "scenario name, one path component (results go to results/<name>)",
+        doc="scenario name, one path component (results go to results/<name>)",
         check=name_problem,
     )
-    description: str = setting("", "-", "one-line description")
-    controller: str = setting("pd", "-", "controller (see uwsnake.experiments.registry)")
+    description: str = setting("", "-", doc="one-line description")
+    controller: str = setting("pd", "-", doc="controller (see uwsnake.experiments.registry)")
     duration: float = setting(
-        120.0, "s", "simulated time (a multiple of sample_time)", positive=True
+        120.0, "s", doc="simulated time (a multiple of sample_time)", positive=True
     )
-    sample_time: float = setting(0.01, "s", "controller period T", positive=True)
-    seed: int = setting(0, "-", "seed of the run's random generator", minimum=0)
+    sample_time: float = setting(0.01, "s", doc="controller period T", positive=True)
+    seed: int = setting(0, "-", doc="seed of the run's random generator", minimum=0)
 
 
 @dataclass(frozen=True)
 class _RobotBody:
     """The ``robot`` keys that are not fluid coefficients (:class:`RobotConfig`)."""
 
-    preset: str = setting("paper", "-", "base parameter set", choices=("paper",))
-    current: tuple[float, ...] = setting((0.0, 0.0), "m/s", "ocean current (V_x, V_y)", size=2)
+    preset: str = setting("paper", "-", doc="base parameter set", choices=("paper",))
+    current: tuple[float, ...] = setting((0.0, 0.0), "m/s", doc="ocean current (V_x, V_y)", size=2)
     current_added_mass: str = setting(
         "kelasidi",
         "-",
-        "added-mass form in a current (kelasidi: published; invariant: Galilean invariant)",
+        doc="added-mass form in a current (kelasidi: published; invariant: Galilean invariant)",
         choices=("kelasidi", "invariant"),
     )
-    n_links: int | None = setting(None, "-", "number of links n (link 1 the tail)", minimum=2)
-    link_length: float | None = setting(None, "m", "full length 2l of one link", positive=True)
-    mass: float | None = setting(None, "kg", "mass of one link", positive=True)
+    n_links: int | None = setting(None, "-", doc="number of links n (link 1 the tail)", minimum=2)
+    link_length: float | None = setting(None, "m", doc="full length 2l of one link", positive=True)
+    mass: float | None = setting(None, "kg", doc="mass of one link", positive=True)
 
 
 def _coefficient_key(item: Coefficient) -> tuple[str, object, object]:
@@ -89,7 +89,7 @@ def _coefficient_key(item: Coefficient) -> tuple[str, object, object]:
     doc = item.description
     if item.derivation is not None:
         doc = f"{doc} (default {item.derivation})"
-    return item.name, float | None, setting(None, item.unit, doc, minimum=0.0)
+    return item.name, float | None, setting(None, item.unit, doc=doc, minimum=0.0)
 
 
 _ROBOT_DOC = """``robot.*``: the design robot (:class:`~uwsnake.params.SnakeParams`).
@@ -151,18 +151,20 @@ class GaitConfig:
         Joint offset gamma [rad]; default 0.
     """
 
-    kind: str = setting("lateral_undulation", "-", "gait pattern")
-    amplitude: float = setting(math.pi / 8, "rad", "joint amplitude A", minimum=0.0)
-    frequency: float = setting(0.3 * math.pi, "rad/s", "angular frequency omega", positive=True)
+    kind: str = setting("lateral_undulation", "-", doc="gait pattern")
+    amplitude: float = setting(math.pi / 8, "rad", doc="joint amplitude A", minimum=0.0)
+    frequency: float = setting(
+        0.3 * math.pi, "rad/s", doc="angular frequency omega", positive=True
+    )
     phase_shift: float = setting(
         math.pi / 4,
         "rad",
-        "phase shift delta between joints",
+        doc="phase shift delta between joints",
         minimum=-MAX_ANGLE,  # beyond, floats are too far apart to hold an angle
         maximum=MAX_ANGLE,
     )
     offset: float = setting(
-        0.0, "rad", "joint offset gamma", minimum=-MAX_ANGLE, maximum=MAX_ANGLE
+        0.0, "rad", doc="joint offset gamma", minimum=-MAX_ANGLE, maximum=MAX_ANGLE
     )
 
 
@@ -195,32 +197,32 @@ class SimulationConfig:
     integrator: str = setting(
         "adaptive",
         "-",
-        "plant integrator (adaptive: compiled Dormand-Prince 5(4) with error control; "
+        doc="plant integrator (adaptive: compiled Dormand-Prince 5(4) with error control; "
         "rk4: compiled fixed step; solve_ivp: DOP853 for verification)",
         choices=("adaptive", "rk4", "solve_ivp"),
     )
-    substeps: int = setting(1, "-", "RK4 steps per sample period (rk4 only)", minimum=1)
+    substeps: int = setting(1, "-", doc="RK4 steps per sample period (rk4 only)", minimum=1)
     rtol: float | None = setting(
         None,
         "-",
-        "relative local error tolerance (adaptive: 1e-8, solve_ivp: 1e-10)",
+        doc="relative local error tolerance (adaptive: 1e-8, solve_ivp: 1e-10)",
         minimum=EPSILON,  # below machine precision it cannot be met
         maximum=1.0,  # above 1 any step passes
     )
     atol: float | None = setting(
         None,
         "SI",
-        "absolute local error tolerance (adaptive: 1e-10, solve_ivp: 1e-12)",
+        doc="absolute local error tolerance (adaptive: 1e-10, solve_ivp: 1e-12)",
         positive=True,
     )
-    torque_limit: float | None = setting(None, "N m", "actuator saturation", positive=True)
+    torque_limit: float | None = setting(None, "N m", doc="actuator saturation", positive=True)
     torque_rate_limit: float | None = setting(
-        None, "N m/s", "largest rate of change of each actuator's torque", positive=True
+        None, "N m/s", doc="largest rate of change of each actuator's torque", positive=True
     )
     actuator_delay: float = setting(
-        0.0, "s", "actuator transport delay (a multiple of sample_time)", minimum=0.0
+        0.0, "s", doc="actuator transport delay (a multiple of sample_time)", minimum=0.0
     )
-    transient: float = setting(2.0, "s", "left out of the tracking metrics", minimum=0.0)
+    transient: float = setting(2.0, "s", doc="left out of the tracking metrics", minimum=0.0)
 
 
 @dataclass(frozen=True)
@@ -244,14 +246,14 @@ class PlantConfig:
     drag_scale: float = setting(
         1.0,
         "-",
-        f"plant drag / design drag ({', '.join(coefficient_names(family='drag'))})",
+        doc=f"plant drag / design drag ({', '.join(coefficient_names(family='drag'))})",
         positive=True,
         maximum=MAX_SCALE,  # the scaled coefficients stay finite
     )
     added_mass_scale: float = setting(
         1.0,
         "-",
-        "plant added mass / design added mass "
+        doc="plant added mass / design added mass "
         f"({', '.join(coefficient_names(family='added_mass'))})",
         positive=True,
         maximum=MAX_SCALE,
@@ -259,15 +261,15 @@ class PlantConfig:
     normal_drag_oscillation: float = setting(
         0.0,
         "-",
-        "relative amplitude a of c_n(t) = c_n (1 + a sin 2 pi f t)",
+        doc="relative amplitude a of c_n(t) = c_n (1 + a sin 2 pi f t)",
         minimum=0.0,
         maximum=0.99,
     )
     normal_drag_oscillation_frequency_hz: float = setting(
-        0.1, "Hz", "frequency f of the normal-drag oscillation", positive=True
+        0.1, "Hz", doc="frequency f of the normal-drag oscillation", positive=True
     )
     actuator_efficiency: tuple[float, ...] | None = setting(
-        None, "-", "fraction (0, 1] of the commanded torque each joint delivers"
+        None, "-", doc="fraction (0, 1] of the commanded torque each joint delivers"
     )
 
 
@@ -288,22 +290,22 @@ class SensorConfig:
     """
 
     joint_angle_noise: float = setting(
-        0.0, "rad", "std of the joint-angle readings", minimum=0.0, maximum=MAX_ANGLE
+        0.0, "rad", doc="std of the joint-angle readings", minimum=0.0, maximum=MAX_ANGLE
     )
     joint_rate_noise: float = setting(
-        0.0, "rad/s", "std of the joint-rate readings", minimum=0.0, maximum=MAX_ANGLE
+        0.0, "rad/s", doc="std of the joint-rate readings", minimum=0.0, maximum=MAX_ANGLE
     )
     joint_angle_resolution: float | None = setting(
         None,
         "rad",
-        "encoder resolution of the joint angles (unset: exact)",
+        doc="encoder resolution of the joint angles (unset: exact)",
         minimum=MIN_RESOLUTION,  # finer, a reading / resolution overflows
         maximum=MAX_ANGLE,
     )
     joint_rate_resolution: float | None = setting(
         None,
         "rad/s",
-        "resolution of the joint-rate readings (unset: exact)",
+        doc="resolution of the joint-rate readings (unset: exact)",
         minimum=MIN_RESOLUTION,
         maximum=MAX_ANGLE,
     )
@@ -326,12 +328,12 @@ class InitialConfig:
     heading: float = setting(
         0.0,
         "rad",
-        "initial heading (all links at this angle)",
+        doc="initial heading (all links at this angle)",
         minimum=-MAX_ANGLE,
         maximum=MAX_ANGLE,
     )
-    position: tuple[float, ...] = setting((0.0, 0.0), "m", "initial CM position", size=2)
-    velocity: tuple[float, ...] = setting((0.0, 0.0), "m/s", "initial CM velocity", size=2)
+    position: tuple[float, ...] = setting((0.0, 0.0), "m", doc="initial CM position", size=2)
+    velocity: tuple[float, ...] = setting((0.0, 0.0), "m/s", doc="initial CM velocity", size=2)
 
 
 @dataclass(frozen=True)
@@ -348,7 +350,7 @@ class DisturbanceConfig:
     kind: str = setting(
         "none",
         "-",
-        "plant disturbance: none, or the paper's Sec. 4.1 Case 1/2/3 noise on the joints",
+        doc="plant disturbance: none, or the paper's Sec. 4.1 Case 1/2/3 noise on the joints",
     )
 
 
@@ -362,4 +364,6 @@ class DesignConfig:
         Forward speed of the simplified design model [m/s]; default 0.2.
     """
 
-    v_ref: float = setting(0.2, "m/s", "forward speed of the simplified design model", minimum=0.0)
+    v_ref: float = setting(
+        0.2, "m/s", doc="forward speed of the simplified design model", minimum=0.0
+    )

@@ -123,7 +123,7 @@ def _at_efficiency(efficiency: np.ndarray):
     return condition
 
 
-def filter_bandwidth_study(scenario: Scenario, scales=BANDWIDTH_SCALES, progress=None) -> list:
+def filter_bandwidth_study(scenario: Scenario, scales=BANDWIDTH_SCALES, *, progress=None) -> list:
     """Run ``scenario`` with its L1 filters time-scaled by each of ``scales``.
 
     Parameters
@@ -203,7 +203,7 @@ def input_gain_study(
     return rows
 
 
-def margin_figure(rows: list, variable: str, label: str, title: str) -> Figure:
+def margin_figure(rows: list, variable: str, *, label: str, title: str) -> Figure:
     """RMS tracking error, smallest delay margin, worst lower gain limit against ``variable``.
 
     Parameters

@@ -101,7 +101,7 @@ def write_optimization(
     with atomic_write(out / "best.toml") as handle:
         handle.write(best.to_toml())
     columns = list(result.history[0]) if result.history else ["generation"]
-    write_csv(out / "history.csv", result.history, columns)
+    write_csv(out / "history.csv", result.history, columns=columns)
     write_json(
         out / "optimize.json",
         {

@@ -79,7 +79,9 @@ class Scenario:
     def __post_init__(self) -> None:
         known = self._sections
         typed = {
-            name: known[name] if name in known else section_config(config, name, self.values)
+            name: known[name]
+            if name in known
+            else section_config(config, name, values=self.values)
             for name, config in sections().items()
         }
         object.__setattr__(self, "_sections", typed)

@@ -22,6 +22,7 @@ import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.validation import subnormal
 
 __all__ = [
@@ -236,11 +237,12 @@ def parse_number(text: str) -> float:
 _T = typing.TypeVar("_T")
 
 
+@keyword_only_after
 def setting(
     default: _T,
     unit: str,
-    doc: str,
     *,
+    doc: str,
     key: str | None = None,
     minimum: float | None = None,
     maximum: float | None = None,
@@ -258,7 +260,7 @@ def setting(
     unit : str
         SI unit, or ``"-"``.
     doc : str
-        One line for ``docs/scenarios.md`` and ``uwsnake show``.
+        Keyword-only. One line for ``docs/scenarios.md`` and ``uwsnake show``.
     key : str, optional
         The TOML key when it differs from the field name (``lambda`` is a Python keyword).
     minimum, maximum : float, optional
@@ -372,7 +374,7 @@ def section_keys(
     return keys
 
 
-def section_config(config: type, section: str, values: Mapping[str, object]) -> object:
+def section_config(config: type, section: str, *, values: Mapping[str, object]) -> object:
     """Build the frozen ``config`` section from validated ``values`` (by dotted path).
 
     Vectors become tuples; the values are not checked again (:meth:`Key.validate` did).

@@ -28,6 +28,7 @@ STUDY_METRICS = ("rms_y_minus_y_id", "max_y_minus_y_id", "rms_u_minus_u_id", "rm
 def sample_time_study(
     scenario: Scenario,
     sample_times=SAMPLE_TIMES,
+    *,
     laws=("exact", "euler"),
     progress=None,
 ) -> list[dict]:
@@ -94,7 +95,7 @@ def _figure(rows: list[dict], title: str) -> Figure:
 
 
 def write_study(
-    rows: list[dict], out_dir: str | Path, title: str, *, columns=None, figure=None
+    rows: list[dict], out_dir: str | Path, *, title: str, columns=None, figure=None
 ) -> Path:
     """Write ``study.csv``, ``study.md``, ``study.json`` and ``study.png`` into ``out_dir``.
 

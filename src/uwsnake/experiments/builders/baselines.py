@@ -53,13 +53,13 @@ class ComputedTorqueConfig:
     bandwidth: float = setting(
         DEFAULT_BANDWIDTH,
         "rad/s",
-        "natural frequency w of the imposed error dynamics (K_p = w^2)",
+        doc="natural frequency w of the imposed error dynamics (K_p = w^2)",
         positive=True,
     )
     damping: float = setting(
         DEFAULT_DAMPING,
         "-",
-        "damping ratio zeta of the imposed error dynamics (K_d = 2 zeta w)",
+        doc="damping ratio zeta of the imposed error dynamics (K_d = 2 zeta w)",
         positive=True,
         maximum=MAX_SCALE,  # K_d = 2 zeta w stays finite
     )
@@ -76,45 +76,51 @@ class MRACConfig:
     bandwidth: float = setting(
         DEFAULT_BANDWIDTH,
         "rad/s",
-        "reference-model natural frequency w (the L1's A_m)",
+        doc="reference-model natural frequency w (the L1's A_m)",
         positive=True,
     )
     damping: float = setting(
         DEFAULT_DAMPING,
         "-",
-        "reference-model damping ratio zeta",
+        doc="reference-model damping ratio zeta",
         positive=True,
         maximum=MAX_SCALE,
     )
     state_rate: float = setting(
-        DEFAULT_MRAC_RATES[0], "SI", "adaptation rate gamma_x of K_x (0 freezes it)", minimum=0.0
+        DEFAULT_MRAC_RATES[0],
+        "SI",
+        doc="adaptation rate gamma_x of K_x (0 freezes it)",
+        minimum=0.0,
     )
     reference_rate: float = setting(
-        DEFAULT_MRAC_RATES[1], "SI", "adaptation rate gamma_r of K_r (0 freezes it)", minimum=0.0
+        DEFAULT_MRAC_RATES[1],
+        "SI",
+        doc="adaptation rate gamma_r of K_r (0 freezes it)",
+        minimum=0.0,
     )
     regressor_rate: float = setting(
         DEFAULT_MRAC_RATES[2],
         "1/s^3",
-        "adaptation rate gamma_theta of Theta (bias, quadratic drag; 0 freezes it)",
+        doc="adaptation rate gamma_theta of Theta (bias, quadratic drag; 0 freezes it)",
         minimum=0.0,
     )
     q_scale: float = setting(
         1.0,
         "-",
-        "q of the Lyapunov weight Q = q blkdiag(w^2 J1^2, J1^2)",
+        doc="q of the Lyapunov weight Q = q blkdiag(w^2 J1^2, J1^2)",
         positive=True,
         maximum=MAX_SCALE,
     )
     leakage: float = setting(
         DEFAULT_LEAKAGE,
         "1/s",
-        "sigma-modification rate towards the nominal gains (0: none)",
+        doc="sigma-modification rate towards the nominal gains (0: none)",
         minimum=0.0,
     )
     reference: str = setting(
         "inverse",
         "-",
-        "r fed to the reference model (inverse: x_m follows the gait; gait: the L1's)",
+        doc="r fed to the reference model (inverse: x_m follows the gait; gait: the L1's)",
         choices=MRAC_REFERENCE_MODES,
     )
     actuator_model: bool = actuator_model_setting(
@@ -132,20 +138,20 @@ class SlidingModeConfig:
     slope: float = setting(
         DEFAULT_SLIDING_SLOPE,
         "1/s",
-        "slope lambda of the sliding surface s = de + lambda e",
+        doc="slope lambda of the sliding surface s = de + lambda e",
         key="lambda",
         positive=True,
     )
     gain: float = setting(
         DEFAULT_SLIDING_GAIN,
         "rad/s^2",
-        "switching gain k (must exceed the matched uncertainty bound)",
+        doc="switching gain k (must exceed the matched uncertainty bound)",
         positive=True,
     )
     boundary_layer: float = setting(
         DEFAULT_BOUNDARY_LAYER,
         "rad/s",
-        "boundary-layer width phi_b of sat(s / phi_b)",
+        doc="boundary-layer width phi_b of sat(s / phi_b)",
         positive=True,
     )
     actuator_model: bool = actuator_model_setting("the law itself is static")

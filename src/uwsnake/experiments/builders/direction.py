@@ -70,28 +70,34 @@ __all__ = [
 class OrientationConfig:
     """``orientation.*``: the modified L1 controller's bias law and the heading schedule."""
 
-    eta1: float = setting(DEFAULT_ETA1, "1/s^2", "nu-dynamics gain eta1 (Sec. 3.2)", positive=True)
-    eta2: float = setting(DEFAULT_ETA2, "s", "heading filter time constant eta2", positive=True)
-    beta: tuple[float, ...] | None = setting(None, "-", "bias direction beta (n - 1); default e")
-    kappa_num: tuple[float, ...] | None = setting(
-        None, "-", "numerator of kappa(s) (instead of eta)"
+    eta1: float = setting(
+        DEFAULT_ETA1, "1/s^2", doc="nu-dynamics gain eta1 (Sec. 3.2)", positive=True
     )
-    kappa_den: tuple[float, ...] | None = setting(None, "-", "denominator of kappa(s)")
+    eta2: float = setting(
+        DEFAULT_ETA2, "s", doc="heading filter time constant eta2", positive=True
+    )
+    beta: tuple[float, ...] | None = setting(
+        None, "-", doc="bias direction beta (n - 1); default e"
+    )
+    kappa_num: tuple[float, ...] | None = setting(
+        None, "-", doc="numerator of kappa(s) (instead of eta)"
+    )
+    kappa_den: tuple[float, ...] | None = setting(None, "-", doc="denominator of kappa(s)")
     bias_form: str = setting(
-        "dynamic", "-", "nu-law: dynamic (Sec. 3.2) or static (eq. 10)", choices=BIAS_FORMS
+        "dynamic", "-", doc="nu-law: dynamic (Sec. 3.2) or static (eq. 10)", choices=BIAS_FORMS
     )
     injection: str = setting(
         "closed_loop",
         "-",
-        "bias torque: closed_loop (J1 H_m^-1 beta nu) or paper (eq. 8/9)",
+        doc="bias torque: closed_loop (J1 H_m^-1 beta nu) or paper (eq. 8/9)",
         choices=INJECTIONS,
     )
-    nu_max: float | None = setting(None, "rad", "clip |nu| (default: none)", positive=True)
-    schedule_times: tuple[float, ...] = setting((), "s", "instants where varphi_0 switches")
+    nu_max: float | None = setting(None, "rad", doc="clip |nu| (default: none)", positive=True)
+    schedule_times: tuple[float, ...] = setting((), "s", doc="instants where varphi_0 switches")
     schedule_headings: tuple[float, ...] = setting(
         (0.0,),
         "rad",
-        "varphi_0 before, between and after the switching instants",
+        doc="varphi_0 before, between and after the switching instants",
         minimum=-MAX_ANGLE,  # beyond, floats are too far apart to hold an angle
         maximum=MAX_ANGLE,
     )
@@ -107,11 +113,13 @@ class HeadingConfig:
     gain: float = setting(
         DEFAULT_HEADING_GAIN,
         "rad/rad",
-        "K_phi of gamma = K_phi (varphi - varphi_ref) (Sec. 4.2)",
+        doc="K_phi of gamma = K_phi (varphi - varphi_ref) (Sec. 4.2)",
         positive=True,
     )
-    gamma_max: float = setting(DEFAULT_GAMMA_MAX, "rad", "clip |gamma|", positive=True)
-    joint: str = setting("pd", "-", "joint controller under the heading law", choices=("pd", "l1"))
+    gamma_max: float = setting(DEFAULT_GAMMA_MAX, "rad", doc="clip |gamma|", positive=True)
+    joint: str = setting(
+        "pd", "-", doc="joint controller under the heading law", choices=("pd", "l1")
+    )
 
 
 HeadingConfig.__doc__ += attributes_doc(HeadingConfig)
@@ -124,20 +132,20 @@ class LOSConfig:
     direction: str = setting(
         "orientation_l1",
         "-",
-        "direction controller under LOS",
+        doc="direction controller under LOS",
         choices=("orientation_l1", "heading_p"),
     )
     path: str = setting(
         "straight",
         "-",
-        "straight: the x axis; waypoints: los.waypoints_*",
+        doc="straight: the x axis; waypoints: los.waypoints_*",
         choices=("straight", "waypoints"),
     )
-    lookahead: float = setting(1.0, "m", "look-ahead distance Delta", positive=True)
-    sigma: float = setting(0.05, "-", "integral gain sigma (0: plain LOS)", minimum=0.0)
-    acceptance_radius: float = setting(1.0, "m", "circle of acceptance R", positive=True)
-    waypoints_x: tuple[float, ...] | None = setting(None, "m", "waypoint x coordinates")
-    waypoints_y: tuple[float, ...] | None = setting(None, "m", "waypoint y coordinates")
+    lookahead: float = setting(1.0, "m", doc="look-ahead distance Delta", positive=True)
+    sigma: float = setting(0.05, "-", doc="integral gain sigma (0: plain LOS)", minimum=0.0)
+    acceptance_radius: float = setting(1.0, "m", doc="circle of acceptance R", positive=True)
+    waypoints_x: tuple[float, ...] | None = setting(None, "m", doc="waypoint x coordinates")
+    waypoints_y: tuple[float, ...] | None = setting(None, "m", doc="waypoint y coordinates")
 
 
 LOSConfig.__doc__ += attributes_doc(LOSConfig)

@@ -66,8 +66,12 @@ class PDConfig:
         PD gain k_d [N m s/rad]; default 0.05.
     """
 
-    proportional_gain: float = setting(DEFAULT_PD_GAINS[0], "N m/rad", "PD gain k_p", minimum=0.0)
-    derivative_gain: float = setting(DEFAULT_PD_GAINS[1], "N m s/rad", "PD gain k_d", minimum=0.0)
+    proportional_gain: float = setting(
+        DEFAULT_PD_GAINS[0], "N m/rad", doc="PD gain k_p", minimum=0.0
+    )
+    derivative_gain: float = setting(
+        DEFAULT_PD_GAINS[1], "N m s/rad", doc="PD gain k_d", minimum=0.0
+    )
 
 
 def actuator_model_setting(effect: str):
@@ -86,7 +90,7 @@ def actuator_model_setting(effect: str):
     return setting(
         True,
         "-",
-        f"design with the actuators of simulation.torque_limit, torque_rate_limit and "
+        doc=f"design with the actuators of simulation.torque_limit, torque_rate_limit and "
         f"actuator_delay: commands allocated into their box; {effect}",
     )
 
@@ -100,44 +104,44 @@ class L1Config:
     """``l1.*``: the joint L1 adaptive controller (paper Sec. 3.1)."""
 
     bandwidth: float = setting(
-        DEFAULT_BANDWIDTH, "rad/s", "reference-system natural frequency w", positive=True
+        DEFAULT_BANDWIDTH, "rad/s", doc="reference-system natural frequency w", positive=True
     )
     damping: float = setting(
         DEFAULT_DAMPING,
         "-",
-        "reference-system damping ratio zeta",
+        doc="reference-system damping ratio zeta",
         positive=True,
         maximum=MAX_SCALE,
     )
     poles: tuple[float, ...] | None = setting(
-        None, "rad/s", "real closed-loop poles (2n - 2), instead of w, zeta"
+        None, "rad/s", doc="real closed-loop poles (2n - 2), instead of w, zeta"
     )
     c1_poles: tuple[float, ...] = setting(
-        (-5.0, -15.0), "rad/s", "poles of C1(s) (unit DC gain); paper: -5, -15"
+        (-5.0, -15.0), "rad/s", doc="poles of C1(s) (unit DC gain); paper: -5, -15"
     )
     c2_poles: tuple[float, ...] = setting(
-        (-5.0, -15.0), "rad/s", "poles of C2(s) (unit DC gain); paper: -5, -15"
+        (-5.0, -15.0), "rad/s", doc="poles of C2(s) (unit DC gain); paper: -5, -15"
     )
-    unmatched: bool = setting(True, "-", "compensate the unmatched uncertainty (C2 on)")
-    law: str = setting("exact", "-", "adaptation law", choices=("exact", "euler"))
-    reference: str = setting("gait", "-", "r fed to K_g", choices=REFERENCE_MODES)
+    unmatched: bool = setting(True, "-", doc="compensate the unmatched uncertainty (C2 on)")
+    law: str = setting("exact", "-", doc="adaptation law", choices=("exact", "euler"))
+    reference: str = setting("gait", "-", doc="r fed to K_g", choices=REFERENCE_MODES)
     architecture: str = setting(
         "filter",
         "-",
-        "filter: the paper's fixed C1, C2; input_gain: u = -K D(s) eta_hat, "
+        doc="filter: the paper's fixed C1, C2; input_gain: u = -K D(s) eta_hat, "
         "C = omega K D / (1 + omega K D) for the unknown input gain omega",
         choices=ARCHITECTURES,
     )
     filter_gain: float = setting(
-        GAIT_TRACKING_GAIN, "rad/s", "K of u = -K D(s) eta_hat (input_gain)", positive=True
+        GAIT_TRACKING_GAIN, "rad/s", doc="K of u = -K D(s) eta_hat (input_gain)", positive=True
     )
     d_poles: tuple[float, ...] = setting(
-        (), "rad/s", "poles of D(s) besides its integrator (input_gain; none: D = 1/s)"
+        (), "rad/s", doc="poles of D(s) besides its integrator (input_gain; none: D = 1/s)"
     )
     input_gain_set: tuple[float, ...] = setting(
         (0.5, 1.0),
         "-",
-        "[omega_l, omega_u] of each joint's input gain (input_gain; nominal 1)",
+        doc="[omega_l, omega_u] of each joint's input gain (input_gain; nominal 1)",
         size=2,
     )
     actuator_model: bool = actuator_model_setting(

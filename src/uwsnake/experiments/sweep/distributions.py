@@ -76,7 +76,7 @@ class Distribution:
         return lines
 
 
-def draw_sample(distribution: Distribution, seed: int, index: int) -> dict:
+def draw_sample(distribution: Distribution, seed: int, *, index: int) -> dict:
     """Draw sample ``index`` of a sweep with ``seed``.
 
     Parameters

@@ -70,7 +70,9 @@ def _task(task: tuple) -> list[dict]:
     """
     scenario, distribution, seed, indices, *values = task
     if distribution is not None:
-        samples = [sample_scenario(scenario, draw_sample(distribution, seed, i)) for i in indices]
+        samples = [
+            sample_scenario(scenario, draw_sample(distribution, seed, index=i)) for i in indices
+        ]
     else:
         samples = [scenario.with_values(v) for v in values[0]]
     # the metrics read no derived signal: no post-processing
@@ -122,7 +124,7 @@ def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
     }
 
 
-def balanced_chunks(indices: list[int], batch_size: int, workers: int) -> list[list[int]]:
+def balanced_chunks(indices: list[int], batch_size: int, *, workers: int) -> list[list[int]]:
     """Split ``indices`` into consecutive chunks of at most ``batch_size``, as even as can be.
 
     The number of chunks is the least multiple of ``workers`` that keeps them within
@@ -188,7 +190,7 @@ def evaluate_points(
     values = check_design_values(points)
     indices = list(range(first_index, first_index + len(values)))
     local = 1 if scheduler is not None else check_workers(workers)
-    offsets = balanced_chunks(list(range(len(values))), batch_size, local)
+    offsets = balanced_chunks(list(range(len(values))), batch_size, workers=local)
     tasks = [
         (scenario, None, 0, [indices[k] for k in chunk], [values[k] for k in chunk])
         for chunk in offsets
@@ -343,7 +345,7 @@ def run_sweep(
                 (scenario, distribution, seed, chunk)
                 if values is None
                 else (scenario, None, seed, chunk, [values[i] for i in chunk])
-                for chunk in balanced_chunks(missing, batch_size, local)
+                for chunk in balanced_chunks(missing, batch_size, workers=local)
             ]
 
             def finished(_position: int, rows: list[dict]) -> None:
@@ -387,6 +389,6 @@ def run_sweep(
             usage=usage,
         )
         if out_dir is not None:
-            write_sweep(result, out_dir, distribution or design, plots=plots)
+            write_sweep(result, out_dir, distribution=distribution or design, plots=plots)
         cpu = time.process_time() - cpu_start + usage.remote_cpu_s
         return dataclasses.replace(result, cpu_s=cpu)

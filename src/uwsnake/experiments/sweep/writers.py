@@ -94,7 +94,7 @@ def format_number(value) -> str:
     return str(value)
 
 
-def write_csv(path: Path, rows: Sequence[dict], columns: Sequence[str]) -> None:
+def write_csv(path: Path, rows: Sequence[dict], *, columns: Sequence[str]) -> None:
     """Write ``rows`` as CSV atomically (floats exactly, as Python's ``repr``).
 
     Parameters
@@ -191,8 +191,8 @@ def sensitivity_lines(sensitivity: dict) -> list[str]:
 def write_sweep(
     result: SweepResult,
     out_dir: str | os.PathLike,
-    distribution: Distribution | Design | None = None,
     *,
+    distribution: Distribution | Design | None = None,
     plots: bool = True,
 ) -> Path:
     """Write ``samples.csv``, ``sweep.json``, ``sweep.md`` (and ``sweep.png``), atomically.
@@ -224,7 +224,7 @@ def write_sweep(
         )
     scenario_name = str(tomllib.loads(result.config["scenario"]).get("name", "scenario"))
     columns = sample_columns(result)
-    write_csv(out / "samples.csv", result.rows, columns)
+    write_csv(out / "samples.csv", result.rows, columns=columns)
     _write_parquet(out / "samples.parquet", result.rows, columns)
     if isinstance(distribution, Design):
         drawn = {
