@@ -1,13 +1,11 @@
 """The memory and wall time a run will take, estimated from its scenario before it starts.
 
-:func:`estimate_run` reads only the sizes of a scenario (``duration``, ``sample_time``,
-``robot.n_links``, ``simulation.substeps``, ``simulation.integrator``), so it is cheap even
-when building the run would not be (the model and controller design alone take O(n^2)
-memory). :func:`check_budget` refuses a run whose estimate exceeds a budget with a
-:class:`ScenarioError` that names the keys to change. The command line calls it before
-every run (``uwsnake run``, each sample of ``uwsnake sweep``, each run of ``uwsnake
-benchmark``); the limits come from ``--max-memory`` / ``--max-time`` or the environment
-variables :data:`MEMORY_ENV` / :data:`TIME_ENV`. The cost model and its measurements: docs/cli.md.
+:func:`estimate_run` reads only the sizes of a scenario, so it is cheap even when building the
+run would not be (the design alone takes O(n^2) memory). :func:`check_budget` refuses a run
+beyond a budget with a :class:`ScenarioError` naming the keys to change; the command line calls
+it before every run (``uwsnake run``, each sample of ``uwsnake sweep``, each run of ``uwsnake
+benchmark``), the limits from ``--max-memory`` / ``--max-time`` or :data:`MEMORY_ENV` /
+:data:`TIME_ENV`. The cost model and the measurements behind it: docs/cli.md (Budget).
 """
 
 from __future__ import annotations
@@ -203,8 +201,7 @@ def check_budget(
     copies : int
         Runs held in memory at once (a sweep's workers times its batch size).
     stream : bool or None
-        Record on disk (True), in memory (False), or decide by size (None); see
-        :func:`estimate_run`.
+        On disk (True), in memory (False), or by size (None), as in :func:`estimate_run`.
     out_dir : str or PathLike, optional
         Where a run recorded on disk is written: its file system must have room for it.
 
