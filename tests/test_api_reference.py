@@ -122,7 +122,7 @@ def test_the_reference_holds_the_front_door(documented):
         "uwsnake.references.gaits.LateralUndulation",
         "uwsnake.control.pd.JointPD",
         "uwsnake.control.l1.L1AdaptiveController",
-        "uwsnake.experiments.scenario.run_scenario",
+        "uwsnake.experiments.running.run_scenario",
     ):
         assert name in documented, name
 

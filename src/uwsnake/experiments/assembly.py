@@ -223,8 +223,9 @@ def joint_sensors(scenario: Scenario, n_links: int) -> tuple:
     Returns
     -------
     tuple
-        The :class:`~uwsnake.sim.JointSensorNoise` and :class:`~uwsnake.sim.JointQuantiser`
-        stages the table asks for, in that order (empty: ideal sensors).
+        The :class:`~uwsnake.sim.sensors.JointSensorNoise` and
+        :class:`~uwsnake.sim.sensors.JointQuantiser` stages the table asks for, in that
+        order (empty: ideal sensors).
 
     Raises
     ------
@@ -338,7 +339,7 @@ def setup_run(scenario: Scenario) -> RunSetup:
     Returns
     -------
     RunSetup
-        The :class:`~uwsnake.sim.Simulation` and the run's post-processing, figures and
+        The :class:`~uwsnake.sim.simulation.Simulation` and the run's post-processing, figures and
         metrics, ready for :func:`uwsnake.experiments.running.simulate_setup`.
 
     Raises
