@@ -159,16 +159,6 @@ def _too_many_positional(name, value) -> bool:
 #: Offenders in modules owned by other branches while this was written (module docstring).
 PENDING_KEYWORD_ONLY = {
     "uwsnake.envs.batch.SwimBatch.conclude",  # envs/batch.py: performance branch
-    "uwsnake.experiments.margin_studies.filter_bandwidth_study",  # studies: sweeps branch
-    "uwsnake.experiments.margin_studies.margin_figure",
-    "uwsnake.experiments.studies.sample_time_study",
-    "uwsnake.experiments.studies.write_study",
-    "uwsnake.experiments.sweep.distributions.draw_sample",  # sweep/: sweeps branch
-    "uwsnake.experiments.sweep.run.balanced_chunks",
-    "uwsnake.experiments.sweep.writers.write_csv",
-    "uwsnake.experiments.sweep.writers.write_sweep",
-    "uwsnake.experiments.settings.section_config",  # settings.py: reliability branch
-    "uwsnake.experiments.settings.setting",
     "uwsnake.sim.compiled_loop.chunk_rows",  # compiled_loop: performance
     "uwsnake.sim.compiled_loop.run_chunks",
     "uwsnake.sim.streaming.post_signals",  # streaming.py: reliability branch
@@ -210,19 +200,6 @@ def _undocumented(name, value) -> bool:
 
 #: Offenders in modules owned by other branches while this was written (module docstring).
 PENDING_PARAMETERS = {
-    # budget.py is at the 500-line limit: these need its split first
-    "uwsnake.experiments.budget.check_samples",
-    "uwsnake.experiments.budget.estimate_run",
-    "uwsnake.experiments.budget.fitting_batch",
-    "uwsnake.experiments.budget.parse_memory",
-    "uwsnake.experiments.budget.parse_seconds",
-    "uwsnake.experiments.budget.resolve_limits",
-    "uwsnake.experiments.margin_studies.margin_figure",
-    "uwsnake.experiments.schema.flatten",
-    "uwsnake.experiments.settings.section_config",
-    "uwsnake.experiments.sweep.distributions.sample_scenario",
-    "uwsnake.experiments.sweep.run.balanced_chunks",
-    "uwsnake.experiments.sweep.writers.write_csv",
 }
 
 

@@ -67,7 +67,7 @@ def _margins(args: argparse.Namespace, scenario) -> tuple:
         x, label, what = "efficiency", f"actuator efficiency ({where}) [-]", "the input gain"
     title = f"{scenario['name']}: error and margins against {what}"
     columns = [variable, *(["bandwidth"] if bandwidth else []), *studies.MARGIN_COLUMNS]
-    figure = studies.margin_figure(rows, x, label, title)
+    figure = studies.margin_figure(rows, x, label=label, title=title)
     return rows, title, {"columns": columns, "figure": figure}
 
 
@@ -131,7 +131,18 @@ def _key_study(args: argparse.Namespace) -> int:
 
 
 def command(args: argparse.Namespace) -> int:
-    """Run the study of ``args`` and write its tables and figure; return 0."""
+    """Run the study of ``args`` and write its tables and figure; return 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``uwsnake study`` options (:func:`add_parser`).
+
+    Returns
+    -------
+    int
+        The exit status: 0 once the tables and figure are written.
+    """
     from uwsnake.experiments.studies import write_study
 
     if len(args.target) == 1:
@@ -152,12 +163,24 @@ def command(args: argparse.Namespace) -> int:
     if args.kind == "sample-time":
         title = f"{scenario['name']}: {title}"
     out = Path(args.out) if args.out else Path("results") / f"study-{args.kind}-{scenario['name']}"
-    print(f"results written to {write_study(rows, out, title, **extra).resolve()}")
+    print(f"results written to {write_study(rows, out, title=title, **extra).resolve()}")
     return 0
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``study SCENARIO --vary KEY=SPEC ...`` and ``study KIND SCENARIO [options]``."""
+    """Add ``study SCENARIO --vary KEY=SPEC ...`` and ``study KIND SCENARIO [options]``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What :meth:`argparse.ArgumentParser.add_subparsers` returned (in
+        :func:`uwsnake.cli.build_parser`).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``study`` parser; its ``func`` default is :func:`command`.
+    """
     study = subparsers.add_parser(
         "study",
         description="A parameter study: every metric against each --vary key, or a preset "

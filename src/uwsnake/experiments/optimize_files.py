@@ -29,6 +29,11 @@ def convergence_figure(
         The objective metric.
     baseline : dict, optional
         Keyword-only. The unchanged scenario's row (a dashed line at its objective).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes: the best objective against the generation.
     """
     fig = Figure(figsize=(6.0, 3.6), layout="constrained")
     ax = fig.subplots()
@@ -96,7 +101,7 @@ def write_optimization(
     with atomic_write(out / "best.toml") as handle:
         handle.write(best.to_toml())
     columns = list(result.history[0]) if result.history else ["generation"]
-    write_csv(out / "history.csv", result.history, columns)
+    write_csv(out / "history.csv", result.history, columns=columns)
     write_json(
         out / "optimize.json",
         {

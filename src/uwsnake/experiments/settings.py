@@ -15,17 +15,21 @@ import dataclasses
 import difflib
 import math
 import operator
+import re
+import textwrap
 import types
 import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.validation import subnormal
 
 __all__ = [
     "MAX_EXPRESSION_LENGTH",
     "Key",
     "ScenarioError",
+    "attributes_doc",
     "parse_number",
     "section_config",
     "section_keys",
@@ -55,6 +59,8 @@ class Key:
         One line for ``docs/scenarios.md`` and ``uwsnake show``.
     minimum, maximum : float, optional
         Inclusive bounds; ``positive`` makes the lower bound exclusive at 0.
+    positive : bool
+        Values must be > 0.
     choices : tuple of str, optional
         Valid values of a ``"str"`` key.
     size : int
@@ -77,7 +83,19 @@ class Key:
     check: Callable[[str], str | None] | None = field(default=None, compare=False, repr=False)
 
     def validate(self, value: object) -> object:
-        """Return ``value`` converted to this key's type, or raise :class:`ScenarioError`."""
+        """Return ``value`` converted to this key's type, or raise :class:`ScenarioError`.
+
+        Parameters
+        ----------
+        value : object
+            The value as TOML or ``--set`` gives it (``None``: unset); a float key also takes a
+            string of arithmetic on ``pi`` (:func:`parse_number`).
+
+        Returns
+        -------
+        object
+            The value as the key's type (a list of float for a vector), or ``None``.
+        """
         if value is None:
             return None
         if self.kind == "vector":
@@ -111,7 +129,13 @@ class Key:
         return value
 
     def bounds(self) -> list[str]:
-        """The key's range as text (``["> 0", "<= 0.99"]``; empty when unbounded)."""
+        """The key's range as text (``["> 0", "<= 0.99"]``; empty when unbounded).
+
+        Returns
+        -------
+        list of str
+            The bounds, lower first.
+        """
         text = ["> 0"] if self.positive else []
         if self.minimum is not None:
             text.append(f">= {self.minimum:g}")
@@ -159,7 +183,24 @@ _OPERATORS = {
 
 
 def parse_number(text: str) -> float:
-    """Evaluate arithmetic on numbers and ``pi`` (``"pi/8"``, ``"0.3*pi"``, ``"-1e-3"``)."""
+    """Evaluate arithmetic on numbers and ``pi`` (``"pi/8"``, ``"0.3*pi"``, ``"-1e-3"``).
+
+    Parameters
+    ----------
+    text : str
+        The expression: numbers, ``pi``, ``+ - * / **`` and parentheses.
+
+    Returns
+    -------
+    float
+        Its value.
+
+    Raises
+    ------
+    ValueError
+        For anything else, an expression over :data:`MAX_EXPRESSION_LENGTH` characters, or a
+        complex result.
+    """
 
     def evaluate(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
@@ -196,11 +237,12 @@ def parse_number(text: str) -> float:
 _T = typing.TypeVar("_T")
 
 
+@keyword_only_after
 def setting(
     default: _T,
     unit: str,
-    doc: str,
     *,
+    doc: str,
     key: str | None = None,
     minimum: float | None = None,
     maximum: float | None = None,
@@ -218,11 +260,13 @@ def setting(
     unit : str
         SI unit, or ``"-"``.
     doc : str
-        One line for ``docs/scenarios.md`` and ``uwsnake show``.
+        Keyword-only. One line for ``docs/scenarios.md`` and ``uwsnake show``.
     key : str, optional
         The TOML key when it differs from the field name (``lambda`` is a Python keyword).
     minimum, maximum : float, optional
         Inclusive bounds; ``positive`` makes the lower bound exclusive at 0.
+    positive : bool, optional
+        Values must be > 0; default False.
     choices : tuple of str, optional
         Valid values of a string field.
     size : int
@@ -330,13 +374,69 @@ def section_keys(
     return keys
 
 
-def section_config(config: type, section: str, values: Mapping[str, object]) -> object:
+def section_config(config: type, section: str, *, values: Mapping[str, object]) -> object:
     """Build the frozen ``config`` section from validated ``values`` (by dotted path).
 
     Vectors become tuples; the values are not checked again (:meth:`Key.validate` did).
+
+    Parameters
+    ----------
+    config : type
+        A dataclass whose fields are declared with :func:`setting`.
+    section : str
+        The TOML table (``"gait"``); ``""`` for the top-level keys.
+    values : mapping of str to object
+        Validated values by dotted path (every key of the section).
+
+    Returns
+    -------
+    object
+        The ``config`` instance.
     """
     fields = {}
     for item in _settings(config):
         value = values[_path(section, item)]
         fields[item.name] = tuple(value) if isinstance(value, list) else value
     return config(**fields)
+
+
+def _default_text(value: object) -> str:
+    if isinstance(value, tuple):
+        comma = "," if len(value) == 1 else ""
+        return "(" + ", ".join(f"{entry:g}" for entry in value) + comma + ")"
+    if isinstance(value, str):
+        return f'``"{value}"``'
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def attributes_doc(config: type) -> str:
+    """The numpydoc Attributes section of a config dataclass, from its fields' settings.
+
+    A section class appends it to its docstring (``Config.__doc__ += attributes_doc(Config)``)
+    so that its documentation and the schema (:func:`section_keys`) come from one place.
+
+    Parameters
+    ----------
+    config : type
+        A dataclass whose fields are declared with :func:`setting`.
+
+    Returns
+    -------
+    str
+        Two newlines, then the section: per field its type, doc, unit and default.
+    """
+    hints = typing.get_type_hints(config)
+    lines = ["", "", "Attributes", "----------"]
+    for item in dataclasses.fields(config):
+        hint = hints[item.name]
+        kind = hint.__name__ if isinstance(hint, type) else str(hint)
+        kind = re.sub(r"tuple\[(\w+), \.\.\.\]", r"tuple of \1", kind).replace(" | ", " or ")
+        unit = item.metadata["unit"]
+        unit = f" [{unit}]" if unit != "-" else ""
+        default = "unset" if item.default is None else f"default {_default_text(item.default)}"
+        text = f"{item.metadata['doc']}{unit}; {default}."
+        lines += [
+            f"{item.name} : {kind}",
+            textwrap.fill(text, 88, initial_indent="    ", subsequent_indent="    "),
+        ]
+    return "\n".join(lines) + "\n"

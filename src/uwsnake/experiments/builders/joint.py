@@ -33,7 +33,7 @@ from uwsnake.control.joint_l1 import (
 )
 from uwsnake.control.pd import DEFAULT_PD_GAINS, JointPD
 from uwsnake.experiments.parts import BuildContext, ControllerParts
-from uwsnake.experiments.settings import ScenarioError, setting
+from uwsnake.experiments.settings import ScenarioError, attributes_doc, setting
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.params import SnakeParams
 from uwsnake.sim.paper_cases import PaperCaseDisturbance, ideal_signals
@@ -56,18 +56,41 @@ __all__ = [
 
 @dataclass(frozen=True)
 class PDConfig:
-    """``pd.*``: decentralised PD joint control (:class:`~uwsnake.control.pd.JointPD`)."""
+    """``pd.*``: decentralised PD joint control (:class:`~uwsnake.control.pd.JointPD`).
 
-    proportional_gain: float = setting(DEFAULT_PD_GAINS[0], "N m/rad", "PD gain k_p", minimum=0.0)
-    derivative_gain: float = setting(DEFAULT_PD_GAINS[1], "N m s/rad", "PD gain k_d", minimum=0.0)
+    Attributes
+    ----------
+    proportional_gain : float
+        PD gain k_p [N m/rad]; default 1.5.
+    derivative_gain : float
+        PD gain k_d [N m s/rad]; default 0.05.
+    """
+
+    proportional_gain: float = setting(
+        DEFAULT_PD_GAINS[0], "N m/rad", doc="PD gain k_p", minimum=0.0
+    )
+    derivative_gain: float = setting(
+        DEFAULT_PD_GAINS[1], "N m s/rad", doc="PD gain k_d", minimum=0.0
+    )
 
 
 def actuator_model_setting(effect: str):
-    """The ``<section>.actuator_model`` field: the controller knows its actuators (``effect``)."""
+    """The ``<section>.actuator_model`` field: the controller knows its actuators (``effect``).
+
+    Parameters
+    ----------
+    effect : str
+        What the design does with the actuators, the end of the key's doc.
+
+    Returns
+    -------
+    dataclasses.Field
+        A :func:`~uwsnake.experiments.settings.setting` of a bool, default True.
+    """
     return setting(
         True,
         "-",
-        f"design with the actuators of simulation.torque_limit, torque_rate_limit and "
+        doc=f"design with the actuators of simulation.torque_limit, torque_rate_limit and "
         f"actuator_delay: commands allocated into their box; {effect}",
     )
 
@@ -81,49 +104,52 @@ class L1Config:
     """``l1.*``: the joint L1 adaptive controller (paper Sec. 3.1)."""
 
     bandwidth: float = setting(
-        DEFAULT_BANDWIDTH, "rad/s", "reference-system natural frequency w", positive=True
+        DEFAULT_BANDWIDTH, "rad/s", doc="reference-system natural frequency w", positive=True
     )
     damping: float = setting(
         DEFAULT_DAMPING,
         "-",
-        "reference-system damping ratio zeta",
+        doc="reference-system damping ratio zeta",
         positive=True,
         maximum=MAX_SCALE,
     )
     poles: tuple[float, ...] | None = setting(
-        None, "rad/s", "real closed-loop poles (2n - 2), instead of w, zeta"
+        None, "rad/s", doc="real closed-loop poles (2n - 2), instead of w, zeta"
     )
     c1_poles: tuple[float, ...] = setting(
-        (-5.0, -15.0), "rad/s", "poles of C1(s) (unit DC gain); paper: -5, -15"
+        (-5.0, -15.0), "rad/s", doc="poles of C1(s) (unit DC gain); paper: -5, -15"
     )
     c2_poles: tuple[float, ...] = setting(
-        (-5.0, -15.0), "rad/s", "poles of C2(s) (unit DC gain); paper: -5, -15"
+        (-5.0, -15.0), "rad/s", doc="poles of C2(s) (unit DC gain); paper: -5, -15"
     )
-    unmatched: bool = setting(True, "-", "compensate the unmatched uncertainty (C2 on)")
-    law: str = setting("exact", "-", "adaptation law", choices=("exact", "euler"))
-    reference: str = setting("gait", "-", "r fed to K_g", choices=REFERENCE_MODES)
+    unmatched: bool = setting(True, "-", doc="compensate the unmatched uncertainty (C2 on)")
+    law: str = setting("exact", "-", doc="adaptation law", choices=("exact", "euler"))
+    reference: str = setting("gait", "-", doc="r fed to K_g", choices=REFERENCE_MODES)
     architecture: str = setting(
         "filter",
         "-",
-        "filter: the paper's fixed C1, C2; input_gain: u = -K D(s) eta_hat, "
+        doc="filter: the paper's fixed C1, C2; input_gain: u = -K D(s) eta_hat, "
         "C = omega K D / (1 + omega K D) for the unknown input gain omega",
         choices=ARCHITECTURES,
     )
     filter_gain: float = setting(
-        GAIT_TRACKING_GAIN, "rad/s", "K of u = -K D(s) eta_hat (input_gain)", positive=True
+        GAIT_TRACKING_GAIN, "rad/s", doc="K of u = -K D(s) eta_hat (input_gain)", positive=True
     )
     d_poles: tuple[float, ...] = setting(
-        (), "rad/s", "poles of D(s) besides its integrator (input_gain; none: D = 1/s)"
+        (), "rad/s", doc="poles of D(s) besides its integrator (input_gain; none: D = 1/s)"
     )
     input_gain_set: tuple[float, ...] = setting(
         (0.5, 1.0),
         "-",
-        "[omega_l, omega_u] of each joint's input gain (input_gain; nominal 1)",
+        doc="[omega_l, omega_u] of each joint's input gain (input_gain; nominal 1)",
         size=2,
     )
     actuator_model: bool = actuator_model_setting(
         "the predictor sees the torque the actuators deliver"
     )
+
+
+L1Config.__doc__ += attributes_doc(L1Config)
 
 
 def _with_defaults(config: type, name: str, doc: str, **defaults: object) -> type:
@@ -142,7 +168,8 @@ def _with_defaults(config: type, name: str, doc: str, **defaults: object) -> typ
     if defaults:
         raise ValueError(f"{sorted(defaults)} are not fields of {config.__name__}")
     made = dataclasses.make_dataclass(name, fields, frozen=True)
-    made.__module__, made.__doc__ = __name__, doc
+    made.__module__ = __name__
+    made.__doc__ = doc + attributes_doc(made)
     return made
 
 
@@ -193,6 +220,7 @@ def component_error(
     Returns
     -------
     ScenarioError
+        The error to raise (``from None``), its message in scenario keys.
     """
     text = str(error)
     name = re.match(r"[A-Za-z_]\w*", text)
@@ -217,6 +245,16 @@ def design_model(scenario, nominal: SnakeParams) -> SimplifiedModel:
         The scenario.
     nominal : SnakeParams
         The design robot.
+
+    Returns
+    -------
+    SimplifiedModel
+        The :class:`~uwsnake.models.simplified.SimplifiedModel` every design uses.
+
+    Raises
+    ------
+    ScenarioError
+        If the model refuses the robot or ``design.v_ref``.
     """
     try:
         return SimplifiedModel(nominal, v_ref=scenario.design.v_ref)
@@ -239,6 +277,7 @@ def build_pd(scenario, context: BuildContext) -> ControllerParts:
     Returns
     -------
     ControllerParts
+        The controller (:class:`~uwsnake.control.pd.JointPD`); no other part.
     """
     config = scenario.pd
     try:
@@ -298,6 +337,11 @@ def actuator_model(scenario, n_joints: int, *, enabled: bool = True) -> Actuator
         Number of joints n - 1.
     enabled : bool
         Keyword-only. The section's ``actuator_model`` key.
+
+    Returns
+    -------
+    ActuatorModel or None
+        The :class:`~uwsnake.control.actuator_model.ActuatorModel` of the limits and delay.
     """
     simulation = scenario.simulation
     limits = (simulation.torque_limit, simulation.torque_rate_limit, simulation.actuator_delay)
@@ -329,6 +373,8 @@ def build_l1(scenario, context: BuildContext, *, section: str = "l1") -> Control
     Returns
     -------
     ControllerParts
+        The :class:`~uwsnake.control.joint_l1.JointL1Controller`, with the ideal signals of
+        eq. (12) as post-processing on a paper-case run.
     """
     config = getattr(scenario, section)
     model = design_model(scenario, context.nominal)
@@ -382,5 +428,10 @@ def paper_case_disturbance(scenario, nominal: SnakeParams, *, case: int) -> Pape
         The design robot, whose simplified model the disturbance is written in.
     case : int
         Keyword-only. 1, 2 or 3.
+
+    Returns
+    -------
+    PaperCaseDisturbance
+        The :class:`~uwsnake.sim.paper_cases.PaperCaseDisturbance` of ``case``.
     """
     return PaperCaseDisturbance(case, design_model(scenario, nominal))

@@ -70,7 +70,9 @@ def _task(task: tuple) -> list[dict]:
     """
     scenario, distribution, seed, indices, *values = task
     if distribution is not None:
-        samples = [sample_scenario(scenario, draw_sample(distribution, seed, i)) for i in indices]
+        samples = [
+            sample_scenario(scenario, draw_sample(distribution, seed, index=i)) for i in indices
+        ]
     else:
         samples = [scenario.with_values(v) for v in values[0]]
     # the metrics read no derived signal: no post-processing
@@ -83,7 +85,20 @@ def _task(task: tuple) -> list[dict]:
 
 
 def key_columns(key: str, value: object) -> dict:
-    """The ``samples.csv`` columns of a varied key: ``key``, or ``key[i]`` for a list."""
+    """The ``samples.csv`` columns of a varied key: ``key``, or ``key[i]`` for a list.
+
+    Parameters
+    ----------
+    key : str
+        The varied key's dotted path.
+    value : object
+        Its value in one sample (a list for a vector key).
+
+    Returns
+    -------
+    dict
+        The column names and their values.
+    """
     if isinstance(value, list | tuple):
         return {f"{key}[{i}]": entry for i, entry in enumerate(value)}
     return {key: value}
@@ -109,12 +124,26 @@ def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
     }
 
 
-def balanced_chunks(indices: list[int], batch_size: int, workers: int) -> list[list[int]]:
+def balanced_chunks(indices: list[int], batch_size: int, *, workers: int) -> list[list[int]]:
     """Split ``indices`` into consecutive chunks of at most ``batch_size``, as even as can be.
 
     The number of chunks is the least multiple of ``workers`` that keeps them within
     ``batch_size`` (or one per index, if fewer), so every worker gets as many chunks of
     about the same size and each chunk is one compiled batch.
+
+    Parameters
+    ----------
+    indices : list of int
+        The sample indices to run, in order.
+    batch_size : int
+        Most indices per chunk (>= 1).
+    workers : int
+        Worker processes (>= 1).
+
+    Returns
+    -------
+    list of list of int
+        The chunks, in order; their sizes differ by at most one.
     """
     count = -(-len(indices) // batch_size)
     count = min(len(indices), -(-count // workers) * workers)
@@ -143,8 +172,15 @@ def evaluate_points(
         Per run, its values by key (validated here by the schema first).
     first_index : int
         The ``index`` of the first row.
-    workers, scheduler, connect_timeout, batch_size
-        As :func:`run_sweep`.
+    workers : int, optional
+        Keyword-only. Local worker processes (default: all cores).
+    scheduler : str, optional
+        Keyword-only. Dask distributed scheduler address; the runs go to its cluster.
+    connect_timeout : float
+        Keyword-only. Seconds to wait for the scheduler; default 10.
+    batch_size : int
+        Keyword-only. Most runs per parallel task (>= 1), as in :func:`run_sweep`;
+        default 25.
 
     Returns
     -------
@@ -154,7 +190,7 @@ def evaluate_points(
     values = check_design_values(points)
     indices = list(range(first_index, first_index + len(values)))
     local = 1 if scheduler is not None else check_workers(workers)
-    offsets = balanced_chunks(list(range(len(values))), batch_size, local)
+    offsets = balanced_chunks(list(range(len(values))), batch_size, workers=local)
     tasks = [
         (scenario, None, 0, [indices[k] for k in chunk], [values[k] for k in chunk])
         for chunk in offsets
@@ -259,6 +295,7 @@ def run_sweep(
     Returns
     -------
     SweepResult
+        The rows by sample index, their summary and where they were written.
 
     Raises
     ------
@@ -308,7 +345,7 @@ def run_sweep(
                 (scenario, distribution, seed, chunk)
                 if values is None
                 else (scenario, None, seed, chunk, [values[i] for i in chunk])
-                for chunk in balanced_chunks(missing, batch_size, local)
+                for chunk in balanced_chunks(missing, batch_size, workers=local)
             ]
 
             def finished(_position: int, rows: list[dict]) -> None:
@@ -352,6 +389,6 @@ def run_sweep(
             usage=usage,
         )
         if out_dir is not None:
-            write_sweep(result, out_dir, distribution or design, plots=plots)
+            write_sweep(result, out_dir, distribution=distribution or design, plots=plots)
         cpu = time.process_time() - cpu_start + usage.remote_cpu_s
         return dataclasses.replace(result, cpu_s=cpu)

@@ -39,6 +39,16 @@ def sample_columns(result: SweepResult) -> list[str]:
 
     A design's: ``index``, ``seed``, a column per varied key (``key[i]`` per entry of a
     list), ``diverged``, ``diverged_at``, ``simulated`` and the metrics.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep.
+
+    Returns
+    -------
+    list of str
+        The column names, in order.
     """
     if "design" not in result.config or not result.rows:
         return list(SAMPLE_COLUMNS)
@@ -67,14 +77,35 @@ def _cell(value) -> str:
 
 
 def format_number(value) -> str:
-    """Return ``value`` for a report: floats to 4 significant digits (``nan`` if not finite)."""
+    """Return ``value`` for a report: floats to 4 significant digits (``nan`` if not finite).
+
+    Parameters
+    ----------
+    value : object
+        A cell of a row (float, int, bool or str).
+
+    Returns
+    -------
+    str
+        The text of the cell.
+    """
     if isinstance(value, float):
         return f"{value:.4g}" if math.isfinite(value) else "nan"
     return str(value)
 
 
-def write_csv(path: Path, rows: Sequence[dict], columns: Sequence[str]) -> None:
-    """Write ``rows`` as CSV atomically (floats exactly, as Python's ``repr``)."""
+def write_csv(path: Path, rows: Sequence[dict], *, columns: Sequence[str]) -> None:
+    """Write ``rows`` as CSV atomically (floats exactly, as Python's ``repr``).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write.
+    rows : sequence of dict
+        The rows; a column a row lacks is written ``None``.
+    columns : sequence of str
+        The header, in order.
+    """
     with atomic_write(path) as handle:
         handle.write(",".join(columns) + "\n")
         for row in rows:
@@ -160,8 +191,8 @@ def sensitivity_lines(sensitivity: dict) -> list[str]:
 def write_sweep(
     result: SweepResult,
     out_dir: str | os.PathLike,
-    distribution: Distribution | Design | None = None,
     *,
+    distribution: Distribution | Design | None = None,
     plots: bool = True,
 ) -> Path:
     """Write ``samples.csv``, ``sweep.json``, ``sweep.md`` (and ``sweep.png``), atomically.
@@ -193,7 +224,7 @@ def write_sweep(
         )
     scenario_name = str(tomllib.loads(result.config["scenario"]).get("name", "scenario"))
     columns = sample_columns(result)
-    write_csv(out / "samples.csv", result.rows, columns)
+    write_csv(out / "samples.csv", result.rows, columns=columns)
     _write_parquet(out / "samples.parquet", result.rows, columns)
     if isinstance(distribution, Design):
         drawn = {
