@@ -27,6 +27,18 @@ __all__ = ["PRESETS", "add_parser", "command"]
 PRESETS = ("sample-time", "filter-bandwidth", "input-gain")
 
 
+def _engine(args: argparse.Namespace) -> dict:
+    """The sweep engine's options of a study: its journal in ``args.out``, the workers."""
+    return {
+        "out_dir": args.out,
+        "workers": args.workers,
+        "scheduler": args.scheduler,
+        "connect_timeout": args.connect_timeout,
+        "resume": True if args.resume else None,
+        "fresh": args.fresh,
+    }
+
+
 def _sample_time(args: argparse.Namespace, scenario) -> tuple:
     from uwsnake.experiments.studies import sample_time_study
 
@@ -39,7 +51,7 @@ def _sample_time(args: argparse.Namespace, scenario) -> tuple:
         )
 
     kwargs = {"sample_times": args.periods} if args.periods else {}
-    rows = sample_time_study(scenario, progress=report, **kwargs)
+    rows = sample_time_study(scenario, progress=report, engine=_engine(args), **kwargs)
     return rows, "tracking error against the sample time", {}
 
 
@@ -59,10 +71,14 @@ def _margins(args: argparse.Namespace, scenario) -> tuple:
 
     values = {"scales" if bandwidth else "efficiencies": args.values} if args.values else {}
     if bandwidth:
-        rows = studies.filter_bandwidth_study(scenario, progress=report, **values)
+        rows = studies.filter_bandwidth_study(
+            scenario, progress=report, engine=_engine(args), **values
+        )
         x, label, what = "bandwidth", "C1 bandwidth (-3 dB) [rad/s]", "the filter bandwidth"
     else:
-        rows = studies.input_gain_study(scenario, joint=args.joint, progress=report, **values)
+        rows = studies.input_gain_study(
+            scenario, joint=args.joint, progress=report, engine=_engine(args), **values
+        )
         where = "all joints" if args.joint is None else f"joint {args.joint}"
         x, label, what = "efficiency", f"actuator efficiency ({where}) [-]", "the input gain"
     title = f"{scenario['name']}: error and margins against {what}"
@@ -81,6 +97,12 @@ def _check_budget(args: argparse.Namespace, scenario) -> None:
     for period in periods:  # the filter and gain studies keep the scenario's sample time
         run = scenario if period is None else scenario.with_overrides({"sample_time": period})
         check_budget(run, **limits)
+
+
+def _interrupted(error: Exception) -> int:
+    """Report a study's interrupted sweep; its exit status (130 for Ctrl-C, else 1)."""
+    print(f"error: {error}", file=sys.stderr)
+    return 130 if isinstance(error.__cause__, KeyboardInterrupt) else 1
 
 
 def _key_study(args: argparse.Namespace) -> int:
@@ -107,19 +129,10 @@ def _key_study(args: argparse.Namespace) -> int:
     check_samples(design.size, estimate, **limits)
     out = Path(args.out) if args.out else Path("results") / f"study-{scenario['name']}"
     try:
-        result = run_sweep(
-            scenario,
-            design=design,
-            seed=seed,
-            out_dir=out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            connect_timeout=args.connect_timeout,
-            plots=False,
-        )
+        args.out = out
+        result = run_sweep(scenario, design=design, seed=seed, plots=False, **_engine(args))
     except SweepInterrupted as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 130 if isinstance(error.__cause__, KeyboardInterrupt) else 1
+        return _interrupted(error)
     first = design.points(0)[0]
     keys = [next(iter(key_columns(key, first[key]))) for key in design.keys()]
     title = f"{scenario['name']}: {design.size} samples"
@@ -133,6 +146,7 @@ def _key_study(args: argparse.Namespace) -> int:
 def command(args: argparse.Namespace) -> int:
     """Run the study of ``args`` and write its tables and figure; return 0."""
     from uwsnake.experiments.studies import write_study
+    from uwsnake.experiments.sweep import SweepInterrupted
 
     if len(args.target) == 1:
         args.scenario = args.target[0]
@@ -147,11 +161,15 @@ def command(args: argparse.Namespace) -> int:
         raise ValueError(f"study {args.kind}: --vary and --seed are for studies without a preset")
     scenario = load_scenario_args(args)
     _check_budget(args, scenario)
+    out = Path(args.out) if args.out else Path("results") / f"study-{args.kind}-{scenario['name']}"
+    args.out = out
     run = _sample_time if args.kind == "sample-time" else _margins
-    rows, title, extra = run(args, scenario)
+    try:
+        rows, title, extra = run(args, scenario)
+    except SweepInterrupted as error:
+        return _interrupted(error)
     if args.kind == "sample-time":
         title = f"{scenario['name']}: {title}"
-    out = Path(args.out) if args.out else Path("results") / f"study-{args.kind}-{scenario['name']}"
     print(f"results written to {write_study(rows, out, title, **extra).resolve()}")
     return 0
 
@@ -184,5 +202,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     study.add_argument("--joint", type=int, help="input-gain: weaken only this joint (1 = tail)")
     add_parallel_options(study)
     add_budget_options(study)
+    study.add_argument(
+        "--resume", action="store_true", help="complete the study journalled in --out"
+    )
+    study.add_argument("--fresh", action="store_true", help="discard a journal in --out")
     study.set_defaults(func=command)
     return study

@@ -15,19 +15,19 @@ is told them) on the simplified plant with that efficiency, and the L1-norm cond
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.control.l1_bandwidth import filter_bandwidth
 from uwsnake.control.l1_condition import UncertaintySet, design_filter, l1_condition
 from uwsnake.control.l1_margins import joint_margins
 from uwsnake.experiments.assembly import setup_run
-from uwsnake.experiments.running import run_scenario
+from uwsnake.experiments.presets import run_preset
 from uwsnake.experiments.scenario import Scenario
-from uwsnake.sim import SimulationDiverged
+from uwsnake.experiments.sweep.design import Design, Factor
 from uwsnake.validation import check_integer, check_real
 
 __all__ = [
@@ -35,6 +35,7 @@ __all__ = [
     "EFFICIENCIES",
     "L1_CONTROLLERS",
     "MARGIN_COLUMNS",
+    "MarginColumns",
     "filter_bandwidth_study",
     "input_gain_study",
     "margin_figure",
@@ -82,13 +83,12 @@ def _scaled(scenario: Scenario, scale: float) -> dict:
     return {key: [scale * p for p in scenario[key]] for key in keys}
 
 
-def _point(variant: Scenario, controller, efficiency, condition) -> dict:
-    """One run and the margins of its design: the columns of :data:`MARGIN_COLUMNS`."""
+def _margin_row(controller, efficiency, condition) -> dict:
+    """The margins of one design: the columns of :data:`MARGIN_COLUMNS` but the run's."""
     margins = joint_margins(controller, efficiency=efficiency)
     stable = [m for m in margins.values() if m.stable]
     worst = min(margins, key=lambda j: margins[j].delay_margin)
-    row = {
-        "diverged": False,
+    return {
         "delay_margin": margins[worst].delay_margin,
         "delay_margin_joint": worst,
         "gain_lower": max((m.gain_lower for m in stable), default=float("nan")),
@@ -96,14 +96,46 @@ def _point(variant: Scenario, controller, efficiency, condition) -> dict:
         "l1_condition": float("nan") if condition is None else condition(controller),
         "regime": margins[worst].regime,
     }
-    try:
-        result = run_scenario(variant, progress=False)
-        row["rms_tracking_error"] = tracking_metrics(result, variant["simulation.transient"])[
-            "rms_tracking_error"
-        ]
-    except SimulationDiverged:
-        row.update(diverged=True, rms_tracking_error=float("nan"))
-    return row
+
+
+@dataclass(frozen=True)
+class MarginColumns:
+    """A margin preset's extra columns of a sample: the margins of its design.
+
+    ``MarginColumns(study)(sample, outcome)``: ``bandwidth`` (filter-bandwidth study only)
+    and the margins of :data:`MARGIN_COLUMNS` of the sample's L1 design, computed from its
+    scenario where the sample runs (the run's own columns come from the sweep's metrics).
+
+    Parameters
+    ----------
+    study : {"filter-bandwidth", "input-gain"}
+        The preset: the design's own uncertainty set and filter, or the plant's actuator
+        efficiencies (``plant.actuator_efficiency``) in the loop and the condition.
+    """
+
+    study: str
+    post_process = False
+
+    def __call__(self, sample: Scenario, outcome) -> dict:
+        """The columns of one sample (``outcome``, its run, is not read)."""
+        controller = setup_run(sample).simulation.controller
+        if self.study == "filter-bandwidth":
+            row = {"bandwidth": filter_bandwidth(controller)}
+            return row | _margin_row(controller, None, _design_condition)
+        efficiency = np.asarray(sample["plant.actuator_efficiency"], dtype=float)
+        condition = None if controller.input_gain is None else _at_efficiency(efficiency)
+        return _margin_row(controller, efficiency, condition)
+
+
+def _study_row(variable: str, values: list, extra: tuple = ()) -> Callable[[dict], dict]:
+    """A margin study's row of a sweep row: ``variable`` (value ``index`` of ``values``)."""
+
+    def study_row(row: dict) -> dict:
+        head = {variable: values[row["index"]], **{name: row[name] for name in extra}}
+        margins = {name: row[name] for name in MARGIN_COLUMNS if name != "rms_tracking_error"}
+        return head | margins | {"rms_tracking_error": row["rms_tracking_error"]}
+
+    return study_row
 
 
 def _design_condition(controller) -> float:
@@ -123,7 +155,9 @@ def _at_efficiency(efficiency: np.ndarray):
     return condition
 
 
-def filter_bandwidth_study(scenario: Scenario, scales=BANDWIDTH_SCALES, progress=None) -> list:
+def filter_bandwidth_study(
+    scenario: Scenario, scales=BANDWIDTH_SCALES, progress=None, *, engine: dict | None = None
+) -> list:
     """Run ``scenario`` with its L1 filters time-scaled by each of ``scales``.
 
     Parameters
@@ -133,7 +167,10 @@ def filter_bandwidth_study(scenario: Scenario, scales=BANDWIDTH_SCALES, progress
     scales : sequence of float
         Filter time scales ``a`` > 0 (see the module docstring for the keys they scale).
     progress : callable, optional
-        ``progress(row)`` after each point.
+        ``progress(row)`` after each point (in the order of the rows).
+    engine : dict, optional
+        Keyword-only. Keyword arguments of the sweep (``out_dir`` for its journal and files,
+        ``workers``, ``scheduler``, ...; :func:`uwsnake.experiments.presets.run_preset`).
 
     Returns
     -------
@@ -144,21 +181,29 @@ def filter_bandwidth_study(scenario: Scenario, scales=BANDWIDTH_SCALES, progress
         input-gain architecture, over its whole gain set).
     """
     _section(scenario)
-    rows = []
-    for scale in scales:
-        scale = check_real("scales", scale, positive=True)
-        variant = scenario.with_overrides(_scaled(scenario, scale))
-        controller = setup_run(variant).simulation.controller
-        row = {"scale": scale, "bandwidth": filter_bandwidth(controller)}
-        row.update(_point(variant, controller, None, _design_condition))
-        rows.append(row)
-        if progress is not None:
-            progress(row)
-    return rows
+    scales = [check_real("scales", scale, positive=True) for scale in scales]
+    overrides = [_scaled(scenario, scale) for scale in scales]
+    design = Design(
+        tuple(Factor(key, "grid", tuple(o[key] for o in overrides)) for key in overrides[0]),
+        zipped=True,
+    )
+    return run_preset(
+        scenario,
+        design,
+        columns=MarginColumns("filter-bandwidth"),
+        study_row=_study_row("scale", scales, ("bandwidth",)),
+        progress=progress,
+        engine=engine,
+    )
 
 
 def input_gain_study(
-    scenario: Scenario, efficiencies=EFFICIENCIES, *, joint: int | None = None, progress=None
+    scenario: Scenario,
+    efficiencies=EFFICIENCIES,
+    *,
+    joint: int | None = None,
+    progress=None,
+    engine: dict | None = None,
 ) -> list:
     """Run ``scenario`` with the actuators at each efficiency (all joints or ``joint`` only).
 
@@ -171,7 +216,10 @@ def input_gain_study(
     joint : int, optional
         Keyword-only. Only this joint (1 .. n - 1) is weakened; default all of them.
     progress : callable, optional
-        ``progress(row)`` after each point.
+        Keyword-only. ``progress(row)`` after each point (in the order of the rows).
+    engine : dict, optional
+        Keyword-only. Keyword arguments of the sweep (``out_dir`` for its journal and files,
+        ``workers``, ``scheduler``, ...; :func:`uwsnake.experiments.presets.run_preset`).
 
     Returns
     -------
@@ -186,21 +234,23 @@ def input_gain_study(
     joints = setup_run(scenario).simulation.controller.model.n - 1
     if joint is not None and not 1 <= check_integer("joint", joint, minimum=1) <= joints:
         raise ValueError(f"joint={joint!r} is out of range; valid: a joint 1 .. {joints}")
-    rows = []
-    for value in efficiencies:
-        value = check_real("efficiencies", value, positive=True, maximum=1.0)
-        efficiency = np.full(joints, value)
-        if joint is not None:
-            efficiency = np.where(np.arange(1, joints + 1) == joint, value, 1.0)
-        variant = scenario.with_overrides({"plant.actuator_efficiency": efficiency.tolist()})
-        row = {"efficiency": value}
-        controller = setup_run(variant).simulation.controller
-        condition = None if controller.input_gain is None else _at_efficiency(efficiency)
-        row.update(_point(variant, controller, efficiency, condition))
-        rows.append(row)
-        if progress is not None:
-            progress(row)
-    return rows
+    weak = np.arange(1, joints + 1) == joint
+    values = [
+        check_real("efficiencies", value, positive=True, maximum=1.0) for value in efficiencies
+    ]
+    lists = [
+        (np.full(joints, value) if joint is None else np.where(weak, value, 1.0)).tolist()
+        for value in values
+    ]
+    design = Design((Factor("plant.actuator_efficiency", "grid", tuple(lists)),))
+    return run_preset(
+        scenario,
+        design,
+        columns=MarginColumns("input-gain"),
+        study_row=_study_row("efficiency", values),
+        progress=progress,
+        engine=engine,
+    )
 
 
 def margin_figure(rows: list, variable: str, label: str, title: str) -> Figure:

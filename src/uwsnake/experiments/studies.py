@@ -5,19 +5,29 @@ Paper Sec. 4.1: "the tracking error ... can achieve arbitrary closeness by reduc
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from uwsnake.analysis.metrics import tracking_metrics
-from uwsnake.experiments.running import run_scenario
+from uwsnake.experiments.presets import run_preset
 from uwsnake.experiments.scenario import Scenario
+from uwsnake.experiments.sweep.design import Design, Factor
+from uwsnake.experiments.sweep.evaluation import METRICS
 from uwsnake.io import atomic_write, ensure_directory, write_json
 from uwsnake.plots.figures import save_figure
 from uwsnake.sim import SimulationDiverged
 
-__all__ = ["SAMPLE_TIMES", "STUDY_METRICS", "sample_time_study", "write_study"]
+__all__ = [
+    "SAMPLE_TIMES",
+    "STUDY_METRICS",
+    "TrackingColumns",
+    "sample_time_design",
+    "sample_time_study",
+    "write_study",
+]
 
 #: The sample times of the study [s] (issue: T = 0.02 ... 0.001).
 SAMPLE_TIMES = (0.02, 0.01, 0.005, 0.002, 0.001)
@@ -25,11 +35,65 @@ SAMPLE_TIMES = (0.02, 0.01, 0.005, 0.002, 0.001)
 STUDY_METRICS = ("rms_y_minus_y_id", "max_y_minus_y_id", "rms_u_minus_u_id", "rms_tracking_error")
 
 
+@dataclass(frozen=True)
+class TrackingColumns:
+    """The sample-time preset's extra columns: :data:`STUDY_METRICS` of the ideal response.
+
+    ``TrackingColumns()(sample, outcome)``: the entries of :data:`STUDY_METRICS` that the
+    sweep's metrics lack (:func:`uwsnake.analysis.metrics.tracking_metrics` after
+    ``simulation.transient``, against the ideal response of paper eq. (12), hence
+    ``post_process``), NaN for a diverged run.
+    """
+
+    post_process = True
+
+    def __call__(self, sample: Scenario, outcome) -> dict:
+        """The columns of one sample (``outcome``: its Result or SimulationDiverged)."""
+        extra = [name for name in STUDY_METRICS if name not in METRICS]
+        if isinstance(outcome, SimulationDiverged):
+            return dict.fromkeys(extra, float("nan"))
+        metrics = tracking_metrics(outcome, sample["simulation.transient"])
+        return {name: metrics.get(name, float("nan")) for name in extra}
+
+
+def sample_time_design(sample_times=SAMPLE_TIMES, laws=("exact", "euler")) -> Design:
+    """The sample-time preset's design: ``l1.law`` over ``laws`` crossed with ``sample_time``.
+
+    Parameters
+    ----------
+    sample_times : sequence of float
+        Periods T [s] (the faster-varying key).
+    laws : sequence of {"exact", "euler"}
+        Adaptation laws.
+
+    Returns
+    -------
+    Design
+        The grid, law by law, ``sample_times`` within each law.
+    """
+    return Design(
+        (
+            Factor("l1.law", "grid", tuple(laws)),
+            Factor("sample_time", "grid", tuple(float(period) for period in sample_times)),
+        )
+    )
+
+
+def _study_row(row: dict) -> dict:
+    """The sample-time study's row of a sweep row."""
+    study = {"law": row["l1.law"], "sample_time": row["sample_time"], "diverged": row["diverged"]}
+    if row["diverged"]:
+        study["diverged_at"] = row["diverged_at"]
+    return study | {name: row[name] for name in STUDY_METRICS}
+
+
 def sample_time_study(
     scenario: Scenario,
     sample_times=SAMPLE_TIMES,
     laws=("exact", "euler"),
     progress=None,
+    *,
+    engine: dict | None = None,
 ) -> list[dict]:
     """Run ``scenario`` at every sample time and adaptation law.
 
@@ -42,37 +106,31 @@ def sample_time_study(
     laws : sequence of {"exact", "euler"}
         Adaptation laws compared side by side.
     progress : callable, optional
-        ``progress(row)`` after each run.
+        ``progress(row)`` after each run (in the order of the rows).
+    engine : dict, optional
+        Keyword-only. Keyword arguments of the sweep (``out_dir`` for its journal and files,
+        ``workers``, ``scheduler``, ...; :func:`uwsnake.experiments.presets.run_preset`).
 
     Returns
     -------
     list of dict
-        One row per (law, T): ``law``, ``sample_time``, ``diverged`` and :data:`STUDY_METRICS`
-        (NaN where the run diverged).
+        One row per (law, T): ``law``, ``sample_time``, ``diverged`` (and ``diverged_at``
+        [s] where it diverged) and :data:`STUDY_METRICS` (NaN where the run diverged); the
+        runs are the sweep of :func:`sample_time_design`.
     """
     if scenario["controller"] != "l1":
         raise ValueError(
             f"the sample-time study needs controller = 'l1'; got {scenario['controller']!r}"
         )
-    rows = []
-    for law in laws:
-        for period in sample_times:
-            variant = scenario.with_overrides({"sample_time": float(period), "l1.law": law})
-            row = {"law": law, "sample_time": float(period), "diverged": False}
-            try:
-                result = run_scenario(variant, progress=False)
-            except SimulationDiverged as error:
-                row["diverged"] = True
-                row["diverged_at"] = error.time
-                result = None
-            metrics = (
-                {} if result is None else tracking_metrics(result, variant["simulation.transient"])
-            )
-            row.update({name: metrics.get(name, float("nan")) for name in STUDY_METRICS})
-            rows.append(row)
-            if progress is not None:
-                progress(row)
-    return rows
+    design = sample_time_design(sample_times, laws)
+    return run_preset(
+        scenario,
+        design,
+        columns=TrackingColumns(),
+        study_row=_study_row,
+        progress=progress,
+        engine=engine,
+    )
 
 
 def _figure(rows: list[dict], title: str) -> Figure:

@@ -238,12 +238,16 @@ class Design:
         factor is a grid.
     sensitivity : bool
         Lay the draws out for Saltelli's estimator (``method="sobol"`` only).
+    zipped : bool
+        Pair the lists (point ``g`` takes value ``g`` of every list, all of one length)
+        instead of crossing them: keys that vary together (a preset's filter poles).
     """
 
     factors: tuple
     method: str = "random"
     samples: int = 1
     sensitivity: bool = False
+    zipped: bool = False
     _grid: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -267,7 +271,10 @@ class Design:
                 "--sensitivity needs --design sobol and distributions only (no grid lists)"
             )
         axes = [factor.parameters for factor in self.grid_factors]
-        object.__setattr__(self, "_grid", tuple(itertools.product(*axes)))
+        if self.zipped and len({len(axis) for axis in axes}) > 1:
+            raise ValueError(f"zipped lists need one length; got {[len(a) for a in axes]}")
+        grid = zip(*axes, strict=True) if self.zipped else itertools.product(*axes)
+        object.__setattr__(self, "_grid", tuple(grid))
 
     @property
     def grid_factors(self) -> tuple:
@@ -367,7 +374,8 @@ class Design:
         if self.sensitivity:
             lines.append("- Saltelli layout: A, AB_1 .. AB_d, B per base point")
         if self.grid_factors:
-            lines.append(f"- full grid of {len(self._grid)} points over the lists")
+            how = "the lists paired:" if self.zipped else "full grid of"
+            lines.append(f"- {how} {len(self._grid)} points over the lists")
         lines.append("- every other key (the run's seed too) as the scenario sets it")
         return lines
 
@@ -383,6 +391,7 @@ class Design:
             ],
             "spec": [factor.spec() for factor in self.factors],
             "size": self.size,
+            **({"zipped": True} if self.zipped else {}),  # older journals stay valid
         }
 
     @classmethod
@@ -391,7 +400,13 @@ class Design:
         factors = tuple(
             Factor(f["key"], f["kind"], tuple(f["parameters"])) for f in table["factors"]
         )
-        return cls(factors, table["method"], table["samples"], table["sensitivity"])
+        return cls(
+            factors,
+            table["method"],
+            table["samples"],
+            table["sensitivity"],
+            zipped=table.get("zipped", False),
+        )
 
 
 def sweep_table(path: str) -> dict | None:

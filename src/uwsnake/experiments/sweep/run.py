@@ -65,20 +65,29 @@ def _task(task: tuple) -> list[dict]:
     """The rows of samples ``indices`` of the sweep of ``scenario``, drawn and run here.
 
     ``task``: ``(scenario, distribution, seed, indices)`` (the default perturbations, drawn
-    here) or ``(scenario, None, seed, indices, values)`` (a design's validated values per
-    sample, drawn by the parent).
+    here) or ``(scenario, None, seed, indices, values, columns)`` (a design's validated values
+    per sample, drawn by the parent, and the extra columns of each row, or None).
     """
-    scenario, distribution, seed, indices, *values = task
+    scenario, distribution, seed, indices, *design = task
+    columns = design[1] if design else None
     if distribution is not None:
         samples = [sample_scenario(scenario, draw_sample(distribution, seed, i)) for i in indices]
     else:
-        samples = [scenario.with_values(v) for v in values[0]]
-    # the metrics read no derived signal: no post-processing
-    outcomes = run_scenarios(samples, post_process=False, designs=_DESIGNS)
-    row = _row if distribution is not None else _design_row
+        samples = [scenario.with_values(v) for v in design[0]]
+    # the metrics read no derived signal: no post-processing unless the extra columns do
+    derived = columns is not None and columns.post_process
+    outcomes = run_scenarios(samples, post_process=derived, designs=_DESIGNS)
+    if distribution is not None:
+        return [
+            _row(index, sample, outcome_metrics(sample, outcome))
+            for index, sample, outcome in zip(indices, samples, outcomes, strict=True)
+        ]
     return [
-        row(index, sample, outcome_metrics(sample, outcome), *v)
-        for index, sample, outcome, *v in zip(indices, samples, outcomes, *values, strict=True)
+        _design_row(index, sample, outcome_metrics(sample, outcome), values)
+        | ({} if columns is None else columns(sample, outcome))
+        for index, sample, outcome, values in zip(
+            indices, samples, outcomes, design[0], strict=True
+        )
     ]
 
 
@@ -132,6 +141,7 @@ def evaluate_points(
     scheduler: str | None = None,
     connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
     batch_size: int = DEFAULT_BATCH_SIZE,
+    columns: Callable | None = None,
 ) -> list[dict]:
     """The sweep rows of ``scenario`` at each of ``points``, run as a sweep's tasks are.
 
@@ -145,6 +155,8 @@ def evaluate_points(
         The ``index`` of the first row.
     workers, scheduler, connect_timeout, batch_size
         As :func:`run_sweep`.
+    columns : callable, optional
+        As :func:`run_sweep`.
 
     Returns
     -------
@@ -156,7 +168,7 @@ def evaluate_points(
     local = 1 if scheduler is not None else check_workers(workers)
     offsets = balanced_chunks(list(range(len(values))), batch_size, local)
     tasks = [
-        (scenario, None, 0, [indices[k] for k in chunk], [values[k] for k in chunk])
+        (scenario, None, 0, [indices[k] for k in chunk], [values[k] for k in chunk], columns)
         for chunk in offsets
     ]
     chunks = run_parallel(
@@ -165,13 +177,14 @@ def evaluate_points(
     return [row for chunk in chunks for row in chunk]
 
 
-def _config(scenario: Scenario, seed: int, distribution: Distribution, design) -> dict:
+def _config(scenario: Scenario, seed: int, distribution: Distribution, design, columns) -> dict:
     if design is not None:
         return {
             "scenario": scenario.to_toml(every_section=True),
             "seed": seed,
             "design": design.to_json(),
             "metrics": list(METRICS),
+            **({} if columns is None else {"columns": repr(columns)}),
         }
     return {
         "scenario": scenario.to_toml(every_section=True),
@@ -215,6 +228,7 @@ def run_sweep(
     on_sample: Callable[[dict, int, int], None] | None = None,
     connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
     batch_size: int = DEFAULT_BATCH_SIZE,
+    columns: Callable | None = None,
 ) -> SweepResult:
     """Run a Monte Carlo sweep of ``scenario``.
 
@@ -255,6 +269,13 @@ def run_sweep(
         Seconds to wait for the scheduler.
     batch_size : int
         Most samples per parallel task (run as one compiled batch where possible; >= 1).
+    columns : callable, optional
+        With ``design`` only: ``columns(sample, outcome) -> dict``, more columns of each row
+        from the sample's scenario and its :class:`~uwsnake.sim.Result` (or
+        :class:`~uwsnake.sim.SimulationDiverged`), computed where the sample runs (picklable,
+        e.g. a frozen dataclass; its ``repr`` identifies it in the journal); its attribute
+        ``post_process`` (bool) asks for the derived signals (the presets of
+        :mod:`uwsnake.experiments.presets`).
 
     Returns
     -------
@@ -274,6 +295,8 @@ def run_sweep(
     batch_size = check_integer("batch_size", batch_size, minimum=1)
     check_connect_timeout(connect_timeout)
     values = None
+    if columns is not None and design is None:
+        raise ValueError("columns= needs a design (the default perturbations have fixed columns)")
     if design is not None:
         if distribution is not None:
             raise ValueError(
@@ -290,7 +313,7 @@ def run_sweep(
         distribution = Distribution()
     if workers is not None:
         check_workers(workers)
-    config = _config(scenario, seed, distribution, design)
+    config = _config(scenario, seed, distribution, design, columns)
     usage, cpu_start = Usage(), time.process_time()
     # one sweep per directory, from before the journal is opened to the last file written
     lock = nullcontext() if out_dir is None else DirectoryLock(ensure_directory(out_dir))
@@ -307,7 +330,7 @@ def run_sweep(
             tasks = [
                 (scenario, distribution, seed, chunk)
                 if values is None
-                else (scenario, None, seed, chunk, [values[i] for i in chunk])
+                else (scenario, None, seed, chunk, [values[i] for i in chunk], columns)
                 for chunk in balanced_chunks(missing, batch_size, local)
             ]
 
