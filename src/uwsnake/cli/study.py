@@ -2,9 +2,10 @@
 
 With ``--vary`` (or a scenario file's ``[sweep]`` table) the study is a sweep of those keys
 (the batch engine, the journal, resume, Dask) and plots every metric against each key
-(:mod:`uwsnake.experiments.key_study`). The presets: ``sample-time`` (error against the
-sample time), ``filter-bandwidth`` and ``input-gain`` (the L1 filters' time scale and the
-actuators' efficiency, docs/l1-margins.md).
+(:mod:`uwsnake.experiments.key_study`). The presets, sweeps of their keys on the same engine
+(:mod:`uwsnake.experiments.presets`): ``sample-time`` (error against the sample time),
+``filter-bandwidth`` and ``input-gain`` (the L1 filters' time scale and the actuators'
+efficiency, docs/l1-margins.md).
 """
 
 from __future__ import annotations
