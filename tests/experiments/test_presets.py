@@ -18,6 +18,7 @@ def _samples(directory) -> list[dict]:
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow
 def test_sample_time_preset_equals_the_study_of_its_keys(tmp_path, capsys):
     scenario = load_scenario("paper-case1").with_overrides({"duration": 1.0})
     preset = tmp_path / "preset"
