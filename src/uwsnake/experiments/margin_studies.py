@@ -116,6 +116,13 @@ class MarginColumns:
     study: str
     post_process = False
 
+    def __post_init__(self) -> None:
+        if self.study not in ("filter-bandwidth", "input-gain"):
+            raise ValueError(
+                f"study={self.study!r} is not a margin preset; valid: 'filter-bandwidth', "
+                "'input-gain'"
+            )
+
     def __call__(self, sample: Scenario, outcome) -> dict:
         """The columns of one sample (``outcome``, its run, is not read)."""
         controller = setup_run(sample).simulation.controller
