@@ -66,7 +66,9 @@ class ComputedTorqueConfig:
     actuator_model: bool = actuator_model_setting("the law itself is static")
 
 
-ComputedTorqueConfig.__doc__ += attributes_doc(ComputedTorqueConfig)
+ComputedTorqueConfig.__doc__ = (ComputedTorqueConfig.__doc__ or "") + attributes_doc(
+    ComputedTorqueConfig
+)
 
 
 @dataclass(frozen=True)
@@ -128,7 +130,7 @@ class MRACConfig:
     )
 
 
-MRACConfig.__doc__ += attributes_doc(MRACConfig)
+MRACConfig.__doc__ = (MRACConfig.__doc__ or "") + attributes_doc(MRACConfig)
 
 
 @dataclass(frozen=True)
@@ -157,7 +159,7 @@ class SlidingModeConfig:
     actuator_model: bool = actuator_model_setting("the law itself is static")
 
 
-SlidingModeConfig.__doc__ += attributes_doc(SlidingModeConfig)
+SlidingModeConfig.__doc__ = (SlidingModeConfig.__doc__ or "") + attributes_doc(SlidingModeConfig)
 
 
 #: Constructor arguments whose scenario key is not ``<table>.<argument>``.

@@ -103,7 +103,7 @@ class OrientationConfig:
     )
 
 
-OrientationConfig.__doc__ += attributes_doc(OrientationConfig)
+OrientationConfig.__doc__ = (OrientationConfig.__doc__ or "") + attributes_doc(OrientationConfig)
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,7 @@ class HeadingConfig:
     )
 
 
-HeadingConfig.__doc__ += attributes_doc(HeadingConfig)
+HeadingConfig.__doc__ = (HeadingConfig.__doc__ or "") + attributes_doc(HeadingConfig)
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ class LOSConfig:
     waypoints_y: tuple[float, ...] | None = setting(None, "m", doc="waypoint y coordinates")
 
 
-LOSConfig.__doc__ += attributes_doc(LOSConfig)
+LOSConfig.__doc__ = (LOSConfig.__doc__ or "") + attributes_doc(LOSConfig)
 
 
 #: The joint builders ``heading.joint`` chooses from.

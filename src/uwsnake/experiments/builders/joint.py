@@ -149,7 +149,7 @@ class L1Config:
     )
 
 
-L1Config.__doc__ += attributes_doc(L1Config)
+L1Config.__doc__ = (L1Config.__doc__ or "") + attributes_doc(L1Config)
 
 
 def _with_defaults(config: type, name: str, doc: str, **defaults: object) -> type:

@@ -1,21 +1,18 @@
 """The keys a sweep varies and how their values are drawn: ``--vary KEY=SPEC`` and ``--design``.
 
-A :class:`Factor` is one scenario key and its specification: a list of values (``a,b,c``; the
-sweep runs the full grid over every listed key) or a distribution, ``uniform(lo,hi)``,
-``loguniform(lo,hi)``, ``normal(mu,sd)``, ``lognormal(mu,sd)`` (``mu``, ``sd`` of the log) or
-``choice(a,b,...)``. A :class:`Design` draws the distributions' values for ``samples`` points
-of the unit cube (``random``: independent uniforms, point ``j`` from
-``SeedSequence(seed, spawn_key=(j,))`` so it does not depend on the number of points;
-``lhs``: scrambled Latin hypercube, ``sobol``: scrambled Sobol' sequence, both of
-:mod:`scipy.stats.qmc` seeded with ``SeedSequence(seed)``) and maps each coordinate through
-the inverse of the distribution's CDF (the inverse-transform method; Devroye, *Non-Uniform
-Random Variate Generation*, 1986, Sec. 2.1). Sample ``g * samples + j`` is grid point ``g``
-(the last listed grid key fastest) with draw ``j``.
+A :class:`Factor` is a scenario key and its specification: a list of values (``a,b,c``; the full
+grid over every listed key) or a distribution: ``uniform(lo,hi)``, ``loguniform(lo,hi)``,
+``normal(mu,sd)``, ``lognormal(mu,sd)`` (of the log) or ``choice(a,b,...)``. A :class:`Design`
+draws ``samples`` points of the unit cube (``random``: point ``j`` from ``SeedSequence(seed,
+spawn_key=(j,))``, independent of the number of points; ``lhs``, ``sobol``: scrambled
+:mod:`scipy.stats.qmc` sequences seeded with ``SeedSequence(seed)``) and maps each coordinate
+through the inverse CDF (Devroye, *Non-Uniform Random Variate Generation*, 1986, Sec. 2.1).
+Sample ``g * samples + j`` is grid point ``g`` (the last grid key fastest) with draw ``j``.
 
 ``sensitivity=True`` (Sobol' design only) lays the draws out for Saltelli's estimator
 (:mod:`~uwsnake.experiments.sweep.sensitivity`): ``samples`` base points of two independent
-matrices A and B (the two halves of a ``2 d``-dimensional Sobol' sequence) give the runs of A,
-of B and of every ``AB_i`` (A with column ``i`` from B), ``samples (d + 2)`` in all.
+matrices A and B (the halves of a ``2 d``-dimensional Sobol' sequence) give the runs of A, of B
+and of every ``AB_i`` (A with column ``i`` from B), ``samples (d + 2)`` in all.
 """
 
 from __future__ import annotations
