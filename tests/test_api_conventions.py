@@ -199,7 +199,7 @@ def _undocumented(name, value) -> bool:
 
 
 #: Offenders in modules owned by other branches while this was written (module docstring).
-PENDING_PARAMETERS = {}
+PENDING_PARAMETERS: set[str] = set()
 
 
 def test_public_functions_of_two_or_more_arguments_have_a_parameters_section():
