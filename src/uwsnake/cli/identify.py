@@ -175,7 +175,7 @@ def command(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add ``identify DATA... --out DIR [--window W] [--fit NAMES] [--plan] ...``.
+    """Add the ``identify`` subcommand (``DATA [DATA ...] --out DIR``, ``--window``, ``--plan``).
 
     Parameters
     ----------

@@ -434,7 +434,7 @@ def attributes_doc(config: type) -> str:
         unit = item.metadata["unit"]
         unit = f" [{unit}]" if unit != "-" else ""
         default = "unset" if item.default is None else f"default {_default_text(item.default)}"
-        text = f"{item.metadata['doc']}{unit}; {default}."
+        text = f"{item.metadata['doc']}{unit}; {default}.".replace("|", r"\|")  # not RST's |sub|
         lines += [
             f"{item.name} : {kind}",
             textwrap.fill(text, 88, initial_indent="    ", subsequent_indent="    "),
