@@ -3,7 +3,7 @@
 Logs of 30, 60 and 120 s of the default excitation (``uwsnake.identification.synthetic``)
 on the perturbed paper robot, with sensor noise, written as run directories; each is
 fitted by ``uwsnake identify`` in a fresh process, which reports its own peak resident
-memory (``VmHWM``, as ``uwsnake.experiments.budget.peak_resident_bytes`` reads it) and the
+memory (``VmHWM``, as ``uwsnake.experiments.resources.peak_resident_bytes`` reads it) and the
 fit's wall time, iterations and replays. Targets: a 120 s log in at most 400 MiB, and the
 time per replay per second of log at 120 s at most 1.5 times that at 30 s (about linear).
 """
@@ -24,7 +24,7 @@ LINEARITY = 1.5
 _CHILD = """
 import json, sys
 from uwsnake.cli import main
-from uwsnake.experiments.budget import peak_resident_bytes
+from uwsnake.experiments.resources import peak_resident_bytes
 status = main(["identify", sys.argv[1], "--out", sys.argv[2], "--no-plot"])
 record = json.load(open(sys.argv[2] + "/identified.json"))
 print(json.dumps({"status": status, "peak_mib": peak_resident_bytes() / 2**20,

@@ -3,7 +3,7 @@
 A long run is recorded on disk while it runs (docs/long-runs.md), so its memory must not grow
 with the simulated time. Each duration runs in a fresh process (``uwsnake run paper-case1
 --stream --set duration=D``, figures included) that reports its peak resident set size
-(:func:`uwsnake.experiments.budget.peak_resident_bytes`: ``VmHWM``, which counts file
+(:func:`uwsnake.experiments.resources.peak_resident_bytes`: ``VmHWM``, which counts file
 pages mapped into the process too) and the wall time; its run directory is deleted
 afterwards. A 1 s run first fills the compiled-code cache. The ratio is the
 shortest run's peak over each longer one's (1.0: flat; bigger is better). Target: every run
@@ -32,7 +32,7 @@ LIMIT_MIB = 1024.0
 _DRIVER = """
 import json, sys, time
 from uwsnake.cli import main
-from uwsnake.experiments.budget import peak_resident_bytes
+from uwsnake.experiments.resources import peak_resident_bytes
 start = time.perf_counter()
 code = main(sys.argv[1:])
 wall = time.perf_counter() - start

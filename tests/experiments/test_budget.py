@@ -18,14 +18,16 @@ from uwsnake.experiments.budget import (
     MEMORY_ENV,
     TIME_ENV,
     check_budget,
-    default_memory_budget,
     estimate_run,
     fitting_batch,
+    resolve_limits,
+)
+from uwsnake.experiments.resources import (
+    default_memory_budget,
     format_bytes,
     format_seconds,
     parse_memory,
     parse_seconds,
-    resolve_limits,
 )
 from uwsnake.sim import SimulationDiverged
 
@@ -82,7 +84,7 @@ def test_peak_resident_memory_is_the_child_own_not_its_parent():
     parent = np.ones(2**27)  # 1 GiB, touched
     code = (
         "import numpy as np\n"
-        "from uwsnake.experiments.budget import peak_resident_bytes\n"
+        "from uwsnake.experiments.resources import peak_resident_bytes\n"
         "block = np.ones(2**25)\n"  # 256 MiB, touched
         "print(peak_resident_bytes())\n"
     )
@@ -101,7 +103,7 @@ def test_memory_per_sample_bounds_the_measured_growth_of_a_run(tmp_path):
     code = (
         "import sys\n"
         "from uwsnake.cli import main\n"
-        "from uwsnake.experiments.budget import peak_resident_bytes\n"
+        "from uwsnake.experiments.resources import peak_resident_bytes\n"
         "status = main(sys.argv[1:])\n"
         "print(peak_resident_bytes(), file=sys.stderr)\n"
         "sys.exit(status)\n"
@@ -230,6 +232,13 @@ def test_a_sweep_batch_shrinks_to_what_the_memory_budget_holds(tmp_path, monkeyp
     monkeypatch.setenv(MEMORY_ENV, str(int(7.5 * run)))
     sweep = ["sweep", "paper-case1", "--samples", "7", "--workers", "2", "--no-plots"]
     assert main([*sweep, "--set", "duration=0.2", "--out", str(tmp_path / "s")]) == 0
+
+
+def test_the_moved_probes_and_units_are_still_importable_from_budget():
+    from uwsnake.experiments import budget, resources
+
+    for name in resources.__all__:
+        assert getattr(budget, name) is getattr(resources, name), name
 
 
 def test_formats():

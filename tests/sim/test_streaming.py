@@ -147,7 +147,7 @@ def test_a_long_run_is_recorded_on_disk_by_default_and_refused_without_room(monk
 _RSS_DRIVER = (
     "import json, sys\n"
     "from uwsnake.cli import main\n"
-    "from uwsnake.experiments.budget import peak_resident_bytes\n"
+    "from uwsnake.experiments.resources import peak_resident_bytes\n"
     "code = main(sys.argv[1:])\n"
     "print(json.dumps({'exit': code, 'peak': peak_resident_bytes()}), file=sys.stderr)\n"
 )

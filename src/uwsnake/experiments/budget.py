@@ -5,17 +5,28 @@ run would not be (the design alone takes O(n^2) memory). :func:`check_budget` re
 beyond a budget with a :class:`ScenarioError` naming the keys to change; the command line calls
 it before every run (``uwsnake run``, each sample of ``uwsnake sweep``, each run of ``uwsnake
 benchmark``), the limits from ``--max-memory`` / ``--max-time`` or :data:`MEMORY_ENV` /
-:data:`TIME_ENV`. The cost model and the measurements behind it: docs/cli.md (Budget).
+:data:`TIME_ENV`. The cost model and the measurements behind it: docs/cli.md (Budget). The
+machine probes and the units of memory and time as text are in
+:mod:`uwsnake.experiments.resources` (importable from here as well).
 """
 
 from __future__ import annotations
 
 import math
 import os
-import shutil
 from dataclasses import dataclass
-from pathlib import Path
 
+# moved to resources; importable here as before (MEMORY_FRACTION was never in __all__)
+from uwsnake.experiments.resources import MEMORY_FRACTION as MEMORY_FRACTION
+from uwsnake.experiments.resources import (
+    default_memory_budget,
+    format_bytes,
+    format_seconds,
+    free_bytes,
+    parse_memory,
+    parse_seconds,
+    peak_resident_bytes,
+)
 from uwsnake.experiments.settings import ScenarioError
 
 __all__ = [
@@ -45,8 +56,6 @@ DEFAULT_MAX_TIME = 3600.0
 MEMORY_ENV = "UWSNAKE_MAX_MEMORY"
 #: Environment variable holding the wall-time budget of one run (seconds, or ``none``).
 TIME_ENV = "UWSNAKE_MAX_TIME"
-#: Fraction of the physical memory a run may take by default.
-MEMORY_FRACTION = 0.5
 
 _RK4_SECONDS = (0.3e-6, 0.105e-6)  # a + b n (docs/cli.md)
 _CONTROL_SECONDS = (50e-6, 0.1e-6)  # a + b n^2 per sample
@@ -59,7 +68,6 @@ _DISK_FLOATS_PER_ROW = 16.0  # times n, a run recorded on disk (docs/cli.md)
 _SAMPLE_BYTES = 4096.0  # a sweep's sample in memory: its row of metrics and parameters
 #: ``uwsnake run`` records a run on disk when its rows would take more memory than this [B].
 STREAM_BYTES = float(2**30)
-_UNITS = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 
 
 @dataclass(frozen=True)
@@ -157,26 +165,21 @@ def estimate_run(scenario, *, stream: bool | None = False) -> RunEstimate:
 
 
 def rk4_step_seconds(n_links: int) -> float:
-    """Modelled wall time [s] of one RK4 step of the compiled model (docs/cli.md)."""
+    """Modelled wall time of one RK4 step of the compiled model, ``a + b n`` (docs/cli.md).
+
+    Parameters
+    ----------
+    n_links : int
+        Links of the robot, ``n``.
+
+    Returns
+    -------
+    float
+        The wall time [s] of one step (four right-hand sides), as measured on the reference
+        machine (``benchmarks/bench_simulation.py`` reports it beside the measurement).
+    """
     a, b = _RK4_SECONDS
     return a + b * n_links
-
-
-def default_memory_budget() -> float:
-    """Half the physical memory (or of a lower cgroup limit), 4 GiB where it is unknown."""
-    total = None
-    try:
-        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (AttributeError, ValueError, OSError):
-        pass
-    try:
-        with open("/sys/fs/cgroup/memory.max", encoding="ascii") as limit:
-            text = limit.read().strip()
-        if text.isdigit():
-            total = min(total or math.inf, int(text))
-    except OSError:
-        pass
-    return MEMORY_FRACTION * (total if total else 8 * 2**30)
 
 
 def check_budget(
@@ -195,7 +198,8 @@ def check_budget(
     scenario : Scenario
         The run, overrides applied.
     memory_bytes : float, optional
-        Memory budget [B]; default :func:`default_memory_budget`; ``math.inf``: none.
+        Memory budget [B]; default
+        :func:`~uwsnake.experiments.resources.default_memory_budget`; ``math.inf``: none.
     seconds : float, optional
         Wall-time budget of the run [s]; default :data:`DEFAULT_MAX_TIME`; ``math.inf``: none.
     copies : int
@@ -332,34 +336,6 @@ def check_samples(
         )
 
 
-def free_bytes(path: str | os.PathLike) -> tuple[float, Path]:
-    """Free space [B] of the file system ``path`` would be on, and its nearest existing part."""
-    existing = Path(os.path.abspath(path))
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    try:
-        return float(shutil.disk_usage(existing).free), existing
-    except OSError:
-        return math.inf, existing  # unknown: the write itself reports a full disk
-
-
-def peak_resident_bytes() -> float:
-    """Peak resident memory [B] of this process since it started (``VmHWM``, Linux).
-
-    ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` is not this figure in a child: Linux
-    carries the parent's resident size at the ``fork`` into it across the ``exec``, so a
-    small run started by a large process reports the large one's memory. ``VmHWM`` is the
-    high-water mark of this process's own address space. Raises :class:`OSError` where
-    ``/proc/self/status`` does not exist.
-    """
-    with open("/proc/self/status", encoding="ascii") as status:
-        for line in status:
-            if line.startswith("VmHWM:"):
-                value, unit = line.split()[1:3]
-                return float(value) * _UNITS[unit[0].upper()]
-    raise OSError("/proc/self/status has no VmHWM line")
-
-
 def _check_disk(estimate: RunEstimate, out_dir, samples: str) -> None:
     free, where = free_bytes(out_dir)
     if not estimate.disk_bytes <= free:
@@ -372,102 +348,6 @@ def _check_disk(estimate: RunEstimate, out_dir, samples: str) -> None:
             f"{str(where)!r}; shorten duration, raise sample_time or write the run elsewhere "
             "(--out)"
         )
-
-
-def format_bytes(value: float) -> str:
-    """``value`` bytes as ``12.3 MiB`` (``inf B`` for infinity)."""
-    if not math.isfinite(value):
-        return f"{value} B"
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
-        if abs(value) < 1024.0 or unit == "PiB":
-            break
-        value /= 1024.0
-    return f"{value:.3g} {unit}"
-
-
-def format_seconds(value: float) -> str:
-    """``value`` seconds as ``45 us``, ``2.5 s``, ``3.2 h`` or ``1e+10 years``."""
-    if not math.isfinite(value):
-        return f"{value} s"
-    for limit, scale, unit in (
-        (1e-3, 1e-6, "us"),
-        (1.0, 1e-3, "ms"),
-        (120.0, 1.0, "s"),
-        (7200.0, 60.0, "min"),
-        (172800.0, 3600.0, "h"),
-        (3.15e7, 86400.0, "days"),
-    ):
-        if value < limit:
-            return f"{value / scale:.3g} {unit}"
-    return f"{value / 3.156e7:.3g} years"
-
-
-def parse_memory(text: str, *, name: str = "--max-memory") -> float:
-    """A memory size (``--max-memory``) in bytes.
-
-    Parameters
-    ----------
-    text : str
-        ``"512M"``, ``"8G"``, ``"1.5T"``, ``"100000"`` (bytes) or ``"none"``.
-    name : str, optional
-        The option named in the error; default ``"--max-memory"``.
-
-    Returns
-    -------
-    float
-        The size [B]; ``inf`` for ``"none"``.
-
-    Raises
-    ------
-    ValueError
-        Naming ``name`` and the value, for anything else or a size <= 0.
-    """
-    clean = str(text).strip().upper().removesuffix("IB").removesuffix("B")
-    if clean in ("NONE", "INF"):
-        return math.inf
-    unit = clean[-1:] if clean[-1:] in _UNITS else ""
-    try:
-        value = float(clean[: len(clean) - len(unit)]) * _UNITS[unit]
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(
-            f"{name}={text!r} is not a memory size; valid: a number > 0 of bytes with an "
-            "optional K, M, G or T suffix (512M, 8G), or none"
-        )
-    return value
-
-
-def parse_seconds(text: str, *, name: str = "--max-time") -> float:
-    """A wall time (``--max-time``) in seconds.
-
-    Parameters
-    ----------
-    text : str
-        ``"600"`` (seconds) or ``"none"``.
-    name : str, optional
-        The option named in the error; default ``"--max-time"``.
-
-    Returns
-    -------
-    float
-        The time [s]; ``inf`` for ``"none"``.
-
-    Raises
-    ------
-    ValueError
-        Naming ``name`` and the value, for anything else or a time <= 0.
-    """
-    clean = str(text).strip().lower()
-    if clean in ("none", "inf"):
-        return math.inf
-    try:
-        value = float(clean)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name}={text!r} is not a time; valid: seconds > 0, or none")
-    return value
 
 
 def resolve_limits(max_memory: str | None = None, max_time: str | None = None) -> dict:
