@@ -10,7 +10,8 @@ system is stable if (small-gain form; Xargay, Hovakimyan & Cao, ACC 2010; Hovaki
 
 with ``H_xm = (sI - A_m)^-1 b_m``, ``H_xum = (sI - A_m)^-1 b_um``. The paper (Sec. 3.1) uses
 fixed filters and cites Xargay et al. for the condition (it states none of its own). With
-unknown input gain it must hold for every ``omega`` of the set (:class:`InputGainFilter`).
+unknown input gain it must hold for every ``omega`` of the set
+(:class:`~uwsnake.control.l1_condition_filters.InputGainFilter`).
 """
 
 from __future__ import annotations
@@ -19,17 +20,17 @@ import itertools
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import control
 import numpy as np
 import scipy.linalg
 
 from uwsnake.control.filters import LowPassFilter
 from uwsnake.control.input_gain import InputGainDesign
 from uwsnake.control.l1 import L1AdaptiveController
+from uwsnake.control.l1_condition_filters import FixedFilter, InputGainFilter  # importable here
 from uwsnake.control.l1_norm import l1_norm
 from uwsnake.control.normal_form import normal_form, unmatched_filter
 from uwsnake.models.simplified import SimplifiedModel
-from uwsnake.validation import check_array, check_integer, check_real
+from uwsnake.validation import check_array, check_real
 
 __all__ = [
     "FixedFilter",
@@ -41,162 +42,6 @@ __all__ = [
     "matched_system",
     "unmatched_system",
 ]
-
-
-def _channel_filters(filters, count: int, name: str) -> tuple[LowPassFilter, ...]:
-    """One validated SISO filter per channel: a list of ``count`` filters, or one for all."""
-    if isinstance(filters, list):
-        if len(filters) != count:
-            raise ValueError(f"{name} has {len(filters)} channel filters; expected {count}")
-        return tuple(LowPassFilter(f, name=f"{name}[{i}]") for i, f in enumerate(filters))
-    return (LowPassFilter(filters, name=name),) * count
-
-
-@dataclass(frozen=True)
-class FixedFilter:
-    """The paper's architecture: fixed filters ``C1`` (matched) and ``C2`` (unmatched).
-
-    Attributes
-    ----------
-    C1 : filter
-        A SISO low-pass filter (any form :class:`LowPassFilter` accepts) applied to every
-        channel, or a ``list`` of M of them (one per channel).
-    C2 : filter or None
-        Likewise for the unmatched compensation; None switches it off (``G_um = H_xum``).
-    """
-
-    C1: object
-    C2: object = None
-
-    def cases(self, channels: int) -> list[tuple[str, tuple, tuple | None]]:
-        """``[(label, C1 per channel, C2 per channel or None)]``: one case, the filter itself."""
-        c1 = _channel_filters(self.C1, channels, "C1")
-        c2 = None if self.C2 is None else _channel_filters(self.C2, channels, "C2")
-        return [("fixed", c1, c2)]
-
-
-@dataclass(frozen=True)
-class InputGainFilter:
-    """The unknown-input-gain architecture ``u = -K D(s) eta_hat`` with ``omega`` in a set.
-
-    ``C(s) = omega K D(s) (I + omega K D(s))^-1`` (Hovakimyan & Cao 2010, ch. 3); channel i
-    is ``omega_i k_i D / (1 + omega_i k_i D)`` (diagonal ``K``, SISO ``D(s)``). The condition
-    is evaluated at ``grid`` uniform ``omega`` (all joints alike) from ``omega_lower`` to
-    ``omega_upper``, and at every vertex of the box if ``2^M <= max_vertices``, else at the
-    vertices with one joint at one end, the others at the other; each distinct point once.
-
-    Attributes
-    ----------
-    K : float or array_like, shape (M,) or (M, M) diagonal
-        Feedback gain (positive).
-    D : filter
-        SISO strictly proper ``D(s)`` (a TransferFunction or ``(num, den)``) with a pole at 0,
-        so that ``C(0) = 1``.
-    omega_lower, omega_upper : float or array_like, shape (M,)
-        The known bounds ``0 < omega_lower <= omega_upper`` of the input gain per joint.
-    grid : int
-        Uniform-omega points (>= 2).
-    max_vertices : int
-        Largest number of box vertices evaluated exhaustively.
-    unmatched : bool
-        Whether the unmatched compensation uses the same filter (False: off, ``G_um = H_xum``).
-    """
-
-    K: object
-    D: object
-    omega_lower: object
-    omega_upper: object
-    grid: int = 5
-    max_vertices: int = 64
-    unmatched: bool = True
-
-    @classmethod
-    def from_design(cls, design: InputGainDesign, *, unmatched: bool = True) -> InputGainFilter:
-        """The filter of an :class:`~uwsnake.control.input_gain.InputGainDesign`: its K, D, set.
-
-        Parameters
-        ----------
-        design : InputGainDesign
-            ``K`` (the same on every channel), ``D(s)`` and ``[omega_l, omega_u]``.
-        unmatched : bool
-            Keyword-only. As the attribute (False when the design's ``C2`` is off).
-        """
-        if not isinstance(design, InputGainDesign):
-            raise ValueError(f"design={design!r} is not an InputGainDesign")
-        low, high = design.gain_set
-        return cls(design.gain, (design.D_num, design.D_den), low, high, unmatched=unmatched)
-
-    def _per_channel(self, value, channels: int, name: str) -> np.ndarray:
-        arr = np.asarray(value, dtype=float)
-        if arr.ndim == 2:
-            if arr.shape != (channels, channels) or np.any(arr != np.diag(np.diag(arr))):
-                raise ValueError(f"{name} must be a diagonal {channels} x {channels} matrix")
-            arr = np.diag(arr)
-        arr = np.broadcast_to(arr, (channels,)) if arr.ndim == 0 else arr
-        if arr.shape != (channels,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-            raise ValueError(
-                f"{name}={value!r} is out of range; valid: finite values > 0, a scalar or "
-                f"{channels} entries"
-            )
-        return arr
-
-    def points(self, channels: int) -> list[tuple[str, np.ndarray]]:
-        """The ``(label, omega)`` points the condition is evaluated at."""
-        lower = self._per_channel(self.omega_lower, channels, "omega_lower")
-        upper = self._per_channel(self.omega_upper, channels, "omega_upper")
-        if np.any(lower > upper):
-            raise ValueError(f"omega_lower={lower} must be <= omega_upper={upper} entrywise")
-        grid = check_integer("grid", self.grid, minimum=2)
-        points = [
-            (f"uniform {s:.3g}", lower + s * (upper - lower)) for s in np.linspace(0, 1, grid)
-        ]
-        if 2**channels <= self.max_vertices:
-            corners = itertools.product((0, 1), repeat=channels)
-            points += [
-                ("vertex " + "".join("lu"[c] for c in corner), np.where(corner, upper, lower))
-                for corner in map(np.array, corners)
-            ]
-        else:
-            for i in range(channels):
-                for low, high, tag in ((lower, upper, "low"), (upper, lower, "high")):
-                    point = high.copy()
-                    point[i] = low[i]
-                    points.append((f"joint {i + 1} {tag}", point))
-        unique: dict[tuple, tuple[str, np.ndarray]] = {}
-        for label, omega in points:  # each distinct point once, under its first label
-            unique.setdefault(tuple(omega), (label, omega))
-        return list(unique.values())
-
-    def cases(self, channels: int) -> list[tuple[str, tuple, tuple | None]]:
-        """``[(label, C per channel, C per channel or None)]`` for every distinct omega point."""
-        gains = self._per_channel(self.K, channels, "K")
-        num, den = _siso_coefficients(self.D)
-        cases = []
-        for label, omega in self.points(channels):
-            filters = tuple(
-                LowPassFilter(
-                    (w * k * num, np.polyadd(den, w * k * num)), name=f"C[{i}] at omega {label}"
-                )  # C = omega k D / (1 + omega k D)
-                for i, (w, k) in enumerate(zip(omega, gains, strict=True))
-            )
-            cases.append((label, filters, filters if self.unmatched else None))
-        return cases
-
-
-def _siso_coefficients(system) -> tuple[np.ndarray, np.ndarray]:
-    """``(num, den)`` of a SISO continuous-time ``D(s)``."""
-    if isinstance(system, control.TransferFunction):
-        if system.ninputs != 1 or system.noutputs != 1 or system.isdtime(strict=True):
-            raise ValueError(f"D={system!r} must be a SISO continuous-time transfer function")
-        num, den = system.num[0][0], system.den[0][0]
-    elif isinstance(system, tuple | list) and len(system) == 2:
-        num, den = system
-    else:
-        raise ValueError(f"D={system!r} is not a filter; valid: a TransferFunction or (num, den)")
-    num, den = np.atleast_1d(np.asarray(num, float)), np.atleast_1d(np.asarray(den, float))
-    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))) or den.size == 0:
-        raise ValueError(f"D=(num, den) must be finite, non-empty; got {num}, {den}")
-    return num, den
 
 
 @dataclass(frozen=True)
@@ -274,7 +119,8 @@ class UncertaintySet:
         efficiency : float or array_like, shape (n - 1,), optional
             Keyword-only. Actuator efficiencies ``Omega`` (> 0): ``(A_p - b Omega K) x + b
             Omega u``, so ``(I - Omega) K x`` is uncertainty and ``Omega`` the input gain
-            (``omega`` of :class:`InputGainFilter`). Default 1.
+            (``omega`` of :class:`~uwsnake.control.l1_condition_filters.InputGainFilter`).
+            Default 1.
         """
         model, gain = controller.model, controller.feedback.K
         k = model.n - 1
@@ -427,7 +273,8 @@ def design_filter(design) -> FixedFilter | InputGainFilter:
     """The filter a design uses: its input-gain architecture, else its fixed ``C1``, ``C2``.
 
     A :class:`~uwsnake.control.joint_l1.JointL1Controller` built with ``input_gain=`` (e.g.
-    ``controller = "l1_tracking"``) gives :meth:`InputGainFilter.from_design` of it, so the
+    ``controller = "l1_tracking"``) gives
+    :meth:`~uwsnake.control.l1_condition_filters.InputGainFilter.from_design` of it, so the
     condition covers its whole gain set; otherwise the controller's own filters.
 
     Parameters
