@@ -157,15 +157,7 @@ def _too_many_positional(name, value) -> bool:
 
 
 #: Offenders in modules owned by other branches while this was written (module docstring).
-PENDING_KEYWORD_ONLY = {
-    "uwsnake.envs.batch.SwimBatch.conclude",  # envs/batch.py: performance branch
-    "uwsnake.sim.compiled_loop.chunk_rows",  # compiled_loop: performance
-    "uwsnake.sim.compiled_loop.run_chunks",
-    "uwsnake.sim.streaming.post_signals",  # streaming.py: reliability branch
-    "uwsnake.sim.streaming.store_result",
-    "uwsnake.sim.streaming.write_reference_rows",
-    "uwsnake.validation.check_array",  # validation.py: reliability branch
-}
+PENDING_KEYWORD_ONLY: set[str] = set()
 
 
 def test_keyword_only_after_the_first_two():

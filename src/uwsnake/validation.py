@@ -171,8 +171,8 @@ def check_integer(name: str, value: object, *, minimum: int | None = None) -> in
 def check_array(
     name: str,
     value: object,
-    shape: tuple[int, ...],
     *,
+    shape: tuple[int, ...],
     positive: bool = False,
     minimum: float | None = None,
     maximum: float | None = None,
@@ -192,7 +192,7 @@ def check_array(
     value : object
         What was given: a real scalar or an array-like.
     shape : tuple of int
-        The shape of the result.
+        Keyword-only. The shape of the result.
     positive : bool, optional
         Keyword-only. Require every entry ``> 0`` (and normal); default False.
     minimum, maximum : float, optional

@@ -173,7 +173,9 @@ def test_the_compiled_executor_gives_the_same_numbers_in_any_chunking(monkeypatc
     design = SimplifiedModel(PARAMS)
     whole = simulate(MODEL, JointL1Controller(design, 0.01), GAIT, duration=1.0, actuators=STAGE)
     monkeypatch.setattr(compiled_loop, "CHUNK_WORK", 7)  # 7 rows per compiled call
-    assert compiled_loop.chunk_rows(9, 1, 1) == 7
+    assert compiled_loop.chunk_rows(9, 1, substeps=1) == 7
+    with pytest.warns(DeprecationWarning, match="passing substeps by position"):
+        assert compiled_loop.chunk_rows(9, 1, 1) == 7  # the former form, for one release
     chunked = simulate(MODEL, JointL1Controller(design, 0.01), GAIT, duration=1.0, actuators=STAGE)
     np.testing.assert_array_equal(chunked.states, whole.states)
     np.testing.assert_array_equal(chunked.torques, whole.torques)

@@ -88,12 +88,12 @@ def test_a_post_processing_with_a_long_memory_is_refused_not_miscomputed(monkeyp
         return {"total": np.cumsum(result.torques, axis=0)}
 
     with pytest.raises(ValueError, match=r"'total' at sample 99 depends on more than 50"):
-        streaming.post_signals(on_disk, running_sum, DiskStore(tmp_path, rows), warmup=50)
+        streaming.post_signals(on_disk, running_sum, store=DiskStore(tmp_path, rows), warmup=50)
 
     def delayed(result):  # a finite memory within the warm-up: exact
         return {"late": np.vstack([np.zeros((10, 8)), result.torques[:-10]])}
 
-    late = streaming.post_signals(on_disk, delayed, DiskStore(tmp_path, rows), warmup=50)
+    late = streaming.post_signals(on_disk, delayed, store=DiskStore(tmp_path, rows), warmup=50)
     np.testing.assert_array_equal(late.signals["late"][10:], on_disk.torques[:-10])
 
 

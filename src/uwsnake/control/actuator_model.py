@@ -71,12 +71,12 @@ class ActuatorModel:
         self.torque_limit = (
             None
             if torque_limit is None
-            else check_array("torque_limit", torque_limit, shape, positive=True, unit="N m")
+            else check_array("torque_limit", torque_limit, shape=shape, positive=True, unit="N m")
         )
         self.rate_limit = (
             None
             if rate_limit is None
-            else check_array("rate_limit", rate_limit, shape, positive=True, unit="N m/s")
+            else check_array("rate_limit", rate_limit, shape=shape, positive=True, unit="N m/s")
         )
         self.delay = check_real("delay", delay, minimum=0.0, unit="s")
         samples = round(self.delay / period)

@@ -126,7 +126,7 @@ class UncertaintySet:
         k = model.n - 1
         omega = np.ones(k)
         if efficiency is not None:
-            omega = check_array("efficiency", efficiency, (k,), positive=True)
+            omega = check_array("efficiency", efficiency, shape=(k,), positive=True)
         corners = []
         for speed, scale in itertools.product(
             _interval("v_ref", v_ref, 0.0), _interval("drag_scale", drag_scale, None)

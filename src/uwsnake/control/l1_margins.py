@@ -170,8 +170,8 @@ def linear_regime(controller):
     return redesign(controller, actuators=None), REGIMES[1]
 
 
-def _efficiency(value, k: int) -> np.ndarray:
-    return np.ones(k) if value is None else check_array("efficiency", value, (k,), positive=True)
+def _efficiency(value, k: int) -> np.ndarray:  # Omega, 1 on every joint when not given
+    return check_array("efficiency", 1.0 if value is None else value, shape=(k,), positive=True)
 
 
 def _joint(name: str, value, k: int) -> int:

@@ -199,7 +199,7 @@ class OrientationL1Controller(Controller):
         self.nu_max = None if nu_max is None else check_real("nu_max", nu_max, positive=True)
         n, k = model.n, model.n - 1
         self._layout = StateLayout(n)
-        beta = np.ones(k) if beta is None else check_array("beta", beta, (k,))
+        beta = np.ones(k) if beta is None else check_array("beta", beta, shape=(k,))
         self.beta = beta
         mu = model.mu
         self.mu = mu

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.envs.kernel import (
     FACT_CROSS_TRACK,
     FACT_DIVERGED,
@@ -208,19 +209,24 @@ class SwimBatch:
             self._angles[row] = reference.joint_angles
             self._rates[row] = reference.joint_rates
 
-    def conclude(self, row: int, state: np.ndarray, torque: np.ndarray, effort, diverged) -> bool:
+    @keyword_only_after  # torque, effort, diverged positional until the next release
+    def conclude(
+        self, row: int, state: np.ndarray, *, torque: np.ndarray, effort, diverged
+    ) -> bool:
         """Record a step of row ``row`` stepped elsewhere (the Python path); True if it ended.
 
         Parameters
         ----------
         row : int
             The robot.
-        state, torque : ndarray
-            Its state at the step's end (2n + 4,) and last torque (n - 1,) [N m].
+        state : ndarray, shape (2n + 4,)
+            Its state at the step's end.
+        torque : ndarray, shape (n - 1,)
+            Keyword-only. Its last torque [N m].
         effort : float
-            Mean ``sum(u^2)`` of the step's samples [(N m)^2].
+            Keyword-only. Mean ``sum(u^2)`` of the step's samples [(N m)^2].
         diverged : bool
-            Whether the plant diverged (then the state stays as it was).
+            Keyword-only. Whether the plant diverged (then the state stays as it was).
 
         Returns
         -------

@@ -390,7 +390,7 @@ class SwimEnv(gymnasium.Env):
             )
             if batch.gait:
                 batch.physical[0] = physical
-            batch.conclude(0, self._loop.state, self._loop.torque, effort, diverged)
+            batch.conclude(0, loop.state, torque=loop.torque, effort=effort, diverged=diverged)
             self._loop.state = self._state.copy()  # the start of a diverging step
         self._steps += 1
         info = batch.step_info(0, self._steps * self.sample_time, path=self.reward_type == "path")

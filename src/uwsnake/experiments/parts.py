@@ -174,7 +174,7 @@ class RunSetup:
         try:
             with one_blas_thread():
                 for function in self.post:
-                    result = post_signals(result, function, store)
+                    result = post_signals(result, function, store=store)
         except ValueError as error:  # a post-processing that a run on disk cannot window
             raise ScenarioError(
                 f"scenario {self.scenario.name!r}: {error}; {self.scenario.settings_text()}"

@@ -72,7 +72,7 @@ class ReplayTorques(Controller):
         torques = np.asarray(torques, dtype=float)
         if torques.ndim != 2 or torques.shape[0] < 1 or torques.shape[1] < 1:
             raise ValueError(f"torques has shape {torques.shape}; expected (N, n - 1)")
-        self.torques = check_array("torques", torques, torques.shape)
+        self.torques = check_array("torques", torques, shape=torques.shape)
         self.n_links = torques.shape[1] + 1
         self.sample_time = check_real("sample_time", sample_time, positive=True, unit="s")
         self.t0 = check_real("t0", t0, unit="s")

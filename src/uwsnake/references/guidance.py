@@ -147,7 +147,7 @@ class WaypointLOS:
             raise ValueError(
                 f"waypoints={waypoints!r} has shape {shape}; valid: shape (m >= 2, 2) [m]"
             )
-        points = check_array("waypoints", waypoints, shape, unit="m")
+        points = check_array("waypoints", waypoints, shape=shape, unit="m")
         steps = np.diff(points, axis=0)
         if np.any(np.hypot(steps[:, 0], steps[:, 1]) == 0):
             raise ValueError(

@@ -258,7 +258,7 @@ def run_linear_form(
     diverged, stiff = run_chunks(
         model,
         form,
-        stage,
+        stage=stage,
         x0=x0,
         coefficients=coefs,
         t0=t0,

@@ -142,16 +142,18 @@ class Actuators:
         limit = inf
         if self.torque_limit is not None:
             limit = check_array(
-                "torque_limit", self.torque_limit, shape, positive=True, unit="N m"
+                "torque_limit", self.torque_limit, shape=shape, positive=True, unit="N m"
             )
         rate_step = inf
         if self.rate_limit is not None:
-            rate = check_array("rate_limit", self.rate_limit, shape, positive=True, unit="N m/s")
+            rate = check_array(
+                "rate_limit", self.rate_limit, shape=shape, positive=True, unit="N m/s"
+            )
             rate_step = rate * sample_time
         efficiency = np.ones(shape)
         if self.efficiency is not None:
             efficiency = check_array(
-                "actuator_efficiency", self.efficiency, shape, positive=True, maximum=1.0
+                "actuator_efficiency", self.efficiency, shape=shape, positive=True, maximum=1.0
             )
         ratio = self.delay / sample_time
         if not ratio <= MAX_SAMPLES:

@@ -15,6 +15,7 @@ import numpy as np
 
 from uwsnake._compiled import njit
 from uwsnake.control.base import LinearForm
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.models.compiled import (
     MAX_LANE_LINKS,
     dopri_interval,
@@ -276,7 +277,8 @@ def _integrate_lanes(
 CHUNK_WORK = 30_000
 
 
-def chunk_rows(n_links: int, n_batch: int, substeps: int) -> int:
+@keyword_only_after  # substeps positional until the next release
+def chunk_rows(n_links: int, n_batch: int, *, substeps: int) -> int:
     """Rows per compiled call: about :data:`CHUNK_WORK` 9-link RK4 steps (the rhs is O(n)).
 
     Parameters
@@ -286,7 +288,7 @@ def chunk_rows(n_links: int, n_batch: int, substeps: int) -> int:
     n_batch : int
         Number of runs B advanced together.
     substeps : int
-        Integrator steps per sample period.
+        Keyword-only. Integrator steps per sample period.
 
     Returns
     -------
@@ -297,11 +299,12 @@ def chunk_rows(n_links: int, n_batch: int, substeps: int) -> int:
     return max(1, int(CHUNK_WORK / per_row))
 
 
+@keyword_only_after  # stage positional until the next release
 def run_chunks(
     model: FullModel,
     form: LinearForm,
-    stage,
     *,
+    stage,
     x0: np.ndarray,
     coefficients: np.ndarray,
     t0: float,
@@ -325,7 +328,7 @@ def run_chunks(
     form : LinearForm
         The controller as a discrete linear system.
     stage : ActuatorState
-        The bound actuator stage (:meth:`~uwsnake.sim.Actuators.bind`).
+        Keyword-only. The bound actuator stage (:meth:`~uwsnake.sim.Actuators.bind`).
     x0 : ndarray, shape (B, 2n + 4)
         Keyword-only. The initial states at ``t0``.
     coefficients : ndarray, shape (B, N_COEF)
@@ -377,7 +380,7 @@ def run_chunks(
             np.empty((size, n_batch)),
             np.ascontiguousarray(np.asarray(coefficients, dtype=float).T),
         )
-    chunk = chunk_rows(n, n_batch, substeps)
+    chunk = chunk_rows(n, n_batch, substeps=substeps)
     bar = progress_bar(rows - 1, unit="T", show=progress)  # sample periods, as the Python loop
     start = 0
     try:

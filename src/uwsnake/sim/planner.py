@@ -253,7 +253,7 @@ def _run_compiled(
         time = first.t0 + first.sample_time * np.arange(start, stop)  # = Simulation.time rows
         table = getattr(first.reference, "tabulate")(time)  # noqa: B009 (checked by the planner)
         check_finite_reference(first.reference, table, times=time)
-        headings.extend(write_reference_rows(s, start, time, table) for s in stores)
+        headings.extend(write_reference_rows(s, start, time=time, table=table) for s in stores)
         torque = np.zeros((len(simulations), 0, k))
         rate = np.zeros((len(simulations), 0, first.model.state_size))
         if disturbances:
@@ -275,7 +275,7 @@ def _run_compiled(
     diverged, stiff = run_chunks(
         first.model,
         form,
-        first.actuator_state(),
+        stage=first.actuator_state(),
         x0=np.stack([cast(np.ndarray, simulation.x0) for simulation in simulations]),
         coefficients=np.stack([s.model.coefficient_vector for s in simulations]),
         t0=first.t0,
@@ -294,7 +294,9 @@ def _run_compiled(
     outcomes: list[Result | SimulationDiverged] = []
     for j, simulation in enumerate(simulations):
         end = rows if diverged[j] < 0 else int(diverged[j]) + 1
-        result = store_result(simulation, stores[j], end, "compiled", has_heading=has_heading)
+        result = store_result(
+            simulation, stores[j], rows=end, loop="compiled", has_heading=has_heading
+        )
         if derived:
             result = with_disturbance_post(result, simulation, stores[j])
         if diverged[j] >= 0:

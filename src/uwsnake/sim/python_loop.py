@@ -242,7 +242,7 @@ class _Recorder:
         self.flush()
         simulation = self.simulation
         result = store_result(
-            simulation, self.store, self.count, "python", has_heading=self.has_heading
+            simulation, self.store, rows=self.count, loop="python", has_heading=self.has_heading
         )
         return with_disturbance_post(result, simulation, self.store) if derived else result
 
@@ -265,7 +265,7 @@ def with_disturbance_post(
         delivered = part.torques if ideal else stage.delivered_along(part.torques)
         return disturbance.post(part, delivered)
 
-    return post_signals(result, post, store)
+    return post_signals(result, post, store=store)
 
 
 class _References:

@@ -32,7 +32,7 @@ class GaussianSensorNoise:
             shape = np.shape(std)
         except ValueError:  # a ragged nesting of lists
             raise ValueError(f"std={std!r} is not an array; valid: finite floats >= 0") from None
-        self.std = check_array("std", std, shape, minimum=0.0)
+        self.std = check_array("std", std, shape=shape, minimum=0.0)
 
     def __call__(self, t: float, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Return the measured state ``x + std * N(0, 1)``."""

@@ -20,6 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from uwsnake.deprecation import keyword_only_after
 from uwsnake.sim.recorder import spans
 from uwsnake.sim.result import WINDOW_ROWS, Result
 
@@ -31,7 +32,8 @@ _OVERLAP_RTOL = 1e-9
 _SIGNAL = "signal."
 
 
-def write_reference_rows(store, start: int, time: np.ndarray, table) -> bool:
+@keyword_only_after  # time, table positional until the next release
+def write_reference_rows(store, start: int, *, time: np.ndarray, table) -> bool:
     """Write the instants and the reference of rows ``start..`` to ``store``.
 
     Parameters
@@ -41,10 +43,10 @@ def write_reference_rows(store, start: int, time: np.ndarray, table) -> bool:
     start : int
         The first row to write.
     time : ndarray, shape (c,)
-        The instants of the c rows [s].
+        Keyword-only. The instants of the c rows [s].
     table : Reference
-        The reference tabulated at ``time``: joint angles (c, n - 1) [rad], heading [rad]
-        (NaN where none).
+        Keyword-only. The reference tabulated at ``time``: joint angles (c, n - 1) [rad],
+        heading [rad] (NaN where none).
 
     Returns
     -------
@@ -58,7 +60,8 @@ def write_reference_rows(store, start: int, time: np.ndarray, table) -> bool:
     return not bool(np.all(np.isnan(heading)))
 
 
-def store_result(simulation, store, rows: int, loop: str, *, has_heading: bool) -> Result:
+@keyword_only_after  # rows, loop positional until the next release
+def store_result(simulation, store, *, rows: int, loop: str, has_heading: bool) -> Result:
     """The first ``rows`` rows of ``store`` as the :class:`Result` of ``simulation``.
 
     Parameters
@@ -68,9 +71,9 @@ def store_result(simulation, store, rows: int, loop: str, *, has_heading: bool) 
     store : MemoryStore or DiskStore
         The store the run's rows were written to (:data:`uwsnake.sim.recorder.RowStore`).
     rows : int
-        The number of rows recorded.
+        Keyword-only. The number of rows recorded.
     loop : str
-        The executor's name for the metadata (``"python"``, ``"compiled"``).
+        Keyword-only. The executor's name for the metadata (``"python"``, ``"compiled"``).
     has_heading : bool
         Keyword-only. Whether a heading reference was recorded (else it is dropped).
 
@@ -99,11 +102,12 @@ def store_result(simulation, store, rows: int, loop: str, *, has_heading: bool) 
     )
 
 
+@keyword_only_after  # store positional until the next release
 def post_signals(
     result: Result,
     function: Callable[[Result], dict],
-    store=None,
     *,
+    store=None,
     warmup: int | None = None,
 ) -> Result:
     """``result`` with the signals ``function(result) -> {name: (N, k)}`` adds.
@@ -119,7 +123,7 @@ def post_signals(
     function : callable
         ``function(result) -> {name: (N, k) array}``, causal in the rows.
     store : MemoryStore or DiskStore, optional
-        The run's store; needed on disk, where the signals are written to it.
+        Keyword-only. The run's store; needed on disk, where the signals are written to it.
     warmup : int, optional
         Keyword-only. Rows of history before each window; default :data:`POST_WARMUP_ROWS`.
 
