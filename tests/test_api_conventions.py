@@ -17,9 +17,6 @@ exceptions to a rule are written here with their reason. The rules (docs/archite
    (a method may inherit its contract's).
 3. A value in Hz has a name ending in ``_hz`` (angular frequencies are rad/s): parameters
    documented in Hz, scenario keys in Hz, and the Hz locals at the env boundary.
-
-A name listed in a ``PENDING`` set is a known offender in a module another branch owned
-while these tests were written; the set may only shrink (a fixed name still listed fails).
 """
 
 import ast
@@ -109,11 +106,9 @@ def _offenders(rule) -> list[str]:
     return sorted(name for name, value in PUBLIC.items() if rule(name, value))
 
 
-def _check(offenders: list[str], pending: set[str], what: str) -> None:
-    new = sorted(set(offenders) - pending)
-    fixed = sorted(pending - set(offenders))
+def _check(offenders: list[str], what: str) -> None:
+    new = sorted(set(offenders))
     assert not new, f"{len(new)} public names break the rule ({what}):\n  " + "\n  ".join(new)
-    assert not fixed, "these keep the rule now; remove them from PENDING:\n  " + "\n  ".join(fixed)
 
 
 # -- 1. keyword-only after the first two ---------------------------------------------------
@@ -156,12 +151,8 @@ def _too_many_positional(name, value) -> bool:
     return sum(p.kind in kinds for p in parameters) > 2
 
 
-#: Offenders in modules owned by other branches while this was written (module docstring).
-PENDING_KEYWORD_ONLY: set[str] = set()
-
-
 def test_keyword_only_after_the_first_two():
-    _check(_offenders(_too_many_positional), PENDING_KEYWORD_ONLY, "keyword-only after two")
+    _check(_offenders(_too_many_positional), "keyword-only after two")
 
 
 # -- 2. a Parameters section ---------------------------------------------------------------
@@ -190,12 +181,8 @@ def _undocumented(name, value) -> bool:
     return True
 
 
-#: Offenders in modules owned by other branches while this was written (module docstring).
-PENDING_PARAMETERS: set[str] = set()
-
-
 def test_public_functions_of_two_or_more_arguments_have_a_parameters_section():
-    _check(_offenders(_undocumented), PENDING_PARAMETERS, "a numpydoc Parameters section")
+    _check(_offenders(_undocumented), "a numpydoc Parameters section")
 
 
 # -- 3. Hz names end in _hz ----------------------------------------------------------------
@@ -237,10 +224,6 @@ def test_scenario_keys_in_hz_end_in_hz():
     assert any(key.unit == "Hz" for key in SCHEMA.values())  # the rule has a case to check
 
 
-#: Env modules owned by other branches while this was written (module docstring).
-PENDING_HZ_LOCALS: set[str] = set()
-
-
 def test_hz_locals_at_the_env_boundary_end_in_hz():
     """In ``envs/`` a gait frequency comes from the action in Hz: no local is ``frequency``."""
     offenders = set()
@@ -249,7 +232,7 @@ def test_hz_locals_at_the_env_boundary_end_in_hz():
             if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
                 if "frequency" in node.id and not node.id.endswith("_hz"):
                     offenders.add(f"envs/{path.name}:{node.lineno} {node.id}")
-    _check(sorted(offenders), PENDING_HZ_LOCALS, "Hz locals end in _hz")
+    _check(sorted(offenders), "Hz locals end in _hz")
 
 
 # -- the deprecation shim the fixes use ----------------------------------------------------

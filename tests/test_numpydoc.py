@@ -17,11 +17,8 @@ settings allow (D401 off in pyproject.toml). Conventions on top of numpydoc's:
   what it does differently: PR01, RT01 and RT03 are excused when the base method's own
   docstring meets them.
 
-Three checks are a ratchet: PR01 (a parameter not documented), RT01 (no Returns section) and
-RT03 (a return value without description) were not met by the docstrings written before this
-test. Their remaining offenders are listed in ``tests/numpydoc_known_gaps.txt``: a new
-offender fails the test, and so does a listed one that has been fixed (remove its line). The
-failure message lists each offender as ``name: CODE message``.
+Every public docstring passes; the failure message lists each offender as
+``name: CODE message``.
 """
 
 import dataclasses
@@ -41,8 +38,8 @@ sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 import api_pages  # noqa: E402  (docs/_ext: the reference's list of public names)
 
 OPTIONAL = {"SA01", "EX01", "ES01", "SS05"}
-RATCHET = {"PR01", "RT01", "RT03"}
-KNOWN_GAPS = ROOT / "tests" / "numpydoc_known_gaps.txt"
+#: What an override may leave to the base method it overrides (parameters and returns).
+INHERITABLE = {"PR01", "RT01", "RT03"}
 
 
 def _documented_base_method(owner, member: str):
@@ -114,7 +111,7 @@ def offenders() -> list[str]:
                 continue
             if code in ("RT01", "RT03") and kind == "property":
                 continue
-            if base and code in RATCHET and code not in base_codes:
+            if base and code in INHERITABLE and code not in base_codes:
                 continue
             found.append(f"{name}: {code} {_sorted_sets(message)}")
     return found
@@ -134,30 +131,11 @@ def found():
     return offenders()
 
 
-def known_gaps() -> set[str]:
-    lines = KNOWN_GAPS.read_text(encoding="utf-8").splitlines()
-    return {line for line in lines if line and not line.startswith("#")}
-
-
 def test_every_public_docstring_passes_numpydoc_validation(found):
-    gaps = known_gaps()
-    new = [line for line in found if line not in gaps]
-    assert not new, (
-        f"{len(new)} numpydoc validation errors in public docstrings (fix the docstring; "
-        "tests/test_numpydoc.py says which checks apply):\n" + "\n".join(new)
+    assert not found, (
+        f"{len(found)} numpydoc validation errors in public docstrings (fix the docstring; "
+        "tests/test_numpydoc.py says which checks apply):\n" + "\n".join(found)
     )
-
-
-def test_known_gaps_list_only_remaining_offenders(found):
-    fixed = sorted(known_gaps() - set(found))
-    assert not fixed, (
-        "fixed, remove these lines from tests/numpydoc_known_gaps.txt:\n" + "\n".join(fixed)
-    )
-
-
-def test_known_gaps_are_only_ratchet_checks():
-    other = [line for line in known_gaps() if line.split(": ", 1)[1][:4] not in RATCHET]
-    assert not other, "only PR01, RT01 and RT03 may be listed:\n" + "\n".join(other)
 
 
 def test_reference_has_classes_functions_and_methods():

@@ -31,7 +31,7 @@ from uwsnake.sim.recorder import MemoryStore, RowStore, read_rows
 from uwsnake.sim.result import Result
 from uwsnake.sim.simulation import Simulation, SimulationDiverged, integration_from_keywords
 from uwsnake.sim.streaming import store_result, write_reference_rows
-from uwsnake.validation import check_finite_reference, check_memory
+from uwsnake.validation import check_memory
 
 __all__ = ["compiled_obstacles", "run_many", "run_simulation", "simulate"]
 
@@ -251,8 +251,7 @@ def _run_compiled(
 
     def inputs(start: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         time = first.t0 + first.sample_time * np.arange(start, stop)  # = Simulation.time rows
-        table = getattr(first.reference, "tabulate")(time)  # noqa: B009 (checked by the planner)
-        check_finite_reference(first.reference, table, times=time)
+        table = first.tabulate_reference(time)  # the planner checked that it can
         headings.extend(write_reference_rows(s, start, time=time, table=table) for s in stores)
         torque = np.zeros((len(simulations), 0, k))
         rate = np.zeros((len(simulations), 0, first.model.state_size))

@@ -287,8 +287,7 @@ class _References:
         if not self.start <= k < self.stop:
             self.start, self.stop = k, min(k + RECORD_CHUNK, simulation.n_samples + 1)
             time = simulation.t0 + simulation.sample_time * np.arange(self.start, self.stop)
-            table: Reference = getattr(simulation.reference, "tabulate")(time)  # noqa: B009
-            check_finite_reference(simulation.reference, table, times=time)
+            table = simulation.tabulate_reference(time)
             self.table = (table, np.broadcast_to(table.heading, time.shape))
         assert self.table is not None  # filled above
         (table, heading), i = self.table, k - self.start

@@ -342,8 +342,23 @@ class Simulation:
     @cached_property
     def reference_table(self) -> Reference:
         """The reference tabulated at :attr:`time` (computed once; needs ``tabulate``)."""
-        table: Reference = getattr(self.reference, "tabulate")(self.time)  # noqa: B009
-        check_finite_reference(self.reference, table, times=self.time)
+        return self.tabulate_reference(self.time)
+
+    def tabulate_reference(self, time: np.ndarray) -> Reference:
+        """The reference at the instants ``time``, checked finite (needs ``tabulate``).
+
+        Parameters
+        ----------
+        time : ndarray, shape (N,)
+            Sample instants [s].
+
+        Returns
+        -------
+        Reference
+            Joint angles, rates and accelerations, shape (N, n - 1), and the heading.
+        """
+        table: Reference = getattr(self.reference, "tabulate")(time)  # noqa: B009
+        check_finite_reference(self.reference, table, times=time)
         return table
 
     @property
