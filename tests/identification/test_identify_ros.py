@@ -415,3 +415,49 @@ def test_a_run_directory_and_an_mcap_fit_together(tmp_path, capsys):
     assert sources[0].endswith("timeseries.csv") and str(path) in sources[1]
     assert all(0.8 < log["normalised_rms"]["joint_angles"] < 1.25 for log in record["logs"])
     assert abs(record["coefficients"]["c_n"]["value"] / TRUTH.c_n - 1) < 0.02
+
+
+def _write_json_mcap(path, streams):
+    """An MCAP of JSON-encoded messages (as a foxglove bridge writes), messages by log time."""
+    from mcap.writer import Writer as McapWriter
+
+    with path.open("wb") as handle:
+        writer = McapWriter(handle)
+        writer.start(profile="", library="test")
+        channels = {
+            topic: writer.register_channel(
+                topic=topic,
+                message_encoding="json",
+                schema_id=writer.register_schema(name=msgtype, encoding="jsonschema", data=b"{}"),
+            )
+            for topic, (msgtype, _) in streams.items()
+        }
+        merged = sorted(
+            (
+                (ns, topic, k)
+                for topic, (_, rows) in streams.items()
+                for k, (ns, _) in enumerate(rows)
+            ),
+        )
+        for ns, topic, k in merged:
+            data = json.dumps(streams[topic][1][k][1]).encode()
+            writer.add_message(channels[topic], log_time=int(ns), data=data, publish_time=int(ns))
+        writer.finish()
+    return path
+
+
+def test_json_stamps_without_nanoseconds_and_null_joint_names_are_named(tmp_path, short_run):
+    """A JSON log whose stamp lacks its nanoseconds, or whose joints are named null, is a
+    LogError naming the message (it was a TypeError from int(None) or list(None))."""
+    streams = _streams(short_run)
+    log = load_ros_log(_write_json_mcap(tmp_path / "ok.mcap", streams), params=PAPER)
+    np.testing.assert_allclose(log.joint_angles, short_run.joint_angles, rtol=0, atol=1e-12)
+    del streams["/pose"][1][3][1]["header"]["stamp"]["nanosec"]
+    path = _write_json_mcap(tmp_path / "stamp.mcap", streams)
+    with pytest.raises(LogError, match="topic /pose: message 3 is stamped .*'nanosec'"):
+        load_ros_log(path, params=PAPER)
+    streams = _streams(short_run)
+    streams["/joint_states"][1][5][1]["name"] = None
+    path = _write_json_mcap(tmp_path / "names.mcap", streams)
+    with pytest.raises(LogError, match="joint_states: message 5 names the joints None"):
+        load_ros_log(path, params=PAPER)

@@ -21,8 +21,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 from matplotlib.figure import Figure
 
+from uwsnake.control.joint_l1 import JointL1Controller
 from uwsnake.control.l1_bandwidth import filter_bandwidth
 from uwsnake.control.l1_condition import UncertaintySet, design_filter, l1_condition
+from uwsnake.control.l1_condition_filters import InputGainFilter
 from uwsnake.control.l1_margins import joint_margins
 from uwsnake.experiments.assembly import setup_run
 from uwsnake.experiments.presets import run_preset
@@ -74,16 +76,34 @@ def _section(scenario: Scenario) -> str:
 def _scaled(scenario: Scenario, scale: float) -> dict:
     """The overrides that time-scale the filters of ``scenario``'s L1 design by ``scale``."""
     section = _section(scenario)
-    if scenario[f"{section}.architecture"] == "input_gain":  # K D(s) -> K D(s / a)
+    config = scenario.section(section)  # L1Config or L1TrackingConfig
+    if config.architecture == "input_gain":  # K D(s) -> K D(s / a)
         return {
-            f"{section}.filter_gain": scale * scenario[f"{section}.filter_gain"],
-            f"{section}.d_poles": [scale * p for p in scenario[f"{section}.d_poles"]],
+            f"{section}.filter_gain": scale * config.filter_gain,
+            f"{section}.d_poles": [scale * p for p in config.d_poles],
         }
-    keys = (f"{section}.c1_poles", f"{section}.c2_poles")  # C(s) -> C(s / a)
-    return {key: [scale * p for p in scenario[key]] for key in keys}
+    return {  # C(s) -> C(s / a)
+        f"{section}.c1_poles": [scale * p for p in config.c1_poles],
+        f"{section}.c2_poles": [scale * p for p in config.c2_poles],
+    }
 
 
-def _margin_row(controller, efficiency, condition) -> dict:
+def _l1_controller(scenario: Scenario) -> JointL1Controller:
+    """The controller ``scenario`` builds, checked to be the joint L1 design."""
+    controller = setup_run(scenario).simulation.controller
+    if not isinstance(controller, JointL1Controller):  # a builder registered over l1's name
+        raise ValueError(
+            f"controller={scenario['controller']!r} builds a {type(controller).__name__}; a "
+            "margin study needs a JointL1Controller"
+        )
+    return controller
+
+
+def _margin_row(
+    controller: JointL1Controller,
+    efficiency: np.ndarray | None,
+    condition: Callable[[JointL1Controller], float] | None,
+) -> dict:
     """The margins of one design: the columns of :data:`MARGIN_COLUMNS` but the run's."""
     margins = joint_margins(controller, efficiency=efficiency)
     stable = [m for m in margins.values() if m.stable]
@@ -125,7 +145,7 @@ class MarginColumns:
 
     def __call__(self, sample: Scenario, outcome) -> dict:
         """The columns of one sample (``outcome``, its run, is not read)."""
-        controller = setup_run(sample).simulation.controller
+        controller = _l1_controller(sample)
         if self.study == "filter-bandwidth":
             row = {"bandwidth": filter_bandwidth(controller)}
             return row | _margin_row(controller, None, _design_condition)
@@ -145,17 +165,19 @@ def _study_row(variable: str, values: list, extra: tuple = ()) -> Callable[[dict
     return study_row
 
 
-def _design_condition(controller) -> float:
+def _design_condition(controller: JointL1Controller) -> float:
     """The L1-norm condition value of the design's own filter over its uncertainty set."""
     return l1_condition(controller, UncertaintySet.around(controller)).value
 
 
-def _at_efficiency(efficiency: np.ndarray):
+def _at_efficiency(efficiency: np.ndarray) -> Callable[[JointL1Controller], float]:
     """``controller -> condition value`` of the input-gain filter at these efficiencies."""
 
-    def condition(controller) -> float:
+    def condition(controller: JointL1Controller) -> float:
         # the design's K, D(s) and C2 switch, with the set shrunk to the efficiencies
-        gain = replace(design_filter(controller), omega_lower=efficiency, omega_upper=efficiency)
+        design = design_filter(controller)
+        assert isinstance(design, InputGainFilter)  # used for input-gain designs only
+        gain = replace(design, omega_lower=efficiency, omega_upper=efficiency)
         bounds = UncertaintySet.around(controller, efficiency=efficiency)
         return l1_condition(controller, bounds, filter=gain).value
 
@@ -238,7 +260,7 @@ def input_gain_study(
         whose condition has no input gain ((omega - 1) u is not Lipschitz in x).
     """
     _section(scenario)
-    joints = setup_run(scenario).simulation.controller.model.n - 1
+    joints = _l1_controller(scenario).model.n - 1
     if joint is not None and not 1 <= check_integer("joint", joint, minimum=1) <= joints:
         raise ValueError(f"joint={joint!r} is out of range; valid: a joint 1 .. {joints}")
     weak = np.arange(1, joints + 1) == joint

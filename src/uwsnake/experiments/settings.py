@@ -171,12 +171,14 @@ class Key:
 #: Longest number expression :func:`parse_number` evaluates (the parser's recursion is bounded).
 MAX_EXPRESSION_LENGTH = 200
 
-_OPERATORS = {
+_BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
     ast.Add: operator.add,
     ast.Sub: operator.sub,
     ast.Mult: operator.mul,
     ast.Div: operator.truediv,
     ast.Pow: operator.pow,
+}
+_UNARY: dict[type[ast.unaryop], Callable[[float], float]] = {
     ast.USub: operator.neg,
     ast.UAdd: operator.pos,
 }
@@ -213,10 +215,10 @@ def parse_number(text: str) -> float:
             return float(node.value)
         if isinstance(node, ast.Name) and node.id == "pi":
             return math.pi
-        if isinstance(node, ast.BinOp) and type(node.op) in _OPERATORS:
-            return _OPERATORS[type(node.op)](evaluate(node.left), evaluate(node.right))
-        if isinstance(node, ast.UnaryOp) and type(node.op) in _OPERATORS:
-            return _OPERATORS[type(node.op)](evaluate(node.operand))
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+            return _BINARY[type(node.op)](evaluate(node.left), evaluate(node.right))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+            return _UNARY[type(node.op)](evaluate(node.operand))
         raise ValueError("only numbers, pi and + - * / ** are allowed")
 
     text = text.strip()
@@ -295,7 +297,7 @@ def setting(
     return declared
 
 
-_KINDS = {float: "float", int: "int", str: "str", bool: "bool", tuple: "vector"}
+_KINDS: dict[object, str] = {float: "float", int: "int", str: "str", bool: "bool", tuple: "vector"}
 
 
 def _kind(config: type, name: str, annotation: object) -> str:
@@ -351,7 +353,7 @@ def section_keys(
         path = _path(section, item)
         kind = _kind(config, item.name, hints[item.name])
         default = item.default
-        if kind == "vector" and default is not None:
+        if kind == "vector" and isinstance(default, tuple):  # setting() declares vectors as tuples
             default = list(default)
         valid = meta["choices"]
         if choices is not None and path in choices:

@@ -52,7 +52,7 @@ class TrackingColumns:
         extra = [name for name in STUDY_METRICS if name not in METRICS]
         if isinstance(outcome, SimulationDiverged):
             return dict.fromkeys(extra, float("nan"))
-        metrics = tracking_metrics(outcome, sample["simulation.transient"])
+        metrics = tracking_metrics(outcome, sample.simulation.transient)
         return {name: metrics.get(name, float("nan")) for name in extra}
 
 

@@ -424,7 +424,7 @@ def log_from_result(
         sample_time=float(result.sample_time),
         joint_angles=layout.joint_angles(states),
         joint_rates=layout.joint_rates(states),
-        heading=layout.heading(states),
+        heading=np.asarray(layout.heading(states)),  # (N,) for the (N, 2n + 4) states
         position=states[:, layout.position],
         torques=result.torques,
         params=result.params,

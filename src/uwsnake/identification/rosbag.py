@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
@@ -162,7 +163,7 @@ def is_ros_log(path: str | Path) -> bool:
     return path.suffix in (".mcap", ".db3")
 
 
-def read_recording(path: str | Path, keep: Collection[str]) -> Recording:
+def read_recording(path: str | os.PathLike, keep: Collection[str]) -> Recording:
     """Read the topic list of a recording and the messages of the topics of types ``keep``.
 
     Parameters

@@ -182,13 +182,27 @@ def _field(message: object, path: str) -> object:
     return message
 
 
-def _stamp_ns(stamp: object) -> int:
+def _names(where: str, k: int, names: object) -> list[str]:
+    """The joint names of message ``k`` (empty: the joints in uwsnake's order)."""
+    if not isinstance(names, list | tuple) or not all(isinstance(n, str) for n in names):
+        raise LogError(
+            f"{where}: message {k} names the joints {names!r}; valid: a list of joint names"
+        )
+    return list(names)
+
+
+def _stamp_ns(where: str, k: int, stamp: object) -> int:
     """A ``builtin_interfaces/Time`` (``nanosec``) or Foxglove time (``nsec``) in ns."""
     get = stamp.get if isinstance(stamp, dict) else lambda key: getattr(stamp, key, None)
-    nanoseconds = get("nanosec")
-    return int(get("sec")) * 1_000_000_000 + int(
-        get("nsec") if nanoseconds is None else nanoseconds
-    )
+    seconds, nanoseconds = get("sec"), get("nanosec")
+    if nanoseconds is None:
+        nanoseconds = get("nsec")
+    if seconds is None or nanoseconds is None:
+        raise LogError(
+            f"{where}: message {k} is stamped {stamp!r}; valid: a time with 'sec' [s] and "
+            "'nanosec' (or 'nsec') [ns]"
+        )
+    return int(seconds) * 1_000_000_000 + int(nanoseconds)
 
 
 def _stamps(where: str, stamps: np.ndarray, log_times: np.ndarray) -> np.ndarray:
@@ -221,14 +235,18 @@ def _joint_order(where: str, k: int, names: list[str], expected: list[str]) -> n
     return np.array([names.index(name) for name in expected])
 
 
-def _joint_states(recording: Recording, topic: Topic, n_links: int):
+def _joint_states(
+    recording: Recording, topic: Topic, n_links: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Stamps [ns] and the joint angles, rates and torques (N, n - 1) in uwsnake's order."""
     where = f"{recording.path}: topic {topic.name}"
     expected = joint_names(n_links)
     orders: dict[tuple[str, ...], np.ndarray] = {}
-    stamps, log_times, rows = [], [], []
+    header_stamps: list[int] = []
+    log_times: list[int] = []
+    rows: list[list[np.ndarray]] = []
     for k, (log_time, message) in enumerate(recording.decode(topic)):
-        names = list(_field(message, "name"))
+        names = _names(where, k, _field(message, "name"))
         if names and tuple(names) not in orders:
             orders[tuple(names)] = _joint_order(where, k, names, expected)
         size = len(names) if names else len(expected)
@@ -246,29 +264,31 @@ def _joint_states(recording: Recording, topic: Topic, n_links: int):
                     f"{n_links - 1} joints)"
                 )
             row.append(values[orders[tuple(names)]] if names else values)
-        stamps.append(_stamp_ns(_field(message, "header.stamp")))
+        header_stamps.append(_stamp_ns(where, k, _field(message, "header.stamp")))
         log_times.append(log_time)
         rows.append(row)
-    stamps = _stamps(where, np.array(stamps, dtype=np.int64), np.array(log_times, np.int64))
+    stamps = _stamps(where, np.array(header_stamps, np.int64), np.array(log_times, np.int64))
     angles, rates, torques = (np.array([row[i] for row in rows]) for i in range(3))
     at = (stamps - stamps[0]) * 1e-9
     _check_finite(where, at, {"position": angles, "velocity": rates, "effort": torques})
     return stamps, angles, rates, torques
 
 
-def _poses(recording: Recording, topic: Topic):
+def _poses(recording: Recording, topic: Topic) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stamps [ns], the unwrapped heading (yaw) [rad] and the position (x, y) [m]."""
     where = f"{recording.path}: topic {topic.name}"
     stamp_path, pose_path = POSE_TYPES[topic.msgtype]
-    stamps, log_times, values = [], [], []
-    for log_time, message in recording.decode(topic):
+    header_stamps: list[int] = []
+    log_times: list[int] = []
+    entries: list[list[object]] = []
+    for k, (log_time, message) in enumerate(recording.decode(topic)):
         pose = _field(message, pose_path)
         point, turn = _field(pose, "position"), _field(pose, "orientation")
-        values.append([_field(point, a) for a in "xy"] + [_field(turn, a) for a in "xyzw"])
-        stamps.append(_stamp_ns(_field(message, stamp_path)))
+        entries.append([_field(point, a) for a in "xy"] + [_field(turn, a) for a in "xyzw"])
+        header_stamps.append(_stamp_ns(where, k, _field(message, stamp_path)))
         log_times.append(log_time)
-    stamps = _stamps(where, np.array(stamps, dtype=np.int64), np.array(log_times, np.int64))
-    values = np.array(values, dtype=float)  # JSON's null (a NaN in uwsnake's export): NaN
+    stamps = _stamps(where, np.array(header_stamps, np.int64), np.array(log_times, np.int64))
+    values = np.array(entries, dtype=float)  # JSON's null (a NaN in uwsnake's export): NaN
     at = (stamps - stamps[0]) * 1e-9
     _check_finite(where, at, {"position": values[:, :2], "orientation": values[:, 2:]})
     x, y, z, w = values[:, 2:].T
@@ -285,7 +305,7 @@ def _poses(recording: Recording, topic: Topic):
     return stamps, np.unwrap(yaw), values[:, :2]
 
 
-def _overlap(source: str, joints: np.ndarray, poses: np.ndarray, min_duration: float):
+def _overlap(source: str, joints: np.ndarray, poses: np.ndarray, min_duration: float) -> slice:
     """The joint states inside the pose's time span (no extrapolation), as a slice."""
     start = int(np.searchsorted(joints, poses[0], side="left"))
     stop = int(np.searchsorted(joints, poses[-1], side="right"))

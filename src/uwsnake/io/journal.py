@@ -153,6 +153,7 @@ class Journal:
             problem = _record_problem(record)
             if problem:
                 raise ValueError(f"{str(self.path)!r} line {number} {problem}; {_REMEDY}")
+            assert isinstance(record, dict)  # _record_problem found none
             self.records.setdefault(record["index"], record)
         return False
 

@@ -27,6 +27,7 @@ import re
 import tomllib
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -128,7 +129,10 @@ def params_from_record(summary: dict, file: Path) -> SnakeParams:
     if unknown:
         raise RunDirectoryError(f"{str(file)!r}: unknown parameters {unknown}")
     # derived coefficients are passed as None so that SnakeParams derives (and marks) them
-    values = {k: (None if k in derived else v) for k, v in raw.items() if k != "derived"}
+    # JSON values: their types are SnakeParams' to check (a TypeError becomes the error below)
+    values: dict[str, Any] = {
+        k: (None if k in derived else v) for k, v in raw.items() if k != "derived"
+    }
     if "current" in values and values["current"] is not None:
         if not isinstance(values["current"], list):
             raise RunDirectoryError(
@@ -191,7 +195,7 @@ def _short(text: str) -> str:
     return repr(text) if len(text) <= 40 else repr(text[:37] + "...")
 
 
-def _transient(directory: Path, manifest: dict | None, transient: object) -> object:
+def _transient(directory: Path, manifest: dict | None, transient: float | None) -> float | None:
     """The transient of ``scenario.toml`` if there is one, else ``transient``."""
     file = directory / "scenario.toml"
     listed = manifest is not None and "scenario.toml" in manifest["files"]
@@ -378,7 +382,10 @@ def _csv_arrays(directory: Path, manifest: dict | None, summary: dict, n: int) -
     links, joints = range(1, n + 1), range(1, n)
     state_names = [f"theta_{i}" for i in links] + ["p_x", "p_y"]
     state_names += [f"dtheta_{i}" for i in links] + ["dp_x", "dp_y"]
-    arrays = {"time": table[:, 0].copy(), "states": take(state_names)}
+    arrays: dict[str, np.ndarray | dict[str, np.ndarray]] = {
+        "time": table[:, 0].copy(),
+        "states": take(state_names),
+    }
     arrays["torques"] = take([f"u_{i}" for i in joints])
     known = {"t", "heading", *state_names}
     known |= {f"{prefix}_{i}" for prefix in ("phi", "dphi", "u") for i in joints}

@@ -145,7 +145,9 @@ def mat_variables(result: Result) -> dict:
     params["derived"] = _cell(sorted(result.params.derived))
     variables["params"] = params
 
-    units = {name: QUANTITY_UNITS[name] for name in variables if name in QUANTITY_UNITS}
+    units: dict[str, str | dict[str, str]] = {
+        name: QUANTITY_UNITS[name] for name in variables if name in QUANTITY_UNITS
+    }
     units["states"] = "rad, m, rad/s, m/s (info.state_layout)"
     units["sample_time"] = QUANTITY_UNITS["sample_time"]
     fields = [field.name for field in dataclasses.fields(result.params) if field.init]

@@ -43,6 +43,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from uwsnake.io._export import (
     PARAMETER_UNITS,
@@ -177,12 +178,15 @@ _SCHEMAS = {
 }
 
 
-def _rows(values: np.ndarray) -> list:
+def _rows(values: npt.ArrayLike) -> list:
     """``values.tolist()`` with NaN and infinities as None (JSON has neither)."""
-    values = np.asarray(values, dtype=float)
-    if np.isfinite(values).all():
-        return values.tolist()
-    return np.where(np.isfinite(values), values, None).tolist()
+    numbers = np.asarray(values, dtype=float)
+    finite = np.isfinite(numbers)
+    if finite.all():
+        return numbers.tolist()
+    rows = numbers.astype(object)
+    rows[~finite] = None
+    return rows.tolist()
 
 
 def _log_times(time: np.ndarray, start_time_ns: int) -> list[int]:
@@ -207,14 +211,15 @@ def _messages(result: Result, stamps: list[int]) -> dict[str, tuple[str, dict, l
     heading_rate = result.states[:, result.layout.link_rates].mean(axis=1)
     half = 0.5 * heading
     # yaw quaternion (x, y, z, w) = (0, 0, sin(psi/2), cos(psi/2)): axis-angle form, psi about z
-    yaw = np.column_stack([np.sin(half), np.cos(half)])
-    points = FullModel(result.params).link_endpoints(result.states)  # (N, n + 1, 2)
+    sin_cos = np.column_stack([np.sin(half), np.cos(half)])
+    ends = FullModel(result.params).link_endpoints(result.states)  # (N, n + 1, 2)
     phi, dphi, u = _rows(result.joint_angles), _rows(result.joint_rates), _rows(result.torques)
     position, velocity = _rows(result.cm_position), _rows(result.cm_velocity)
-    yaw, points = _rows(yaw), _rows(points)
+    yaw, points = _rows(sin_cos), _rows(ends)
     heading_values, rate_values = _rows(heading), _rows(heading_rate)
     joint_refs = None if result.joint_references is None else _rows(result.joint_references)
-    heading_refs = errors = None
+    heading_refs: list | None = None
+    errors: list = []
     if result.heading_references is not None:
         heading_refs = _rows(result.heading_references)
         errors = _rows(wrap_angle(result.heading_references - heading))
@@ -371,7 +376,7 @@ def write_mcap(result: Result, path: str | os.PathLike, *, start_time_ns: int = 
                 writer.add_message(
                     channels[topic], log_time=stamp, data=data, publish_time=stamp, sequence=k
                 )
-        for name, data in _file_metadata(result, start_time_ns).items():
-            writer.add_metadata(name, data)
+        for name, record in _file_metadata(result, start_time_ns).items():
+            writer.add_metadata(name, record)
         writer.finish()
     return path

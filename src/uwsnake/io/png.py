@@ -43,11 +43,12 @@ def save_figure(fig: object, path: str | os.PathLike) -> Path:
     OSError
         If the directory does not exist or cannot be written; the message names ``path``.
     """
-    if not callable(getattr(fig, "savefig", None)):
+    savefig = getattr(fig, "savefig", None)
+    if not callable(savefig):
         raise ValueError(f"fig={fig!r} is not a matplotlib Figure")
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"cannot save figure to {str(path)!r}: the file name must end in .png")
     with atomic_write(path, "wb") as stream:
-        fig.savefig(stream, format="png", dpi=DPI)
+        savefig(stream, format="png", dpi=DPI)
     return path
