@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import qr, solve_triangular
-from scipy.sparse import issparse
+from scipy.sparse import issparse, spmatrix
 
 from uwsnake.identification.problem import FitProblem, Linearisation
 
@@ -120,13 +120,16 @@ def reduced_jacobian(problem: FitProblem, linearisation: Linearisation) -> np.nd
             DeprecationWarning,
             stacklevel=2,
         )
-        jac = linearisation.tocsr()
-        linearisation = Linearisation(
-            np.zeros(jac.shape[0]),
-            jac[:, : problem.n_global].toarray(),
-            problem.blocks_of(jac),
-        )
+        linearisation = _from_sparse(problem, linearisation)
     return _Eliminated(problem, linearisation).reduced
+
+
+def _from_sparse(problem: FitProblem, jacobian: spmatrix) -> Linearisation:
+    """The Linearisation of a sparse (m, size) Jacobian (the deprecated form, no residual)."""
+    jac = jacobian.tocsr()
+    return Linearisation(
+        np.zeros(jac.shape[0]), jac[:, : problem.n_global].toarray(), problem.blocks_of(jac)
+    )
 
 
 class _Eliminated:
@@ -338,6 +341,7 @@ def continuation(
         )
         iterations += solution.iterations
         replays += solution.replays
+    assert solution is not None  # problems is not empty
     return Solution(
         solution.z,
         solution.reduced,
