@@ -12,11 +12,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from uwsnake.cli.identify_inputs import coefficient_names, noise_levels, read_inputs
+from uwsnake.cli.identify_inputs import Inputs, coefficient_names, noise_levels, read_inputs
 from uwsnake.cli.identify_plan import add_plan_arguments, plan_command
 from uwsnake.experiments.scenario import ScenarioError
 from uwsnake.identification import COEFFICIENTS, NoiseLevels, identify
-from uwsnake.identification.fit import DEFAULT_THRESHOLD, DEFAULT_WINDOW
+from uwsnake.identification.fit import DEFAULT_THRESHOLD, DEFAULT_WINDOW, Identification
 from uwsnake.identification.report import robot_keys, robot_toml, write_identification
 from uwsnake.identification.roslog import DEFAULT_JOINT_TOPIC, DEFAULT_POSE_TOPIC
 from uwsnake.params import SnakeParams
@@ -32,7 +32,7 @@ _PLANT_RESETS = {
 }
 
 
-def _initial(choice: str, inputs) -> tuple[SnakeParams, str]:
+def _initial(choice: str, inputs: Inputs) -> tuple[SnakeParams, str]:
     first = inputs.logs[0]
     if choice == "log":
         return first.params, f"the parameters {first.source} records"
@@ -42,7 +42,7 @@ def _initial(choice: str, inputs) -> tuple[SnakeParams, str]:
     return inputs.design, inputs.design_source
 
 
-def _scenario_text(args: argparse.Namespace, inputs, result) -> str:
+def _scenario_text(args: argparse.Namespace, inputs: Inputs, result: Identification) -> str:
     """The run's (or ``--base``) scenario with the fitted robot, or a robot-only scenario."""
     scenario = inputs.scenario
     if scenario is None:
@@ -60,7 +60,7 @@ def _width(value: float, relative: bool) -> str:
     return f"{100 * value:.2f} %" if relative else f"{1000 * value:.2f} mm/s"
 
 
-def _print_fit(result, inputs, start: str) -> None:
+def _print_fit(result: Identification, inputs: Inputs, start: str) -> None:
     logs = inputs.logs
     samples = sum(log.n_samples for log in logs)
     print(
@@ -91,7 +91,7 @@ def _print_fit(result, inputs, start: str) -> None:
         print(f"note: {result.note}")
 
 
-def _print_logs(result) -> None:
+def _print_logs(result: Identification) -> None:
     """Per log: residuals, and the half-widths from it alone and without it."""
     print("per log: residual / noise RMS (joint angles, joint rates, heading, position)")
     for k, fit in enumerate(result.logs, start=1):

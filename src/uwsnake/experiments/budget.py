@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 # moved to resources; importable here as before (MEMORY_FRACTION was never in __all__)
 from uwsnake.experiments.resources import MEMORY_FRACTION as MEMORY_FRACTION
@@ -28,6 +29,9 @@ from uwsnake.experiments.resources import (
     peak_resident_bytes,
 )
 from uwsnake.experiments.settings import ScenarioError
+
+if TYPE_CHECKING:  # the scenario layer is not imported at run time (a light CLI start)
+    from uwsnake.experiments.scenario import Scenario
 
 __all__ = [
     "DEFAULT_MAX_TIME",
@@ -118,7 +122,7 @@ class RunEstimate:
         return self.design_seconds + self.rows * self.step_seconds
 
 
-def estimate_run(scenario, *, stream: bool | None = False) -> RunEstimate:
+def estimate_run(scenario: Scenario, *, stream: bool | None = False) -> RunEstimate:
     """Estimate the memory and wall time of ``scenario`` from its sizes (docs/cli.md).
 
     Parameters
@@ -183,7 +187,7 @@ def rk4_step_seconds(n_links: int) -> float:
 
 
 def check_budget(
-    scenario,
+    scenario: Scenario,
     *,
     memory_bytes: float | None = None,
     seconds: float | None = None,
@@ -336,7 +340,7 @@ def check_samples(
         )
 
 
-def _check_disk(estimate: RunEstimate, out_dir, samples: str) -> None:
+def _check_disk(estimate: RunEstimate, out_dir: str | os.PathLike, samples: str) -> None:
     free, where = free_bytes(out_dir)
     if not estimate.disk_bytes <= free:
         each = format_bytes(estimate.disk_row_bytes)

@@ -15,7 +15,7 @@ is told them) on the simplified plant with that efficiency, and the L1-norm cond
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -143,7 +143,7 @@ class MarginColumns:
                 "'input-gain'"
             )
 
-    def __call__(self, sample: Scenario, outcome) -> dict:
+    def __call__(self, sample: Scenario, outcome: object) -> dict:
         """The columns of one sample (``outcome``, its run, is not read)."""
         controller = _l1_controller(sample)
         if self.study == "filter-bandwidth":
@@ -185,7 +185,11 @@ def _at_efficiency(efficiency: np.ndarray) -> Callable[[JointL1Controller], floa
 
 
 def filter_bandwidth_study(
-    scenario: Scenario, scales=BANDWIDTH_SCALES, *, progress=None, engine: dict | None = None
+    scenario: Scenario,
+    scales: Sequence[float] = BANDWIDTH_SCALES,
+    *,
+    progress: Callable[[dict], None] | None = None,
+    engine: dict | None = None,
 ) -> list:
     """Run ``scenario`` with its L1 filters time-scaled by each of ``scales``.
 
@@ -228,10 +232,10 @@ def filter_bandwidth_study(
 
 def input_gain_study(
     scenario: Scenario,
-    efficiencies=EFFICIENCIES,
+    efficiencies: Sequence[float] = EFFICIENCIES,
     *,
     joint: int | None = None,
-    progress=None,
+    progress: Callable[[dict], None] | None = None,
     engine: dict | None = None,
 ) -> list:
     """Run ``scenario`` with the actuators at each efficiency (all joints or ``joint`` only).

@@ -5,6 +5,7 @@ Paper Sec. 4.1: "the tracking error ... can achieve arbitrary closeness by reduc
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from uwsnake.experiments.sweep.evaluation import METRICS
 from uwsnake.io import atomic_write, ensure_directory, write_json
 from uwsnake.plots.figures import save_figure
 from uwsnake.sim import SimulationDiverged
+from uwsnake.sim.result import Result
 
 __all__ = [
     "SAMPLE_TIMES",
@@ -47,7 +49,7 @@ class TrackingColumns:
 
     post_process = True
 
-    def __call__(self, sample: Scenario, outcome) -> dict:
+    def __call__(self, sample: Scenario, outcome: Result | SimulationDiverged) -> dict:
         """The columns of one sample (``outcome``: its Result or SimulationDiverged)."""
         extra = [name for name in STUDY_METRICS if name not in METRICS]
         if isinstance(outcome, SimulationDiverged):
@@ -56,7 +58,9 @@ class TrackingColumns:
         return {name: metrics.get(name, float("nan")) for name in extra}
 
 
-def sample_time_design(sample_times=SAMPLE_TIMES, laws=("exact", "euler")) -> Design:
+def sample_time_design(
+    sample_times: Sequence[float] = SAMPLE_TIMES, laws: Sequence[str] = ("exact", "euler")
+) -> Design:
     """The sample-time preset's design: ``l1.law`` over ``laws`` crossed with ``sample_time``.
 
     Parameters
@@ -89,10 +93,10 @@ def _study_row(row: dict) -> dict:
 
 def sample_time_study(
     scenario: Scenario,
-    sample_times=SAMPLE_TIMES,
+    sample_times: Sequence[float] = SAMPLE_TIMES,
     *,
-    laws=("exact", "euler"),
-    progress=None,
+    laws: Sequence[str] = ("exact", "euler"),
+    progress: Callable[[dict], None] | None = None,
     engine: dict | None = None,
 ) -> list[dict]:
     """Run ``scenario`` at every sample time and adaptation law.
@@ -152,7 +156,12 @@ def _figure(rows: list[dict], title: str) -> Figure:
 
 
 def write_study(
-    rows: list[dict], out_dir: str | Path, *, title: str, columns=None, figure=None
+    rows: list[dict],
+    out_dir: str | Path,
+    *,
+    title: str,
+    columns: Sequence[str] | None = None,
+    figure: Figure | None = None,
 ) -> Path:
     """Write ``study.csv``, ``study.md``, ``study.json`` and ``study.png`` into ``out_dir``.
 
@@ -190,7 +199,7 @@ def write_study(
     return out
 
 
-def _cell(value) -> str:
+def _cell(value: object) -> str:
     if isinstance(value, float):
         return "nan" if not np.isfinite(value) else f"{value:.4g}"
     return str(value)

@@ -223,7 +223,13 @@ def _check_time(source: str, time: np.ndarray, sample_time: float, min_duration:
 
 
 def _check_units(
-    source: str, sample_time: float, angles, rates, heading, position, torques
+    source: str,
+    sample_time: float,
+    angles: np.ndarray,
+    rates: np.ndarray,
+    heading: np.ndarray,
+    position: np.ndarray,
+    torques: np.ndarray,
 ) -> None:
     """Implausible ranges: a channel logged in mrad, mm or mN m instead of SI units."""
     limit = LIMITS
