@@ -32,7 +32,10 @@ as an oracle (docs/model.md, "The O(n) formulation", has both costs).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
 
@@ -60,23 +63,30 @@ _WORK_ROWS = 11
 # or contraction LLVM may round the inlined kernel differently in each caller (the compiled
 # loop, the env, `advance`), and the same run would not give the same bits on every path;
 # the flags bought under 2 % (1.70 against 1.71 us per RK4 step at n = 9)
-_FAST = {"error_model": "numpy"}
+_FAST: dict[str, Any] = {"error_model": "numpy"}
+
+#: Every kernel array (states, torques, coefficients, scratch) is float64.
+_Array = NDArray[np.float64]
 
 
 @njit(cache=True)
-def workspace(n):
+def workspace(n: int) -> _Array:
     """Scratch array for :func:`accelerations_into` (allocated once per integration)."""
     return np.empty((_WORK_ROWS, n))
 
 
 @njit(cache=True, **_FAST)
-def accelerations_into(x, u, coef, geometry, out, work):
+def accelerations_into(
+    x: _Array, u: _Array, coef: _Array, geometry: _Array, out: _Array, work: _Array
+) -> None:
     """Write ``[ddtheta (n), ddp (2)]`` into ``out`` (``work``: :func:`workspace`)."""
     _accelerations_at(x, u, coef, geometry, out, 0, work)
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _accelerations_at(x, u, coef, geometry, out, start, work):
+def _accelerations_at(
+    x: _Array, u: _Array, coef: _Array, geometry: _Array, out: _Array, start: int, work: _Array
+) -> None:
     """Write the accelerations into ``out[start : start + n + 2]``."""
     half = geometry[0]
     m = coef[COEF_MASS]
@@ -90,7 +100,7 @@ def _accelerations_at(x, u, coef, geometry, out, start, work):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _link_loads(x, u, coef, half, work):
+def _link_loads(x: _Array, u: _Array, coef: _Array, half: float, work: _Array) -> None:
     """Store cos, sin, the fluid force ``f_i`` and the torque ``tau_i`` of every link."""
     n = work.shape[1]
     # CM velocities relative to link 0 (joint constraint, d/dt of r_{i+1} = r_i + l t_i +
@@ -154,7 +164,9 @@ def _link_loads(x, u, coef, half, work):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _joint_forces(x, half, b_t, b_n, inv_j, work):
+def _joint_forces(
+    x: _Array, half: float, b_t: float, b_n: float, inv_j: float, work: _Array
+) -> None:
     """Solve the block tridiagonal system of the module docstring for the joint forces ``h``.
 
     Forward elimination, joint by joint: ``D_j = P_j + P_{j+1} - Q_j E_{j-1}``,
@@ -220,7 +232,9 @@ def _joint_forces(x, half, b_t, b_n, inv_j, work):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _link_accelerations(half, b_t, b_n, inv_j, work, out, start):
+def _link_accelerations(
+    half: float, b_t: float, b_n: float, inv_j: float, work: _Array, out: _Array, start: int
+) -> None:
     """``ddtheta_i`` and ``ddp = mean(a_i)`` from the joint forces (Newton-Euler per link)."""
     n = work.shape[1]
     sum_x = 0.0
@@ -248,7 +262,9 @@ def _link_accelerations(half, b_t, b_n, inv_j, work, out, start):
 
 
 @njit(cache=True)
-def state_derivative(x, u, w, coef, geometry, out):
+def state_derivative(
+    x: _Array, u: _Array, w: _Array, coef: _Array, geometry: _Array, out: _Array
+) -> None:
     """Write ``dx = [dtheta, dp, ddtheta, ddp] + w`` into ``out``.
 
     ``w`` is an additive state-derivative disturbance (length 2n + 4), held over a sample.
@@ -272,7 +288,9 @@ def state_derivative(x, u, w, coef, geometry, out):
 
 
 @njit(cache=True, **_FAST)
-def _derivative_into(x, u, w, coef, geometry, out, work):
+def _derivative_into(
+    x: _Array, u: _Array, w: _Array, coef: _Array, geometry: _Array, out: _Array, work: _Array
+) -> None:
     """:func:`state_derivative` with the scratch array ``work``."""
     half = geometry.shape[0] + 2
     _accelerations_at(x, u, coef, geometry, out, half, work)
@@ -282,57 +300,7 @@ def _derivative_into(x, u, w, coef, geometry, out, work):
 
 
 @njit(cache=True)
-def rk4_interval(x, u, w, h, n_steps, coef, geometry):
-    """Integrate over ``n_steps`` classical RK4 steps of size ``h`` with ``u``, ``w`` held.
-
-    Returns the new state (a new array); stops early with the last finite state if a stage
-    becomes non-finite (the caller checks finiteness).
-
-    Parameters
-    ----------
-    x, u, w : ndarray
-        As in :func:`state_derivative`.
-    h : float
-        The step [s].
-    n_steps : int
-        Number of steps.
-    coef, geometry : ndarray
-        As in :func:`state_derivative`.
-
-    Returns
-    -------
-    ndarray, shape (2n + 4,)
-        The state after ``n_steps`` steps.
-    """
-    size = x.shape[0]
-    y = x.copy()
-    stages = np.empty((5, size))
-    k1, k2, k3, k4, tmp = stages[0], stages[1], stages[2], stages[3], stages[4]
-    work = workspace(geometry.shape[0])
-    for _ in range(n_steps):
-        # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6)
-        _derivative_into(y, u, w, coef, geometry, k1, work)
-        for i in range(size):
-            tmp[i] = y[i] + 0.5 * h * k1[i]
-        _derivative_into(tmp, u, w, coef, geometry, k2, work)
-        for i in range(size):
-            tmp[i] = y[i] + 0.5 * h * k2[i]
-        _derivative_into(tmp, u, w, coef, geometry, k3, work)
-        for i in range(size):
-            tmp[i] = y[i] + h * k3[i]
-        _derivative_into(tmp, u, w, coef, geometry, k4, work)
-        finite = True
-        for i in range(size):
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            if not np.isfinite(y[i]):
-                finite = False
-        if not finite:
-            break
-    return y
-
-
-@njit(cache=True)
-def max_abs(x, start):
+def max_abs(x: _Array, start: int) -> float:
     """Return ``max |x[start:]|`` (NaN if any entry is NaN): the divergence check.
 
     Parameters
@@ -356,7 +324,9 @@ def max_abs(x, start):
 
 
 @njit(cache=True)
-def accelerations_along(states, torques, coef, geometry, out):
+def accelerations_along(
+    states: _Array, torques: _Array, coef: _Array, geometry: _Array, out: _Array
+) -> None:
     """Write the accelerations of every row of ``states`` (N, 2n + 4) under ``torques``.
 
     Parameters
@@ -378,7 +348,8 @@ def accelerations_along(states, torques, coef, geometry, out):
 # Dormand-Prince 5(4) (Dormand & Prince 1980; Hairer, Norsett & Wanner, "Solving ODEs I",
 # Table 5.2): stage weights, 5th-order weights (= last stage, FSAL) and error weights; the
 # nodes are not needed (the plant is time invariant over an interval). Global arrays are
-# constants in compiled code, indexed without the branches a tuple needs.
+# constants in compiled code, indexed without the branches a tuple needs. Shared by the
+# single-run integrator (models/_full_integrators.py) and the lane one.
 _DP_A = np.array(
     [
         [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0],
@@ -402,95 +373,3 @@ _DP_E = np.array(
 )
 #: Most Dormand-Prince steps in one sample interval before the integration gives up (stiff).
 MAX_ADAPTIVE_STEPS = 20_000
-
-
-@njit(cache=True)
-def dopri_interval(x, u, w, duration, h, rtol, atol, coef, geometry):
-    """Integrate over ``duration`` with ``u``, ``w`` held, by Dormand-Prince 5(4) steps.
-
-    The step is controlled so that the local error of each step, in the norm
-    ``sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2))``, is <= 1 (Hairer et al.,
-    Sec. II.4, with safety factor 0.9 and step ratios in [0.2, 5]); the last step is clipped to
-    end on ``duration``. ``h`` is the first trial step.
-
-    Parameters
-    ----------
-    x, u, w : ndarray
-        As in :func:`state_derivative`.
-    duration : float
-        The interval [s].
-    h : float
-        The first trial step [s].
-    rtol, atol : float
-        Relative and absolute local error tolerances.
-    coef, geometry : ndarray
-        As in :func:`state_derivative`.
-
-    Returns
-    -------
-    y : ndarray
-        The state at ``duration`` (NaN if the integration failed).
-    h_next : float
-        The step to try first in the next interval.
-    steps : int
-        Accepted steps; ``-1`` when more than :data:`MAX_ADAPTIVE_STEPS` were needed.
-    """
-    size = x.shape[0]
-    work = workspace(geometry.shape[0])
-    stages = np.empty((9, size))
-    k = stages[:7]
-    y_new = stages[7]
-    tmp = stages[8]
-    y = x.copy()
-    t = 0.0
-    steps = 0
-    tries = 0
-    _derivative_into(y, u, w, coef, geometry, k[0], work)  # u changed: no FSAL across intervals
-    while t < duration:
-        tries += 1
-        if tries > MAX_ADAPTIVE_STEPS:
-            y[:] = np.nan
-            return y, h, -1
-        step = h
-        last = t + step >= duration * (1.0 - 1e-12)
-        if last:
-            step = duration - t
-        for s in range(5):
-            for i in range(size):
-                total = 0.0
-                for j in range(s + 1):
-                    total += _DP_A[s, j] * k[j, i]
-                tmp[i] = y[i] + step * total
-            _derivative_into(tmp, u, w, coef, geometry, k[s + 1], work)
-        for i in range(size):
-            total = 0.0
-            for j in range(6):
-                total += _DP_B[j] * k[j, i]
-            y_new[i] = y[i] + step * total
-        _derivative_into(y_new, u, w, coef, geometry, k[6], work)
-        norm = 0.0
-        for i in range(size):
-            err = 0.0
-            for j in range(7):
-                err += _DP_E[j] * k[j, i]
-            scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
-            ratio = step * err / scale
-            norm += ratio * ratio
-        norm = np.sqrt(norm / size)
-        if not np.isfinite(norm):
-            if step < 1e-14 * max(duration, 1.0):
-                y[:] = np.nan
-                return y, h, -1
-            h = 0.2 * step
-            continue
-        factor = 5.0 if norm == 0.0 else min(5.0, max(0.2, 0.9 * norm**-0.2))
-        if norm <= 1.0:
-            t = duration if last else t + step
-            y[:] = y_new
-            k[0, :] = k[6]  # FSAL within the interval
-            steps += 1
-            if not last or factor < 1.0:
-                h = step * factor
-        else:
-            h = step * min(1.0, factor)
-    return y, h, steps

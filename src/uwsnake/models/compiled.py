@@ -32,13 +32,12 @@ run's result is the single-run function's, bit for bit, whatever its batch, lane
     :func:`dopri_interval` of every active run, ``x`` and ``h`` (B,) advanced in place.
 """
 
+from uwsnake.models._full_integrators import dopri_interval, rk4_interval
 from uwsnake.models._full_kernel import (
     MAX_ADAPTIVE_STEPS,
     N_COEF,
     accelerations_along,
-    dopri_interval,
     max_abs,
-    rk4_interval,
     state_derivative,
 )
 from uwsnake.models._lane_integrators import dopri_lanes, rk4_lanes

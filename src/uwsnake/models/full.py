@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uwsnake.models import _full_integrators as integrators
 from uwsnake.models import _full_kernel as kernel
 from uwsnake.models.chain import chain_matrices
 from uwsnake.models.layout import StateLayout
@@ -125,7 +126,7 @@ class FullModel:
         """
         rate = self._no_disturbance if state_rate is None else state_rate
         coef = self._coef if coefficients is None else coefficients
-        return kernel.rk4_interval(x, torque, rate, step, n_steps, coef, self._half_lengths)
+        return integrators.rk4_interval(x, torque, rate, step, n_steps, coef, self._half_lengths)
 
     def advance_adaptive(
         self,
@@ -171,7 +172,7 @@ class FullModel:
         """
         rate = self._no_disturbance if state_rate is None else state_rate
         coef = self._coef if coefficients is None else coefficients
-        return kernel.dopri_interval(
+        return integrators.dopri_interval(
             x, torque, rate, duration, step, rtol, atol, coef, self._half_lengths
         )
 

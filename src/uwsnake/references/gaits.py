@@ -24,7 +24,7 @@ class Reference(NamedTuple):
     ----------
     joint_angles, joint_rates, joint_accelerations : ndarray, shape (n - 1,)
         phi_ref [rad], dphi_ref [rad/s], ddphi_ref [rad/s^2].
-    heading : float
+    heading : float or ndarray
         Desired heading varphi_0 [rad]; NaN when the reference has none (from ``tabulate``:
         a float for all instants, or an array (N,)).
     """
@@ -32,7 +32,7 @@ class Reference(NamedTuple):
     joint_angles: np.ndarray
     joint_rates: np.ndarray
     joint_accelerations: np.ndarray
-    heading: float = math.nan
+    heading: float | np.ndarray = math.nan
 
 
 @dataclass(frozen=True)
@@ -76,14 +76,14 @@ class LateralUndulation:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_joints", check_integer("n_joints", self.n_joints, minimum=1))
-        bounds = {
-            "amplitude": {"minimum": 0.0, "unit": "rad"},
-            "frequency": {"positive": True, "unit": "rad/s"},
-            "phase_shift": {"unit": "rad"},
-            "offset": {"unit": "rad"},
+        checked = {
+            "amplitude": check_real("amplitude", self.amplitude, minimum=0.0, unit="rad"),
+            "frequency": check_real("frequency", self.frequency, positive=True, unit="rad/s"),
+            "phase_shift": check_real("phase_shift", self.phase_shift, unit="rad"),
+            "offset": check_real("offset", self.offset, unit="rad"),
         }
-        for name, bound in bounds.items():
-            object.__setattr__(self, name, check_real(name, getattr(self, name), **bound))
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
         peak = self.amplitude * self.frequency * self.frequency  # ddphi_ref = -A w^2 sin
         if not math.isfinite(peak):
             raise ValueError(

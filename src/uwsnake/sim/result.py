@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -57,7 +58,7 @@ class Result:
     signals: dict[str, np.ndarray]
     params: SnakeParams
     sample_time: float
-    metadata: dict = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
 
     @property
     def n_links(self) -> int:
@@ -237,17 +238,20 @@ def _concatenate(parts: list[Result]) -> Result:
     """The samples of ``parts`` (consecutive pieces of one run) as one Result."""
     first = parts[0]
 
-    def joined(get):
-        values = [get(part) for part in parts]
-        return None if values[0] is None else np.concatenate(values)
+    def joined(get: Callable[[Result], np.ndarray]) -> np.ndarray:
+        return np.concatenate([get(part) for part in parts])
+
+    def joined_or_none(get: Callable[[Result], np.ndarray | None]) -> np.ndarray | None:
+        values = [value for value in map(get, parts) if value is not None]
+        return None if get(first) is None else np.concatenate(values)
 
     return Result(
         time=joined(lambda p: p.time),
         states=joined(lambda p: p.states),
         torques=joined(lambda p: p.torques),
-        joint_references=joined(lambda p: p.joint_references),
-        heading_references=joined(lambda p: p.heading_references),
-        signals={name: joined(lambda p, n=name: p.signals[n]) for name in first.signals},
+        joint_references=joined_or_none(lambda p: p.joint_references),
+        heading_references=joined_or_none(lambda p: p.heading_references),
+        signals={name: np.concatenate([p.signals[name] for p in parts]) for name in first.signals},
         params=first.params,
         sample_time=first.sample_time,
         metadata=first.metadata,

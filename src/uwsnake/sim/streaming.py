@@ -17,12 +17,17 @@ import contextlib
 import dataclasses
 import os
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from uwsnake.deprecation import keyword_only_after
-from uwsnake.sim.recorder import spans
+from uwsnake.sim.recorder import RowStore, spans
 from uwsnake.sim.result import WINDOW_ROWS, Result
+
+if TYPE_CHECKING:
+    from uwsnake.references.gaits import Reference
+    from uwsnake.sim.simulation import Simulation
 
 __all__ = ["POST_WARMUP_ROWS", "post_signals", "store_result", "write_reference_rows"]
 
@@ -33,7 +38,9 @@ _SIGNAL = "signal."
 
 
 @keyword_only_after  # time, table positional until the next release
-def write_reference_rows(store, start: int, *, time: np.ndarray, table) -> bool:
+def write_reference_rows(
+    store: RowStore, start: int, *, time: np.ndarray, table: Reference
+) -> bool:
     """Write the instants and the reference of rows ``start..`` to ``store``.
 
     Parameters
@@ -61,7 +68,9 @@ def write_reference_rows(store, start: int, *, time: np.ndarray, table) -> bool:
 
 
 @keyword_only_after  # rows, loop positional until the next release
-def store_result(simulation, store, *, rows: int, loop: str, has_heading: bool) -> Result:
+def store_result(
+    simulation: Simulation, store: RowStore, *, rows: int, loop: str, has_heading: bool
+) -> Result:
     """The first ``rows`` rows of ``store`` as the :class:`Result` of ``simulation``.
 
     Parameters
@@ -84,7 +93,7 @@ def store_result(simulation, store, *, rows: int, loop: str, has_heading: bool) 
     """
     arrays = store.finish(rows)
     heading = arrays.pop("heading_references")
-    if not has_heading and isinstance(heading, np.memmap):
+    if not has_heading and isinstance(heading, np.memmap) and heading.filename is not None:
         name = heading.filename
         del heading
         with contextlib.suppress(OSError):
@@ -105,9 +114,9 @@ def store_result(simulation, store, *, rows: int, loop: str, has_heading: bool) 
 @keyword_only_after  # store positional until the next release
 def post_signals(
     result: Result,
-    function: Callable[[Result], dict],
+    function: Callable[[Result], dict[str, np.ndarray]],
     *,
-    store=None,
+    store: RowStore | None = None,
     warmup: int | None = None,
 ) -> Result:
     """``result`` with the signals ``function(result) -> {name: (N, k)}`` adds.
@@ -142,7 +151,10 @@ def post_signals(
         return (
             dataclasses.replace(result, signals={**result.signals, **extra}) if extra else result
         )
-    rows, tails = len(result.time), {}
+    if store is None:
+        raise ValueError("store: None; a run recorded on disk needs its store for its signals")
+    rows = len(result.time)
+    tails: dict[str, np.ndarray] = {}
     warmup = POST_WARMUP_ROWS if warmup is None else warmup
     for start, stop in spans(rows, WINDOW_ROWS):
         low = max(0, start - warmup)
