@@ -217,14 +217,15 @@ class JointL1Controller(Controller):
             If the actuator model makes the controller nonlinear.
         """
         name = name or self.system_name
-        if self.nonlinear:
+        form = self.linear_form()
+        if form is None:  # self.nonlinear
             raise ValueError(
                 f"actuators={self.actuators!r} limit or delay the torque: the controller is not "
                 "linear time-invariant and has no state-space form; valid: actuators=None"
             )
         if self.reference_mode == "gait":
             return linear_form_system(
-                self.linear_form(), self.sample_time, reference_signals=("phi_ref",), name=name
+                form, self.sample_time, reference_signals=("phi_ref",), name=name
             )
         k = self.model.n - 1
         h = self._hold_lead
@@ -233,7 +234,7 @@ class JointL1Controller(Controller):
         taylor[2] = taylor[2] + np.eye(k)
         reference_map = self._inverse @ np.hstack(taylor)
         return linear_form_system(
-            self.linear_form(),
+            form,
             self.sample_time,
             reference_signals=("phi_ref", "dphi_ref", "ddphi_ref"),
             reference_map=reference_map,
@@ -362,11 +363,13 @@ class JointL1Controller(Controller):
             return u - self.feedback.K @ z
         feedback = self.feedback.K @ z
         command, delivered = [], []
+        actuators = self.actuators
+        assert actuators is not None  # self.nonlinear
 
         def applied(u_l1: np.ndarray) -> np.ndarray:
             # u_bar = u - K x, moved into the actuators' box (closest joint accelerations,
             # J1^-1 of eq. (1)); u_a = (what the actuators deliver) + K x
-            sent, received = limit_command(self.actuators, u_l1 - feedback, weight=self._j1_inv)
+            sent, received = limit_command(actuators, u_l1 - feedback, weight=self._j1_inv)
             command.append(sent)
             delivered.append(received)
             return received + feedback

@@ -246,8 +246,7 @@ class L1AdaptiveController:
         self.A_m, self.b_m, self.c, self.b_um = a, b_m, c, b_um
         self.sample_time, self.law, self.input_gain = ts, law, omega_0
         self.C1, self.C2 = c1, c2
-        self.zeros = zeros
-        self.relative_degree = nf.rho
+        self.zeros, self.relative_degree = zeros, nf.rho
         # paper Sec. 3.1: K_g = -(c A_m^-1 b_m)^-1
         self.K_g = -np.linalg.inv(c @ np.linalg.solve(a, b_m))
 
@@ -261,12 +260,13 @@ class L1AdaptiveController:
             gain = np.linalg.solve(big_b, (np.eye(n) + a * ts) / ts)
         self.adaptation_gain = gain
         a1, b1, c1d, d1 = c1.discretize_zoh(ts, m)
-        if c2 is not None and n > m:
-            self._unmatched = unmatched_filter(a, b_um, form=nf, c2=c2)
+        self._unmatched = (
+            None if c2 is None or n <= m else unmatched_filter(a, b_um, form=nf, c2=c2)
+        )
+        if self._unmatched is not None:
             a2, b2 = zoh_discretize(self._unmatched[0], self._unmatched[1], sample_time=ts)
             c2d, d2 = self._unmatched[2], self._unmatched[3]
         else:
-            self._unmatched = None
             a2, b2 = np.zeros((0, 0)), np.zeros((0, n - m))
             c2d, d2 = np.zeros((m, 0)), np.zeros((m, n - m))
 

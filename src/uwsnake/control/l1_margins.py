@@ -26,7 +26,7 @@ regime (``Margins.regime``); at the limits the loop is not linear and they do no
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import control
 import numpy as np
@@ -115,7 +115,7 @@ def redesign(controller: JointL1Controller, **changes) -> JointL1Controller:
         raise ValueError(f"controller={controller!r} is not a JointL1Controller")
     l1 = controller.l1
     if controller.input_gain is None:
-        arguments = {"C1": l1.C1, "C2": l1.C2}
+        arguments: dict[str, Any] = {"C1": l1.C1, "C2": l1.C2}
     else:  # C2 only says whether the unmatched part is on (it is then the same filter)
         arguments = {
             "input_gain": controller.input_gain,
@@ -272,7 +272,7 @@ def _crossings(score, omega: np.ndarray) -> list[float]:
     ]
 
 
-def _discrete_siso(system) -> tuple[np.ndarray, ...]:
+def _discrete_siso(system) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
     """(A, B, C, D, T) of a discrete-time SISO python-control system, or ValueError."""
     if not isinstance(system, control.StateSpace | control.TransferFunction):
         raise ValueError(f"system={system!r} is not a python-control StateSpace/TransferFunction")
@@ -282,10 +282,10 @@ def _discrete_siso(system) -> tuple[np.ndarray, ...]:
             f"{system.noutputs} x {system.ninputs}"
         )
     system = control.ss(system)
-    parts = [np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D)]
-    if not all(np.all(np.isfinite(m)) for m in parts):
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
+    if not all(np.all(np.isfinite(m)) for m in (a, b, c, d)):
         raise ValueError("system must have finite matrices")
-    return (*parts, float(system.dt))
+    return a, b, c, d, float(system.dt)
 
 
 def loop_margins(system, *, gains: bool = True) -> Margins:

@@ -7,11 +7,13 @@ the gain of the system from inputs to outputs in the L-infinity norm.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import control
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.validation import check_real
@@ -52,13 +54,13 @@ class L1Norm(NamedTuple):
     step: float
 
 
-def _realisation(system, name: str) -> tuple[np.ndarray, ...]:
+def _realisation(system: object, name: str) -> tuple[np.ndarray, ...]:
     """(A, B, C, D) of a continuous-time system given as a StateSpace/TransferFunction/tuple."""
     if isinstance(system, control.TransferFunction | control.StateSpace):
         if system.isdtime(strict=True):
             raise ValueError(f"{name} must be continuous-time (dt = 0); got dt={system.dt!r}")
-        system = control.ss(system)
-        parts = (system.A, system.B, system.C, system.D)
+        realised = control.ss(system)
+        parts: Sequence[ArrayLike] = (realised.A, realised.B, realised.C, realised.D)
     elif isinstance(system, tuple | list) and len(system) == 4:
         parts = system
     else:

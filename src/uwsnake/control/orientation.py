@@ -276,6 +276,7 @@ class OrientationL1Controller(Controller):
             )
             self._gen_c = np.eye(2)
         elif self._mode == "kappa":
+            assert self.kappa is not None  # set with mode "kappa"
             num, den = self.kappa
             from scipy.signal import tf2ss  # here: scipy.signal adds ~0.3 s to a start
 
@@ -324,10 +325,6 @@ class OrientationL1Controller(Controller):
         varphi = float(layout.heading(x))  # docs/conventions.md: varphi = e^T theta / n (measured)
         dvarphi = float(np.mean(x[layout.link_rates]))  # measured heading rate
         bb, mode = self.bias_gain, self._mode
-        if mode == "static":
-            nu = -self.eta1 * wrap_angle(varphi - target) / bb  # eq. (10), denominator b^T beta
-            self._filtered = varphi
-            return nu, 0.0, 0.0
         if mode == "kappa":
             phi, dphi = layout.joint_angles(x), layout.joint_rates(x)  # measured
             q = self.joint.model.qv
@@ -342,17 +339,23 @@ class OrientationL1Controller(Controller):
             self._z = self._ad @ z + self._bd[:, 0] * xi  # ZOH-exact for xi held
             self._filtered = varphi
             return float(nu), float(dnu), float(ddnu)
+        eta1, eta2 = self.eta1, self.eta2
+        assert eta1 is not None and eta2 is not None  # the eta-law's gains: mode is not "kappa"
+        if mode == "static":
+            nu = -eta1 * wrap_angle(varphi - target) / bb  # eq. (10), denominator b^T beta
+            self._filtered = varphi
+            return nu, 0.0, 0.0
         vh = self._vh
-        dvh = (varphi - vh) / self.eta2  # Sec. 3.2: eta2 dvarphi_hat = varphi - varphi_hat
+        dvh = (varphi - vh) / eta2  # Sec. 3.2: eta2 dvarphi_hat = varphi - varphi_hat
         self._filtered = vh
         self._vh = self._a * vh + (1.0 - self._a) * varphi  # exact for varphi held over T
         error = wrap_angle(vh - target)
         if mode == "reduced":
-            nu = -self.eta1 * error / bb  # Sec. 3.2 with q_v^T beta = 0
-            dnu = -self.eta1 * dvh / bb
-            ddnu = -self.eta1 * (dvarphi - dvh) / (self.eta2 * bb)
+            nu = -eta1 * error / bb  # Sec. 3.2 with q_v^T beta = 0
+            dnu = -eta1 * dvh / bb
+            ddnu = -eta1 * (dvarphi - dvh) / (eta2 * bb)
             return nu, dnu, ddnu
-        w = self.eta1 * error
+        w = eta1 * error
         z = self._z
         ddnu = -self.mu * z[1] - (bb * z[0] + w) / self.qv_beta  # Sec. 3.2 nu-dynamics
         nu, dnu = float(z[0]), float(z[1])

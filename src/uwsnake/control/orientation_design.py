@@ -137,7 +137,8 @@ def closed_loop_polynomial(
     bias_gain : float
         ``b^T beta`` [1/s^2] (:meth:`~uwsnake.models.simplified.SimplifiedModel.bias_gain`).
     eta1, eta2 : float, optional
-        Gains of the eta-law [1/s^2, s].
+        Gains of the eta-law [1/s^2, s]: needed without ``kappa`` (``eta2`` not by the static
+        form).
     kappa : control.TransferFunction or (num, den), optional
         A user-given ``kappa(s)`` instead of the eta-law.
     bias_form : {"dynamic", "static"}
@@ -147,13 +148,22 @@ def closed_loop_polynomial(
     -------
     ndarray
         Coefficients, highest power first.
+
+    Raises
+    ------
+    ValueError
+        If a gain the eta-law needs is None.
     """
     if kappa is not None:
         num, den = kappa_coefficients(kappa)
         plant = np.array([1.0, mu, 0.0])
         return np.polyadd(np.polymul(den, plant), bias_gain * num)  # Sec. 3.2 stability cond.
+    if eta1 is None:
+        raise ValueError("eta1=None; valid without kappa: the eta-law's gain eta1 [1/s^2]")
     if bias_form == "static":
         return np.array([1.0, mu, eta1])  # eq. (10) in s^2 + mu s + b^T beta nu/xi
+    if eta2 is None:
+        raise ValueError("eta2=None; valid without kappa: the eta-law's time constant eta2 [s]")
     # Sec. 3.2 eta-law: (s^2 + mu s)(1 + eta2 s) + eta1 = 0
     return np.array([eta2, 1.0 + mu * eta2, mu, eta1])
 

@@ -163,6 +163,11 @@ def c_controller_sources(controller: Controller, *, n_links: int, title: str = "
         bias = bias_law_c(controller)
     else:
         form, feedforward, bias = controller.linear_form(), None, None
+    if form is None:
+        raise ValueError(
+            f"controller {name}'s actuator model limits or delays the torque: it has no linear "
+            "form to export; valid: actuators=None"
+        )
     q = form.A.shape[0]
     step = SparseTable.from_dense(step_matrix(form, k, feedforward=feedforward))
     reset = SparseTable.from_dense(initial_state_matrix(form.initial_state, k, n_states=q))

@@ -135,12 +135,14 @@ def bias_law_c(controller: OrientationL1Controller) -> BiasLawC:
         c_array("uwsnake_g2", controller._g2),
     ]
     if mode != "kappa":
+        assert controller.eta1 is not None  # the eta-law's gain, set unless mode is "kappa"
         constants += [
             f"static const double uwsnake_eta1 = {c_double(controller.eta1)};\n",
             f"static const double uwsnake_bias_gain = {c_double(controller.bias_gain)}; "
             "/* b^T beta [1/s^2] */\n",
         ]
     if mode == "reduced":
+        assert controller.eta2 is not None  # likewise
         constants.append(f"static const double uwsnake_eta2 = {c_double(controller.eta2)};\n")
     if mode in ("reduced", "second_order"):
         constants.append(

@@ -166,12 +166,12 @@ class WaypointLOS:
         self.path_angles = np.arctan2(steps[:, 1], steps[:, 0])
         self.reset()
 
-    def reset(self, position: Sequence[float] | None = None) -> None:
+    def reset(self, position: Sequence[float] | np.ndarray | None = None) -> None:
         """Start on the first segment with a zero integral state.
 
         Parameters
         ----------
-        position : sequence of float, optional
+        position : sequence of float or ndarray, optional
             The CM position (x, y) [m] at the start; unused here (the state starts the same
             anywhere), accepted so every guidance law resets alike.
         """
@@ -181,12 +181,12 @@ class WaypointLOS:
         self.cross_track = 0.0
         self.integral_used = 0.0
 
-    def cross_track_error(self, position: Sequence[float]) -> float:
+    def cross_track_error(self, position: Sequence[float] | np.ndarray) -> float:
         """Return the cross-track error [m] of ``position`` to the active segment's line.
 
         Parameters
         ----------
-        position : sequence of float
+        position : sequence of float or ndarray
             The CM position (x, y) [m].
 
         Returns
@@ -199,12 +199,12 @@ class WaypointLOS:
         # cross-track error in the segment frame (left positive)
         return -(position[0] - x0) * math.sin(alpha) + (position[1] - y0) * math.cos(alpha)
 
-    def step(self, position: Sequence[float], dt: float) -> float:
+    def step(self, position: Sequence[float] | np.ndarray, dt: float) -> float:
         """Return the heading reference [rad] for ``position``; advance the state by ``dt``.
 
         Parameters
         ----------
-        position : sequence of float
+        position : sequence of float or ndarray
             The CM position (x, y) [m].
         dt : float
             The time to the next call [s].
@@ -251,12 +251,12 @@ class StraightLineLOS(WaypointLOS):
     def __init__(self, lookahead: float, sigma: float = 0.0) -> None:
         super().__init__([[0.0, 0.0], [1.0, 0.0]], lookahead, sigma=sigma, acceptance_radius=1.0)
 
-    def step(self, position: Sequence[float], dt: float) -> float:
+    def step(self, position: Sequence[float] | np.ndarray, dt: float) -> float:
         """Return ``varphi_ref`` [rad] for ``position``; advance ``y_int`` by ``dt``.
 
         Parameters
         ----------
-        position : sequence of float
+        position : sequence of float or ndarray
             The CM position (x, y) [m]; ``y`` is the cross-track error.
         dt : float
             The time to the next call [s].
