@@ -11,13 +11,18 @@ modules have been imported since (a new module may have loaded another BLAS).
 from __future__ import annotations
 
 import sys
+from contextlib import AbstractContextManager
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from threadpoolctl import ThreadpoolController
 
 __all__ = ["find_thread_pools", "one_blas_thread", "one_thread_from_now_on"]
 
-_CONTROLLER: dict = {"modules": -1, "controller": None, "for_good": False}
+_CONTROLLER: dict[str, Any] = {"modules": -1, "controller": None, "for_good": False}
 
 
-def find_thread_pools():
+def find_thread_pools() -> ThreadpoolController:
     """The kept :class:`threadpoolctl.ThreadpoolController`, looked up again if need be.
 
     A process that forks workers calls it first: they inherit the lookup (in a fresh worker
@@ -37,7 +42,7 @@ def find_thread_pools():
     return _CONTROLLER["controller"]
 
 
-def one_blas_thread():
+def one_blas_thread() -> AbstractContextManager[object]:
     """A context manager within which BLAS uses one thread (restored on exit).
 
     Returns

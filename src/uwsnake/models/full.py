@@ -287,8 +287,8 @@ class FullModel:
         ndarray, shape (n - 1,) or (N, n - 1)
             ``phi`` [rad], joint i between links i and i + 1.
         """
-        theta = self._split(x)[0]
-        return theta @ self._D.T
+        phi: np.ndarray = self._split(x)[0] @ self._D.T
+        return phi
 
     def joint_rates(self, x: np.ndarray) -> np.ndarray:
         """Joint angular rates ``dphi = D dtheta`` [rad/s], shape (n - 1,) or (N, n - 1).
@@ -303,7 +303,8 @@ class FullModel:
         ndarray, shape (n - 1,) or (N, n - 1)
             ``dphi`` [rad/s].
         """
-        return self._split(x)[2] @ self._D.T
+        dphi: np.ndarray = self._split(x)[2] @ self._D.T
+        return dphi
 
     def heading(self, x: np.ndarray) -> np.ndarray | float:
         """Heading ``varphi = mean(theta)`` [rad] (docs/conventions.md).
@@ -318,7 +319,8 @@ class FullModel:
         float or ndarray, shape (N,)
             ``varphi`` [rad], not wrapped.
         """
-        return self._split(x)[0].mean(axis=-1)
+        varphi: np.ndarray | float = self._split(x)[0].mean(axis=-1)
+        return varphi
 
     def link_positions(self, x: np.ndarray) -> np.ndarray:
         """Link CM positions ``X = -l K^T cos(theta) + e p_x`` (App. A) [m], shape (..., n, 2).
@@ -424,7 +426,8 @@ class FullModel:
             v_n = -np.sin(theta) * vr[..., 0] + np.cos(theta) * vr[..., 1]
             energy = energy + 0.5 * np.sum(p.mu_t * v_t**2 + p.mu_n * v_n**2, axis=-1)
             energy = energy + 0.5 * p.lambda1 * np.sum(dtheta**2, axis=-1)
-        return energy
+        total: np.ndarray | float = energy  # numpy's stubs type the sums as Any
+        return total
 
     def hydrodynamic_power(self, x: np.ndarray) -> np.ndarray | float:
         """Power of the drag forces and drag torques on the robot [W] (<= 0 without current).
@@ -455,4 +458,5 @@ class FullModel:
         vt_abs = cos * v[..., 0] + sin * v[..., 1]
         vn_abs = -sin * v[..., 0] + cos * v[..., 1]
         torque_power = -(p.lambda2 * dtheta**2 + p.lambda3 * np.abs(dtheta) * dtheta**2)
-        return np.sum(vt_abs * f_t + vn_abs * f_n + torque_power, axis=-1)
+        power: np.ndarray | float = np.sum(vt_abs * f_t + vn_abs * f_n + torque_power, axis=-1)
+        return power

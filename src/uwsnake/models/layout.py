@@ -92,7 +92,8 @@ class StateLayout:
         ndarray, shape (..., n - 1)
             ``phi`` [rad].
         """
-        return np.asarray(x)[..., self.link_angles] @ self.joint_matrix.T
+        phi: np.ndarray = np.asarray(x)[..., self.link_angles] @ self.joint_matrix.T
+        return phi
 
     def joint_rates(self, x: np.ndarray) -> np.ndarray:
         """Joint rates ``dphi = D dtheta`` [rad/s], shape (..., n - 1).
@@ -107,7 +108,8 @@ class StateLayout:
         ndarray, shape (..., n - 1)
             ``dphi`` [rad/s].
         """
-        return np.asarray(x)[..., self.link_rates] @ self.joint_matrix.T
+        dphi: np.ndarray = np.asarray(x)[..., self.link_rates] @ self.joint_matrix.T
+        return dphi
 
     def joint_state(self, x: np.ndarray) -> np.ndarray:
         """What the joint encoders read: ``[phi; dphi]``, shape (..., 2n - 2).
@@ -137,7 +139,8 @@ class StateLayout:
         float or ndarray, shape (...)
             ``varphi`` [rad] of each state.
         """
-        return np.asarray(x)[..., self.link_angles].mean(axis=-1)
+        varphi: np.ndarray | float = np.asarray(x)[..., self.link_angles].mean(axis=-1)
+        return varphi
 
     @keyword_only_after
     def straight(

@@ -224,7 +224,8 @@ class SimplifiedModel:
             raise ValueError(f"x has shape {x.shape}; expected ({2 * self.n - 2},)")
         if u.shape != (self.n - 1,):
             raise ValueError(f"u has shape {u.shape}; expected ({self.n - 1},)")
-        return self.A_p @ x + self.b @ u  # Sec. 3.1: dx = A_p x + b u
+        dx: np.ndarray = self.A_p @ x + self.b @ u  # Sec. 3.1: dx = A_p x + b u
+        return dx
 
     def heading_acceleration(self, phi: np.ndarray, dvarphi: float, u: np.ndarray) -> float:
         """Return ``ddvarphi`` of eq. (2) (erratum 4).

@@ -265,5 +265,6 @@ class ActuatorState:
             and scaled by ``efficiency``.
         """
         d = self.delay_samples
-        shifted = np.vstack([np.zeros((d, limited.shape[1])), limited])[: len(limited)]
-        return shifted * self.efficiency
+        shifted: np.ndarray = np.vstack([np.zeros((d, limited.shape[1])), limited])
+        delivered: np.ndarray = shifted[: len(limited)] * self.efficiency
+        return delivered

@@ -100,7 +100,8 @@ class PaperCaseDisturbance(Disturbance):
         ndarray, shape (2n - 2,)
             ``[n1; n2]`` (case 1 draws it from the run's generator).
         """
-        return self.noise_rows(np.array([t]))[0]
+        noise: np.ndarray = self.noise_rows(np.array([t]))[0]
+        return noise
 
     def noise_rows(self, times: np.ndarray) -> np.ndarray:
         """The noise at every time in ``times`` (one draw per sample), shape (N, 2n - 2).
@@ -407,4 +408,6 @@ def _rows_times(rows: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     A BLAS product blocks the rows, and a row in a remainder block can round differently
     (1 ulp): a run tabulated in chunks would then not be the bits of the run in one piece.
     """
-    return np.einsum("ij,kj->ik", rows, matrix)  # no BLAS: the same loop for every row
+    # no BLAS: the same loop for every row
+    product: np.ndarray = np.einsum("ij,kj->ik", rows, matrix)
+    return product

@@ -88,7 +88,8 @@ class Result:
     @property
     def heading(self) -> np.ndarray:
         """Heading ``varphi = mean(theta)`` [rad], shape (N,)."""
-        return self.link_angles.mean(axis=1)
+        heading: np.ndarray = self.link_angles.mean(axis=1)
+        return heading
 
     @property
     def cm_position(self) -> np.ndarray:

@@ -36,7 +36,8 @@ class GaussianSensorNoise:
 
     def __call__(self, t: float, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Return the measured state ``x + std * N(0, 1)``."""
-        return x + self.std * rng.standard_normal(x.shape)
+        measured: np.ndarray = x + self.std * rng.standard_normal(x.shape)
+        return measured
 
 
 class _JointSensor:
