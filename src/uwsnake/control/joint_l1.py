@@ -7,7 +7,10 @@ generic :class:`~uwsnake.control.l1.L1AdaptiveController` designed on
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uwsnake.control.actuator_model import ActuatorModel, limit_command
 from uwsnake.control.base import Controller, LinearForm, linear_form_system
@@ -17,6 +20,9 @@ from uwsnake.control.l1 import L1AdaptiveController
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.references.gaits import Reference
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = [
     "GAIT_TRACKING_GAIN",
@@ -40,7 +46,7 @@ GAIT_TRACKING_GAIN = 150.0
 REFERENCE_MODES = ("gait", "inverse", "inverse_hold")
 
 
-def low_pass_from_poles(poles) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def low_pass_from_poles(poles: ArrayLike) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Return ``C(s) = prod(-p_i) / prod(s - p_i)`` (unit DC gain) as ``(num, den)``.
 
     Parameters
@@ -192,7 +198,7 @@ class JointL1Controller(Controller):
         """State-feedback gain ``K``, shape (n - 1, 2n - 2)."""
         return self.feedback.K
 
-    def as_state_space(self, *, name: str | None = None):
+    def as_state_space(self, *, name: str | None = None) -> control.StateSpace:
         """The joint controller ``u_bar = -K x + u_L1`` as a discrete LTI system (its linear form).
 
         Parameters

@@ -7,7 +7,7 @@ the gain of the system from inputs to outputs in the L-infinity norm.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import control
@@ -101,7 +101,7 @@ def _stability_margin(a: np.ndarray, name: str) -> float:
     return float(-worst.real)
 
 
-def _tail_bound(a: np.ndarray, c: np.ndarray, alpha: float):
+def _tail_bound(a: np.ndarray, c: np.ndarray, alpha: float) -> Callable[[np.ndarray], np.ndarray]:
     """Return ``x -> bound on int_0^inf |c_i e^{a t} x| dt`` (any row i), per column of x.
 
     Cauchy-Schwarz with the weight ``e^{-eps t}``: ``int |y| <= sqrt(1/(2 eps))
@@ -115,7 +115,9 @@ def _tail_bound(a: np.ndarray, c: np.ndarray, alpha: float):
     return lambda x: np.sqrt(np.maximum(np.einsum("ij,ik,kj->j", x, p, x), 0.0) / (2.0 * eps))
 
 
-def _segment_integrals(h0, h1, d0, d1, exact, step):
+def _segment_integrals(
+    h0: np.ndarray, h1: np.ndarray, d0: np.ndarray, d1: np.ndarray, exact: np.ndarray, step: float
+) -> np.ndarray:
     """``int |h|`` over grid segments from the exact segment integrals ``exact``.
 
     Without a sign change at the ends the segment's ``|int h|`` is exact. With one, the
@@ -129,7 +131,9 @@ def _segment_integrals(h0, h1, d0, d1, exact, step):
     y0, y1 = h0[cross], h1[cross]
     s0, s1 = step * d0[cross], step * d1[cross]
 
-    def cubic(t):  # Hermite basis on [0, 1] (de Boor, A Practical Guide to Splines, ch. IV)
+    def cubic(
+        t: np.ndarray,
+    ) -> np.ndarray:  # Hermite basis on [0, 1] (de Boor, A Practical Guide to Splines, ch. IV)
         return (
             y0 * (2 * t**3 - 3 * t**2 + 1)
             + s0 * (t**3 - 2 * t**2 + t)
@@ -181,7 +185,7 @@ class _Block:
         return segments.sum(axis=(0, 2))
 
 
-def l1_norm(system, *, tol: float = 1e-10, name: str = "system") -> L1Norm:
+def l1_norm(system: object, *, tol: float = 1e-10, name: str = "system") -> L1Norm:
     """Return the L1 norm of a stable continuous-time LTI system (induced infinity-norm gain).
 
     ``||G||_L1 = max_i sum_j (|D_ij| + int_0^inf |g_ij(t)| dt)``, ``g(t) = C e^{At} B``

@@ -28,8 +28,9 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, TextIO
 
 import numpy as np
 
@@ -179,7 +180,7 @@ def c_controller_sources(controller: Controller, *, n_links: int, title: str = "
 
 
 @contextlib.contextmanager
-def _atomic_text(path: Path):
+def _atomic_text(path: Path) -> Iterator[TextIO]:
     """Yield a text file beside ``path``; rename it onto ``path`` when the block succeeds."""
     fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -194,7 +195,7 @@ def _atomic_text(path: Path):
 
 
 def write_c_controller(
-    controller: Controller, out_dir: str | os.PathLike, *, n_links: int, title: str = ""
+    controller: Controller, out_dir: str | os.PathLike[str], *, n_links: int, title: str = ""
 ) -> tuple[Path, Path]:
     """Write :data:`HEADER_NAME` and :data:`SOURCE_NAME` of ``controller`` into ``out_dir``.
 
