@@ -309,6 +309,15 @@ def test_refuses_unstable_or_improper_kappa(design):
         orientation(design, kappa=control.tf([-0.3], [1.0, 0.5], 0.01))
 
 
+def test_closed_loop_polynomial_names_a_missing_gain(design):
+    with pytest.raises(ValueError, match="eta1=None"):
+        closed_loop_polynomial(design.mu, 1.0, eta2=1.0)
+    with pytest.raises(ValueError, match="eta2=None"):
+        closed_loop_polynomial(design.mu, 1.0, eta1=4.0)
+    static = closed_loop_polynomial(design.mu, 1.0, eta1=4.0, bias_form="static")
+    np.testing.assert_array_equal(static, [1.0, design.mu, 4.0])  # eq. (10): no eta2 needed
+
+
 def test_refuses_routh_violating_gains(design):
     mu = design.mu
     bb = design.bias_gain(np.ones(N - 1))

@@ -18,7 +18,9 @@ import numpy as np
 import pytest
 
 from uwsnake.cli import main
+from uwsnake.control.actuator_model import ActuatorModel
 from uwsnake.control.base import Controller, LinearForm
+from uwsnake.control.l1_margins import redesign
 from uwsnake.control.orientation import OrientationL1Controller
 from uwsnake.experiments import load_scenario, setup_run
 from uwsnake.export import (
@@ -334,6 +336,11 @@ def test_bad_controllers_are_clear_errors():
         c_controller_sources(_setup("paper-case1").controller, n_links=5)
     with pytest.raises(ValueError, match="reference_vector is not linear"):
         c_controller_sources(_NonlinearReference(), n_links=3)
+    # an orientation controller is exportable by class, but not over a limiting joint controller
+    joint = _setup("paper-orientation", ORIENTATION).controller.joint
+    limited = redesign(joint, actuators=ActuatorModel(8, joint.sample_time, torque_limit=1.0))
+    with pytest.raises(ValueError, match="limits or delays the torque.*valid: actuators=None"):
+        c_controller_sources(OrientationL1Controller(limited), n_links=9)
 
 
 def test_cli_writes_the_files(tmp_path, capsys):

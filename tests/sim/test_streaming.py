@@ -95,6 +95,8 @@ def test_a_post_processing_with_a_long_memory_is_refused_not_miscomputed(monkeyp
 
     late = streaming.post_signals(on_disk, delayed, store=DiskStore(tmp_path, rows), warmup=50)
     np.testing.assert_array_equal(late.signals["late"][10:], on_disk.torques[:-10])
+    with pytest.raises(ValueError, match="store=None for a run recorded on disk"):
+        streaming.post_signals(on_disk, delayed)
 
 
 def _run(args: list[str]) -> int:

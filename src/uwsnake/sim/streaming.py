@@ -144,7 +144,8 @@ def post_signals(
     Raises
     ------
     ValueError
-        If, on disk, a signal depends on more history than ``warmup`` rows.
+        If, on disk, a signal depends on more history than ``warmup`` rows, or ``store`` is
+        None.
     """
     if not result.streamed:
         extra = function(result)
@@ -152,7 +153,7 @@ def post_signals(
             dataclasses.replace(result, signals={**result.signals, **extra}) if extra else result
         )
     if store is None:
-        raise ValueError("store: None; a run recorded on disk needs its store for its signals")
+        raise ValueError("store=None for a run recorded on disk; valid: the run's store")
     rows = len(result.time)
     tails: dict[str, np.ndarray] = {}
     warmup = POST_WARMUP_ROWS if warmup is None else warmup
