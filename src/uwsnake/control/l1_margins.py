@@ -8,6 +8,8 @@ actuator, the other joints closed: ``L_i(z)``, from the torque applied at joint 
 torque commanded there with the negative-feedback sign, so the loop is ``1 / (1 + L_i)``;
 all in discrete time (no sampling approximation).
 
+The margins of that loop, by :func:`~uwsnake.control.discrete_margins.loop_margins`:
+
 - Gain margins: the range ``(k_low, k_high)`` of a gain on joint i's actuator keeping the loop
   stable (Nyquist real-axis crossings confirmed by eigenvalues; not python-control's
   ``stability_margins``, whose polynomial method finds spurious crossings: docs/l1-margins.md).
@@ -26,13 +28,15 @@ regime (``Margins.regime``); at the limits the loop is not linear and they do no
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from collections.abc import Iterable
+from typing import Any
 
 import control
 import numpy as np
-import scipy.linalg
-import scipy.optimize
+from numpy.typing import ArrayLike
 
+from uwsnake.control.base import Controller
+from uwsnake.control.discrete_margins import REGIMES, Margins, loop_margins
 from uwsnake.control.filters import zoh_discretize
 from uwsnake.control.joint_l1 import PAPER_FILTER, JointL1Controller
 from uwsnake.models.simplified import SimplifiedModel
@@ -49,53 +53,11 @@ __all__ = [
     "redesign",
 ]
 
-#: ``Margins.regime``: of a linear controller, or of the linear regime of a limited one.
-REGIMES = ("linear", "below the actuator limits")
-
-#: Relative accuracy of a gain margin (eigenvalue bisection).
-_CONFIRM = 1e-9
-#: Relative half-width of the bracket around a candidate critical gain.
-_BRACKET = 1e-2
-#: Frequency grid of the loop's response: decades below the Nyquist frequency, points.
-_DECADES, _POINTS = 5.0, 3000
+#: The controller's feedback in state space, ``(A_c, B_c, C_c, D_c)``.
+_Feedback = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
-class Margins(NamedTuple):
-    """Margins of one broken loop ``L`` (:func:`loop_margins`, :func:`joint_margins`).
-
-    Attributes
-    ----------
-    stable : bool
-        Whether the nominal loop ``1 / (1 + L)`` is stable (if not, the margins are 0 / NaN).
-    gain_lower, gain_upper : float
-        The loop stays stable for a gain ``k`` in front of ``L`` in ``(gain_lower,
-        gain_upper)`` (0 and inf when unbounded); at a joint, the actuator's efficiency.
-    gain_margin_db : float
-        ``20 log10 min(gain_upper, 1 / gain_lower)`` [dB].
-    phase_margin : float
-        Phase margin at the crossover that sets the delay margin [deg].
-    crossover : float
-        That gain-crossover frequency [rad/s] (NaN if ``|L| != 1`` at all frequencies).
-    delay_margin : float
-        Largest tolerated delay in the loop [s] (inf without crossover).
-    delay_margin_samples : float
-        ``delay_margin / T``.
-    regime : str
-        One of :data:`REGIMES`: of a linear controller, or below a limited one's limits.
-    """
-
-    stable: bool
-    gain_lower: float
-    gain_upper: float
-    gain_margin_db: float
-    phase_margin: float
-    crossover: float
-    delay_margin: float
-    delay_margin_samples: float
-    regime: str = REGIMES[0]
-
-
-def redesign(controller: JointL1Controller, **changes) -> JointL1Controller:
+def redesign(controller: JointL1Controller, **changes: Any) -> JointL1Controller:
     """The same :class:`JointL1Controller` design with some constructor arguments changed.
 
     Parameters
@@ -132,7 +94,7 @@ def redesign(controller: JointL1Controller, **changes) -> JointL1Controller:
     return JointL1Controller(controller.model, controller.sample_time, **arguments)
 
 
-def linear_regime(controller):
+def linear_regime(controller: Controller) -> tuple[Controller, str]:
     """``(controller, regime)``: the linear controller whose margins describe ``controller``.
 
     A controller without an actuator model that limits is returned as it is (``"linear"``).
@@ -160,8 +122,12 @@ def linear_regime(controller):
     """
     if not getattr(controller, "nonlinear", False):
         return controller, REGIMES[0]
-    actuators = controller.actuators
-    if not isinstance(controller, JointL1Controller) or actuators.delay_samples:
+    actuators = getattr(controller, "actuators", None)
+    if (
+        not isinstance(controller, JointL1Controller)
+        or actuators is None
+        or actuators.delay_samples
+    ):
         raise ValueError(
             f"actuators={actuators!r} delay the torque: the margins of a predictor driven by "
             "the delayed torque are not formed; valid: a model without delay (actuator_delay "
@@ -170,11 +136,13 @@ def linear_regime(controller):
     return redesign(controller, actuators=None), REGIMES[1]
 
 
-def _efficiency(value, k: int) -> np.ndarray:  # Omega, 1 on every joint when not given
+def _efficiency(
+    value: ArrayLike | None, k: int
+) -> np.ndarray:  # Omega, 1 on every joint when not given
     return check_array("efficiency", 1.0 if value is None else value, shape=(k,), positive=True)
 
 
-def _joint(name: str, value, k: int) -> int:
+def _joint(name: str, value: object, k: int) -> int:
     """A joint number 1 .. k as a 0-based index, or ValueError naming ``name``."""
     joint = check_integer(name, value, minimum=1)
     if joint > k:
@@ -182,7 +150,9 @@ def _joint(name: str, value, k: int) -> int:
     return joint - 1
 
 
-def _loop_parts(controller, plant, efficiency):
+def _loop_parts(
+    controller: Controller, plant: object, efficiency: ArrayLike | None
+) -> tuple[np.ndarray, np.ndarray, _Feedback]:
     """Sampled plant ``(Phi, Gamma)`` and the controller's feedback ``(A_c, B_c, C_c, D_c)``."""
     if not isinstance(plant, SimplifiedModel):
         raise ValueError(f"plant={plant!r} is not a SimplifiedModel; valid: the design model")
@@ -200,7 +170,9 @@ def _loop_parts(controller, plant, efficiency):
     return phi, gamma, (a_c, b_c, c_c, d_c)
 
 
-def _broken_loop(phi, gamma, ctrl, joint: int):
+def _broken_loop(
+    phi: np.ndarray, gamma: np.ndarray, ctrl: _Feedback, joint: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, C)`` of ``v -> u_cmd[joint]`` with the applied torque at ``joint`` equal to v."""
     a_c, b_c, c_c, d_c = ctrl
     k = gamma.shape[1]
@@ -213,150 +185,13 @@ def _broken_loop(phi, gamma, ctrl, joint: int):
     return a, b, c
 
 
-def _radius(a: np.ndarray) -> float:
-    return float(np.abs(np.linalg.eigvals(a)).max())
-
-
-def _boundary(stable, gain: float) -> float | None:
-    """The stability boundary near ``gain`` (eigenvalue bisection), or None if there is none."""
-    inner, outer = (gain * (1 - _BRACKET), gain * (1 + _BRACKET))
-    if gain < 1.0:
-        inner, outer = outer, inner
-    if not stable(inner) or stable(outer):
-        return None
-    while abs(outer - inner) > _CONFIRM * gain:
-        mid = 0.5 * (inner + outer)
-        inner, outer = (mid, outer) if stable(mid) else (inner, mid)
-    return 0.5 * (inner + outer)
-
-
-def _gain_limits(stable, critical) -> tuple[float, float]:
-    """The stable gain interval around 1 from the candidate critical gains.
-
-    Each candidate (a real-axis crossing of the Nyquist plot) is confirmed by ``stable(gain)``
-    (eigenvalues); the first confirmed one on each side of 1 bounds the interval.
-    """
-    above = (_boundary(stable, g) for g in sorted(g for g in critical if g > 1.0))
-    below = (_boundary(stable, g) for g in sorted((g for g in critical if g < 1.0), reverse=True))
-    upper = next((g for g in above if g is not None), math.inf)
-    lower = next((g for g in below if g is not None), 0.0)
-    return float(lower), float(upper)
-
-
-def _evaluator(a, b, c, sample_time: float):
-    """``omega -> L(e^{j omega T}) = c (z I - a)^-1 b`` of a SISO discrete system.
-
-    Complex Schur form ``a = U T U^H`` once (backward stable; Golub & Van Loan, ch. 7), then
-    back substitution of ``(z I - T) y = U^H b``, vectorised over the frequencies.
-    """
-    t, u = scipy.linalg.schur(a, output="complex")
-    rhs, out = u.conj().T @ b[:, 0], c[0] @ u
-
-    def evaluate(omega):
-        z = np.exp(1j * np.atleast_1d(np.asarray(omega, dtype=float)) * sample_time)
-        y = np.empty((t.shape[0], z.size), dtype=complex)
-        for i in range(t.shape[0] - 1, -1, -1):
-            y[i] = (rhs[i] + t[i, i + 1 :] @ y[i + 1 :]) / (z - t[i, i])
-        return out @ y
-
-    return evaluate
-
-
-def _crossings(score, omega: np.ndarray) -> list[float]:
-    """Zeros of the real function ``score`` of frequency: sign changes on the grid, refined."""
-    values = score(omega)
-    index = np.nonzero(values[:-1] * values[1:] < 0)[0]
-    return [
-        scipy.optimize.brentq(lambda w: float(score(w)[0]), omega[i], omega[i + 1], xtol=1e-13)
-        for i in index
-    ]
-
-
-def _discrete_siso(system) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """(A, B, C, D, T) of a discrete-time SISO python-control system, or ValueError."""
-    if not isinstance(system, control.StateSpace | control.TransferFunction):
-        raise ValueError(f"system={system!r} is not a python-control StateSpace/TransferFunction")
-    if not system.isdtime(strict=True) or system.ninputs != 1 or system.noutputs != 1:
-        raise ValueError(
-            f"system must be a discrete-time SISO loop (dt > 0, 1 x 1); got dt={system.dt!r}, "
-            f"{system.noutputs} x {system.ninputs}"
-        )
-    system = control.ss(system)
-    a, b, c, d = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
-    if not all(np.all(np.isfinite(m)) for m in (a, b, c, d)):
-        raise ValueError("system must have finite matrices")
-    return a, b, c, d, float(system.dt)
-
-
-def loop_margins(system, *, gains: bool = True) -> Margins:
-    """Gain, phase and delay margins of a discrete-time SISO loop ``L`` (loop ``1 / (1 + L)``).
-
-    The Nyquist plot ``L(e^{j omega T})``, ``0 <= omega <= pi / T``, is evaluated exactly
-    from the state space on a log grid (:data:`_POINTS` points over :data:`_DECADES`
-    decades below ``pi / T``) and its crossings are refined by root finding:
-
-    - gain limits: the real-axis crossings ``L = -1/k`` give candidate critical gains,
-      each confirmed by the eigenvalues of the closed loop ``A - k B C / (1 + k D)``;
-    - delay margin: ``min_c ((PM_c mod 360 deg) / omega_c)`` over the unit-circle crossings
-      ``|L| = 1`` (Astrom & Murray, *Feedback Systems*, section on stability margins); a
-      delay of ``tau`` multiplies ``L`` by ``e^{-j omega tau}``, ``z^-d`` for ``tau = d T``.
-
-    Parameters
-    ----------
-    system : control.StateSpace or control.TransferFunction
-        Discrete-time SISO loop transfer ``L`` with the negative-feedback sign.
-    gains : bool
-        Keyword-only. Compute the gain limits (False: NaN, only the delay margin).
-
-    Returns
-    -------
-    Margins
-        The gain limits, phase and delay margins and the crossing frequencies.
-
-    Raises
-    ------
-    ValueError
-        If ``system`` is not a discrete-time SISO python-control system with finite matrices.
-    """
-    a, b, c, d, sample_time = _discrete_siso(system)
-
-    def stable(gain: float) -> bool:  # e = -k y, y = C x + D e
-        return _radius(a - gain * (b @ c) / (1.0 + gain * d[0, 0])) < 1.0
-
-    if not stable(1.0):
-        return Margins(False, *(math.nan,) * 5, 0.0, 0.0)
-    strictly = _evaluator(a, b, c, sample_time)
-
-    def loop(omega):
-        return strictly(omega) + d[0, 0]
-
-    nyquist = math.pi / sample_time
-    omega = np.logspace(math.log10(nyquist) - _DECADES, math.log10(nyquist), _POINTS)
-    # real-axis crossings of the Nyquist plot, including z = 1 and z = -1 (L real there)
-    lower, upper = math.nan, math.nan
-    if gains:
-        phase_cross = [*_crossings(lambda w: loop(w).imag, omega), 0.0, nyquist]
-        candidates = [-1.0 / v.real for v in loop(phase_cross) if v.real < 0]
-        lower, upper = _gain_limits(stable, candidates)
-    delays = []
-    for w in _crossings(lambda w: np.abs(loop(w)) - 1.0, omega):
-        phase = math.degrees(np.angle(loop(w)[0])) + 180.0  # PM at this crossover
-        delays.append((math.radians(phase % 360.0) / w, phase, w))  # tau = PM / omega_c
-    delay, phase, crossover = min(delays, default=(math.inf, math.nan, math.nan))
-    worst = min(upper, math.inf if lower == 0 else 1.0 / lower)
-    return Margins(
-        True,
-        lower,
-        upper,
-        20.0 * math.log10(worst),
-        float(phase),
-        float(crossover),
-        float(delay),
-        float(delay / sample_time),
-    )
-
-
-def joint_loop(controller, plant=None, *, joint: int, efficiency=None) -> control.StateSpace:
+def joint_loop(
+    controller: Controller,
+    plant: SimplifiedModel | None = None,
+    *,
+    joint: int,
+    efficiency: ArrayLike | None = None,
+) -> control.StateSpace:
     """The sampled loop ``L_i`` broken at ``joint``'s actuator, the other joints closed.
 
     Parameters
@@ -384,7 +219,12 @@ def joint_loop(controller, plant=None, *, joint: int, efficiency=None) -> contro
 
 
 def joint_margins(
-    controller, plant=None, *, joints=None, efficiency=None, gains: bool = True
+    controller: Controller,
+    plant: SimplifiedModel | None = None,
+    *,
+    joints: Iterable[int] | None = None,
+    efficiency: ArrayLike | None = None,
+    gains: bool = True,
 ) -> dict[int, Margins]:
     """:func:`loop_margins` of :func:`joint_loop` at each joint.
 
@@ -437,7 +277,14 @@ def joint_margins(
     }
 
 
-def delayed_loop(controller, plant=None, *, joint: int, delay: float, efficiency=None):
+def delayed_loop(
+    controller: Controller,
+    plant: SimplifiedModel | None = None,
+    *,
+    joint: int,
+    delay: float,
+    efficiency: ArrayLike | None = None,
+) -> np.ndarray:
     """The exact sampled-data closed loop with a transport delay at one joint's actuator.
 
     The torque of ``joint`` reaches the plant ``delay`` seconds late (any delay >= 0, not
@@ -468,6 +315,7 @@ def delayed_loop(controller, plant=None, *, joint: int, delay: float, efficiency
     """
     plant = getattr(controller, "model", None) if plant is None else plant
     phi, gamma, ctrl = _loop_parts(controller, plant, efficiency)
+    assert isinstance(plant, SimplifiedModel)  # checked by _loop_parts
     k = gamma.shape[1]
     i = _joint("joint", joint, k)
     tau = check_real("delay", delay, minimum=0.0, unit="s")
