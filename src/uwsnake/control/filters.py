@@ -9,10 +9,12 @@ instants, with no approximation.
 from __future__ import annotations
 
 import sys
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, TypeAlias, TypeGuard
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from uwsnake.validation import check_integer, check_real
 
@@ -20,6 +22,10 @@ if TYPE_CHECKING:
     import control
 
 __all__ = ["LowPassFilter", "is_transfer_function", "zoh_discretize"]
+
+#: A SISO continuous-time transfer function as the designs take it: a python-control
+#: ``TransferFunction`` or ``(num, den)`` coefficient lists, highest power first.
+TransferFunctionLike: TypeAlias = "control.TransferFunction | Sequence[ArrayLike]"
 
 #: Tolerance on the DC gain: a low-pass filter of the L1 controller must have C(0) = 1.
 DC_GAIN_TOL = 1e-9
@@ -65,7 +71,7 @@ def zoh_discretize(
     return e[:n, :n].copy(), e[:n, n:].copy()
 
 
-def is_transfer_function(system) -> bool:
+def is_transfer_function(system: object) -> TypeGuard[control.TransferFunction]:
     """Whether ``system`` is a ``control.TransferFunction`` (without importing python-control).
 
     A program that has not imported python-control cannot hold one of its objects, so the
@@ -85,7 +91,7 @@ def is_transfer_function(system) -> bool:
     return control is not None and isinstance(system, control.TransferFunction)
 
 
-def _coefficients(system, name: str) -> tuple[np.ndarray, np.ndarray]:
+def _coefficients(system: object, name: str) -> tuple[np.ndarray, np.ndarray]:
     """Return (num, den) of a SISO continuous-time filter given in any accepted form."""
     if isinstance(system, LowPassFilter):
         return system.num, system.den
@@ -154,7 +160,9 @@ class LowPassFilter:
     (2, 1.0)
     """
 
-    def __init__(self, system, *, name: str = "filter") -> None:
+    def __init__(
+        self, system: LowPassFilter | TransferFunctionLike, *, name: str = "filter"
+    ) -> None:
         num, den = _coefficients(system, name)
         if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
             raise ValueError(

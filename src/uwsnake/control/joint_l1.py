@@ -24,6 +24,8 @@ from uwsnake.references.gaits import Reference
 if TYPE_CHECKING:
     import control
 
+    from uwsnake.control.filters import LowPassFilter, TransferFunctionLike
+
 __all__ = [
     "GAIT_TRACKING_GAIN",
     "PAPER_FILTER",
@@ -130,8 +132,8 @@ class JointL1Controller(Controller):
         sample_time: float,
         *,
         feedback: JointStateFeedback | None = None,
-        C1=PAPER_FILTER,
-        C2=PAPER_FILTER,
+        C1: LowPassFilter | TransferFunctionLike = PAPER_FILTER,
+        C2: LowPassFilter | TransferFunctionLike | None = PAPER_FILTER,
         law: str = "exact",
         reference_mode: str = "gait",
         b_um: np.ndarray | None = None,

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from uwsnake.control.base import Controller
-from uwsnake.control.filters import zoh_discretize
+from uwsnake.control.filters import TransferFunctionLike, zoh_discretize
 from uwsnake.control.heading import finite_heading
 from uwsnake.control.joint_l1 import JointL1Controller
 from uwsnake.control.orientation_design import (
@@ -180,7 +180,7 @@ class OrientationL1Controller(Controller):
         eta1: float | None = None,
         eta2: float | None = None,
         beta: Sequence[float] | np.ndarray | None = None,
-        kappa=None,
+        kappa: TransferFunctionLike | None = None,
         bias_form: str = "dynamic",
         injection: str = "closed_loop",
         nu_max: float | None = None,

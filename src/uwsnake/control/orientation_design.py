@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uwsnake.control.filters import is_transfer_function
+from uwsnake.control.filters import TransferFunctionLike, is_transfer_function
 
 __all__ = [
     "STIFFNESS_LIMIT",
@@ -26,7 +26,7 @@ __all__ = [
 STIFFNESS_LIMIT = 1.0
 
 
-def kappa_coefficients(kappa) -> tuple[np.ndarray, np.ndarray]:
+def kappa_coefficients(kappa: TransferFunctionLike) -> tuple[np.ndarray, np.ndarray]:
     """Return (num, den) of a SISO continuous-time proper ``kappa(s)``, trimmed, ``den`` monic.
 
     Parameters
@@ -78,7 +78,7 @@ def kappa_coefficients(kappa) -> tuple[np.ndarray, np.ndarray]:
     return num / den[0], den / den[0]
 
 
-def stable_kappa(kappa) -> tuple[np.ndarray, np.ndarray]:
+def stable_kappa(kappa: TransferFunctionLike) -> tuple[np.ndarray, np.ndarray]:
     """Return :func:`kappa_coefficients` of ``kappa`` after checking that it is stable.
 
     Parameters
@@ -115,7 +115,7 @@ def closed_loop_polynomial(
     *,
     eta1: float | None = None,
     eta2: float | None = None,
-    kappa=None,
+    kappa: TransferFunctionLike | None = None,
     bias_form: str = "dynamic",
 ) -> np.ndarray:
     """Return the characteristic polynomial of the heading loop on the simplified model.
@@ -174,7 +174,7 @@ def heading_loop_roots(
     *,
     eta1: float | None = None,
     eta2: float | None = None,
-    kappa=None,
+    kappa: TransferFunctionLike | None = None,
     bias_form: str = "dynamic",
 ) -> np.ndarray:
     """Return the roots of :func:`closed_loop_polynomial`, checked to be stable.
