@@ -7,7 +7,10 @@ generic :class:`~uwsnake.control.l1.L1AdaptiveController` designed on
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uwsnake.control.actuator_model import ActuatorModel, limit_command
 from uwsnake.control.base import Controller, LinearForm, linear_form_system
@@ -17,6 +20,11 @@ from uwsnake.control.l1 import L1AdaptiveController
 from uwsnake.models.chain import joint_state_matrix
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.references.gaits import Reference
+
+if TYPE_CHECKING:
+    import control
+
+    from uwsnake.control.filters import LowPassFilter, TransferFunctionLike
 
 __all__ = [
     "GAIT_TRACKING_GAIN",
@@ -40,7 +48,7 @@ GAIT_TRACKING_GAIN = 150.0
 REFERENCE_MODES = ("gait", "inverse", "inverse_hold")
 
 
-def low_pass_from_poles(poles) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def low_pass_from_poles(poles: ArrayLike) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Return ``C(s) = prod(-p_i) / prod(s - p_i)`` (unit DC gain) as ``(num, den)``.
 
     Parameters
@@ -124,8 +132,8 @@ class JointL1Controller(Controller):
         sample_time: float,
         *,
         feedback: JointStateFeedback | None = None,
-        C1=PAPER_FILTER,
-        C2=PAPER_FILTER,
+        C1: LowPassFilter | TransferFunctionLike = PAPER_FILTER,
+        C2: LowPassFilter | TransferFunctionLike | None = PAPER_FILTER,
         law: str = "exact",
         reference_mode: str = "gait",
         b_um: np.ndarray | None = None,
@@ -192,7 +200,7 @@ class JointL1Controller(Controller):
         """State-feedback gain ``K``, shape (n - 1, 2n - 2)."""
         return self.feedback.K
 
-    def as_state_space(self, *, name: str | None = None):
+    def as_state_space(self, *, name: str | None = None) -> control.StateSpace:
         """The joint controller ``u_bar = -K x + u_L1`` as a discrete LTI system (its linear form).
 
         Parameters
@@ -217,14 +225,15 @@ class JointL1Controller(Controller):
             If the actuator model makes the controller nonlinear.
         """
         name = name or self.system_name
-        if self.nonlinear:
+        form = self.linear_form()
+        if form is None:  # self.nonlinear
             raise ValueError(
                 f"actuators={self.actuators!r} limit or delay the torque: the controller is not "
                 "linear time-invariant and has no state-space form; valid: actuators=None"
             )
         if self.reference_mode == "gait":
             return linear_form_system(
-                self.linear_form(), self.sample_time, reference_signals=("phi_ref",), name=name
+                form, self.sample_time, reference_signals=("phi_ref",), name=name
             )
         k = self.model.n - 1
         h = self._hold_lead
@@ -233,7 +242,7 @@ class JointL1Controller(Controller):
         taylor[2] = taylor[2] + np.eye(k)
         reference_map = self._inverse @ np.hstack(taylor)
         return linear_form_system(
-            self.linear_form(),
+            form,
             self.sample_time,
             reference_signals=("phi_ref", "dphi_ref", "ddphi_ref"),
             reference_map=reference_map,
@@ -362,11 +371,13 @@ class JointL1Controller(Controller):
             return u - self.feedback.K @ z
         feedback = self.feedback.K @ z
         command, delivered = [], []
+        actuators = self.actuators
+        assert actuators is not None  # self.nonlinear
 
         def applied(u_l1: np.ndarray) -> np.ndarray:
             # u_bar = u - K x, moved into the actuators' box (closest joint accelerations,
             # J1^-1 of eq. (1)); u_a = (what the actuators deliver) + K x
-            sent, received = limit_command(self.actuators, u_l1 - feedback, weight=self._j1_inv)
+            sent, received = limit_command(actuators, u_l1 - feedback, weight=self._j1_inv)
             command.append(sent)
             delivered.append(received)
             return received + feedback
