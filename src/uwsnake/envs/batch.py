@@ -31,8 +31,10 @@ from uwsnake.envs.kernel import (
     conclude,
     describe,
     step_rows,
+    step_rows_threaded,
 )
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT, ActionScale
+from uwsnake.models.compiled import MAX_LANE_LINKS
 from uwsnake.references.commanded import CommandedUndulation
 from uwsnake.sim import Simulation
 
@@ -101,6 +103,10 @@ class SwimBatch:
         Torques [N m] of the last sample of the last step.
     physical : ndarray, shape (B, 3)
         The last gait action's physical value (A [rad], f [Hz], gamma [rad]; gait only).
+    threads : int
+        Threads that step the batch, each a group of whole lane blocks (8 robots;
+        :func:`~uwsnake.envs.kernel.step_rows_threaded`); default 1, the calling thread alone.
+        It changes no number.
     """
 
     def __init__(
@@ -144,6 +150,8 @@ class SwimBatch:
         )
         self.gaits = [CommandedUndulation(k, GAIT_PHASE_SHIFT) for _ in range(size)]
         self._everyone = np.ones(size, dtype=bool)
+        self.threads = 1
+        self._lanes = size > 1 and model.n_links <= MAX_LANE_LINKS
 
     def reset_rows(self, rows: np.ndarray, states: np.ndarray) -> None:
         """Start the robots ``rows`` (indices) at ``states``: actuators at rest, gait still.
@@ -179,7 +187,7 @@ class SwimBatch:
         active = self._everyone if active is None else active
         if self.gait:
             self._command(actions, active)
-        step_rows(
+        arguments = (
             actions,
             active,
             self.states,
@@ -191,6 +199,11 @@ class SwimBatch:
             self.obs,
             self.facts,
         )
+        parts = min(self.threads, -(-self.size // 8)) if self._lanes else 1  # 8 rows a block
+        if parts > 1:
+            step_rows_threaded(*arguments, parts)
+        else:
+            step_rows(*arguments)
 
     def _command(self, actions: np.ndarray, active: np.ndarray) -> None:
         """Command each active row's gait and tabulate it at the step's samples."""

@@ -20,10 +20,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import prange
 
 from uwsnake._compiled import njit
+from uwsnake.envs._periods import (
+    _diverged,
+    _gait_period,
+    _held_command,
+    _pd_command,
+    _torque_period,
+    sum_squares,
+)
 from uwsnake.envs.spaces import MAX_RATE, POSITION_BOUND
-from uwsnake.models.compiled import MAX_LANE_LINKS, max_abs, rk4_interval, rk4_lanes
+from uwsnake.models.compiled import MAX_LANE_LINKS, rk4_lanes
 from uwsnake.sim.actuators import actuator_stage
 
 __all__ = [
@@ -34,8 +43,13 @@ __all__ = [
     "describe",
     "pack_settings",
     "step_rows",
+    "step_rows_threaded",
     "sum_squares",
 ]
+
+#: Rows of one block of ``rk4_lanes`` (8 runs, one AVX-512 register of doubles): the threads'
+#: groups of rows are whole blocks, so that no block is split between two threads.
+_BLOCK_ROWS = 8
 
 #: The ``info`` entries of ``facts``, in their column order.
 FACTS = (
@@ -161,21 +175,6 @@ def all_finite(values):
 
 
 @njit(cache=True)
-def sum_squares(u):
-    """``sum(u_i^2)`` [(N m)^2]: the effort of one sample (the Rewards' control cost).
-
-    Parameters
-    ----------
-    u : ndarray, shape (n - 1,)
-        The torques of the sample [N m].
-    """
-    total = 0.0
-    for i in range(u.shape[0]):
-        total += u[i] * u[i]
-    return total
-
-
-@njit(cache=True)
 def _wrap(angle):
     """``angle`` [rad] in [-pi, pi) (the convention of uwsnake.references.angles.wrap_angle)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
@@ -276,78 +275,6 @@ def conclude(before, after, effort, diverged, settings, obs, facts):
 
 
 @njit(cache=True)
-def _diverged(x, max_rate):
-    """``Simulation.diverged``: a rate beyond ``max_rate`` or a non-finite state."""
-    n = (x.shape[0] - 4) // 2
-    return not max_abs(x, n + 2) <= max_rate
-
-
-@njit(cache=True)
-def _held_command(action, centre, half, command):
-    """The held torque ``centre + half clip(a, -1, 1)`` of an action (the env's scale)."""
-    for i in range(action.shape[0]):
-        command[i] = centre[i] + half[i] * min(max(action[i], -1.0), 1.0)
-
-
-@njit(cache=True)
-def _pd_command(x, gain, angles, rates, v, command):
-    """The joint PD's torque ``u = D v`` at state ``x`` and one reference sample."""
-    n = (x.shape[0] - 4) // 2
-    k = n - 1
-    for i in range(k):  # v = [phi; dphi; phi_ref; dphi_ref] (JointPD's LinearForm input)
-        v[i] = x[i] - x[i + 1]
-        v[k + i] = x[n + 2 + i] - x[n + 3 + i]
-        v[2 * k + i] = angles[i]
-        v[3 * k + i] = rates[i]
-    for i in range(k):  # u = D v (the static gain of LinearForm)
-        acc = 0.0
-        for c in range(4 * k):
-            acc += gain[i, c] * v[c]
-        command[i] = acc
-
-
-@njit(cache=True)
-def _torque_period(x, action, centre, half, actuators, count, limited, delivered, model, h, sub):
-    """One sample of the held torque ``centre + half clip(a)``: (state, effort ``sum(u^2)``)."""
-    limit, rate_step, efficiency, previous, queue = actuators
-    no_rate, coef, geometry = model
-    command = np.empty(action.shape[0])
-    _held_command(action, centre, half, command)
-    actuator_stage(
-        command, limit, rate_step, efficiency, previous, queue, count, limited, delivered
-    )
-    x_next = rk4_interval(x, delivered, no_rate, h, sub, coef, geometry)
-    return x_next, sum_squares(limited)
-
-
-@njit(cache=True)
-def _gait_period(x, gain, angles, rates, actuators, count, limited, delivered, model, h, bound):
-    """``len(angles)`` samples of the joint PD on the tabulated reference (one step).
-
-    Returns (state, diverged, mean effort, samples done); the state is the last finite one.
-    """
-    limit, rate_step, efficiency, previous, queue = actuators
-    no_rate, coef, geometry = model
-    n = (x.shape[0] - 4) // 2
-    k = n - 1
-    v = np.empty(4 * k)
-    command = np.empty(k)
-    effort = 0.0
-    samples = angles.shape[0]
-    for j in range(samples):
-        _pd_command(x, gain, angles[j], rates[j], v, command)
-        actuator_stage(
-            command, limit, rate_step, efficiency, previous, queue, count + j, limited, delivered
-        )
-        effort += sum_squares(limited)
-        x_next = rk4_interval(x, delivered, no_rate, h, 1, coef, geometry)
-        if _diverged(x_next, bound):
-            return x, True, effort / (j + 1), j
-        x = x_next
-    return x, False, effort / samples, samples
-
-
-@njit(cache=True)
 def step_rows(actions, active, states, counts, torque, memory, shared, settings, obs, facts):
     """One control period of every ``active`` row: the states, counts, torques, obs and facts.
 
@@ -373,7 +300,10 @@ def step_rows(actions, active, states, counts, torque, memory, shared, settings,
         As in :func:`describe`, obs (B, m) and facts (B, len(FACTS)).
     """
     if states.shape[0] > 1 and (states.shape[1] - 4) // 2 <= MAX_LANE_LINKS:
-        _step_lanes(actions, active, states, counts, torque, memory, shared, settings, obs, facts)
+        rows = states.shape[0]
+        _step_lanes(
+            0, rows, actions, active, states, counts, torque, memory, shared, settings, obs, facts
+        )
         return
     previous, queue = memory
     centre, half, limit, rate_step, efficiency, gain, ref_angles, ref_rates, coef, geometry = (
@@ -427,38 +357,76 @@ def step_rows(actions, active, states, counts, torque, memory, shared, settings,
         conclude(before, states[b], effort, diverged, settings, obs[b], facts[b])
 
 
+@njit(cache=True, parallel=True)
+def step_rows_threaded(
+    actions, active, states, counts, torque, memory, shared, settings, obs, facts, parts
+):
+    """:func:`step_rows` with the rows in ``parts`` groups of whole lane blocks, one a thread.
+
+    Every group advances its rows as :func:`step_rows` advances a batch (plants in vector
+    lanes), on numba's thread pool; a row's numbers are those of the row alone whatever the
+    groups. The arguments are those of :func:`step_rows`, and ``parts`` (int >= 1) the number
+    of groups.
+    """
+    rows = states.shape[0]
+    blocks = (rows + _BLOCK_ROWS - 1) // _BLOCK_ROWS
+    per = (blocks + parts - 1) // parts * _BLOCK_ROWS  # rows of a group
+    for part in prange(parts):
+        start = part * per
+        stop = min(rows, start + per)
+        if start < stop:
+            _step_lanes(
+                start,
+                stop,
+                actions,
+                active,
+                states,
+                counts,
+                torque,
+                memory,
+                shared,
+                settings,
+                obs,
+                facts,
+            )
+
+
 @njit(cache=True)
-def _step_lanes(actions, active, states, counts, torque, memory, shared, settings, obs, facts):
-    """:func:`step_rows` with every active row's plant integrated at once (``rk4_lanes``).
+def _step_lanes(
+    start, stop, actions, active, states, counts, torque, memory, shared, settings, obs, facts
+):
+    """:func:`step_rows` of rows ``start:stop``, their plants integrated at once (``rk4_lanes``).
 
     The order of a sample and every row's arithmetic are those of ``_torque_period`` and
-    ``_gait_period``; only the plants of the rows advance together, one per vector lane.
+    ``_gait_period``; only the plants of the rows advance together, one per vector lane
+    (column ``b - start`` of the lane arrays holds row ``b``).
     """
     previous, queue = memory
     centre, half, limit, rate_step, efficiency, gain, ref_angles, ref_rates, coef, geometry = (
         shared
     )
-    rows, size = states.shape
+    rows, size = stop - start, states.shape[1]
     k = torque.shape[1]
     gait = settings[SET_GAIT] != 0.0
     max_rate = settings[SET_MAX_RATE]
     samples = ref_angles.shape[1] if gait else 1
     n_steps = 1 if gait else int(settings[SET_SUBSTEPS])  # a gait step: one RK4 step a sample
-    before = states.copy()
+    before = states[start:stop].copy()
     x, u = np.empty((size, rows)), np.empty((k, rows))
     w = np.zeros((size, rows))
     coefs = np.empty((coef.shape[0], rows))
-    for b in range(rows):
-        coefs[:, b] = coef
-    going = active.copy()
+    for c in range(rows):
+        coefs[:, c] = coef
+    going = active[start:stop].copy()
     diverged = np.zeros(rows, dtype=np.bool_)
     done = np.zeros(rows, dtype=np.int64)
     effort = np.zeros(rows)
     v, command, delivered = np.empty(4 * k), np.empty(k), np.empty(k)
     for j in range(samples):
-        for b in range(rows):
-            if not going[b]:
+        for c in range(rows):
+            if not going[c]:
                 continue
+            b = start + c
             if gait:
                 _pd_command(states[b], gain, ref_angles[b, j], ref_rates[b, j], v, command)
             else:
@@ -474,27 +442,28 @@ def _step_lanes(actions, active, states, counts, torque, memory, shared, setting
                 torque[b],
                 delivered,
             )
-            effort[b] += sum_squares(torque[b])
+            effort[c] += sum_squares(torque[b])
             for i in range(size):
-                x[i, b] = states[b, i]
+                x[i, c] = states[b, i]
             for i in range(k):
-                u[i, b] = delivered[i]
+                u[i, c] = delivered[i]
         rk4_lanes(x, u, w, settings[SET_STEP], n_steps, coefs, geometry[0], going)
-        for b in range(rows):
-            if not going[b]:
+        for c in range(rows):
+            if not going[c]:
                 continue
-            if _diverged(x[:, b], max_rate):  # the state stays at the start of the step
-                diverged[b] = True
-                going[b] = False
+            if _diverged(x[:, c], max_rate):  # the state stays at the start of the step
+                diverged[c] = True
+                going[c] = False
                 continue
             for i in range(size):
-                states[b, i] = x[i, b]
-            done[b] += 1
-    for b in range(rows):
+                states[start + c, i] = x[i, c]
+            done[c] += 1
+    for c in range(rows):
+        b = start + c
         if not active[b]:
             continue
-        if diverged[b]:
-            states[b] = before[b]
-        mean = effort[b] / (done[b] + 1) if diverged[b] else effort[b] / samples
-        counts[b] += done[b]
-        conclude(before[b], states[b], mean, diverged[b], settings, obs[b], facts[b])
+        if diverged[c]:
+            states[b] = before[c]
+        mean = effort[c] / (done[c] + 1) if diverged[c] else effort[c] / samples
+        counts[b] += done[c]
+        conclude(before[c], states[b], mean, diverged[c], settings, obs[b], facts[b])

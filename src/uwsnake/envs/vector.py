@@ -13,6 +13,7 @@ from numbers import Integral
 from typing import Any
 
 import gymnasium
+import numba
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -56,6 +57,11 @@ class SwimVectorEnv(VectorEnv):
         0 and no termination), ``SAME_STEP`` (the ending step resets it and reports
         ``final_obs`` and ``final_info``) or ``DISABLED`` (``reset(options={"reset_mask":
         mask})`` resets the chosen robots; stepping an ended one raises ``ResetNeeded``).
+    num_threads : int, optional
+        Threads that step the robots (default 1): each steps a group of whole blocks of 8
+        robots (:func:`~uwsnake.envs.kernel.step_rows_threaded`), on numba's thread pool (at
+        most ``NUMBA_NUM_THREADS``, the machine's cores by default). The numbers are the same
+        for any value; more threads pay from N = 16 on.
     **kwargs
         The arguments of :class:`~uwsnake.envs.swim.SwimEnv` (validated by it), except
         ``render_mode`` (no rendering; render a single env) and ``compiled`` (always).
@@ -69,9 +75,16 @@ class SwimVectorEnv(VectorEnv):
         *,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        num_threads: int = 1,
         **kwargs: Any,
     ) -> None:
         self.num_envs = check_integer("num_envs", num_envs, minimum=1)
+        self.num_threads = check_integer("num_threads", num_threads, minimum=1)
+        if self.num_threads > numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(
+                f"num_threads={num_threads} is out of range; valid: 1 to numba's "
+                f"{numba.config.NUMBA_NUM_THREADS} threads (NUMBA_NUM_THREADS)"
+            )
         if max_episode_steps is not None:
             check_integer("max_episode_steps", max_episode_steps, minimum=1)
         self.max_episode_steps = max_episode_steps
@@ -91,12 +104,15 @@ class SwimVectorEnv(VectorEnv):
         self.single_observation_space = self.prototype.observation_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._batch = self.prototype.new_batch(self.num_envs)
+        self._batch.threads = self.num_threads
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._ended = np.zeros(self.num_envs, dtype=bool)
         self._started = False
         path = self.prototype.reward_type == "path"
-        self._step_keys = _STEP_FACTS + (_PATH_FACTS if path else ())
+        keys = _STEP_FACTS + (_PATH_FACTS if path else ())
+        self._step_rows = tuple((key, FACTS.index(key)) for key in keys)
+        self._everyone = np.ones(self.num_envs, dtype=bool)  # never handed out (infos copy)
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -163,27 +179,38 @@ class SwimVectorEnv(VectorEnv):
             raise gymnasium.error.ResetNeeded("no episode has started: call reset() first")
         actions = checked_actions(actions, self.action_space.shape)
         mode = self.autoreset_mode
-        stepping = np.ones(self.num_envs, dtype=bool)
-        if mode == AutoresetMode.NEXT_STEP and self._ended.any():
-            stepping = ~self._ended
-            self._reset_rows(self._ended, [None] * self.num_envs)
-        elif mode == AutoresetMode.DISABLED and self._ended.any():
+        ended = self._ended
+        everyone = not np.count_nonzero(ended)  # every robot steps (the common case)
+        stepping = self._everyone
+        if not everyone and mode == AutoresetMode.NEXT_STEP:
+            stepping = ~ended
+            self._reset_rows(ended, [None] * self.num_envs)
+        elif not everyone and mode == AutoresetMode.DISABLED:
             raise gymnasium.error.ResetNeeded(
-                f"robots {np.flatnonzero(self._ended).tolist()} ended their episodes: reset "
+                f"robots {np.flatnonzero(ended).tolist()} ended their episodes: reset "
                 "them with reset(options={'reset_mask': mask}) before step()"
             )
+        everyone = everyone or mode == AutoresetMode.SAME_STEP
         self._batch.step(actions, stepping)
-        self._steps += stepping
         facts = self._batch.facts
-        rewards = np.where(stepping, facts[:, FACT_REWARD], 0.0)
-        terminated = stepping & ((facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0))
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        if self.max_episode_steps is not None:
+        if everyone:
+            self._steps += 1
+            rewards = facts[:, FACT_REWARD].copy()
+            terminated = (facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0)
+        else:
+            self._steps += stepping
+            rewards = np.where(stepping, facts[:, FACT_REWARD], 0.0)
+            terminated = stepping & ((facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0))
+        if self.max_episode_steps is None:
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        elif everyone:
+            truncated = self._steps >= self.max_episode_steps
+        else:
             truncated = stepping & (self._steps >= self.max_episode_steps)
         self._ended = terminated | truncated
-        if mode == AutoresetMode.SAME_STEP and self._ended.any():
+        if mode == AutoresetMode.SAME_STEP and np.count_nonzero(self._ended):
             return self._same_step_reset(rewards, terminated, truncated)
-        infos = self._infos(np.ones_like(stepping), stepping)
+        infos = self._infos(self._everyone, stepping)
         return self._batch.obs.copy(), rewards, terminated, truncated, infos
 
     def _same_step_reset(self, rewards, terminated, truncated):
@@ -225,24 +252,31 @@ class SwimVectorEnv(VectorEnv):
         """
         batch, infos = self._batch, {}
         block = batch.facts.T.copy()  # one row per entry of FACTS
-        if described.any():
+        described_count = np.count_nonzero(described)
+        if described_count:
             mask = described.copy()
-            if not mask.all():
+            if described_count < self.num_envs:
                 block[:, ~mask] = 0.0
+                time = self._steps * self.prototype.sample_time * mask
+            else:
+                time = self._steps * self.prototype.sample_time  # times 1: the same values
             state = dict(zip(FACTS[:STATE_FACTS], block[:STATE_FACTS], strict=True))
-            state["time"] = self._steps * self.prototype.sample_time * mask
+            state["time"] = time
             state["diverged"] = block[FACT_DIVERGED] != 0.0
             infos.update(_masked(state, mask))
-        if not stepped.any():
+        stepped_count = np.count_nonzero(stepped)
+        if not stepped_count:
             return infos
         mask = stepped.copy()
-        if not mask.all():  # the rows not stepped were reset: no step entries, not diverged
+        partial = stepped_count < self.num_envs
+        if partial:  # the rows not stepped were reset: no step entries, not diverged
             block[STATE_FACTS:, ~mask] = 0.0
-        step = {key: block[FACTS.index(key)] for key in self._step_keys}
+        step = {key: block[index] for key, index in self._step_rows}
         step["joint_limit_exceeded"] = block[FACT_FOLDED] != 0.0
-        step["torque"] = batch.torque * mask[:, None]
+        # all rows stepped: copies, the values the mask's product (times 1) would give
+        step["torque"] = batch.torque * mask[:, None] if partial else batch.torque.copy()
         if batch.gait:
-            step["gait"] = batch.physical * mask[:, None]
+            step["gait"] = batch.physical * mask[:, None] if partial else batch.physical.copy()
         infos.update(_masked(step, mask))
         return infos
 
