@@ -18,6 +18,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 import uwsnake.envs  # noqa: E402, F401  (registers the environment)
 from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate  # noqa: E402
 from uwsnake.control import JointPD  # noqa: E402
+from uwsnake.envs.kernel import FACTS, describe  # noqa: E402
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT  # noqa: E402
 from uwsnake.envs.swim import SwimEnv  # noqa: E402
 
@@ -414,7 +415,9 @@ def test_heading_is_wrapped():
         obs, _ = env.reset(seed=seed)
         assert -math.pi <= obs[2 * env.model.n_links - 2] <= math.pi
     env._state[: env.model.n_links] += 4 * math.pi + 0.25
-    heading = env._observation()[2 * env.model.n_links - 2]
+    obs, facts = np.empty(env.observation_space.shape), np.empty(len(FACTS))
+    describe(env._state, env._batch.settings, obs, facts)
+    heading = obs[2 * env.model.n_links - 2]
     assert heading == pytest.approx(float(np.mean(env._state[:9])) - 4 * math.pi)
 
 

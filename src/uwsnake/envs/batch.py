@@ -8,9 +8,11 @@ The single environment is a batch of one; the vector environment a batch of ``nu
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from uwsnake.deprecation import keyword_only_after
 from uwsnake.envs.kernel import (
@@ -65,7 +67,7 @@ def checked_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     return array
 
 
-def _state_entries(values: list, time: float) -> dict[str, Any]:
+def _state_entries(values: list[float], time: float) -> dict[str, Any]:
     """The state's ``info`` entries from one row of facts."""
     info = dict(zip(FACTS[:STATE_FACTS], values[:STATE_FACTS], strict=True))
     info["time"] = time
@@ -135,7 +137,15 @@ class SwimBatch:
         self._memory = (np.zeros((size, k)), np.zeros((size, stage.delay_samples, k)))
         self._angles = np.zeros((size, samples, k))
         self._rates = np.zeros((size, samples, k))
-        gain = simulation.controller.linear_form().D if self.gait else np.zeros((k, 0))
+        gain = np.zeros((k, 0))
+        if self.gait:
+            form = simulation.controller.linear_form()
+            if form is None:  # agent_simulation's JointPD has one
+                raise ValueError(
+                    f"simulation.controller={simulation.controller!r} has no linear form; "
+                    "valid: the gait agent's JointPD (uwsnake.envs.loop.agent_simulation)"
+                )
+            gain = form.D
         self._shared = (
             scale.centre,
             scale.half_range,
@@ -153,7 +163,9 @@ class SwimBatch:
         self.threads = 1
         self._lanes = size > 1 and model.n_links <= MAX_LANE_LINKS
 
-    def reset_rows(self, rows: np.ndarray, states: np.ndarray) -> None:
+    def reset_rows(
+        self, rows: Sequence[int] | NDArray[np.intp], states: NDArray[np.float64]
+    ) -> None:
         """Start the robots ``rows`` (indices) at ``states``: actuators at rest, gait still.
 
         Parameters
@@ -224,7 +236,13 @@ class SwimBatch:
 
     @keyword_only_after  # torque, effort, diverged positional until the next release
     def conclude(
-        self, row: int, state: np.ndarray, *, torque: np.ndarray, effort, diverged
+        self,
+        row: int,
+        state: NDArray[np.float64],
+        *,
+        torque: NDArray[np.float64],
+        effort: float,
+        diverged: bool,
     ) -> bool:
         """Record a step of row ``row`` stepped elsewhere (the Python path); True if it ended.
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections import deque
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium
 import numpy as np
@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from uwsnake.deprecation import keyword_only_after
 from uwsnake.envs.batch import SwimBatch, checked_actions
-from uwsnake.envs.kernel import FACT_REWARD, FACTS, describe, pack_settings
+from uwsnake.envs.kernel import FACT_REWARD, pack_settings
 from uwsnake.envs.loop import agent_simulation, python_step
 from uwsnake.envs.rewards import (
     CROSS_TRACK_WEIGHT,
@@ -34,6 +34,9 @@ from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
 from uwsnake.sim import SampledLoop
 from uwsnake.validation import check_integer, check_real
+
+if TYPE_CHECKING:
+    from uwsnake.envs.render import SwimRenderer
 
 __all__ = ["SwimEnv"]
 
@@ -222,6 +225,8 @@ class SwimEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    action_space: spaces.Box
+    observation_space: spaces.Box
 
     @keyword_only_after
     def __init__(
@@ -297,7 +302,7 @@ class SwimEnv(gymnasium.Env):
         self._steps = 0
         self._ended: str | None = "no episode has started"  # step refuses to run until reset
         self._trail: deque = deque(maxlen=TRAIL_LENGTH)
-        self._renderer = None
+        self._renderer: SwimRenderer | None = None
 
     @property
     def dt(self) -> float:
@@ -492,9 +497,3 @@ class SwimEnv(gymnasium.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-    def _observation(self) -> np.ndarray:
-        """The observation of the current state (computed afresh)."""
-        obs, facts = np.empty(self.observation_space.shape), np.empty(len(FACTS))
-        describe(self._state, self._batch.settings, obs, facts)
-        return obs

@@ -9,6 +9,7 @@ Python cost per step is paid once for the batch, not once per robot.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from numbers import Integral
 from typing import Any
 
@@ -18,6 +19,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
 
 from uwsnake.envs.batch import checked_actions
 from uwsnake.envs.kernel import (
@@ -101,6 +103,7 @@ class SwimVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.single_action_space = self.prototype.action_space
         self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._action_shape = (self.num_envs, *self.prototype.action_space.shape)  # Box's
         self.single_observation_space = self.prototype.observation_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._batch = self.prototype.new_batch(self.num_envs)
@@ -115,7 +118,10 @@ class SwimVectorEnv(VectorEnv):
         self._everyone = np.ones(self.num_envs, dtype=bool)  # never handed out (infos copy)
 
     def reset(
-        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every robot, or those of ``options["reset_mask"]``.
 
@@ -134,10 +140,15 @@ class SwimVectorEnv(VectorEnv):
             The :class:`~uwsnake.envs.SwimEnv` reset ``info`` entries as arrays of shape
             (N,), each with its ``_``-prefixed mask of the robots reset.
         """
-        if seed is None or isinstance(seed, Integral):
-            seed = [None if seed is None else seed + i for i in range(self.num_envs)]
-        if len(seed) != self.num_envs:
-            raise ValueError(f"seed={seed!r}: give {self.num_envs} seeds, one per robot")
+        seeds: Sequence[int | None]
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, int | Integral):  # int: Integral at run time, spelt for mypy
+            seeds = [seed + i for i in range(self.num_envs)]
+        else:
+            seeds = seed
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed={seeds!r}: give {self.num_envs} seeds, one per robot")
         rows = np.ones(self.num_envs, dtype=bool)
         if options is not None and "reset_mask" in options:
             rows = np.asarray(options["reset_mask"])
@@ -146,7 +157,7 @@ class SwimVectorEnv(VectorEnv):
                     f"reset_mask={rows!r}; valid: a bool array of shape ({self.num_envs},) "
                     "with at least one True"
                 )
-        self._reset_rows(rows, seed)
+        self._reset_rows(rows, seeds)
         self._started = True
         return self._batch.obs.copy(), self._infos(rows, np.zeros_like(rows))
 
@@ -177,7 +188,7 @@ class SwimVectorEnv(VectorEnv):
         """
         if not self._started:
             raise gymnasium.error.ResetNeeded("no episode has started: call reset() first")
-        actions = checked_actions(actions, self.action_space.shape)
+        actions = checked_actions(actions, self._action_shape)
         mode = self.autoreset_mode
         ended = self._ended
         everyone = not np.count_nonzero(ended)  # every robot steps (the common case)
@@ -213,7 +224,18 @@ class SwimVectorEnv(VectorEnv):
         infos = self._infos(self._everyone, stepping)
         return self._batch.obs.copy(), rewards, terminated, truncated, infos
 
-    def _same_step_reset(self, rewards, terminated, truncated):
+    def _same_step_reset(
+        self,
+        rewards: NDArray[np.float64],
+        terminated: NDArray[np.bool_],
+        truncated: NDArray[np.bool_],
+    ) -> tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, Any],
+    ]:
         """SAME_STEP: the ended robots' final observation and info, then their reset."""
         ended = self._ended.copy()
         final_obs = np.full(self.num_envs, None, dtype=object)
@@ -230,17 +252,18 @@ class SwimVectorEnv(VectorEnv):
         infos.update(self._infos(np.ones_like(ended), ~ended))
         return self._batch.obs.copy(), rewards, terminated, truncated, infos
 
-    def _reset_rows(self, rows: np.ndarray, seeds: list[int | None]) -> None:
+    def _reset_rows(self, rows: NDArray[np.bool_], seeds: Sequence[int | None]) -> None:
         """New episodes for the robots ``rows`` (bool mask), from their own generators."""
         indices = np.flatnonzero(rows)
         if indices.size == 0:
             return
         states = []
-        for i in indices:
-            if seeds[i] is not None or self._rngs[i] is None:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        for i in indices.tolist():
+            rng = self._rngs[i]
+            if seeds[i] is not None or rng is None:
+                rng = self._rngs[i] = seeding.np_random(seeds[i])[0]
             n = self.prototype.model.n_links
-            states.append(initial_state(self._rngs[i], n, scale=self.prototype.reset_noise_scale))
+            states.append(initial_state(rng, n, scale=self.prototype.reset_noise_scale))
         self._batch.reset_rows(indices, np.array(states))
         self._steps[indices] = 0
         self._ended[indices] = False
