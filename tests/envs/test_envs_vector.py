@@ -6,6 +6,7 @@ import math
 import pathlib
 import warnings
 
+import numba
 import numpy as np
 import pytest
 
@@ -14,6 +15,8 @@ gymnasium = pytest.importorskip("gymnasium")
 from gymnasium.vector import AutoresetMode  # noqa: E402
 
 import uwsnake.envs  # noqa: E402, F401  (registers the environment)
+from uwsnake.envs.batch import SwimBatch  # noqa: E402
+from uwsnake.envs.swim import SwimEnv  # noqa: E402
 from uwsnake.envs.vector import SwimVectorEnv  # noqa: E402
 
 ENV_ID = "uwsnake/Swim-v0"
@@ -136,6 +139,46 @@ def test_each_row_is_bit_identical_to_a_compiled_single_env():
             assert rewards[i] == reward
 
 
+@pytest.mark.parametrize("action_type", ["torque", "gait"])
+def test_threads_change_no_number(action_type):
+    """20 robots in 3 groups of whole lane blocks (8, 8, 4), each on a thread: the same bits."""
+    kwargs = {"action_type": action_type, "joint_limit": 0.8, "max_episode_steps": 12}
+    serial, threaded = vector(20, **kwargs), vector(20, **kwargs)
+    threaded.unwrapped._batch.threads = 3  # more groups than this machine may have threads
+    for envs in (serial, threaded):
+        envs.reset(seed=5)
+    rng = np.random.default_rng(3)
+    ended = 0
+    for _ in range(30):
+        actions = rng.uniform(-1, 1, serial.action_space.shape)
+        ours, theirs = threaded.step(actions), serial.step(actions)
+        for mine, other in zip(ours[:4], theirs[:4], strict=True):
+            np.testing.assert_array_equal(mine, other)
+        assert ours[4].keys() == theirs[4].keys()
+        for key, value in theirs[4].items():
+            np.testing.assert_array_equal(ours[4][key], value, err_msg=key)
+        ended += int(np.sum(theirs[2] | theirs[3]))
+    assert ended > 20  # terminations and truncations in every group
+
+
+def test_num_threads_reaches_the_batch():
+    most = numba.config.NUMBA_NUM_THREADS
+    envs = vector(2, num_threads=most)
+    assert envs.unwrapped.num_threads == envs.unwrapped._batch.threads == most
+
+
+def test_a_gait_batch_needs_the_pd_linear_form():
+    torque, gait = SwimEnv(), SwimEnv(action_type="gait")
+    with pytest.raises(ValueError, match="simulation.controller=.* has no linear form"):
+        SwimBatch(
+            2,
+            torque._simulation,  # a HeldTorque agent
+            scale=gait._scale,
+            settings=gait._batch.settings,
+            observation_size=gait.observation_space.shape[0],
+        )
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -144,6 +187,8 @@ def test_each_row_is_bit_identical_to_a_compiled_single_env():
         ({"render_mode": "rgb_array"}, "render_mode='rgb_array'"),
         ({"compiled": False}, "compiled=False"),
         ({"max_episode_steps": 0}, "max_episode_steps=0"),
+        ({"num_threads": 0}, "num_threads=0"),
+        ({"num_threads": 10**6}, "num_threads=1000000"),
         ({"torque_limit": -1.0}, "torque_limit"),
     ],
 )
