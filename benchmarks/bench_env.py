@@ -7,7 +7,9 @@ the time, as in a training loop), resetting when an episode ends. Steps/s is the
 process, so the ratio is measured side by side on the shared machine. Target: the torque
 mode at least as fast as Swimmer-v5 (skipped, with the reason, when mujoco is not
 importable). The vector env (``gymnasium.make_vec(..., vectorization_mode=
-"vector_entry_point")``) is timed for N = 1, 4, 16, 64 in env-steps per second.
+"vector_entry_point")``) is timed for N = 1, 4, 16, 64 in env-steps per second, and at
+N = 64 with ``num_threads`` = the machine's cores (numba's thread pool, at most
+:data:`MAX_THREADS`), every N taking turns in one process.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ WARM_UP = 200
 BATCHES = (1, 4, 16, 64)
 VECTOR_ENV_STEPS = 4000  #: env-steps per timed run of the vector env (at least 20 steps)
 ENV_ID = "uwsnake/Swim-v0"
+MAX_THREADS = 2  #: threads of the threaded N = 64 row (fewer on a machine with fewer cores)
 
 
 def _single_runner(env):
@@ -93,22 +96,31 @@ def single_env_rates() -> tuple[dict, str | None]:
     return best_rates(runners, dict.fromkeys(runners, STEPS)), skipped
 
 
+def vector_threads() -> int:
+    """Threads of the threaded row: the machine's cores for numba, at most MAX_THREADS."""
+    import numba
+
+    return min(MAX_THREADS, numba.config.NUMBA_NUM_THREADS)
+
+
 def vector_rates() -> dict:
-    """Env-steps/s of ``make_vec`` for each N of BATCHES."""
+    """Env-steps/s of ``make_vec`` for each N of BATCHES, and ``"threads"``: N = 64 threaded."""
     import gymnasium
 
     import uwsnake.envs  # noqa: F401
 
+    configurations = {n: {"num_envs": n} for n in BATCHES}
+    configurations["threads"] = {"num_envs": BATCHES[-1], "num_threads": vector_threads()}
     runners, counts = {}, {}
-    for n in BATCHES:
-        envs = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
-        runners[n] = _vector_runner(envs)
-        counts[n] = max(20, VECTOR_ENV_STEPS // n)
+    for name, kwargs in configurations.items():
+        envs = gymnasium.make_vec(ENV_ID, vectorization_mode="vector_entry_point", **kwargs)
+        runners[name] = _vector_runner(envs)
+        counts[name] = max(20, VECTOR_ENV_STEPS // kwargs["num_envs"])
     steps = best_rates(runners, counts)
-    return {n: steps[n] * n for n in BATCHES}
+    return {name: steps[name] * kwargs["num_envs"] for name, kwargs in configurations.items()}
 
 
-def rows(single: dict, skipped: str | None, vector: dict) -> list[dict]:
+def rows(single: dict, skipped: str | None, vector: dict, *, threads: int) -> list[dict]:
     """The table rows (ratios: bigger is faster)."""
     swimmer = single.get("Swimmer-v5")
     torque = single["torque"]
@@ -143,17 +155,23 @@ def rows(single: dict, skipped: str | None, vector: dict) -> list[dict]:
             accuracy=same,
         ),
     ]
-    for n in BATCHES[1:]:
+    largest = BATCHES[-1]
+    names = [(n, f"`make_vec` N = {n}, torque mode") for n in BATCHES[1:]]
+    names.append(("threads", f"`make_vec` N = {largest}, torque mode, `num_threads={threads}`"))
+    for name, label in names:
+        last = name in (largest, "threads")
         out.append(
             row(
-                f"`make_vec` N = {n}, torque mode",
-                vector[n],
+                label,
+                vector[name],
                 "env-steps/s",
                 peer="`make_vec` N = 1",
                 peer_value=vector[1],
-                target=">= 20x" if n == BATCHES[-1] else None,
-                holds=vector[n] >= 20.0 * vector[1] if n == BATCHES[-1] else None,
-                accuracy="each row bit-identical to a single env (tests/envs/test_envs_vector.py)",
+                target=">= 20x" if last else None,
+                holds=vector[name] >= 20.0 * vector[1] if last else None,
+                accuracy="each row bit-identical to a single env (tests/envs/test_envs_vector.py)"
+                if name != "threads"
+                else "bit-identical to `num_threads=1` (tests/envs/test_envs_vector.py)",
             )
         )
     return out
@@ -168,14 +186,17 @@ def main() -> dict:
         print(f"  {name:22s} {rate:9.0f} steps/s")
     if skipped is not None:
         print(f"  Swimmer-v5 skipped: {skipped}")
+    threads = vector_threads()
     print("make_vec (vector_entry_point), torque mode:")
-    for n, rate in vector.items():
-        print(f"  N = {n:3d} {rate:9.0f} env-steps/s  ({1e6 / rate:6.1f} us per env-step)")
+    for name, rate in vector.items():
+        label = f"N = {name:3d}" if name != "threads" else f"N = {BATCHES[-1]}, {threads} threads"
+        print(f"  {label} {rate:9.0f} env-steps/s  ({1e6 / rate:6.1f} us per env-step)")
     return {
         "single_steps_per_s": single,
         "swimmer_skipped": skipped,
-        "vector_env_steps_per_s": {str(n): rate for n, rate in vector.items()},
-        "rows": rows(single, skipped, vector),
+        "vector_env_steps_per_s": {str(name): rate for name, rate in vector.items()},
+        "vector_threads": threads,
+        "rows": rows(single, skipped, vector, threads=threads),
     }
 
 

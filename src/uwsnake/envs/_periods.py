@@ -1,13 +1,13 @@
 """One robot's samples in ``uwsnake/Swim-v0``'s two action types, as the compiled step runs them.
 
-A torque action is held: :func:`_held_command` is ``centre + half clip(a, -1, 1)`` and
-:func:`_torque_period` one sample of it over ``substeps`` RK4 steps. A gait action is tracked by
-the joint PD: :func:`_pd_command` is its linear form's static gain ``u = D v`` and
-:func:`_gait_period` its samples on a tabulated reference. Both pass the pipeline's actuator
-stage (:func:`uwsnake.sim.actuators.actuator_stage`) and integrate with the pipeline's RK4
-(:func:`uwsnake.models.compiled.rk4_interval`); :func:`_diverged` is ``Simulation.diverged``.
-:mod:`uwsnake.envs.kernel` runs them one robot at a time, or the commands for a batch whose
-plants advance together in vector lanes.
+A torque action is held: ``_held_command`` is ``centre + half clip(a, -1, 1)`` and
+``_torque_period`` one sample of it over ``substeps`` RK4 steps. A gait action is tracked by
+the joint PD: ``_pd_command`` is its linear form's static gain ``u = D v`` and
+``_gait_period`` its samples on a tabulated reference. Both pass the pipeline's actuator stage
+(:func:`uwsnake.sim.actuators.actuator_stage`) and integrate with the pipeline's RK4
+(:func:`uwsnake.models.compiled.rk4_interval`); ``_diverged`` is ``Simulation.diverged``.
+:mod:`uwsnake.envs.kernel` runs the periods one robot at a time, and the commands of a batch
+whose plants advance together in vector lanes.
 """
 
 from __future__ import annotations

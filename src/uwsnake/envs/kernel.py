@@ -7,8 +7,10 @@ two agents, with the pipeline's own compiled pieces: the actuator stage
 (:func:`uwsnake.models.compiled.max_abs` against ``max_rate``, as ``Simulation.diverged``).
 A torque action is held over ``substeps`` RK4 steps (one sample of :class:`HeldTorque`); a
 gait action runs ``substeps`` samples of the joint PD (its :class:`~uwsnake.control.LinearForm`
-gain) on a reference tabulated at those samples. :func:`conclude` turns the state at the end
-of a step into the observation, the ``info`` facts and the reward terms; the Python path
+gain) on a reference tabulated at those samples (one robot's samples: ``envs/_periods.py``).
+Two robots or more advance together, their plants in vector lanes; :func:`step_rows_threaded`
+splits them into groups of whole lane blocks, one a thread. :func:`conclude` turns the state
+at the end of a step into the observation, the ``info`` facts and the reward terms; the Python path
 (:class:`uwsnake.sim.SampledLoop`) calls it too, so both paths share everything but the loop.
 
 The per-row results are written into ``facts`` at the ``FACT_*`` indices; the env's scalar
@@ -365,8 +367,23 @@ def step_rows_threaded(
 
     Every group advances its rows as :func:`step_rows` advances a batch (plants in vector
     lanes), on numba's thread pool; a row's numbers are those of the row alone whatever the
-    groups. The arguments are those of :func:`step_rows`, and ``parts`` (int >= 1) the number
-    of groups.
+    groups.
+
+    Parameters
+    ----------
+    actions : ndarray, shape (B, k)
+        The agent's actions (normalised; the gait's are commanded before the call).
+    active : ndarray of bool, shape (B,)
+        The rows to step.
+    states, counts, torque : ndarray
+        Each row's plant state (B, 2n + 4), samples done (B,) and last torque (B, n - 1)
+        [N m]; updated.
+    memory, shared : tuple
+        As in :func:`step_rows`.
+    settings, obs, facts : ndarray
+        As in :func:`describe`, obs (B, m) and facts (B, len(FACTS)).
+    parts : int
+        Number of groups, >= 1 (each of ``ceil(B / 8 / parts)`` blocks of 8 rows).
     """
     rows = states.shape[0]
     blocks = (rows + _BLOCK_ROWS - 1) // _BLOCK_ROWS
