@@ -21,6 +21,7 @@ from uwsnake.control import JointPD  # noqa: E402
 from uwsnake.envs.kernel import FACTS, describe  # noqa: E402
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT  # noqa: E402
 from uwsnake.envs.swim import SwimEnv  # noqa: E402
+from uwsnake.sim import Integration  # noqa: E402
 
 ENV_ID = "uwsnake.envs:uwsnake/Swim-v0"
 
@@ -224,8 +225,7 @@ def test_torque_steps_reproduce_simulate(sample_time, substeps):
         gait,
         duration=steps * sample_time,
         x0=x0,
-        integrator="rk4",
-        substeps=substeps,
+        integration=Integration(integrator="rk4", substeps=substeps),
         torque_limit=env.torque_limit,
         compiled=False,  # the Python loop: the same update() calls as the env's stepping
     )
@@ -261,8 +261,7 @@ def test_gait_action_reproduces_simulate_with_pd_at_the_physics_rate():
         gait,
         duration=steps * env.dt,
         x0=x0,
-        integrator="rk4",
-        substeps=1,
+        integration=Integration(integrator="rk4", substeps=1),
         torque_limit=env.torque_limit,
     )
     states = [x0]
