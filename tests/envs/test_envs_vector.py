@@ -16,8 +16,10 @@ from gymnasium.vector import AutoresetMode  # noqa: E402
 
 import uwsnake.envs  # noqa: E402, F401  (registers the environment)
 from uwsnake.envs.batch import SwimBatch  # noqa: E402
+from uwsnake.envs.spaces import GAIT_PHASE_SHIFT  # noqa: E402
 from uwsnake.envs.swim import SwimEnv  # noqa: E402
 from uwsnake.envs.vector import SwimVectorEnv  # noqa: E402
+from uwsnake.references.commanded import CommandedUndulation  # noqa: E402
 
 ENV_ID = "uwsnake/Swim-v0"
 
@@ -226,3 +228,29 @@ def test_the_documented_snippet_runs():
     assert namespace["observations"].shape == (16, 20)
     assert namespace["infos"]["torque"].shape == (16, 8)
     assert namespace["infos"]["time"].min() < 50 * 0.05  # joint_limit=1.5 ended episodes
+
+
+def test_batched_gaits_are_commanded_undulations_bit_for_bit():
+    """The batch's gait tables are CommandedUndulation's, through repeated and new commands."""
+    env = SwimEnv(action_type="gait")
+    batch = env.new_batch(3)
+    batch.reset_rows(np.arange(3), np.zeros((3, env.model.state_size)))
+    gaits = [CommandedUndulation(8, GAIT_PHASE_SHIFT) for _ in range(3)]
+    rng = np.random.default_rng(8)
+    offsets = np.arange(env.substeps)
+    for step in range(12):
+        actions = rng.uniform(-1.2, 1.2, (3, 3))
+        actions[step % 3] = actions[(step + 1) % 3]  # some frequencies repeat, some clip
+        active = np.array([True, step % 4 != 0, step % 3 != 1])
+        counts = batch.counts.copy()
+        batch.step(actions, active)
+        for row in np.flatnonzero(active):
+            amplitude, frequency_hz, offset = env.physical_action(actions[row]).tolist()
+            t = counts[row] * env.physics_step
+            gait = gaits[row]
+            gait.command(
+                t, amplitude=amplitude, frequency=2 * math.pi * frequency_hz, offset=offset
+            )
+            reference = gait(((counts[row] + offsets) * env.physics_step)[:, None])
+            np.testing.assert_array_equal(batch._angles[row], reference.joint_angles)
+            np.testing.assert_array_equal(batch._rates[row], reference.joint_rates)

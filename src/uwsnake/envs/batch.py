@@ -37,7 +37,6 @@ from uwsnake.envs.kernel import (
 )
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT, ActionScale
 from uwsnake.models.compiled import MAX_LANE_LINKS
-from uwsnake.references.commanded import CommandedUndulation
 from uwsnake.sim import Simulation
 
 __all__ = ["SwimBatch", "checked_actions"]
@@ -158,7 +157,10 @@ class SwimBatch:
             model.coefficient_vector,
             model.geometry,
         )
-        self.gaits = [CommandedUndulation(k, GAIT_PHASE_SHIFT) for _ in range(size)]
+        # each robot's CommandedUndulation as arrays over the robots: phase psi_k [rad] at
+        # the command time t_k [s] of the current frequency omega_k [rad/s] (gait only)
+        self._phases = np.arange(k) * GAIT_PHASE_SHIFT
+        self._gait_phase, self._gait_since, self._gait_frequency = np.zeros((3, size))
         self._everyone = np.ones(size, dtype=bool)
         self.threads = 1
         self._lanes = size > 1 and model.n_links <= MAX_LANE_LINKS
@@ -183,7 +185,7 @@ class SwimBatch:
             queue[row] = 0.0
             self.torque[row] = 0.0
             self.facts[row] = 0.0
-            self.gaits[row].reset()
+            self._gait_phase[row] = self._gait_since[row] = self._gait_frequency[row] = 0.0
             describe(self.states[row], self.settings, self.obs[row], self.facts[row])
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
@@ -218,21 +220,38 @@ class SwimBatch:
             step_rows(*arguments)
 
     def _command(self, actions: np.ndarray, active: np.ndarray) -> None:
-        """Command each active row's gait and tabulate it at the step's samples."""
-        for row in np.flatnonzero(active):
-            self.physical[row] = self.scale.physical(actions[row])
-            amplitude, frequency_hz, offset = self.physical[row].tolist()
-            count = self.counts[row]
-            gait = self.gaits[row]
-            gait.command(
-                count * self._step,
-                amplitude=amplitude,
-                frequency=2.0 * math.pi * frequency_hz,  # the action's f [Hz] to rad/s
-                offset=offset,
-            )
-            reference = gait(((count + self._offsets) * self._step)[:, None])
-            self._angles[row] = reference.joint_angles
-            self._rates[row] = reference.joint_rates
+        """Command the active rows' gaits and tabulate them at the step's samples.
+
+        :class:`~uwsnake.references.commanded.CommandedUndulation`'s ``command`` and call for
+        every row at once, in its order of operations (so its bits: tests/envs/): the phase
+        stays continuous, ``psi(t) = psi_k + omega_k (t - t_k)``, and joint i follows
+        ``A sin(psi + i delta) + gamma`` (Kelasidi et al. 2014, lateral undulation).
+        """
+        active_rows = np.flatnonzero(active)
+        rows: slice | NDArray[np.intp] = active_rows
+        if len(active_rows) == self.size:
+            rows = slice(None)  # every row: views, no copies
+        physical = self.scale.physical(actions[rows])
+        self.physical[rows] = physical
+        amplitude, frequency_hz, offset = physical.T[:, :, None, None]
+        frequency = 2.0 * math.pi * frequency_hz  # the action's f [Hz] to rad/s
+        counts = self.counts[rows]
+        now = (counts * self._step)[:, None, None]
+        phase, since = self._gait_phase[rows], self._gait_since[rows]
+        previous = self._gait_frequency[rows]
+        changed = frequency[:, 0, 0] != previous  # keep the phase continuous at the command time
+        if changed.any():
+            phase[changed] += previous[changed] * (now[changed, 0, 0] - since[changed])
+            since[changed] = now[changed, 0, 0]
+            previous[changed] = frequency[changed, 0, 0]
+        if not isinstance(rows, slice):  # fancy indexing copied them
+            self._gait_phase[rows], self._gait_since[rows] = phase, since
+            self._gait_frequency[rows] = previous
+        times = ((counts[:, None] + self._offsets) * self._step)[:, :, None]
+        frequency = previous[:, None, None]
+        angle = phase[:, None, None] + frequency * (times - since[:, None, None]) + self._phases
+        self._angles[rows] = amplitude * np.sin(angle) + offset
+        self._rates[rows] = amplitude * frequency * np.cos(angle)
 
     @keyword_only_after  # torque, effort, diverged positional until the next release
     def conclude(
