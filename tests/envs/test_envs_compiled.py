@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("gymnasium")
 
+from uwsnake.envs.kernel import _wrap  # noqa: E402
 from uwsnake.envs.swim import SwimEnv  # noqa: E402
 
 
@@ -104,3 +105,18 @@ def test_gait_divergence_keeps_the_state_and_charges_the_effort(compiled):
 def test_compiled_must_be_a_bool():
     with pytest.raises(ValueError, match="compiled=1"):
         SwimEnv(compiled=1)
+
+
+def test_the_observed_angle_wrap_is_the_remainder_formula_bit_for_bit():
+    """The kernel's wrap skips the remainder within a turn of [0, 2 pi): the same bits."""
+    rng = np.random.default_rng(4)
+    edges = np.array([m * math.pi for m in range(-7, 8)] + [0.0, -0.0, 5e-324, -5e-324])
+    near = (edges[:, None] + rng.uniform(-1e-15, 1e-15, (edges.size, 200))).ravel()
+    near = np.concatenate([near, np.nextafter(edges, math.inf), np.nextafter(edges, -math.inf)])
+    angles = np.concatenate([edges, near, rng.uniform(-30.0, 30.0, 4000), [1e300, -1e300]])
+    for angle in angles.tolist() + [math.inf, -math.inf, math.nan]:
+        expected = (angle + math.pi) % (2.0 * math.pi) - math.pi  # Python's float remainder
+        got = _wrap(angle)
+        assert (got == expected and math.copysign(1, got) == math.copysign(1, expected)) or (
+            math.isnan(got) and math.isnan(expected)
+        ), angle

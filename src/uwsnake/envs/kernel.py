@@ -178,8 +178,23 @@ def all_finite(values):
 
 @njit(cache=True)
 def _wrap(angle):
-    """``angle`` [rad] in [-pi, pi) (the convention of uwsnake.references.angles.wrap_angle)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+    """``angle`` [rad] in [-pi, pi) (the convention of uwsnake.references.angles.wrap_angle).
+
+    ``(angle + pi) % 2 pi - pi`` (Python's float remainder, numba's too), without the
+    division within a turn of [0, 2 pi): there the remainder is the shifted angle plus or
+    minus one turn, the same bits (the subtraction is exact, Sterbenz's lemma; the addition
+    is the remainder's own last step).
+    """
+    shifted, turn = angle + math.pi, 2.0 * math.pi
+    if 0.0 <= shifted < turn:
+        remainder = shifted
+    elif -turn <= shifted < 0.0:
+        remainder = shifted + turn
+    elif turn <= shifted < 2.0 * turn:
+        remainder = shifted - turn
+    else:
+        remainder = shifted % turn
+    return remainder - math.pi
 
 
 @njit(cache=True)
@@ -211,7 +226,8 @@ def describe(x, settings, obs, facts):
     vx, vy = x[2 * n + 2], x[2 * n + 3]
     forward = cos * vx + sin * vy  # the CM velocity rotated by -varphi (body frame)
     lateral = -sin * vx + cos * vy
-    obs[2 * k] = _wrap(heading)
+    wrapped = _wrap(heading)
+    obs[2 * k] = wrapped
     obs[2 * k + 1] = heading_rate
     obs[2 * k + 2] = forward
     obs[2 * k + 3] = lateral
@@ -225,7 +241,7 @@ def describe(x, settings, obs, facts):
     facts[FACT_DISTANCE] = math.hypot(px, py)
     facts[FACT_FORWARD] = forward
     facts[FACT_LATERAL] = lateral
-    facts[FACT_HEADING] = _wrap(heading)
+    facts[FACT_HEADING] = wrapped
 
 
 @njit(cache=True)
