@@ -213,9 +213,8 @@ class SwimBatch:
             self.obs,
             self.facts,
         )
-        parts = min(self.threads, -(-self.size // 8)) if self._lanes else 1  # 8 rows a block
-        if parts > 1:
-            step_rows_threaded(*arguments, parts)
+        if self.threads > 1 and self._lanes:
+            step_rows_threaded(*arguments, self.threads)
         else:
             step_rows(*arguments)
 

@@ -399,10 +399,12 @@ def step_rows_threaded(
     settings, obs, facts : ndarray
         As in :func:`describe`, obs (B, m) and facts (B, len(FACTS)).
     parts : int
-        Number of groups, >= 1 (each of ``ceil(B / 8 / parts)`` blocks of 8 rows).
+        Number of groups, >= 1 (each of ``ceil(B / 8 / parts)`` blocks of 8 rows; at most
+        one group a block).
     """
     rows = states.shape[0]
     blocks = (rows + _BLOCK_ROWS - 1) // _BLOCK_ROWS
+    parts = min(parts, blocks)  # at most one group a block
     per = (blocks + parts - 1) // parts * _BLOCK_ROWS  # rows of a group
     for part in prange(parts):
         start = part * per
