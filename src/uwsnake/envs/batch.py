@@ -235,13 +235,13 @@ class SwimBatch:
         amplitude, frequency_hz, offset = physical.T[:, :, None, None]
         frequency = 2.0 * math.pi * frequency_hz  # the action's f [Hz] to rad/s
         counts = self.counts[rows]
-        now = (counts * self._step)[:, None, None]
+        now = counts * self._step
         phase, since = self._gait_phase[rows], self._gait_since[rows]
         previous = self._gait_frequency[rows]
         changed = frequency[:, 0, 0] != previous  # keep the phase continuous at the command time
         if changed.any():
-            phase[changed] += previous[changed] * (now[changed, 0, 0] - since[changed])
-            since[changed] = now[changed, 0, 0]
+            phase[changed] += previous[changed] * (now[changed] - since[changed])
+            since[changed] = now[changed]
             previous[changed] = frequency[changed, 0, 0]
         if not isinstance(rows, slice):  # fancy indexing copied them
             self._gait_phase[rows], self._gait_since[rows] = phase, since

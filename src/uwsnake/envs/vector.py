@@ -63,7 +63,8 @@ class SwimVectorEnv(VectorEnv):
         Threads that step the robots (default 1): each steps a group of whole blocks of 8
         robots (:func:`~uwsnake.envs.kernel.step_rows_threaded`), on numba's thread pool (at
         most ``NUMBA_NUM_THREADS``, the machine's cores by default). The numbers are the same
-        for any value; more threads pay from N = 16 on.
+        for any value. Each step waits for its slowest thread: more threads pay only on cores
+        that nothing else uses (docs/performance.md, "The vector env").
     **kwargs
         The arguments of :class:`~uwsnake.envs.swim.SwimEnv` (validated by it), except
         ``render_mode`` (no rendering; render a single env) and ``compiled`` (always).
