@@ -49,8 +49,7 @@ __all__ = [
     "sum_squares",
 ]
 
-#: Rows of one block of ``rk4_lanes`` (8 runs, one AVX-512 register of doubles): the threads'
-#: groups of rows are whole blocks, so that no block is split between two threads.
+#: Rows of a block of ``rk4_lanes`` (an AVX-512 register of doubles): no thread splits one.
 _BLOCK_ROWS = 8
 
 #: The ``info`` entries of ``facts``, in their column order.
@@ -180,10 +179,8 @@ def all_finite(values):
 def _wrap(angle):
     """``angle`` [rad] in [-pi, pi) (the convention of uwsnake.references.angles.wrap_angle).
 
-    ``(angle + pi) % 2 pi - pi`` (Python's float remainder, numba's too), without the
-    division within a turn of [0, 2 pi): there the remainder is the shifted angle plus or
-    minus one turn, the same bits (the subtraction is exact, Sterbenz's lemma; the addition
-    is the remainder's own last step).
+    ``(angle + pi) % 2 pi - pi`` with the remainder's bits but no division within a turn of
+    [0, 2 pi): one turn added (the remainder's own last step) or taken (exact: Sterbenz).
     """
     shifted, turn = angle + math.pi, 2.0 * math.pi
     if 0.0 <= shifted < turn:
@@ -399,8 +396,7 @@ def step_rows_threaded(
     settings, obs, facts : ndarray
         As in :func:`describe`, obs (B, m) and facts (B, len(FACTS)).
     parts : int
-        Number of groups, >= 1 (each of ``ceil(B / 8 / parts)`` blocks of 8 rows; at most
-        one group a block).
+        Number of groups, >= 1, of ``ceil(B / 8 / parts)`` blocks of 8 rows (the last fewer).
     """
     rows = states.shape[0]
     blocks = (rows + _BLOCK_ROWS - 1) // _BLOCK_ROWS
