@@ -18,8 +18,10 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 import uwsnake.envs  # noqa: E402, F401  (registers the environment)
 from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate  # noqa: E402
 from uwsnake.control import JointPD  # noqa: E402
+from uwsnake.envs.kernel import FACTS, describe  # noqa: E402
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT  # noqa: E402
 from uwsnake.envs.swim import SwimEnv  # noqa: E402
+from uwsnake.sim import Integration  # noqa: E402
 
 ENV_ID = "uwsnake.envs:uwsnake/Swim-v0"
 
@@ -223,8 +225,7 @@ def test_torque_steps_reproduce_simulate(sample_time, substeps):
         gait,
         duration=steps * sample_time,
         x0=x0,
-        integrator="rk4",
-        substeps=substeps,
+        integration=Integration(integrator="rk4", substeps=substeps),
         torque_limit=env.torque_limit,
         compiled=False,  # the Python loop: the same update() calls as the env's stepping
     )
@@ -260,8 +261,7 @@ def test_gait_action_reproduces_simulate_with_pd_at_the_physics_rate():
         gait,
         duration=steps * env.dt,
         x0=x0,
-        integrator="rk4",
-        substeps=1,
+        integration=Integration(integrator="rk4", substeps=1),
         torque_limit=env.torque_limit,
     )
     states = [x0]
@@ -414,7 +414,9 @@ def test_heading_is_wrapped():
         obs, _ = env.reset(seed=seed)
         assert -math.pi <= obs[2 * env.model.n_links - 2] <= math.pi
     env._state[: env.model.n_links] += 4 * math.pi + 0.25
-    heading = env._observation()[2 * env.model.n_links - 2]
+    obs, facts = np.empty(env.observation_space.shape), np.empty(len(FACTS))
+    describe(env._state, env._batch.settings, obs, facts)
+    heading = obs[2 * env.model.n_links - 2]
     assert heading == pytest.approx(float(np.mean(env._state[:9])) - 4 * math.pi)
 
 

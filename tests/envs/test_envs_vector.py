@@ -6,6 +6,7 @@ import math
 import pathlib
 import warnings
 
+import numba
 import numpy as np
 import pytest
 
@@ -14,7 +15,11 @@ gymnasium = pytest.importorskip("gymnasium")
 from gymnasium.vector import AutoresetMode  # noqa: E402
 
 import uwsnake.envs  # noqa: E402, F401  (registers the environment)
+from uwsnake.envs.batch import SwimBatch  # noqa: E402
+from uwsnake.envs.spaces import GAIT_PHASE_SHIFT  # noqa: E402
+from uwsnake.envs.swim import SwimEnv  # noqa: E402
 from uwsnake.envs.vector import SwimVectorEnv  # noqa: E402
+from uwsnake.references.commanded import CommandedUndulation  # noqa: E402
 
 ENV_ID = "uwsnake/Swim-v0"
 
@@ -136,6 +141,46 @@ def test_each_row_is_bit_identical_to_a_compiled_single_env():
             assert rewards[i] == reward
 
 
+@pytest.mark.parametrize("action_type", ["torque", "gait"])
+def test_threads_change_no_number(action_type):
+    """20 robots in 3 groups of whole lane blocks (8, 8, 4), each on a thread: the same bits."""
+    kwargs = {"action_type": action_type, "joint_limit": 0.8, "max_episode_steps": 12}
+    serial, threaded = vector(20, **kwargs), vector(20, **kwargs)
+    threaded.unwrapped._batch.threads = 3  # more groups than this machine may have threads
+    for envs in (serial, threaded):
+        envs.reset(seed=5)
+    rng = np.random.default_rng(3)
+    ended = 0
+    for _ in range(30):
+        actions = rng.uniform(-1, 1, serial.action_space.shape)
+        ours, theirs = threaded.step(actions), serial.step(actions)
+        for mine, other in zip(ours[:4], theirs[:4], strict=True):
+            np.testing.assert_array_equal(mine, other)
+        assert ours[4].keys() == theirs[4].keys()
+        for key, value in theirs[4].items():
+            np.testing.assert_array_equal(ours[4][key], value, err_msg=key)
+        ended += int(np.sum(theirs[2] | theirs[3]))
+    assert ended > 20  # terminations and truncations in every group
+
+
+def test_num_threads_reaches_the_batch():
+    most = numba.config.NUMBA_NUM_THREADS
+    envs = vector(2, num_threads=most)
+    assert envs.unwrapped.num_threads == envs.unwrapped._batch.threads == most
+
+
+def test_a_gait_batch_needs_the_pd_linear_form():
+    torque, gait = SwimEnv(), SwimEnv(action_type="gait")
+    with pytest.raises(ValueError, match="simulation.controller=.* has no linear form"):
+        SwimBatch(
+            2,
+            torque._simulation,  # a HeldTorque agent
+            scale=gait._scale,
+            settings=gait._batch.settings,
+            observation_size=gait.observation_space.shape[0],
+        )
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -144,6 +189,8 @@ def test_each_row_is_bit_identical_to_a_compiled_single_env():
         ({"render_mode": "rgb_array"}, "render_mode='rgb_array'"),
         ({"compiled": False}, "compiled=False"),
         ({"max_episode_steps": 0}, "max_episode_steps=0"),
+        ({"num_threads": 0}, "num_threads=0"),
+        ({"num_threads": 10**6}, "num_threads=1000000"),
         ({"torque_limit": -1.0}, "torque_limit"),
     ],
 )
@@ -181,3 +228,29 @@ def test_the_documented_snippet_runs():
     assert namespace["observations"].shape == (16, 20)
     assert namespace["infos"]["torque"].shape == (16, 8)
     assert namespace["infos"]["time"].min() < 50 * 0.05  # joint_limit=1.5 ended episodes
+
+
+def test_batched_gaits_are_commanded_undulations_bit_for_bit():
+    """The batch's gait tables are CommandedUndulation's, through repeated and new commands."""
+    env = SwimEnv(action_type="gait")
+    batch = env.new_batch(3)
+    batch.reset_rows(np.arange(3), np.zeros((3, env.model.state_size)))
+    gaits = [CommandedUndulation(8, GAIT_PHASE_SHIFT) for _ in range(3)]
+    rng = np.random.default_rng(8)
+    offsets = np.arange(env.substeps)
+    for step in range(12):
+        actions = rng.uniform(-1.2, 1.2, (3, 3))
+        actions[step % 3] = actions[(step + 1) % 3]  # some frequencies repeat, some clip
+        active = np.array([True, step % 4 != 0, step % 3 != 1])
+        counts = batch.counts.copy()
+        batch.step(actions, active)
+        for row in np.flatnonzero(active):
+            amplitude, frequency_hz, offset = env.physical_action(actions[row]).tolist()
+            t = counts[row] * env.physics_step
+            gait = gaits[row]
+            gait.command(
+                t, amplitude=amplitude, frequency=2 * math.pi * frequency_hz, offset=offset
+            )
+            reference = gait(((counts[row] + offsets) * env.physics_step)[:, None])
+            np.testing.assert_array_equal(batch._angles[row], reference.joint_angles)
+            np.testing.assert_array_equal(batch._rates[row], reference.joint_rates)

@@ -8,9 +8,11 @@ The single environment is a batch of one; the vector environment a batch of ``nu
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from uwsnake.deprecation import keyword_only_after
 from uwsnake.envs.kernel import (
@@ -31,9 +33,10 @@ from uwsnake.envs.kernel import (
     conclude,
     describe,
     step_rows,
+    step_rows_threaded,
 )
 from uwsnake.envs.spaces import GAIT_PHASE_SHIFT, ActionScale
-from uwsnake.references.commanded import CommandedUndulation
+from uwsnake.models.compiled import MAX_LANE_LINKS
 from uwsnake.sim import Simulation
 
 __all__ = ["SwimBatch", "checked_actions"]
@@ -63,7 +66,7 @@ def checked_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     return array
 
 
-def _state_entries(values: list, time: float) -> dict[str, Any]:
+def _state_entries(values: list[float], time: float) -> dict[str, Any]:
     """The state's ``info`` entries from one row of facts."""
     info = dict(zip(FACTS[:STATE_FACTS], values[:STATE_FACTS], strict=True))
     info["time"] = time
@@ -101,6 +104,10 @@ class SwimBatch:
         Torques [N m] of the last sample of the last step.
     physical : ndarray, shape (B, 3)
         The last gait action's physical value (A [rad], f [Hz], gamma [rad]; gait only).
+    threads : int
+        Threads that step the batch, each a group of whole lane blocks (8 robots;
+        :func:`~uwsnake.envs.kernel.step_rows_threaded`); default 1, the calling thread alone.
+        It changes no number.
     """
 
     def __init__(
@@ -129,7 +136,15 @@ class SwimBatch:
         self._memory = (np.zeros((size, k)), np.zeros((size, stage.delay_samples, k)))
         self._angles = np.zeros((size, samples, k))
         self._rates = np.zeros((size, samples, k))
-        gain = simulation.controller.linear_form().D if self.gait else np.zeros((k, 0))
+        gain = np.zeros((k, 0))
+        if self.gait:
+            form = simulation.controller.linear_form()
+            if form is None:  # agent_simulation's JointPD has one
+                raise ValueError(
+                    f"simulation.controller={simulation.controller!r} has no linear form; "
+                    "valid: the gait agent's JointPD (uwsnake.envs.loop.agent_simulation)"
+                )
+            gain = form.D
         self._shared = (
             scale.centre,
             scale.half_range,
@@ -142,10 +157,17 @@ class SwimBatch:
             model.coefficient_vector,
             model.geometry,
         )
-        self.gaits = [CommandedUndulation(k, GAIT_PHASE_SHIFT) for _ in range(size)]
+        # each robot's CommandedUndulation as arrays over the robots: phase psi_k [rad] at
+        # the command time t_k [s] of the current frequency omega_k [rad/s] (gait only)
+        self._phases = np.arange(k) * GAIT_PHASE_SHIFT
+        self._gait_phase, self._gait_since, self._gait_frequency = np.zeros((3, size))
         self._everyone = np.ones(size, dtype=bool)
+        self.threads = 1
+        self._lanes = size > 1 and model.n_links <= MAX_LANE_LINKS
 
-    def reset_rows(self, rows: np.ndarray, states: np.ndarray) -> None:
+    def reset_rows(
+        self, rows: Sequence[int] | NDArray[np.intp], states: NDArray[np.float64]
+    ) -> None:
         """Start the robots ``rows`` (indices) at ``states``: actuators at rest, gait still.
 
         Parameters
@@ -163,7 +185,7 @@ class SwimBatch:
             queue[row] = 0.0
             self.torque[row] = 0.0
             self.facts[row] = 0.0
-            self.gaits[row].reset()
+            self._gait_phase[row] = self._gait_since[row] = self._gait_frequency[row] = 0.0
             describe(self.states[row], self.settings, self.obs[row], self.facts[row])
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
@@ -179,7 +201,7 @@ class SwimBatch:
         active = self._everyone if active is None else active
         if self.gait:
             self._command(actions, active)
-        step_rows(
+        arguments = (
             actions,
             active,
             self.states,
@@ -191,27 +213,54 @@ class SwimBatch:
             self.obs,
             self.facts,
         )
+        if self.threads > 1 and self._lanes:
+            step_rows_threaded(*arguments, self.threads)
+        else:
+            step_rows(*arguments)
 
     def _command(self, actions: np.ndarray, active: np.ndarray) -> None:
-        """Command each active row's gait and tabulate it at the step's samples."""
-        for row in np.flatnonzero(active):
-            self.physical[row] = self.scale.physical(actions[row])
-            amplitude, frequency_hz, offset = self.physical[row].tolist()
-            count = self.counts[row]
-            gait = self.gaits[row]
-            gait.command(
-                count * self._step,
-                amplitude=amplitude,
-                frequency=2.0 * math.pi * frequency_hz,  # the action's f [Hz] to rad/s
-                offset=offset,
-            )
-            reference = gait(((count + self._offsets) * self._step)[:, None])
-            self._angles[row] = reference.joint_angles
-            self._rates[row] = reference.joint_rates
+        """Command the active rows' gaits and tabulate them at the step's samples.
+
+        :class:`~uwsnake.references.commanded.CommandedUndulation`'s ``command`` and call for
+        every row at once, in its order of operations (so its bits: tests/envs/): the phase
+        stays continuous, ``psi(t) = psi_k + omega_k (t - t_k)``, and joint i follows
+        ``A sin(psi + i delta) + gamma`` (Kelasidi et al. 2014, lateral undulation).
+        """
+        active_rows = np.flatnonzero(active)
+        rows: slice | NDArray[np.intp] = active_rows
+        if len(active_rows) == self.size:
+            rows = slice(None)  # every row: views, no copies
+        physical = self.scale.physical(actions[rows])
+        self.physical[rows] = physical
+        amplitude, frequency_hz, offset = physical.T[:, :, None, None]
+        frequency = 2.0 * math.pi * frequency_hz  # the action's f [Hz] to rad/s
+        counts = self.counts[rows]
+        now = counts * self._step
+        phase, since = self._gait_phase[rows], self._gait_since[rows]
+        previous = self._gait_frequency[rows]
+        changed = frequency[:, 0, 0] != previous  # keep the phase continuous at the command time
+        if changed.any():
+            phase[changed] += previous[changed] * (now[changed] - since[changed])
+            since[changed] = now[changed]
+            previous[changed] = frequency[changed, 0, 0]
+        if not isinstance(rows, slice):  # fancy indexing copied them
+            self._gait_phase[rows], self._gait_since[rows] = phase, since
+            self._gait_frequency[rows] = previous
+        times = ((counts[:, None] + self._offsets) * self._step)[:, :, None]
+        frequency = previous[:, None, None]
+        angle = phase[:, None, None] + frequency * (times - since[:, None, None]) + self._phases
+        self._angles[rows] = amplitude * np.sin(angle) + offset
+        self._rates[rows] = amplitude * frequency * np.cos(angle)
 
     @keyword_only_after  # torque, effort, diverged positional until the next release
     def conclude(
-        self, row: int, state: np.ndarray, *, torque: np.ndarray, effort, diverged
+        self,
+        row: int,
+        state: NDArray[np.float64],
+        *,
+        torque: NDArray[np.float64],
+        effort: float,
+        diverged: bool,
     ) -> bool:
         """Record a step of row ``row`` stepped elsewhere (the Python path); True if it ended.
 

@@ -9,14 +9,17 @@ Python cost per step is paid once for the batch, not once per robot.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from numbers import Integral
 from typing import Any
 
 import gymnasium
+import numba
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
 
 from uwsnake.envs.batch import checked_actions
 from uwsnake.envs.kernel import (
@@ -56,6 +59,12 @@ class SwimVectorEnv(VectorEnv):
         0 and no termination), ``SAME_STEP`` (the ending step resets it and reports
         ``final_obs`` and ``final_info``) or ``DISABLED`` (``reset(options={"reset_mask":
         mask})`` resets the chosen robots; stepping an ended one raises ``ResetNeeded``).
+    num_threads : int, optional
+        Threads that step the robots (default 1): each steps a group of whole blocks of 8
+        robots (:func:`~uwsnake.envs.kernel.step_rows_threaded`), on numba's thread pool (at
+        most ``NUMBA_NUM_THREADS``, the machine's cores by default). The numbers are the same
+        for any value. Each step waits for its slowest thread: more threads pay only on cores
+        that nothing else uses (docs/performance.md, "The vector env").
     **kwargs
         The arguments of :class:`~uwsnake.envs.swim.SwimEnv` (validated by it), except
         ``render_mode`` (no rendering; render a single env) and ``compiled`` (always).
@@ -69,9 +78,16 @@ class SwimVectorEnv(VectorEnv):
         *,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        num_threads: int = 1,
         **kwargs: Any,
     ) -> None:
         self.num_envs = check_integer("num_envs", num_envs, minimum=1)
+        self.num_threads = check_integer("num_threads", num_threads, minimum=1)
+        if self.num_threads > numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(
+                f"num_threads={num_threads} is out of range; valid: 1 to numba's "
+                f"{numba.config.NUMBA_NUM_THREADS} threads (NUMBA_NUM_THREADS)"
+            )
         if max_episode_steps is not None:
             check_integer("max_episode_steps", max_episode_steps, minimum=1)
         self.max_episode_steps = max_episode_steps
@@ -88,18 +104,25 @@ class SwimVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.single_action_space = self.prototype.action_space
         self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._action_shape = (self.num_envs, *self.prototype.action_space.shape)  # Box's
         self.single_observation_space = self.prototype.observation_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._batch = self.prototype.new_batch(self.num_envs)
+        self._batch.threads = self.num_threads
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._ended = np.zeros(self.num_envs, dtype=bool)
         self._started = False
         path = self.prototype.reward_type == "path"
-        self._step_keys = _STEP_FACTS + (_PATH_FACTS if path else ())
+        keys = _STEP_FACTS + (_PATH_FACTS if path else ())
+        self._step_rows = tuple((key, FACTS.index(key)) for key in keys)
+        self._everyone = np.ones(self.num_envs, dtype=bool)  # never handed out (infos copy)
 
     def reset(
-        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every robot, or those of ``options["reset_mask"]``.
 
@@ -118,10 +141,15 @@ class SwimVectorEnv(VectorEnv):
             The :class:`~uwsnake.envs.SwimEnv` reset ``info`` entries as arrays of shape
             (N,), each with its ``_``-prefixed mask of the robots reset.
         """
-        if seed is None or isinstance(seed, Integral):
-            seed = [None if seed is None else seed + i for i in range(self.num_envs)]
-        if len(seed) != self.num_envs:
-            raise ValueError(f"seed={seed!r}: give {self.num_envs} seeds, one per robot")
+        seeds: Sequence[int | None]
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, int | Integral):  # int: Integral at run time, spelt for mypy
+            seeds = [seed + i for i in range(self.num_envs)]
+        else:
+            seeds = seed
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed={seeds!r}: give {self.num_envs} seeds, one per robot")
         rows = np.ones(self.num_envs, dtype=bool)
         if options is not None and "reset_mask" in options:
             rows = np.asarray(options["reset_mask"])
@@ -130,7 +158,7 @@ class SwimVectorEnv(VectorEnv):
                     f"reset_mask={rows!r}; valid: a bool array of shape ({self.num_envs},) "
                     "with at least one True"
                 )
-        self._reset_rows(rows, seed)
+        self._reset_rows(rows, seeds)
         self._started = True
         return self._batch.obs.copy(), self._infos(rows, np.zeros_like(rows))
 
@@ -161,32 +189,54 @@ class SwimVectorEnv(VectorEnv):
         """
         if not self._started:
             raise gymnasium.error.ResetNeeded("no episode has started: call reset() first")
-        actions = checked_actions(actions, self.action_space.shape)
+        actions = checked_actions(actions, self._action_shape)
         mode = self.autoreset_mode
-        stepping = np.ones(self.num_envs, dtype=bool)
-        if mode == AutoresetMode.NEXT_STEP and self._ended.any():
-            stepping = ~self._ended
-            self._reset_rows(self._ended, [None] * self.num_envs)
-        elif mode == AutoresetMode.DISABLED and self._ended.any():
+        ended = self._ended
+        everyone = not np.count_nonzero(ended)  # every robot steps (the common case)
+        stepping = self._everyone
+        if not everyone and mode == AutoresetMode.NEXT_STEP:
+            stepping = ~ended
+            self._reset_rows(ended, [None] * self.num_envs)
+        elif not everyone and mode == AutoresetMode.DISABLED:
             raise gymnasium.error.ResetNeeded(
-                f"robots {np.flatnonzero(self._ended).tolist()} ended their episodes: reset "
+                f"robots {np.flatnonzero(ended).tolist()} ended their episodes: reset "
                 "them with reset(options={'reset_mask': mask}) before step()"
             )
+        everyone = everyone or mode == AutoresetMode.SAME_STEP
         self._batch.step(actions, stepping)
-        self._steps += stepping
         facts = self._batch.facts
-        rewards = np.where(stepping, facts[:, FACT_REWARD], 0.0)
-        terminated = stepping & ((facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0))
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        if self.max_episode_steps is not None:
+        if everyone:
+            self._steps += 1
+            rewards = facts[:, FACT_REWARD].copy()
+            terminated = (facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0)
+        else:
+            self._steps += stepping
+            rewards = np.where(stepping, facts[:, FACT_REWARD], 0.0)
+            terminated = stepping & ((facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0))
+        if self.max_episode_steps is None:
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        elif everyone:
+            truncated = self._steps >= self.max_episode_steps
+        else:
             truncated = stepping & (self._steps >= self.max_episode_steps)
         self._ended = terminated | truncated
-        if mode == AutoresetMode.SAME_STEP and self._ended.any():
+        if mode == AutoresetMode.SAME_STEP and np.count_nonzero(self._ended):
             return self._same_step_reset(rewards, terminated, truncated)
-        infos = self._infos(np.ones_like(stepping), stepping)
+        infos = self._infos(self._everyone, stepping)
         return self._batch.obs.copy(), rewards, terminated, truncated, infos
 
-    def _same_step_reset(self, rewards, terminated, truncated):
+    def _same_step_reset(
+        self,
+        rewards: NDArray[np.float64],
+        terminated: NDArray[np.bool_],
+        truncated: NDArray[np.bool_],
+    ) -> tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, Any],
+    ]:
         """SAME_STEP: the ended robots' final observation and info, then their reset."""
         ended = self._ended.copy()
         final_obs = np.full(self.num_envs, None, dtype=object)
@@ -203,17 +253,18 @@ class SwimVectorEnv(VectorEnv):
         infos.update(self._infos(np.ones_like(ended), ~ended))
         return self._batch.obs.copy(), rewards, terminated, truncated, infos
 
-    def _reset_rows(self, rows: np.ndarray, seeds: list[int | None]) -> None:
+    def _reset_rows(self, rows: NDArray[np.bool_], seeds: Sequence[int | None]) -> None:
         """New episodes for the robots ``rows`` (bool mask), from their own generators."""
         indices = np.flatnonzero(rows)
         if indices.size == 0:
             return
         states = []
-        for i in indices:
-            if seeds[i] is not None or self._rngs[i] is None:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        for i in indices.tolist():
+            rng = self._rngs[i]
+            if seeds[i] is not None or rng is None:
+                rng = self._rngs[i] = seeding.np_random(seeds[i])[0]
             n = self.prototype.model.n_links
-            states.append(initial_state(self._rngs[i], n, scale=self.prototype.reset_noise_scale))
+            states.append(initial_state(rng, n, scale=self.prototype.reset_noise_scale))
         self._batch.reset_rows(indices, np.array(states))
         self._steps[indices] = 0
         self._ended[indices] = False
@@ -225,24 +276,31 @@ class SwimVectorEnv(VectorEnv):
         """
         batch, infos = self._batch, {}
         block = batch.facts.T.copy()  # one row per entry of FACTS
-        if described.any():
+        described_count = np.count_nonzero(described)
+        if described_count:
             mask = described.copy()
-            if not mask.all():
+            if described_count < self.num_envs:
                 block[:, ~mask] = 0.0
+                time = self._steps * self.prototype.sample_time * mask
+            else:
+                time = self._steps * self.prototype.sample_time  # times 1: the same values
             state = dict(zip(FACTS[:STATE_FACTS], block[:STATE_FACTS], strict=True))
-            state["time"] = self._steps * self.prototype.sample_time * mask
+            state["time"] = time
             state["diverged"] = block[FACT_DIVERGED] != 0.0
             infos.update(_masked(state, mask))
-        if not stepped.any():
+        stepped_count = np.count_nonzero(stepped)
+        if not stepped_count:
             return infos
         mask = stepped.copy()
-        if not mask.all():  # the rows not stepped were reset: no step entries, not diverged
+        partial = stepped_count < self.num_envs
+        if partial:  # the rows not stepped were reset: no step entries, not diverged
             block[STATE_FACTS:, ~mask] = 0.0
-        step = {key: block[FACTS.index(key)] for key in self._step_keys}
+        step = {key: block[index] for key, index in self._step_rows}
         step["joint_limit_exceeded"] = block[FACT_FOLDED] != 0.0
-        step["torque"] = batch.torque * mask[:, None]
+        # all rows stepped: copies, the values the mask's product (times 1) would give
+        step["torque"] = batch.torque * mask[:, None] if partial else batch.torque.copy()
         if batch.gait:
-            step["gait"] = batch.physical * mask[:, None]
+            step["gait"] = batch.physical * mask[:, None] if partial else batch.physical.copy()
         infos.update(_masked(step, mask))
         return infos
 
