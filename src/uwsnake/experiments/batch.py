@@ -33,7 +33,11 @@ KEPT_DESIGNS = 8
 
 
 def run_scenarios(
-    scenarios: list[Scenario], *, post_process: bool = True, designs: dict | None = None
+    scenarios: list[Scenario],
+    *,
+    post_process: bool = True,
+    designs: dict | None = None,
+    signals: bool = True,
 ) -> list[Result | SimulationDiverged]:
     """Run ``scenarios``, batched where the planner can (module docstring).
 
@@ -48,6 +52,9 @@ def run_scenarios(
         that work with False.
     designs : dict, optional
         Designs kept between calls (:func:`setups`).
+    signals : bool
+        Record the logged signals (:func:`uwsnake.sim.run_many`); False, for a caller that
+        reads only the states, torques and references, needs ``post_process=False``.
 
     Returns
     -------
@@ -58,7 +65,8 @@ def run_scenarios(
         :attr:`LinearForm.logged` signals, not the controller's internal ones.
     """
     built = setups(scenarios, designs)
-    outcomes = run_many([setup.simulation for setup in built], derived=post_process)
+    simulations = [setup.simulation for setup in built]
+    outcomes = run_many(simulations, derived=post_process, signals=signals)
     if not post_process:
         return outcomes
     finished: list[Result | SimulationDiverged] = []

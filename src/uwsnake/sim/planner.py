@@ -129,12 +129,15 @@ def run_simulation(
 
 
 def run_many(
-    simulations: Sequence[Simulation], *, derived: bool = True
+    simulations: Sequence[Simulation], *, derived: bool = True, signals: bool = True
 ) -> list[Result | SimulationDiverged]:
     """Run ``simulations``: compiled in batches where they allow it, the rest one by one.
 
     ``derived=False`` leaves out the signals a disturbance derives from the whole run (the
-    paper cases' true uncertainty ``sigma_true``), for a caller that does not read them.
+    paper cases' true uncertainty ``sigma_true``), ``signals=False`` every logged signal of a
+    compiled batch (the controller's and the disturbance's), for a caller that does not read
+    them: a compiled batch then computes and records only the states, torques and
+    references (the same bits).
 
     Parameters
     ----------
@@ -142,6 +145,9 @@ def run_many(
         The runs.
     derived : bool
         Keyword-only. Add the disturbance's whole-run signals.
+    signals : bool
+        Keyword-only. Record the logged signals of the compiled batches (the Python loop
+        always records them); False needs ``derived=False``.
 
     Returns
     -------
@@ -149,6 +155,8 @@ def run_many(
         Per simulation, in order, its :class:`Result` or the :class:`SimulationDiverged`
         carrying the partial result.
     """
+    if derived and not signals:
+        raise ValueError("derived=True needs signals=True (derived from the logged signals)")
     outcomes: list[Result | SimulationDiverged | None] = [None] * len(simulations)
     batches: list[list[int]] = []
     with one_blas_thread():
@@ -166,7 +174,9 @@ def run_many(
             else:
                 batches.append([i])
         for members in batches:
-            batch = _run_compiled([simulations[i] for i in members], derived=derived)
+            batch = _run_compiled(
+                [simulations[i] for i in members], derived=derived, signals=signals
+            )
             for i, outcome in zip(members, batch, strict=True):
                 outcomes[i] = outcome
     return cast(list[Result | SimulationDiverged], outcomes)  # every index filled
@@ -232,15 +242,19 @@ def _run_compiled(
     progress: bool = False,
     stores: list[RowStore] | None = None,
     derived: bool = True,
+    signals: bool = True,
 ) -> list[Result | SimulationDiverged]:
     """One compiled batch of simulations that share a batch key, recorded into ``stores``.
 
     The reference and the disturbances are tabulated one chunk of rows at a time (their
     draws in the order of successive samples), so a run recorded on disk holds one chunk.
+    Without ``signals`` the loop computes the torque rows of ``[u; s] = C z + D v`` only.
     """
     first = simulations[0]
     form = cast(LinearForm, first.linear_form)  # compiled_obstacles: a linear controller
     k, rows = first.model.n_links - 1, first.n_samples + 1
+    if not signals:  # u = C[:k] z + D[:k] v: each row's sum is the same without the others
+        form = form._replace(C=form.C[:k], D=form.D[:k], logged={})
     stores = stores or [MemoryStore(rows) for _ in simulations]
     # a batch shares "has a disturbance" (_same_batch); each one can tabulate
     disturbances: list[Any] = [s.disturbance for s in simulations if s.disturbance is not None]
@@ -259,7 +273,8 @@ def _run_compiled(
             drawn = [d.tabulate(time) for d in disturbances]
             torque = np.stack([torque for torque, _, _ in drawn])
             rate = np.stack([rate for _, rate, _ in drawn])
-            drawn_signals[:] = [signals for _, _, signals in drawn]  # after the controller's
+            if signals:  # after the controller's
+                drawn_signals[:] = [logged for _, _, logged in drawn]
         return form.reference_vector(table), torque, rate
 
     def sink(start: int, states: np.ndarray, outputs: np.ndarray) -> None:

@@ -179,8 +179,10 @@ class MemoryStore:
             The rows.
         """
         array = self._arrays.get(name)
-        if array is None:
-            array = self._arrays[name] = np.full((self.rows, *np.shape(values)[1:]), np.nan)
+        if array is None:  # NaN where nothing is written (not filled twice: a run is large)
+            array = self._arrays[name] = np.empty((self.rows, *np.shape(values)[1:]))
+            array[:start] = np.nan
+            array[start + len(values) :] = np.nan
         array[start : start + len(values)] = values
 
     def finish(self, rows: int) -> dict[str, np.ndarray]:

@@ -76,9 +76,12 @@ def _task(task: tuple) -> list[dict]:
         ]
     else:
         samples = [scenario.with_values(v) for v in design[0]]
-    # the metrics read no derived signal: no post-processing unless the extra columns do
+    # the metrics read the states, torques and references only: no post-processing and no
+    # logged signal unless the extra columns read them
     derived = columns is not None and columns.post_process
-    outcomes = run_scenarios(samples, post_process=derived, designs=_DESIGNS)
+    outcomes = run_scenarios(
+        samples, post_process=derived, designs=_DESIGNS, signals=columns is not None
+    )
     if distribution is not None:
         return [
             _row(index, sample, outcome_metrics(sample, outcome))
