@@ -219,6 +219,7 @@ def run_parallel(
     on_result: Callable[[int, object], None] | None = None,
     connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
     usage: Usage | None = None,
+    prepare: Callable[[], object] | None = None,
 ) -> list:
     """Return ``[function(task) for task in tasks]``, computed in parallel.
 
@@ -243,6 +244,11 @@ def run_parallel(
     usage : Usage, optional
         Filled in with the CPU time of the tasks in every process, the number of
         processes and how they were started.
+    prepare : callable, optional
+        ``prepare()``, called once in this process just before local workers are forked
+        (not when the tasks run here, on a cluster or in workers that are not forked): what
+        every worker would otherwise do once itself (import, load compiled code, fill a
+        cache), done once, the forked workers inheriting it.
 
     Returns
     -------
@@ -293,12 +299,22 @@ def run_parallel(
             for position, task in enumerate(tasks):
                 finished(position, _timed(function, task))
         return values
-    _run_pool(function, tasks, workers, finished, usage)
+    _run_pool(function, tasks, workers, finished, usage, prepare)
     return values
 
 
-def _run_pool(function, tasks, workers, finished, usage: Usage) -> None:
+def _run_pool(
+    function: Callable,
+    tasks: list,
+    workers: int,
+    finished: Callable[[int, tuple[object, float]], None],
+    usage: Usage,
+    prepare: Callable[[], object] | None,
+) -> None:
     context = _context(function)
+    if prepare is not None and context.get_start_method() == "fork":
+        prepare()
+        context = _context(function)  # forked only if prepare left no thread running
     usage.workers, usage.start_method = workers, context.get_start_method()
     parent = None if usage.start_method == "forkserver" else os.getpid()
     pool = concurrent.futures.ProcessPoolExecutor(

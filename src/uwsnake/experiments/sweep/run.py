@@ -10,7 +10,7 @@ from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
-from uwsnake.experiments.batch import run_scenarios
+from uwsnake.experiments.batch import run_scenarios, setups
 from uwsnake.experiments.parallel import (
     DEFAULT_CONNECT_TIMEOUT,
     SchedulerError,
@@ -35,6 +35,7 @@ from uwsnake.experiments.sweep.statistics import summarise_samples
 from uwsnake.experiments.sweep.writers import write_sweep
 from uwsnake.io import ensure_directory
 from uwsnake.io.journal import Journal, JournalMismatch
+from uwsnake.sim import run_many
 from uwsnake.validation import check_integer
 
 __all__ = [
@@ -70,12 +71,7 @@ def _task(task: tuple) -> list[dict]:
     """
     scenario, distribution, seed, indices, *design = task
     columns = design[1] if design else None
-    if distribution is not None:
-        samples = [
-            sample_scenario(scenario, draw_sample(distribution, seed, index=i)) for i in indices
-        ]
-    else:
-        samples = [scenario.with_values(v) for v in design[0]]
+    samples = _samples(task)
     # the metrics read the states, torques and references only: no post-processing and no
     # logged signal unless the extra columns read them
     derived = columns is not None and columns.post_process
@@ -94,6 +90,38 @@ def _task(task: tuple) -> list[dict]:
             indices, samples, outcomes, design[0], strict=True
         )
     ]
+
+
+def _samples(task: tuple) -> list[Scenario]:
+    """The scenarios of the samples of ``task`` (:func:`_task`)."""
+    scenario, distribution, seed, indices, *design = task
+    if distribution is not None:
+        return [
+            sample_scenario(scenario, draw_sample(distribution, seed, index=i)) for i in indices
+        ]
+    return [scenario.with_values(v) for v in design[0]]
+
+
+def _prepare_workers(task: tuple) -> None:
+    """Before the workers fork, what each would otherwise do in its first task (about 0.3 s).
+
+    The design of ``task``'s samples (kept in :data:`_DESIGNS`, which the forked workers
+    inherit) and numba's start-up: its typing and target contexts and the compiled loop
+    loaded from the cache, by running two of the samples over one sample period. Done once
+    here instead of once in every worker; a task's results do not depend on it.
+    """
+    short = []
+    for setup in setups(_samples(task)[:2], _DESIGNS):
+        simulation = setup.simulation
+        disturbance = simulation.disturbance
+        short.append(
+            dataclasses.replace(
+                simulation,
+                duration=simulation.sample_time,
+                disturbance=None if disturbance is None else disturbance.fresh(),
+            )
+        )
+    run_many(short, derived=False, signals=False)
 
 
 def key_columns(key: str, value: object) -> dict:
@@ -392,6 +420,7 @@ def run_sweep(
                     on_result=finished,
                     connect_timeout=connect_timeout,
                     usage=usage,
+                    prepare=(lambda: _prepare_workers(tasks[0])) if tasks else None,
                 )
             except SchedulerError:
                 raise
