@@ -94,7 +94,7 @@ def sweep(workers: int) -> dict:
 def stages(batch: int = DEFAULT_BATCH_SIZE, repeats: int = 3) -> dict:
     """Milliseconds per sample of each stage of one worker's task (best of ``repeats``).
 
-    As in a worker: the design kept from an earlier task, no derived signals.
+    As in a worker: the design kept from an earlier task, no derived or logged signals.
     """
     base, distribution = _scenario(), Distribution()
     figures, state, kept = {}, {}, {}
@@ -104,7 +104,7 @@ def stages(batch: int = DEFAULT_BATCH_SIZE, repeats: int = 3) -> dict:
         ],
         "setup": lambda: setups(state["draw"], kept),
         "simulate": lambda: run_many(
-            [setup.simulation for setup in state["setup"]], derived=False
+            [setup.simulation for setup in state["setup"]], derived=False, signals=False
         ),
         "metrics": lambda: [  # on the runs as simulated: a sweep needs no post-processing
             outcome_metrics(s, o) for s, o in zip(state["draw"], state["simulate"], strict=True)

@@ -66,7 +66,8 @@ def command(args: argparse.Namespace) -> int:
         )
     from tqdm import tqdm
 
-    bars = []  # made at the first sample: its monitor thread would keep workers from forking
+    # made at the first sample: its monitor thread would keep workers from forking
+    bars: list[tqdm] = []
 
     def progress(row: dict, done: int, total: int) -> None:
         if not bars:

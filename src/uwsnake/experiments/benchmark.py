@@ -39,7 +39,6 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import cast
 
 import numpy as np
 
@@ -329,7 +328,7 @@ def run_benchmark(
         tasks,
         workers=workers,
         scheduler=scheduler,
-        on_result=None if progress is None else (lambda _position, row: progress(cast(dict, row))),
+        on_result=None if progress is None else (lambda _position, row: progress(row)),
         connect_timeout=connect_timeout,
     )
 

@@ -32,6 +32,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 from uwsnake.blas import find_thread_pools, one_blas_thread, one_thread_from_now_on
 from uwsnake.experiments.dask_client import SchedulerError
@@ -57,6 +58,8 @@ PARENT_POLL = 0.5
 #: Seconds to wait for terminated workers to exit.
 STOP_TIMEOUT = 5.0
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+_T = TypeVar("_T")
 
 
 def check_connect_timeout(seconds: float) -> float:
@@ -174,14 +177,14 @@ def _stop(pool: concurrent.futures.ProcessPoolExecutor) -> None:
         process.join(max(0.0, deadline - time.monotonic()))
 
 
-def _timed(function: Callable, task: object) -> tuple[object, float]:
+def _timed(function: Callable[[Any], _T], task: object) -> tuple[_T, float]:
     """``(function(task), CPU seconds it took in this process)``."""
     start = time.process_time()
     value = function(task)
     return value, time.process_time() - start
 
 
-def _in_worker(function: Callable, task: object) -> tuple[object, float]:
+def _in_worker(function: Callable[[Any], _T], task: object) -> tuple[_T, float]:
     one_thread_from_now_on()  # once per process
     return _timed(function, task)
 
@@ -211,16 +214,16 @@ class Usage:
 
 
 def run_parallel(
-    function: Callable,
-    tasks: Sequence,
+    function: Callable[[Any], _T],
+    tasks: Sequence[Any],
     *,
     workers: int | None = None,
     scheduler: str | None = None,
-    on_result: Callable[[int, object], None] | None = None,
+    on_result: Callable[[int, _T], None] | None = None,
     connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
     usage: Usage | None = None,
     prepare: Callable[[], object] | None = None,
-) -> list:
+) -> list[_T]:
     """Return ``[function(task) for task in tasks]``, computed in parallel.
 
     Parameters
@@ -273,10 +276,10 @@ def run_parallel(
     until the last task has finished.
     """
     tasks = list(tasks)
-    values: list = [None] * len(tasks)
+    values: list[Any] = [None] * len(tasks)
     usage = Usage() if usage is None else usage
 
-    def finished(position: int, timed: tuple[object, float]) -> None:
+    def finished(position: int, timed: tuple[_T, float]) -> None:
         value, cpu = timed
         values[position] = value
         usage.task_cpu_s += cpu
@@ -307,7 +310,7 @@ def _run_pool(
     function: Callable,
     tasks: list,
     workers: int,
-    finished: Callable[[int, tuple[object, float]], None],
+    finished: Callable[[int, tuple[Any, float]], None],
     usage: Usage,
     prepare: Callable[[], object] | None,
 ) -> None:

@@ -10,18 +10,26 @@ through :func:`~uwsnake.sim.compiled_loop.run_chunks`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.compiled import N_COEF
 from uwsnake.models.full import FullModel
+from uwsnake.references.gaits import Reference
 from uwsnake.sim.actuators import Actuators
 from uwsnake.sim.compiled_loop import run_chunks
 from uwsnake.sim.simulation import ADAPTIVE_ATOL, ADAPTIVE_RTOL
 from uwsnake.validation import check_integer, check_real, check_sample_count
 
 __all__ = ["BatchResult", "run_linear_form", "simulate_batch"]
+
+
+class _Tabulable(Protocol):
+    """A reference generator that tabulates (a gait): ``tabulate(times) -> Reference``."""
+
+    def tabulate(self, times: np.ndarray) -> Reference: ...  # noqa: D102
 
 
 @dataclass(frozen=True)
@@ -58,7 +66,7 @@ class BatchResult:
 def simulate_batch(
     model: FullModel,
     controller: Controller,
-    reference,
+    reference: _Tabulable,
     *,
     duration: float,
     x0: np.ndarray,
@@ -140,7 +148,7 @@ def simulate_batch(
 def run_linear_form(
     model: FullModel,
     form: LinearForm,
-    reference,
+    reference: _Tabulable,
     *,
     sample_time: float,
     duration: float,
@@ -156,7 +164,7 @@ def run_linear_form(
     actuators: Actuators | None = None,
     max_rate: float = 1e3,
     name: str = "controller",
-    table=None,
+    table: Reference | None = None,
     progress: bool = False,
 ) -> BatchResult:
     """:func:`simulate_batch` for a controller given by its linear form ``form``.
@@ -246,7 +254,7 @@ def run_linear_form(
     torque_d = np.ascontiguousarray(torque_d, dtype=float)
     rate_d = np.ascontiguousarray(rate_d, dtype=float)
 
-    def inputs(start: int, stop: int):
+    def inputs(start: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if torque_d.shape[1] == 0:
             return w[start:stop], torque_d, rate_d
         return w[start:stop], torque_d[:, start:stop], rate_d[:, start:stop]

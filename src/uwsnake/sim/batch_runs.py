@@ -16,7 +16,7 @@ _MOVED = ("BatchResult", "run_linear_form", "simulate_batch")
 __all__ = list(_MOVED)
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     """The moved name ``name``, with a DeprecationWarning."""
     if name not in _MOVED:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

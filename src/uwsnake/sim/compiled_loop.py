@@ -11,7 +11,7 @@ tests check both against the same specification.
 
 from __future__ import annotations
 
-import warnings
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,7 +29,17 @@ from uwsnake.models.compiled import (
 )
 from uwsnake.models.full import FullModel
 from uwsnake.progress import progress_bar
-from uwsnake.sim.actuators import actuator_stage
+from uwsnake.sim._controller_maps import (
+    BLOCK_ROWS,
+    SPAN_GAP,
+    Blocks,
+    FloatArray,
+    IntArray,
+    affine_into,
+    block_rows,
+    sparse_rows,
+)
+from uwsnake.sim.actuators import ActuatorState, actuator_stage
 from uwsnake.sim.recorder import spans
 from uwsnake.sim.simulation import ADAPTIVE_ATOL, ADAPTIVE_RTOL
 
@@ -43,173 +53,44 @@ __all__ = [
     "sparse_rows",
 ]
 
-IntArray = NDArray[np.int64]
-FloatArray = NDArray[np.float64]
-
-
-#: Rows of a controller map taken together (:func:`block_rows`): eight sums advance at once.
-BLOCK_ROWS = 8
-#: All-zero columns of a row block kept inside a dense span rather than splitting it.
-SPAN_GAP = 4
-
-
-def block_rows(matrix: np.ndarray, other: np.ndarray) -> tuple[IntArray, IntArray, FloatArray]:
-    """``[M N]`` as dense blocks: :data:`BLOCK_ROWS` rows at a time, over their nonzero columns.
-
-    Each block of rows keeps the spans of columns where any of its rows is nonzero (spans
-    closer than :data:`SPAN_GAP` zero columns merged), their coefficients stored densely,
-    column by column (zeros included): the L1 controller's ``[A B]`` is 61 % nonzero, and a
-    dense span costs less than a sparse row's index per coefficient. For :func:`_affine_into`.
-
-    Parameters
-    ----------
-    matrix : ndarray, shape (p, q)
-        ``M``, e.g. a controller's ``A`` or ``C``.
-    other : ndarray, shape (p, m)
-        ``N``, placed to the right of ``M``.
-
-    Returns
-    -------
-    spans : ndarray of int64, shape (S, 3)
-        Per span ``(first column, end column, offset)``: the coefficient of row ``r`` of the
-        block (``r < BLOCK_ROWS``) in column ``c`` is ``values[offset + (c - first) *
-        BLOCK_ROWS + r]``.
-    block_starts : ndarray of int64, shape (ceil(p / BLOCK_ROWS) + 1,)
-        Block ``g``'s spans are ``block_starts[g]..block_starts[g + 1] - 1``, in column order.
-    values : ndarray of float
-        The coefficients of the spans (rows past ``p`` in the last block are zeros).
-    """
-    both = np.hstack([matrix, other]).astype(float)
-    blocks = -(-both.shape[0] // BLOCK_ROWS)
-    padded = np.zeros((blocks * BLOCK_ROWS, both.shape[1]))
-    padded[: both.shape[0]] = both
-    spans: list[tuple[int, int, int]] = []
-    starts, parts, offset = [0], [], 0
-    for g in range(blocks):
-        block = padded[g * BLOCK_ROWS : (g + 1) * BLOCK_ROWS]
-        columns = np.flatnonzero(np.any(block != 0.0, axis=0))
-        if len(columns):
-            breaks = np.flatnonzero(np.diff(columns) > SPAN_GAP + 1)
-            firsts = np.concatenate([columns[:1], columns[breaks + 1]])
-            ends = np.concatenate([columns[breaks], columns[-1:]]) + 1
-            for first, end in zip(firsts.tolist(), ends.tolist(), strict=True):
-                spans.append((first, end, offset))
-                parts.append(block[:, first:end].T.ravel())
-                offset += (end - first) * BLOCK_ROWS
-        starts.append(len(spans))
-    return (
-        np.array(spans, dtype=np.int64).reshape(-1, 3),
-        np.array(starts, dtype=np.int64),
-        np.concatenate(parts) if parts else np.zeros(0),
-    )
-
-
-def sparse_rows(matrix: np.ndarray, other: np.ndarray) -> tuple[IntArray, IntArray, FloatArray]:
-    """``[M N]`` in compressed sparse rows: ``(row_starts, columns, values)`` (deprecated).
-
-    The compiled loop takes :func:`block_rows` now; this form is kept for one release.
-
-    Parameters
-    ----------
-    matrix : ndarray, shape (p, q)
-        ``M``, e.g. a controller's ``A`` or ``C``.
-    other : ndarray, shape (p, m)
-        ``N``, placed to the right of ``M``.
-
-    Returns
-    -------
-    row_starts : ndarray of int64, shape (p + 1,)
-        Row i's nonzeros are ``row_starts[i]..row_starts[i + 1] - 1``.
-    columns : ndarray of int64
-        The column of each nonzero, in row-major order.
-    values : ndarray of float
-        The nonzeros of ``[M N]``, in the same order.
-    """
-    warnings.warn(
-        "sparse_rows is deprecated: the compiled loop takes block_rows", DeprecationWarning, 2
-    )
-    both = np.hstack([matrix, other])
-    rows, columns = np.nonzero(both)
-    starts = np.searchsorted(rows, np.arange(both.shape[0] + 1))
-    values = np.ascontiguousarray(both[rows, columns], dtype=float)
-    return starts.astype(np.int64), columns.astype(np.int64), values
-
-
-@njit(cache=True)
-def _affine_into(out, zv, acc, spans, block_starts, values):
-    """``out = [M N] [z; v]`` for every run: ``out`` (p, B), ``zv`` (q + m, B), one run a column.
-
-    Over the dense blocks of :func:`block_rows`, in column order: each run's sum for a row
-    runs over the columns in order from 0.0, as the sparse and the dense products do, the
-    zeros of a span adding exact zeros (a sum that starts at +0.0 is never -0.0, and x + 0.0
-    is x), so the result is the sparse product's bit for bit for finite ``[z; v]``. A block's
-    :data:`BLOCK_ROWS` sums advance together, in ``acc`` (BLOCK_ROWS, B); the B runs' sums
-    too, one coefficient at a time (the processor adds them in its vector lanes).
-    """
-    n_rows, n_runs = out.shape
-    for g in range(block_starts.shape[0] - 1):
-        first_row = g * BLOCK_ROWS
-        rows = min(BLOCK_ROWS, n_rows - first_row)
-        if n_runs == 1:  # one run: the block's sums are independent chains
-            for r in range(BLOCK_ROWS):
-                acc[r, 0] = 0.0
-            for s in range(block_starts[g], block_starts[g + 1]):
-                first, end, offset = spans[s, 0], spans[s, 1], spans[s, 2]
-                for c in range(first, end):
-                    base = offset + (c - first) * BLOCK_ROWS
-                    z = zv[c, 0]
-                    for r in range(BLOCK_ROWS):
-                        acc[r, 0] += values[base + r] * z
-            for r in range(rows):
-                out[first_row + r, 0] = acc[r, 0]
-            continue
-        acc[:] = 0.0
-        for s in range(block_starts[g], block_starts[g + 1]):
-            first, end, offset = spans[s, 0], spans[s, 1], spans[s, 2]
-            for c in range(first, end):
-                base = offset + (c - first) * BLOCK_ROWS
-                for r in range(BLOCK_ROWS):
-                    value = values[base + r]
-                    for j in range(n_runs):
-                        acc[r, j] += value * zv[c, j]
-        for r in range(rows):
-            for j in range(n_runs):
-                out[first_row + r, j] = acc[r, j]
+BoolArray = NDArray[np.bool_]
+#: The lane-layout buffers ``(x, u, w, coef)`` of :func:`_integrate_lanes`.
+Lanes = tuple[FloatArray, FloatArray, FloatArray, FloatArray]
 
 
 @njit(cache=True)
 def _run_batch(
-    x_now,
-    z_now,
-    previous,
-    queue,
-    h_now,
-    start,
-    stop,
-    base,
-    last_row,
-    coefs,
-    geometry,
-    w,
-    state_pattern,
-    output_pattern,
-    torque_d,
-    rate_d,
-    sample_time,
-    substeps,
-    adaptive,
-    rtol,
-    atol,
-    limit,
-    rate_step,
-    efficiency,
-    max_rate,
-    lanes,
-    states,
-    outputs,
-    diverged,
-    stiff,
-):
+    x_now: FloatArray,
+    z_now: FloatArray,
+    previous: FloatArray,
+    queue: FloatArray,
+    h_now: FloatArray,
+    start: int,
+    stop: int,
+    base: int,
+    last_row: int,
+    coefs: FloatArray,
+    geometry: FloatArray,
+    w: FloatArray,
+    state_pattern: Blocks,
+    output_pattern: Blocks,
+    torque_d: FloatArray,
+    rate_d: FloatArray,
+    sample_time: float,
+    substeps: int,
+    adaptive: bool,
+    rtol: float,
+    atol: float,
+    limit: FloatArray,
+    rate_step: FloatArray,
+    efficiency: FloatArray,
+    max_rate: float,
+    lanes: Lanes | None,
+    states: FloatArray,
+    outputs: FloatArray,
+    diverged: IntArray,
+    stiff: BoolArray,
+) -> None:
     """Rows ``start..stop - 1`` of the sampled-data loop of :class:`~uwsnake.sim.Simulation`.
 
     ``x_now``, ``z_now`` (controller state), ``previous`` and ``queue`` (actuator memory) and
@@ -220,8 +101,8 @@ def _run_batch(
     Dormand-Prince 5(4) to ``rtol``, ``atol`` (``adaptive``) or ``substeps`` RK4 steps;
     ``diverged[j] >= 0`` marks a run that diverged (it is skipped). ``outputs`` rows are
     ``[u; s]``: the recorded torque and the logged signals. The runs advance together, a
-    sample at a time, so the controller's products serve all of them at once
-    (:func:`_affine_into`), and their plants in vector lanes when ``lanes`` holds the lane
+    sample at a time, so the controller's products (dense blocks, ``affine_into``) serve
+    all of them at once, and their plants in vector lanes when ``lanes`` holds the lane
     buffers of :func:`_integrate_lanes` (None: one run at a time); each run's arithmetic is
     that of a run alone.
     """
@@ -255,7 +136,7 @@ def _run_batch(
                 zv[q + k + i, j] = x[n + 2 + i] - x[n + 3 + i]
             for i in range(w.shape[1]):
                 zv[q + 2 * k + i, j] = w[r - base, i]
-        _affine_into(y, zv, acc, *output_pattern)  # 3. [u; s] = C z + D v
+        affine_into(y, zv, acc, *output_pattern)  # 3. [u; s] = C z + D v
         for j in range(n_batch):
             if diverged[j] >= 0:
                 continue
@@ -282,7 +163,7 @@ def _run_batch(
                 outputs[j, r - base, i] = y[i, j]
         if r == last_row:
             break
-        _affine_into(z_next, zv, acc, *state_pattern)  # z+ = A z + B v
+        affine_into(z_next, zv, acc, *state_pattern)  # z+ = A z + B v
         for j in range(n_batch):
             if diverged[j] >= 0:
                 continue
@@ -328,9 +209,21 @@ def _run_batch(
 
 @njit(cache=True)
 def _integrate_lanes(
-    x_now, delivered, rate_d, row, h_now, lanes, diverged, stiff, sample_time, substeps,
-    adaptive, rtol, atol, geometry,
-):  # fmt: skip
+    x_now: FloatArray,
+    delivered: FloatArray,
+    rate_d: FloatArray,
+    row: int,
+    h_now: FloatArray,
+    lanes: Lanes,
+    diverged: IntArray,
+    stiff: BoolArray,
+    sample_time: float,
+    substeps: int,
+    adaptive: bool,
+    rtol: float,
+    atol: float,
+    geometry: FloatArray,
+) -> None:
     """Step 7 of :func:`_run_batch` for every run that has not diverged, in vector lanes.
 
     ``lanes = (x, u, w, coef)`` holds the lane-layout buffers (``coef`` (N_COEF, B) filled
@@ -391,14 +284,14 @@ def run_chunks(
     model: FullModel,
     form: LinearForm,
     *,
-    stage,
+    stage: ActuatorState,
     x0: np.ndarray,
     coefficients: np.ndarray,
     t0: float,
     rows: int,
     sample_time: float,
-    inputs,
-    sink,
+    inputs: Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    sink: Callable[[int, np.ndarray, np.ndarray], None],
     integrator: str = "adaptive",
     substeps: int = 1,
     rtol: float = ADAPTIVE_RTOL,
@@ -506,7 +399,7 @@ def run_chunks(
             )
             sink(start, states, outputs)
     except KeyboardInterrupt as interrupt:
-        interrupt.time = t0 + start * sample_time  # where the runs stopped
+        vars(interrupt)["time"] = t0 + start * sample_time  # where the runs stopped
         raise
     finally:
         bar.close()

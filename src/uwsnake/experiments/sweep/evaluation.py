@@ -75,7 +75,7 @@ def outcome_metrics(scenario: Scenario, outcome: Result | SimulationDiverged) ->
             **dict.fromkeys(METRICS, math.nan),
         }
     metrics = {
-        **tracking_metrics(outcome, scenario["simulation.transient"]),
+        **tracking_metrics(outcome, scenario.simulation.transient),
         **locomotion_metrics(outcome),
     }
     simulated = float(outcome.time[-1] - outcome.time[0])

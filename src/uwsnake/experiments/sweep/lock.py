@@ -12,7 +12,9 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
+from types import ModuleType
 
+fcntl: ModuleType | None
 try:
     import fcntl
 except ImportError:  # Windows
@@ -82,14 +84,14 @@ class DirectoryLock:
         if fcntl is None:
             self._acquire_exclusive_create()
         else:
-            self._acquire_flock()
+            self._acquire_flock(fcntl)
         return self
 
-    def _acquire_flock(self) -> None:
+    def _acquire_flock(self, locks: ModuleType) -> None:
         while True:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                locks.flock(fd, locks.LOCK_EX | locks.LOCK_NB)
             except OSError:
                 os.close(fd)
                 raise self._busy(_read_pid(self.path)) from None

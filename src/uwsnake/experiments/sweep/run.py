@@ -152,7 +152,7 @@ def _design_row(index: int, scenario: Scenario, metrics: dict, values: dict) -> 
 
 
 def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
-    current = scenario["robot.current"]
+    current = scenario.robot.current
     return {
         "index": index,
         "seed": scenario["seed"],
@@ -244,20 +244,22 @@ def evaluate_points(
     return [row for chunk in chunks for row in chunk]
 
 
-def _config(scenario: Scenario, seed: int, distribution: Distribution, design, columns) -> dict:
-    if design is not None:
+def _config(
+    scenario: Scenario, seed: int, plan: Distribution | Design, columns: Callable | None
+) -> dict:
+    if isinstance(plan, Design):
         return {
             "scenario": scenario.to_toml(every_section=True),
             "seed": seed,
-            "design": design.to_json(),
+            "design": plan.to_json(),
             "metrics": list(METRICS),
             **({} if columns is None else {"columns": repr(columns)}),
         }
     return {
         "scenario": scenario.to_toml(every_section=True),
         "seed": seed,
-        "distribution": asdict(distribution),
-        "added_mass_perturbed": distribution.perturbs_added_mass,
+        "distribution": asdict(plan),
+        "added_mass_perturbed": plan.perturbs_added_mass,
         "metrics": list(METRICS),
     }
 
@@ -377,11 +379,11 @@ def run_sweep(
     samples = check_integer("samples", samples, minimum=1)
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    if design is None and distribution is None:
-        distribution = Distribution()
+    plan = design if design is not None else distribution or Distribution()
+    distribution = None if isinstance(plan, Design) else plan
     if workers is not None:
         check_workers(workers)
-    config = _config(scenario, seed, distribution, design, columns)
+    config = _config(scenario, seed, plan, columns)
     usage, cpu_start = Usage(), time.process_time()
     # one sweep per directory, from before the journal is opened to the last file written
     lock = nullcontext() if out_dir is None else DirectoryLock(ensure_directory(out_dir))
@@ -444,6 +446,6 @@ def run_sweep(
             usage=usage,
         )
         if out_dir is not None:
-            write_sweep(result, out_dir, distribution=distribution or design, plots=plots)
+            write_sweep(result, out_dir, distribution=plan, plots=plots)
         cpu = time.process_time() - cpu_start + usage.remote_cpu_s
         return dataclasses.replace(result, cpu_s=cpu)

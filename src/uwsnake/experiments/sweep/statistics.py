@@ -45,7 +45,7 @@ def summarise_samples(rows: Sequence[dict], metrics: Sequence[str] = METRICS) ->
             -1
         )
         values = values[np.isfinite(values)]
-        stats = {"count": int(values.size)}
+        stats: dict[str, float] = {"count": int(values.size)}
         if values.size:
             stats |= {
                 "mean": float(values.mean()),
