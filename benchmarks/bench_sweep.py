@@ -24,10 +24,13 @@ import tempfile
 import threading
 import time
 
+import numpy as np
+from peers.sparse_maps import csr_affine_into, csr_rows
 from performance_page import row
 from threadpoolctl import threadpool_limits
 
 from uwsnake.experiments import load_scenario, run_scenario
+from uwsnake.experiments.assembly import setup_run
 from uwsnake.experiments.batch import setups
 from uwsnake.experiments.sweep import (
     DEFAULT_BATCH_SIZE,
@@ -38,6 +41,7 @@ from uwsnake.experiments.sweep import (
 )
 from uwsnake.experiments.sweep.evaluation import outcome_metrics
 from uwsnake.sim import run_many
+from uwsnake.sim._controller_maps import BLOCK_ROWS, affine_into, block_rows
 
 SCENARIO = "paper-case1"
 DURATION = 10.0
@@ -48,6 +52,8 @@ WORKERS = (1, 2)
 REPEATS = 3
 TARGET = 1.6  # the sweep on 2 workers against one warm run (issue 11)
 LONG_TARGET = 4.0  # the 1000-sample command against 1000 warm runs in one process (issue 23)
+#: Runs at once of the controller-map rows: a single run, and a sweep's batch.
+MAP_RUNS = (1, DEFAULT_BATCH_SIZE)
 
 
 def _scenario():
@@ -118,6 +124,44 @@ def stages(batch: int = DEFAULT_BATCH_SIZE, repeats: int = 3) -> dict:
     return figures
 
 
+def controller_maps(runs: int, repeats: int = 7, calls: int = 2000) -> dict:
+    """Microseconds per sample of the L1 controller's two maps, dense blocks and CSR rows.
+
+    ``z+ = [A B] [z; v]`` and ``u = [C D] [z; v]`` (the torque rows a sweep computes) of
+    paper-case1 (48 controller states, 24 inputs), for ``runs`` runs at once, as the compiled
+    loop calls them; the peer is the compressed-sparse-row product (``benchmarks/peers``).
+    Both sum each run's terms in column order: the results are compared bit for bit.
+    """
+    form = setup_run(_scenario()).simulation.linear_form
+    k = form.B.shape[1] // 3  # v = [phi; dphi; w]: n - 1 each
+    maps = [(form.A, form.B), (form.C[:k], form.D[:k])]
+    zv = np.random.default_rng(0).normal(size=(form.A.shape[1] + form.B.shape[1], runs))
+    outs = [np.empty((m.shape[0], runs)) for m, _ in maps]
+    peer_outs = [np.empty((m.shape[0], runs)) for m, _ in maps]
+    dense = [block_rows(m, other) for m, other in maps]
+    sparse = [csr_rows(m, other) for m, other in maps]
+    acc, peer_acc = np.empty((BLOCK_ROWS, runs)), np.empty(runs)
+
+    def ours():
+        for out, blocks in zip(outs, dense, strict=True):
+            affine_into(out, zv, acc, *blocks)
+
+    def peer():
+        for out, rows in zip(peer_outs, sparse, strict=True):
+            csr_affine_into(out, zv, peer_acc, *rows)
+
+    best = {"dense_us": np.inf, "csr_us": np.inf}
+    for _ in range(repeats):  # alternating, best of the rounds
+        for name, function in (("dense_us", ours), ("csr_us", peer)):
+            start = time.perf_counter()
+            for _ in range(calls):
+                function()
+            best[name] = min(best[name], (time.perf_counter() - start) / calls * 1e6)
+    same = all(np.array_equal(a, b) for a, b in zip(outs, peer_outs, strict=True))
+    nonzero = np.count_nonzero(np.hstack(maps[0])) / np.hstack(maps[0]).size
+    return {**best, "runs": runs, "identical": same, "ab_nonzero": nonzero}
+
+
 def command_line(workers: int = 2, samples: int = SAMPLES) -> dict:
     """``uwsnake sweep`` as a user runs it: a new process, journal and files (no plots)."""
     with tempfile.TemporaryDirectory() as out:
@@ -167,6 +211,7 @@ def measure() -> dict:
             "rates": rates,
         }
     figures["stages_ms_per_sample"] = stages()
+    figures["controller_maps"] = [controller_maps(runs) for runs in MAP_RUNS]
     figures["command_line_2_workers"] = {
         **min(cli, key=lambda run: run["wall_s"]),
         "spread": max(run["wall_s"] for run in cli) / min(run["wall_s"] for run in cli) - 1.0,
@@ -185,6 +230,28 @@ def rows(figures: dict) -> list[dict]:
     ratio = two["sim_s_per_wall_s"] / warm["sim_s_per_wall_s"]
     accuracy = "samples bit-identical for any number of workers and batch size"
     long_run = figures["command_line_2_workers_long"]["sim_s_per_wall_s"]
+    maps = [
+        row(
+            f"L1 controller maps of {SCENARIO} ([A B] and the torque rows of [C D], "
+            f"{figures_maps['ab_nonzero']:.0%} nonzero), {figures_maps['runs']} run(s) at once: "
+            "dense blocks",
+            figures_maps["dense_us"],
+            "us / sample",
+            peer="sparse rows (CSR, benchmarks/peers)",
+            peer_value=figures_maps["csr_us"],
+            ratio=figures_maps["csr_us"] / figures_maps["dense_us"],
+            # one run: eight sums at once instead of one dependent chain; a batch's runs were
+            # already summed side by side (no target)
+            target="> 1x (faster)" if figures_maps["runs"] == 1 else None,
+            holds=figures_maps["dense_us"] < figures_maps["csr_us"]
+            if figures_maps["runs"] == 1
+            else None,
+            accuracy="bit-identical (same summation order)"
+            if figures_maps["identical"]
+            else "**differs**",
+        )
+        for figures_maps in figures["controller_maps"]
+    ]
     return [
         row(
             f"sweep on 2 workers ({workload}), best of {REPEATS}",
@@ -224,6 +291,7 @@ def rows(figures: dict) -> list[dict]:
             target=f">= {LONG_TARGET:g}x",
             holds=long_run >= LONG_TARGET * warm["sim_s_per_wall_s"],
         ),
+        *maps,
     ]
 
 
