@@ -15,6 +15,7 @@ its linear form, which has no state); the others get their own.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 
@@ -134,11 +135,19 @@ def _with_samples(template: RunSetup, scenario: Scenario) -> RunSetup:
     """
     plant = plant_parts(scenario, template.nominal)
     disturbance = template.simulation.disturbance  # built from the design keys alone
-    simulation = dataclasses.replace(
-        template.simulation,
-        model=plant.model,
-        plant_schedule=plant.schedule,
-        disturbance=None if disturbance is None else disturbance.fresh(),
-        seed=scenario.seed,
-    )
+    # A copy of the template's simulation, not a new one (dataclasses.replace would check it
+    # again and compute its linear form and reference table again, a third of a sample's
+    # set-up): the template passed every check of Simulation, and a sample changes only the
+    # plant's coefficients (SAMPLE_KEYS leave the robot's size and links alone), the
+    # disturbance's draws and the seed; the cached linear form and reference table are those
+    # of the same controller and reference.
+    simulation = copy.copy(template.simulation)
+    for name, value in (
+        ("model", plant.model),
+        ("plant_schedule", plant.schedule),
+        ("disturbance", None if disturbance is None else disturbance.fresh()),
+        ("seed", scenario.seed),
+        ("metadata", dict(template.simulation.metadata)),  # its own, as Simulation makes it
+    ):
+        object.__setattr__(simulation, name, value)  # a frozen dataclass's own fields
     return dataclasses.replace(template, scenario=scenario, simulation=simulation)
