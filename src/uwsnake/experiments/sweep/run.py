@@ -49,11 +49,16 @@ __all__ = [
 
 #: Most samples per task: a task draws its samples and runs them in one compiled batch where
 #: the scenario allows it (:func:`uwsnake.experiments.batch.run_scenarios`), sharing one design;
-#: the tasks are balanced over the workers (:func:`balanced_chunks`). The results do not
-#: depend on it, nor on the number of workers. 25: the cheapest batch per sample measured
-#: (paper-case1, 10 s: 7.4 ms a sample in batches of 10, 6.6-7.0 at 25, 6.9-7.1 at 40-50);
-#: ``uwsnake sweep`` lowers it to what the memory budget holds.
-DEFAULT_BATCH_SIZE = 25
+#: the tasks are balanced over the workers (:func:`balanced_chunks`), in whole blocks of
+#: :data:`LANE_BLOCK` runs where they can. The results do not depend on it, nor on the number
+#: of workers. 32: four blocks (paper-case1, 10 s, one worker, CPU per sample: 3.85-3.9 ms in
+#: batches of 24 or 32, 4.05 at 31, 4.3-4.4 at 20, 23 or 25, whose last block is part
+#: empty); ``uwsnake sweep`` lowers it to what the memory budget holds.
+DEFAULT_BATCH_SIZE = 32
+#: The runs the plant's lane kernels integrate together (``uwsnake.models.compiled``'s
+#: ``rk4_lanes``, ``dopri_lanes``: a block of 8, one AVX-512 register of doubles); a batch of
+#: 25 costs what one of 32 does, so the tasks come in multiples of it.
+LANE_BLOCK = 8
 #: The journal of finished samples in a sweep's output directory.
 JOURNAL = "journal.jsonl"
 
@@ -164,12 +169,17 @@ def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
     }
 
 
-def balanced_chunks(indices: list[int], batch_size: int, *, workers: int) -> list[list[int]]:
+def balanced_chunks(
+    indices: list[int], batch_size: int, *, workers: int, block: int = 1
+) -> list[list[int]]:
     """Split ``indices`` into consecutive chunks of at most ``batch_size``, as even as can be.
 
     The number of chunks is the least multiple of ``workers`` that keeps them within
     ``batch_size`` (or one per index, if fewer), so every worker gets as many chunks of
-    about the same size and each chunk is one compiled batch.
+    about the same size and each chunk is one compiled batch. With ``block`` > 1, when
+    ``batch_size`` is at least ``block`` and there are at least four blocks of ``block``
+    indices per worker (fewer would leave the workers unevenly loaded), the same is done with
+    whole blocks, the last chunk taking the remainder: the chunks are multiples of ``block``.
 
     Parameters
     ----------
@@ -179,12 +189,20 @@ def balanced_chunks(indices: list[int], batch_size: int, *, workers: int) -> lis
         Most indices per chunk (>= 1).
     workers : int
         Worker processes (>= 1).
+    block : int, optional
+        Keyword-only. Chunk sizes in multiples of it (:data:`LANE_BLOCK` for compiled
+        batches); default 1.
 
     Returns
     -------
     list of list of int
-        The chunks, in order; their sizes differ by at most one.
+        The chunks, in order; their sizes differ by at most one (at most one ``block``, and
+        the last by less, with ``block`` > 1).
     """
+    blocks = list(range(-(-len(indices) // block)))
+    if block > 1 and batch_size >= block and len(blocks) >= 4 * workers:
+        chunks = balanced_chunks(blocks, batch_size // block, workers=workers)
+        return [indices[chunk[0] * block : (chunk[-1] + 1) * block] for chunk in chunks]
     count = -(-len(indices) // batch_size)
     count = min(len(indices), -(-count // workers) * workers)
     size, extra = divmod(len(indices), max(count, 1))
@@ -233,7 +251,9 @@ def evaluate_points(
     values = check_design_values(points)
     indices = list(range(first_index, first_index + len(values)))
     local = 1 if scheduler is not None else check_workers(workers)
-    offsets = balanced_chunks(list(range(len(values))), batch_size, workers=local)
+    offsets = balanced_chunks(
+        list(range(len(values))), batch_size, workers=local, block=LANE_BLOCK
+    )
     tasks = [
         (scenario, None, 0, [indices[k] for k in chunk], [values[k] for k in chunk], columns)
         for chunk in offsets
@@ -401,7 +421,7 @@ def run_sweep(
                 (scenario, distribution, seed, chunk)
                 if values is None
                 else (scenario, None, seed, chunk, [values[i] for i in chunk], columns)
-                for chunk in balanced_chunks(missing, batch_size, workers=local)
+                for chunk in balanced_chunks(missing, batch_size, workers=local, block=LANE_BLOCK)
             ]
 
             def finished(_position: int, rows: list[dict]) -> None:
