@@ -115,18 +115,21 @@ def _prepare_workers(task: tuple) -> None:
     loaded from the cache, by running two of the samples over one sample period. Done once
     here instead of once in every worker; a task's results do not depend on it.
     """
-    short = []
-    for setup in setups(_samples(task)[:2], _DESIGNS):
-        simulation = setup.simulation
-        disturbance = simulation.disturbance
-        short.append(
-            dataclasses.replace(
-                simulation,
-                duration=simulation.sample_time,
-                disturbance=None if disturbance is None else disturbance.fresh(),
+    try:
+        short = []
+        for setup in setups(_samples(task)[:2], _DESIGNS):
+            simulation = setup.simulation
+            disturbance = simulation.disturbance
+            short.append(
+                dataclasses.replace(
+                    simulation,
+                    duration=simulation.sample_time,
+                    disturbance=None if disturbance is None else disturbance.fresh(),
+                )
             )
-        )
-    run_many(short, derived=False, signals=False)
+        run_many(short, derived=False, signals=False)
+    except Exception:  # noqa: BLE001 - only a head start: the task itself reports what fails
+        return
 
 
 def key_columns(key: str, value: object) -> dict:
