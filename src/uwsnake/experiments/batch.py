@@ -15,6 +15,7 @@ its linear form, which has no state); the others get their own.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 
@@ -33,7 +34,11 @@ KEPT_DESIGNS = 8
 
 
 def run_scenarios(
-    scenarios: list[Scenario], *, post_process: bool = True, designs: dict | None = None
+    scenarios: list[Scenario],
+    *,
+    post_process: bool = True,
+    designs: dict | None = None,
+    signals: bool = True,
 ) -> list[Result | SimulationDiverged]:
     """Run ``scenarios``, batched where the planner can (module docstring).
 
@@ -48,6 +53,9 @@ def run_scenarios(
         that work with False.
     designs : dict, optional
         Designs kept between calls (:func:`setups`).
+    signals : bool
+        Record the logged signals (:func:`uwsnake.sim.run_many`); False, for a caller that
+        reads only the states, torques and references, needs ``post_process=False``.
 
     Returns
     -------
@@ -58,7 +66,8 @@ def run_scenarios(
         :attr:`LinearForm.logged` signals, not the controller's internal ones.
     """
     built = setups(scenarios, designs)
-    outcomes = run_many([setup.simulation for setup in built], derived=post_process)
+    simulations = [setup.simulation for setup in built]
+    outcomes = run_many(simulations, derived=post_process, signals=signals)
     if not post_process:
         return outcomes
     finished: list[Result | SimulationDiverged] = []
@@ -126,11 +135,19 @@ def _with_samples(template: RunSetup, scenario: Scenario) -> RunSetup:
     """
     plant = plant_parts(scenario, template.nominal)
     disturbance = template.simulation.disturbance  # built from the design keys alone
-    simulation = dataclasses.replace(
-        template.simulation,
-        model=plant.model,
-        plant_schedule=plant.schedule,
-        disturbance=None if disturbance is None else disturbance.fresh(),
-        seed=scenario.seed,
-    )
+    # A copy of the template's simulation, not a new one (dataclasses.replace would check it
+    # again and compute its linear form and reference table again, a third of a sample's
+    # set-up): the template passed every check of Simulation, and a sample changes only the
+    # plant's coefficients (SAMPLE_KEYS leave the robot's size and links alone), the
+    # disturbance's draws and the seed; the cached linear form and reference table are those
+    # of the same controller and reference.
+    simulation = copy.copy(template.simulation)
+    for name, value in (
+        ("model", plant.model),
+        ("plant_schedule", plant.schedule),
+        ("disturbance", None if disturbance is None else disturbance.fresh()),
+        ("seed", scenario.seed),
+        ("metadata", dict(template.simulation.metadata)),  # its own, as Simulation makes it
+    ):
+        object.__setattr__(simulation, name, value)  # a frozen dataclass's own fields
     return dataclasses.replace(template, scenario=scenario, simulation=simulation)

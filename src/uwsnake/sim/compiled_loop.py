@@ -11,7 +11,10 @@ tests check both against the same specification.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
 from uwsnake.control.base import LinearForm
@@ -26,103 +29,68 @@ from uwsnake.models.compiled import (
 )
 from uwsnake.models.full import FullModel
 from uwsnake.progress import progress_bar
-from uwsnake.sim.actuators import actuator_stage
+from uwsnake.sim._controller_maps import (
+    BLOCK_ROWS,
+    SPAN_GAP,
+    Blocks,
+    FloatArray,
+    IntArray,
+    affine_into,
+    block_rows,
+    sparse_rows,
+)
+from uwsnake.sim.actuators import ActuatorState, actuator_stage
 from uwsnake.sim.recorder import spans
 from uwsnake.sim.simulation import ADAPTIVE_ATOL, ADAPTIVE_RTOL
 
-__all__ = ["CHUNK_WORK", "chunk_rows", "run_chunks", "sparse_rows"]
+__all__ = [
+    "BLOCK_ROWS",
+    "CHUNK_WORK",
+    "SPAN_GAP",
+    "block_rows",
+    "chunk_rows",
+    "run_chunks",
+    "sparse_rows",
+]
 
-
-def sparse_rows(
-    matrix: np.ndarray, other: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``[M N]`` in compressed sparse rows: ``(row_starts, columns, values)``.
-
-    For :func:`_affine_into`; the L1 controller's matrices are about half zeros.
-
-    Parameters
-    ----------
-    matrix : ndarray, shape (p, q)
-        ``M``, e.g. a controller's ``A`` or ``C``.
-    other : ndarray, shape (p, m)
-        ``N``, placed to the right of ``M``.
-
-    Returns
-    -------
-    row_starts : ndarray of int64, shape (p + 1,)
-        Row i's nonzeros are ``row_starts[i]..row_starts[i + 1] - 1``.
-    columns : ndarray of int64
-        The column of each nonzero, in row-major order.
-    values : ndarray of float
-        The nonzeros of ``[M N]``, in the same order.
-    """
-    both = np.hstack([matrix, other])
-    rows, columns = np.nonzero(both)
-    starts = np.searchsorted(rows, np.arange(both.shape[0] + 1))
-    values = np.ascontiguousarray(both[rows, columns], dtype=float)
-    return starts.astype(np.int64), columns.astype(np.int64), values
-
-
-@njit(cache=True)
-def _affine_into(out, zv, acc, starts, columns, values):
-    """``out = [M N] [z; v]`` for every run: ``out`` (p, B), ``zv`` (q + m, B), one run a column.
-
-    Over the nonzeros of ``[M N]`` (:func:`sparse_rows`); each run's sum runs in column order
-    from 0.0, as the dense product's does (skipping exact zeros leaves it bit-identical for
-    finite inputs), and the B runs' sums advance together in the scratch ``acc`` (B,), one
-    nonzero at a time, so the processor adds them in its vector lanes.
-    """
-    n_runs = out.shape[1]
-    if n_runs == 1:
-        vector = zv.reshape(zv.shape[0])  # a view: one run
-        for i in range(out.shape[0]):
-            acc = 0.0
-            for p in range(starts[i], starts[i + 1]):
-                acc += values[p] * vector[columns[p]]
-            out[i, 0] = acc
-        return
-    for i in range(out.shape[0]):
-        acc[:] = 0.0
-        for p in range(starts[i], starts[i + 1]):
-            value, column = values[p], columns[p]
-            for j in range(n_runs):
-                acc[j] += value * zv[column, j]
-        out[i] = acc
+BoolArray = NDArray[np.bool_]
+#: The lane-layout buffers ``(x, u, w, coef)`` of :func:`_integrate_lanes`.
+Lanes = tuple[FloatArray, FloatArray, FloatArray, FloatArray]
 
 
 @njit(cache=True)
 def _run_batch(
-    x_now,
-    z_now,
-    previous,
-    queue,
-    h_now,
-    start,
-    stop,
-    base,
-    last_row,
-    coefs,
-    geometry,
-    w,
-    state_pattern,
-    output_pattern,
-    torque_d,
-    rate_d,
-    sample_time,
-    substeps,
-    adaptive,
-    rtol,
-    atol,
-    limit,
-    rate_step,
-    efficiency,
-    max_rate,
-    lanes,
-    states,
-    outputs,
-    diverged,
-    stiff,
-):
+    x_now: FloatArray,
+    z_now: FloatArray,
+    previous: FloatArray,
+    queue: FloatArray,
+    h_now: FloatArray,
+    start: int,
+    stop: int,
+    base: int,
+    last_row: int,
+    coefs: FloatArray,
+    geometry: FloatArray,
+    w: FloatArray,
+    state_pattern: Blocks,
+    output_pattern: Blocks,
+    torque_d: FloatArray,
+    rate_d: FloatArray,
+    sample_time: float,
+    substeps: int,
+    adaptive: bool,
+    rtol: float,
+    atol: float,
+    limit: FloatArray,
+    rate_step: FloatArray,
+    efficiency: FloatArray,
+    max_rate: float,
+    lanes: Lanes | None,
+    states: FloatArray,
+    outputs: FloatArray,
+    diverged: IntArray,
+    stiff: BoolArray,
+) -> None:
     """Rows ``start..stop - 1`` of the sampled-data loop of :class:`~uwsnake.sim.Simulation`.
 
     ``x_now``, ``z_now`` (controller state), ``previous`` and ``queue`` (actuator memory) and
@@ -133,8 +101,8 @@ def _run_batch(
     Dormand-Prince 5(4) to ``rtol``, ``atol`` (``adaptive``) or ``substeps`` RK4 steps;
     ``diverged[j] >= 0`` marks a run that diverged (it is skipped). ``outputs`` rows are
     ``[u; s]``: the recorded torque and the logged signals. The runs advance together, a
-    sample at a time, so the controller's products serve all of them at once
-    (:func:`_affine_into`), and their plants in vector lanes when ``lanes`` holds the lane
+    sample at a time, so the controller's products (dense blocks, ``affine_into``) serve
+    all of them at once, and their plants in vector lanes when ``lanes`` holds the lane
     buffers of :func:`_integrate_lanes` (None: one run at a time); each run's arithmetic is
     that of a run alone.
     """
@@ -145,7 +113,7 @@ def _run_batch(
     zv = np.zeros((q + 2 * k + w.shape[1], n_batch))  # [z; v] per run, v = [phi; dphi; ref]
     y = np.empty((outputs.shape[2], n_batch))
     z_next = np.empty((q, n_batch))
-    acc = np.empty(n_batch)
+    acc = np.empty((BLOCK_ROWS, n_batch))
     command = np.empty(k)
     limited = np.empty(k)
     delivered = np.empty((n_batch, k))
@@ -168,7 +136,7 @@ def _run_batch(
                 zv[q + k + i, j] = x[n + 2 + i] - x[n + 3 + i]
             for i in range(w.shape[1]):
                 zv[q + 2 * k + i, j] = w[r - base, i]
-        _affine_into(y, zv, acc, *output_pattern)  # 3. [u; s] = C z + D v
+        affine_into(y, zv, acc, *output_pattern)  # 3. [u; s] = C z + D v
         for j in range(n_batch):
             if diverged[j] >= 0:
                 continue
@@ -195,7 +163,7 @@ def _run_batch(
                 outputs[j, r - base, i] = y[i, j]
         if r == last_row:
             break
-        _affine_into(z_next, zv, acc, *state_pattern)  # z+ = A z + B v
+        affine_into(z_next, zv, acc, *state_pattern)  # z+ = A z + B v
         for j in range(n_batch):
             if diverged[j] >= 0:
                 continue
@@ -241,9 +209,21 @@ def _run_batch(
 
 @njit(cache=True)
 def _integrate_lanes(
-    x_now, delivered, rate_d, row, h_now, lanes, diverged, stiff, sample_time, substeps,
-    adaptive, rtol, atol, geometry,
-):  # fmt: skip
+    x_now: FloatArray,
+    delivered: FloatArray,
+    rate_d: FloatArray,
+    row: int,
+    h_now: FloatArray,
+    lanes: Lanes,
+    diverged: IntArray,
+    stiff: BoolArray,
+    sample_time: float,
+    substeps: int,
+    adaptive: bool,
+    rtol: float,
+    atol: float,
+    geometry: FloatArray,
+) -> None:
     """Step 7 of :func:`_run_batch` for every run that has not diverged, in vector lanes.
 
     ``lanes = (x, u, w, coef)`` holds the lane-layout buffers (``coef`` (N_COEF, B) filled
@@ -304,14 +284,14 @@ def run_chunks(
     model: FullModel,
     form: LinearForm,
     *,
-    stage,
+    stage: ActuatorState,
     x0: np.ndarray,
     coefficients: np.ndarray,
     t0: float,
     rows: int,
     sample_time: float,
-    inputs,
-    sink,
+    inputs: Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    sink: Callable[[int, np.ndarray, np.ndarray], None],
     integrator: str = "adaptive",
     substeps: int = 1,
     rtol: float = ADAPTIVE_RTOL,
@@ -370,7 +350,7 @@ def run_chunks(
         np.zeros((n_batch, stage.delay_samples, n - 1)),
         np.full(n_batch, sample_time),
     )
-    patterns = (sparse_rows(form.A, form.B), sparse_rows(form.C, form.D))  # [A B], [C D]
+    patterns = (block_rows(form.A, form.B), block_rows(form.C, form.D))  # [A B], [C D]
     lanes = None  # one run alone: the single-run integrators (no lane padding)
     if n_batch > 1 and n <= MAX_LANE_LINKS:
         size = model.state_size
@@ -419,7 +399,7 @@ def run_chunks(
             )
             sink(start, states, outputs)
     except KeyboardInterrupt as interrupt:
-        interrupt.time = t0 + start * sample_time  # where the runs stopped
+        vars(interrupt)["time"] = t0 + start * sample_time  # where the runs stopped
         raise
     finally:
         bar.close()

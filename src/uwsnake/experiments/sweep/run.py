@@ -10,7 +10,7 @@ from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
-from uwsnake.experiments.batch import run_scenarios
+from uwsnake.experiments.batch import run_scenarios, setups
 from uwsnake.experiments.parallel import (
     DEFAULT_CONNECT_TIMEOUT,
     SchedulerError,
@@ -35,6 +35,7 @@ from uwsnake.experiments.sweep.statistics import summarise_samples
 from uwsnake.experiments.sweep.writers import write_sweep
 from uwsnake.io import ensure_directory
 from uwsnake.io.journal import Journal, JournalMismatch
+from uwsnake.sim import run_many
 from uwsnake.validation import check_integer
 
 __all__ = [
@@ -48,11 +49,16 @@ __all__ = [
 
 #: Most samples per task: a task draws its samples and runs them in one compiled batch where
 #: the scenario allows it (:func:`uwsnake.experiments.batch.run_scenarios`), sharing one design;
-#: the tasks are balanced over the workers (:func:`balanced_chunks`). The results do not
-#: depend on it, nor on the number of workers. 25: the cheapest batch per sample measured
-#: (paper-case1, 10 s: 7.4 ms a sample in batches of 10, 6.6-7.0 at 25, 6.9-7.1 at 40-50);
-#: ``uwsnake sweep`` lowers it to what the memory budget holds.
-DEFAULT_BATCH_SIZE = 25
+#: the tasks are balanced over the workers (:func:`balanced_chunks`), in whole blocks of
+#: :data:`LANE_BLOCK` runs where they can. The results do not depend on it, nor on the number
+#: of workers. 32: four blocks (paper-case1, 10 s, one worker, CPU per sample: 3.85-3.9 ms in
+#: batches of 24 or 32, 4.05 at 31, 4.3-4.4 at 20, 23 or 25, whose last block is part
+#: empty); ``uwsnake sweep`` lowers it to what the memory budget holds.
+DEFAULT_BATCH_SIZE = 32
+#: The runs the plant's lane kernels integrate together (``uwsnake.models.compiled``'s
+#: ``rk4_lanes``, ``dopri_lanes``: a block of 8, one AVX-512 register of doubles); a batch of
+#: 25 costs what one of 32 does, so the tasks come in multiples of it.
+LANE_BLOCK = 8
 #: The journal of finished samples in a sweep's output directory.
 JOURNAL = "journal.jsonl"
 
@@ -70,15 +76,13 @@ def _task(task: tuple) -> list[dict]:
     """
     scenario, distribution, seed, indices, *design = task
     columns = design[1] if design else None
-    if distribution is not None:
-        samples = [
-            sample_scenario(scenario, draw_sample(distribution, seed, index=i)) for i in indices
-        ]
-    else:
-        samples = [scenario.with_values(v) for v in design[0]]
-    # the metrics read no derived signal: no post-processing unless the extra columns do
+    samples = _samples(task)
+    # the metrics read the states, torques and references only: no post-processing and no
+    # logged signal unless the extra columns read them
     derived = columns is not None and columns.post_process
-    outcomes = run_scenarios(samples, post_process=derived, designs=_DESIGNS)
+    outcomes = run_scenarios(
+        samples, post_process=derived, designs=_DESIGNS, signals=columns is not None
+    )
     if distribution is not None:
         return [
             _row(index, sample, outcome_metrics(sample, outcome))
@@ -91,6 +95,41 @@ def _task(task: tuple) -> list[dict]:
             indices, samples, outcomes, design[0], strict=True
         )
     ]
+
+
+def _samples(task: tuple) -> list[Scenario]:
+    """The scenarios of the samples of ``task`` (:func:`_task`)."""
+    scenario, distribution, seed, indices, *design = task
+    if distribution is not None:
+        return [
+            sample_scenario(scenario, draw_sample(distribution, seed, index=i)) for i in indices
+        ]
+    return [scenario.with_values(v) for v in design[0]]
+
+
+def _prepare_workers(task: tuple) -> None:
+    """Before the workers fork, what each would otherwise do in its first task (about 0.3 s).
+
+    The design of ``task``'s samples (kept in :data:`_DESIGNS`, which the forked workers
+    inherit) and numba's start-up: its typing and target contexts and the compiled loop
+    loaded from the cache, by running two of the samples over one sample period. Done once
+    here instead of once in every worker; a task's results do not depend on it.
+    """
+    try:
+        short = []
+        for setup in setups(_samples(task)[:2], _DESIGNS):
+            simulation = setup.simulation
+            disturbance = simulation.disturbance
+            short.append(
+                dataclasses.replace(
+                    simulation,
+                    duration=simulation.sample_time,
+                    disturbance=None if disturbance is None else disturbance.fresh(),
+                )
+            )
+        run_many(short, derived=False, signals=False)
+    except Exception:  # noqa: BLE001 - only a head start: the task itself reports what fails
+        return
 
 
 def key_columns(key: str, value: object) -> dict:
@@ -121,7 +160,7 @@ def _design_row(index: int, scenario: Scenario, metrics: dict, values: dict) -> 
 
 
 def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
-    current = scenario["robot.current"]
+    current = scenario.robot.current
     return {
         "index": index,
         "seed": scenario["seed"],
@@ -133,12 +172,17 @@ def _row(index: int, scenario: Scenario, metrics: dict) -> dict:
     }
 
 
-def balanced_chunks(indices: list[int], batch_size: int, *, workers: int) -> list[list[int]]:
+def balanced_chunks(
+    indices: list[int], batch_size: int, *, workers: int, block: int = 1
+) -> list[list[int]]:
     """Split ``indices`` into consecutive chunks of at most ``batch_size``, as even as can be.
 
     The number of chunks is the least multiple of ``workers`` that keeps them within
     ``batch_size`` (or one per index, if fewer), so every worker gets as many chunks of
-    about the same size and each chunk is one compiled batch.
+    about the same size and each chunk is one compiled batch. With ``block`` > 1, when
+    ``batch_size`` is at least ``block`` and there are at least four blocks of ``block``
+    indices per worker (fewer would leave the workers unevenly loaded), the same is done with
+    whole blocks, the last chunk taking the remainder: the chunks are multiples of ``block``.
 
     Parameters
     ----------
@@ -148,12 +192,20 @@ def balanced_chunks(indices: list[int], batch_size: int, *, workers: int) -> lis
         Most indices per chunk (>= 1).
     workers : int
         Worker processes (>= 1).
+    block : int, optional
+        Keyword-only. Chunk sizes in multiples of it (:data:`LANE_BLOCK` for compiled
+        batches); default 1.
 
     Returns
     -------
     list of list of int
-        The chunks, in order; their sizes differ by at most one.
+        The chunks, in order; their sizes differ by at most one (at most one ``block``, and
+        the last by less, with ``block`` > 1).
     """
+    blocks = list(range(-(-len(indices) // block)))
+    if block > 1 and batch_size >= block and len(blocks) >= 4 * workers:
+        chunks = balanced_chunks(blocks, batch_size // block, workers=workers)
+        return [indices[chunk[0] * block : (chunk[-1] + 1) * block] for chunk in chunks]
     count = -(-len(indices) // batch_size)
     count = min(len(indices), -(-count // workers) * workers)
     size, extra = divmod(len(indices), max(count, 1))
@@ -202,7 +254,9 @@ def evaluate_points(
     values = check_design_values(points)
     indices = list(range(first_index, first_index + len(values)))
     local = 1 if scheduler is not None else check_workers(workers)
-    offsets = balanced_chunks(list(range(len(values))), batch_size, workers=local)
+    offsets = balanced_chunks(
+        list(range(len(values))), batch_size, workers=local, block=LANE_BLOCK
+    )
     tasks = [
         (scenario, None, 0, [indices[k] for k in chunk], [values[k] for k in chunk], columns)
         for chunk in offsets
@@ -213,20 +267,22 @@ def evaluate_points(
     return [row for chunk in chunks for row in chunk]
 
 
-def _config(scenario: Scenario, seed: int, distribution: Distribution, design, columns) -> dict:
-    if design is not None:
+def _config(
+    scenario: Scenario, seed: int, plan: Distribution | Design, columns: Callable | None
+) -> dict:
+    if isinstance(plan, Design):
         return {
             "scenario": scenario.to_toml(every_section=True),
             "seed": seed,
-            "design": design.to_json(),
+            "design": plan.to_json(),
             "metrics": list(METRICS),
             **({} if columns is None else {"columns": repr(columns)}),
         }
     return {
         "scenario": scenario.to_toml(every_section=True),
         "seed": seed,
-        "distribution": asdict(distribution),
-        "added_mass_perturbed": distribution.perturbs_added_mass,
+        "distribution": asdict(plan),
+        "added_mass_perturbed": plan.perturbs_added_mass,
         "metrics": list(METRICS),
     }
 
@@ -346,11 +402,11 @@ def run_sweep(
     samples = check_integer("samples", samples, minimum=1)
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    if design is None and distribution is None:
-        distribution = Distribution()
+    plan = design if design is not None else distribution or Distribution()
+    distribution = None if isinstance(plan, Design) else plan
     if workers is not None:
         check_workers(workers)
-    config = _config(scenario, seed, distribution, design, columns)
+    config = _config(scenario, seed, plan, columns)
     usage, cpu_start = Usage(), time.process_time()
     # one sweep per directory, from before the journal is opened to the last file written
     lock = nullcontext() if out_dir is None else DirectoryLock(ensure_directory(out_dir))
@@ -368,7 +424,7 @@ def run_sweep(
                 (scenario, distribution, seed, chunk)
                 if values is None
                 else (scenario, None, seed, chunk, [values[i] for i in chunk], columns)
-                for chunk in balanced_chunks(missing, batch_size, workers=local)
+                for chunk in balanced_chunks(missing, batch_size, workers=local, block=LANE_BLOCK)
             ]
 
             def finished(_position: int, rows: list[dict]) -> None:
@@ -389,6 +445,7 @@ def run_sweep(
                     on_result=finished,
                     connect_timeout=connect_timeout,
                     usage=usage,
+                    prepare=(lambda: _prepare_workers(tasks[0])) if tasks else None,
                 )
             except SchedulerError:
                 raise
@@ -412,6 +469,6 @@ def run_sweep(
             usage=usage,
         )
         if out_dir is not None:
-            write_sweep(result, out_dir, distribution=distribution or design, plots=plots)
+            write_sweep(result, out_dir, distribution=plan, plots=plots)
         cpu = time.process_time() - cpu_start + usage.remote_cpu_s
         return dataclasses.replace(result, cpu_s=cpu)
