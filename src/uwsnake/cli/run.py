@@ -36,7 +36,8 @@ def command(args: argparse.Namespace) -> int:
         The exit status: 0 once the run directory is written, 3 if the run diverged,
         130 if interrupted.
     """
-    start, known = time.perf_counter(), {}
+    start = time.perf_counter()
+    known: dict[str, float] = {}
     try:
         return _run(args, known)
     except KeyboardInterrupt as error:

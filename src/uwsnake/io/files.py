@@ -12,6 +12,7 @@ import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import IO, Any, BinaryIO, Literal, TextIO, overload
 
 import numpy as np
 
@@ -128,7 +129,8 @@ def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
         logged on the ``uwsnake.io`` logger.
     """
     path = Path(path)
-    pattern, kept = _temporary_name(path), []
+    pattern = _temporary_name(path)
+    kept: list[Path] = []
     start = f".{path.name}."
     try:
         entries = [e for e in os.scandir(path.parent) if e.name.startswith(start)]
@@ -196,8 +198,17 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
-@contextlib.contextmanager
-def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator:
+@overload
+def atomic_write(
+    path: str | os.PathLike, mode: Literal["w"] = "w"
+) -> contextlib.AbstractContextManager[TextIO]: ...
+@overload
+def atomic_write(
+    path: str | os.PathLike, mode: Literal["wb"]
+) -> contextlib.AbstractContextManager[BinaryIO]: ...
+def atomic_write(
+    path: str | os.PathLike, mode: str = "w"
+) -> contextlib.AbstractContextManager[IO[Any]]:
     """Open a temporary file beside ``path``; rename it onto ``path`` only on success.
 
     Parameters
@@ -205,14 +216,25 @@ def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator:
     path : str or PathLike
         Final file path.
     mode : {"w", "wb"}
-        Text or binary.
+        Text (UTF-8, newlines as written) or binary.
 
-    Yields
-    ------
-    file object
+    Returns
+    -------
+    context manager
+        Yields the open file object; on leaving the block without an error the file is
+        flushed, synced and renamed onto ``path`` (:func:`atomic_path`).
     """
-    text = {"encoding": "utf-8", "newline": ""} if "b" not in mode else {}
-    with atomic_path(path) as tmp, open(tmp, mode, **text) as handle:
+    return _atomic_file(path, mode)
+
+
+@contextlib.contextmanager
+def _atomic_file(path: str | os.PathLike, mode: str) -> Iterator[IO[Any]]:
+    """The context manager of :func:`atomic_write`."""
+    encoding, newline = (None, None) if "b" in mode else ("utf-8", "")
+    with (
+        atomic_path(path) as tmp,
+        open(tmp, mode, encoding=encoding, newline=newline) as handle,
+    ):
         yield handle
         handle.flush()
         os.fsync(handle.fileno())

@@ -20,6 +20,8 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Protocol
 
+import numpy as np
+
 from uwsnake import __version__
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
 from uwsnake.deprecation import keyword_only_after
@@ -170,11 +172,13 @@ def open_run_directory(out_dir: str | Path, *, force: bool = False) -> Iterator[
 
 def _series_in(result: Result, partial: Path | None) -> bool:
     """Whether ``result`` is recorded on disk, in ``partial`` (else it is written as CSV)."""
-    if not result.streamed:
+    states = result.states
+    if not isinstance(states, np.memmap):  # Result.streamed
         return False
-    if partial is None or Path(result.states.filename).resolve().parent != partial.resolve():
+    recorded = Path(str(states.filename)).parent
+    if partial is None or recorded.resolve() != partial.resolve():
         raise ValueError(
-            f"result is recorded on disk in {str(Path(result.states.filename).parent)!r}; "
+            f"result is recorded on disk in {str(recorded)!r}; "
             "write_run(partial=...) needs the directory it was recorded in "
             "(open_run_directory)"
         )

@@ -14,12 +14,14 @@ import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.text import Text
 
 from uwsnake.deprecation import keyword_only_after
 from uwsnake.io.load import load_run
@@ -46,8 +48,19 @@ ANIMATION_PROGRESS_FRAMES = 100
 
 _MOVING = ("trail", "body", "head_link", "head", "cm", "time")  # redrawn at every frame
 _AXES_RECT = (0.1, 0.09, 0.86, 0.82)  # left, bottom, width, height (figure fraction)
-_STAMP = {"ha": "left", "va": "top", "fontsize": 11, "family": "monospace", "zorder": 7}
-_STAMP_BOX = {"boxstyle": "round,pad=0.25", "facecolor": "white", "alpha": 0.8, "lw": 0}
+_STAMP: dict[str, Any] = {
+    "ha": "left",
+    "va": "top",
+    "fontsize": 11,
+    "family": "monospace",
+    "zorder": 7,
+}
+_STAMP_BOX: dict[str, Any] = {
+    "boxstyle": "round,pad=0.25",
+    "facecolor": "white",
+    "alpha": 0.8,
+    "lw": 0,
+}
 _CURRENT_ARROW = CurrentArrowStyle(
     anchor=(0.08, 0.80), length=30.0, linewidth=2.0, fontsize=9, zorder=7
 )
@@ -190,7 +203,7 @@ class SwimAnimation:
         self._cm = result.cm_position
         self._box_aspect = (_AXES_RECT[2] * width) / (_AXES_RECT[3] * height)
         self._fixed_limits = self._limits_fixed() if view == "fixed" else None
-        self.figure, self.axes, self._robot, self._artists = self._build()
+        self.figure, self.axes, self._robot, self._stamp, self._artists = self._build()
         self._canvas = FigureCanvasAgg(self.figure)
         self._background = None
 
@@ -268,7 +281,7 @@ class SwimAnimation:
             ylim=ylim,
         )
 
-    def _build(self) -> tuple[Figure, Axes, RobotDrawer, dict[str, Artist]]:
+    def _build(self) -> tuple[Figure, Axes, RobotDrawer, Text, dict[str, Artist]]:
         width, height = self.size
         fig = Figure(figsize=(width / self.dpi, height / self.dpi), dpi=self.dpi)
         ax = fig.add_axes(_AXES_RECT)
@@ -301,7 +314,7 @@ class SwimAnimation:
             ax.set_ylim(*self._fixed_limits[1])
             for name in _MOVING:
                 artists[name].set_animated(True)
-        return fig, ax, robot, artists
+        return fig, ax, robot, stamp, artists
 
     def draw(self, k: int) -> dict[str, Artist]:
         """Update the artists to frame ``k`` and return them by name.
@@ -323,7 +336,7 @@ class SwimAnimation:
         label = f"t = {data.time:7.2f} s"
         if self.speed != 1.0:
             label += f"  ({self.speed:g}x)"
-        a["time"].set_text(label)
+        self._stamp.set_text(label)
         self.axes.set_xlim(*data.xlim)
         self.axes.set_ylim(*data.ylim)
         return dict(a)
@@ -343,15 +356,16 @@ class SwimAnimation:
             [m]; ``"time"``: the stamp's text; ``"xlim"``, ``"ylim"``; ``"head_pixel"``: the
             head marker's centre in :meth:`render`'s pixels (column, row from the top).
         """
-        artists = self.draw(k)
+        self.draw(k)
+        lines = self._robot.artists  # the artists draw() returns, as Line2D
         data: dict[str, object] = {
-            name: np.asarray(artists[name].get_xydata(), dtype=float)
+            name: np.asarray(lines[name].get_xydata(), dtype=np.float64)
             for name in ("trail", "body", "head_link", "head", "cm")
         }
-        data["time"] = artists["time"].get_text()
+        data["time"] = self._stamp.get_text()
         data["xlim"] = tuple(self.axes.get_xlim())
         data["ylim"] = tuple(self.axes.get_ylim())
-        x, y = self.axes.transData.transform(data["head"][0])
+        x, y = self.axes.transData.transform(np.asarray(lines["head"].get_xydata())[0])
         data["head_pixel"] = (float(x), float(self.size[1] - y))
         return data
 

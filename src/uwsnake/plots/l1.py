@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 
 from uwsnake.analysis.metrics import tracking_metrics
 from uwsnake.plots.panels import joint_panels, select_joints
-from uwsnake.plots.style import check_result
+from uwsnake.plots.style import LineStyle, check_result
 from uwsnake.sim.result import Result
 
 __all__ = [
@@ -49,7 +49,7 @@ UNCERTAINTY_PARTS = {
 }
 
 #: Line of phi - phi_ref behind y - y_id.
-_GAIT_ERROR = {"color": "0.55", "linestyle": "-", "linewidth": 0.9}
+_GAIT_ERROR: LineStyle = {"color": "0.55", "linestyle": "-", "linewidth": 0.9}
 
 
 def _joint_signal(result: Result, name: str) -> np.ndarray | None:

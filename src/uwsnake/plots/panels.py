@@ -22,6 +22,7 @@ from uwsnake.plots.style import (
     OVERLAY_STYLES,
     REFERENCE,
     WIDTH,
+    LineStyle,
     figure_legend,
     new_figure,
     style_axes,
@@ -153,7 +154,7 @@ def joint_panels(
     unit: str,
     measured_label: str,
     panel_title: str = "joint {j}",
-    reference_style: Mapping | None = None,
+    reference_style: LineStyle | None = None,
     reference_label: str = "reference",
     robust: bool = False,
 ) -> Figure:

@@ -15,7 +15,7 @@ Nothing here imports pyplot: the drawer works on any :class:`matplotlib.axes.Axe
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -125,7 +125,7 @@ class RobotStyle:
 
 
 def _markers(
-    ax: Axes, marker: str, *, size: float, colour: str, zorder: float, **kwargs: object
+    ax: Axes, marker: str, *, size: float, colour: str, zorder: float, **kwargs: Any
 ) -> Line2D:
     """An empty line of unconnected ``marker`` markers on ``ax`` (data set when drawn)."""
     (line,) = ax.plot(
@@ -199,7 +199,7 @@ class RobotDrawer:
                 solid_capstyle="round",
                 zorder=z + 1,
             )
-        rim = {}
+        rim: dict[str, Any] = {}
         if style.head_edge_width is not None:
             rim = {"markeredgecolor": "k", "markeredgewidth": style.head_edge_width}
         artists["head"] = _markers(
@@ -321,7 +321,7 @@ def draw_current(
     if speed == 0:
         return None
     direction = current / speed
-    layer = {} if style.zorder is None else {"zorder": style.zorder}
+    layer: dict[str, Any] = {} if style.zorder is None else {"zorder": style.zorder}
     arrow = ax.annotate(
         "",
         xy=style.anchor,
@@ -333,9 +333,11 @@ def draw_current(
         **layer,
     )
     if style.label_below:
-        offset, alignment = (0.0, -(style.length + 4.0)), {"ha": "center", "va": "top"}
+        alignment: dict[str, Any] = {"ha": "center", "va": "top"}
+        offset = (0.0, -(style.length + 4.0))
     else:
-        offset, alignment = (style.length * 0.5 + 6.0, 0.0), {"ha": "left", "va": "center"}
+        alignment = {"ha": "left", "va": "center"}
+        offset = (style.length * 0.5 + 6.0, 0.0)
     ax.annotate(
         f"current {speed:.3g} m/s",
         xy=style.anchor,

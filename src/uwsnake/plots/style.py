@@ -7,6 +7,8 @@ in ``C1`` dotted, further overlays in ``C2``, ``C3``, ... with other dash patter
 
 from __future__ import annotations
 
+from typing import TypedDict
+
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
@@ -17,6 +19,7 @@ __all__ = [
     "MEASURED",
     "OVERLAY_STYLES",
     "REFERENCE",
+    "LineStyle",
     "RUNNING_MEAN",
     "WIDTH",
     "axes_legend",
@@ -26,23 +29,42 @@ __all__ = [
     "style_axes",
 ]
 
+
+class LineStyle(TypedDict):
+    """The keyword arguments of a line style (for :meth:`matplotlib.axes.Axes.plot`).
+
+    Attributes
+    ----------
+    color : str
+        A matplotlib colour.
+    linestyle : str or tuple
+        A named style or an ``(offset, (on, off, ...))`` dash pattern [points].
+    linewidth : float
+        Line width [points].
+    """
+
+    color: str
+    linestyle: str | tuple[float, tuple[float, ...]]
+    linewidth: float
+
+
 #: Width of every run figure [in]: a double-column journal figure.
 WIDTH = 7.2
 #: Line of a measured signal.
-MEASURED = {"color": "C0", "linestyle": "-", "linewidth": 1.2}
+MEASURED: LineStyle = {"color": "C0", "linestyle": "-", "linewidth": 1.2}
 #: Line of a reference.
-REFERENCE = {"color": "k", "linestyle": "--", "linewidth": 1.0}
+REFERENCE: LineStyle = {"color": "k", "linestyle": "--", "linewidth": 1.0}
 #: Lines of the overlays, in order.
-OVERLAY_STYLES = (
+OVERLAY_STYLES: tuple[LineStyle, ...] = (
     {"color": "C1", "linestyle": ":", "linewidth": 1.6},
     {"color": "C2", "linestyle": "-.", "linewidth": 1.1},
     {"color": "C3", "linestyle": (0, (5, 1, 1, 1, 1, 1)), "linewidth": 1.1},
     {"color": "C4", "linestyle": (0, (1, 2)), "linewidth": 1.3},
 )
 #: Line of a mean over a window.
-MEAN = {"color": "C3", "linestyle": "-", "linewidth": 1.4}
+MEAN: LineStyle = {"color": "C3", "linestyle": "-", "linewidth": 1.4}
 #: Line of a running mean.
-RUNNING_MEAN = {"color": "C2", "linestyle": "-", "linewidth": 1.6}
+RUNNING_MEAN: LineStyle = {"color": "C2", "linestyle": "-", "linewidth": 1.6}
 
 
 def new_figure(height: float, width: float = WIDTH) -> Figure:

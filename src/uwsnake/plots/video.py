@@ -111,16 +111,18 @@ def write_video(
         If ffmpeg fails (with its error output) or imageio-ffmpeg is missing.
     """
     path = check_video_path(out_path, fps=fps)
-    gif = path.suffix.lower() == ".gif"
-    if gif and palette_sample is None:
-        raise ValueError(f"writing the GIF {str(path)!r} needs a palette_sample image")
+    sample = None
+    if path.suffix.lower() == ".gif":
+        if palette_sample is None:
+            raise ValueError(f"writing the GIF {str(path)!r} needs a palette_sample image")
+        sample = palette_sample
     with atomic_path(path) as tmp:
-        if not gif:
+        if sample is None:
             _run_ffmpeg(tmp, frames, size, fps, _mp4_options())
         else:
             with tempfile.TemporaryDirectory(prefix="uwsnake-gif-") as scratch:
                 palette = Path(scratch) / "palette.png"
-                _write_palette(palette_sample, palette)
+                _write_palette(sample, palette)
                 _run_ffmpeg(tmp, frames, size, fps, _gif_options(), palette=palette)
     return path
 
@@ -132,7 +134,10 @@ def _write_palette(sample: np.ndarray, path: Path) -> None:
     quantised = Image.fromarray(sample).quantize(
         colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
     )
-    colours = np.array(quantised.getpalette()[: 3 * 256], dtype=np.uint8)
+    palette = quantised.getpalette()
+    if palette is None:  # a quantised image is always in palette mode
+        raise RuntimeError("PIL gave no palette for the GIF's palette sample")
+    colours = np.array(palette[: 3 * 256], dtype=np.uint8)
     colours = np.resize(colours, 3 * 256).reshape(16, 16, 3)
     Image.fromarray(colours, "RGB").save(path, format="PNG")
 
@@ -163,18 +168,20 @@ def _run_ffmpeg(
         process = subprocess.Popen(
             command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=log
         )
+        stdin = process.stdin
+        assert stdin is not None  # stdin=PIPE
         try:
             try:
                 for frame in frames:
-                    process.stdin.write(frame.tobytes())
-                process.stdin.close()
+                    stdin.write(frame.tobytes())
+                stdin.close()
             except BrokenPipeError:
                 pass
             status = process.wait()
         except BaseException:
             process.kill()
             with contextlib.suppress(OSError):
-                process.stdin.close()
+                stdin.close()
             process.wait()
             raise
         if status != 0:
