@@ -16,6 +16,7 @@ from typing import IO, Any, BinaryIO, Literal, TextIO, overload
 
 import numpy as np
 
+from uwsnake.io.csv_text import csv_rows
 from uwsnake.io.leftovers import TAG_PATTERN, is_stale, log_leftover, writer_tag
 from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.sim.result import Result
@@ -322,6 +323,9 @@ def timeseries_columns(result: Result) -> tuple[list[str], np.ndarray]:
 def write_timeseries(path: str | os.PathLike, result: Result) -> None:
     """Write ``timeseries.csv`` (header row, one row per sample, 10 significant digits).
 
+    Every value is C's ``%.10g``, formatted in compiled code (:func:`uwsnake.io.csv_text.csv_rows`:
+    the bytes ``numpy.savetxt(fmt="%.10g")`` writes, several times faster).
+
     The rows are built and written a window at a time (:meth:`Result.windows`), so a run
     recorded on disk is not read into memory whole.
 
@@ -334,12 +338,12 @@ def write_timeseries(path: str | os.PathLike, result: Result) -> None:
     """
     rows = len(result.time)
     show = wants_progress(None, rows, threshold=CSV_PROGRESS_ROWS)
-    with atomic_write(path) as handle, progress_bar(rows, unit="row", show=show) as bar:
+    with atomic_write(path, "wb") as handle, progress_bar(rows, unit="row", show=show) as bar:
         for start, part in result.windows():
             names, table = timeseries_columns(part)
             if start == 0:
-                handle.write(",".join(names) + "\n")
+                handle.write((",".join(names) + "\n").encode())
             for begin in range(0, len(table), CSV_CHUNK_ROWS):
                 chunk = table[begin : begin + CSV_CHUNK_ROWS]
-                np.savetxt(handle, chunk, delimiter=",", fmt="%.10g")
+                handle.write(csv_rows(chunk))  # the bytes of np.savetxt(fmt="%.10g")
                 bar.update(len(chunk))
