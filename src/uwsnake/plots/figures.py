@@ -37,9 +37,10 @@ from uwsnake.plots.style import (
     OVERLAY_STYLES,
     REFERENCE,
     RUNNING_MEAN,
+    Margins,
     axes_legend,
     check_result,
-    new_figure,
+    fixed_figure,
     style_axes,
 )
 from uwsnake.plots.trajectory import plot_trajectory
@@ -214,7 +215,8 @@ def plot_joint_detail(
     (j,) = select_joints(result, int(joint))
     angle_overlays = check_overlays(result, overlays, defaults=_DEFAULT_ANGLE_OVERLAYS)
     u_overlays = check_overlays(result, torque_overlays, defaults=_DEFAULT_TORQUE_OVERLAYS)
-    fig = new_figure(4.6)
+    fig = fixed_figure(4.6)
+    Margins(hspace=0.42).apply(fig, nrows=2)
     top, bottom = fig.subplots(2, 1, sharex=True)
     t = result.time
     top.plot(t, result.joint_angles[:, j - 1], label="measured", gid="measured", **MEASURED)
@@ -328,7 +330,8 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
         For a non-positive period or one longer than the run.
     """
     result = check_result(result)
-    fig = new_figure(3.0)
+    fig = fixed_figure(3.0)
+    Margins().apply(fig)
     ax = fig.subplots()
     t = result.time
     heading = result.heading
@@ -369,7 +372,8 @@ def plot_cm_velocity(result: Result) -> Figure:
         legend.
     """
     result = check_result(result)
-    fig = new_figure(4.2)
+    fig = fixed_figure(4.2)
+    Margins(hspace=0.42).apply(fig, nrows=2)
     axes = fig.subplots(2, 1, sharex=True)
     t = result.time
     half = result.after(t[0] + 0.5 * (t[-1] - t[0]))

@@ -23,8 +23,9 @@ from uwsnake.plots.style import (
     REFERENCE,
     WIDTH,
     LineStyle,
+    Margins,
     figure_legend,
-    new_figure,
+    fixed_figure,
     style_axes,
 )
 from uwsnake.sim.result import Result
@@ -189,7 +190,7 @@ def joint_panels(
     matplotlib.figure.Figure
         The figure: one panel per joint, a shared legend below.
     """
-    fig = new_figure(4.0)
+    fig = fixed_figure(4.0)
     panels = grid(fig, len(joints))
     t = result.time
     style = REFERENCE if reference_style is None else reference_style
@@ -213,5 +214,10 @@ def joint_panels(
                 mark_clipped(ax, t, values=values[:, j - 1], limits=(low, high), unit=unit)
     fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
     fig.suptitle(title, fontsize=11)
-    figure_legend(fig, panels[0])
+    legend = figure_legend(fig, panels[0])
+    nrows, ncols = panels[0].get_subplotspec().get_gridspec().get_geometry()
+    # the title's lines and the panel titles above, the time labels and the legend below
+    top, bottom = 0.5 + 0.19 * title.count("\n"), 0.5 + (0.3 if legend else 0.0)
+    margins = Margins(left=0.85, right=0.2, top=top, bottom=bottom, hspace=0.3, wspace=0.4)
+    margins.apply(fig, nrows=nrows, ncols=ncols)
     return fig

@@ -7,6 +7,7 @@ in ``C1`` dotted, further overlays in ``C2``, ``C3``, ... with other dash patter
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TypedDict
 
 from matplotlib.axes import Axes
@@ -20,11 +21,13 @@ __all__ = [
     "OVERLAY_STYLES",
     "REFERENCE",
     "LineStyle",
+    "Margins",
     "RUNNING_MEAN",
     "WIDTH",
     "axes_legend",
     "check_result",
     "figure_legend",
+    "fixed_figure",
     "new_figure",
     "style_axes",
 ]
@@ -85,6 +88,73 @@ def new_figure(height: float, width: float = WIDTH) -> Figure:
     return Figure(figsize=(width, height), layout="constrained")
 
 
+@dataclass(frozen=True)
+class Margins:
+    """A fixed layout: the space around and between a figure's grid of axes [in].
+
+    The run figures are laid out by these fixed margins rather than by matplotlib's
+    constrained layout, which measures every tick label at each draw (more than half the
+    time of a run's figures); the margins hold the tick labels at the run figures' sizes,
+    the axis labels, the titles and the legends above or below the axes.
+
+    Attributes
+    ----------
+    left, right, top, bottom : float
+        From the figure's edges to the grid [in].
+    hspace, wspace : float
+        Between rows and between columns of axes [in].
+    """
+
+    left: float = 0.78
+    right: float = 0.15
+    top: float = 0.4
+    bottom: float = 0.5
+    hspace: float = 0.35
+    wspace: float = 0.15
+
+    def apply(self, fig: Figure, *, nrows: int = 1, ncols: int = 1) -> None:
+        """Set ``fig``'s subplot parameters to these margins for an ``nrows x ncols`` grid.
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+            The figure, at its final size.
+        nrows, ncols : int
+            The grid of axes.
+        """
+        width, height = fig.get_size_inches()
+        axes_width = (width - self.left - self.right - (ncols - 1) * self.wspace) / ncols
+        axes_height = (height - self.top - self.bottom - (nrows - 1) * self.hspace) / nrows
+        fig.subplots_adjust(
+            left=self.left / width,
+            right=1.0 - self.right / width,
+            top=1.0 - self.top / height,
+            bottom=self.bottom / height,
+            hspace=self.hspace / axes_height,
+            wspace=self.wspace / axes_width,
+        )
+
+
+def fixed_figure(height: float, width: float = WIDTH) -> Figure:
+    """A new figure of ``width`` x ``height`` [in] without a layout engine (no pyplot).
+
+    Its axes are placed by :meth:`Margins.apply`.
+
+    Parameters
+    ----------
+    height : float
+        Figure height [in].
+    width : float, optional
+        Figure width [in]; default :data:`~uwsnake.plots.style.WIDTH` (7.2).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not registered with pyplot).
+    """
+    return Figure(figsize=(width, height))
+
+
 def style_axes(ax: Axes, *, tight_x: bool = True) -> None:
     """Light grid and small tick labels; ``tight_x`` fits the x axis to the data.
 
@@ -123,7 +193,7 @@ def check_result(result: object, *, purpose: str = "plot") -> Result:
     return result
 
 
-def figure_legend(fig: Figure, ax: Axes) -> None:
+def figure_legend(fig: Figure, ax: Axes) -> bool:
     """Draw one legend for the figure, below the panels, if ``ax`` has more than one series.
 
     Parameters
@@ -132,9 +202,15 @@ def figure_legend(fig: Figure, ax: Axes) -> None:
         The figure.
     ax : matplotlib.axes.Axes
         The panel whose series the legend lists.
+
+    Returns
+    -------
+    bool
+        Whether a legend was drawn.
     """
     handles, labels = ax.get_legend_handles_labels()
-    if len(handles) > 1:
+    drawn = len(handles) > 1
+    if drawn:
         fig.legend(
             handles,
             labels,
@@ -143,6 +219,7 @@ def figure_legend(fig: Figure, ax: Axes) -> None:
             fontsize=9,
             frameon=False,
         )
+    return drawn
 
 
 def axes_legend(ax: Axes) -> None:

@@ -19,7 +19,7 @@ from uwsnake.plots.robot import (
     draw_current,
     robot_pose,
 )
-from uwsnake.plots.style import MEASURED, WIDTH, check_result, new_figure, style_axes
+from uwsnake.plots.style import MEASURED, WIDTH, Margins, check_result, fixed_figure, style_axes
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer, check_real
 
@@ -89,7 +89,8 @@ def plot_trajectory(
     extent = hi - lo
     # size the figure to the data so equal axes fill it: axes ~ (WIDTH - 0.9) in wide
     height = float(np.clip((WIDTH - 0.9) * extent[1] / extent[0] + 1.3, 2.4, 7.5))
-    fig = new_figure(height)
+    fig = fixed_figure(height)
+    Margins(top=0.55).apply(fig)  # the legend, then the title, above the axes
     ax = fig.subplots()
     ax.plot(cm[:, 0], cm[:, 1], label="CM path", gid="cm_path", **MEASURED)
     shades = np.linspace(0.65, 0.15, len(indices)) if len(indices) > 1 else [0.25]
