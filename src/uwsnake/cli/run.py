@@ -100,11 +100,11 @@ def _simulate_and_write(args, setup, out: Path, partial: Path | None) -> int:
     extra_metrics = {}
     for metric in setup.metrics:
         extra_metrics.update(metric(result))
-    figures = {}
-    if not args.no_plots:
-        from uwsnake.plots.figures import standard_figures
+    figures: dict[str, bytes] = {}
+    if not args.no_plots:  # drawn by this process and a forked one (plots/render.py)
+        from uwsnake.plots.render import render_figures
 
-        figures = standard_figures(result, extra=setup.figures)
+        figures = render_figures(result, extra=setup.figures, workers=2)
     summary = write_run(
         result,
         out,

@@ -216,9 +216,11 @@ def write_run(
     scenario : ScenarioRecord, optional
         Written as ``scenario.toml`` (every key as run); its name and description go into
         ``summary.json``.
-    figures : dict of str to matplotlib.figure.Figure, optional
-        The figures, each written as ``<key>.png`` (:func:`uwsnake.io.png.save_figure`); the
-        standard ones are :func:`uwsnake.plots.figures.standard_figures`.
+    figures : dict of str to matplotlib.figure.Figure or bytes, optional
+        The figures, each written as ``<key>.png``: a Figure by
+        :func:`uwsnake.io.png.save_figure`, bytes (a PNG file already encoded) as they are.
+        The standard ones are :func:`uwsnake.plots.figures.standard_figures`, or as PNG bytes
+        :func:`uwsnake.plots.render.render_figures`.
     plots : bool
         Write ``figures``; False writes none (the data files only).
     extra_metrics : dict, optional
@@ -305,7 +307,11 @@ def _write_into(
             with atomic_write(partial / "scenario.toml") as handle:
                 handle.write(scenario.to_toml())
         for name, figure in figures.items():
-            save_figure(figure, partial / f"{name}.png")
+            if isinstance(figure, bytes):  # encoded already (uwsnake.plots.render)
+                with atomic_write(partial / f"{name}.png", "wb") as handle:
+                    handle.write(figure)
+            else:
+                save_figure(figure, partial / f"{name}.png")
         for name, writer in extra_files.items():
             writer(partial / name)
         write_manifest(partial)

@@ -28,7 +28,8 @@ from matplotlib.figure import Figure
 
 from uwsnake.deprecation import keyword_only_after
 from uwsnake.io.png import DPI, save_figure
-from uwsnake.plots.l1 import l1_figures, plot_ideal_deviation, plot_uncertainty_estimates
+from uwsnake.plots.heading import heading_switches, plot_heading
+from uwsnake.plots.l1 import l1_figure_makers, plot_ideal_deviation, plot_uncertainty_estimates
 from uwsnake.plots.panels import check_overlays, joint_panels, select_joints
 from uwsnake.plots.scale import mark_clipped, robust_limits
 from uwsnake.plots.style import (
@@ -36,7 +37,6 @@ from uwsnake.plots.style import (
     MEASURED,
     OVERLAY_STYLES,
     REFERENCE,
-    RUNNING_MEAN,
     Margins,
     axes_legend,
     check_result,
@@ -45,10 +45,13 @@ from uwsnake.plots.style import (
 )
 from uwsnake.plots.trajectory import plot_trajectory
 from uwsnake.sim.result import Result
-from uwsnake.validation import check_real
 
 __all__ = [
     "DPI",
+    "FigureJob",
+    "figure_jobs",
+    "figure_result",
+    "note_decimation",
     "plot_cm_velocity",
     "heading_switches",
     "plot_heading",
@@ -245,117 +248,6 @@ def plot_joint_detail(
     return fig
 
 
-def _window(time: np.ndarray, period: float) -> int:
-    """Samples in one running-mean window of ``period`` [s] (checked against the run)."""
-    period = check_real("running_mean_period", period, positive=True, unit="s")
-    dt = float(np.median(np.diff(time))) if time.size > 1 else 0.0
-    if dt <= 0:
-        raise ValueError("a running mean needs at least two increasing sample instants")
-    window = max(1, round(period / dt))
-    if window > time.size:
-        raise ValueError(
-            f"running_mean_period={period!r} s spans {window} samples; the run has {time.size}"
-        )
-    return window
-
-
-def _running_mean(time: np.ndarray, values: np.ndarray, window: int) -> tuple[np.ndarray, ...]:
-    """Centred moving average of ``values`` over ``window`` consecutive samples.
-
-    A window of ``w = round(period / dt)`` samples spans exactly one period of a signal
-    sampled ``w`` times per period; its mean is placed at the mean time of the window. Only
-    complete windows are returned (none if ``window`` exceeds the samples).
-    """
-    if window > time.size:
-        return np.empty(0), np.empty(0)
-    csum_v = np.concatenate([[0.0], np.cumsum(values)])
-    csum_t = np.concatenate([[0.0], np.cumsum(time)])
-    mean = (csum_v[window:] - csum_v[:-window]) / window
-    centre = (csum_t[window:] - csum_t[:-window]) / window
-    return centre, mean
-
-
-def heading_switches(result: Result, hold: float) -> np.ndarray:
-    """Sample indices where the heading reference steps from one held value to another.
-
-    Parameters
-    ----------
-    result : Result
-        The run; its ``heading_references`` (none: no switches).
-    hold : float
-        A change counts as a step only if the reference is constant for at least ``hold``
-        [s] before and after it, so a reference that moves every sample (LOS guidance) has
-        none, and a heading schedule has one per switching instant.
-
-    Returns
-    -------
-    ndarray of int
-        The index of the first sample at each new value, increasing.
-    """
-    hold = check_real("hold", hold, minimum=0.0, unit="s")
-    refs = result.heading_references
-    if refs is None or result.time.size < 2:
-        return np.empty(0, dtype=int)
-    refs = np.asarray(refs, dtype=float)
-    same = (refs[1:] == refs[:-1]) | (np.isnan(refs[1:]) & np.isnan(refs[:-1]))
-    edges = np.concatenate([[0], np.flatnonzero(~same) + 1, [refs.size]])
-    held = np.diff(edges) * result.sample_time >= hold - 1e-9  # each constant stretch
-    steps = [edges[k] for k in range(1, edges.size - 1) if held[k - 1] and held[k]]
-    return np.asarray(steps, dtype=int)
-
-
-def plot_heading(result: Result, running_mean_period: float | None = None) -> Figure:
-    """Heading over time, with its reference and optionally its running mean.
-
-    Parameters
-    ----------
-    result : Result
-        The run.
-    running_mean_period : float, optional
-        Also draw the centred moving average of the heading over windows of this length [s]
-        (typically one gait period ``2 pi / omega``), which removes the oscillation at the
-        gait frequency. The average restarts at every step of the heading reference
-        (:func:`heading_switches` with ``hold`` half the period): no window spans a step.
-
-    Returns
-    -------
-    Figure
-        One axes: heading ``varphi`` [rad] (``C0``), ``heading_references`` as a black dashed
-        step line where the run has them, the running mean (``C2``, one line per stretch
-        between steps, each gid ``"running_mean"``), against time [s].
-
-    Raises
-    ------
-    ValueError
-        For a non-positive period or one longer than the run.
-    """
-    result = check_result(result)
-    fig = fixed_figure(3.0)
-    Margins().apply(fig)
-    ax = fig.subplots()
-    t = result.time
-    heading = result.heading
-    ax.plot(t, heading, label=r"heading $\varphi$", gid="measured", **MEASURED)
-    refs = result.heading_references
-    if refs is not None and np.any(np.isfinite(refs)):
-        ax.plot(t, refs, drawstyle="steps-post", label="reference", gid="reference", **REFERENCE)
-    if running_mean_period is not None:
-        window = _window(t, running_mean_period)
-        bounds = [0, *heading_switches(result, 0.5 * running_mean_period), t.size]
-        label = f"running mean ({running_mean_period:.3g} s)"
-        for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
-            centre, mean = _running_mean(t[start:stop], heading[start:stop], window)
-            if centre.size:
-                ax.plot(centre, mean, label=label, gid="running_mean", **RUNNING_MEAN)
-                label = "_nolegend_"
-    ax.set_xlabel("time $t$ [s]")
-    ax.set_ylabel(r"$\varphi$ [rad]")
-    ax.set_title("Heading", fontsize=11, loc="left")
-    style_axes(ax)
-    axes_legend(ax)
-    return fig
-
-
 def plot_cm_velocity(result: Result) -> Figure:
     """CM velocity components with their mean over the second half of the run.
 
@@ -397,12 +289,97 @@ def plot_cm_velocity(result: Result) -> Figure:
     return fig
 
 
+#: A figure job: ``job(result) -> {name: Figure}`` (:func:`figure_jobs`).
+FigureJob = Callable[[Result], dict[str, Figure]]
+
+
+def _one(name: str, make: Callable[[Result], Figure]) -> FigureJob:
+    """The job that makes the one figure ``name``."""
+    return lambda result: {name: make(result)}
+
+
+def figure_jobs(
+    result: Result,
+    running_mean_period: float | None = None,
+    *,
+    extra: Sequence[FigureJob] = (),
+) -> list[FigureJob]:
+    """The figures of :func:`standard_figures` as independent jobs, in its order.
+
+    Each job makes its figures from the (decimated, :func:`figure_result`) result; merged in
+    this order (a later name replacing an earlier one) they are :func:`standard_figures`.
+    :func:`uwsnake.plots.render.render_figures` runs them in parallel processes.
+
+    Parameters
+    ----------
+    result : Result
+        The run (which figures it has signals for).
+    running_mean_period : float, optional
+        Passed to :func:`plot_heading`.
+    extra : sequence of callables, optional
+        A scenario's own figure makers, each one job.
+
+    Returns
+    -------
+    list of callables
+        ``job(result) -> {name: Figure}``.
+    """
+    jobs = [
+        _one("joint_angles", plot_joint_angles),
+        _one("torques", plot_torques),
+        _one("trajectory", plot_trajectory),
+        _one("heading", lambda r: plot_heading(r, running_mean_period)),
+        _one("cm_velocity", plot_cm_velocity),
+    ]
+    if "y_id" in result.signals and result.n_links > 2:
+        jobs.append(_one("joint2_detail", lambda r: plot_joint_detail(r, 2)))
+    jobs += [_one(name, make) for name, make in l1_figure_makers(result).items()]
+    return jobs + list(extra)
+
+
+def figure_result(result: Result) -> tuple[Result, int]:
+    """The run as its figures show it: every ``step``-th sample, at most ``FIGURE_ROWS``.
+
+    Parameters
+    ----------
+    result : Result
+        The run (a long one on disk is read a window at a time).
+
+    Returns
+    -------
+    result : Result
+        The decimated run (``result`` itself when ``step`` is 1).
+    step : int
+        One sample in ``step`` kept.
+    """
+    result = check_result(result)
+    step = -(-len(result.time) // FIGURE_ROWS)
+    return result.decimated(step), step
+
+
+def note_decimation(figure: Figure, step: int, points: int) -> None:
+    """Say in ``figure``'s lower right corner that it shows one sample in ``step`` (if > 1).
+
+    Parameters
+    ----------
+    figure : Figure
+        A figure of :func:`standard_figures`.
+    step : int
+        One sample in ``step`` shown (:func:`figure_result`).
+    points : int
+        Samples shown.
+    """
+    if step > 1:
+        note = f"one sample in {step} shown ({points} points)"
+        figure.text(0.995, 0.005, note, ha="right", va="bottom", fontsize="x-small")
+
+
 @keyword_only_after
 def standard_figures(
     result: Result,
     running_mean_period: float | None = None,
     *,
-    extra: Sequence[Callable[[Result], dict[str, Figure]]] = (),
+    extra: Sequence[FigureJob] = (),
 ) -> dict[str, Figure]:
     """Make the figures written to a run directory, by name (the file is ``<name>.png``).
 
@@ -428,23 +405,10 @@ def standard_figures(
         A run of more than ``FIGURE_ROWS`` samples is shown decimated to at most that
         many (every k-th sample, and the last), which each figure notes.
     """
-    result = check_result(result)
-    step = -(-len(result.time) // FIGURE_ROWS)
-    result = result.decimated(step)  # a long run (on disk) is read a window at a time
-    figures = {
-        "joint_angles": plot_joint_angles(result),
-        "torques": plot_torques(result),
-        "trajectory": plot_trajectory(result),
-        "heading": plot_heading(result, running_mean_period),
-        "cm_velocity": plot_cm_velocity(result),
-    }
-    if "y_id" in result.signals and result.n_links > 2:
-        figures["joint2_detail"] = plot_joint_detail(result, 2)
-    figures.update(l1_figures(result))
-    for make in extra:
-        figures.update(make(result))
-    if step > 1:
-        for figure in figures.values():
-            note = f"one sample in {step} shown ({len(result.time)} points)"
-            figure.text(0.995, 0.005, note, ha="right", va="bottom", fontsize="x-small")
+    result, step = figure_result(result)  # a long run (on disk) is read a window at a time
+    figures: dict[str, Figure] = {}
+    for job in figure_jobs(result, running_mean_period, extra=extra):
+        figures.update(job(result))
+    for figure in figures.values():
+        note_decimation(figure, step, len(result.time))
     return figures

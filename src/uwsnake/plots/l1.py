@@ -13,7 +13,8 @@ exactly when its signals are logged.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from functools import partial
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -25,6 +26,7 @@ from uwsnake.sim.result import Result
 
 __all__ = [
     "UNCERTAINTY_PARTS",
+    "l1_figure_makers",
     "l1_figures",
     "plot_ideal_deviation",
     "plot_uncertainty_estimates",
@@ -187,10 +189,29 @@ def l1_figures(result: Result) -> dict[str, Figure]:
         ``"ideal_deviation"`` where ``y_id`` is logged; ``"uncertainty_matched"`` and
         ``"uncertainty_unmatched"`` where ``sigma_hat_m`` and ``sigma_hat_um`` are.
     """
-    figures = {}
+    figures: dict[str, Figure] = {}
+    for name, make in l1_figure_makers(result).items():
+        figures[name] = make(result)
+    return figures
+
+
+def l1_figure_makers(result: Result) -> dict[str, Callable[[Result], Figure]]:
+    """The makers of :func:`l1_figures`' figures, by name, each called as ``make(result)``.
+
+    Parameters
+    ----------
+    result : ~uwsnake.sim.result.Result
+        The run (which signals it logs).
+
+    Returns
+    -------
+    dict of str to callable
+        ``name -> make`` for the figures :func:`l1_figures` draws, in its order.
+    """
+    makers: dict[str, Callable[[Result], Figure]] = {}
     if _joint_signal(result, "y_id") is not None:
-        figures["ideal_deviation"] = plot_ideal_deviation(result)
+        makers["ideal_deviation"] = plot_ideal_deviation
     for part, (estimate_name, *_rest) in UNCERTAINTY_PARTS.items():
         if _joint_signal(result, estimate_name) is not None:
-            figures[f"uncertainty_{part}"] = plot_uncertainty_estimates(result, part)
-    return figures
+            makers[f"uncertainty_{part}"] = partial(plot_uncertainty_estimates, part=part)
+    return makers

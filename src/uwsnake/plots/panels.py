@@ -113,6 +113,12 @@ def check_overlays(
     return checked
 
 
+def _grid_shape(count: int) -> tuple[int, int]:
+    """Rows and columns of :func:`grid` for ``count`` panels."""
+    ncols = 1 if count == 1 else 2 if count <= 8 else 3
+    return math.ceil(count / ncols), ncols
+
+
 def grid(fig: Figure, count: int) -> list[Axes]:
     """``count`` panels sharing both axes, on a grid of up to 2 columns (3 for many).
 
@@ -128,8 +134,7 @@ def grid(fig: Figure, count: int) -> list[Axes]:
     list of matplotlib.axes.Axes
         The panels, row by row; the bottom panel of each column has the time label.
     """
-    ncols = 1 if count == 1 else 2 if count <= 8 else 3
-    nrows = math.ceil(count / ncols)
+    nrows, ncols = _grid_shape(count)
     fig.set_size_inches(WIDTH, 1.0 + 1.45 * nrows)
     axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
     for ax in axes[count:]:
@@ -215,7 +220,7 @@ def joint_panels(
     fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
     fig.suptitle(title, fontsize=11)
     legend = figure_legend(fig, panels[0])
-    nrows, ncols = panels[0].get_subplotspec().get_gridspec().get_geometry()
+    nrows, ncols = _grid_shape(len(panels))
     # the title's lines and the panel titles above, the time labels and the legend below
     top, bottom = 0.5 + 0.19 * title.count("\n"), 0.5 + (0.3 if legend else 0.0)
     margins = Margins(left=0.85, right=0.2, top=top, bottom=bottom, hspace=0.3, wspace=0.4)
