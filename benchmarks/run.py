@@ -26,6 +26,7 @@ MODULES = ["bench_startup", "bench_simulation", "bench_sweep", "bench_env", "ben
 #: The identification benchmark (issue 19), kept on its own line.
 MODULES += ["bench_identify"]
 MODULES.append("bench_sweep_design")  # issue 20: a sweep of chosen keys (LHS) per sample
+MODULES.append("bench_outputs")  # issue 23: uwsnake run with figures, timeseries.csv
 
 
 def conditions() -> str:

@@ -1,0 +1,86 @@
+"""Figures drawn to PNG bytes in this and forked processes (uwsnake.plots.render)."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import pytest
+from matplotlib.figure import Figure
+
+from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+from uwsnake.control import JointPD
+from uwsnake.io.rundir import write_run
+from uwsnake.plots.figures import standard_figures
+from uwsnake.plots.render import png_bytes, render_figures
+
+ROBOT = dataclasses.replace(SnakeParams.paper(), n_links=3)  # 2 joints: cheap figures
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+pytestmark = pytest.mark.slow  # each test draws the standard figures (a few seconds)
+
+
+@pytest.fixture(scope="module")
+def run():
+    """A short run (0.5 s) of a 3-link robot with synthetic ideal signals."""
+    result = simulate(FullModel(ROBOT), JointPD(3, 0.01), LateralUndulation(2), duration=0.5)
+    result.signals["y_id"] = result.joint_references * 0.9
+    return result
+
+
+def _panel(title: str):
+    def make(result) -> dict[str, Figure]:
+        fig = Figure(figsize=(3, 2))
+        fig.subplots().plot(result.time, result.heading)
+        fig.suptitle(title)
+        return {title: fig}
+
+    return make
+
+
+def test_forked_figures_are_the_figures_drawn_here(run, tmp_path):
+    extra = [_panel("extra_a"), _panel("extra_b")]
+    here = render_figures(run, extra=extra, workers=1)
+    forked = render_figures(run, extra=extra, workers=2)
+    assert list(forked) == list(here) == [*standard_figures(run, extra=extra)]
+    assert forked == here  # the same bytes whichever process drew them
+    assert all(png.startswith(PNG_SIGNATURE) for png in here.values())
+    assert here["extra_a"] == png_bytes(_panel("extra_a")(run)["extra_a"])
+    write_run(run, tmp_path / "out", figures=forked)  # PNG bytes are written as they are
+    for name, png in forked.items():
+        assert (tmp_path / "out" / f"{name}.png").read_bytes() == png
+
+
+def test_an_extra_figure_replaces_the_standard_one_of_its_name(run):
+    figures = render_figures(run, extra=[_panel("heading")], workers=2)
+    assert figures["heading"] == png_bytes(_panel("heading")(run)["heading"])
+
+
+def test_an_error_in_the_forked_process_is_raised_with_its_traceback(run):
+    parent = os.getpid()
+
+    def fails_in_a_child(result):
+        if os.getpid() != parent:
+            raise ArithmeticError("broken figure maker")
+        return {}
+
+    with pytest.raises(RuntimeError, match=r"ArithmeticError: broken figure maker(.|\n)*Trace"):
+        render_figures(run, extra=[fails_in_a_child, fails_in_a_child], workers=2)
+
+
+def test_an_error_here_ends_the_child_and_propagates(run):
+    parent = os.getpid()
+
+    def fails_here(result):
+        if os.getpid() == parent:
+            raise ArithmeticError("broken here")
+        return {}
+
+    with pytest.raises(ArithmeticError, match="broken here"):
+        render_figures(run, extra=[fails_here, fails_here], workers=2)
+    with pytest.raises(ChildProcessError):
+        os.waitpid(-1, os.WNOHANG)  # no child left behind
+
+
+def test_workers_is_checked(run):
+    with pytest.raises(ValueError, match="workers"):
+        render_figures(run, workers=0)
