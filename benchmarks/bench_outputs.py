@@ -5,10 +5,10 @@ Rows:
 - ``uwsnake run paper-case1`` with its figures vs the same command with ``--no-plots``: each a
   fresh process (imports, the cached kernels, the run, the run directory), the two
   alternating, best of :data:`REPEATS` each. Target: at most 1.5x.
-- ``timeseries.csv`` of a 300 s paper-case1 run (30 001 rows): ``uwsnake.io.files.write_timeseries``
-  against ``numpy.savetxt`` with the same ``%.10g`` format (what the writer did before, and
-  what a competent user writes), alternating in this process, best of :data:`REPEATS`; the two
-  files are compared byte for byte.
+- ``timeseries.csv`` of a 300 s paper-case1 run (30 001 rows):
+  ``uwsnake.io.files.write_timeseries`` against ``numpy.savetxt`` with the same ``%.10g``
+  format (what the writer did before, and what a competent user writes), alternating in this
+  process, best of :data:`REPEATS`; the two files are compared byte for byte.
 """
 
 from __future__ import annotations
@@ -40,7 +40,8 @@ UWSNAKE = os.path.join(os.path.dirname(sys.executable), "uwsnake")
 def _wall(command: list[str]) -> float:
     """Wall time [s] of one fresh process running ``command``."""
     start = time.perf_counter()
-    subprocess.run(command, check=True, capture_output=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    environment = {**os.environ, "MPLBACKEND": "Agg"}
+    subprocess.run(command, check=True, capture_output=True, env=environment)
     return time.perf_counter() - start
 
 
