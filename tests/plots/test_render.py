@@ -12,7 +12,7 @@ from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
 from uwsnake.control import JointPD
 from uwsnake.io.rundir import write_run
 from uwsnake.plots.figures import standard_figures
-from uwsnake.plots.render import png_bytes, render_figures
+from uwsnake.plots.render import FigureRenderer, png_bytes, render_figures
 
 ROBOT = dataclasses.replace(SnakeParams.paper(), n_links=3)  # 2 joints: cheap figures
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -55,32 +55,25 @@ def test_an_extra_figure_replaces_the_standard_one_of_its_name(run):
     assert figures["heading"] == png_bytes(_panel("heading")(run)["heading"])
 
 
-def test_an_error_in_the_forked_process_is_raised_with_its_traceback(run):
-    parent = os.getpid()
-
-    def fails_in_a_child(result):
-        if os.getpid() != parent:
-            raise ArithmeticError("broken figure maker")
-        return {}
+def test_an_error_in_a_forked_process_is_raised_with_its_traceback(run):
+    def broken(result):
+        raise ArithmeticError("broken figure maker")
 
     with pytest.raises(RuntimeError, match=r"ArithmeticError: broken figure maker(.|\n)*Trace"):
-        render_figures(run, extra=[fails_in_a_child, fails_in_a_child], workers=2)
-
-
-def test_an_error_here_ends_the_child_and_propagates(run):
-    parent = os.getpid()
-
-    def fails_here(result):
-        if os.getpid() == parent:
-            raise ArithmeticError("broken here")
-        return {}
-
-    with pytest.raises(ArithmeticError, match="broken here"):
-        render_figures(run, extra=[fails_here, fails_here], workers=2)
+        render_figures(run, extra=[broken], workers=2)
     with pytest.raises(ChildProcessError):
-        os.waitpid(-1, os.WNOHANG)  # no child left behind
+        os.waitpid(-1, os.WNOHANG)  # every process reaped
+
+
+def test_leaving_the_block_ends_the_processes_that_did_not_draw():
+    with pytest.raises(KeyboardInterrupt), FigureRenderer(processes=2):
+        raise KeyboardInterrupt  # e.g. Ctrl-C during the simulation
+    with pytest.raises(ChildProcessError):
+        os.waitpid(-1, os.WNOHANG)
 
 
 def test_workers_is_checked(run):
     with pytest.raises(ValueError, match="workers"):
         render_figures(run, workers=0)
+    with pytest.raises(ValueError, match="processes"):
+        FigureRenderer(processes=-1)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -81,30 +82,32 @@ def _simulate_and_write(args, setup, out: Path, partial: Path | None) -> int:
     """Run ``setup`` (recorded on disk into ``partial`` if given) and write ``out``."""
     from uwsnake.experiments import simulate_setup
     from uwsnake.io.rundir import write_run
+    from uwsnake.plots.render import FigureRenderer  # matplotlib only in its processes
     from uwsnake.sim import SimulationDiverged
     from uwsnake.sim.recorder import DiskStore
 
-    start = time.perf_counter()
     scenario = setup.scenario
     store = None if partial is None else DiskStore(partial, setup.simulation.n_samples + 1)
-    try:
-        result = simulate_setup(setup, store=store)
-        diverged = None
-    except SimulationDiverged as error:
-        result, diverged = error.result, error
-    finally:
-        if store is not None:
-            store.close()
-    wall = time.perf_counter() - start
-    result.metadata["diverged"] = diverged is not None
-    extra_metrics = {}
-    for metric in setup.metrics:
-        extra_metrics.update(metric(result))
-    figures: dict[str, bytes] = {}
-    if not args.no_plots:  # drawn by this process and a forked one (plots/render.py)
-        from uwsnake.plots.render import render_figures
-
-        figures = render_figures(result, extra=setup.figures, workers=2)
+    with contextlib.ExitStack() as stack:
+        # the figure processes import matplotlib while the run runs (plots/render.py)
+        renderer = None
+        if not args.no_plots:
+            renderer = stack.enter_context(FigureRenderer(extra=setup.figures, processes=2))
+        start = time.perf_counter()
+        try:
+            result = simulate_setup(setup, store=store)
+            diverged = None
+        except SimulationDiverged as error:
+            result, diverged = error.result, error
+        finally:
+            if store is not None:
+                store.close()
+        wall = time.perf_counter() - start
+        result.metadata["diverged"] = diverged is not None
+        extra_metrics = {}
+        for metric in setup.metrics:
+            extra_metrics.update(metric(result))
+        figures = {} if renderer is None else renderer.render(result)
     summary = write_run(
         result,
         out,

@@ -1,13 +1,16 @@
-"""Render a run's figures to PNG bytes, the jobs shared between this process and forked ones.
+"""Render a run's figures to PNG bytes in forked processes, started before the run ends.
 
-A run's figures are independent (:func:`uwsnake.plots.figures.figure_jobs`); drawing and
-encoding them is most of what ``uwsnake run`` spends after the simulation. With
-``workers > 1`` (and ``os.fork``), :func:`render_figures` forks ``workers - 1`` children
-that inherit the run, deals the jobs out round robin (this process takes its share), and
-collects each child's PNG bytes through a pipe. The bytes do not depend on the process
-that drew them, nor on ``workers``: the result is the same dictionary, in the same order, as
-drawing every figure here. A child's error is raised here with the child's traceback; an
-interrupt or an error here ends the children.
+A run's figures are independent (:func:`uwsnake.plots.figures.figure_jobs`); importing
+matplotlib, drawing and encoding them is most of what ``uwsnake run`` spends after the
+simulation. A :class:`FigureRenderer` forks its processes at once, before the simulation:
+each imports matplotlib and draws a small figure (fonts, mathtext) while the run runs on
+the other core, then waits for the result. :meth:`FigureRenderer.render` sends it the
+(decimated) result; process ``k`` of ``P`` draws the jobs ``k, k + P, ...`` and sends back
+their PNG bytes through a pipe. The bytes do not depend on the process that drew them, nor
+on ``P``: the dictionary is the same, in the same order, as drawing every figure in one
+process (:func:`render_figures` with ``workers=1``). A process's error is raised here with
+its traceback; leaving the renderer's block ends processes still running. This module
+imports matplotlib only in the processes that draw.
 """
 
 from __future__ import annotations
@@ -17,19 +20,23 @@ import os
 import pickle
 import signal
 import traceback
-from collections.abc import Sequence
-
-from matplotlib.figure import Figure
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from uwsnake.io.png import DPI
-from uwsnake.plots.figures import FigureJob, figure_jobs, figure_result, note_decimation
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer
 
-__all__ = ["PNG_COMPRESSION", "png_bytes", "render_figures"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["PNG_COMPRESSION", "FigureRenderer", "png_bytes", "render_figures"]
 
 #: zlib level of the PNG files (1: fastest; the files are a few per cent larger than at 6).
 PNG_COMPRESSION = 1
+
+#: A figure maker of a scenario: ``make(result) -> {name: Figure}``.
+FigureMaker = Callable[[Result], "dict[str, Figure]"]
 
 
 def png_bytes(figure: Figure) -> bytes:
@@ -50,10 +57,20 @@ def png_bytes(figure: Figure) -> bytes:
     return buffer.getvalue()
 
 
-def _draw(jobs: Sequence[FigureJob], result: Result, step: int) -> list[dict[str, bytes]]:
-    """Run ``jobs`` on ``result``: each job's figures as PNG bytes, by name."""
+def _draw_share(
+    result: Result,
+    step: int,
+    *,
+    share: tuple[int, int],
+    running_mean_period: float | None,
+    extra: Sequence[FigureMaker],
+) -> list[dict[str, bytes]]:
+    """Jobs ``k, k + count, ...`` of ``figure_jobs`` (``share = (k, count)``) as PNG bytes."""
+    from uwsnake.plots.figures import figure_jobs, note_decimation
+
+    k, count = share
     drawn = []
-    for job in jobs:
+    for job in figure_jobs(result, running_mean_period, extra=extra)[k::count]:
         pngs = {}
         for name, figure in job(result).items():
             note_decimation(figure, step, len(result.time))
@@ -62,52 +79,185 @@ def _draw(jobs: Sequence[FigureJob], result: Result, step: int) -> list[dict[str
     return drawn
 
 
-def _child(write_fd: int, jobs: Sequence[FigureJob], result: Result, step: int) -> None:
-    """In the forked child: draw ``jobs``, send ``(ok, payload)`` to ``write_fd``, exit."""
+def _warm_up() -> None:
+    """Import the figure modules and draw a small figure (fonts, mathtext, the PNG encoder)."""
+    from matplotlib.figure import Figure
+
+    import uwsnake.plots.figures  # noqa: F401 - the import is the warm-up
+
+    figure = Figure(figsize=(2.0, 1.5))
+    ax = figure.subplots()
+    ax.plot([0.0, 1.0], [0.0, 1.0], "--", label="a")
+    ax.set_ylabel(r"$\phi_1$ [rad]")
+    ax.set_title("warm", fontsize=9)
+    ax.legend(fontsize=8)
+    png_bytes(figure)
+
+
+def _serve(requests: int, answers: int, **draw: Any) -> None:
+    """In a forked process: warm up, read ``(result, step)``, draw its share, answer, exit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once
     status = 0
     try:
-        message: tuple[bool, object] = (True, _draw(jobs, result, step))
+        _warm_up()
+        with os.fdopen(requests, "rb") as pipe:
+            request = pipe.read()
+        if not request:  # the renderer was closed without a result
+            os._exit(0)
+        result, step = pickle.loads(request)
+        message: tuple[bool, object] = (True, _draw_share(result, step, **draw))
     except BaseException as error:  # sent to the parent, which raises it
         message, status = (False, f"{type(error).__name__}: {error}\n{traceback.format_exc()}"), 1
     try:
-        with os.fdopen(write_fd, "wb") as pipe:
+        with os.fdopen(answers, "wb") as pipe:
             pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
     finally:
         os._exit(status)
 
 
-def _fork(jobs: Sequence[FigureJob], result: Result, step: int) -> tuple[int, int]:
-    """Fork a child drawing ``jobs``; return its pid and the read end of its pipe."""
-    read_fd, write_fd = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
-        os.close(read_fd)
-        signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once
-        _child(write_fd, jobs, result, step)
-    os.close(write_fd)
-    return pid, read_fd
+class FigureRenderer:
+    """Processes that draw a run's standard figures, forked before the run ends.
+
+    Use it as a context manager around the simulation: the processes start when it is made,
+    :meth:`render` hands them the result, and leaving the block ends any still running.
+    Without ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this process.
+
+    Parameters
+    ----------
+    running_mean_period : float, optional
+        Passed to :func:`~uwsnake.plots.figures.plot_heading` [s].
+    extra : sequence of callables, optional
+        A scenario's own figure makers (``result -> {name: Figure}``), as in
+        :func:`~uwsnake.plots.figures.standard_figures`.
+    processes : int
+        Processes to fork (>= 0); 2 for a machine's two cores.
+
+    Raises
+    ------
+    ValueError
+        For ``processes < 0``.
+    """
+
+    def __init__(
+        self,
+        running_mean_period: float | None = None,
+        *,
+        extra: Sequence[FigureMaker] = (),
+        processes: int = 2,
+    ) -> None:
+        processes = check_integer("processes", processes, minimum=0)
+        self._draw: dict[str, Any] = {"running_mean_period": running_mean_period, "extra": extra}
+        count = processes if hasattr(os, "fork") else 0
+        self._children: list[list[int]] = []  # [pid, request fd (-1 once sent), answer fd]
+        try:
+            for k in range(count):
+                self._children.append(self._fork((k, count)))
+        except BaseException:
+            self.close()
+            raise
+
+    def _fork(self, share: tuple[int, int]) -> list[int]:
+        request_read, request_write = os.pipe()
+        answer_read, answer_write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+            os.close(request_write)
+            os.close(answer_read)
+            for _, request, answer in self._children:  # the earlier children's pipes
+                os.close(request)
+                os.close(answer)
+            _serve(request_read, answer_write, share=share, **self._draw)
+        os.close(request_read)
+        os.close(answer_write)
+        return [pid, request_write, answer_read]
+
+    def __enter__(self) -> FigureRenderer:
+        """The renderer itself."""
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        """End the processes still running (:meth:`close`)."""
+        self.close()
+
+    def close(self) -> None:
+        """End the processes that have not answered and release their pipes."""
+        children, self._children = self._children, []
+        for pid, request, answer in children:
+            if request >= 0:
+                os.close(request)
+            os.close(answer)
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+
+    def render(self, result: Result) -> dict[str, bytes]:
+        """The figures of ``result`` as PNG bytes, by name (at most once per renderer).
+
+        Parameters
+        ----------
+        result : Result
+            The run; decimated as :func:`~uwsnake.plots.figures.figure_result` says.
+
+        Returns
+        -------
+        dict of str to bytes
+            ``name -> PNG file``: the names and order of
+            :func:`~uwsnake.plots.figures.standard_figures`.
+
+        Raises
+        ------
+        RuntimeError
+            If a process fails (with its traceback) or ends without an answer.
+        """
+        from uwsnake.plots.figures import figure_result  # a run on disk: read in windows
+
+        if not self._children:
+            return _merge([_draw_share(*figure_result(result), share=(0, 1), **self._draw)])
+        request = pickle.dumps(figure_result(result), protocol=pickle.HIGHEST_PROTOCOL)
+        for child in self._children:
+            _send(child[1], request)
+            child[1] = -1
+        shares = []
+        while self._children:
+            pid, _, answer = self._children.pop(0)
+            try:
+                with os.fdopen(answer, "rb") as pipe:
+                    data = pipe.read()
+            finally:
+                _, status = os.waitpid(pid, 0)
+            if not data:
+                raise RuntimeError(f"a figure process ended without an answer (status {status})")
+            ok, payload = pickle.loads(data)
+            if not ok:
+                raise RuntimeError(f"drawing the figures in a forked process failed: {payload}")
+            shares.append(payload)
+        return _merge(shares)
 
 
-def _collect(pid: int, read_fd: int) -> list[dict[str, bytes]]:
-    """Read a child's answer, reap it; raise its error as a RuntimeError."""
+def _send(fd: int, data: bytes) -> None:
+    """Write ``data`` to the pipe ``fd`` and close it (a process that failed reads nothing)."""
+    view = memoryview(data)
     try:
-        with os.fdopen(read_fd, "rb") as pipe:
-            data = pipe.read()
+        while view:
+            view = view[os.write(fd, view) :]
+    except BrokenPipeError:  # it failed before reading: its answer says why
+        pass
     finally:
-        _, status = os.waitpid(pid, 0)
-    if not data:
-        raise RuntimeError(f"a figure process ended without an answer (wait status {status})")
-    ok, payload = pickle.loads(data)
-    if not ok:
-        raise RuntimeError(f"drawing the figures in a forked process failed: {payload}")
-    return payload
+        os.close(fd)
+
+
+def _merge(shares: list[list[dict[str, bytes]]]) -> dict[str, bytes]:
+    """The shares' figures in job order: job j is the (j // P)-th of share j % P."""
+    count, figures = len(shares), {}
+    for j in range(sum(len(share) for share in shares)):
+        figures.update(shares[j % count][j // count])
+    return figures
 
 
 def render_figures(
     result: Result,
     running_mean_period: float | None = None,
     *,
-    extra: Sequence[FigureJob] = (),
+    extra: Sequence[FigureMaker] = (),
     workers: int = 2,
 ) -> dict[str, bytes]:
     """The figures of :func:`~uwsnake.plots.figures.standard_figures` as PNG bytes, by name.
@@ -119,11 +269,10 @@ def render_figures(
     running_mean_period : float, optional
         Passed to :func:`~uwsnake.plots.figures.plot_heading` [s].
     extra : sequence of callables, optional
-        A scenario's own figure makers (``result -> {name: Figure}``), as in
-        :func:`~uwsnake.plots.figures.standard_figures`.
+        A scenario's own figure makers (``result -> {name: Figure}``).
     workers : int
-        Processes drawing the figures, this one included (>= 1); more than one needs
-        ``os.fork`` (else this process draws them all).
+        Processes drawing the figures (>= 1): 1 draws them here, more fork a
+        :class:`FigureRenderer` of that many.
 
     Returns
     -------
@@ -139,23 +288,6 @@ def render_figures(
         If a forked process fails (with its traceback).
     """
     workers = check_integer("workers", workers, minimum=1)
-    result, step = figure_result(result)
-    jobs = figure_jobs(result, running_mean_period, extra=extra)
-    workers = min(workers, len(jobs)) if hasattr(os, "fork") else 1
-    shares = [jobs[k::workers] for k in range(workers)]  # round robin
-    pending: list[tuple[int, int]] = []
-    try:
-        pending = [_fork(share, result, step) for share in shares[1:]]
-        drawn = [_draw(shares[0], result, step)]
-        while pending:
-            drawn.append(_collect(*pending.pop(0)))
-    finally:
-        for pid, read_fd in pending:  # an error or an interrupt here: end the children
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            os.close(read_fd)
-    # back in job order: job j is the (j // workers)-th of share j % workers
-    figures: dict[str, bytes] = {}
-    for j in range(len(jobs)):
-        figures.update(drawn[j % workers][j // workers])
-    return figures
+    processes = 0 if workers == 1 else workers
+    with FigureRenderer(running_mean_period, extra=extra, processes=processes) as renderer:
+        return renderer.render(result)
