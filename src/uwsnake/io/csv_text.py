@@ -36,13 +36,13 @@ _TINY = 1e-298
 _TIE = 1e-5
 
 
-@njit(cache=True)
+@njit(inline="always")  # one compiled function (one cache entry) in all
 def _scaled(a: float, k: int, powers: NDArray[np.float64]) -> float:  # pragma: no cover
     """``a 10^k`` with one rounding (``powers[|k|]`` is correctly rounded)."""
     return a * powers[k] if k >= 0 else a / powers[-k]
 
 
-@njit(cache=True)
+@njit(inline="always")  # one compiled function (one cache entry) in all
 def _put_int(out: NDArray[np.uint8], pos: int, value: int) -> int:  # pragma: no cover
     """Write the decimal digits of ``value >= 0`` at ``out[pos]``; return the next position."""
     digits = 1
@@ -56,7 +56,7 @@ def _put_int(out: NDArray[np.uint8], pos: int, value: int) -> int:  # pragma: no
     return pos + digits
 
 
-@njit(cache=True)
+@njit(inline="always")  # one compiled function (one cache entry) in all
 def _put_word(out: NDArray[np.uint8], pos: int, a: int, b: int, c: int) -> int:  # pragma: no cover
     """Write the three bytes ``a b c`` at ``out[pos]``; return the next position."""
     out[pos] = a
@@ -65,7 +65,7 @@ def _put_word(out: NDArray[np.uint8], pos: int, a: int, b: int, c: int) -> int: 
     return pos + 3
 
 
-@njit(cache=True)
+@njit(inline="always")  # one compiled function (one cache entry) in all
 def _put_digits(out: NDArray[np.uint8], pos: int, value: np.uint64, count: int, point: int) -> int:
     """Write the ``count`` digits of ``value`` at ``out[pos]``, a "." after the first ``point``.
 
@@ -83,7 +83,7 @@ def _put_digits(out: NDArray[np.uint8], pos: int, value: np.uint64, count: int, 
     return end
 
 
-@njit(cache=True)
+@njit(inline="always")  # one compiled function (one cache entry) in all
 def _put_value(  # pragma: no cover
     out: NDArray[np.uint8], pos: int, x: float, powers: NDArray[np.float64]
 ) -> int:

@@ -48,7 +48,6 @@ from uwsnake.sim.result import Result
 
 __all__ = [
     "DPI",
-    "FigureJob",
     "figure_jobs",
     "figure_result",
     "note_decimation",
@@ -357,7 +356,7 @@ def figure_result(result: Result) -> tuple[Result, int]:
     return result.decimated(step), step
 
 
-def note_decimation(figure: Figure, step: int, points: int) -> None:
+def note_decimation(figure: Figure, step: int, *, points: int) -> None:
     """Say in ``figure``'s lower right corner that it shows one sample in ``step`` (if > 1).
 
     Parameters
@@ -410,5 +409,5 @@ def standard_figures(
     for job in figure_jobs(result, running_mean_period, extra=extra):
         figures.update(job(result))
     for figure in figures.values():
-        note_decimation(figure, step, len(result.time))
+        note_decimation(figure, step, points=len(result.time))
     return figures

@@ -73,7 +73,7 @@ def _draw_share(
     for job in figure_jobs(result, running_mean_period, extra=extra)[k::count]:
         pngs = {}
         for name, figure in job(result).items():
-            note_decimation(figure, step, len(result.time))
+            note_decimation(figure, step, points=len(result.time))
             pngs[name] = png_bytes(figure)
         drawn.append(pngs)
     return drawn
