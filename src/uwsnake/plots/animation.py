@@ -9,7 +9,6 @@ Frame ``k`` shows the sample nearest to ``t0 + k speed / fps`` (:func:`frame_ind
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -23,9 +22,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.text import Text
 
-from uwsnake.deprecation import keyword_only_after
 from uwsnake.io.load import load_run
 from uwsnake.models import FullModel
+from uwsnake.plots.frames import frame_indices
 from uwsnake.plots.robot import (
     CurrentArrowStyle,
     RobotDrawer,
@@ -48,63 +47,11 @@ ANIMATION_PROGRESS_FRAMES = 100
 
 _MOVING = ("trail", "body", "head_link", "head", "cm", "time")  # redrawn at every frame
 _AXES_RECT = (0.1, 0.09, 0.86, 0.82)  # left, bottom, width, height (figure fraction)
-_STAMP: dict[str, Any] = {
-    "ha": "left",
-    "va": "top",
-    "fontsize": 11,
-    "family": "monospace",
-    "zorder": 7,
-}
-_STAMP_BOX: dict[str, Any] = {
-    "boxstyle": "round,pad=0.25",
-    "facecolor": "white",
-    "alpha": 0.8,
-    "lw": 0,
-}
+_STAMP: dict[str, Any] = dict(ha="left", va="top", fontsize=11, family="monospace", zorder=7)
+_STAMP_BOX: dict[str, Any] = dict(boxstyle="round,pad=0.25", facecolor="white", alpha=0.8, lw=0)
 _CURRENT_ARROW = CurrentArrowStyle(
     anchor=(0.08, 0.80), length=30.0, linewidth=2.0, fontsize=9, zorder=7
 )
-
-
-@keyword_only_after
-def frame_indices(time: np.ndarray, fps: float = 25.0, *, speed: float = 1.0) -> np.ndarray:
-    """Sample index shown in each frame of a video of ``fps`` frames/s at ``speed`` x real time.
-
-    Parameters
-    ----------
-    time : ndarray, shape (N,)
-        Increasing sample instants [s].
-    fps : float
-        Frames per second of the video.
-    speed : float
-        Playback speed relative to real time (2 plays twice as fast).
-
-    Returns
-    -------
-    ndarray of int, shape (K + 1,)
-        For frame ``k``, the sample nearest to ``time[0] + k speed / fps``, where
-        ``K = floor((time[-1] - time[0]) fps / speed)``.
-
-    Raises
-    ------
-    ValueError
-        For ``fps`` or ``speed`` not finite and > 0, or an empty ``time``.
-    """
-    fps = check_real("fps", fps, positive=True)
-    speed = check_real("speed", speed, positive=True)
-    time = np.asarray(time, dtype=float)
-    if time.ndim != 1 or time.size == 0:
-        raise ValueError(f"time has shape {time.shape}; expected a non-empty 1-d array")
-    step = speed / fps  # simulated seconds per frame
-    span = float(time[-1] - time[0])
-    count = math.floor(span / step + 1e-9) + 1
-    instants = time[0] + step * np.arange(count)
-    right = np.clip(np.searchsorted(time, instants), 1, max(time.size - 1, 1))
-    left = right - 1
-    if time.size == 1:
-        return np.zeros(count, dtype=int)
-    nearer_left = np.abs(instants - time[left]) <= np.abs(time[right] - instants)
-    return np.where(nearer_left, left, right).astype(int)
 
 
 @dataclass(frozen=True)
