@@ -2,14 +2,15 @@
 
 A run's figures are independent (:func:`uwsnake.plots.figures.figure_jobs`); importing
 matplotlib, drawing and encoding them is most of what ``uwsnake run`` spends after the
-simulation. A :class:`FigureRenderer` forks its processes at once, before the simulation:
-each imports matplotlib and draws a small figure (fonts, mathtext) while the run runs on
-the other core, then waits for the result. :meth:`FigureRenderer.render` sends it the
-(decimated) result; process ``k`` of ``P`` draws the jobs ``k, k + P, ...`` and sends back
-their PNG bytes through a pipe. The bytes do not depend on the process that drew them, nor
-on ``P``: the dictionary is the same, in the same order, as drawing every figure in one
+simulation. A :class:`FigureRenderer` forks one process at once, before the simulation: it
+imports matplotlib and draws a small figure (fonts, mathtext) while the run runs on the other
+core, then waits for the result. :meth:`FigureRenderer.render` sends it the (decimated)
+result; it forks ``P - 1`` copies of itself (warm already: one import for all), process ``k``
+of ``P`` draws the jobs ``k, k + P, ...``, and their PNG bytes come back through pipes. The
+bytes do not depend on the process that drew them, nor on ``P``: the dictionary is the same,
+in the same order, as drawing every figure in one
 process (:func:`render_figures` with ``workers=1``). A process's error is raised here with
-its traceback; leaving the renderer's block ends processes still running. This module
+its traceback; leaving the renderer's block ends its process if it has not answered. This module
 imports matplotlib only in the processes that draw.
 """
 
@@ -21,6 +22,7 @@ import pickle
 import signal
 import traceback
 from collections.abc import Callable, Sequence
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 from uwsnake.io.png import DPI
@@ -94,33 +96,74 @@ def _warm_up() -> None:
     png_bytes(figure)
 
 
-def _serve(requests: int, answers: int, **draw: Any) -> None:
-    """In a forked process: warm up, read ``(result, step)``, draw its share, answer, exit."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once
+def _answer(fd: int, work: Callable[[], object]) -> None:
+    """In a forked process: send ``(True, work())`` or ``(False, traceback)`` to ``fd``; exit."""
     status = 0
     try:
+        message: tuple[bool, object] = (True, work())
+    except BaseException as error:  # sent to the parent, which raises it
+        message, status = (False, f"{type(error).__name__}: {error}\n{traceback.format_exc()}"), 1
+    try:
+        with os.fdopen(fd, "wb") as pipe:
+            pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
+    finally:
+        os._exit(status)
+
+
+def _receive(pid: int, fd: int) -> Any:
+    """The answer of the forked process ``pid`` on ``fd`` (:func:`_answer`; unpickled), reaped."""
+    try:
+        with os.fdopen(fd, "rb") as pipe:
+            data = pipe.read()
+    finally:
+        _, status = os.waitpid(pid, 0)
+    if not data:
+        raise RuntimeError(f"a figure process ended without an answer (status {status})")
+    ok, payload = pickle.loads(data)
+    if not ok:
+        raise RuntimeError(f"drawing the figures in a forked process failed: {payload}")
+    return payload
+
+
+def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -> list[Any]:
+    """Draw every share: ``processes - 1`` forks of this warm process, and share 0 here."""
+    forked = []
+    for k in range(1, processes):
+        read_fd, write_fd = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - a forked drawer
+            os.close(read_fd)
+            _answer(write_fd, partial(_draw_share, result, step, share=(k, processes), **draw))
+        os.close(write_fd)
+        forked.append((pid, read_fd))
+    shares = [_draw_share(result, step, share=(0, processes), **draw)]
+    return shares + [_receive(pid, fd) for pid, fd in forked]
+
+
+def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) -> None:
+    """The renderer's process: warm up, read ``(result, step)``, draw it, answer, exit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once
+
+    def work() -> list[Any]:
         _warm_up()
         with os.fdopen(requests, "rb") as pipe:
             request = pipe.read()
         if not request:  # the renderer was closed without a result
             os._exit(0)
         result, step = pickle.loads(request)
-        message: tuple[bool, object] = (True, _draw_share(result, step, **draw))
-    except BaseException as error:  # sent to the parent, which raises it
-        message, status = (False, f"{type(error).__name__}: {error}\n{traceback.format_exc()}"), 1
-    try:
-        with os.fdopen(answers, "wb") as pipe:
-            pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
-    finally:
-        os._exit(status)
+        return _draw_all(result, step, processes, draw)
+
+    _answer(answers, work)
 
 
 class FigureRenderer:
-    """Processes that draw a run's standard figures, forked before the run ends.
+    """Processes that draw a run's standard figures, started before the run ends.
 
-    Use it as a context manager around the simulation: the processes start when it is made,
-    :meth:`render` hands them the result, and leaving the block ends any still running.
-    Without ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this process.
+    Use it as a context manager around the simulation: one process is forked when it is
+    made, imports matplotlib and warms up while the run runs; :meth:`render` hands it the
+    result, and it forks ``processes - 1`` more (warm already) to draw the figures in
+    ``processes`` shares. Leaving the block ends it if it has not answered. Without
+    ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this process.
 
     Parameters
     ----------
@@ -130,7 +173,7 @@ class FigureRenderer:
         A scenario's own figure makers (``result -> {name: Figure}``), as in
         :func:`~uwsnake.plots.figures.standard_figures`.
     processes : int
-        Processes to fork (>= 0); 2 for a machine's two cores.
+        Processes drawing the figures (>= 0); 2 for a machine's two cores.
 
     Raises
     ------
@@ -147,29 +190,19 @@ class FigureRenderer:
     ) -> None:
         processes = check_integer("processes", processes, minimum=0)
         self._draw: dict[str, Any] = {"running_mean_period": running_mean_period, "extra": extra}
-        count = processes if hasattr(os, "fork") else 0
-        self._children: list[list[int]] = []  # [pid, request fd (-1 once sent), answer fd]
-        try:
-            for k in range(count):
-                self._children.append(self._fork((k, count)))
-        except BaseException:
-            self.close()
-            raise
-
-    def _fork(self, share: tuple[int, int]) -> list[int]:
+        self._child: tuple[int, int, int] | None = None  # pid, request fd, answer fd
+        if processes == 0 or not hasattr(os, "fork"):
+            return
         request_read, request_write = os.pipe()
         answer_read, answer_write = os.pipe()
         pid = os.fork()
-        if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+        if pid == 0:  # pragma: no cover - the renderer's process
             os.close(request_write)
             os.close(answer_read)
-            for _, request, answer in self._children:  # the earlier children's pipes
-                os.close(request)
-                os.close(answer)
-            _serve(request_read, answer_write, share=share, **self._draw)
+            _serve(request_read, answer_write, processes, self._draw)
         os.close(request_read)
         os.close(answer_write)
-        return [pid, request_write, answer_read]
+        self._child = (pid, request_write, answer_read)
 
     def __enter__(self) -> FigureRenderer:
         """The renderer itself."""
@@ -180,17 +213,17 @@ class FigureRenderer:
         self.close()
 
     def close(self) -> None:
-        """End the processes that have not answered and release their pipes."""
-        children, self._children = self._children, []
-        for pid, request, answer in children:
-            if request >= 0:
-                os.close(request)
+        """End the renderer's process if it has not answered, and release its pipes."""
+        child, self._child = self._child, None
+        if child is not None:
+            pid, request, answer = child
+            os.close(request)
             os.close(answer)
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
 
     def render(self, result: Result) -> dict[str, bytes]:
-        """The figures of ``result`` as PNG bytes, by name (at most once per renderer).
+        """The figures of ``result`` as PNG bytes, by name (once per renderer).
 
         Parameters
         ----------
@@ -210,27 +243,12 @@ class FigureRenderer:
         """
         from uwsnake.plots.figures import figure_result  # a run on disk: read in windows
 
-        if not self._children:
+        if self._child is None:
             return _merge([_draw_share(*figure_result(result), share=(0, 1), **self._draw)])
-        request = pickle.dumps(figure_result(result), protocol=pickle.HIGHEST_PROTOCOL)
-        for child in self._children:
-            _send(child[1], request)
-            child[1] = -1
-        shares = []
-        while self._children:
-            pid, _, answer = self._children.pop(0)
-            try:
-                with os.fdopen(answer, "rb") as pipe:
-                    data = pipe.read()
-            finally:
-                _, status = os.waitpid(pid, 0)
-            if not data:
-                raise RuntimeError(f"a figure process ended without an answer (status {status})")
-            ok, payload = pickle.loads(data)
-            if not ok:
-                raise RuntimeError(f"drawing the figures in a forked process failed: {payload}")
-            shares.append(payload)
-        return _merge(shares)
+        pid, request, answer = self._child
+        self._child = None
+        _send(request, pickle.dumps(figure_result(result), protocol=pickle.HIGHEST_PROTOCOL))
+        return _merge(_receive(pid, answer))  # the shares of its processes
 
 
 def _send(fd: int, data: bytes) -> None:
