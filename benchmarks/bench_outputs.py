@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import filecmp
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -37,11 +38,19 @@ CSV_DURATION = 300.0
 UWSNAKE = os.path.join(os.path.dirname(sys.executable), "uwsnake")
 
 
-def _wall(command: list[str]) -> float:
-    """Wall time [s] of one fresh process running ``command``."""
-    start = time.perf_counter()
+def _children_cpu() -> float:
+    """CPU time [s] of this process's reaped descendants so far (user + system)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _wall(command: list[str], cpu: list[float] | None = None) -> float:
+    """Wall time [s] of one fresh process running ``command`` (its CPU time appended to cpu)."""
+    start, used = time.perf_counter(), _children_cpu()
     environment = {**os.environ, "MPLBACKEND": "Agg"}
     subprocess.run(command, check=True, capture_output=True, env=environment)
+    if cpu is not None:
+        cpu.append(_children_cpu() - used)
     return time.perf_counter() - start
 
 
@@ -52,14 +61,16 @@ def figures_vs_no_plots(scratch: Path) -> dict:
     no_plots = [*base, "--out", str(scratch / "no-plots"), "--no-plots"]
     _wall(no_plots)  # the kernel cache and the bytecode warm
     walls: dict[str, list[float]] = {"figures": [], "no_plots": []}
+    cpu: dict[str, list[float]] = {"figures": [], "no_plots": []}  # the command's processes
     for _ in range(REPEATS):
-        walls["figures"].append(_wall(with_plots))
-        walls["no_plots"].append(_wall(no_plots))
+        walls["figures"].append(_wall(with_plots, cpu["figures"]))
+        walls["no_plots"].append(_wall(no_plots, cpu["no_plots"]))
     figures = sorted(p.name for p in (scratch / "with-figures").glob("*.png"))
     return {
         "figures_s": min(walls["figures"]),
         "no_plots_s": min(walls["no_plots"]),
         "walls": walls,
+        "cpu": cpu,
         "pngs": figures,
     }
 
@@ -107,7 +118,8 @@ def main() -> dict:
     speedup = csv["savetxt_s"] / csv["uwsnake_s"]
     print(
         f"uwsnake run paper-case1: {run['figures_s']:.2f} s with {len(run['pngs'])} figures, "
-        f"{run['no_plots_s']:.2f} s with --no-plots ({ratio:.2f}x)"
+        f"{run['no_plots_s']:.2f} s with --no-plots ({ratio:.2f}x); CPU time "
+        f"{min(run['cpu']['figures']):.2f} s vs {min(run['cpu']['no_plots']):.2f} s"
     )
     print(
         f"timeseries.csv, {csv['rows']} rows x {csv['columns']} ({csv['megabytes']:.0f} MB): "

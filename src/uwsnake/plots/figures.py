@@ -234,8 +234,9 @@ def plot_joint_detail(
     top.set_ylabel(rf"$\phi_{{{j}}}$ [rad]")
     bottom.set_ylabel(f"$u_{{{j}}}$ [N m]")
     bottom.set_xlabel("time $t$ [s]")
-    top.set_title(f"Joint {j}: angle", fontsize=10, loc="left")
-    bottom.set_title(f"Joint {j}: torque", fontsize=10, loc="left")
+    # a fixed title height (y=1) spares matplotlib placing it above the tick labels at draw
+    top.set_title(f"Joint {j}: angle", fontsize=10, loc="left", y=1.0)
+    bottom.set_title(f"Joint {j}: torque", fontsize=10, loc="left", y=1.0)
     drawn = [result.torques[:, j - 1], *(values[:, j - 1] for values in u_overlays.values())]
     low, high, clipped = robust_limits(drawn)
     bottom.set_ylim(low, high)
@@ -283,7 +284,7 @@ def plot_cm_velocity(result: Result) -> Figure:
         ax.set_ylabel(rf"$\dot p_{name}$ [m/s]")
         style_axes(ax)
         axes_legend(ax)
-    axes[0].set_title("CM velocity", fontsize=11, loc="left")
+    axes[0].set_title("CM velocity", fontsize=11, loc="left", y=1.0)  # fixed: cheaper draw
     axes[1].set_xlabel("time $t$ [s]")
     return fig
 

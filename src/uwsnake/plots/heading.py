@@ -131,7 +131,7 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
                 label = "_nolegend_"
     ax.set_xlabel("time $t$ [s]")
     ax.set_ylabel(r"$\varphi$ [rad]")
-    ax.set_title("Heading", fontsize=11, loc="left")
+    ax.set_title("Heading", fontsize=11, loc="left", y=1.0)  # a fixed height: cheaper draw
     style_axes(ax)
     axes_legend(ax)
     return fig

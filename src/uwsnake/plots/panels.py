@@ -205,7 +205,8 @@ def joint_panels(
             ax.plot(t, references[:, j - 1], label=reference_label, gid="reference", **style)
         for (label, overlay), line_style in zip(overlays.items(), OVERLAY_STYLES, strict=False):
             ax.plot(t, overlay[:, j - 1], label=label, gid=f"overlay:{label}", **line_style)
-        ax.set_title(panel_title.format(j=j), fontsize=9, pad=3)
+        # a fixed title height (y=1) spares matplotlib placing it above the tick labels
+        ax.set_title(panel_title.format(j=j), fontsize=9, pad=3, y=1.0)
         style_axes(ax)
     if robust:
         columns = [j - 1 for j in joints]

@@ -125,7 +125,7 @@ def plot_trajectory(
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("$x$ [m]")
     ax.set_ylabel("$y$ [m]")
-    ax.set_title("Trajectory", fontsize=11)
+    ax.set_title("Trajectory", fontsize=11, y=1.0)  # a fixed height: cheaper draw
     style_axes(ax, tight_x=False)
     fig.legend(loc="outside upper center", ncols=4, fontsize=9, frameon=False)
     return fig
