@@ -31,6 +31,7 @@ from uwsnake.io.png import DPI, save_figure
 from uwsnake.plots.heading import heading_switches, plot_heading
 from uwsnake.plots.l1 import l1_figure_makers, plot_ideal_deviation, plot_uncertainty_estimates
 from uwsnake.plots.panels import check_overlays, joint_panels, select_joints
+from uwsnake.plots.sampling import FIGURE_ROWS, figure_result
 from uwsnake.plots.scale import mark_clipped, robust_limits
 from uwsnake.plots.style import (
     MEAN,
@@ -48,6 +49,7 @@ from uwsnake.sim.result import Result
 
 __all__ = [
     "DPI",
+    "FIGURE_ROWS",
     "figure_jobs",
     "figure_result",
     "note_decimation",
@@ -63,10 +65,6 @@ __all__ = [
     "save_figure",
     "standard_figures",
 ]
-
-#: A longer run's standard figures show every k-th sample, at most this many (its figures
-#: then say so in their lower right corner).
-FIGURE_ROWS = 20_000
 
 #: Signals shown as overlays by default: name in ``Result.signals`` -> legend label.
 _DEFAULT_ANGLE_OVERLAYS = {"y_id": "ideal"}
@@ -335,26 +333,6 @@ def figure_jobs(
         jobs.append(_one("joint2_detail", lambda r: plot_joint_detail(r, 2)))
     jobs += [_one(name, make) for name, make in l1_figure_makers(result).items()]
     return jobs + list(extra)
-
-
-def figure_result(result: Result) -> tuple[Result, int]:
-    """The run as its figures show it: every ``step``-th sample, at most ``FIGURE_ROWS``.
-
-    Parameters
-    ----------
-    result : Result
-        The run (a long one on disk is read a window at a time).
-
-    Returns
-    -------
-    result : Result
-        The decimated run (``result`` itself when ``step`` is 1).
-    step : int
-        One sample in ``step`` kept.
-    """
-    result = check_result(result)
-    step = -(-len(result.time) // FIGURE_ROWS)
-    return result.decimated(step), step
 
 
 def note_decimation(figure: Figure, step: int, *, points: int) -> None:

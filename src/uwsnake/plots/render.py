@@ -26,6 +26,7 @@ from functools import partial
 from typing import TYPE_CHECKING, Any
 
 from uwsnake.io.png import DPI
+from uwsnake.plots.sampling import figure_result  # a run on disk: read in windows
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer
 
@@ -228,7 +229,7 @@ class FigureRenderer:
         Parameters
         ----------
         result : Result
-            The run; decimated as :func:`~uwsnake.plots.figures.figure_result` says.
+            The run; decimated as :func:`~uwsnake.plots.sampling.figure_result` says.
 
         Returns
         -------
@@ -241,8 +242,6 @@ class FigureRenderer:
         RuntimeError
             If a process fails (with its traceback) or ends without an answer.
         """
-        from uwsnake.plots.figures import figure_result  # a run on disk: read in windows
-
         if self._child is None:
             return _merge([_draw_share(*figure_result(result), share=(0, 1), **self._draw)])
         pid, request, answer = self._child

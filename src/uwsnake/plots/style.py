@@ -13,7 +13,7 @@ from typing import TypedDict
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from uwsnake.sim.result import Result
+from uwsnake.plots.sampling import check_result
 
 __all__ = [
     "MEAN",
@@ -169,28 +169,6 @@ def style_axes(ax: Axes, *, tight_x: bool = True) -> None:
     ax.tick_params(labelsize=9)
     if tight_x:
         ax.margins(x=0)
-
-
-def check_result(result: object, *, purpose: str = "plot") -> Result:
-    """Return ``result`` if it is a Result with samples, else raise ValueError.
-
-    Parameters
-    ----------
-    result : object
-        The value to check.
-    purpose : str, optional
-        What the caller does with it, for the message; default ``"plot"``.
-
-    Returns
-    -------
-    ~uwsnake.sim.result.Result
-        ``result``.
-    """
-    if not isinstance(result, Result):
-        raise ValueError(f"result={result!r} is not a uwsnake Result")
-    if result.time.size == 0:
-        raise ValueError(f"result has no samples; nothing to {purpose}")
-    return result
 
 
 def figure_legend(fig: Figure, ax: Axes) -> bool:
