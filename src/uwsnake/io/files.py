@@ -12,9 +12,11 @@ import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import IO, Any, BinaryIO, Literal, TextIO, overload
 
 import numpy as np
 
+from uwsnake.io.csv_text import csv_rows
 from uwsnake.io.leftovers import TAG_PATTERN, is_stale, log_leftover, writer_tag
 from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.sim.result import Result
@@ -128,7 +130,8 @@ def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
         logged on the ``uwsnake.io`` logger.
     """
     path = Path(path)
-    pattern, kept = _temporary_name(path), []
+    pattern = _temporary_name(path)
+    kept: list[Path] = []
     start = f".{path.name}."
     try:
         entries = [e for e in os.scandir(path.parent) if e.name.startswith(start)]
@@ -196,8 +199,17 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
-@contextlib.contextmanager
-def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator:
+@overload
+def atomic_write(
+    path: str | os.PathLike, mode: Literal["w"] = "w"
+) -> contextlib.AbstractContextManager[TextIO]: ...
+@overload
+def atomic_write(
+    path: str | os.PathLike, mode: Literal["wb"]
+) -> contextlib.AbstractContextManager[BinaryIO]: ...
+def atomic_write(
+    path: str | os.PathLike, mode: str = "w"
+) -> contextlib.AbstractContextManager[IO[Any]]:
     """Open a temporary file beside ``path``; rename it onto ``path`` only on success.
 
     Parameters
@@ -205,14 +217,25 @@ def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator:
     path : str or PathLike
         Final file path.
     mode : {"w", "wb"}
-        Text or binary.
+        Text (UTF-8, newlines as written) or binary.
 
-    Yields
-    ------
-    file object
+    Returns
+    -------
+    context manager
+        Yields the open file object; on leaving the block without an error the file is
+        flushed, synced and renamed onto ``path`` (:func:`atomic_path`).
     """
-    text = {"encoding": "utf-8", "newline": ""} if "b" not in mode else {}
-    with atomic_path(path) as tmp, open(tmp, mode, **text) as handle:
+    return _atomic_file(path, mode)
+
+
+@contextlib.contextmanager
+def _atomic_file(path: str | os.PathLike, mode: str) -> Iterator[IO[Any]]:
+    """The context manager of :func:`atomic_write`."""
+    encoding, newline = (None, None) if "b" in mode else ("utf-8", "")
+    with (
+        atomic_path(path) as tmp,
+        open(tmp, mode, encoding=encoding, newline=newline) as handle,
+    ):
         yield handle
         handle.flush()
         os.fsync(handle.fileno())
@@ -300,6 +323,9 @@ def timeseries_columns(result: Result) -> tuple[list[str], np.ndarray]:
 def write_timeseries(path: str | os.PathLike, result: Result) -> None:
     """Write ``timeseries.csv`` (header row, one row per sample, 10 significant digits).
 
+    Every value is C's ``%.10g``, formatted in compiled code (:func:`uwsnake.io.csv_text.csv_rows`:
+    the bytes ``numpy.savetxt(fmt="%.10g")`` writes, several times faster).
+
     The rows are built and written a window at a time (:meth:`Result.windows`), so a run
     recorded on disk is not read into memory whole.
 
@@ -312,12 +338,12 @@ def write_timeseries(path: str | os.PathLike, result: Result) -> None:
     """
     rows = len(result.time)
     show = wants_progress(None, rows, threshold=CSV_PROGRESS_ROWS)
-    with atomic_write(path) as handle, progress_bar(rows, unit="row", show=show) as bar:
+    with atomic_write(path, "wb") as handle, progress_bar(rows, unit="row", show=show) as bar:
         for start, part in result.windows():
             names, table = timeseries_columns(part)
             if start == 0:
-                handle.write(",".join(names) + "\n")
+                handle.write((",".join(names) + "\n").encode())
             for begin in range(0, len(table), CSV_CHUNK_ROWS):
                 chunk = table[begin : begin + CSV_CHUNK_ROWS]
-                np.savetxt(handle, chunk, delimiter=",", fmt="%.10g")
+                handle.write(csv_rows(chunk))  # the bytes of np.savetxt(fmt="%.10g")
                 bar.update(len(chunk))

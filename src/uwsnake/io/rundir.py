@@ -20,6 +20,8 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Protocol
 
+import numpy as np
+
 from uwsnake import __version__
 from uwsnake.analysis.metrics import locomotion_metrics, tracking_metrics
 from uwsnake.deprecation import keyword_only_after
@@ -170,11 +172,13 @@ def open_run_directory(out_dir: str | Path, *, force: bool = False) -> Iterator[
 
 def _series_in(result: Result, partial: Path | None) -> bool:
     """Whether ``result`` is recorded on disk, in ``partial`` (else it is written as CSV)."""
-    if not result.streamed:
+    states = result.states
+    if not isinstance(states, np.memmap):  # Result.streamed
         return False
-    if partial is None or Path(result.states.filename).resolve().parent != partial.resolve():
+    recorded = Path(str(states.filename)).parent
+    if partial is None or recorded.resolve() != partial.resolve():
         raise ValueError(
-            f"result is recorded on disk in {str(Path(result.states.filename).parent)!r}; "
+            f"result is recorded on disk in {str(recorded)!r}; "
             "write_run(partial=...) needs the directory it was recorded in "
             "(open_run_directory)"
         )
@@ -212,9 +216,11 @@ def write_run(
     scenario : ScenarioRecord, optional
         Written as ``scenario.toml`` (every key as run); its name and description go into
         ``summary.json``.
-    figures : dict of str to matplotlib.figure.Figure, optional
-        The figures, each written as ``<key>.png`` (:func:`uwsnake.io.png.save_figure`); the
-        standard ones are :func:`uwsnake.plots.figures.standard_figures`.
+    figures : dict of str to matplotlib.figure.Figure or bytes, optional
+        The figures, each written as ``<key>.png``: a Figure by
+        :func:`uwsnake.io.png.save_figure`, bytes (a PNG file already encoded) as they are.
+        The standard ones are :func:`uwsnake.plots.figures.standard_figures`, or as PNG bytes
+        :func:`uwsnake.plots.render.render_figures`.
     plots : bool
         Write ``figures``; False writes none (the data files only).
     extra_metrics : dict, optional
@@ -301,7 +307,11 @@ def _write_into(
             with atomic_write(partial / "scenario.toml") as handle:
                 handle.write(scenario.to_toml())
         for name, figure in figures.items():
-            save_figure(figure, partial / f"{name}.png")
+            if isinstance(figure, bytes):  # encoded already (uwsnake.plots.render)
+                with atomic_write(partial / f"{name}.png", "wb") as handle:
+                    handle.write(figure)
+            else:
+                save_figure(figure, partial / f"{name}.png")
         for name, writer in extra_files.items():
             writer(partial / name)
         write_manifest(partial)

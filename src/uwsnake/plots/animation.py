@@ -9,21 +9,22 @@ Frame ``k`` shows the sample nearest to ``t0 + k speed / fps`` (:func:`frame_ind
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.text import Text
 
-from uwsnake.deprecation import keyword_only_after
 from uwsnake.io.load import load_run
 from uwsnake.models import FullModel
+from uwsnake.plots.frames import frame_indices
 from uwsnake.plots.robot import (
     CurrentArrowStyle,
     RobotDrawer,
@@ -46,52 +47,11 @@ ANIMATION_PROGRESS_FRAMES = 100
 
 _MOVING = ("trail", "body", "head_link", "head", "cm", "time")  # redrawn at every frame
 _AXES_RECT = (0.1, 0.09, 0.86, 0.82)  # left, bottom, width, height (figure fraction)
-_STAMP = {"ha": "left", "va": "top", "fontsize": 11, "family": "monospace", "zorder": 7}
-_STAMP_BOX = {"boxstyle": "round,pad=0.25", "facecolor": "white", "alpha": 0.8, "lw": 0}
+_STAMP: dict[str, Any] = dict(ha="left", va="top", fontsize=11, family="monospace", zorder=7)
+_STAMP_BOX: dict[str, Any] = dict(boxstyle="round,pad=0.25", facecolor="white", alpha=0.8, lw=0)
 _CURRENT_ARROW = CurrentArrowStyle(
     anchor=(0.08, 0.80), length=30.0, linewidth=2.0, fontsize=9, zorder=7
 )
-
-
-@keyword_only_after
-def frame_indices(time: np.ndarray, fps: float = 25.0, *, speed: float = 1.0) -> np.ndarray:
-    """Sample index shown in each frame of a video of ``fps`` frames/s at ``speed`` x real time.
-
-    Parameters
-    ----------
-    time : ndarray, shape (N,)
-        Increasing sample instants [s].
-    fps : float
-        Frames per second of the video.
-    speed : float
-        Playback speed relative to real time (2 plays twice as fast).
-
-    Returns
-    -------
-    ndarray of int, shape (K + 1,)
-        For frame ``k``, the sample nearest to ``time[0] + k speed / fps``, where
-        ``K = floor((time[-1] - time[0]) fps / speed)``.
-
-    Raises
-    ------
-    ValueError
-        For ``fps`` or ``speed`` not finite and > 0, or an empty ``time``.
-    """
-    fps = check_real("fps", fps, positive=True)
-    speed = check_real("speed", speed, positive=True)
-    time = np.asarray(time, dtype=float)
-    if time.ndim != 1 or time.size == 0:
-        raise ValueError(f"time has shape {time.shape}; expected a non-empty 1-d array")
-    step = speed / fps  # simulated seconds per frame
-    span = float(time[-1] - time[0])
-    count = math.floor(span / step + 1e-9) + 1
-    instants = time[0] + step * np.arange(count)
-    right = np.clip(np.searchsorted(time, instants), 1, max(time.size - 1, 1))
-    left = right - 1
-    if time.size == 1:
-        return np.zeros(count, dtype=int)
-    nearer_left = np.abs(instants - time[left]) <= np.abs(time[right] - instants)
-    return np.where(nearer_left, left, right).astype(int)
 
 
 @dataclass(frozen=True)
@@ -190,7 +150,7 @@ class SwimAnimation:
         self._cm = result.cm_position
         self._box_aspect = (_AXES_RECT[2] * width) / (_AXES_RECT[3] * height)
         self._fixed_limits = self._limits_fixed() if view == "fixed" else None
-        self.figure, self.axes, self._robot, self._artists = self._build()
+        self.figure, self.axes, self._robot, self._stamp, self._artists = self._build()
         self._canvas = FigureCanvasAgg(self.figure)
         self._background = None
 
@@ -268,7 +228,7 @@ class SwimAnimation:
             ylim=ylim,
         )
 
-    def _build(self) -> tuple[Figure, Axes, RobotDrawer, dict[str, Artist]]:
+    def _build(self) -> tuple[Figure, Axes, RobotDrawer, Text, dict[str, Artist]]:
         width, height = self.size
         fig = Figure(figsize=(width / self.dpi, height / self.dpi), dpi=self.dpi)
         ax = fig.add_axes(_AXES_RECT)
@@ -301,7 +261,7 @@ class SwimAnimation:
             ax.set_ylim(*self._fixed_limits[1])
             for name in _MOVING:
                 artists[name].set_animated(True)
-        return fig, ax, robot, artists
+        return fig, ax, robot, stamp, artists
 
     def draw(self, k: int) -> dict[str, Artist]:
         """Update the artists to frame ``k`` and return them by name.
@@ -323,7 +283,7 @@ class SwimAnimation:
         label = f"t = {data.time:7.2f} s"
         if self.speed != 1.0:
             label += f"  ({self.speed:g}x)"
-        a["time"].set_text(label)
+        self._stamp.set_text(label)
         self.axes.set_xlim(*data.xlim)
         self.axes.set_ylim(*data.ylim)
         return dict(a)
@@ -343,15 +303,16 @@ class SwimAnimation:
             [m]; ``"time"``: the stamp's text; ``"xlim"``, ``"ylim"``; ``"head_pixel"``: the
             head marker's centre in :meth:`render`'s pixels (column, row from the top).
         """
-        artists = self.draw(k)
+        self.draw(k)
+        lines = self._robot.artists  # the artists draw() returns, as Line2D
         data: dict[str, object] = {
-            name: np.asarray(artists[name].get_xydata(), dtype=float)
+            name: np.asarray(lines[name].get_xydata(), dtype=np.float64)
             for name in ("trail", "body", "head_link", "head", "cm")
         }
-        data["time"] = artists["time"].get_text()
+        data["time"] = self._stamp.get_text()
         data["xlim"] = tuple(self.axes.get_xlim())
         data["ylim"] = tuple(self.axes.get_ylim())
-        x, y = self.axes.transData.transform(data["head"][0])
+        x, y = self.axes.transData.transform(np.asarray(lines["head"].get_xydata())[0])
         data["head_pixel"] = (float(x), float(self.size[1] - y))
         return data
 

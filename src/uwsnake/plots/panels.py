@@ -22,8 +22,10 @@ from uwsnake.plots.style import (
     OVERLAY_STYLES,
     REFERENCE,
     WIDTH,
+    LineStyle,
+    Margins,
     figure_legend,
-    new_figure,
+    fixed_figure,
     style_axes,
 )
 from uwsnake.sim.result import Result
@@ -111,6 +113,12 @@ def check_overlays(
     return checked
 
 
+def _grid_shape(count: int) -> tuple[int, int]:
+    """Rows and columns of :func:`grid` for ``count`` panels."""
+    ncols = 1 if count == 1 else 2 if count <= 8 else 3
+    return math.ceil(count / ncols), ncols
+
+
 def grid(fig: Figure, count: int) -> list[Axes]:
     """``count`` panels sharing both axes, on a grid of up to 2 columns (3 for many).
 
@@ -126,8 +134,7 @@ def grid(fig: Figure, count: int) -> list[Axes]:
     list of matplotlib.axes.Axes
         The panels, row by row; the bottom panel of each column has the time label.
     """
-    ncols = 1 if count == 1 else 2 if count <= 8 else 3
-    nrows = math.ceil(count / ncols)
+    nrows, ncols = _grid_shape(count)
     fig.set_size_inches(WIDTH, 1.0 + 1.45 * nrows)
     axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
     for ax in axes[count:]:
@@ -153,7 +160,7 @@ def joint_panels(
     unit: str,
     measured_label: str,
     panel_title: str = "joint {j}",
-    reference_style: Mapping | None = None,
+    reference_style: LineStyle | None = None,
     reference_label: str = "reference",
     robust: bool = False,
 ) -> Figure:
@@ -188,7 +195,7 @@ def joint_panels(
     matplotlib.figure.Figure
         The figure: one panel per joint, a shared legend below.
     """
-    fig = new_figure(4.0)
+    fig = fixed_figure(4.0)
     panels = grid(fig, len(joints))
     t = result.time
     style = REFERENCE if reference_style is None else reference_style
@@ -198,7 +205,8 @@ def joint_panels(
             ax.plot(t, references[:, j - 1], label=reference_label, gid="reference", **style)
         for (label, overlay), line_style in zip(overlays.items(), OVERLAY_STYLES, strict=False):
             ax.plot(t, overlay[:, j - 1], label=label, gid=f"overlay:{label}", **line_style)
-        ax.set_title(panel_title.format(j=j), fontsize=9, pad=3)
+        # a fixed title height (y=1) spares matplotlib placing it above the tick labels
+        ax.set_title(panel_title.format(j=j), fontsize=9, pad=3, y=1.0)
         style_axes(ax)
     if robust:
         columns = [j - 1 for j in joints]
@@ -212,5 +220,10 @@ def joint_panels(
                 mark_clipped(ax, t, values=values[:, j - 1], limits=(low, high), unit=unit)
     fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
     fig.suptitle(title, fontsize=11)
-    figure_legend(fig, panels[0])
+    legend = figure_legend(fig, panels[0])
+    nrows, ncols = _grid_shape(len(panels))
+    # the title's lines and the panel titles above, the time labels and the legend below
+    top, bottom = 0.5 + 0.19 * title.count("\n"), 0.5 + (0.3 if legend else 0.0)
+    margins = Margins(left=0.85, right=0.2, top=top, bottom=bottom, hspace=0.3, wspace=0.4)
+    margins.apply(fig, nrows=nrows, ncols=ncols)
     return fig

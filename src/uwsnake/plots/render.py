@@ -1,0 +1,310 @@
+"""Render a run's figures to PNG bytes in forked processes, started before the run ends.
+
+A run's figures are independent (:func:`uwsnake.plots.figures.figure_jobs`); importing
+matplotlib, drawing and encoding them is most of what ``uwsnake run`` spends after the
+simulation. A :class:`FigureRenderer` forks one process at once, before the simulation: it
+imports matplotlib and draws a small figure (fonts, mathtext) while the run runs on the other
+core, then waits for the result. :meth:`FigureRenderer.render` sends it the (decimated)
+result; it forks ``P - 1`` copies of itself (warm already: one import for all), process ``k``
+of ``P`` draws the jobs ``k, k + P, ...``, and their PNG bytes come back through pipes. The
+bytes do not depend on the process that drew them, nor on ``P``: the dictionary is the same,
+in the same order, as drawing every figure in one
+process (:func:`render_figures` with ``workers=1``). A process's error is raised here with
+its traceback; leaving the renderer's block ends its process if it has not answered. This module
+imports matplotlib only in the processes that draw.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import pickle
+import signal
+import traceback
+from collections.abc import Callable, Sequence
+from functools import partial
+from typing import TYPE_CHECKING, Any
+
+from uwsnake.io.png import DPI
+from uwsnake.plots.sampling import figure_result  # a run on disk: read in windows
+from uwsnake.sim.result import Result
+from uwsnake.validation import check_integer
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["PNG_COMPRESSION", "FigureRenderer", "png_bytes", "render_figures"]
+
+#: zlib level of the PNG files (1: fastest; the files are a few per cent larger than at 6).
+PNG_COMPRESSION = 1
+
+#: A figure maker of a scenario: ``make(result) -> {name: Figure}``.
+FigureMaker = Callable[[Result], "dict[str, Figure]"]
+
+
+def png_bytes(figure: Figure) -> bytes:
+    """``figure`` as PNG bytes at :data:`uwsnake.io.png.DPI`, zlib level :data:`PNG_COMPRESSION`.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure (drawn on an Agg canvas).
+
+    Returns
+    -------
+    bytes
+        The PNG file.
+    """
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
+    return buffer.getvalue()
+
+
+def _draw_share(
+    result: Result,
+    step: int,
+    *,
+    share: tuple[int, int],
+    running_mean_period: float | None,
+    extra: Sequence[FigureMaker],
+) -> list[dict[str, bytes]]:
+    """Jobs ``k, k + count, ...`` of ``figure_jobs`` (``share = (k, count)``) as PNG bytes."""
+    from uwsnake.plots.figures import figure_jobs, note_decimation
+
+    k, count = share
+    drawn = []
+    for job in figure_jobs(result, running_mean_period, extra=extra)[k::count]:
+        pngs = {}
+        for name, figure in job(result).items():
+            note_decimation(figure, step, points=len(result.time))
+            pngs[name] = png_bytes(figure)
+        drawn.append(pngs)
+    return drawn
+
+
+def _warm_up() -> None:
+    """Import the figure modules and draw a small figure (fonts, mathtext, the PNG encoder)."""
+    from matplotlib.figure import Figure
+
+    import uwsnake.plots.figures  # noqa: F401 - the import is the warm-up
+
+    figure = Figure(figsize=(2.0, 1.5))
+    ax = figure.subplots()
+    ax.plot([0.0, 1.0], [0.0, 1.0], "--", label="a")
+    ax.set_ylabel(r"$\phi_1$ [rad]")
+    ax.set_title("warm", fontsize=9)
+    ax.legend(fontsize=8)
+    png_bytes(figure)
+
+
+def _answer(fd: int, work: Callable[[], object]) -> None:
+    """In a forked process: send ``(True, work())`` or ``(False, traceback)`` to ``fd``; exit."""
+    status = 0
+    try:
+        message: tuple[bool, object] = (True, work())
+    except BaseException as error:  # sent to the parent, which raises it
+        message, status = (False, f"{type(error).__name__}: {error}\n{traceback.format_exc()}"), 1
+    try:
+        with os.fdopen(fd, "wb") as pipe:
+            pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
+    finally:
+        os._exit(status)
+
+
+def _receive(pid: int, fd: int) -> Any:
+    """The answer of the forked process ``pid`` on ``fd`` (:func:`_answer`; unpickled), reaped."""
+    try:
+        with os.fdopen(fd, "rb") as pipe:
+            data = pipe.read()
+    finally:
+        _, status = os.waitpid(pid, 0)
+    if not data:
+        raise RuntimeError(f"a figure process ended without an answer (status {status})")
+    ok, payload = pickle.loads(data)
+    if not ok:
+        raise RuntimeError(f"drawing the figures in a forked process failed: {payload}")
+    return payload
+
+
+def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -> list[Any]:
+    """Draw every share: ``processes - 1`` forks of this warm process, and share 0 here."""
+    forked = []
+    for k in range(1, processes):
+        read_fd, write_fd = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - a forked drawer
+            os.close(read_fd)
+            _answer(write_fd, partial(_draw_share, result, step, share=(k, processes), **draw))
+        os.close(write_fd)
+        forked.append((pid, read_fd))
+    shares = [_draw_share(result, step, share=(0, processes), **draw)]
+    return shares + [_receive(pid, fd) for pid, fd in forked]
+
+
+def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) -> None:
+    """The renderer's process: warm up, read ``(result, step)``, draw it, answer, exit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once
+
+    def work() -> list[Any]:
+        _warm_up()
+        with os.fdopen(requests, "rb") as pipe:
+            request = pipe.read()
+        if not request:  # the renderer was closed without a result
+            os._exit(0)
+        result, step = pickle.loads(request)
+        return _draw_all(result, step, processes, draw)
+
+    _answer(answers, work)
+
+
+class FigureRenderer:
+    """Processes that draw a run's standard figures, started before the run ends.
+
+    Use it as a context manager around the simulation: one process is forked when it is
+    made, imports matplotlib and warms up while the run runs; :meth:`render` hands it the
+    result, and it forks ``processes - 1`` more (warm already) to draw the figures in
+    ``processes`` shares. Leaving the block ends it if it has not answered. Without
+    ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this process.
+
+    Parameters
+    ----------
+    running_mean_period : float, optional
+        Passed to :func:`~uwsnake.plots.figures.plot_heading` [s].
+    extra : sequence of callables, optional
+        A scenario's own figure makers (``result -> {name: Figure}``), as in
+        :func:`~uwsnake.plots.figures.standard_figures`.
+    processes : int
+        Processes drawing the figures (>= 0); 2 for a machine's two cores.
+
+    Raises
+    ------
+    ValueError
+        For ``processes < 0``.
+    """
+
+    def __init__(
+        self,
+        running_mean_period: float | None = None,
+        *,
+        extra: Sequence[FigureMaker] = (),
+        processes: int = 2,
+    ) -> None:
+        processes = check_integer("processes", processes, minimum=0)
+        self._draw: dict[str, Any] = {"running_mean_period": running_mean_period, "extra": extra}
+        self._child: tuple[int, int, int] | None = None  # pid, request fd, answer fd
+        if processes == 0 or not hasattr(os, "fork"):
+            return
+        request_read, request_write = os.pipe()
+        answer_read, answer_write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - the renderer's process
+            os.close(request_write)
+            os.close(answer_read)
+            _serve(request_read, answer_write, processes, self._draw)
+        os.close(request_read)
+        os.close(answer_write)
+        self._child = (pid, request_write, answer_read)
+
+    def __enter__(self) -> FigureRenderer:
+        """The renderer itself."""
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        """End the processes still running (:meth:`close`)."""
+        self.close()
+
+    def close(self) -> None:
+        """End the renderer's process if it has not answered, and release its pipes."""
+        child, self._child = self._child, None
+        if child is not None:
+            pid, request, answer = child
+            os.close(request)
+            os.close(answer)
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+
+    def render(self, result: Result) -> dict[str, bytes]:
+        """The figures of ``result`` as PNG bytes, by name (once per renderer).
+
+        Parameters
+        ----------
+        result : Result
+            The run; decimated as :func:`~uwsnake.plots.sampling.figure_result` says.
+
+        Returns
+        -------
+        dict of str to bytes
+            ``name -> PNG file``: the names and order of
+            :func:`~uwsnake.plots.figures.standard_figures`.
+
+        Raises
+        ------
+        RuntimeError
+            If a process fails (with its traceback) or ends without an answer.
+        """
+        if self._child is None:
+            return _merge([_draw_share(*figure_result(result), share=(0, 1), **self._draw)])
+        pid, request, answer = self._child
+        self._child = None
+        _send(request, pickle.dumps(figure_result(result), protocol=pickle.HIGHEST_PROTOCOL))
+        return _merge(_receive(pid, answer))  # the shares of its processes
+
+
+def _send(fd: int, data: bytes) -> None:
+    """Write ``data`` to the pipe ``fd`` and close it (a process that failed reads nothing)."""
+    view = memoryview(data)
+    try:
+        while view:
+            view = view[os.write(fd, view) :]
+    except BrokenPipeError:  # it failed before reading: its answer says why
+        pass
+    finally:
+        os.close(fd)
+
+
+def _merge(shares: list[list[dict[str, bytes]]]) -> dict[str, bytes]:
+    """The shares' figures in job order: job j is the (j // P)-th of share j % P."""
+    count, figures = len(shares), {}
+    for j in range(sum(len(share) for share in shares)):
+        figures.update(shares[j % count][j // count])
+    return figures
+
+
+def render_figures(
+    result: Result,
+    running_mean_period: float | None = None,
+    *,
+    extra: Sequence[FigureMaker] = (),
+    workers: int = 2,
+) -> dict[str, bytes]:
+    """The figures of :func:`~uwsnake.plots.figures.standard_figures` as PNG bytes, by name.
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+    running_mean_period : float, optional
+        Passed to :func:`~uwsnake.plots.figures.plot_heading` [s].
+    extra : sequence of callables, optional
+        A scenario's own figure makers (``result -> {name: Figure}``).
+    workers : int
+        Processes drawing the figures (>= 1): 1 draws them here, more fork a
+        :class:`FigureRenderer` of that many.
+
+    Returns
+    -------
+    dict of str to bytes
+        ``name -> PNG file`` (:func:`png_bytes`), the names and order of
+        :func:`~uwsnake.plots.figures.standard_figures`, whatever ``workers``.
+
+    Raises
+    ------
+    ValueError
+        For ``workers < 1``.
+    RuntimeError
+        If a forked process fails (with its traceback).
+    """
+    workers = check_integer("workers", workers, minimum=1)
+    processes = 0 if workers == 1 else workers
+    with FigureRenderer(running_mean_period, extra=extra, processes=processes) as renderer:
+        return renderer.render(result)
