@@ -15,15 +15,17 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
 
 from uwsnake._deprecation import legacy_positionals
-from uwsnake.control.filters import LowPassFilter, zoh_discretize
-from uwsnake.control.normal_form import COND_MAX, normal_form, unmatched_filter
+from uwsnake.control.filters import LowPassFilter, TransferFunctionLike, zoh_discretize
+from uwsnake.control.l1_reference import check_reference_system
+from uwsnake.control.normal_form import unmatched_filter
 from uwsnake.validation import check_real
 
 if TYPE_CHECKING:
@@ -32,30 +34,6 @@ if TYPE_CHECKING:
 __all__ = ["L1AdaptiveController"]
 
 _LAWS = ("exact", "euler")
-#: Relative tolerance of the orthogonality b_m^T b_um = 0.
-_ORTHO_RTOL = 1e-9
-
-
-def _matrix(
-    name: str, value, shape: tuple[int | None, int | None], hint: str, vector: str = ""
-) -> np.ndarray:
-    """``value`` as a finite float matrix of ``shape`` (None = any; 1-d: a ``vector``)."""
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a real matrix ({hint}): {exc}") from None
-    if arr.ndim == 1 and vector:
-        arr = arr.reshape((-1, 1) if vector == "column" else (1, -1))
-    if arr.ndim != 2 or any(
-        s is not None and s != n for s, n in zip(shape, arr.shape, strict=True)
-    ):
-        want = " x ".join("any" if s is None else str(s) for s in shape)
-        raise ValueError(f"{name} has shape {arr.shape}; expected ({want}) ({hint})")
-    bad = np.argwhere(~np.isfinite(arr))
-    if bad.size:
-        i, j = bad[0]
-        raise ValueError(f"{name} must be finite; {name}[{i}, {j}] = {arr[i, j]}")
-    return arr
 
 
 class L1AdaptiveController:
@@ -188,58 +166,26 @@ class L1AdaptiveController:
 
     @legacy_positionals("A_m, b_m, c, Ts, C1, C2, b_um, law", renamed={"Ts": "sample_time"})
     def __init__(
-        self, A_m, b_m, *, c, sample_time, C1, C2, b_um=None, law="exact", input_gain=1.0
+        self,
+        A_m: ArrayLike,
+        b_m: ArrayLike,
+        *,
+        c: ArrayLike,
+        sample_time: float,
+        C1: LowPassFilter | TransferFunctionLike,
+        C2: LowPassFilter | TransferFunctionLike | None,
+        b_um: ArrayLike | None = None,
+        law: str = "exact",
+        input_gain: float = 1.0,
     ) -> None:
         ts = check_real("sample_time", sample_time, positive=True, unit="s")
         omega_0 = check_real("input_gain", input_gain, positive=True)
         if law not in _LAWS:
             raise ValueError(f"law={law!r} is not valid; valid: {_LAWS}")
-        a = _matrix("A_m", A_m, (None, None), "square N x N")
-        n = a.shape[0]
-        if a.shape != (n, n) or n == 0:
-            raise ValueError(f"A_m has shape {a.shape}; expected a square N x N matrix, N >= 1")
-        eig = np.linalg.eigvals(a)
-        worst = eig[np.argmax(eig.real)]
-        if worst.real >= 0:
-            raise ValueError(
-                f"A_m must be Hurwitz (all eigenvalues in the open left half-plane); eigenvalue "
-                f"{complex(worst):.6g} has real part {worst.real:.6g} >= 0"
-            )
-        b_m = _matrix("b_m", b_m, (n, None), f"N x M with N = {n} rows, like A_m", "column")
-        m = b_m.shape[1]
-        if not 1 <= m <= n:
-            raise ValueError(f"b_m has shape {b_m.shape}; expected N x M with 1 <= M <= N = {n}")
-        c = _matrix("c", c, (None, n), f"M x N with N = {n} columns, like A_m", "row")
-        if c.shape[0] != m:
-            raise ValueError(
-                f"H_m = c (sI - A_m)^-1 b_m must be square: c has {c.shape[0]} rows (outputs) but "
-                f"b_m has {m} columns (inputs); expected c of shape ({m}, {n})"
-            )
-        if b_um is None:
-            b_um = scipy.linalg.null_space(b_m.T)  # orthonormal, b_m^T b_um = 0
-        else:
-            b_um = _matrix("b_um", b_um, (n, n - m), f"N x (N - M) = {n} x {n - m}")
-            ortho = np.linalg.norm(b_m.T @ b_um, 2)
-            if ortho > _ORTHO_RTOL * np.linalg.norm(b_m, 2) * np.linalg.norm(b_um, 2):
-                raise ValueError(
-                    f"b_um must be orthogonal to b_m (b_m^T b_um = 0 within relative tolerance "
-                    f"{_ORTHO_RTOL:g}); got ||b_m^T b_um|| = {ortho:.3g}"
-                )
-        big_b = np.hstack([b_m, b_um])
-        cond = np.linalg.cond(big_b)
-        if not cond <= COND_MAX:
-            raise ValueError(
-                f"[b_m, b_um] must be invertible; its condition number is {cond:.3g} "
-                f"(> {COND_MAX:.0e}; b_m needs full column rank and b_um full column rank)"
-            )
-        nf = normal_form(a, b_m, c=c)
-        zeros = np.linalg.eigvals(nf.zero_dynamics)
-        if zeros.size and zeros.real.max() >= 0:
-            z = zeros[np.argmax(zeros.real)]
-            raise ValueError(
-                f"H_m = c (sI - A_m)^-1 b_m must be minimum phase (zeros in the open left "
-                f"half-plane); zero {complex(z):.6g} has real part {z.real:.6g} >= 0"
-            )
+        ref = check_reference_system(A_m, b_m, c=c, b_um=b_um)
+        a, b_m, c, b_um, big_b = ref.A_m, ref.b_m, ref.c, ref.b_um, ref.input_directions
+        nf, zeros = ref.form, ref.zeros
+        n, m = b_m.shape
         c1 = LowPassFilter(C1, name="C1")
         c2 = None if C2 is None else LowPassFilter(C2, name="C2")
 
@@ -303,7 +249,7 @@ class L1AdaptiveController:
         self.reset(np.zeros(n))
 
     # ----------------------------------------------------------------------------- state
-    def reset(self, x0) -> None:
+    def reset(self, x0: ArrayLike) -> None:
         """Set the predictor state to ``x0`` and clear the estimates and filter states.
 
         Parameters
@@ -316,7 +262,13 @@ class L1AdaptiveController:
         self._xhat[...] = x0
         self._out[:] = 0.0
 
-    def update(self, x, r, *, applied=None) -> np.ndarray:
+    def update(
+        self,
+        x: ArrayLike,
+        r: ArrayLike,
+        *,
+        applied: Callable[[NDArray[np.float64]], ArrayLike] | None = None,
+    ) -> NDArray[np.float64]:
         """Run one sample period at ``t = kT`` and return the control to hold until ``(k+1)T``.
 
         The order of operations:
@@ -377,7 +329,7 @@ class L1AdaptiveController:
         return u
 
     @staticmethod
-    def _vector(name: str, value, size: int) -> np.ndarray:
+    def _vector(name: str, value: ArrayLike, size: int) -> NDArray[np.float64]:
         """Return ``value`` as a finite float vector of length ``size``, or raise."""
         arr = np.asarray(value, dtype=float)
         if arr.shape != (size,):
