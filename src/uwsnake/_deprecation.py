@@ -17,6 +17,15 @@ from collections.abc import Callable, Mapping
 SINCE = "0.2.0"
 
 
+class UwsnakeDeprecationWarning(DeprecationWarning):
+    """A form of uwsnake's own API that goes in the next release (a :class:`DeprecationWarning`).
+
+    Every deprecation uwsnake issues about itself has this category, so that it can be told
+    from a library's deprecation reached through uwsnake (``-W error::...`` or pytest's
+    ``filterwarnings`` can turn exactly these into errors).
+    """
+
+
 def legacy_positionals(
     old_form: str, *, renamed: Mapping[str, str] | None = None, since: str = SINCE
 ) -> Callable[[Callable], Callable]:
@@ -76,7 +85,7 @@ def legacy_positionals(
                     f"{owner}: passing {', '.join(old)} positionally or by an old name is "
                     f"deprecated since {since} and will be removed in the next release; "
                     f"write {keywords}",
-                    DeprecationWarning,
+                    UwsnakeDeprecationWarning,
                     stacklevel=2,
                 )
             return function(self, *args, **kwargs)

@@ -11,6 +11,8 @@ import importlib
 import warnings
 from collections.abc import Callable
 
+from uwsnake._deprecation import UwsnakeDeprecationWarning
+
 
 def lazy_exports(package: str, exports: dict[str, str]) -> tuple[Callable, Callable, list]:
     """Return ``(__getattr__, __dir__, __all__)`` for the facade of ``package``.
@@ -58,7 +60,7 @@ def moved_exports(old: str, names: dict[str, str]) -> tuple[Callable, Callable]:
         warnings.warn(
             f"{old}.{name} moved to {names[name]}.{name}; import it from there "
             "(the old path goes in the next release)",
-            DeprecationWarning,
+            UwsnakeDeprecationWarning,
             stacklevel=2,
         )
         return getattr(importlib.import_module(names[name]), name)

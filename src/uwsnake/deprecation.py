@@ -13,7 +13,9 @@ import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["keyword_only_after"]
+from uwsnake._deprecation import UwsnakeDeprecationWarning
+
+__all__ = ["UwsnakeDeprecationWarning", "keyword_only_after"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -57,7 +59,7 @@ def keyword_only_after(function: F) -> F:
             warnings.warn(
                 f"{name}(): passing {', '.join(names)} by position is deprecated; pass "
                 f"{'it' if len(names) == 1 else 'them'} by keyword",
-                DeprecationWarning,
+                UwsnakeDeprecationWarning,
                 stacklevel=2,
             )
             kwargs.update(zip(names, extra, strict=True))

@@ -14,6 +14,8 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from uwsnake._deprecation import UwsnakeDeprecationWarning
+
 __all__ = [
     "EPSILON",
     "MAX_ANGLE",
@@ -213,7 +215,7 @@ def check_array(
                 f"{name}={_shown(value)} has one entry for shape {shape}: it is stretched over "
                 f"every entry, which the next release refuses (as the scenario keys do); give "
                 "a number for every entry, or all of them",
-                DeprecationWarning,
+                UwsnakeDeprecationWarning,
                 stacklevel=3,
             )
         elif given.ndim and given.shape != tuple(shape):

@@ -229,7 +229,7 @@ def test_the_actuator_aware_controller_keeps_the_contract(design, gait):
     [("torque-limit", 0.08), ("weak-joint4", 0.05), ("paper-case3", 0.002)],
 )  # measured 0.0346, 0.0240, 0.0005 rad (brief's targets 0.10 and 0.05 rad)
 def test_gait_tracking_configuration_on_the_full_model(case, bound):
-    scenario = benchmark_scenario(case, "l1_tracking", 6.0)
+    scenario = benchmark_scenario(case, "l1_tracking", duration=6.0)
     metrics = tracking_metrics(run_scenario(scenario), 2.0)
     assert metrics["rms_tracking_error"] < bound
 
@@ -238,13 +238,13 @@ def test_scenario_keys_reach_the_design():
     scenario = benchmark_scenario(
         "torque-limit",
         "l1_tracking",
-        1.0,
-        {"l1_tracking.filter_gain": 80.0, "l1_tracking.input_gain_set": [0.4, 1.2]},
+        duration=1.0,
+        overrides={"l1_tracking.filter_gain": 80.0, "l1_tracking.input_gain_set": [0.4, 1.2]},
     )
     ctrl = setup_run(scenario).controller
     assert (ctrl.input_gain.gain, ctrl.input_gain.gain_set) == (80.0, (0.4, 1.2))
     np.testing.assert_array_equal(ctrl.actuators.torque_limit, np.full(8, 0.25))
     off = setup_run(scenario.with_overrides({"l1_tracking.actuator_model": False})).controller
     assert off.actuators is None and off.linear_form() is not None
-    paper = setup_run(benchmark_scenario("paper-case3", "l1", 1.0)).controller
+    paper = setup_run(benchmark_scenario("paper-case3", "l1", duration=1.0)).controller
     assert paper.input_gain is None and paper.reference_mode == "gait"

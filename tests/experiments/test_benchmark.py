@@ -62,7 +62,9 @@ def test_cases_are_the_documented_ones():
     assert get("rate-limit", "simulation.torque_rate_limit") == RATE_LIMIT == 0.8
     assert get("delay-10ms", "simulation.actuator_delay") == ACTUATOR_DELAY == 0.01
     assert get("paper-case3", "simulation.torque_limit") is None
-    scenario = benchmark_scenario("paper-case2", "l1", 3.0, ["gait.amplitude=0.2"])
+    scenario = benchmark_scenario(
+        "paper-case2", "l1", duration=3.0, overrides=["gait.amplitude=0.2"]
+    )
     assert (scenario["controller"], scenario["duration"], scenario["gait.amplitude"]) == (
         "l1",
         3.0,
@@ -95,7 +97,7 @@ def test_table_shape_and_values(tiny):
         ("torque-limit", "l1"),
     ]
     for row in rows:  # the parallel rows are the in-process runs, exactly
-        direct = evaluate(benchmark_scenario(row["case"], row["controller"], DURATION))
+        direct = evaluate(benchmark_scenario(row["case"], row["controller"], duration=DURATION))
         label = {"pd": "pd", "l1": "l1 (r = gait, paper)"}[row["controller"]]
         assert json.dumps(row) == json.dumps(
             {"case": row["case"], "controller": row["controller"], "label": label, **direct}

@@ -33,7 +33,7 @@ from uwsnake.io.rundir import write_run
 from uwsnake.models import FullModel, StateLayout
 from uwsnake.params import SnakeParams
 from uwsnake.references.gaits import LateralUndulation
-from uwsnake.sim import simulate
+from uwsnake.sim import Integration, simulate
 
 PAPER = SnakeParams.paper()
 #: 30 % off the paper's coefficients, some up, some down (the accuracy requirement).
@@ -73,7 +73,7 @@ def test_replay_agrees_with_the_simulation_pipeline(clean_run):
         gait,
         duration=log.duration,
         x0=clean_run.states[0],
-        integrator="rk4",
+        integration=Integration(integrator="rk4"),
         compiled=False,
     )
     windows = make_windows(log.n_samples, log.n_samples - 1)

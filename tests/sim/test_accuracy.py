@@ -5,6 +5,7 @@ import pytest
 
 from uwsnake import FullModel, LateralUndulation, SimulationDiverged, SnakeParams, simulate
 from uwsnake.control import JointPD
+from uwsnake.sim import Integration
 
 PARAMS = SnakeParams.paper()
 GAIT = LateralUndulation(8, np.pi / 8, frequency=0.3 * np.pi, phase_shift=np.pi / 4)
@@ -19,9 +20,7 @@ def joint_error(model, gains, duration, **kwargs):
         JointPD(9, 0.01, **gains),
         GAIT,
         duration=duration,
-        integrator="solve_ivp",
-        rtol=1e-10,
-        atol=1e-12,
+        integration=Integration(integrator="solve_ivp", rtol=1e-10, atol=1e-12),
     )
     return float(np.max(np.abs(run.joint_angles - exact.joint_angles)))
 
@@ -34,7 +33,7 @@ def test_the_default_is_as_accurate_as_the_naive_way(gains):
     model = FullModel(PARAMS)
     assert joint_error(model, gains, 20.0) <= 5e-8
     # fixed-step RK4 with one step per sample is the explicit fast option, and it is not
-    assert joint_error(model, STIFF_PD, 20.0, integrator="rk4") > 1e-6
+    assert joint_error(model, STIFF_PD, 20.0, integration=Integration(integrator="rk4")) > 1e-6
 
 
 @pytest.mark.slow
@@ -45,15 +44,17 @@ def test_stiff_fluid_torque_gives_the_right_speed_not_a_silent_wrong_one():
         result = simulate(model, JointPD(9, 0.01), GAIT, duration=30.0, **kwargs)
         return result.cm_velocity[result.after(15.0), 0].mean()
 
-    exact = speed(integrator="solve_ivp")
+    exact = speed(integration=Integration(integrator="solve_ivp"))
     assert speed() == pytest.approx(exact, rel=1e-6)
-    assert abs(speed(integrator="rk4") - exact) > 0.2 * exact  # what rk4 reported: 0.0255
+    assert (
+        abs(speed(integration=Integration(integrator="rk4")) - exact) > 0.2 * exact
+    )  # what rk4 reported: 0.0255
 
 
 def test_the_error_follows_the_tolerance():
     model = FullModel(PARAMS)
-    loose = joint_error(model, STIFF_PD, 10.0, rtol=1e-5, atol=1e-7)
-    tight = joint_error(model, STIFF_PD, 10.0, rtol=1e-10, atol=1e-12)
+    loose = joint_error(model, STIFF_PD, 10.0, integration=Integration(rtol=1e-5, atol=1e-7))
+    tight = joint_error(model, STIFF_PD, 10.0, integration=Integration(rtol=1e-10, atol=1e-12))
     assert tight < loose / 100
 
 
@@ -69,8 +70,8 @@ def test_an_integration_it_cannot_do_stops_and_names_what_to_change(compiled):
             GAIT,
             duration=0.1,
             x0=x0,
-            rtol=3e-16,  # at round-off (rtol below machine precision is refused): no step meets it
-            atol=1e-300,
+            # rtol at round-off (below machine precision is refused): no step meets it
+            integration=Integration(rtol=3e-16, atol=1e-300),
             compiled=compiled,
         )
     assert info.value.time == 0.0
@@ -78,7 +79,13 @@ def test_an_integration_it_cannot_do_stops_and_names_what_to_change(compiled):
 
 def test_substeps_belong_to_rk4():
     with pytest.raises(ValueError, match="substeps=4 is for integrator='rk4'"):
-        simulate(FullModel(PARAMS), JointPD(9, 0.01), GAIT, duration=1.0, substeps=4)
+        simulate(
+            FullModel(PARAMS),
+            JointPD(9, 0.01),
+            GAIT,
+            duration=1.0,
+            integration=Integration(substeps=4),
+        )
 
 
 @pytest.mark.slow

@@ -56,7 +56,7 @@ def test_rows_in_chunks_give_the_same_bits_as_the_whole_run(run, cuts):
         signals, x_first = ideal_rows(
             controller,
             result.signals["r"][rows],
-            result.signals["sigma_true"][rows],
+            sigma_true=result.signals["sigma_true"][rows],
             x_first=x_first,
             sample_time=result.sample_time,
         )
@@ -71,7 +71,7 @@ def test_bad_rows_are_refused_naming_the_shapes(run):
         ideal_rows(
             controller,
             result.signals["r"][:, :3],
-            result.signals["sigma_true"],
+            sigma_true=result.signals["sigma_true"],
             x_first=np.zeros(16),
             sample_time=0.01,
         )
@@ -79,7 +79,7 @@ def test_bad_rows_are_refused_naming_the_shapes(run):
         ideal_rows(
             controller,
             result.signals["r"],
-            result.signals["sigma_true"],
+            sigma_true=result.signals["sigma_true"],
             x_first=np.zeros(8),
             sample_time=0.01,
         )

@@ -8,6 +8,7 @@ from uwsnake.control import JointL1Controller, JointPD
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import (
     Actuators,
+    Integration,
     JointQuantiser,
     SampledLoop,
     Simulation,
@@ -42,7 +43,7 @@ def test_each_executor_keeps_the_actuator_specification(compiled):
         GAIT,
         duration=2.0,
         actuators=STAGE,
-        integrator="rk4",
+        integration=Integration(integrator="rk4"),
         compiled=compiled,
     )
     assert result.metadata["loop"] == ("compiled" if compiled else "python")

@@ -3,7 +3,7 @@ import pytest
 
 from uwsnake import FullModel, LateralUndulation, SimulationDiverged, SnakeParams, simulate
 from uwsnake.control import Controller, JointPD, check_controller
-from uwsnake.sim import Disturbance, GaussianSensorNoise
+from uwsnake.sim import Disturbance, GaussianSensorNoise, Integration
 
 PARAMS = SnakeParams.paper()
 MODEL = FullModel(PARAMS)
@@ -17,7 +17,9 @@ def run(**kwargs):
 
 def test_rk4_agrees_with_tight_solve_ivp():
     fast = run(duration=3.0)
-    reference = run(duration=3.0, integrator="solve_ivp", rtol=1e-11, atol=1e-13)
+    reference = run(
+        duration=3.0, integration=Integration(integrator="solve_ivp", rtol=1e-11, atol=1e-13)
+    )
     error = np.max(np.abs(fast.joint_angles - reference.joint_angles))
     assert error < 1e-6
 
@@ -27,14 +29,22 @@ def test_substeps_converge_with_fourth_order():
     # clean order-4 check uses linear drag; the sampled loop is the same.
     model = FullModel(PARAMS.replace(c_t2=0.0, c_n2=0.0, lambda3=0.0))
     exact = simulate(
-        model, JointPD(9, 0.01), GAIT, duration=1.0, integrator="solve_ivp", rtol=1e-12, atol=1e-14
+        model,
+        JointPD(9, 0.01),
+        GAIT,
+        duration=1.0,
+        integration=Integration(integrator="solve_ivp", rtol=1e-12, atol=1e-14),
     )
     errors = np.array(
         [
             np.max(
                 np.abs(
                     simulate(
-                        model, JointPD(9, 0.01), GAIT, duration=1.0, integrator="rk4", substeps=s
+                        model,
+                        JointPD(9, 0.01),
+                        GAIT,
+                        duration=1.0,
+                        integration=Integration(integrator="rk4", substeps=s),
                     ).states
                     - exact.states
                 )
@@ -103,7 +113,7 @@ class _Explosive(Controller):
 
 def test_divergence_reports_time_state_and_partial_result():
     with pytest.raises(SimulationDiverged) as info:
-        run(controller=_Explosive(), max_rate=50.0)
+        run(controller=_Explosive(), integration=Integration(max_rate=50.0))
     error = info.value
     assert 0.5 <= error.time < 2.0
     assert error.result.time[-1] == pytest.approx(error.time)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from uwsnake._deprecation import UwsnakeDeprecationWarning
 from uwsnake.identification._stacking import checked_arguments, stack_logs, start_estimates
 from uwsnake.identification.coefficients import COEFFICIENTS, CURRENT_NAMES
 from uwsnake.identification.data import NoiseLevels
@@ -448,7 +449,7 @@ class FitProblem:
         """
         warnings.warn(
             "FitProblem.start_columns is deprecated; use FitProblem.linearise(z).blocks",
-            DeprecationWarning,
+            UwsnakeDeprecationWarning,
             stacklevel=2,
         )
         return self.blocks_of(jac)

@@ -33,6 +33,7 @@ import numpy as np
 from scipy.linalg import qr, solve_triangular
 from scipy.sparse import issparse, spmatrix
 
+from uwsnake._deprecation import UwsnakeDeprecationWarning
 from uwsnake.identification.problem import FitProblem, Linearisation
 
 __all__ = [
@@ -117,7 +118,7 @@ def reduced_jacobian(problem: FitProblem, linearisation: Linearisation) -> np.nd
     if issparse(linearisation):
         warnings.warn(
             "reduced_jacobian(problem, sparse_jacobian) is deprecated; pass problem.linearise(z)",
-            DeprecationWarning,
+            UwsnakeDeprecationWarning,
             stacklevel=2,
         )
         linearisation = _from_sparse(problem, linearisation)

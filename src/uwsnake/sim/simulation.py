@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from uwsnake._deprecation import UwsnakeDeprecationWarning
 from uwsnake.control.base import Controller, LinearForm
 from uwsnake.models.compiled import MAX_ADAPTIVE_STEPS, max_abs
 from uwsnake.models.full import FullModel
@@ -472,7 +473,7 @@ def integration_from_keywords(
     warnings.warn(
         f"{caller}({', '.join(f'{name}=' for name in old)}) is deprecated; pass "
         f"integration=uwsnake.sim.Integration({', '.join(f'{name}=...' for name in old)})",
-        DeprecationWarning,
+        UwsnakeDeprecationWarning,
         stacklevel=3,
     )
     if integration is None:
