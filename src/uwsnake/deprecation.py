@@ -3,6 +3,9 @@
 :func:`keyword_only_after` wraps a function whose trailing arguments became keyword-only (the
 convention: keyword-only after the first two) so that a call in the former positional form
 still works, with a :class:`DeprecationWarning` naming the arguments to pass by keyword.
+:class:`UwsnakeDeprecationWarning` is the category of every deprecation uwsnake issues about
+its own API (``warnings.filterwarnings("error", category=UwsnakeDeprecationWarning)`` finds a
+program's calls of forms that go in the next release, and nothing of other libraries).
 """
 
 from __future__ import annotations

@@ -155,8 +155,8 @@ class _ConstantTorque(Controller):
     [
         ({"duration": 1.005}, "whole number"),
         ({"duration": -1.0}, "duration"),
-        ({"substeps": 0}, "substeps"),
-        ({"integrator": "euler"}, "integrator"),
+        ({"integration": {"substeps": 0}}, "substeps"),
+        ({"integration": {"integrator": "euler"}}, "integrator"),
         ({"x0": np.zeros(3)}, "x0"),
         ({"x0": np.full(22, np.nan)}, "x0"),
         ({"torque_limit": -1.0}, "torque_limit"),
@@ -164,6 +164,8 @@ class _ConstantTorque(Controller):
 )
 def test_bad_simulation_inputs(kwargs, match):
     with pytest.raises(ValueError, match=match):
+        if "integration" in kwargs:  # the settings object refuses them itself
+            kwargs = {**kwargs, "integration": Integration(**kwargs["integration"])}
         run(**kwargs)
 
 
