@@ -447,11 +447,8 @@ class FitProblem:
         list of ndarray
             As :meth:`blocks_of`.
         """
-        warnings.warn(
-            "FitProblem.start_columns is deprecated; use FitProblem.linearise(z).blocks",
-            UwsnakeDeprecationWarning,
-            stacklevel=2,
-        )
+        message = "FitProblem.start_columns is deprecated; use FitProblem.linearise(z).blocks"
+        warnings.warn(message, UwsnakeDeprecationWarning, stacklevel=2)
         return self.blocks_of(jac)
 
     def blocks_of(self, jac: sparse.csr_matrix) -> list[np.ndarray]:
