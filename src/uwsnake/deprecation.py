@@ -3,6 +3,9 @@
 :func:`keyword_only_after` wraps a function whose trailing arguments became keyword-only (the
 convention: keyword-only after the first two) so that a call in the former positional form
 still works, with a :class:`DeprecationWarning` naming the arguments to pass by keyword.
+:class:`UwsnakeDeprecationWarning` is the category of every deprecation uwsnake issues about
+its own API (``warnings.filterwarnings("error", category=UwsnakeDeprecationWarning)`` finds a
+program's calls of forms that go in the next release, and nothing of other libraries).
 """
 
 from __future__ import annotations
@@ -13,7 +16,9 @@ import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["keyword_only_after"]
+from uwsnake._deprecation import UwsnakeDeprecationWarning
+
+__all__ = ["UwsnakeDeprecationWarning", "keyword_only_after"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -57,7 +62,7 @@ def keyword_only_after(function: F) -> F:
             warnings.warn(
                 f"{name}(): passing {', '.join(names)} by position is deprecated; pass "
                 f"{'it' if len(names) == 1 else 'them'} by keyword",
-                DeprecationWarning,
+                UwsnakeDeprecationWarning,
                 stacklevel=2,
             )
             kwargs.update(zip(names, extra, strict=True))

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from uwsnake._deprecation import UwsnakeDeprecationWarning
 from uwsnake.identification._stacking import checked_arguments, stack_logs, start_estimates
 from uwsnake.identification.coefficients import COEFFICIENTS, CURRENT_NAMES
 from uwsnake.identification.data import NoiseLevels
@@ -446,11 +447,8 @@ class FitProblem:
         list of ndarray
             As :meth:`blocks_of`.
         """
-        warnings.warn(
-            "FitProblem.start_columns is deprecated; use FitProblem.linearise(z).blocks",
-            DeprecationWarning,
-            stacklevel=2,
-        )
+        message = "FitProblem.start_columns is deprecated; use FitProblem.linearise(z).blocks"
+        warnings.warn(message, UwsnakeDeprecationWarning, stacklevel=2)
         return self.blocks_of(jac)
 
     def blocks_of(self, jac: sparse.csr_matrix) -> list[np.ndarray]:
