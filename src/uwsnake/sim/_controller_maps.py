@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
+from uwsnake._deprecation import UwsnakeDeprecationWarning
 
 __all__ = [
     "BLOCK_ROWS",
@@ -109,7 +110,9 @@ def sparse_rows(matrix: np.ndarray, other: np.ndarray) -> Blocks:
         The nonzeros of ``[M N]``, in the same order.
     """
     warnings.warn(
-        "sparse_rows is deprecated: the compiled loop takes block_rows", DeprecationWarning, 2
+        "sparse_rows is deprecated: the compiled loop takes block_rows",
+        UwsnakeDeprecationWarning,
+        2,
     )
     both = np.hstack([matrix, other])
     rows, columns = np.nonzero(both)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import warnings
 
+from uwsnake._deprecation import UwsnakeDeprecationWarning
+
 _MOVED = ("BatchResult", "run_linear_form", "simulate_batch")
 
 __all__ = list(_MOVED)
@@ -23,7 +25,7 @@ def __getattr__(name: str) -> object:
     warnings.warn(
         f"uwsnake.sim.batch_runs.{name} is deprecated and will be removed in the next "
         "release; use uwsnake.sim.run_many (it batches runs that share a linear controller)",
-        DeprecationWarning,
+        UwsnakeDeprecationWarning,
         stacklevel=2,
     )
     from uwsnake.sim import _batch_runs
