@@ -87,7 +87,7 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
     size = x_all.shape[0]
     n = (size - 4) // 2
     x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
-    k = lane_rows(4 * size).reshape(4, size, LANES)
+    k = lane_rows(4 * size)  # k_1..k_4, one after another (rows stage * size + i)
     tmp = lane_rows(size)
     going = lane_rows(1)
     work, carry = _lane_workspace(n)
@@ -100,15 +100,17 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
         # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6);
         # one call site of the inlined rhs for the four stages (compile time)
         for stage in range(4):
-            lane_derivative(x if stage == 0 else tmp, u, w, coef, half, k[stage], work, carry)
+            lane_derivative(x if stage == 0 else tmp, u, w, coef, half, k, stage * size, work, carry)
             if stage < 3:
                 factor = h if stage == 2 else 0.5 * h
                 for i in range(size):
                     for b in range(LANES):
-                        tmp[i, b] = x[i, b] + factor * k[stage, i, b]
+                        tmp[i, b] = x[i, b] + factor * k[stage * size + i, b]
         for i in range(size):
             for b in range(LANES):
-                total = k[0, i, b] + 2.0 * k[1, i, b] + 2.0 * k[2, i, b] + k[3, i, b]
+                total = (
+                    k[i, b] + 2.0 * k[size + i, b] + 2.0 * k[2 * size + i, b] + k[3 * size + i, b]
+                )
                 step = x[i, b] + h / 6.0 * total
                 x[i, b] = step if going[0, b] != 0.0 else x[i, b]
         anyone = False
@@ -170,14 +172,13 @@ def _dopri_block(
     size = x_all.shape[0]
     n = (size - 4) // 2
     x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
-    stages = lane_rows(7 * size)
+    k = lane_rows(7 * size)  # k_0..k_6, one after another (rows j * size + i)
     y_new, tmp = lane_rows(size), lane_rows(size)  # apart from k: LLVM sees they alias nothing
     work, carry = _lane_workspace(n)
     _gather(x_all, start, x)
     _gather(u_all, start, u)
     _gather(w_all, start, w)
     _gather(coef_all, start, coef)
-    k = stages.reshape(7, size, LANES)  # k_0..k_6
     total = lane_rows(1)
     per_run = lane_rows(4)  # h, t, step, norm of each run, on the stack (alias nothing)
     h, t, step, norm = per_run[0], per_run[1], per_run[2], per_run[3]
@@ -223,10 +224,10 @@ def _dopri_block(
                     for j in range(s + 1):  # the runs innermost: each run's sum in order of j
                         weight = _DP_AB[s, j]
                         for b in range(LANES):
-                            total[0, b] += weight * k[j, i, b]
+                            total[0, b] += weight * k[j * size + i, b]
                     for b in range(LANES):
                         target[i, b] = x[i, b] + step[b] * total[0, b]
-            lane_derivative(target, u, w, coef, half, k[s + 1], work, carry)
+            lane_derivative(target, u, w, coef, half, k, (s + 1) * size, work, carry)
         first = 0
         norm[:] = 0.0
         for i in range(size):
@@ -235,7 +236,7 @@ def _dopri_block(
             for j in range(7):
                 weight = _DP_E[j]
                 for b in range(LANES):
-                    total[0, b] += weight * k[j, i, b]
+                    total[0, b] += weight * k[j * size + i, b]
             for b in range(LANES):
                 scale = atol + rtol * max(abs(x[i, b]), abs(y_new[i, b]))
                 ratio = step[b] * total[0, b] / scale
@@ -269,7 +270,7 @@ def _control(b, x, h, t, step, norm, steps, last, going, k, y_new, duration, siz
         t[b] = duration if last[b] else t[b] + step[b]
         for i in range(size):
             x[i, b] = y_new[i, b]
-            k[0, i, b] = k[6, i, b]  # FSAL within the interval
+            k[i, b] = k[6 * size + i, b]  # FSAL within the interval
         steps[b] += 1
         if not last[b] or factor < 1.0:
             h[b] = step[b] * factor

@@ -128,10 +128,12 @@ def _lane_workspace(n):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def lane_derivative(x, u, w, coef, half, out, work, carry):
-    """``out = dx/dt + w`` of a block of :data:`LANES` runs (arrays of :func:`lane_rows`).
+def lane_derivative(x, u, w, coef, half, out, first, work, carry):
+    """``out[first : first + 2n + 4] = dx/dt + w`` of a block of :data:`LANES` runs.
 
-    ``x``, ``w``, ``out`` have 2n + 4 rows, ``u`` n - 1 (one run a column).
+    ``x``, ``w`` have 2n + 4 rows, ``u`` n - 1 (one run a column); all are arrays of
+    :func:`lane_rows` (``out`` holds the integrator's stages one after another: a row offset,
+    not a view, keeps its row stride the constant ``LANES`` that vectorising needs).
 
     ``coef`` (N_COEF, LANES) holds each run's coefficients, ``half`` the links' half-length
     (one robot size), ``work`` and ``carry`` the scratch of :func:`_lane_workspace`.
@@ -147,12 +149,12 @@ def lane_derivative(x, u, w, coef, half, out, work, carry):
         carry[_GAMMA, b] = half * half * inv_j
     _lane_loads(x, u, coef, half, work, carry)
     _lane_joint_forces(x, half, work, carry)
-    _lane_accelerations(half, work, carry, out, n + 2)
     size = n + 2
+    _lane_accelerations(half, work, carry, out, first + size)
     for i in range(size):
         for b in range(LANES):
-            out[i, b] = x[size + i, b] + w[i, b]
-            out[size + i, b] += w[size + i, b]
+            out[first + i, b] = x[size + i, b] + w[i, b]
+            out[first + size + i, b] += w[size + i, b]
 
 
 @njit(cache=True, inline="always", **_FAST)
@@ -306,8 +308,11 @@ def _lane_accelerations(half, work, carry, out, start):
     n = work.shape[0] // _WORK_ROWS
     carry[_SUMX : _SUMY + 1] = 0.0
     carry[_FRX : _FRY + 1] = 0.0
+    # h_{n-1} = 0 (the head's front end is free), in the unused joint rows of the last link,
+    # so that no lane branches on the link
+    work[(n - 1) * _WORK_ROWS + _HX] = 0.0
+    work[(n - 1) * _WORK_ROWS + _HY] = 0.0
     for i in range(n):
-        last = i == n - 1
         for b in range(LANES):
             b_t = carry[_BT, b]
             b_n = carry[_BN, b]
@@ -315,8 +320,8 @@ def _lane_accelerations(half, work, carry, out, start):
             s = work[i * _WORK_ROWS + _SIN, b]
             rear_x = carry[_FRX, b]  # h_{i-1}
             rear_y = carry[_FRY, b]
-            front_x = 0.0 if last else work[i * _WORK_ROWS + _HX, b]
-            front_y = 0.0 if last else work[i * _WORK_ROWS + _HY, b]
+            front_x = work[i * _WORK_ROWS + _HX, b]
+            front_y = work[i * _WORK_ROWS + _HY, b]
             carry[_FRX, b] = front_x
             carry[_FRY, b] = front_y
             # J ddtheta_i = tau_i + l n_i . (h_i + h_{i-1})
