@@ -111,15 +111,14 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
                 total = (
                     k[i, b] + 2.0 * k[size + i, b] + 2.0 * k[2 * size + i, b] + k[3 * size + i, b]
                 )
-                step = x[i, b] + h / 6.0 * total
-                x[i, b] = step if going[0, b] != 0.0 else x[i, b]
+                tmp[i, b] = x[i, b] + h / 6.0 * total
         anyone = False
-        for b in range(LANES):
+        for b in range(LANES):  # the lanes' steps taken apart from their arithmetic: no select
             if going[0, b] != 0.0:
                 for i in range(size):
-                    if not np.isfinite(x[i, b]):
+                    x[i, b] = tmp[i, b]
+                    if not np.isfinite(tmp[i, b]):
                         going[0, b] = 0.0
-                        break
             anyone = anyone or going[0, b] != 0.0
         if not anyone:
             break

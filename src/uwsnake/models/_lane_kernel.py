@@ -166,22 +166,9 @@ def _lane_loads(x, u, coef, half, work, carry):
             work[i * _WORK_ROWS + _COS, b] = np.cos(x[i, b])
             work[i * _WORK_ROWS + _SIN, b] = np.sin(x[i, b])
     carry[_RELX : _SUMY + 1] = 0.0
-    for i in range(n):
-        for b in range(LANES):
-            c = work[i * _WORK_ROWS + _COS, b]
-            s = work[i * _WORK_ROWS + _SIN, b]
-            lw = half * x[n + 2 + i, b]
-            rel_x = carry[_RELX, b]
-            rel_y = carry[_RELY, b]
-            if i > 0:
-                rel_x -= lw * s
-                rel_y += lw * c
-            work[i * _WORK_ROWS + _FX, b] = rel_x
-            work[i * _WORK_ROWS + _FY, b] = rel_y
-            carry[_SUMX, b] += rel_x
-            carry[_SUMY, b] += rel_y
-            carry[_RELX, b] = rel_x - lw * s
-            carry[_RELY, b] = rel_y + lw * c
+    _lane_relative_velocity(x, half, work, carry, 0, False)  # link 0: no joint behind it
+    for i in range(1, n):
+        _lane_relative_velocity(x, half, work, carry, i, True)
     for b in range(LANES):
         # p is the mean of the link CMs (App. A): link 0 moves with dp - mean(relative velocity)
         carry[_BASEX, b] = x[2 * n + 2, b] - carry[_SUMX, b] / n - coef[COEF_VX, b]
@@ -215,6 +202,31 @@ def _lane_loads(x, u, coef, half, work, carry):
             if i > 0:
                 torque -= u[i - 1, b]
             work[i * _WORK_ROWS + _TAU, b] = torque
+
+
+@njit(cache=True, inline="always", **_FAST)
+def _lane_relative_velocity(x, half, work, carry, i, joined):
+    """Link ``i``'s CM velocity relative to link 0 (joint constraint), carried along the chain.
+
+    ``joined`` is False for link 0 only: a constant at each call site, so that the lanes'
+    loop has no branch (LLVM packs only straight-line code).
+    """
+    n = work.shape[0] // _WORK_ROWS
+    for b in range(LANES):
+        c = work[i * _WORK_ROWS + _COS, b]
+        s = work[i * _WORK_ROWS + _SIN, b]
+        lw = half * x[n + 2 + i, b]
+        rel_x = carry[_RELX, b]
+        rel_y = carry[_RELY, b]
+        if joined:
+            rel_x -= lw * s
+            rel_y += lw * c
+        work[i * _WORK_ROWS + _FX, b] = rel_x
+        work[i * _WORK_ROWS + _FY, b] = rel_y
+        carry[_SUMX, b] += rel_x
+        carry[_SUMY, b] += rel_y
+        carry[_RELX, b] = rel_x - lw * s
+        carry[_RELY, b] = rel_y + lw * c
 
 
 @njit(cache=True, inline="always", **_FAST)
