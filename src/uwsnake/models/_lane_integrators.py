@@ -17,7 +17,13 @@ import numpy as np
 
 from uwsnake._compiled import njit
 from uwsnake.models._full_kernel import _DP_A, _DP_B, _DP_E, MAX_ADAPTIVE_STEPS, N_COEF
-from uwsnake.models._lane_kernel import LANES, _lane_workspace, lane_derivative, lane_rows
+from uwsnake.models._lane_kernel import (
+    LANES,
+    _lane_workspace,
+    lane_derivative,
+    lane_flat,
+    lane_rows,
+)
 
 # the stage weights of Dormand-Prince (rows 0..4) and its 5th-order weights (row 5), so that
 # one loop (one call site of the inlined rhs) computes every stage
@@ -96,6 +102,8 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
     _gather(w_all, start, w)
     _gather(coef_all, start, coef)
     _going(active, start, going)
+    flat_x, flat_k, flat_tmp = lane_flat(x), lane_flat(k), lane_flat(tmp)
+    count = size * LANES  # the flat loops: entry (i, b) is i * LANES + b
     for _ in range(n_steps):
         # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6);
         # one call site of the inlined rhs for the four stages (compile time)
@@ -103,15 +111,14 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
             lane_derivative(x if stage == 0 else tmp, u, w, coef, half, k, stage * size, work, carry)
             if stage < 3:
                 factor = h if stage == 2 else 0.5 * h
-                for i in range(size):
-                    for b in range(LANES):
-                        tmp[i, b] = x[i, b] + factor * k[stage * size + i, b]
-        for i in range(size):
-            for b in range(LANES):
-                total = (
-                    k[i, b] + 2.0 * k[size + i, b] + 2.0 * k[2 * size + i, b] + k[3 * size + i, b]
-                )
-                tmp[i, b] = x[i, b] + h / 6.0 * total
+                for r in range(count):
+                    flat_tmp[r] = flat_x[r] + factor * flat_k[stage * count + r]
+        for r in range(count):
+            total = (
+                flat_k[r] + 2.0 * flat_k[count + r] + 2.0 * flat_k[2 * count + r]
+                + flat_k[3 * count + r]
+            )  # fmt: skip
+            flat_tmp[r] = flat_x[r] + h / 6.0 * total
         anyone = False
         for b in range(LANES):  # the lanes' steps taken apart from their arithmetic: no select
             if going[0, b] != 0.0:

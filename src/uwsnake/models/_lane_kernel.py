@@ -121,6 +121,33 @@ def lane_rows(typingctx, rows):
     return array_type(types.intp), codegen
 
 
+@intrinsic
+def lane_flat(typingctx, rows):
+    """The (rows * LANES,) view of an array of :func:`lane_rows` (the same stack memory).
+
+    An elementwise loop over the flat view is one contiguous loop, which LLVM vectorises
+    as it stands; over (row, lane) it may vectorise the rows instead, with gathers.
+    """
+    flat_type = types.Array(types.float64, 1, "C")
+
+    def codegen(context, builder, signature, args):
+        source = make_array(signature.args[0])(context, builder, args[0])
+        shape = cgutils.unpack_tuple(builder, source.shape)
+        itemsize = context.get_constant(types.intp, 8)
+        flat = make_array(flat_type)(context, builder)
+        populate_array(
+            flat,
+            data=source.data,
+            shape=cgutils.pack_array(builder, [builder.mul(shape[0], shape[1])]),
+            strides=cgutils.pack_array(builder, [itemsize]),
+            itemsize=itemsize,
+            meminfo=None,
+        )
+        return flat._getvalue()
+
+    return flat_type(rows), codegen
+
+
 @njit(cache=True, inline="always")
 def _lane_workspace(n):
     """Scratch arrays ``(work, carry)`` of :func:`lane_derivative` for ``n`` links (stack)."""
