@@ -102,8 +102,11 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
     _gather(w_all, start, w)
     _gather(coef_all, start, coef)
     _going(active, start, going)
-    flat_x, flat_k, flat_tmp = lane_flat(x), lane_flat(k), lane_flat(tmp)
-    count = size * LANES  # the flat loops: entry (i, b) is i * LANES + b
+    # flat views for the elementwise loops (entry (i, b) is i * LANES + b)
+    flat_x, flat_tmp = lane_flat(x, 0, size), lane_flat(tmp, 0, size)
+    k1, k2, k3 = lane_flat(k, 0, size), lane_flat(k, size, size), lane_flat(k, 2 * size, size)
+    k4 = lane_flat(k, 3 * size, size)
+    count = size * LANES
     for _ in range(n_steps):
         # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6);
         # one call site of the inlined rhs for the four stages (compile time)
@@ -111,14 +114,11 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
             lane_derivative(x if stage == 0 else tmp, u, w, coef, half, k, stage * size, work, carry)
             if stage < 3:
                 factor = h if stage == 2 else 0.5 * h
+                slope = k1 if stage == 0 else k2 if stage == 1 else k3
                 for r in range(count):
-                    flat_tmp[r] = flat_x[r] + factor * flat_k[stage * count + r]
+                    flat_tmp[r] = flat_x[r] + factor * slope[r]
         for r in range(count):
-            total = (
-                flat_k[r] + 2.0 * flat_k[count + r] + 2.0 * flat_k[2 * count + r]
-                + flat_k[3 * count + r]
-            )  # fmt: skip
-            flat_tmp[r] = flat_x[r] + h / 6.0 * total
+            flat_tmp[r] = flat_x[r] + h / 6.0 * (k1[r] + 2.0 * k2[r] + 2.0 * k3[r] + k4[r])
         anyone = False
         for b in range(LANES):  # the lanes' steps taken apart from their arithmetic: no select
             if going[0, b] != 0.0:

@@ -122,30 +122,32 @@ def lane_rows(typingctx, rows):
 
 
 @intrinsic
-def lane_flat(typingctx, rows):
-    """The (rows * LANES,) view of an array of :func:`lane_rows` (the same stack memory).
+def lane_flat(typingctx, rows, first, count):
+    """Rows ``first .. first + count - 1`` of an array of :func:`lane_rows`, as one flat view.
 
-    An elementwise loop over the flat view is one contiguous loop, which LLVM vectorises
-    as it stands; over (row, lane) it may vectorise the rows instead, with gathers.
+    The ``(count * LANES,)`` view of the same stack memory: an elementwise loop over it is
+    one contiguous loop indexed from 0 (no offset that numba's negative-index wraparound
+    would turn into gathers), which LLVM vectorises as it stands; over (row, lane) it may
+    vectorise the rows instead, with gathers.
     """
     flat_type = types.Array(types.float64, 1, "C")
 
     def codegen(context, builder, signature, args):
         source = make_array(signature.args[0])(context, builder, args[0])
-        shape = cgutils.unpack_tuple(builder, source.shape)
+        lanes = context.get_constant(types.intp, LANES)
         itemsize = context.get_constant(types.intp, 8)
         flat = make_array(flat_type)(context, builder)
         populate_array(
             flat,
-            data=source.data,
-            shape=cgutils.pack_array(builder, [builder.mul(shape[0], shape[1])]),
+            data=builder.gep(source.data, [builder.mul(args[1], lanes)]),
+            shape=cgutils.pack_array(builder, [builder.mul(args[2], lanes)]),
             strides=cgutils.pack_array(builder, [itemsize]),
             itemsize=itemsize,
             meminfo=None,
         )
         return flat._getvalue()
 
-    return flat_type(rows), codegen
+    return flat_type(rows, types.intp, types.intp), codegen
 
 
 @njit(cache=True, inline="always")
