@@ -111,7 +111,9 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
         # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6);
         # one call site of the inlined rhs for the four stages (compile time)
         for stage in range(4):
-            lane_derivative(x if stage == 0 else tmp, u, w, coef, half, k, stage * size, work, carry)
+            lane_derivative(
+                x if stage == 0 else tmp, u, w, coef, half, going, k, stage * size, work, carry
+            )
             if stage < 3:
                 factor = h if stage == 2 else 0.5 * h
                 slope = k1 if stage == 0 else k2 if stage == 1 else k3
@@ -192,6 +194,7 @@ def _dopri_block(
     for b in range(LANES):
         h[b] = h_all[start + b] if start + b < x_all.shape[1] else h_all[start]
     going = np.zeros(LANES, dtype=np.bool_)
+    awake = lane_rows(1)  # going, as the rhs reads it
     for b in range(min(LANES, x_all.shape[1] - start)):
         going[b] = active[start + b]
     steps = np.zeros(LANES, dtype=np.int64)
@@ -219,6 +222,8 @@ def _dopri_block(
             last[b] = t[b] + step[b] >= duration * (1.0 - 1e-12)
             if last[b]:
                 step[b] = duration - t[b]
+        for b in range(LANES):
+            awake[0, b] = 1.0 if going[b] else 0.0
         # k_0 (first pass only), stages 2..6 (tmp), the 5th-order solution (y_new, FSAL): one
         # call site of the inlined rhs (compile time)
         for s in range(first, 6):
@@ -233,7 +238,7 @@ def _dopri_block(
                             total[0, b] += weight * k[j * size + i, b]
                     for b in range(LANES):
                         target[i, b] = x[i, b] + step[b] * total[0, b]
-            lane_derivative(target, u, w, coef, half, k, (s + 1) * size, work, carry)
+            lane_derivative(target, u, w, coef, half, awake, k, (s + 1) * size, work, carry)
         first = 0
         norm[:] = 0.0
         for i in range(size):

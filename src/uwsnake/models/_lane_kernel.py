@@ -84,9 +84,11 @@ _BT, _BN, _INVJ, _GAMMA = range(4)
 _CARRY_ROWS = 24
 
 
-#: Runs per block: the lanes of one AVX-512 register of doubles.
-LANES = 8
-#: Most links a lane kernel takes: a block's arrays live on the stack (about 2 kB per link).
+#: Runs per block: two AVX-512 registers of doubles, so that the two halves' chains (the
+#: block Thomas algorithm's recursion along the links) hide each other's latency.
+LANES = 16
+#: Most links a lane kernel takes: a block's arrays live on the stack (about 4 kB per link;
+#: 0.3 MB for a Dormand-Prince block at 64 links, well inside a thread's stack).
 MAX_LANE_LINKS = 64
 
 
@@ -157,14 +159,17 @@ def _lane_workspace(n):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def lane_derivative(x, u, w, coef, half, out, first, work, carry):
+def lane_derivative(x, u, w, coef, half, awake, out, first, work, carry):
     """``out[first : first + 2n + 4] = dx/dt + w`` of a block of :data:`LANES` runs.
 
     ``x``, ``w`` have 2n + 4 rows, ``u`` n - 1 (one run a column); all are arrays of
     :func:`lane_rows` (``out`` holds the integrator's stages one after another: a row offset,
     not a view, keeps its row stride the constant ``LANES`` that vectorising needs).
 
-    ``coef`` (N_COEF, LANES) holds each run's coefficients, ``half`` the links' half-length
+    ``coef`` (N_COEF, LANES) holds each run's coefficients, ``half`` the links' half-length,
+    ``awake`` (1, LANES) is 0.0 for a lane whose result is not kept (an idle run, padding:
+    it skips the sines and cosines, a third of a lane's cost), ``work`` and ``carry`` the
+    scratch of :func:`_lane_workspace`.
     (one robot size), ``work`` and ``carry`` the scratch of :func:`_lane_workspace`.
     """
     n = work.shape[0] // _WORK_ROWS
@@ -176,7 +181,7 @@ def lane_derivative(x, u, w, coef, half, out, first, work, carry):
         inv_j = 1.0 / coef[COEF_INERTIA, b]
         carry[_INVJ, b] = inv_j
         carry[_GAMMA, b] = half * half * inv_j
-    _lane_loads(x, u, coef, half, work, carry)
+    _lane_loads(x, u, coef, half, awake, work, carry)
     _lane_joint_forces(x, half, work, carry)
     size = n + 2
     _lane_accelerations(half, work, carry, out, first + size)
@@ -187,13 +192,17 @@ def lane_derivative(x, u, w, coef, half, out, first, work, carry):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_loads(x, u, coef, half, work, carry):
+def _lane_loads(x, u, coef, half, awake, work, carry):
     """cos, sin, the fluid force ``f_i`` and the torque ``tau_i`` of every link and run."""
     n = work.shape[0] // _WORK_ROWS
     for i in range(n):  # the library's scalar sine and cosine (the single-run kernel's calls)
         for b in range(LANES):
-            work[i * _WORK_ROWS + _COS, b] = np.cos(x[i, b])
-            work[i * _WORK_ROWS + _SIN, b] = np.sin(x[i, b])
+            if awake[0, b] != 0.0:
+                work[i * _WORK_ROWS + _COS, b] = np.cos(x[i, b])
+                work[i * _WORK_ROWS + _SIN, b] = np.sin(x[i, b])
+            else:  # a lane whose result is dropped: any finite angle
+                work[i * _WORK_ROWS + _COS, b] = 1.0
+                work[i * _WORK_ROWS + _SIN, b] = 0.0
     carry[_RELX : _SUMY + 1] = 0.0
     _lane_relative_velocity(x, half, work, carry, 0, False)  # link 0: no joint behind it
     for i in range(1, n):
