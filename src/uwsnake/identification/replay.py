@@ -19,14 +19,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import prange
 from scipy.signal import savgol_filter
 
-from uwsnake._compiled import njit
 from uwsnake.control.base import Controller
+from uwsnake.identification._replay_kernel import FEWEST_IN_LANES, chunk_pairs, replay_pairs
 from uwsnake.identification.data import MeasuredLog
 from uwsnake.models.chain import chain_matrices
-from uwsnake.models.compiled import rk4_interval
 from uwsnake.models.full import FullModel
 from uwsnake.models.layout import StateLayout
 from uwsnake.references.gaits import Reference
@@ -271,27 +269,6 @@ class ReplayPlan:
     substeps: int = 1
 
 
-@njit(cache=True, parallel=True)
-def _replay_kernel(
-    coefficients, starts, first, last, rows, steps, torques, substeps, geometry, out
-):
-    """Every window j of every run b, RK4 from ``starts[b, j]`` with the torques held.
-
-    The (run, window) pairs are independent, and the threads share them out: a batch of few
-    runs over a long log keeps every core busy.
-    """
-    rate = np.zeros(starts.shape[2])
-    n_windows = first.shape[0]
-    for item in prange(starts.shape[0] * n_windows):
-        b, j = item // n_windows, item % n_windows
-        x = starts[b, j].copy()
-        for k in range(first[j], last[j]):
-            x = rk4_interval(x, torques[k], rate, steps[j], substeps, coefficients[b], geometry)
-            row = rows[j] + k - first[j]
-            for i in range(x.shape[0]):
-                out[b, row, i] = x[i]
-
-
 def replay_batch(
     model: FullModel, coefficients: np.ndarray, *, starts: np.ndarray, plan: ReplayPlan
 ) -> np.ndarray:
@@ -302,7 +279,10 @@ def replay_batch(
     coefficient vector and the start state of every window. The plant is the compiled
     model of :class:`~uwsnake.models.FullModel` (classical RK4, ``plan.substeps`` steps per
     sample, the same integration as ``FullModel.advance``), called through
-    :mod:`uwsnake.models.compiled`; the runs of a batch run in parallel threads.
+    :mod:`uwsnake.models.compiled`: the (run, window) pairs that share a time step advance
+    together in vector lanes (``rk4_lanes``), each pair's states bit for bit those of the
+    pair replayed alone, and the chunks of pairs run in parallel threads
+    (:mod:`uwsnake.identification._replay_kernel`).
 
     Parameters
     ----------
@@ -331,16 +311,19 @@ def replay_batch(
         )
     edges = np.concatenate([[0], np.cumsum(windows.lengths)])
     out = np.empty((coefficients.shape[0], int(edges[-1]), model.state_size))
-    _replay_kernel(
+    steps = np.ascontiguousarray(plan.steps, dtype=float)
+    pairs, chunk_edges = chunk_pairs(steps, windows.lengths, coefficients.shape[0])
+    replay_pairs(
         np.ascontiguousarray(coefficients),
         np.ascontiguousarray(starts),
         windows.starts,
         windows.ends,
         edges[:-1].astype(np.int64),
-        np.ascontiguousarray(plan.steps, dtype=float),
+        steps,
         np.ascontiguousarray(plan.torques, dtype=float),
         plan.substeps,
         model.geometry,
+        (pairs, chunk_edges, FEWEST_IN_LANES),
         out,
     )
     for a, b in zip(edges[:-1], edges[1:], strict=True):

@@ -24,7 +24,8 @@ B independent runs of one robot size at once, one run per vector lane (structure
 ``x[component, run]`` (2n + 4, B), ``u[joint, run]``, ``coef[COEF_*, run]``; ``half`` is the
 links' half-length, ``geometry[0]``; ``active`` (B,) bool leaves a run alone when False); each
 run's result is the single-run function's, bit for bit, whatever its batch, lane or B
-(robots of at most ``MAX_LANE_LINKS`` links: a block of runs is kept on the stack):
+(robots of at most ``MAX_LANE_LINKS`` links: a block of ``LANES`` runs is kept on the stack;
+a batch is best a multiple of ``LANES``, as the last block is padded with idle lanes):
 
 ``rk4_lanes(x, u, w, h, n_steps, coef, half, active)``
     :func:`rk4_interval` of every active run, ``x`` advanced in place.
@@ -42,9 +43,10 @@ from uwsnake.models._full_kernel import (
     state_derivative,
 )
 from uwsnake.models._lane_integrators import dopri_lanes, rk4_lanes
-from uwsnake.models._lane_kernel import MAX_LANE_LINKS
+from uwsnake.models._lane_kernel import LANES, MAX_LANE_LINKS
 
 __all__ = [
+    "LANES",
     "MAX_ADAPTIVE_STEPS",
     "MAX_LANE_LINKS",
     "N_COEF",
