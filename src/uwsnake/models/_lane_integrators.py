@@ -14,11 +14,13 @@ its first run, inactive), each block integrated on its own.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
 from uwsnake.models._full_kernel import _DP_A, _DP_B, _DP_E, MAX_ADAPTIVE_STEPS, N_COEF
 from uwsnake.models._lane_kernel import (
     LANES,
+    LaneRows,
     _lane_workspace,
     lane_derivative,
     lane_flat,
@@ -33,7 +35,7 @@ _DP_AB[5] = _DP_B
 
 
 @njit(cache=True, inline="always")
-def _gather(source, start, block):
+def _gather(source: NDArray[np.float64], start: int, block: LaneRows) -> None:
     """``block[:, b] = source[:, start + b]``, padding past the last run with run ``start``."""
     runs = source.shape[1]
     for i in range(source.shape[0]):
@@ -42,7 +44,7 @@ def _gather(source, start, block):
 
 
 @njit(cache=True, inline="always")
-def _scatter(block, start, target):
+def _scatter(block: LaneRows, start: int, target: NDArray[np.float64]) -> None:
     """``target[:, start + b] = block[:, b]`` for the block's real runs."""
     for b in range(min(LANES, target.shape[1] - start)):
         for i in range(target.shape[0]):
@@ -50,14 +52,23 @@ def _scatter(block, start, target):
 
 
 @njit(cache=True, inline="always")
-def _going(active, start, going):
+def _going(active: NDArray[np.bool_], start: int, going: LaneRows) -> None:
     """``going[0, b]`` = 1.0 for the block's active runs, 0.0 for the others and the padding."""
     for b in range(LANES):
         going[0, b] = 1.0 if start + b < active.shape[0] and active[start + b] else 0.0
 
 
 @njit(cache=True)
-def rk4_lanes(x, u, w, h, n_steps, coef, half, active):
+def rk4_lanes(
+    x: NDArray[np.float64],
+    u: NDArray[np.float64],
+    w: NDArray[np.float64],
+    h: float,
+    n_steps: int,
+    coef: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+) -> None:
     """``n_steps`` classical RK4 steps of size ``h`` for every ``active`` run, in place.
 
     ``x``, ``w`` (2n + 4, B), ``u`` (n - 1, B), ``coef`` (N_COEF, B), ``half`` the links'
@@ -88,7 +99,17 @@ def rk4_lanes(x, u, w, h, n_steps, coef, half, active):
 
 
 @njit(cache=True, error_model="numpy", slp=True)
-def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
+def _rk4_block(
+    x_all: NDArray[np.float64],
+    u_all: NDArray[np.float64],
+    w_all: NDArray[np.float64],
+    h: float,
+    n_steps: int,
+    coef_all: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+    start: int,
+) -> None:
     """:func:`rk4_lanes` of the block of :data:`LANES` runs from run ``start``."""
     size = x_all.shape[0]
     n = (size - 4) // 2
@@ -135,7 +156,18 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
 
 
 @njit(cache=True)
-def dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active):
+def dopri_lanes(
+    x: NDArray[np.float64],
+    u: NDArray[np.float64],
+    w: NDArray[np.float64],
+    duration: float,
+    h: NDArray[np.float64],
+    rtol: float,
+    atol: float,
+    coef: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+) -> NDArray[np.int64]:
     """Dormand-Prince 5(4) over ``duration`` for every ``active`` run, in place.
 
     As ``dopri_interval`` per run (error norm, step control, clipping of the last step):
@@ -174,8 +206,19 @@ def dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active):
 
 @njit(cache=True, error_model="numpy", slp=True)
 def _dopri_block(
-    x_all, u_all, w_all, duration, h_all, rtol, atol, coef_all, half, active, start, steps_all
-):
+    x_all: NDArray[np.float64],
+    u_all: NDArray[np.float64],
+    w_all: NDArray[np.float64],
+    duration: float,
+    h_all: NDArray[np.float64],
+    rtol: float,
+    atol: float,
+    coef_all: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+    start: int,
+    steps_all: NDArray[np.int64],
+) -> None:
     """:func:`dopri_lanes` of the block of :data:`LANES` runs from run ``start``."""
     size = x_all.shape[0]
     n = (size - 4) // 2
@@ -265,7 +308,21 @@ def _dopri_block(
 
 
 @njit(cache=True, inline="always")
-def _control(b, x, h, t, step, norm, steps, last, going, k, y_new, duration, size):
+def _control(
+    b: int,
+    x: LaneRows,
+    h: LaneRows,
+    t: LaneRows,
+    step: LaneRows,
+    norm: LaneRows,
+    steps: NDArray[np.int64],
+    last: NDArray[np.bool_],
+    going: NDArray[np.bool_],
+    k: LaneRows,
+    y_new: LaneRows,
+    duration: float,
+    size: int,
+) -> None:
     """Accept or reject run ``b``'s trial step and choose its next one (Hairer et al. II.4)."""
     error = np.sqrt(norm[b] / size)
     if not np.isfinite(error):

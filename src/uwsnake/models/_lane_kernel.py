@@ -20,11 +20,15 @@ Golub & Van Loan Sec. 4.5.1).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 from numba.np.arrayobj import make_array, populate_array
+from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
 from uwsnake.models._full_kernel import (
@@ -55,7 +59,9 @@ from uwsnake.models._full_kernel import (
     COEF_VY,
 )
 
-_FAST = {"error_model": "numpy"}
+_FAST: dict[str, Any] = {"error_model": "numpy"}
+#: A block's array: (rows, LANES) on the stack, or a flat view of one.
+LaneRows = NDArray[np.float64]
 
 # rows of ``carry``: per run, the constants of the rhs and the values carried along the chain
 _BT, _BN, _INVJ, _GAMMA = range(4)
@@ -92,8 +98,7 @@ LANES = 16
 MAX_LANE_LINKS = 64
 
 
-@intrinsic
-def lane_rows(typingctx, rows):
+def _typed_lane_rows(typingctx: Any, rows: Any) -> tuple[Any, Any]:
     """A (rows, LANES) float64 array on the caller's stack (uninitialised, freed on return).
 
     The lane kernels keep a block's arrays here, not on the heap: LLVM knows that stack
@@ -102,7 +107,7 @@ def lane_rows(typingctx, rows):
     """
     array_type = types.Array(types.float64, 2, "C")
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         (count,) = args
         lanes = context.get_constant(types.intp, LANES)
         itemsize = context.get_constant(types.intp, 8)
@@ -123,8 +128,7 @@ def lane_rows(typingctx, rows):
     return array_type(types.intp), codegen
 
 
-@intrinsic
-def lane_flat(typingctx, rows, first, count):
+def _typed_lane_flat(typingctx: Any, rows: Any, first: Any, count: Any) -> tuple[Any, Any]:
     """Rows ``first .. first + count - 1`` of an array of :func:`lane_rows`, as one flat view.
 
     The ``(count * LANES,)`` view of the same stack memory: an elementwise loop over it is
@@ -134,7 +138,7 @@ def lane_flat(typingctx, rows, first, count):
     """
     flat_type = types.Array(types.float64, 1, "C")
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         source = make_array(signature.args[0])(context, builder, args[0])
         lanes = context.get_constant(types.intp, LANES)
         itemsize = context.get_constant(types.intp, 8)
@@ -152,14 +156,30 @@ def lane_flat(typingctx, rows, first, count):
     return flat_type(rows, types.intp, types.intp), codegen
 
 
+# numba's intrinsic decorator is untyped: the callers see the compiled call's signature
+lane_rows: Callable[[int], LaneRows] = intrinsic(_typed_lane_rows)
+lane_flat: Callable[[LaneRows, int, int], LaneRows] = intrinsic(_typed_lane_flat)
+
+
 @njit(cache=True, inline="always")
-def _lane_workspace(n):
+def _lane_workspace(n: int) -> tuple[LaneRows, LaneRows]:
     """Scratch arrays ``(work, carry)`` of :func:`lane_derivative` for ``n`` links (stack)."""
     return lane_rows(n * _WORK_ROWS), lane_rows(_CARRY_ROWS)
 
 
 @njit(cache=True, inline="always", **_FAST)
-def lane_derivative(x, u, w, coef, half, awake, out, first, work, carry):
+def lane_derivative(
+    x: LaneRows,
+    u: LaneRows,
+    w: LaneRows,
+    coef: LaneRows,
+    half: float,
+    awake: LaneRows,
+    out: LaneRows,
+    first: int,
+    work: LaneRows,
+    carry: LaneRows,
+) -> None:
     """``out[first : first + 2n + 4] = dx/dt + w`` of a block of :data:`LANES` runs.
 
     ``x``, ``w`` have 2n + 4 rows, ``u`` n - 1 (one run a column); all are arrays of
@@ -192,7 +212,15 @@ def lane_derivative(x, u, w, coef, half, awake, out, first, work, carry):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_loads(x, u, coef, half, awake, work, carry):
+def _lane_loads(
+    x: LaneRows,
+    u: LaneRows,
+    coef: LaneRows,
+    half: float,
+    awake: LaneRows,
+    work: LaneRows,
+    carry: LaneRows,
+) -> None:
     """cos, sin, the fluid force ``f_i`` and the torque ``tau_i`` of every link and run."""
     n = work.shape[0] // _WORK_ROWS
     for i in range(n):  # the library's scalar sine and cosine (the single-run kernel's calls)
@@ -243,7 +271,9 @@ def _lane_loads(x, u, coef, half, awake, work, carry):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_relative_velocity(x, half, work, carry, i, joined):
+def _lane_relative_velocity(
+    x: LaneRows, half: float, work: LaneRows, carry: LaneRows, i: int, joined: bool
+) -> None:
     """Link ``i``'s CM velocity relative to link 0 (joint constraint), carried along the chain.
 
     ``joined`` is False for link 0 only: a constant at each call site, so that the lanes'
@@ -268,7 +298,7 @@ def _lane_relative_velocity(x, half, work, carry, i, joined):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_joint_forces(x, half, work, carry):
+def _lane_joint_forces(x: LaneRows, half: float, work: LaneRows, carry: LaneRows) -> None:
     """The joint forces ``h`` of every run (block Thomas algorithm, as the single-run kernel)."""
     n = work.shape[0] // _WORK_ROWS
     carry[_C00 : _FRY + 1] = 0.0
@@ -353,7 +383,9 @@ def _lane_joint_forces(x, half, work, carry):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_accelerations(half, work, carry, out, start):
+def _lane_accelerations(
+    half: float, work: LaneRows, carry: LaneRows, out: LaneRows, start: int
+) -> None:
     """``ddtheta_i`` and ``ddp = mean(a_i)`` of every run into ``out[start:]``."""
     n = work.shape[0] // _WORK_ROWS
     carry[_SUMX : _SUMY + 1] = 0.0
