@@ -6,6 +6,11 @@ fitted by ``uwsnake identify`` in a fresh process, which reports its own peak re
 memory (``VmHWM``, as ``uwsnake.experiments.resources.peak_resident_bytes`` reads it) and the
 fit's wall time, iterations and replays. Targets: a 120 s log in at most 400 MiB, and the
 time per replay per second of log at 120 s at most 1.5 times that at 30 s (about linear).
+
+And one Jacobian evaluation (``FitProblem.linearise``: a batch of ``n_global + 2n + 4``
+replays over every window) of a 30 s log, its replays in vector lanes (the default) against
+the same replays pair by pair (the path before the lanes), interleaved rounds, best of each;
+the two must agree bit for bit.
 """
 
 from __future__ import annotations
@@ -14,8 +19,10 @@ import json
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
+import numpy as np
 from performance_page import row
 
 DURATIONS = (30.0, 60.0, 120.0)
@@ -33,14 +40,21 @@ print(json.dumps({"status": status, "peak_mib": peak_resident_bytes() / 2**20,
 """
 
 
-def _write_log(directory: Path, duration: float) -> Path:
-    from uwsnake.experiments import load_scenario
-    from uwsnake.identification.synthetic import noisy_log, perturbed, synthetic_run
-    from uwsnake.io.rundir import write_run
+def _truth_and_paper():
+    from uwsnake.identification.synthetic import perturbed
     from uwsnake.params import SnakeParams
 
     paper = SnakeParams.paper()
     truth = perturbed(paper, {"c_t": 1.3, "c_n": 0.7, "mu_n": 1.3, "c_t2": 0.7, "lambda2": 1.3})
+    return truth, paper
+
+
+def _write_log(directory: Path, duration: float) -> Path:
+    from uwsnake.experiments import load_scenario
+    from uwsnake.identification.synthetic import noisy_log, synthetic_run
+    from uwsnake.io.rundir import write_run
+
+    truth, paper = _truth_and_paper()
     run = noisy_log(synthetic_run(truth, duration=duration), seed=0, recorded=paper)
     scenario = load_scenario("pd-lateral-undulation").with_overrides({"duration": duration})
     path = directory / f"log-{duration:g}s"
@@ -65,6 +79,47 @@ def measure(duration: float, directory: Path) -> dict:
     return figures
 
 
+def jacobian_in_lanes(duration: float = 30.0, rounds: int = 7) -> dict:
+    """One Jacobian evaluation with its replays in lanes and pair by pair (best of rounds)."""
+    from uwsnake.identification import FitProblem, log_from_result, replay
+    from uwsnake.identification.synthetic import noisy_log, synthetic_run
+    from uwsnake.models.compiled import LANES
+
+    truth, paper = _truth_and_paper()
+    run = noisy_log(synthetic_run(truth, duration=duration), seed=0, recorded=paper)
+    problem = FitProblem(log_from_result(run, "synthetic"))
+    z = problem.start()
+    in_lanes = replay.FEWEST_IN_LANES
+    modes = {"lanes": in_lanes, "alone": LANES + 1}  # more than a chunk holds: pair by pair
+    best = dict.fromkeys(modes, np.inf)
+    results = {}
+    try:
+        for _ in range(rounds):
+            for mode, fewest in modes.items():
+                replay.FEWEST_IN_LANES = fewest
+                start = time.perf_counter()
+                results[mode] = problem.linearise(z)
+                best[mode] = min(best[mode], time.perf_counter() - start)
+    finally:
+        replay.FEWEST_IN_LANES = in_lanes
+    same = all(
+        np.array_equal(getattr(results["lanes"], name), getattr(results["alone"], name))
+        for name in ("residual", "global_columns")
+    ) and all(
+        np.array_equal(a, b)
+        for a, b in zip(results["lanes"].blocks, results["alone"].blocks, strict=True)
+    )
+    replays = problem.n_global + problem.layout.n_links * 2 + 4
+    print(
+        f"  one Jacobian evaluation, {duration:g} s log ({problem.windows.count} windows, "
+        f"{replays} replays): lanes {1e3 * best['lanes']:.1f} ms, pair by pair "
+        f"{1e3 * best['alone']:.1f} ms ({best['alone'] / best['lanes']:.2f}x), "
+        f"bit-identical: {same}"
+    )
+    return {"duration": duration, "windows": problem.windows.count, "replays": replays,
+            "lanes_s": best["lanes"], "alone_s": best["alone"], "identical": same}  # fmt: skip
+
+
 def main() -> dict:
     """Print and return the memory and time of each fit, and the table rows."""
     with tempfile.TemporaryDirectory() as scratch:
@@ -76,6 +131,7 @@ def main() -> dict:
             f"{run['seconds']:6.1f} s, {run['iterations']} iterations, {run['replays']} replays "
             f"({1e6 * run['per_replay_per_second']:.1f} us per replay per second of log)"
         )
+    lanes = jacobian_in_lanes()
     first, last = runs[0], runs[-1]
     growth = last["per_replay_per_second"] / first["per_replay_per_second"]
     rows = [
@@ -100,8 +156,20 @@ def main() -> dict:
             target=f"<= {LINEARITY:g}x the {first['duration']:g} s log's (linear in length)",
             holds=growth <= LINEARITY,
         ),
+        row(
+            f"one Jacobian evaluation of a {lanes['duration']:g} s log ({lanes['replays']} "
+            f"replays x {lanes['windows']} windows), replays in vector lanes, best of 7",
+            1e3 * lanes["lanes_s"],
+            "ms",
+            peer="the same replays pair by pair",
+            peer_value=1e3 * lanes["alone_s"],
+            ratio=lanes["alone_s"] / lanes["lanes_s"],
+            accuracy="bit-identical to pair by pair"
+            if lanes["identical"]
+            else "NOT bit-identical to pair by pair",
+        ),
     ]
-    return {"runs": runs, "rows": rows}
+    return {"runs": runs, "lanes": lanes, "rows": rows}
 
 
 if __name__ == "__main__":
