@@ -116,3 +116,35 @@ def test_the_old_batch_module_still_answers_with_a_deprecation_warning():
 
     with pytest.warns(DeprecationWarning, match="uwsnake.sim.batch_runs.simulate_batch"):
         assert batch_runs.simulate_batch is _batch_runs.simulate_batch
+
+
+def _angles():
+    """10^5 angles: tiny to large magnitudes of both signs, near multiples of pi/2, random."""
+    rng = np.random.default_rng(7)
+    magnitudes = np.logspace(-8, 5, 30_000)
+    quarter = np.arange(-5000, 5000) * (np.pi / 2)
+    near = np.concatenate([quarter, quarter + 1e-9, np.nextafter(quarter, np.inf)])
+    return np.concatenate(
+        [magnitudes, -magnitudes, near, rng.uniform(-10, 10, 40_000 - near.size)]
+    )
+
+
+def test_the_kernels_fused_sine_and_cosine_are_the_c_library_s_bit_for_bit():
+    # LLVM fuses the kernels' np.sin and np.cos of one angle into one sincos call; the C
+    # library's separate sin and cos (math.sin, math.cos) must give the same bits
+    import math
+
+    from numba import njit
+
+    @njit
+    def fused(angles, sines, cosines):
+        for i in range(angles.shape[0]):
+            cosines[i] = np.cos(angles[i])
+            sines[i] = np.sin(angles[i])
+
+    angles = _angles()
+    sines, cosines = np.empty_like(angles), np.empty_like(angles)
+    fused(angles, sines, cosines)
+    assert angles.size == 100_000
+    assert np.array_equal(sines, [math.sin(a) for a in angles])
+    assert np.array_equal(cosines, [math.cos(a) for a in angles])
