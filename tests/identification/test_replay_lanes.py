@@ -75,7 +75,7 @@ def test_each_pair_is_its_replay_alone_bit_for_bit(runs):
 def test_chunks_hold_each_pair_once_with_one_time_step():
     steps = np.array([0.01, 0.02, 0.01, 0.02, 0.01])
     lengths = np.array([5, 5, 3, 4, 5])
-    pairs, edges = chunk_pairs(steps, lengths, 7)
+    pairs, edges = chunk_pairs(steps, lengths, runs=7)
     assert np.array_equal(np.sort(pairs), np.arange(35))
     assert edges[0] == 0 and edges[-1] == 35 and np.all(np.diff(edges) >= 1)
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):

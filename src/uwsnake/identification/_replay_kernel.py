@@ -28,7 +28,7 @@ FEWEST_IN_LANES = 4
 
 
 def chunk_pairs(
-    steps: np.ndarray, lengths: np.ndarray, runs: int
+    steps: np.ndarray, lengths: np.ndarray, *, runs: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """The (run, window) pairs in chunks of at most ``LANES`` that share a time step.
 
@@ -41,7 +41,7 @@ def chunk_pairs(
     lengths : ndarray of int, shape (n_windows,)
         Each window's samples.
     runs : int
-        B, the runs of the batch.
+        B, the runs of the batch (keyword-only).
 
     Returns
     -------

@@ -312,7 +312,7 @@ def replay_batch(
     edges = np.concatenate([[0], np.cumsum(windows.lengths)])
     out = np.empty((coefficients.shape[0], int(edges[-1]), model.state_size))
     steps = np.ascontiguousarray(plan.steps, dtype=float)
-    pairs, chunk_edges = chunk_pairs(steps, windows.lengths, coefficients.shape[0])
+    pairs, chunk_edges = chunk_pairs(steps, windows.lengths, runs=coefficients.shape[0])
     replay_pairs(
         np.ascontiguousarray(coefficients),
         np.ascontiguousarray(starts),

@@ -370,16 +370,16 @@ def _lane_joint_forces(x: LaneRows, half: float, work: LaneRows, carry: LaneRows
             carry[_PYY, b] = b_yy + g_cc
             carry[_FRX, b] = a_x - spin * c - turn * s  # q_i
             carry[_FRY, b] = a_y - spin * s + turn * c
-    for j in range(n - 3, -1, -1):
+    # back substitution, j = n - 3 .. 0, on flat views of joint j's rows and joint j + 1's
+    # (indexed as work[j * _WORK_ROWS + row] from a descending range, it stayed scalar)
+    for back in range(n - 2):
+        here = lane_flat(work, (n - 3 - back) * _WORK_ROWS, _WORK_ROWS)
+        ahead = lane_flat(work, (n - 2 - back) * _WORK_ROWS, _WORK_ROWS)
         for b in range(LANES):
-            h_x = work[(j + 1) * _WORK_ROWS + _HX, b]
-            h_y = work[(j + 1) * _WORK_ROWS + _HY, b]
-            work[j * _WORK_ROWS + _HX, b] += (
-                work[j * _WORK_ROWS + _E00, b] * h_x + work[j * _WORK_ROWS + _E01, b] * h_y
-            )
-            work[j * _WORK_ROWS + _HY, b] += (
-                work[j * _WORK_ROWS + _E10, b] * h_x + work[j * _WORK_ROWS + _E11, b] * h_y
-            )
+            h_x = ahead[_HX * LANES + b]
+            h_y = ahead[_HY * LANES + b]
+            here[_HX * LANES + b] += here[_E00 * LANES + b] * h_x + here[_E01 * LANES + b] * h_y
+            here[_HY * LANES + b] += here[_E10 * LANES + b] * h_x + here[_E11 * LANES + b] * h_y
 
 
 @njit(cache=True, inline="always", **_FAST)
