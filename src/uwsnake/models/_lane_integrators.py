@@ -142,8 +142,20 @@ def _rk4_block(
                     flat_tmp[r] = flat_x[r] + factor * slope[r]
         for r in range(count):
             flat_tmp[r] = flat_x[r] + h / 6.0 * (k1[r] + 2.0 * k2[r] + 2.0 * k3[r] + k4[r])
+        # the lanes' steps taken apart from their arithmetic (no select): when every lane
+        # goes on, one contiguous copy and check; else, or at a non-finite entry, lane by lane
+        every = True
+        for b in range(LANES):
+            every = every and going[0, b] != 0.0
+        if every:
+            finite = True
+            for r in range(count):
+                flat_x[r] = flat_tmp[r]
+                finite &= np.isfinite(flat_tmp[r])
+            if finite:
+                continue
         anyone = False
-        for b in range(LANES):  # the lanes' steps taken apart from their arithmetic: no select
+        for b in range(LANES):
             if going[0, b] != 0.0:
                 for i in range(size):
                     x[i, b] = tmp[i, b]
