@@ -105,7 +105,7 @@ class SwimBatch:
     physical : ndarray, shape (B, 3)
         The last gait action's physical value (A [rad], f [Hz], gamma [rad]; gait only).
     threads : int
-        Threads that step the batch, each a group of whole lane blocks (8 robots;
+        Threads that step the batch, each a group of whole lane blocks (``LANES`` = 16 robots;
         :func:`~uwsnake.envs.kernel.step_rows_threaded`); default 1, the calling thread alone.
         It changes no number.
     """

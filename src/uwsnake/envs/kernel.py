@@ -34,7 +34,7 @@ from uwsnake.envs._periods import (
     sum_squares,
 )
 from uwsnake.envs.spaces import MAX_RATE, POSITION_BOUND
-from uwsnake.models.compiled import MAX_LANE_LINKS, rk4_lanes
+from uwsnake.models.compiled import LANES, MAX_LANE_LINKS, rk4_lanes
 from uwsnake.sim.actuators import actuator_stage
 
 __all__ = [
@@ -49,8 +49,8 @@ __all__ = [
     "sum_squares",
 ]
 
-#: Rows of a block of ``rk4_lanes`` (an AVX-512 register of doubles): no thread splits one.
-_BLOCK_ROWS = 8
+#: Rows of a block of ``rk4_lanes`` (``uwsnake.models.compiled.LANES``): no thread splits one.
+_BLOCK_ROWS = LANES
 
 #: The ``info`` entries of ``facts``, in their column order.
 FACTS = (
@@ -396,7 +396,7 @@ def step_rows_threaded(
     settings, obs, facts : ndarray
         As in :func:`describe`, obs (B, m) and facts (B, len(FACTS)).
     parts : int
-        Number of groups, >= 1, of ``ceil(B / 8 / parts)`` blocks of 8 rows (the last fewer).
+        Number of groups, >= 1, of ``ceil(B / LANES / parts)`` lane blocks (the last fewer).
     """
     rows = states.shape[0]
     blocks = (rows + _BLOCK_ROWS - 1) // _BLOCK_ROWS

@@ -14,10 +14,18 @@ its first run, inactive), each block integrated on its own.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
 from uwsnake.models._full_kernel import _DP_A, _DP_B, _DP_E, MAX_ADAPTIVE_STEPS, N_COEF
-from uwsnake.models._lane_kernel import LANES, _lane_workspace, lane_derivative, lane_rows
+from uwsnake.models._lane_kernel import (
+    LANES,
+    LaneRows,
+    _lane_workspace,
+    lane_derivative,
+    lane_flat,
+    lane_rows,
+)
 
 # the stage weights of Dormand-Prince (rows 0..4) and its 5th-order weights (row 5), so that
 # one loop (one call site of the inlined rhs) computes every stage
@@ -27,7 +35,7 @@ _DP_AB[5] = _DP_B
 
 
 @njit(cache=True, inline="always")
-def _gather(source, start, block):
+def _gather(source: NDArray[np.float64], start: int, block: LaneRows) -> None:
     """``block[:, b] = source[:, start + b]``, padding past the last run with run ``start``."""
     runs = source.shape[1]
     for i in range(source.shape[0]):
@@ -36,7 +44,7 @@ def _gather(source, start, block):
 
 
 @njit(cache=True, inline="always")
-def _scatter(block, start, target):
+def _scatter(block: LaneRows, start: int, target: NDArray[np.float64]) -> None:
     """``target[:, start + b] = block[:, b]`` for the block's real runs."""
     for b in range(min(LANES, target.shape[1] - start)):
         for i in range(target.shape[0]):
@@ -44,14 +52,23 @@ def _scatter(block, start, target):
 
 
 @njit(cache=True, inline="always")
-def _going(active, start, going):
+def _going(active: NDArray[np.bool_], start: int, going: LaneRows) -> None:
     """``going[0, b]`` = 1.0 for the block's active runs, 0.0 for the others and the padding."""
     for b in range(LANES):
         going[0, b] = 1.0 if start + b < active.shape[0] and active[start + b] else 0.0
 
 
 @njit(cache=True)
-def rk4_lanes(x, u, w, h, n_steps, coef, half, active):
+def rk4_lanes(
+    x: NDArray[np.float64],
+    u: NDArray[np.float64],
+    w: NDArray[np.float64],
+    h: float,
+    n_steps: int,
+    coef: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+) -> None:
     """``n_steps`` classical RK4 steps of size ``h`` for every ``active`` run, in place.
 
     ``x``, ``w`` (2n + 4, B), ``u`` (n - 1, B), ``coef`` (N_COEF, B), ``half`` the links'
@@ -82,12 +99,22 @@ def rk4_lanes(x, u, w, h, n_steps, coef, half, active):
 
 
 @njit(cache=True, error_model="numpy", slp=True)
-def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
+def _rk4_block(
+    x_all: NDArray[np.float64],
+    u_all: NDArray[np.float64],
+    w_all: NDArray[np.float64],
+    h: float,
+    n_steps: int,
+    coef_all: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+    start: int,
+) -> None:
     """:func:`rk4_lanes` of the block of :data:`LANES` runs from run ``start``."""
     size = x_all.shape[0]
     n = (size - 4) // 2
     x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
-    k = lane_rows(4 * size).reshape(4, size, LANES)
+    k = lane_rows(4 * size)  # k_1..k_4, one after another (rows stage * size + i)
     tmp = lane_rows(size)
     going = lane_rows(1)
     work, carry = _lane_workspace(n)
@@ -96,28 +123,44 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
     _gather(w_all, start, w)
     _gather(coef_all, start, coef)
     _going(active, start, going)
+    # flat views for the elementwise loops (entry (i, b) is i * LANES + b)
+    flat_x, flat_tmp = lane_flat(x, 0, size), lane_flat(tmp, 0, size)
+    k1, k2, k3 = lane_flat(k, 0, size), lane_flat(k, size, size), lane_flat(k, 2 * size, size)
+    k4 = lane_flat(k, 3 * size, size)
+    count = size * LANES
     for _ in range(n_steps):
         # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6);
         # one call site of the inlined rhs for the four stages (compile time)
         for stage in range(4):
-            lane_derivative(x if stage == 0 else tmp, u, w, coef, half, k[stage], work, carry)
+            lane_derivative(
+                x if stage == 0 else tmp, u, w, coef, half, going, k, stage * size, work, carry
+            )
             if stage < 3:
                 factor = h if stage == 2 else 0.5 * h
-                for i in range(size):
-                    for b in range(LANES):
-                        tmp[i, b] = x[i, b] + factor * k[stage, i, b]
-        for i in range(size):
-            for b in range(LANES):
-                total = k[0, i, b] + 2.0 * k[1, i, b] + 2.0 * k[2, i, b] + k[3, i, b]
-                step = x[i, b] + h / 6.0 * total
-                x[i, b] = step if going[0, b] != 0.0 else x[i, b]
+                slope = k1 if stage == 0 else k2 if stage == 1 else k3
+                for r in range(count):
+                    flat_tmp[r] = flat_x[r] + factor * slope[r]
+        for r in range(count):
+            flat_tmp[r] = flat_x[r] + h / 6.0 * (k1[r] + 2.0 * k2[r] + 2.0 * k3[r] + k4[r])
+        # the lanes' steps taken apart from their arithmetic (no select): when every lane
+        # goes on, one contiguous copy and check; else, or at a non-finite entry, lane by lane
+        every = True
+        for b in range(LANES):
+            every = every and going[0, b] != 0.0
+        if every:
+            finite = True
+            for r in range(count):
+                flat_x[r] = flat_tmp[r]
+                finite &= np.isfinite(flat_tmp[r])
+            if finite:
+                continue
         anyone = False
         for b in range(LANES):
             if going[0, b] != 0.0:
                 for i in range(size):
-                    if not np.isfinite(x[i, b]):
+                    x[i, b] = tmp[i, b]
+                    if not np.isfinite(tmp[i, b]):
                         going[0, b] = 0.0
-                        break
             anyone = anyone or going[0, b] != 0.0
         if not anyone:
             break
@@ -125,7 +168,18 @@ def _rk4_block(x_all, u_all, w_all, h, n_steps, coef_all, half, active, start):
 
 
 @njit(cache=True)
-def dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active):
+def dopri_lanes(
+    x: NDArray[np.float64],
+    u: NDArray[np.float64],
+    w: NDArray[np.float64],
+    duration: float,
+    h: NDArray[np.float64],
+    rtol: float,
+    atol: float,
+    coef: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+) -> NDArray[np.int64]:
     """Dormand-Prince 5(4) over ``duration`` for every ``active`` run, in place.
 
     As ``dopri_interval`` per run (error norm, step control, clipping of the last step):
@@ -164,20 +218,30 @@ def dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active):
 
 @njit(cache=True, error_model="numpy", slp=True)
 def _dopri_block(
-    x_all, u_all, w_all, duration, h_all, rtol, atol, coef_all, half, active, start, steps_all
-):
+    x_all: NDArray[np.float64],
+    u_all: NDArray[np.float64],
+    w_all: NDArray[np.float64],
+    duration: float,
+    h_all: NDArray[np.float64],
+    rtol: float,
+    atol: float,
+    coef_all: NDArray[np.float64],
+    half: float,
+    active: NDArray[np.bool_],
+    start: int,
+    steps_all: NDArray[np.int64],
+) -> None:
     """:func:`dopri_lanes` of the block of :data:`LANES` runs from run ``start``."""
     size = x_all.shape[0]
     n = (size - 4) // 2
     x, u, w, coef = lane_rows(size), lane_rows(n - 1), lane_rows(size), lane_rows(N_COEF)
-    stages = lane_rows(7 * size)
+    k = lane_rows(7 * size)  # k_0..k_6, one after another (rows j * size + i)
     y_new, tmp = lane_rows(size), lane_rows(size)  # apart from k: LLVM sees they alias nothing
     work, carry = _lane_workspace(n)
     _gather(x_all, start, x)
     _gather(u_all, start, u)
     _gather(w_all, start, w)
     _gather(coef_all, start, coef)
-    k = stages.reshape(7, size, LANES)  # k_0..k_6
     total = lane_rows(1)
     per_run = lane_rows(4)  # h, t, step, norm of each run, on the stack (alias nothing)
     h, t, step, norm = per_run[0], per_run[1], per_run[2], per_run[3]
@@ -185,6 +249,7 @@ def _dopri_block(
     for b in range(LANES):
         h[b] = h_all[start + b] if start + b < x_all.shape[1] else h_all[start]
     going = np.zeros(LANES, dtype=np.bool_)
+    awake = lane_rows(1)  # going, as the rhs reads it
     for b in range(min(LANES, x_all.shape[1] - start)):
         going[b] = active[start + b]
     steps = np.zeros(LANES, dtype=np.int64)
@@ -212,6 +277,8 @@ def _dopri_block(
             last[b] = t[b] + step[b] >= duration * (1.0 - 1e-12)
             if last[b]:
                 step[b] = duration - t[b]
+        for b in range(LANES):
+            awake[0, b] = 1.0 if going[b] else 0.0
         # k_0 (first pass only), stages 2..6 (tmp), the 5th-order solution (y_new, FSAL): one
         # call site of the inlined rhs (compile time)
         for s in range(first, 6):
@@ -223,10 +290,10 @@ def _dopri_block(
                     for j in range(s + 1):  # the runs innermost: each run's sum in order of j
                         weight = _DP_AB[s, j]
                         for b in range(LANES):
-                            total[0, b] += weight * k[j, i, b]
+                            total[0, b] += weight * k[j * size + i, b]
                     for b in range(LANES):
                         target[i, b] = x[i, b] + step[b] * total[0, b]
-            lane_derivative(target, u, w, coef, half, k[s + 1], work, carry)
+            lane_derivative(target, u, w, coef, half, awake, k, (s + 1) * size, work, carry)
         first = 0
         norm[:] = 0.0
         for i in range(size):
@@ -235,7 +302,7 @@ def _dopri_block(
             for j in range(7):
                 weight = _DP_E[j]
                 for b in range(LANES):
-                    total[0, b] += weight * k[j, i, b]
+                    total[0, b] += weight * k[j * size + i, b]
             for b in range(LANES):
                 scale = atol + rtol * max(abs(x[i, b]), abs(y_new[i, b]))
                 ratio = step[b] * total[0, b] / scale
@@ -253,7 +320,21 @@ def _dopri_block(
 
 
 @njit(cache=True, inline="always")
-def _control(b, x, h, t, step, norm, steps, last, going, k, y_new, duration, size):
+def _control(
+    b: int,
+    x: LaneRows,
+    h: LaneRows,
+    t: LaneRows,
+    step: LaneRows,
+    norm: LaneRows,
+    steps: NDArray[np.int64],
+    last: NDArray[np.bool_],
+    going: NDArray[np.bool_],
+    k: LaneRows,
+    y_new: LaneRows,
+    duration: float,
+    size: int,
+) -> None:
     """Accept or reject run ``b``'s trial step and choose its next one (Hairer et al. II.4)."""
     error = np.sqrt(norm[b] / size)
     if not np.isfinite(error):
@@ -269,7 +350,7 @@ def _control(b, x, h, t, step, norm, steps, last, going, k, y_new, duration, siz
         t[b] = duration if last[b] else t[b] + step[b]
         for i in range(size):
             x[i, b] = y_new[i, b]
-            k[0, i, b] = k[6, i, b]  # FSAL within the interval
+            k[i, b] = k[6 * size + i, b]  # FSAL within the interval
         steps[b] += 1
         if not last[b] or factor < 1.0:
             h[b] = step[b] * factor

@@ -20,11 +20,15 @@ Golub & Van Loan Sec. 4.5.1).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 from numba.np.arrayobj import make_array, populate_array
+from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
 from uwsnake.models._full_kernel import (
@@ -55,7 +59,9 @@ from uwsnake.models._full_kernel import (
     COEF_VY,
 )
 
-_FAST = {"error_model": "numpy"}
+_FAST: dict[str, Any] = {"error_model": "numpy"}
+#: A block's array: (rows, LANES) on the stack, or a flat view of one.
+LaneRows = NDArray[np.float64]
 
 # rows of ``carry``: per run, the constants of the rhs and the values carried along the chain
 _BT, _BN, _INVJ, _GAMMA = range(4)
@@ -84,14 +90,15 @@ _BT, _BN, _INVJ, _GAMMA = range(4)
 _CARRY_ROWS = 24
 
 
-#: Runs per block: the lanes of one AVX-512 register of doubles.
-LANES = 8
-#: Most links a lane kernel takes: a block's arrays live on the stack (about 2 kB per link).
+#: Runs per block: two AVX-512 registers of doubles, so that the two halves' chains (the
+#: block Thomas algorithm's recursion along the links) hide each other's latency.
+LANES = 16
+#: Most links a lane kernel takes: a block's arrays live on the stack (about 4 kB per link;
+#: 0.3 MB for a Dormand-Prince block at 64 links, well inside a thread's stack).
 MAX_LANE_LINKS = 64
 
 
-@intrinsic
-def lane_rows(typingctx, rows):
+def _typed_lane_rows(typingctx: Any, rows: Any) -> tuple[Any, Any]:
     """A (rows, LANES) float64 array on the caller's stack (uninitialised, freed on return).
 
     The lane kernels keep a block's arrays here, not on the heap: LLVM knows that stack
@@ -100,7 +107,7 @@ def lane_rows(typingctx, rows):
     """
     array_type = types.Array(types.float64, 2, "C")
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         (count,) = args
         lanes = context.get_constant(types.intp, LANES)
         itemsize = context.get_constant(types.intp, 8)
@@ -121,19 +128,68 @@ def lane_rows(typingctx, rows):
     return array_type(types.intp), codegen
 
 
+def _typed_lane_flat(typingctx: Any, rows: Any, first: Any, count: Any) -> tuple[Any, Any]:
+    """Rows ``first .. first + count - 1`` of an array of :func:`lane_rows`, as one flat view.
+
+    The ``(count * LANES,)`` view of the same stack memory: an elementwise loop over it is
+    one contiguous loop indexed from 0 (no offset that numba's negative-index wraparound
+    would turn into gathers), which LLVM vectorises as it stands; over (row, lane) it may
+    vectorise the rows instead, with gathers.
+    """
+    flat_type = types.Array(types.float64, 1, "C")
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        source = make_array(signature.args[0])(context, builder, args[0])
+        lanes = context.get_constant(types.intp, LANES)
+        itemsize = context.get_constant(types.intp, 8)
+        flat = make_array(flat_type)(context, builder)
+        populate_array(
+            flat,
+            data=builder.gep(source.data, [builder.mul(args[1], lanes)]),
+            shape=cgutils.pack_array(builder, [builder.mul(args[2], lanes)]),
+            strides=cgutils.pack_array(builder, [itemsize]),
+            itemsize=itemsize,
+            meminfo=None,
+        )
+        return flat._getvalue()
+
+    return flat_type(rows, types.intp, types.intp), codegen
+
+
+# numba's intrinsic decorator is untyped: the callers see the compiled call's signature
+lane_rows: Callable[[int], LaneRows] = intrinsic(_typed_lane_rows)
+lane_flat: Callable[[LaneRows, int, int], LaneRows] = intrinsic(_typed_lane_flat)
+
+
 @njit(cache=True, inline="always")
-def _lane_workspace(n):
+def _lane_workspace(n: int) -> tuple[LaneRows, LaneRows]:
     """Scratch arrays ``(work, carry)`` of :func:`lane_derivative` for ``n`` links (stack)."""
     return lane_rows(n * _WORK_ROWS), lane_rows(_CARRY_ROWS)
 
 
 @njit(cache=True, inline="always", **_FAST)
-def lane_derivative(x, u, w, coef, half, out, work, carry):
-    """``out = dx/dt + w`` of a block of :data:`LANES` runs (arrays of :func:`lane_rows`).
+def lane_derivative(
+    x: LaneRows,
+    u: LaneRows,
+    w: LaneRows,
+    coef: LaneRows,
+    half: float,
+    awake: LaneRows,
+    out: LaneRows,
+    first: int,
+    work: LaneRows,
+    carry: LaneRows,
+) -> None:
+    """``out[first : first + 2n + 4] = dx/dt + w`` of a block of :data:`LANES` runs.
 
-    ``x``, ``w``, ``out`` have 2n + 4 rows, ``u`` n - 1 (one run a column).
+    ``x``, ``w`` have 2n + 4 rows, ``u`` n - 1 (one run a column); all are arrays of
+    :func:`lane_rows` (``out`` holds the integrator's stages one after another: a row offset,
+    not a view, keeps its row stride the constant ``LANES`` that vectorising needs).
 
-    ``coef`` (N_COEF, LANES) holds each run's coefficients, ``half`` the links' half-length
+    ``coef`` (N_COEF, LANES) holds each run's coefficients, ``half`` the links' half-length,
+    ``awake`` (1, LANES) is 0.0 for a lane whose result is not kept (an idle run, padding:
+    it skips the sines and cosines, a third of a lane's cost), ``work`` and ``carry`` the
+    scratch of :func:`_lane_workspace`.
     (one robot size), ``work`` and ``carry`` the scratch of :func:`_lane_workspace`.
     """
     n = work.shape[0] // _WORK_ROWS
@@ -145,41 +201,40 @@ def lane_derivative(x, u, w, coef, half, out, work, carry):
         inv_j = 1.0 / coef[COEF_INERTIA, b]
         carry[_INVJ, b] = inv_j
         carry[_GAMMA, b] = half * half * inv_j
-    _lane_loads(x, u, coef, half, work, carry)
+    _lane_loads(x, u, coef, half, awake, work, carry)
     _lane_joint_forces(x, half, work, carry)
-    _lane_accelerations(half, work, carry, out, n + 2)
     size = n + 2
+    _lane_accelerations(half, work, carry, out, first + size)
     for i in range(size):
         for b in range(LANES):
-            out[i, b] = x[size + i, b] + w[i, b]
-            out[size + i, b] += w[size + i, b]
+            out[first + i, b] = x[size + i, b] + w[i, b]
+            out[first + size + i, b] += w[size + i, b]
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_loads(x, u, coef, half, work, carry):
+def _lane_loads(
+    x: LaneRows,
+    u: LaneRows,
+    coef: LaneRows,
+    half: float,
+    awake: LaneRows,
+    work: LaneRows,
+    carry: LaneRows,
+) -> None:
     """cos, sin, the fluid force ``f_i`` and the torque ``tau_i`` of every link and run."""
     n = work.shape[0] // _WORK_ROWS
     for i in range(n):  # the library's scalar sine and cosine (the single-run kernel's calls)
         for b in range(LANES):
-            work[i * _WORK_ROWS + _COS, b] = np.cos(x[i, b])
-            work[i * _WORK_ROWS + _SIN, b] = np.sin(x[i, b])
+            if awake[0, b] != 0.0:
+                work[i * _WORK_ROWS + _COS, b] = np.cos(x[i, b])
+                work[i * _WORK_ROWS + _SIN, b] = np.sin(x[i, b])
+            else:  # a lane whose result is dropped: any finite angle
+                work[i * _WORK_ROWS + _COS, b] = 1.0
+                work[i * _WORK_ROWS + _SIN, b] = 0.0
     carry[_RELX : _SUMY + 1] = 0.0
-    for i in range(n):
-        for b in range(LANES):
-            c = work[i * _WORK_ROWS + _COS, b]
-            s = work[i * _WORK_ROWS + _SIN, b]
-            lw = half * x[n + 2 + i, b]
-            rel_x = carry[_RELX, b]
-            rel_y = carry[_RELY, b]
-            if i > 0:
-                rel_x -= lw * s
-                rel_y += lw * c
-            work[i * _WORK_ROWS + _FX, b] = rel_x
-            work[i * _WORK_ROWS + _FY, b] = rel_y
-            carry[_SUMX, b] += rel_x
-            carry[_SUMY, b] += rel_y
-            carry[_RELX, b] = rel_x - lw * s
-            carry[_RELY, b] = rel_y + lw * c
+    _lane_relative_velocity(x, half, work, carry, 0, False)  # link 0: no joint behind it
+    for i in range(1, n):
+        _lane_relative_velocity(x, half, work, carry, i, True)
     for b in range(LANES):
         # p is the mean of the link CMs (App. A): link 0 moves with dp - mean(relative velocity)
         carry[_BASEX, b] = x[2 * n + 2, b] - carry[_SUMX, b] / n - coef[COEF_VX, b]
@@ -216,7 +271,34 @@ def _lane_loads(x, u, coef, half, work, carry):
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_joint_forces(x, half, work, carry):
+def _lane_relative_velocity(
+    x: LaneRows, half: float, work: LaneRows, carry: LaneRows, i: int, joined: bool
+) -> None:
+    """Link ``i``'s CM velocity relative to link 0 (joint constraint), carried along the chain.
+
+    ``joined`` is False for link 0 only: a constant at each call site, so that the lanes'
+    loop has no branch (LLVM packs only straight-line code).
+    """
+    n = work.shape[0] // _WORK_ROWS
+    for b in range(LANES):
+        c = work[i * _WORK_ROWS + _COS, b]
+        s = work[i * _WORK_ROWS + _SIN, b]
+        lw = half * x[n + 2 + i, b]
+        rel_x = carry[_RELX, b]
+        rel_y = carry[_RELY, b]
+        if joined:
+            rel_x -= lw * s
+            rel_y += lw * c
+        work[i * _WORK_ROWS + _FX, b] = rel_x
+        work[i * _WORK_ROWS + _FY, b] = rel_y
+        carry[_SUMX, b] += rel_x
+        carry[_SUMY, b] += rel_y
+        carry[_RELX, b] = rel_x - lw * s
+        carry[_RELY, b] = rel_y + lw * c
+
+
+@njit(cache=True, inline="always", **_FAST)
+def _lane_joint_forces(x: LaneRows, half: float, work: LaneRows, carry: LaneRows) -> None:
     """The joint forces ``h`` of every run (block Thomas algorithm, as the single-run kernel)."""
     n = work.shape[0] // _WORK_ROWS
     carry[_C00 : _FRY + 1] = 0.0
@@ -288,26 +370,31 @@ def _lane_joint_forces(x, half, work, carry):
             carry[_PYY, b] = b_yy + g_cc
             carry[_FRX, b] = a_x - spin * c - turn * s  # q_i
             carry[_FRY, b] = a_y - spin * s + turn * c
-    for j in range(n - 3, -1, -1):
+    # back substitution, j = n - 3 .. 0, on flat views of joint j's rows and joint j + 1's
+    # (indexed as work[j * _WORK_ROWS + row] from a descending range, it stayed scalar)
+    for back in range(n - 2):
+        here = lane_flat(work, (n - 3 - back) * _WORK_ROWS, _WORK_ROWS)
+        ahead = lane_flat(work, (n - 2 - back) * _WORK_ROWS, _WORK_ROWS)
         for b in range(LANES):
-            h_x = work[(j + 1) * _WORK_ROWS + _HX, b]
-            h_y = work[(j + 1) * _WORK_ROWS + _HY, b]
-            work[j * _WORK_ROWS + _HX, b] += (
-                work[j * _WORK_ROWS + _E00, b] * h_x + work[j * _WORK_ROWS + _E01, b] * h_y
-            )
-            work[j * _WORK_ROWS + _HY, b] += (
-                work[j * _WORK_ROWS + _E10, b] * h_x + work[j * _WORK_ROWS + _E11, b] * h_y
-            )
+            h_x = ahead[_HX * LANES + b]
+            h_y = ahead[_HY * LANES + b]
+            here[_HX * LANES + b] += here[_E00 * LANES + b] * h_x + here[_E01 * LANES + b] * h_y
+            here[_HY * LANES + b] += here[_E10 * LANES + b] * h_x + here[_E11 * LANES + b] * h_y
 
 
 @njit(cache=True, inline="always", **_FAST)
-def _lane_accelerations(half, work, carry, out, start):
+def _lane_accelerations(
+    half: float, work: LaneRows, carry: LaneRows, out: LaneRows, start: int
+) -> None:
     """``ddtheta_i`` and ``ddp = mean(a_i)`` of every run into ``out[start:]``."""
     n = work.shape[0] // _WORK_ROWS
     carry[_SUMX : _SUMY + 1] = 0.0
     carry[_FRX : _FRY + 1] = 0.0
+    # h_{n-1} = 0 (the head's front end is free), in the unused joint rows of the last link,
+    # so that no lane branches on the link
+    work[(n - 1) * _WORK_ROWS + _HX] = 0.0
+    work[(n - 1) * _WORK_ROWS + _HY] = 0.0
     for i in range(n):
-        last = i == n - 1
         for b in range(LANES):
             b_t = carry[_BT, b]
             b_n = carry[_BN, b]
@@ -315,8 +402,8 @@ def _lane_accelerations(half, work, carry, out, start):
             s = work[i * _WORK_ROWS + _SIN, b]
             rear_x = carry[_FRX, b]  # h_{i-1}
             rear_y = carry[_FRY, b]
-            front_x = 0.0 if last else work[i * _WORK_ROWS + _HX, b]
-            front_y = 0.0 if last else work[i * _WORK_ROWS + _HY, b]
+            front_x = work[i * _WORK_ROWS + _HX, b]
+            front_y = work[i * _WORK_ROWS + _HY, b]
             carry[_FRX, b] = front_x
             carry[_FRY, b] = front_y
             # J ddtheta_i = tau_i + l n_i . (h_i + h_{i-1})

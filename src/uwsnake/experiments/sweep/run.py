@@ -35,6 +35,7 @@ from uwsnake.experiments.sweep.statistics import summarise_samples
 from uwsnake.experiments.sweep.writers import write_sweep
 from uwsnake.io import ensure_directory
 from uwsnake.io.journal import Journal, JournalMismatch
+from uwsnake.models.compiled import LANES
 from uwsnake.sim import run_many
 from uwsnake.validation import check_integer
 
@@ -51,14 +52,14 @@ __all__ = [
 #: the scenario allows it (:func:`uwsnake.experiments.batch.run_scenarios`), sharing one design;
 #: the tasks are balanced over the workers (:func:`balanced_chunks`), in whole blocks of
 #: :data:`LANE_BLOCK` runs where they can. The results do not depend on it, nor on the number
-#: of workers. 32: four blocks (paper-case1, 10 s, one worker, CPU per sample: 3.85-3.9 ms in
+#: of workers. 32: whole blocks (paper-case1, 10 s, one worker, CPU per sample: 3.85-3.9 ms in
 #: batches of 24 or 32, 4.05 at 31, 4.3-4.4 at 20, 23 or 25, whose last block is part
 #: empty); ``uwsnake sweep`` lowers it to what the memory budget holds.
 DEFAULT_BATCH_SIZE = 32
-#: The runs the plant's lane kernels integrate together (``uwsnake.models.compiled``'s
-#: ``rk4_lanes``, ``dopri_lanes``: a block of 8, one AVX-512 register of doubles); a batch of
-#: 25 costs what one of 32 does, so the tasks come in multiples of it.
-LANE_BLOCK = 8
+#: The runs the plant's lane kernels integrate together (``uwsnake.models.compiled.LANES``,
+#: one block of ``rk4_lanes`` and ``dopri_lanes``); a part-empty block costs what a full one
+#: does, so the tasks come in multiples of it.
+LANE_BLOCK = LANES
 #: The journal of finished samples in a sweep's output directory.
 JOURNAL = "journal.jsonl"
 
