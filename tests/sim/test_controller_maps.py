@@ -52,3 +52,14 @@ def test_block_rows_keeps_every_coefficient_at_its_place():
                 block = slice(g * BLOCK_ROWS, (g + 1) * BLOCK_ROWS)
                 rebuilt[block, c] = values[base : base + BLOCK_ROWS]
     assert np.array_equal(rebuilt[:10], both) and not rebuilt[10:].any()
+
+
+def test_sparse_rows_still_gives_the_nonzeros_row_by_row_with_a_warning():
+    from uwsnake.sim.compiled_loop import sparse_rows
+
+    matrix, other = np.array([[0.0, 2.0], [3.0, 0.0]]), np.array([[0.0], [5.0]])
+    with pytest.deprecated_call(match="block_rows"):
+        starts, columns, values = sparse_rows(matrix, other)
+    assert starts.tolist() == [0, 1, 3]
+    assert columns.tolist() == [1, 0, 2]
+    assert values.tolist() == [2.0, 3.0, 5.0]
