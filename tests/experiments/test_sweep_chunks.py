@@ -3,6 +3,7 @@
 import pytest
 
 from uwsnake.experiments.sweep.run import LANE_BLOCK, balanced_chunks
+from uwsnake.models.compiled import LANES
 
 
 @pytest.mark.parametrize(
@@ -15,9 +16,9 @@ from uwsnake.experiments.sweep.run import LANE_BLOCK, balanced_chunks
         (100, 4, 2, [4] * 22 + [3] * 4),  # batches smaller than a block: as without blocks
     ],
 )
-def test_chunks_are_whole_blocks_in_order(count, batch, workers, sizes):
+def test_chunks_are_whole_blocks_of_8_in_order(count, batch, workers, sizes):
     indices = list(range(7, 7 + count))
-    chunks = balanced_chunks(indices, batch, workers=workers, block=LANE_BLOCK)
+    chunks = balanced_chunks(indices, batch, workers=workers, block=8)
     assert [len(chunk) for chunk in chunks] == sizes
     assert [i for chunk in chunks for i in chunk] == indices
     assert len(chunks) % workers == 0 or len(chunks) == count
@@ -28,3 +29,7 @@ def test_block_one_is_the_plain_split():
     assert balanced_chunks(indices, 25, workers=2, block=1) == balanced_chunks(
         indices, 25, workers=2
     )
+
+
+def test_sweep_tasks_come_in_blocks_of_the_plant_lanes():
+    assert LANE_BLOCK == LANES

@@ -27,6 +27,18 @@ def run():
     return result
 
 
+def _children() -> set[int]:
+    """This process's child processes (Linux: /proc), whoever started them."""
+    tasks = f"/proc/{os.getpid()}/task"
+    if not os.path.isdir(tasks):
+        pytest.skip("no /proc to list child processes")
+    return {
+        int(pid)
+        for task in os.listdir(tasks)
+        for pid in open(f"{tasks}/{task}/children").read().split()
+    }
+
+
 def _panel(title: str):
     def make(result) -> dict[str, Figure]:
         fig = Figure(figsize=(3, 2))
@@ -59,17 +71,18 @@ def test_an_error_in_a_forked_process_is_raised_with_its_traceback(run):
     def broken(result):
         raise ArithmeticError("broken figure maker")
 
+    before = _children()  # other tests' processes (a resource tracker, a pool) may remain
     with pytest.raises(RuntimeError, match=r"ArithmeticError: broken figure maker(.|\n)*Trace"):
         render_figures(run, extra=[broken], workers=2)
-    with pytest.raises(ChildProcessError):
-        os.waitpid(-1, os.WNOHANG)  # every process reaped
+    assert _children() <= before  # every process it forked reaped
 
 
 def test_leaving_the_block_ends_the_processes_that_did_not_draw():
+    before = _children()
     with pytest.raises(KeyboardInterrupt), FigureRenderer(processes=2):
+        assert len(_children() - before) == 1  # the renderer, forked at the start
         raise KeyboardInterrupt  # e.g. Ctrl-C during the simulation
-    with pytest.raises(ChildProcessError):
-        os.waitpid(-1, os.WNOHANG)
+    assert _children() <= before
 
 
 def test_workers_is_checked(run):

@@ -233,24 +233,24 @@ class SwimBatch:
         physical = self.scale.physical(actions[rows])
         self.physical[rows] = physical
         amplitude, frequency_hz, offset = physical.T[:, :, None, None]
-        frequency = 2.0 * math.pi * frequency_hz  # the action's f [Hz] to rad/s
+        omega = 2.0 * math.pi * frequency_hz  # the action's f [Hz] to rad/s
         counts = self.counts[rows]
         now = counts * self._step
         phase, since = self._gait_phase[rows], self._gait_since[rows]
         previous = self._gait_frequency[rows]
-        changed = frequency[:, 0, 0] != previous  # keep the phase continuous at the command time
+        changed = omega[:, 0, 0] != previous  # keep the phase continuous at the command time
         if changed.any():
             phase[changed] += previous[changed] * (now[changed] - since[changed])
             since[changed] = now[changed]
-            previous[changed] = frequency[changed, 0, 0]
+            previous[changed] = omega[changed, 0, 0]
         if not isinstance(rows, slice):  # fancy indexing copied them
             self._gait_phase[rows], self._gait_since[rows] = phase, since
             self._gait_frequency[rows] = previous
         times = ((counts[:, None] + self._offsets) * self._step)[:, :, None]
-        frequency = previous[:, None, None]
-        angle = phase[:, None, None] + frequency * (times - since[:, None, None]) + self._phases
+        omega = previous[:, None, None]
+        angle = phase[:, None, None] + omega * (times - since[:, None, None]) + self._phases
         self._angles[rows] = amplitude * np.sin(angle) + offset
-        self._rates[rows] = amplitude * frequency * np.cos(angle)
+        self._rates[rows] = amplitude * omega * np.cos(angle)
 
     @keyword_only_after  # torque, effort, diverged positional until the next release
     def conclude(
