@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -162,7 +163,24 @@ def controller_maps(runs: int, repeats: int = 7, calls: int = 2000) -> dict:
     return {**best, "runs": runs, "identical": same, "ab_nonzero": nonzero}
 
 
-def command_line(workers: int = 2, samples: int = SAMPLES) -> dict:
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of this process's finished children so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def imports_cpu(repeats: int = 3) -> float:
+    """CPU seconds of a new process that imports what a sweep must: numpy, numba, scipy.linalg."""
+    costs = []
+    for _ in range(repeats):
+        before = _children_cpu()
+        code = "import numpy, numba, scipy.linalg"
+        subprocess.run([sys.executable, "-c", code], check=True)
+        costs.append(_children_cpu() - before)
+    return min(costs)
+
+
+def command_line(workers: int = 2, samples: int = SAMPLES, duration: float = DURATION) -> dict:
     """``uwsnake sweep`` as a user runs it: a new process, journal and files (no plots)."""
     with tempfile.TemporaryDirectory() as out:
         argv = [
@@ -174,17 +192,22 @@ def command_line(workers: int = 2, samples: int = SAMPLES) -> dict:
             "--samples",
             str(samples),
             "--set",
-            f"duration={DURATION}",
+            f"duration={duration}",
             "--workers",
             str(workers),
             "--out",
             out,
             "--no-plots",
         ]
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), _children_cpu()
         subprocess.run(argv, check=True, capture_output=True)
-        wall = time.perf_counter() - start
-    return {"wall_s": wall, "samples": samples, "sim_s_per_wall_s": samples * DURATION / wall}
+        wall, cpu = time.perf_counter() - start, _children_cpu() - cpu
+    return {
+        "wall_s": wall,
+        "cpu_s": cpu,  # every process of the command (its workers are its children)
+        "samples": samples,
+        "sim_s_per_wall_s": samples * duration / wall,
+    }
 
 
 def measure() -> dict:
@@ -216,7 +239,13 @@ def measure() -> dict:
         **min(cli, key=lambda run: run["wall_s"]),
         "spread": max(run["wall_s"] for run in cli) / min(run["wall_s"] for run in cli) - 1.0,
     }
-    figures["command_line_2_workers_long"] = command_line(samples=LONG_SAMPLES)
+    figures["command_line_2_workers_long"] = min(  # best of REPEATS: the machine drifts
+        (command_line(samples=LONG_SAMPLES) for _ in range(REPEATS)), key=lambda r: r["wall_s"]
+    )
+    figures["fixed_cost"] = {
+        "cpu_s": min(command_line(samples=2, duration=0.01)["cpu_s"] for _ in range(REPEATS)),
+        "imports_cpu_s": imports_cpu(),
+    }
     figures["load_average_end"] = os.getloadavg()[0]
     return figures
 
@@ -283,13 +312,23 @@ def rows(figures: dict) -> list[dict]:
         ),
         row(
             f"`uwsnake sweep` end to end, 2 workers ({LONG_SAMPLES} x {DURATION:g} s "
-            f"{SCENARIO}, as above), once",
+            f"{SCENARIO}, as above), best of {REPEATS}",
             long_run,
             unit,
             peer="one warm run",
             peer_value=warm["sim_s_per_wall_s"],
             target=f">= {LONG_TARGET:g}x",
             holds=long_run >= LONG_TARGET * warm["sim_s_per_wall_s"],
+        ),
+        row(
+            "`uwsnake sweep` fixed cost: CPU of every process of a 2-sample command "
+            f"(0.01 s each, 2 workers, no plots), best of {REPEATS}",
+            figures["fixed_cost"]["cpu_s"],
+            "CPU s",
+            peer="a new process importing numpy, numba and scipy.linalg",
+            peer_value=figures["fixed_cost"]["imports_cpu_s"],
+            target="<= 1 s",
+            holds=figures["fixed_cost"]["cpu_s"] <= 1.0,
         ),
         *maps,
     ]
