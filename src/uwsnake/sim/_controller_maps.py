@@ -43,7 +43,7 @@ def block_rows(matrix: np.ndarray, other: np.ndarray) -> Blocks:
     Each block of rows keeps the spans of columns where any of its rows is nonzero (spans
     closer than :data:`SPAN_GAP` zero columns merged), their coefficients stored densely,
     column by column (zeros included): the L1 controller's ``[A B]`` is 61 % nonzero, and a
-    dense span costs less than a sparse row's index per coefficient. For :func:`affine_into`.
+    dense span costs less than a sparse row's index per coefficient. For ``affine_into``.
 
     Parameters
     ----------

@@ -51,7 +51,7 @@ __all__ = [
 #: Most samples per task: a task draws its samples and runs them in one compiled batch where
 #: the scenario allows it (:func:`uwsnake.experiments.batch.run_scenarios`), sharing one design;
 #: the tasks are balanced over the workers (:func:`balanced_chunks`), in whole blocks of
-#: :data:`LANE_BLOCK` runs where they can. The results do not depend on it, nor on the number
+#: ``LANE_BLOCK`` runs where they can. The results do not depend on it, nor on the number
 #: of workers. 32: whole blocks (paper-case1, 10 s, one worker, CPU per sample: 3.85-3.9 ms in
 #: batches of 24 or 32, 4.05 at 31, 4.3-4.4 at 20, 23 or 25, whose last block is part
 #: empty); ``uwsnake sweep`` lowers it to what the memory budget holds.
@@ -194,7 +194,7 @@ def balanced_chunks(
     workers : int
         Worker processes (>= 1).
     block : int, optional
-        Keyword-only. Chunk sizes in multiples of it (:data:`LANE_BLOCK` for compiled
+        Keyword-only. Chunk sizes in multiples of it (``LANE_BLOCK`` for compiled
         batches); default 1.
 
     Returns
