@@ -13,6 +13,7 @@ from uwsnake.control import (
 from uwsnake.experiments import load_scenario, run_scenario
 from uwsnake.experiments.batch import run_scenarios
 from uwsnake.models.simplified import SimplifiedModel
+from uwsnake.sim import Integration
 from uwsnake.sim._batch_runs import simulate_batch
 from uwsnake.sim.disturbance import Disturbance
 from uwsnake.sim.paper_cases import PaperCaseDisturbance
@@ -97,7 +98,12 @@ def test_nonlinear_controllers_are_refused():
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_compiled_loop_matches_the_python_loop_signals_included(name):
     # fixed steps: the two loops do the same arithmetic in another order (round-off only)
-    kwargs = {"duration": 3.0, "seed": 4, "torque_limit": 0.3, "integrator": "rk4"}
+    kwargs = {
+        "duration": 3.0,
+        "seed": 4,
+        "torque_limit": 0.3,
+        "integration": Integration(integrator="rk4"),
+    }
     python = simulate(
         MODEL,
         CONTROLLERS[name](),
@@ -167,7 +173,13 @@ def test_compiled_divergence_raises_with_the_partial_result():
     x0[20] = 5e3
     with pytest.raises(SimulationDiverged) as info:
         simulate(
-            MODEL, JointPD(9, 0.01), GAIT, duration=1.0, x0=x0, compiled=True, integrator="rk4"
+            MODEL,
+            JointPD(9, 0.01),
+            GAIT,
+            duration=1.0,
+            x0=x0,
+            compiled=True,
+            integration=Integration(integrator="rk4"),
         )
     assert info.value.time == 0.0 and len(info.value.result.time) == 1
 
