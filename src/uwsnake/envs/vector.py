@@ -60,8 +60,9 @@ class SwimVectorEnv(VectorEnv):
         ``final_obs`` and ``final_info``) or ``DISABLED`` (``reset(options={"reset_mask":
         mask})`` resets the chosen robots; stepping an ended one raises ``ResetNeeded``).
     num_threads : int, optional
-        Threads that step the robots (default 1): each steps a group of whole blocks of 8
-        robots (:func:`~uwsnake.envs.kernel.step_rows_threaded`), on numba's thread pool (at
+        Threads that step the robots (default 1): each steps a group of whole lane blocks
+        (``uwsnake.models.compiled.LANES`` robots each;
+        :func:`~uwsnake.envs.kernel.step_rows_threaded`), on numba's thread pool (at
         most ``NUMBA_NUM_THREADS``, the machine's cores by default). The numbers are the same
         for any value. Each step waits for its slowest thread: more threads pay only on cores
         that nothing else uses (docs/performance.md, "The vector env").
@@ -192,32 +193,22 @@ class SwimVectorEnv(VectorEnv):
         actions = checked_actions(actions, self._action_shape)
         mode = self.autoreset_mode
         ended = self._ended
-        everyone = not np.count_nonzero(ended)  # every robot steps (the common case)
-        stepping = self._everyone
-        if not everyone and mode == AutoresetMode.NEXT_STEP:
+        stepping = self._everyone  # every robot steps (the common case): no new mask
+        if np.count_nonzero(ended) and mode == AutoresetMode.NEXT_STEP:
             stepping = ~ended
             self._reset_rows(ended, [None] * self.num_envs)
-        elif not everyone and mode == AutoresetMode.DISABLED:
+        elif np.count_nonzero(ended) and mode == AutoresetMode.DISABLED:
             raise gymnasium.error.ResetNeeded(
                 f"robots {np.flatnonzero(ended).tolist()} ended their episodes: reset "
                 "them with reset(options={'reset_mask': mask}) before step()"
             )
-        everyone = everyone or mode == AutoresetMode.SAME_STEP
         self._batch.step(actions, stepping)
         facts = self._batch.facts
-        if everyone:
-            self._steps += 1
-            rewards = facts[:, FACT_REWARD].copy()
-            terminated = (facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0)
-        else:
-            self._steps += stepping
-            rewards = np.where(stepping, facts[:, FACT_REWARD], 0.0)
-            terminated = stepping & ((facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0))
-        if self.max_episode_steps is None:
-            truncated = np.zeros(self.num_envs, dtype=bool)
-        elif everyone:
-            truncated = self._steps >= self.max_episode_steps
-        else:
+        self._steps += stepping
+        rewards = np.where(stepping, facts[:, FACT_REWARD], 0.0)
+        terminated = stepping & ((facts[:, FACT_DIVERGED] != 0) | (facts[:, FACT_FOLDED] != 0))
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        if self.max_episode_steps is not None:
             truncated = stepping & (self._steps >= self.max_episode_steps)
         self._ended = terminated | truncated
         if mode == AutoresetMode.SAME_STEP and np.count_nonzero(self._ended):
