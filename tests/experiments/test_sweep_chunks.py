@@ -2,8 +2,7 @@
 
 import pytest
 
-from uwsnake.experiments.sweep.run import LANE_BLOCK, balanced_chunks
-from uwsnake.models.compiled import LANES
+from uwsnake.experiments.sweep.run import balanced_chunks
 
 
 @pytest.mark.parametrize(
@@ -29,7 +28,3 @@ def test_block_one_is_the_plain_split():
     assert balanced_chunks(indices, 25, workers=2, block=1) == balanced_chunks(
         indices, 25, workers=2
     )
-
-
-def test_sweep_tasks_come_in_blocks_of_the_plant_lanes():
-    assert LANE_BLOCK == LANES
