@@ -11,7 +11,13 @@ import numpy as np
 import pytest
 
 from uwsnake import FullModel, SnakeParams
-from uwsnake.models.compiled import dopri_interval, dopri_lanes, rk4_interval, rk4_lanes
+from uwsnake.models.compiled import (
+    SINCOS_MODES,
+    dopri_interval,
+    dopri_lanes,
+    rk4_interval,
+    rk4_lanes,
+)
 
 
 def _runs(n_links, count, seed):
@@ -148,3 +154,85 @@ def test_the_kernels_fused_sine_and_cosine_are_the_c_library_s_bit_for_bit():
     assert angles.size == 100_000
     assert np.array_equal(sines, [math.sin(a) for a in angles])
     assert np.array_equal(cosines, [math.cos(a) for a in angles])
+
+
+# the polynomial sine and cosine (sincos=1, uwsnake.models._sincos): bits independent of the
+# batch, within a bound of the C library's mode, the library's past the reduction's range
+
+
+def _polynomial_rk4(states, torques, rates, coefs, half, steps=50):
+    x = _lanes(states)
+    active = np.ones(len(states), dtype=np.bool_)
+    rk4_lanes(x, _lanes(torques), _lanes(rates), 1e-3, steps, _lanes(coefs), half, active,
+              SINCOS_MODES["polynomial"])  # fmt: skip
+    return x
+
+
+def test_polynomial_mode_a_run_s_bits_do_not_depend_on_its_batch_lane_or_b():
+    model, states, torques, rates, coefs = _runs(9, 37, seed=23)
+    half = model.geometry[0]
+    every = _polynomial_rk4(states, torques, rates, coefs, half)
+    rng = np.random.default_rng(0)
+    for batch in (1, 5, 16):
+        pick = rng.choice(37, batch, replace=False)  # other runs beside it, in other lanes
+        alone = _polynomial_rk4(states[pick], torques[pick], rates[pick], coefs[pick], half)
+        assert np.array_equal(alone, every[:, pick]), batch
+    order = rng.permutation(37)
+    h = np.full(37, 0.01)
+    x = _lanes(states[order])
+    dopri_lanes(x, _lanes(torques[order]), _lanes(rates[order]), 0.02, h, 1e-8, 1e-10,
+                _lanes(coefs[order]), half, np.ones(37, dtype=np.bool_), 1)  # fmt: skip
+    for batch in (1, 16):
+        y, h_one = _lanes(states[order[:batch]]), np.full(batch, 0.01)
+        dopri_lanes(y, _lanes(torques[order[:batch]]), _lanes(rates[order[:batch]]), 0.02, h_one,
+                    1e-8, 1e-10, _lanes(coefs[order[:batch]]), half,
+                    np.ones(batch, dtype=np.bool_), 1)  # fmt: skip
+        assert np.array_equal(y, x[:, :batch]) and np.array_equal(h_one, h[:batch]), batch
+
+
+def _swim(states, coefs, half, amplitudes, sincos):
+    """2 s of a travelling torque wave (0.2-0.5 N m, held 10 ms at a time), 1 ms RK4 steps."""
+    x = _lanes(states)
+    runs, joints = len(states), states.shape[1] // 2 - 3
+    rates, active = np.zeros_like(x), np.ones(runs, dtype=np.bool_)
+    for k in range(200):
+        wave = np.sin(np.pi * 0.01 * k + np.arange(joints)[:, None] * np.pi / 4)
+        u = np.ascontiguousarray(amplitudes * wave)
+        rk4_lanes(x, u, rates, 1e-3, 10, _lanes(coefs), half, active, sincos)
+    return x
+
+
+def test_polynomial_mode_stays_within_rounding_of_the_library_mode_over_2_s():
+    model, states, _, _, coefs = _runs(9, 16, seed=1)
+    states[:, :9] *= 0.3  # link angles within +-0.3 rad, velocities within a few 0.1 /s
+    states[:, 11:] *= 0.1
+    amplitudes = np.random.default_rng(1).uniform(0.2, 0.5, 16)
+    half = model.geometry[0]
+    library = _swim(states, coefs, half, amplitudes, SINCOS_MODES["libm"])
+    polynomial = _swim(states, coefs, half, amplitudes, SINCOS_MODES["polynomial"])
+    gap = np.abs(polynomial - library).max(axis=1)
+    # measured 9.6e-14 (angles, positions) and 5.1e-13 (velocities, up to 14 rad/s): the
+    # library's mode started 1 ulp away moves by 6.2e-14 and 3.7e-13, so the sines' 1-ulp
+    # differences (in 3 % of them) are the integration's own rounding, amplified as it is;
+    # 1e-11 leaves 20 times that for other seeds and robots
+    assert 0.0 < gap.max() <= 1e-11, gap
+
+
+def test_polynomial_mode_past_the_reduction_s_range_is_the_library_s():
+    # every link far past 2^20 rad (a stage moves it by less than a radian): each sine and
+    # cosine is the C library's, so the whole run is the library mode's, bit for bit
+    model, states, torques, rates, coefs = _runs(9, 5, seed=3)
+    states[:, :9] += 3e6
+    half = model.geometry[0]
+    x = _lanes(states)
+    rk4_lanes(x, _lanes(torques), _lanes(rates), 1e-3, 50, _lanes(coefs), half,
+              np.ones(5, dtype=np.bool_))  # fmt: skip
+    assert np.array_equal(_polynomial_rk4(states, torques, rates, coefs, half), x)
+
+
+def test_an_unknown_sincos_mode_is_refused():
+    model, states, torques, rates, coefs = _runs(3, 2, seed=0)
+    with pytest.raises(ValueError, match="sincos must be 0 .* or 1 .*, got 2"):
+        rk4_lanes(_lanes(states), _lanes(torques), _lanes(rates), 1e-3, 1, _lanes(coefs),
+                  model.geometry[0], np.ones(2, dtype=np.bool_), 2)  # fmt: skip
+    assert SINCOS_MODES == {"libm": 0, "polynomial": 1}

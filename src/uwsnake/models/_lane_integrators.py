@@ -58,6 +58,14 @@ def _going(active: NDArray[np.bool_], start: int, going: LaneRows) -> None:
         going[0, b] = 1.0 if start + b < active.shape[0] and active[start + b] else 0.0
 
 
+@njit(cache=True, inline="always")
+def _sincos_mode(sincos: int) -> int:
+    """``sincos`` as an integer (one compiled block whether the caller passed it or not)."""
+    if sincos != 0 and sincos != 1:
+        raise ValueError("sincos must be 0 (the C library's) or 1 (polynomial), got " + str(sincos))
+    return int(sincos)
+
+
 @njit(cache=True)
 def rk4_lanes(
     x: NDArray[np.float64],
@@ -68,6 +76,7 @@ def rk4_lanes(
     coef: NDArray[np.float64],
     half: float,
     active: NDArray[np.bool_],
+    sincos: int = 0,
 ) -> None:
     """``n_steps`` classical RK4 steps of size ``h`` for every ``active`` run, in place.
 
@@ -93,9 +102,15 @@ def rk4_lanes(
         The links' half-length [m].
     active : ndarray of bool, shape (B,)
         The runs to advance.
+    sincos : int, optional
+        The sines and cosines of the links' angles: 0 (default) the C library's, each run
+        bit-identical to ``rk4_interval``; 1 a vectorised polynomial within 1 ulp of them
+        (:mod:`uwsnake.models._sincos`), faster, each run's result still independent of its
+        batch, lane and B. ``uwsnake.models.compiled.SINCOS_MODES`` names them.
     """
+    mode = _sincos_mode(sincos)
     for start in range(0, x.shape[1], LANES):
-        _rk4_block(x, u, w, h, n_steps, coef, half, active, start)
+        _rk4_block(x, u, w, h, n_steps, coef, half, active, start, mode)
 
 
 @njit(cache=True, error_model="numpy", slp=True)
@@ -109,6 +124,7 @@ def _rk4_block(
     half: float,
     active: NDArray[np.bool_],
     start: int,
+    sincos: int,
 ) -> None:
     """:func:`rk4_lanes` of the block of :data:`LANES` runs from run ``start``."""
     size = x_all.shape[0]
@@ -133,7 +149,8 @@ def _rk4_block(
         # one call site of the inlined rhs for the four stages (compile time)
         for stage in range(4):
             lane_derivative(
-                x if stage == 0 else tmp, u, w, coef, half, going, k, stage * size, work, carry
+                x if stage == 0 else tmp, u, w, coef, half, going, k, stage * size, work, carry,
+                sincos,
             )
             if stage < 3:
                 factor = h if stage == 2 else 0.5 * h
@@ -179,6 +196,7 @@ def dopri_lanes(
     coef: NDArray[np.float64],
     half: float,
     active: NDArray[np.bool_],
+    sincos: int = 0,
 ) -> NDArray[np.int64]:
     """Dormand-Prince 5(4) over ``duration`` for every ``active`` run, in place.
 
@@ -202,6 +220,8 @@ def dopri_lanes(
         As in :func:`rk4_lanes`.
     active : ndarray of bool, shape (B,)
         As in :func:`rk4_lanes`.
+    sincos : int, optional
+        As in :func:`rk4_lanes` (0, the default: each run bit-identical to ``dopri_interval``).
 
     Returns
     -------
@@ -211,8 +231,9 @@ def dopri_lanes(
     """
     runs = x.shape[1]
     steps = np.zeros(runs, dtype=np.int64)
+    mode = _sincos_mode(sincos)
     for start in range(0, runs, LANES):
-        _dopri_block(x, u, w, duration, h, rtol, atol, coef, half, active, start, steps)
+        _dopri_block(x, u, w, duration, h, rtol, atol, coef, half, active, start, steps, mode)
     return steps
 
 
@@ -230,6 +251,7 @@ def _dopri_block(
     active: NDArray[np.bool_],
     start: int,
     steps_all: NDArray[np.int64],
+    sincos: int,
 ) -> None:
     """:func:`dopri_lanes` of the block of :data:`LANES` runs from run ``start``."""
     size = x_all.shape[0]
@@ -293,7 +315,9 @@ def _dopri_block(
                             total[0, b] += weight * k[j * size + i, b]
                     for b in range(LANES):
                         target[i, b] = x[i, b] + step[b] * total[0, b]
-            lane_derivative(target, u, w, coef, half, awake, k, (s + 1) * size, work, carry)
+            lane_derivative(
+                target, u, w, coef, half, awake, k, (s + 1) * size, work, carry, sincos
+            )
         first = 0
         norm[:] = 0.0
         for i in range(size):

@@ -31,6 +31,7 @@ from numba.np.arrayobj import make_array, populate_array
 from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
+from uwsnake.models._sincos import sin_cos_into
 from uwsnake.models._full_kernel import (
     _COS,
     _E00,
@@ -179,6 +180,7 @@ def lane_derivative(
     first: int,
     work: LaneRows,
     carry: LaneRows,
+    sincos: int,
 ) -> None:
     """``out[first : first + 2n + 4] = dx/dt + w`` of a block of :data:`LANES` runs.
 
@@ -188,9 +190,9 @@ def lane_derivative(
 
     ``coef`` (N_COEF, LANES) holds each run's coefficients, ``half`` the links' half-length,
     ``awake`` (1, LANES) is 0.0 for a lane whose result is not kept (an idle run, padding:
-    it skips the sines and cosines, a third of a lane's cost), ``work`` and ``carry`` the
-    scratch of :func:`_lane_workspace`.
-    (one robot size), ``work`` and ``carry`` the scratch of :func:`_lane_workspace`.
+    it skips the C library's sines and cosines, a third of a lane's cost), ``work`` and
+    ``carry`` the scratch of :func:`_lane_workspace`, ``sincos`` the sine and cosine (0: the C
+    library's, 1: :func:`~uwsnake.models._sincos.sin_cos_into`; :func:`_lane_loads`).
     """
     n = work.shape[0] // _WORK_ROWS
     for b in range(LANES):
@@ -201,7 +203,7 @@ def lane_derivative(
         inv_j = 1.0 / coef[COEF_INERTIA, b]
         carry[_INVJ, b] = inv_j
         carry[_GAMMA, b] = half * half * inv_j
-    _lane_loads(x, u, coef, half, awake, work, carry)
+    _lane_loads(x, u, coef, half, awake, work, carry, sincos)
     _lane_joint_forces(x, half, work, carry)
     size = n + 2
     _lane_accelerations(half, work, carry, out, first + size)
@@ -220,17 +222,32 @@ def _lane_loads(
     awake: LaneRows,
     work: LaneRows,
     carry: LaneRows,
+    sincos: int,
 ) -> None:
-    """cos, sin, the fluid force ``f_i`` and the torque ``tau_i`` of every link and run."""
+    """cos, sin, the fluid force ``f_i`` and the torque ``tau_i`` of every link and run.
+
+    ``sincos`` 0: the C library's scalar sine and cosine (the single-run kernel's calls),
+    skipped in idle lanes; 1: the vectorised polynomial of :mod:`uwsnake.models._sincos`
+    (within 1 ulp of the library's), in every lane (an idle lane's values are dropped, and
+    skipping them would cost a select).
+    """
     n = work.shape[0] // _WORK_ROWS
-    for i in range(n):  # the library's scalar sine and cosine (the single-run kernel's calls)
-        for b in range(LANES):
-            if awake[0, b] != 0.0:
-                work[i * _WORK_ROWS + _COS, b] = np.cos(x[i, b])
-                work[i * _WORK_ROWS + _SIN, b] = np.sin(x[i, b])
-            else:  # a lane whose result is dropped: any finite angle
-                work[i * _WORK_ROWS + _COS, b] = 1.0
-                work[i * _WORK_ROWS + _SIN, b] = 0.0
+    if sincos == 0:
+        for i in range(n):
+            for b in range(LANES):
+                if awake[0, b] != 0.0:
+                    work[i * _WORK_ROWS + _COS, b] = np.cos(x[i, b])
+                    work[i * _WORK_ROWS + _SIN, b] = np.sin(x[i, b])
+                else:  # a lane whose result is dropped: any finite angle
+                    work[i * _WORK_ROWS + _COS, b] = 1.0
+                    work[i * _WORK_ROWS + _SIN, b] = 0.0
+    else:
+        for i in range(n):
+            sin_cos_into(
+                lane_flat(x, i, 1),
+                lane_flat(work, i * _WORK_ROWS + _SIN, 1),
+                lane_flat(work, i * _WORK_ROWS + _COS, 1),
+            )
     carry[_RELX : _SUMY + 1] = 0.0
     _lane_relative_velocity(x, half, work, carry, 0, False)  # link 0: no joint behind it
     for i in range(1, n):

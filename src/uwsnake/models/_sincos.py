@@ -157,15 +157,15 @@ def reduced_sin_cos(x: float) -> tuple[float, float]:
     return s, c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sin_cos_into(
     angles: NDArray[np.float64], sines: NDArray[np.float64], cosines: NDArray[np.float64]
 ) -> None:
     """``sines[k], cosines[k] = sin(angles[k]), cos(angles[k])`` for every k, vectorised.
 
-    :func:`reduced_sin_cos` over all the angles (one vector loop), then the C library's
-    values for the rare angles past :data:`REDUCTION_LIMIT` (a second, scalar loop that only
-    compares where nothing is that large).
+    :func:`reduced_sin_cos` over all the angles (one vector loop, which also notes whether
+    any angle is past :data:`REDUCTION_LIMIT`), then, only if one is, the C library's
+    values for those (a second, scalar loop: a branch in the first would keep it scalar).
 
     Parameters
     ----------
@@ -174,9 +174,12 @@ def sin_cos_into(
     sines, cosines : ndarray, shape (m,)
         Receive their sines and cosines (may not overlap ``angles``).
     """
+    large = False
     for k in range(angles.shape[0]):
         sines[k], cosines[k] = reduced_sin_cos(angles[k])
-    for k in range(angles.shape[0]):
-        if abs(angles[k]) > REDUCTION_LIMIT:  # and +-inf: the library's NaN
-            sines[k] = math.sin(angles[k])
-            cosines[k] = math.cos(angles[k])
+        large |= abs(angles[k]) > REDUCTION_LIMIT
+    if large:
+        for k in range(angles.shape[0]):
+            if abs(angles[k]) > REDUCTION_LIMIT:  # and +-inf: the library's NaN
+                sines[k] = math.sin(angles[k])
+                cosines[k] = math.cos(angles[k])

@@ -27,10 +27,20 @@ run's result is the single-run function's, bit for bit, whatever its batch, lane
 (robots of at most ``MAX_LANE_LINKS`` links: a block of ``LANES`` runs is kept on the stack;
 a batch is best a multiple of ``LANES``, as the last block is padded with idle lanes):
 
-``rk4_lanes(x, u, w, h, n_steps, coef, half, active)``
+``rk4_lanes(x, u, w, h, n_steps, coef, half, active, sincos=0)``
     :func:`rk4_interval` of every active run, ``x`` advanced in place.
-``dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active) -> steps``
+``dopri_lanes(x, u, w, duration, h, rtol, atol, coef, half, active, sincos=0) -> steps``
     :func:`dopri_interval` of every active run, ``x`` and ``h`` (B,) advanced in place.
+
+The last argument, ``sincos``, chooses the links' sines and cosines: ``SINCOS_MODES["libm"]``
+= 0, the default, the C library's (the single-run kernels' calls, hence their bits);
+``SINCOS_MODES["polynomial"]`` = 1, a polynomial that runs in the vector lanes too, within 1
+ulp of the library's sine and cosine (about 3 % of them differ, by that ulp), so a run's
+result differs from the library mode's by the integration's rounding (docs/model.md, "Sines
+and cosines in the lanes"); in both modes a run's bits do not depend on its batch, lane or B.
+The polynomial mode costs about half as much per run (a run in lanes at n = 9 about 0.15 of a
+run alone, against 0.35): for throughput (the vector env, large sweeps), not for results
+that must match a single run's.
 """
 
 from uwsnake.models._full_integrators import dopri_interval, rk4_interval
@@ -44,11 +54,15 @@ from uwsnake.models._full_kernel import (
 from uwsnake.models._lane_integrators import dopri_lanes, rk4_lanes
 from uwsnake.models._lane_kernel import LANES, MAX_LANE_LINKS
 
+#: The lane kernels' sine and cosine, by name: the value to pass as their ``sincos``.
+SINCOS_MODES: dict[str, int] = {"libm": 0, "polynomial": 1}
+
 __all__ = [
     "LANES",
     "MAX_ADAPTIVE_STEPS",
     "MAX_LANE_LINKS",
     "N_COEF",
+    "SINCOS_MODES",
     "accelerations_along",
     "dopri_interval",
     "dopri_lanes",
