@@ -26,7 +26,7 @@ from uwsnake.experiments import load_scenario
 from uwsnake.experiments.assembly import setup_run
 from uwsnake.experiments.budget import rk4_step_seconds
 from uwsnake.models import _full_kernel as kernel
-from uwsnake.models.compiled import rk4_interval, rk4_lanes
+from uwsnake.models.compiled import SINCOS_MODES, rk4_interval, rk4_lanes
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import run_simulation
 
@@ -278,13 +278,17 @@ def rhs_per_call(n_links: int = 9, calls: int = 2000) -> dict:
 
 #: Batch sizes of the lane kernel's cost row (runs advanced together, one per vector lane).
 LANE_BATCHES = (8, 16, 64)
+#: Batch sizes of the rows with the lanes' polynomial sine and cosine (``sincos=1``).
+POLYNOMIAL_BATCHES = (16, 64)
 
 
 def lane_costs(n_links: int = 9, rounds: int = 2 * TARGET_REPEATS) -> dict:
     """RK4 steps of B runs in vector lanes (``rk4_lanes``) against one run alone, per run.
 
-    Both advance the same states over the same steps; the rounds interleave the two, so
-    that both see the same load, and each keeps its best.
+    Both advance the same states over the same steps; the rounds interleave the two (and, at
+    the ``POLYNOMIAL_BATCHES``, the lanes with the polynomial sine and cosine), so that all
+    see the same load, and each keeps its best. The polynomial mode's accuracy is its largest
+    difference from the C library's mode in the timed run's final states.
     """
     model, _ = _setup(n_links)
     rng = np.random.default_rng(3)
@@ -300,22 +304,38 @@ def lane_costs(n_links: int = 9, rounds: int = 2 * TARGET_REPEATS) -> dict:
         coefs = np.ascontiguousarray(np.tile(model.coefficient_vector[:, None], (1, batch)))
         lane_u, lane_w = np.zeros((n_links - 1, batch)), np.zeros((size, batch))
         active = np.ones(batch, dtype=np.bool_)
-        rk4_lanes(lanes.copy(), lane_u, lane_w, 1e-4, 1, coefs, half, active)
-        best = np.inf
+        modes = ("libm", "polynomial") if batch in POLYNOMIAL_BATCHES else ("libm",)
+        best = dict.fromkeys(modes, np.inf)
+        final = {}
         lane_steps = max(50, steps // batch)
+        for mode in modes:
+            rk4_lanes(lanes.copy(), lane_u, lane_w, 1e-4, 1, coefs, half, active,
+                      SINCOS_MODES[mode])  # fmt: skip
         for _ in range(rounds):
             start = time.perf_counter()
             rk4_interval(x0, u, w, 1e-4, steps, model.coefficient_vector, model.geometry)
             single_best = min(single_best, (time.perf_counter() - start) / steps)
-            state = lanes.copy()
-            start = time.perf_counter()
-            rk4_lanes(state, lane_u, lane_w, 1e-4, lane_steps, coefs, half, active)
-            best = min(best, (time.perf_counter() - start) / (lane_steps * batch))
-        figures[f"lane_rk4_step_us_b{batch}"] = 1e6 * best
+            for mode in modes:
+                state = lanes.copy()
+                start = time.perf_counter()
+                rk4_lanes(state, lane_u, lane_w, 1e-4, lane_steps, coefs, half, active,
+                          SINCOS_MODES[mode])  # fmt: skip
+                best[mode] = min(best[mode], (time.perf_counter() - start) / (lane_steps * batch))
+                final[mode] = state
+        figures[f"lane_rk4_step_us_b{batch}"] = 1e6 * best["libm"]
+        if "polynomial" in modes:
+            figures[f"lane_polynomial_rk4_step_us_b{batch}"] = 1e6 * best["polynomial"]
+            gap = np.abs(final["polynomial"] - final["libm"]).max()
+            figures[f"lane_polynomial_max_difference_b{batch}"] = float(gap)
     figures["lane_single_rk4_step_us"] = 1e6 * single_best
     print(
         "  one RK4 step per run in vector lanes, n = 9: "
         + ", ".join(f"B = {b}: {figures[f'lane_rk4_step_us_b{b}']:.3f} us" for b in LANE_BATCHES)
+        + ", polynomial sine/cosine "
+        + ", ".join(
+            f"B = {b}: {figures[f'lane_polynomial_rk4_step_us_b{b}']:.3f} us"
+            for b in POLYNOMIAL_BATCHES
+        )
         + f"; one run alone {1e6 * single_best:.3f} us"
     )
     return figures
@@ -468,6 +488,25 @@ def rows(figures: dict) -> list[dict]:
                 target="<= 0.35x" if batch == 16 else None,
                 holds=bool(lane / single <= 0.35) if batch == 16 else None,
                 accuracy="each run bit-identical to it alone (tests/models/test_lanes.py)",
+            )
+        )
+    for batch in POLYNOMIAL_BATCHES:
+        lane = figures[f"lane_polynomial_rk4_step_us_b{batch}"]
+        gap = figures[f"lane_polynomial_max_difference_b{batch}"]
+        out.append(
+            row(
+                f"one RK4 step per run, n = 9, B = {batch} runs in vector lanes, polynomial "
+                "sine/cosine (`sincos=1`), interleaved best of 10",
+                lane,
+                "us",
+                peer="one run alone (`rk4_interval`)",
+                peer_value=single,
+                ratio=lane / single,
+                target="<= 0.35x" if batch == 16 else None,
+                holds=bool(lane / single <= 0.35) if batch == 16 else None,
+                accuracy=f"max difference from the C library's sine/cosine (`sincos=0`) "
+                f"on the timed run: {gap:.1e} (each sine/cosine within 1 ulp; "
+                "tests/models/test_sincos.py)",
             )
         )
     cost = figures["pd20_wall_s_n50"] / figures["pd20_wall_s_n9"]

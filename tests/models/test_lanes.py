@@ -232,7 +232,7 @@ def test_polynomial_mode_past_the_reduction_s_range_is_the_library_s():
 
 def test_an_unknown_sincos_mode_is_refused():
     model, states, torques, rates, coefs = _runs(3, 2, seed=0)
-    with pytest.raises(ValueError, match="sincos must be 0 .* or 1 .*, got 2"):
+    with pytest.raises(ValueError, match=r"sincos must be 0 \(the C library.s\) or 1 "):
         rk4_lanes(_lanes(states), _lanes(torques), _lanes(rates), 1e-3, 1, _lanes(coefs),
                   model.geometry[0], np.ones(2, dtype=np.bool_), 2)  # fmt: skip
     assert SINCOS_MODES == {"libm": 0, "polynomial": 1}

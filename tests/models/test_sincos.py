@@ -52,9 +52,12 @@ def _ulps(a, b):
 
 
 def _angles():
-    """10^6 random angles in [-1e3, 1e3] and every multiple of pi/4 up to the limit, +-1 ulp."""
+    """10^6 random angles in [-1e3, 1e3]; the doubles nearest each multiple of pi/4 up to the
+    limit (where the reduction cancels most), +-1 ulp; tiny to large magnitudes."""
     rng = np.random.default_rng(2026)
-    quarter = np.arange(1, int(REDUCTION_LIMIT / (np.pi / 4))) * (np.pi / 4)
+    k = np.arange(1, int(REDUCTION_LIMIT / (np.pi / 4))) / 2
+    # k pi/2 to 150 bits, rounded once (k pio2_1 is exact): the nearest double to it
+    quarter = k * _sincos._PIO2_1 + (k * _sincos._PIO2_2 + k * _sincos._PIO2_3)
     quarter = quarter[quarter <= REDUCTION_LIMIT]
     near = [quarter, np.nextafter(quarter, np.inf), np.nextafter(quarter, -np.inf)]
     small = np.logspace(-300, np.log10(REDUCTION_LIMIT), 20_000)
@@ -127,7 +130,8 @@ def test_special_values_are_the_library_s():
     (sines, cosines), (lib_sines, lib_cosines) = _both(special)
     assert np.all(np.isnan(sines[:3])) and np.all(np.isnan(cosines[:3]))
     assert np.array_equal(sines[3:9], tiny) and np.all(cosines[3:9] == 1.0)
-    assert np.array_equal(sines[3:], lib_sines[3:]) and np.array_equal(cosines[3:], lib_cosines[3:])
+    assert np.array_equal(sines[3:], lib_sines[3:])
+    assert np.array_equal(cosines[3:], lib_cosines[3:])
 
 
 def test_the_reduction_s_products_are_exact_up_to_the_limit():

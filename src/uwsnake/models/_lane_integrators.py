@@ -62,7 +62,7 @@ def _going(active: NDArray[np.bool_], start: int, going: LaneRows) -> None:
 def _sincos_mode(sincos: int) -> int:
     """``sincos`` as an integer (one compiled block whether the caller passed it or not)."""
     if sincos != 0 and sincos != 1:
-        raise ValueError("sincos must be 0 (the C library's) or 1 (polynomial), got " + str(sincos))
+        raise ValueError("sincos must be 0 (the C library's) or 1 (polynomial)")
     return int(sincos)
 
 
@@ -148,10 +148,8 @@ def _rk4_block(
         # classical Runge-Kutta (Butcher tableau 0 | 1/2 | 1/2 | 1; weights 1/6, 1/3, 1/3, 1/6);
         # one call site of the inlined rhs for the four stages (compile time)
         for stage in range(4):
-            lane_derivative(
-                x if stage == 0 else tmp, u, w, coef, half, going, k, stage * size, work, carry,
-                sincos,
-            )
+            stage_x = x if stage == 0 else tmp
+            lane_derivative(stage_x, u, w, coef, half, going, k, stage * size, work, carry, sincos)
             if stage < 3:
                 factor = h if stage == 2 else 0.5 * h
                 slope = k1 if stage == 0 else k2 if stage == 1 else k3

@@ -31,7 +31,6 @@ from numba.np.arrayobj import make_array, populate_array
 from numpy.typing import NDArray
 
 from uwsnake._compiled import njit
-from uwsnake.models._sincos import sin_cos_into
 from uwsnake.models._full_kernel import (
     _COS,
     _E00,
@@ -59,6 +58,7 @@ from uwsnake.models._full_kernel import (
     COEF_VX,
     COEF_VY,
 )
+from uwsnake.models._sincos import sin_cos_into
 
 _FAST: dict[str, Any] = {"error_model": "numpy"}
 #: A block's array: (rows, LANES) on the stack, or a flat view of one.

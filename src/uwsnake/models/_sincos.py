@@ -9,14 +9,16 @@ constants, operations and order), with every branch of that code made unconditio
 
 - ``x`` is reduced by pi/2 (Cody & Waite, "Software Manual for the Elementary Functions",
   1980, ch. 8): ``k = rint(x 2/pi)``, ``r = x - k pi/2`` as a double-double ``y0 + y1``, with
-  pi/2 in three parts of 33 bits and their tails (``pio2_1 + pio2_2 + pio2_3 + pio2_3t``:
-  the 151 bits fdlibm uses). For ``|x| <= REDUCTION_LIMIT`` = 2^20, ``|k| < 2^20`` and each
-  part has at most 32 significant bits, so every product ``k * pio2_i`` is exact, each
-  subtraction's rounding error is kept (Fast2Sum), and ``y0 + y1`` is ``x - k pi/2`` to
-  the double-double's precision (about 2^-104 relative) plus under 2^-130 absolute from
-  the tail ``pio2_3t``, far below the closest approach of a double to a multiple of pi/2
-  (about 2^-61 relative); the three rounds run whatever the cancellation (fdlibm takes the
-  second and third only when it finds one).
+  pi/2 in three parts of at most 33 bits and a tail (``pio2_1 + pio2_2 + pio2_3 + pio2_3t``:
+  the 151 bits fdlibm uses). For ``|x| <= REDUCTION_LIMIT`` = 2^20, ``|k| < 2^20`` and the
+  parts have 31, 32 and 28 significant bits, so every product ``k * pio2_i`` is exact; each
+  subtraction's rounding error is kept (Fast2Sum), so ``y0 + y1`` is ``x - k pi/2`` to the
+  double-double's precision (about 2^-104 relative) plus under 2^-130 absolute from the tail.
+  The three rounds run whatever the cancellation, and the second round's rounding error is
+  carried into the third (fdlibm runs the third only after a cancellation, where that error
+  is zero, and drops it; carrying it is what keeps the unconditional rounds exact). The
+  tests take the double nearest every multiple of pi/4 up to the limit, where the reduction
+  cancels most.
 - ``sin`` and ``cos`` of ``y0 + y1`` on [-pi/4, pi/4] (slightly past it where ``x 2/pi``
   rounds up a half) are msun's minimax polynomials of degree 13 and 14 with the first-order
   correction for ``y1`` (their error bound 2^-58 relative on [-pi/4, pi/4]), and the
@@ -27,10 +29,11 @@ constants, operations and order), with every branch of that code made unconditio
   propagates it).
 
 No fastmath, no contraction: the same operations round the same way on every CPU (LLVM
-keeps their order and fuses no multiply-add). Within 1 ulp of the correctly rounded value over the reduction's range (msun's own
-claim for these kernels); against the C library (glibc, within about 0.5 ulp) a sine or
-cosine differs by at most 1 ulp, in a few percent of the angles
-(tests/models/test_sincos.py measures both). Odd and even exactly: ``sin(-x) == -sin(x)``,
+keeps their order and fuses no multiply-add). Accuracy (tests/models/test_sincos.py): within
+1 ulp of the exact value over the reduction's range (0.73 ulp the largest error found; msun
+claims under 1 ulp for these kernels), so at most 1 ulp from the C library's (glibc, within
+about 0.52 ulp): over 10^6 random angles in [-1e3, 1e3] 3.1 % of the sines and cosines
+differ from glibc's, each by 1 ulp. Odd and even exactly: ``sin(-x) == -sin(x)``,
 ``cos(-x) == cos(x)`` bit for bit, ``sin(+-0) = +-0``.
 
 The FreeBSD sources this follows carry this notice, kept here as it asks:
