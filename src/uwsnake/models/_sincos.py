@@ -150,7 +150,7 @@ def reduced_sin_cos(x: float) -> tuple[float, float]:
     k, y0, y1 = _reduce(x)
     sine = _kernel_sin(y0, y1)
     cosine = _kernel_cos(y0, y1)
-    quadrant = k - 4.0 * np.floor(0.25 * k)  # k mod 4, exactly (0, 1, 2 or 3; NaN past inf)
+    quadrant = k - 4.0 * np.floor(0.25 * k)  # k mod 4 exactly: 0, 1, 2 or 3 (NaN for non-finite x)
     odd = quadrant == 1.0 or quadrant == 3.0  # sin(y + pi/2) = cos y, cos(y + pi/2) = -sin y
     s = cosine if odd else sine
     c = sine if odd else cosine
@@ -160,7 +160,7 @@ def reduced_sin_cos(x: float) -> tuple[float, float]:
     return s, c
 
 
-@njit(cache=True)
+@njit(cache=True)  # compiled once for both lane integrators (inlined into them: no faster)
 def sin_cos_into(
     angles: NDArray[np.float64], sines: NDArray[np.float64], cosines: NDArray[np.float64]
 ) -> None:
