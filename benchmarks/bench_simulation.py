@@ -327,6 +327,7 @@ def lane_costs(n_links: int = 9, rounds: int = 2 * TARGET_REPEATS) -> dict:
             figures[f"lane_polynomial_rk4_step_us_b{batch}"] = 1e6 * best["polynomial"]
             gap = np.abs(final["polynomial"] - final["libm"]).max()
             figures[f"lane_polynomial_max_difference_b{batch}"] = float(gap)
+            figures[f"lane_polynomial_timed_steps_b{batch}"] = lane_steps
     figures["lane_single_rk4_step_us"] = 1e6 * single_best
     print(
         "  one RK4 step per run in vector lanes, n = 9: "
@@ -493,6 +494,7 @@ def rows(figures: dict) -> list[dict]:
     for batch in POLYNOMIAL_BATCHES:
         lane = figures[f"lane_polynomial_rk4_step_us_b{batch}"]
         gap = figures[f"lane_polynomial_max_difference_b{batch}"]
+        timed = figures[f"lane_polynomial_timed_steps_b{batch}"]
         out.append(
             row(
                 f"one RK4 step per run, n = 9, B = {batch} runs in vector lanes, polynomial "
@@ -504,9 +506,10 @@ def rows(figures: dict) -> list[dict]:
                 ratio=lane / single,
                 target="<= 0.35x" if batch == 16 else None,
                 holds=bool(lane / single <= 0.35) if batch == 16 else None,
-                accuracy=f"max difference from the C library's sine/cosine (`sincos=0`) "
-                f"on the timed run: {gap:.1e} (each sine/cosine within 1 ulp; "
-                "tests/models/test_sincos.py)",
+                accuracy=f"max state difference from the C library's sine/cosine "
+                f"(`sincos=0`) after the timed {timed} steps of 0.1 ms: {gap:.1e} (each "
+                "sine/cosine within 1 ulp of it; 2 s of swimming: 5e-13, "
+                "tests/models/test_lanes.py)",
             )
         )
     cost = figures["pd20_wall_s_n50"] / figures["pd20_wall_s_n9"]
