@@ -170,13 +170,15 @@ def _polynomial_rk4(states, torques, rates, coefs, half, steps=50):
 
 def test_polynomial_mode_a_run_s_bits_do_not_depend_on_its_batch_lane_or_b():
     model, states, torques, rates, coefs = _runs(9, 37, seed=23)
+    torques[[4, 30]] = 1e200  # two runs that overflow and stop (their lanes go on, idle)
     half = model.geometry[0]
     every = _polynomial_rk4(states, torques, rates, coefs, half)
+    assert np.isnan(every[:, [4, 30]]).any(axis=0).all() and np.isfinite(every[:, :4]).all()
     rng = np.random.default_rng(0)
     for batch in (1, 5, 16):
         pick = rng.choice(37, batch, replace=False)  # other runs beside it, in other lanes
         alone = _polynomial_rk4(states[pick], torques[pick], rates[pick], coefs[pick], half)
-        assert np.array_equal(alone, every[:, pick]), batch
+        assert np.array_equal(alone, every[:, pick], equal_nan=True), batch
     order = rng.permutation(37)
     h = np.full(37, 0.01)
     x = _lanes(states[order])
@@ -187,7 +189,8 @@ def test_polynomial_mode_a_run_s_bits_do_not_depend_on_its_batch_lane_or_b():
         dopri_lanes(y, _lanes(torques[order[:batch]]), _lanes(rates[order[:batch]]), 0.02, h_one,
                     1e-8, 1e-10, _lanes(coefs[order[:batch]]), half,
                     np.ones(batch, dtype=np.bool_), 1)  # fmt: skip
-        assert np.array_equal(y, x[:, :batch]) and np.array_equal(h_one, h[:batch]), batch
+        assert np.array_equal(y, x[:, :batch], equal_nan=True), batch  # a NaN: a stopped run
+        assert np.array_equal(h_one, h[:batch], equal_nan=True), batch
 
 
 def _swim(states, coefs, half, amplitudes, sincos):
