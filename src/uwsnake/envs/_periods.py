@@ -21,7 +21,7 @@ from uwsnake.sim.actuators import actuator_stage
 __all__ = ["sum_squares"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sum_squares(u):
     """``sum(u_i^2)`` [(N m)^2]: the effort of one sample (the Rewards' control cost).
 
@@ -36,21 +36,21 @@ def sum_squares(u):
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _diverged(x, max_rate):
     """``Simulation.diverged``: a rate beyond ``max_rate`` or a non-finite state."""
     n = (x.shape[0] - 4) // 2
     return not max_abs(x, n + 2) <= max_rate
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _held_command(action, centre, half, command):
     """The held torque ``centre + half clip(a, -1, 1)`` of an action (the env's scale)."""
     for i in range(action.shape[0]):
         command[i] = centre[i] + half[i] * min(max(action[i], -1.0), 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pd_command(x, gain, angles, rates, v, command):
     """The joint PD's torque ``u = D v`` at state ``x`` and one reference sample."""
     n = (x.shape[0] - 4) // 2

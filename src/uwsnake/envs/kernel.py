@@ -10,21 +10,39 @@ gait action runs ``substeps`` samples of the joint PD (its :class:`~uwsnake.cont
 gain) on a reference tabulated at those samples (one robot's samples: ``envs/_periods.py``).
 Two robots or more advance together, their plants in vector lanes; :func:`step_rows_threaded`
 splits them into groups of whole lane blocks, one a thread. :func:`conclude` turns the state
-at the end of a step into the observation, the ``info`` facts and the reward terms; the Python path
-(:class:`uwsnake.sim.SampledLoop`) calls it too, so both paths share everything but the loop.
-
-The per-row results are written into ``facts`` at the ``FACT_*`` indices; the env's scalar
-settings come packed in ``settings`` at the ``SET_*`` indices (:func:`pack_settings`).
+at the end of a step into the observation, the ``info`` facts and the reward terms
+(``envs/_outcome.py``, re-exported here with the ``FACT_*`` and ``SET_*`` indices); the Python
+path (:class:`uwsnake.sim.SampledLoop`) calls it too, so both paths share everything but the
+loop.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import prange
 
 from uwsnake._compiled import njit
+from uwsnake.envs._outcome import (
+    FACT_CROSS_TRACK,
+    FACT_DIVERGED,
+    FACT_FOLDED,
+    FACT_REWARD,
+    FACT_REWARD_CROSS_TRACK,
+    FACT_REWARD_CTRL,
+    FACT_REWARD_FORWARD,
+    FACT_VX,
+    FACT_VY,
+    FACTS,
+    SET_GAIT,
+    SET_MAX_RATE,
+    SET_STEP,
+    SET_SUBSTEPS,
+    STATE_FACTS,
+    all_finite,
+    conclude,
+    describe,
+    pack_settings,
+)
 from uwsnake.envs._periods import (
     _diverged,
     _gait_period,
@@ -33,12 +51,24 @@ from uwsnake.envs._periods import (
     _torque_period,
     sum_squares,
 )
-from uwsnake.envs.spaces import MAX_RATE, POSITION_BOUND
+from uwsnake.envs._views import borrowed, row_of, stack_vector
 from uwsnake.models.compiled import LANES, MAX_LANE_LINKS, rk4_lanes
 from uwsnake.sim.actuators import actuator_stage
 
 __all__ = [
+    "FACT_CROSS_TRACK",
+    "FACT_DIVERGED",
+    "FACT_FOLDED",
+    "FACT_REWARD",
+    "FACT_REWARD_CROSS_TRACK",
+    "FACT_REWARD_CTRL",
+    "FACT_REWARD_FORWARD",
+    "FACT_VX",
+    "FACT_VY",
     "FACTS",
+    "SET_GAIT",
+    "SET_STEP",
+    "SET_SUBSTEPS",
     "STATE_FACTS",
     "all_finite",
     "conclude",
@@ -51,242 +81,6 @@ __all__ = [
 
 #: Rows of a block of ``rk4_lanes`` (``uwsnake.models.compiled.LANES``): no thread splits one.
 _BLOCK_ROWS = LANES
-
-#: The ``info`` entries of ``facts``, in their column order.
-FACTS = (
-    "x_position",
-    "y_position",
-    "distance_from_origin",
-    "forward_speed",
-    "lateral_speed",
-    "heading",
-    "x_velocity",
-    "y_velocity",
-    "reward_forward",
-    "reward_ctrl",
-    "cross_track_error",
-    "reward_cross_track",
-    "reward",
-    "diverged",
-    "joint_limit_exceeded",
-)
-#: How many leading ``FACTS`` describe the state alone (the reset's ``info``).
-STATE_FACTS = 6
-(
-    FACT_X,
-    FACT_Y,
-    FACT_DISTANCE,
-    FACT_FORWARD,
-    FACT_LATERAL,
-    FACT_HEADING,
-    FACT_VX,
-    FACT_VY,
-    FACT_REWARD_FORWARD,
-    FACT_REWARD_CTRL,
-    FACT_CROSS_TRACK,
-    FACT_REWARD_CROSS_TRACK,
-    FACT_REWARD,
-    FACT_DIVERGED,
-    FACT_FOLDED,
-) = range(len(FACTS))
-
-(
-    SET_SAMPLE_TIME,
-    SET_STEP,
-    SET_SUBSTEPS,
-    SET_MAX_RATE,
-    SET_JOINT_LIMIT,
-    SET_FORWARD_WEIGHT,
-    SET_CTRL_WEIGHT,
-    SET_CROSS_TRACK_WEIGHT,
-    SET_DIRECTION_X,
-    SET_DIRECTION_Y,
-    SET_PATH,
-    SET_POSITION,
-    SET_POSITION_BOUND,
-    SET_GAIT,
-    N_SETTINGS,
-) = range(15)
-
-
-def pack_settings(
-    *,
-    sample_time: float,
-    substeps: int,
-    joint_limit: float | None,
-    reward,
-    include_position: bool,
-    gait: bool,
-    max_rate: float = MAX_RATE,
-    position_bound: float = POSITION_BOUND,
-) -> np.ndarray:
-    """The env's scalar settings as the ``settings`` vector of :func:`step_rows`.
-
-    Parameters
-    ----------
-    sample_time : float
-        The env's control period [s].
-    substeps : int
-        RK4 steps (torque) or PD samples (gait) per control period.
-    joint_limit : float or None
-        Largest joint angle magnitude [rad] before the episode ends; None: no limit.
-    reward : Reward
-        The env's :class:`~uwsnake.envs.rewards.Reward`.
-    include_position, gait : bool
-        Whether the observation ends with the CM position; whether the action is a gait.
-    max_rate, position_bound : float, optional
-        The divergence bound on the rates [rad/s, m/s] and the observed position's [m].
-
-    Returns
-    -------
-    ndarray, shape (N_SETTINGS,)
-        The settings at the ``SET_*`` indices.
-    """
-    settings = np.zeros(N_SETTINGS)
-    settings[SET_SAMPLE_TIME] = sample_time
-    settings[SET_STEP] = sample_time / substeps
-    settings[SET_SUBSTEPS] = substeps
-    settings[SET_MAX_RATE] = max_rate
-    settings[SET_JOINT_LIMIT] = math.inf if joint_limit is None else joint_limit
-    settings[SET_FORWARD_WEIGHT] = reward.forward_weight
-    settings[SET_CTRL_WEIGHT] = reward.ctrl_weight
-    settings[SET_CROSS_TRACK_WEIGHT] = reward.cross_track_weight
-    settings[SET_DIRECTION_X : SET_DIRECTION_Y + 1] = reward.direction
-    settings[SET_PATH] = reward.reward_type == "path"
-    settings[SET_POSITION] = include_position
-    settings[SET_POSITION_BOUND] = position_bound
-    settings[SET_GAIT] = gait
-    return settings
-
-
-@njit(cache=True)
-def all_finite(values):
-    """True when every entry of the 2-D array ``values`` is finite.
-
-    Parameters
-    ----------
-    values : ndarray, shape (r, c)
-        The array to check.
-    """
-    for row in range(values.shape[0]):
-        for i in range(values.shape[1]):
-            if not math.isfinite(values[row, i]):
-                return False
-    return True
-
-
-@njit(cache=True)
-def _wrap(angle):
-    """``angle`` [rad] in [-pi, pi) (the convention of uwsnake.references.angles.wrap_angle).
-
-    ``(angle + pi) % 2 pi - pi`` with the remainder's bits but no division within a turn of
-    [0, 2 pi): one turn added (the remainder's own last step) or taken (exact: Sterbenz).
-    """
-    shifted, turn = angle + math.pi, 2.0 * math.pi
-    if 0.0 <= shifted < turn:
-        remainder = shifted
-    elif -turn <= shifted < 0.0:
-        remainder = shifted + turn
-    elif turn <= shifted < 2.0 * turn:
-        remainder = shifted - turn
-    else:
-        remainder = shifted % turn
-    return remainder - math.pi
-
-
-@njit(cache=True)
-def describe(x, settings, obs, facts):
-    """Write the observation of ``x`` (SwimEnv's Observation Space) and its state facts.
-
-    Parameters
-    ----------
-    x : ndarray, shape (2n + 4,)
-        The plant state.
-    settings : ndarray, shape (N_SETTINGS,)
-        The packed settings (:func:`pack_settings`).
-    obs, facts : ndarray
-        Outputs: the observation (m,) and the row of facts (len(FACTS),).
-    """
-    n = (x.shape[0] - 4) // 2
-    k = n - 1
-    heading = 0.0
-    heading_rate = 0.0
-    for i in range(n):  # varphi = e^T theta / n (paper, erratum 1), and its rate
-        heading += x[i]
-        heading_rate += x[n + 2 + i]
-    heading /= n
-    heading_rate /= n
-    for i in range(k):  # phi = D theta, dphi = D dtheta (phi_i = theta_i - theta_{i+1})
-        obs[i] = _wrap(x[i] - x[i + 1])
-        obs[k + i] = x[n + 2 + i] - x[n + 3 + i]
-    cos, sin = math.cos(heading), math.sin(heading)
-    vx, vy = x[2 * n + 2], x[2 * n + 3]
-    forward = cos * vx + sin * vy  # the CM velocity rotated by -varphi (body frame)
-    lateral = -sin * vx + cos * vy
-    wrapped = _wrap(heading)
-    obs[2 * k] = wrapped
-    obs[2 * k + 1] = heading_rate
-    obs[2 * k + 2] = forward
-    obs[2 * k + 3] = lateral
-    px, py = x[n], x[n + 1]
-    if settings[SET_POSITION] != 0.0:
-        bound = settings[SET_POSITION_BOUND]
-        obs[2 * k + 4] = min(max(px, -bound), bound)
-        obs[2 * k + 5] = min(max(py, -bound), bound)
-    facts[FACT_X] = px
-    facts[FACT_Y] = py
-    facts[FACT_DISTANCE] = math.hypot(px, py)
-    facts[FACT_FORWARD] = forward
-    facts[FACT_LATERAL] = lateral
-    facts[FACT_HEADING] = wrapped
-
-
-@njit(cache=True)
-def conclude(before, after, effort, diverged, settings, obs, facts):
-    """Observation, facts and reward of a step from ``before`` to ``after``; True if it ended.
-
-    The reward terms are those of SwimEnv's Rewards.
-
-    Parameters
-    ----------
-    before, after : ndarray, shape (2n + 4,)
-        The states at the step's start and end (after a divergence, ``after`` is ``before``).
-    effort : float
-        The mean ``sum(u^2)`` of the step's samples [(N m)^2].
-    diverged : bool
-        Whether the plant diverged in the step.
-    settings, obs, facts : ndarray
-        As in :func:`describe`.
-    """
-    n = (after.shape[0] - 4) // 2
-    dt = settings[SET_SAMPLE_TIME]
-    describe(after, settings, obs, facts)
-    vx = (after[n] - before[n]) / dt  # CM displacement over the step / dt
-    vy = (after[n + 1] - before[n + 1]) / dt
-    dx, dy = settings[SET_DIRECTION_X], settings[SET_DIRECTION_Y]
-    forward = settings[SET_FORWARD_WEIGHT] * (dx * vx + dy * vy)  # speed along d
-    ctrl = -settings[SET_CTRL_WEIGHT] * effort
-    reward = forward + ctrl
-    error = 0.0
-    cross_track = 0.0
-    if settings[SET_PATH] != 0.0:  # signed distance from the line through 0 along d
-        error = -dy * after[n] + dx * after[n + 1]
-        cross_track = -settings[SET_CROSS_TRACK_WEIGHT] * abs(error)
-        reward += cross_track
-    largest = 0.0
-    for i in range(n - 1):
-        largest = max(largest, abs(after[i] - after[i + 1]))
-    folded = not diverged and largest > settings[SET_JOINT_LIMIT]
-    facts[FACT_VX] = vx
-    facts[FACT_VY] = vy
-    facts[FACT_REWARD_FORWARD] = forward
-    facts[FACT_REWARD_CTRL] = ctrl
-    facts[FACT_CROSS_TRACK] = error
-    facts[FACT_REWARD_CROSS_TRACK] = cross_track
-    facts[FACT_REWARD] = reward
-    facts[FACT_DIVERGED] = diverged
-    facts[FACT_FOLDED] = folded
-    return diverged or folded
 
 
 @njit(cache=True)
@@ -422,6 +216,16 @@ def step_rows_threaded(
             )
 
 
+@njit(cache=True, inline="always")
+def _lane_diverged(x, c, max_rate):
+    """``_diverged`` of lane ``c`` of ``x`` (2n + 4, B): a rate beyond ``max_rate`` or NaN."""
+    n = (x.shape[0] - 4) // 2
+    for i in range(n + 2, x.shape[0]):
+        if not abs(x[i, c]) <= max_rate:
+            return True
+    return False
+
+
 @njit(cache=True)
 def _step_lanes(
     start, stop, actions, active, states, counts, torque, memory, shared, settings, obs, facts
@@ -452,28 +256,34 @@ def _step_lanes(
     diverged = np.zeros(rows, dtype=np.bool_)
     done = np.zeros(rows, dtype=np.int64)
     effort = np.zeros(rows)
-    v, command, delivered = np.empty(4 * k), np.empty(k), np.empty(k)
+    # the per-robot loops take no reference to any array (envs/_views.py): borrowed views of
+    # the caller's arrays and scratch on the stack
+    v, command, delivered = stack_vector(4 * k), stack_vector(k), stack_vector(k)
+    centre, half, gain = borrowed(centre), borrowed(half), borrowed(gain)
+    settings = borrowed(settings)
+    limit, rate_step, efficiency = borrowed(limit), borrowed(rate_step), borrowed(efficiency)
     for j in range(samples):
         for c in range(rows):
             if not going[c]:
                 continue
             b = start + c
             if gait:
-                _pd_command(states[b], gain, ref_angles[b, j], ref_rates[b, j], v, command)
+                angles, rates = row_of(row_of(ref_angles, b), j), row_of(row_of(ref_rates, b), j)
+                _pd_command(row_of(states, b), gain, angles, rates, v, command)
             else:
-                _held_command(actions[b], centre, half, command)
+                _held_command(row_of(actions, b), centre, half, command)
             actuator_stage(
                 command,
                 limit,
                 rate_step,
                 efficiency,
-                previous[b],
-                queue[b],
+                row_of(previous, b),
+                row_of(queue, b),
                 counts[b] + j,
-                torque[b],
+                row_of(torque, b),
                 delivered,
             )
-            effort[c] += sum_squares(torque[b])
+            effort[c] += sum_squares(row_of(torque, b))
             for i in range(size):
                 x[i, c] = states[b, i]
             for i in range(k):
@@ -482,7 +292,7 @@ def _step_lanes(
         for c in range(rows):
             if not going[c]:
                 continue
-            if _diverged(x[:, c], max_rate):  # the state stays at the start of the step
+            if _lane_diverged(x, c, max_rate):  # the state stays at the start of the step
                 diverged[c] = True
                 going[c] = False
                 continue
@@ -494,7 +304,8 @@ def _step_lanes(
         if not active[b]:
             continue
         if diverged[c]:
-            states[b] = before[c]
+            states[b] = row_of(before, c)
         mean = effort[c] / (done[c] + 1) if diverged[c] else effort[c] / samples
         counts[b] += done[c]
-        conclude(before[c], states[b], mean, diverged[c], settings, obs[b], facts[b])
+        after, row_obs, row_facts = row_of(states, b), row_of(obs, b), row_of(facts, b)
+        conclude(row_of(before, c), after, mean, diverged[c], settings, row_obs, row_facts)
