@@ -16,6 +16,7 @@ import numpy as np
 
 from uwsnake._compiled import njit
 from uwsnake.envs.spaces import MAX_RATE, POSITION_BOUND
+from uwsnake.models.compiled import SINCOS_MODES
 
 __all__ = [
     "FACTS",
@@ -79,8 +80,9 @@ STATE_FACTS = 6
     SET_POSITION,
     SET_POSITION_BOUND,
     SET_GAIT,
+    SET_SINCOS,
     N_SETTINGS,
-) = range(15)
+) = range(16)
 
 
 def pack_settings(
@@ -93,6 +95,7 @@ def pack_settings(
     gait: bool,
     max_rate: float = MAX_RATE,
     position_bound: float = POSITION_BOUND,
+    sincos: str = "libm",
 ) -> np.ndarray:
     """The env's scalar settings as the ``settings`` vector of :func:`step_rows`.
 
@@ -110,6 +113,10 @@ def pack_settings(
         Whether the observation ends with the CM position; whether the action is a gait.
     max_rate, position_bound : float, optional
         The divergence bound on the rates [rad/s, m/s] and the observed position's [m].
+    sincos : str, optional
+        The plant's sines and cosines, a key of ``uwsnake.models.compiled.SINCOS_MODES``:
+        ``"libm"`` the C library's (default), ``"polynomial"`` the lanes' (every row through
+        the lanes).
 
     Returns
     -------
@@ -130,6 +137,7 @@ def pack_settings(
     settings[SET_POSITION] = include_position
     settings[SET_POSITION_BOUND] = position_bound
     settings[SET_GAIT] = gait
+    settings[SET_SINCOS] = SINCOS_MODES[sincos]
     return settings
 
 

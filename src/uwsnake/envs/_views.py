@@ -25,7 +25,7 @@ from uwsnake._compiled import njit  # noqa: F401
 __all__ = ["borrowed", "row_of", "stack_vector"]
 
 
-def _typed_row_of(typingctx: Any, array: Any, index: Any) -> tuple[Any, Any]:
+def _typed_row_of(typingctx: Any, array: Any, index: Any) -> tuple[Any, Any] | None:
     """``array[index]`` of a C-contiguous array of 2 or more dimensions, borrowed (module doc)."""
     if not isinstance(array, types.Array) or array.ndim < 2 or array.layout != "C":
         return None  # numba reports the unsupported types
@@ -59,7 +59,7 @@ def _typed_row_of(typingctx: Any, array: Any, index: Any) -> tuple[Any, Any]:
 row_of: Callable[[Any, int], Any] = intrinsic(_typed_row_of)
 
 
-def _typed_borrowed(typingctx: Any, array: Any) -> tuple[Any, Any]:
+def _typed_borrowed(typingctx: Any, array: Any) -> tuple[Any, Any] | None:
     """``array`` itself as a view that owns no reference (module doc)."""
     if not isinstance(array, types.Array):
         return None
@@ -83,7 +83,7 @@ def _typed_borrowed(typingctx: Any, array: Any) -> tuple[Any, Any]:
 borrowed: Callable[[Any], Any] = intrinsic(_typed_borrowed)
 
 
-def _typed_stack_vector(typingctx: Any, count: Any) -> tuple[Any, Any]:
+def _typed_stack_vector(typingctx: Any, count: Any) -> tuple[Any, Any] | None:
     """A (count,) float64 array on the caller's stack (uninitialised, freed on return).
 
     It owns no reference (module doc); call it outside loops.

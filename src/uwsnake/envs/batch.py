@@ -26,6 +26,7 @@ from uwsnake.envs.kernel import (
     FACT_VY,
     FACTS,
     SET_GAIT,
+    SET_SINCOS,
     SET_STEP,
     SET_SUBSTEPS,
     STATE_FACTS,
@@ -163,7 +164,8 @@ class SwimBatch:
         self._gait_phase, self._gait_since, self._gait_frequency = np.zeros((3, size))
         self._everyone = np.ones(size, dtype=bool)
         self.threads = 1
-        self._lanes = size > 1 and model.n_links <= MAX_LANE_LINKS
+        lanes = size > 1 or settings[SET_SINCOS] != 0.0  # as step_rows chooses
+        self._lanes = lanes and model.n_links <= MAX_LANE_LINKS
 
     def reset_rows(
         self, rows: Sequence[int] | NDArray[np.intp], states: NDArray[np.float64]

@@ -35,6 +35,7 @@ from uwsnake.envs._outcome import (
     FACTS,
     SET_GAIT,
     SET_MAX_RATE,
+    SET_SINCOS,
     SET_STEP,
     SET_SUBSTEPS,
     STATE_FACTS,
@@ -43,6 +44,7 @@ from uwsnake.envs._outcome import (
     describe,
     pack_settings,
 )
+from uwsnake.envs._outcome import _wrap as _wrap  # re-exported (its home before)
 from uwsnake.envs._periods import (
     _diverged,
     _gait_period,
@@ -67,6 +69,7 @@ __all__ = [
     "FACT_VY",
     "FACTS",
     "SET_GAIT",
+    "SET_SINCOS",
     "SET_STEP",
     "SET_SUBSTEPS",
     "STATE_FACTS",
@@ -88,7 +91,9 @@ def step_rows(actions, active, states, counts, torque, memory, shared, settings,
     """One control period of every ``active`` row: the states, counts, torques, obs and facts.
 
     Two rows or more advance together, their plants in vector lanes (:func:`_step_lanes`);
-    each row's numbers are those of the row alone.
+    each row's numbers are those of the row alone. With the polynomial sines and cosines
+    (``settings[SET_SINCOS]``, which only the lanes have) a single row goes through the lanes
+    too, so that it is bit-identical to a row of any batch.
 
     Parameters
     ----------
@@ -108,7 +113,8 @@ def step_rows(actions, active, states, counts, torque, memory, shared, settings,
     settings, obs, facts : ndarray
         As in :func:`describe`, obs (B, m) and facts (B, len(FACTS)).
     """
-    if states.shape[0] > 1 and (states.shape[1] - 4) // 2 <= MAX_LANE_LINKS:
+    lanes = states.shape[0] > 1 or settings[SET_SINCOS] != 0.0  # polynomial: lanes only
+    if lanes and (states.shape[1] - 4) // 2 <= MAX_LANE_LINKS:
         rows = states.shape[0]
         _step_lanes(
             0, rows, actions, active, states, counts, torque, memory, shared, settings, obs, facts
@@ -246,6 +252,7 @@ def _step_lanes(
     max_rate = settings[SET_MAX_RATE]
     samples = ref_angles.shape[1] if gait else 1
     n_steps = 1 if gait else int(settings[SET_SUBSTEPS])  # a gait step: one RK4 step a sample
+    sincos = int(settings[SET_SINCOS])  # the lanes' sines and cosines (SINCOS_MODES)
     before = states[start:stop].copy()
     x, u = np.empty((size, rows)), np.empty((k, rows))
     w = np.zeros((size, rows))
@@ -288,7 +295,7 @@ def _step_lanes(
                 x[i, c] = states[b, i]
             for i in range(k):
                 u[i, c] = delivered[i]
-        rk4_lanes(x, u, w, settings[SET_STEP], n_steps, coefs, geometry[0], going)
+        rk4_lanes(x, u, w, settings[SET_STEP], n_steps, coefs, geometry[0], going, sincos)
         for c in range(rows):
             if not going[c]:
                 continue

@@ -26,6 +26,7 @@ import numpy as np
 
 from uwsnake.deprecation import keyword_only_after
 from uwsnake.models.chain import chain_matrices
+from uwsnake.models.compiled import MAX_LANE_LINKS, SINCOS_MODES
 from uwsnake.models.layout import StateLayout
 from uwsnake.params import SnakeParams
 from uwsnake.sim.integration import DEFAULT_MAX_RATE
@@ -44,6 +45,7 @@ __all__ = [
     "MAX_RATE",
     "POSITION_BOUND",
     "episode_options",
+    "step_options",
     "initial_state",
     "observation_bound",
     "physics_substeps",
@@ -130,6 +132,39 @@ def episode_options(
     if not isinstance(include_position, bool | np.bool_):
         raise ValueError(f"include_position={include_position!r}; valid: True or False")
     return scale, joint_limit, bool(include_position)
+
+
+def step_options(compiled: bool, sincos: str, *, n_links: int) -> tuple[bool, str]:
+    """Validated choice of stepping path and of the plant's sines and cosines.
+
+    Parameters
+    ----------
+    compiled : bool
+        Step by the compiled kernel (True) or by :class:`uwsnake.sim.SampledLoop`.
+    sincos : str
+        A key of ``uwsnake.models.compiled.SINCOS_MODES``: ``"libm"`` (the C library's) or
+        ``"polynomial"`` (the lanes' vectorised polynomial: compiled only, at most
+        ``MAX_LANE_LINKS`` links).
+    n_links : int
+        Keyword-only. The robot's number of links n.
+
+    Returns
+    -------
+    tuple
+        ``(compiled, sincos)`` as bool, str.
+    """
+    if not isinstance(compiled, bool | np.bool_):
+        raise ValueError(f"compiled={compiled!r}; valid: True or False")
+    if not isinstance(sincos, str) or sincos not in SINCOS_MODES:
+        raise ValueError(f"sincos={sincos!r}; valid: {sorted(SINCOS_MODES)}")
+    if SINCOS_MODES[sincos] != SINCOS_MODES["libm"] and not compiled:
+        raise ValueError(f"sincos={sincos!r} with compiled=False; valid: 'libm' (SampledLoop)")
+    if SINCOS_MODES[sincos] != SINCOS_MODES["libm"] and n_links > MAX_LANE_LINKS:
+        raise ValueError(
+            f"sincos={sincos!r} with n_links={n_links}; valid: 'libm', or at most "
+            f"{MAX_LANE_LINKS} links (the vector lanes)"
+        )
+    return bool(compiled), sincos
 
 
 def physics_substeps(sample_time: float, substeps: int | None) -> int:

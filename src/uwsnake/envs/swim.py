@@ -29,6 +29,7 @@ from uwsnake.envs.spaces import (
     observation_bound,
     physics_substeps,
     plant_params,
+    step_options,
 )
 from uwsnake.models.full import FullModel
 from uwsnake.params import SnakeParams
@@ -213,6 +214,9 @@ class SwimEnv(gymnasium.Env):
         Step by the compiled kernel (:mod:`uwsnake.envs.kernel`, default) or by the
         pipeline's :class:`uwsnake.sim.SampledLoop` (False): the same loop, the same results
         to round-off (bit for bit in torque mode), the latter several times slower.
+    sincos : {"libm", "polynomial"}
+        The plant's sines and cosines: the C library's (default) or a polynomial (compiled
+        only): the plant in vector lanes, rounded differently (docs/interop.md, "Vector env").
 
     Attributes
     ----------
@@ -250,6 +254,7 @@ class SwimEnv(gymnasium.Env):
         width: int = 480,
         height: int = 480,
         compiled: bool = True,
+        sincos: str = "libm",
     ) -> None:
         params = plant_params(params, current)
         self.sample_time = check_real(
@@ -278,9 +283,7 @@ class SwimEnv(gymnasium.Env):
         self.width = check_integer("width", width, minimum=16)
         self.height = check_integer("height", height, minimum=16)
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.sample_time))}
-        if not isinstance(compiled, bool | np.bool_):
-            raise ValueError(f"compiled={compiled!r}; valid: True or False")
-        self.compiled = bool(compiled)
+        self.compiled, self.sincos = step_options(compiled, sincos, n_links=params.n_links)
         self.model = FullModel(params)
         self._h = self.sample_time / self.substeps
         self._layout = self.model.layout
@@ -424,12 +427,9 @@ class SwimEnv(gymnasium.Env):
         if self._renderer is None:
             from uwsnake.envs.render import SwimRenderer
 
-            self._renderer = SwimRenderer(
-                self.model,
-                width=self.width,
-                height=self.height,
-                path_heading=self.target_heading if self.reward_type == "path" else None,
-            )
+            path = self.target_heading if self.reward_type == "path" else None
+            size = {"width": self.width, "height": self.height}
+            self._renderer = SwimRenderer(self.model, **size, path_heading=path)
         return self._renderer.render(
             self._state, np.array(self._trail), time=self._steps * self.sample_time
         )
@@ -458,6 +458,7 @@ class SwimEnv(gymnasium.Env):
                 reward=self.reward,
                 include_position=self.include_position,
                 gait=self.action_type == "gait",
+                sincos=self.sincos,
             ),
             observation_size=self.observation_space.shape[0],
         )
