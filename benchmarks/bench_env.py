@@ -9,7 +9,10 @@ mode at least as fast as Swimmer-v5 (skipped, with the reason, when mujoco is no
 importable). The vector env (``gymnasium.make_vec(..., vectorization_mode=
 "vector_entry_point")``) is timed for N = 1, 4, 16, 64 in env-steps per second, and at
 N = 64 with ``num_threads`` = the machine's cores (numba's thread pool, at most
-:data:`MAX_THREADS`), every N taking turns in one process.
+:data:`MAX_THREADS`), every N taking turns in one process; and with ``sincos="polynomial"``
+(the lanes' vectorised sines and cosines) at N = 64, one thread and threaded, against N = 1
+with the same option (a single robot's plant in the lanes too, so that it is bit-identical
+to a row of the batch).
 """
 
 from __future__ import annotations
@@ -104,13 +107,23 @@ def vector_threads() -> int:
 
 
 def vector_rates() -> dict:
-    """Env-steps/s of ``make_vec`` for each N of BATCHES, and ``"threads"``: N = 64 threaded."""
+    """Env-steps/s of ``make_vec``: each N of BATCHES, ``"threads"`` (N = 64 threaded) and
+    ``"polynomial 1"``, ``"polynomial"``, ``"polynomial threads"`` (``sincos="polynomial"``
+    at N = 1, at N = 64 and at N = 64 threaded)."""
     import gymnasium
 
     import uwsnake.envs  # noqa: F401
 
     configurations = {n: {"num_envs": n} for n in BATCHES}
     configurations["threads"] = {"num_envs": BATCHES[-1], "num_threads": vector_threads()}
+    polynomial = {"sincos": "polynomial"}
+    configurations["polynomial 1"] = {"num_envs": 1, **polynomial}
+    configurations["polynomial"] = {"num_envs": BATCHES[-1], **polynomial}
+    configurations["polynomial threads"] = {
+        "num_envs": BATCHES[-1],
+        "num_threads": vector_threads(),
+        **polynomial,
+    }
     runners, counts = {}, {}
     for name, kwargs in configurations.items():
         envs = gymnasium.make_vec(ENV_ID, vectorization_mode="vector_entry_point", **kwargs)
@@ -174,6 +187,33 @@ def rows(single: dict, skipped: str | None, vector: dict, *, threads: int) -> li
                 else "bit-identical to `num_threads=1` (tests/envs/test_envs_vector.py)",
             )
         )
+    same_rows = (
+        "each row bit-identical to a single env with `sincos='polynomial'`, any N and "
+        "`num_threads` (tests/envs/test_envs_sincos.py); sines within 1 ulp of the C "
+        "library's, so a run departs from the default's in its last bits"
+    )
+    label = f"`make_vec` N = {largest}, torque mode, `sincos='polynomial'`"
+    same = "`make_vec` N = 1, `sincos='polynomial'`"
+    default = "`make_vec` N = 1, `sincos='libm'` (the default, faster at N = 1)"
+    polynomial_rows = (  # figure, peer, value's and peer's names in ``vector``, target
+        (label, f"{same} (the same option)", "polynomial", "polynomial 1", ">= 20x"),
+        (label, default, "polynomial", 1, ">= 20x"),
+        (f"{label}, `num_threads={threads}`", same, "polynomial threads", "polynomial 1", None),
+    )
+    for figure, peer, name, peer_name, target in polynomial_rows:
+        value, peer_value = vector[name], vector[peer_name]
+        out.append(
+            row(
+                figure,
+                value,
+                "env-steps/s",
+                peer=peer,
+                peer_value=peer_value,
+                target=target,
+                holds=None if target is None else value >= 20.0 * peer_value,
+                accuracy=same_rows,
+            )
+        )
     return out
 
 
@@ -188,9 +228,19 @@ def main() -> dict:
         print(f"  Swimmer-v5 skipped: {skipped}")
     threads = vector_threads()
     print("make_vec (vector_entry_point), torque mode:")
+    labels = {
+        "threads": f"N = {BATCHES[-1]}, {threads} threads",
+        "polynomial 1": "N =   1, sincos='polynomial'",
+        "polynomial": f"N = {BATCHES[-1]}, sincos='polynomial'",
+        "polynomial threads": f"N = {BATCHES[-1]}, sincos='polynomial', {threads} threads",
+    }
     for name, rate in vector.items():
-        label = f"N = {name:3d}" if name != "threads" else f"N = {BATCHES[-1]}, {threads} threads"
-        print(f"  {label} {rate:9.0f} env-steps/s  ({1e6 / rate:6.1f} us per env-step)")
+        label = labels.get(name, f"N = {name:3}")
+        print(f"  {label:38s} {rate:9.0f} env-steps/s  ({1e6 / rate:6.1f} us per env-step)")
+    print(
+        f"  N = {BATCHES[-1]} polynomial / N = 1 libm (the default): "
+        f"{vector['polynomial'] / vector[1]:.1f}x"
+    )
     return {
         "single_steps_per_s": single,
         "swimmer_skipped": skipped,
