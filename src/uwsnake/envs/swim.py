@@ -216,7 +216,7 @@ class SwimEnv(gymnasium.Env):
         to round-off (bit for bit in torque mode), the latter several times slower.
     sincos : {"libm", "polynomial"}
         The plant's sines and cosines: the C library's (default) or a polynomial (compiled
-        only): the plant in vector lanes, rounded differently (docs/interop.md, "Sines ...").
+        only): the plant in vector lanes, rounded differently: docs/interop.md.
 
     Attributes
     ----------

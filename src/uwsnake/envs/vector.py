@@ -68,7 +68,9 @@ class SwimVectorEnv(VectorEnv):
         that nothing else uses (docs/performance.md, "The vector env").
     **kwargs
         The arguments of :class:`~uwsnake.envs.swim.SwimEnv` (validated by it), except
-        ``render_mode`` (no rendering; render a single env) and ``compiled`` (always).
+        ``render_mode`` (no rendering; render a single env) and ``compiled`` (always);
+        ``sincos="polynomial"`` makes each row bit-identical to a single env with that option
+        (docs/interop.md, "Sines and cosines").
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
