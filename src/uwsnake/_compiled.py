@@ -8,6 +8,12 @@ sources: ``<base>/numba-<hash>``, where ``<base>`` is ``$NUMBA_CACHE_DIR/uwsnake
 else ``$XDG_CACHE_HOME/uwsnake`` or ``~/.cache/uwsnake``, and ``<hash>`` covers every module of
 the package that compiles with :func:`njit`. The same cache serves the CLI, ``make`` and
 ``python -c``; other numba users' caches are left where they were.
+
+A kernel found in the cache is loaded without numba's refresh of its typing and target
+contexts (:class:`_KernelCache`), which numba does before every cache lookup and which costs
+more than the load (0.15 s of CPU in a new process): a loaded kernel is machine code that
+needs only numba's runtime, and numba refreshes the contexts itself before it compiles or
+lowers anything.
 """
 
 from __future__ import annotations
@@ -21,6 +27,8 @@ from pathlib import Path
 from typing import Any, TypeVar, overload
 
 import numba
+from numba.core.caching import FunctionCache
+from numba.core.runtime import rtsys
 
 __all__ = ["cache_directory", "njit"]
 
@@ -52,6 +60,25 @@ def _cache_in(directory: Path) -> Iterator[None]:
         yield
     finally:
         numba.config.CACHE_DIR = previous
+
+
+class _KernelCache(FunctionCache):
+    """numba's cache of one function, its lookups without a refresh of numba's contexts.
+
+    ``FunctionCache.load_overload`` refreshes the target context first: it imports some 40
+    numba modules and installs their typing and lowering registries (about 4500
+    implementations), which a kernel rebuilt from its cached machine code does not use. Only
+    numba's runtime (NRT), which that code calls, is initialised here. A lookup that misses
+    compiles through numba's pipeline, which refreshes both contexts itself (``CompilerBase``),
+    as does a lowering that meets a function the context does not know yet
+    (``BaseContext.get_function``).
+    """
+
+    def load_overload(self, sig, target_context):
+        """The cached compilation of ``sig``, or None (as ``FunctionCache``'s)."""
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
 
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -92,6 +119,8 @@ def njit(*args: Any, slp: bool = False, **kwargs: Any) -> Any:
     def compile_cached(function: Any) -> Any:
         with _cache_in(cache_directory()):  # numba picks the cache location here
             dispatcher = decorator(function)
+        if type(dispatcher._cache) is FunctionCache:  # the same cache, lighter lookups
+            dispatcher._cache.__class__ = _KernelCache
         if slp:
             _compile_with_slp(dispatcher)
         return dispatcher

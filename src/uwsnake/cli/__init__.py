@@ -119,19 +119,46 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+#: Commands whose processes each use one BLAS thread (the worker processes are the
+#: parallelism: :mod:`uwsnake.experiments.parallel`); :func:`console` starts OpenBLAS so.
+_ONE_BLAS_THREAD_COMMANDS = frozenset({"sweep"})
+#: The variables that choose OpenBLAS's threads (pthreads build); one set is left alone.
+_BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+def _one_blas_thread_for(argv: list[str]) -> None:
+    """Start OpenBLAS with one thread in a command of ``_ONE_BLAS_THREAD_COMMANDS``.
+
+    OpenBLAS starts its threads when numpy (and scipy, with its own copy) loads it, and an
+    idle thread spins for a while before it sleeps, at its start and after each call (on 2
+    cores, 0.4 s of CPU of a 2-sample sweep's 1.3 s). A sweep's processes use one BLAS
+    thread each anyway (its workers, and the parent while it runs the tasks itself), so
+    here none is started: before numpy is imported, unless the environment chooses.
+    """
+    chosen = next((word for word in argv if not word.startswith("-")), None)
+    if chosen in _ONE_BLAS_THREAD_COMMANDS and not any(
+        name in os.environ for name in _BLAS_THREAD_VARIABLES
+    ):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+
 def console() -> int:
     """The ``uwsnake`` command: :func:`main`, its process then ending without a final sweep.
 
-    The interpreter's last garbage collection walks every object left (numba's compiler
-    objects: about 0.1 s); the process ends right after, so they go to the permanent
-    generation (:func:`gc.freeze`) and are released with it. Files are closed by then
-    (every writer closes and renames its file before the command returns).
+    A sweep's process starts OpenBLAS with one thread (``_ONE_BLAS_THREAD_COMMANDS``; not
+    when ``OPENBLAS_NUM_THREADS``, ``GOTO_NUM_THREADS`` or ``OMP_NUM_THREADS`` is set):
+    its processes use one each, and idle OpenBLAS threads spin. The interpreter's last
+    garbage collection walks every object left (numba's compiler objects: about 0.1 s); the
+    process ends right after, so they go to the permanent generation (:func:`gc.freeze`)
+    and are released with it. Files are closed by then (every writer closes and renames its
+    file before the command returns).
 
     Returns
     -------
     int
         The exit status of :func:`main`.
     """
+    _one_blas_thread_for(sys.argv[1:])
     status = main()
     gc.freeze()
     return status
