@@ -170,12 +170,18 @@ def _children_cpu() -> float:
 
 
 def imports_cpu(repeats: int = 3) -> float:
-    """CPU seconds of a new process that imports what a sweep must: numpy, numba, scipy.linalg."""
+    """CPU seconds of a new process that imports what a sweep must: numpy, numba, scipy.linalg.
+
+    With one OpenBLAS thread, as ``uwsnake sweep`` starts it (``uwsnake.cli.console``): the
+    sweep still needs scipy.linalg (the L1 design's ``expm`` and ``null_space``, in the
+    parent before the workers fork).
+    """
     costs = []
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
     for _ in range(repeats):
         before = _children_cpu()
         code = "import numpy, numba, scipy.linalg"
-        subprocess.run([sys.executable, "-c", code], check=True)
+        subprocess.run([sys.executable, "-c", code], check=True, env=env)
         costs.append(_children_cpu() - before)
     return min(costs)
 
@@ -242,10 +248,11 @@ def measure() -> dict:
     figures["command_line_2_workers_long"] = min(  # best of REPEATS: the machine drifts
         (command_line(samples=LONG_SAMPLES) for _ in range(REPEATS)), key=lambda r: r["wall_s"]
     )
-    figures["fixed_cost"] = {
-        "cpu_s": min(command_line(samples=2, duration=0.01)["cpu_s"] for _ in range(REPEATS)),
-        "imports_cpu_s": imports_cpu(),
-    }
+    fixed, imports = [], []
+    for _ in range(REPEATS):  # alternating with its peer, best of the rounds
+        fixed.append(command_line(samples=2, duration=0.01)["cpu_s"])
+        imports.append(imports_cpu(repeats=1))
+    figures["fixed_cost"] = {"cpu_s": min(fixed), "imports_cpu_s": min(imports)}
     figures["load_average_end"] = os.getloadavg()[0]
     return figures
 
@@ -325,7 +332,7 @@ def rows(figures: dict) -> list[dict]:
             f"(0.01 s each, 2 workers, no plots), best of {REPEATS}",
             figures["fixed_cost"]["cpu_s"],
             "CPU s",
-            peer="a new process importing numpy, numba and scipy.linalg",
+            peer="a new process importing numpy, numba and scipy.linalg (one OpenBLAS thread)",
             peer_value=figures["fixed_cost"]["imports_cpu_s"],
             target="<= 1 s",
             holds=figures["fixed_cost"]["cpu_s"] <= 1.0,
