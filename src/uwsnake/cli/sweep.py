@@ -19,6 +19,7 @@ from uwsnake.experiments.sweep import (
 )
 from uwsnake.experiments.sweep.run import DEFAULT_BATCH_SIZE
 from uwsnake.experiments.sweep.writers import format_number
+from uwsnake.progress import progress_bar, wants_progress
 
 __all__ = ["add_parser", "command"]
 
@@ -64,14 +65,13 @@ def command(args: argparse.Namespace) -> int:
             added_mass_sigma=args.added_mass_sigma,
             current_speed=args.current_speed,
         )
-    from tqdm import tqdm
-
-    # made at the first sample: its monitor thread would keep workers from forking
-    bars: list[tqdm] = []
+    # a bar on a terminal only (tqdm not even imported otherwise), made at the first sample:
+    # its monitor thread would keep workers from forking
+    bars: list = []
 
     def progress(row: dict, done: int, total: int) -> None:
         if not bars:
-            bars.append(tqdm(total=total, unit="sample", disable=None, leave=False))
+            bars.append(progress_bar(total, unit="sample", show=True))
         bars[0].n = done
         bars[0].refresh()
 
@@ -89,7 +89,7 @@ def command(args: argparse.Namespace) -> int:
                 resume=True if args.resume else None,
                 fresh=args.fresh,
                 plots=not args.no_plots,
-                on_sample=progress,
+                on_sample=progress if wants_progress(None, args.samples, threshold=1) else None,
                 connect_timeout=args.connect_timeout,
                 batch_size=batch,
             )

@@ -361,11 +361,13 @@ def run_chunks(
             np.ascontiguousarray(np.asarray(coefficients, dtype=float).T),
         )
     chunk = chunk_rows(n, n_batch, substeps=substeps)
-    bar = progress_bar(rows - 1, unit="T", show=progress)  # sample periods, as the Python loop
+    # sample periods, as the Python loop; none without progress (no tqdm import, no thread)
+    bar = progress_bar(rows - 1, unit="T", show=True) if progress else None
     start = 0
     try:
         for start, stop in spans(rows, chunk):  # Python sees Ctrl-C (and shows progress) between
-            bar.update(max(0, min(stop, rows - 1) - start))
+            if bar is not None:
+                bar.update(max(0, min(stop, rows - 1) - start))
             w, torque_d, rate_d = inputs(start, stop)
             # every row is written by the loop (NaN for the runs that diverged), so no fill
             states = np.empty((n_batch, stop - start, model.state_size))
@@ -402,5 +404,6 @@ def run_chunks(
         vars(interrupt)["time"] = t0 + start * sample_time  # where the runs stopped
         raise
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
     return diverged, stiff
