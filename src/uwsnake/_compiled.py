@@ -119,7 +119,7 @@ def njit(*args: Any, slp: bool = False, **kwargs: Any) -> Any:
     def compile_cached(function: Any) -> Any:
         with _cache_in(cache_directory()):  # numba picks the cache location here
             dispatcher = decorator(function)
-        if type(dispatcher._cache) is FunctionCache:  # the same cache, lighter lookups
+        if type(getattr(dispatcher, "_cache", None)) is FunctionCache:  # lighter lookups
             dispatcher._cache.__class__ = _KernelCache
         if slp:
             _compile_with_slp(dispatcher)

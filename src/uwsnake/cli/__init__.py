@@ -134,6 +134,11 @@ def _one_blas_thread_for(argv: list[str]) -> None:
     cores, 0.4 s of CPU of a 2-sample sweep's 1.3 s). A sweep's processes use one BLAS
     thread each anyway (its workers, and the parent while it runs the tasks itself), so
     here none is started: before numpy is imported, unless the environment chooses.
+
+    Parameters
+    ----------
+    argv : list of str
+        The arguments after ``uwsnake`` (the command is the first that is not an option).
     """
     chosen = next((word for word in argv if not word.startswith("-")), None)
     if chosen in _ONE_BLAS_THREAD_COMMANDS and not any(
