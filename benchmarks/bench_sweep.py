@@ -11,7 +11,9 @@ best - 1), since the 2 cores are shared. CPU time counts the workers
 (:attr:`SweepResult.cpu_s`). One worker's time per sample is split into its stages. The
 command itself is timed end to end (process start, imports, the workers' first load of the
 compiled kernels, journal and files), in the same rounds, best of :data:`REPEATS`; its
-target is the engine's.
+target is the engine's. Its fixed cost is the CPU time of every process of a 2-sample command,
+alternating with its peer, a new process importing what the command must (numpy, numba and
+scipy.linalg, with one OpenBLAS thread as the command starts them).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ from uwsnake.sim._controller_maps import BLOCK_ROWS, affine_into, block_rows
 SCENARIO = "paper-case1"
 DURATION = 10.0
 SAMPLES = 200
-#: The command line is also timed on a longer sweep, where its ~1 s of start-up matters less.
+#: The command line is also timed on a longer sweep, where its start-up matters less.
 LONG_SAMPLES = 1000
 WORKERS = (1, 2)
 REPEATS = 3
