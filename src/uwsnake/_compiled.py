@@ -81,6 +81,12 @@ class _KernelCache(FunctionCache):
             return self._load_overload(sig, target_context)
 
 
+#: The lighter lookups use two private methods of numba's FunctionCache (numba 0.68 has
+#: them); a numba without them keeps its own cache class (slower lookups, same kernels).
+_LIGHT_LOOKUPS = all(
+    hasattr(FunctionCache, name) for name in ("_load_overload", "_guard_against_spurious_io_errors")
+)
+
 _F = TypeVar("_F", bound=Callable[..., Any])
 
 
@@ -119,7 +125,7 @@ def njit(*args: Any, slp: bool = False, **kwargs: Any) -> Any:
     def compile_cached(function: Any) -> Any:
         with _cache_in(cache_directory()):  # numba picks the cache location here
             dispatcher = decorator(function)
-        if type(getattr(dispatcher, "_cache", None)) is FunctionCache:  # lighter lookups
+        if type(getattr(dispatcher, "_cache", None)) is FunctionCache and _LIGHT_LOOKUPS:
             dispatcher._cache.__class__ = _KernelCache
         if slp:
             _compile_with_slp(dispatcher)
