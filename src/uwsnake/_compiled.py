@@ -84,7 +84,8 @@ class _KernelCache(FunctionCache):
 #: The lighter lookups use two private methods of numba's FunctionCache (numba 0.68 has
 #: them); a numba without them keeps its own cache class (slower lookups, same kernels).
 _LIGHT_LOOKUPS = all(
-    hasattr(FunctionCache, name) for name in ("_load_overload", "_guard_against_spurious_io_errors")
+    hasattr(FunctionCache, name)
+    for name in ("_load_overload", "_guard_against_spurious_io_errors")
 )
 
 _F = TypeVar("_F", bound=Callable[..., Any])
