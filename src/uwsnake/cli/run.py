@@ -40,14 +40,20 @@ def command(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     known: dict[str, float] = {}
     try:
-        return _run(args, known)
+        with contextlib.ExitStack() as stack:
+            renderer = None
+            if not args.no_plots:  # forked first: matplotlib loads while the run's modules do
+                from uwsnake.plots.render import FigureRenderer  # matplotlib in its processes
+
+                renderer = stack.enter_context(FigureRenderer(processes=2))
+            return _run(args, known, renderer)
     except KeyboardInterrupt as error:
         wall = time.perf_counter() - start
         print(_interrupted(error, known.get("duration"), wall), file=sys.stderr)
         return 130
 
 
-def _run(args: argparse.Namespace, known: dict) -> int:
+def _run(args: argparse.Namespace, known: dict, renderer) -> int:
     from uwsnake.experiments import ScenarioError, setup_run
     from uwsnake.experiments.budget import check_budget
     from uwsnake.io.lock import writer_lock
@@ -70,44 +76,44 @@ def _run(args: argparse.Namespace, known: dict) -> int:
         )
     target = check_run_target(out, force=args.force)  # fail before a long run, not after
     setup = setup_run(scenario)
+    if renderer is not None:  # its figures' empty axes are made while the run runs
+        renderer.prepare(joints=setup.nominal.n_links - 1, extra=setup.figures)
     # a second writer of --out is refused, naming this process
     with writer_lock(target, make_parents=True):
         if not estimate.streamed:
-            return _simulate_and_write(args, setup, out, None)
+            return _simulate_and_write(args, setup, out, None, renderer)
         with open_run_directory(out, force=args.force) as partial:
-            return _simulate_and_write(args, setup, out, partial)
+            return _simulate_and_write(args, setup, out, partial, renderer)
 
 
-def _simulate_and_write(args, setup, out: Path, partial: Path | None) -> int:
-    """Run ``setup`` (recorded on disk into ``partial`` if given) and write ``out``."""
+def _simulate_and_write(args, setup, out: Path, partial: Path | None, renderer) -> int:
+    """Run ``setup`` (recorded on disk into ``partial`` if given) and write ``out``.
+
+    ``renderer`` (a :class:`~uwsnake.plots.render.FigureRenderer`, or None for no figures)
+    draws the figures.
+    """
     from uwsnake.experiments import simulate_setup
     from uwsnake.io.rundir import write_run
-    from uwsnake.plots.render import FigureRenderer  # matplotlib only in its processes
     from uwsnake.sim import SimulationDiverged
     from uwsnake.sim.recorder import DiskStore
 
     scenario = setup.scenario
     store = None if partial is None else DiskStore(partial, setup.simulation.n_samples + 1)
-    with contextlib.ExitStack() as stack:
-        # the figure processes import matplotlib while the run runs (plots/render.py)
-        renderer = None
-        if not args.no_plots:
-            renderer = stack.enter_context(FigureRenderer(extra=setup.figures, processes=2))
-        start = time.perf_counter()
-        try:
-            result = simulate_setup(setup, store=store)
-            diverged = None
-        except SimulationDiverged as error:
-            result, diverged = error.result, error
-        finally:
-            if store is not None:
-                store.close()
-        wall = time.perf_counter() - start
-        result.metadata["diverged"] = diverged is not None
-        extra_metrics = {}
-        for metric in setup.metrics:
-            extra_metrics.update(metric(result))
-        figures = {} if renderer is None else renderer.render(result)
+    start = time.perf_counter()
+    try:
+        result = simulate_setup(setup, store=store)
+        diverged = None
+    except SimulationDiverged as error:
+        result, diverged = error.result, error
+    finally:
+        if store is not None:
+            store.close()
+    wall = time.perf_counter() - start
+    result.metadata["diverged"] = diverged is not None
+    extra_metrics = {}
+    for metric in setup.metrics:
+        extra_metrics.update(metric(result))
+    figures = {} if renderer is None else renderer.render(result)
     summary = write_run(
         result,
         out,

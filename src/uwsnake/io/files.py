@@ -16,7 +16,6 @@ from typing import IO, Any, BinaryIO, Literal, TextIO, overload
 
 import numpy as np
 
-from uwsnake.io.csv_text import csv_rows
 from uwsnake.io.leftovers import TAG_PATTERN, is_stale, log_leftover, writer_tag
 from uwsnake.progress import progress_bar, wants_progress
 from uwsnake.sim.result import Result
@@ -337,6 +336,8 @@ def write_timeseries(path: str | os.PathLike, result: Result) -> None:
         The run; the columns are those of :func:`timeseries_columns`.
     """
     rows = len(result.time)
+    from uwsnake.io.csv_text import csv_rows  # numba: not for a process that only draws
+
     show = wants_progress(None, rows, threshold=CSV_PROGRESS_ROWS)
     with atomic_write(path, "wb") as handle, progress_bar(rows, unit="row", show=show) as bar:
         for start, part in result.windows():

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
+from functools import partial
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from uwsnake.plots import templates
 from uwsnake.plots.scale import mark_clipped, robust_limits
 from uwsnake.plots.style import (
     MEASURED,
@@ -30,7 +32,14 @@ from uwsnake.plots.style import (
 )
 from uwsnake.sim.result import Result
 
-__all__ = ["check_overlays", "grid", "joint_panels", "select_joints"]
+__all__ = [
+    "check_overlays",
+    "grid",
+    "joint_panels",
+    "prepare_grid",
+    "select_joints",
+    "take_grid",
+]
 
 
 def select_joints(result: Result, joints: int | Iterable[int] | None) -> list[int]:
@@ -148,6 +157,68 @@ def grid(fig: Figure, count: int) -> list[Axes]:
     return panels
 
 
+#: The gids of the figure texts :func:`joint_panels` sets on every figure it makes.
+_FIGURE_TITLES = ("supylabel", "suptitle")
+
+
+def _empty_grid(count: int) -> tuple[Figure, list[Axes]]:
+    """A figure of ``count`` styled empty panels (:func:`grid`, :func:`style_axes`)."""
+    fig = fixed_figure(4.0)
+    panels = grid(fig, count)
+    for ax in panels:
+        style_axes(ax)
+    return fig, panels
+
+
+def _reset_grid(fig: Figure, panels: list[Axes]) -> None:
+    """Empty a figure of :func:`joint_panels` again: as :func:`_empty_grid` made it."""
+    for ax in panels:
+        for artist in [*ax.lines, *ax.texts, *ax.patches, *ax.collections]:
+            artist.remove()
+        ax.relim()  # no data: the limits follow the next figure's lines
+        ax.set_autoscaley_on(True)
+    for legend in list(fig.legends):
+        legend.remove()
+    for text in [text for text in fig.texts if text.get_gid() not in _FIGURE_TITLES]:
+        text.remove()  # e.g. the note of a decimated run; the titles are set each time
+
+
+def take_grid(count: int) -> tuple[Figure, list[Axes]]:
+    """An empty figure of ``count`` panels (:func:`grid`), from the figure stock or new.
+
+    In a figure process of :mod:`uwsnake.plots.render` the figure is prepared ahead
+    (:func:`prepare_grid`) or is the emptied figure of an earlier one
+    (:func:`uwsnake.plots.templates.recycle`); elsewhere it is new.
+
+    Parameters
+    ----------
+    count : int
+        Number of panels.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        The figure, sized to its grid.
+    panels : list of matplotlib.axes.Axes
+        Its panels (:func:`grid`), styled (:func:`~uwsnake.plots.style.style_axes`).
+    """
+    fig, panels = templates.take(
+        ("joint grid", count), partial(_empty_grid, count), reset=_reset_grid
+    )
+    return fig, panels
+
+
+def prepare_grid(count: int) -> None:
+    """Make one empty figure of ``count`` panels ahead of its data, for :func:`take_grid`.
+
+    Parameters
+    ----------
+    count : int
+        Number of panels (the robot's joints, for the standard figures).
+    """
+    templates.prepare(("joint grid", count), partial(_empty_grid, count))
+
+
 def joint_panels(
     result: Result,
     values: np.ndarray,
@@ -195,8 +266,7 @@ def joint_panels(
     matplotlib.figure.Figure
         The figure: one panel per joint, a shared legend below.
     """
-    fig = fixed_figure(4.0)
-    panels = grid(fig, len(joints))
+    fig, panels = take_grid(len(joints))
     t = result.time
     style = REFERENCE if reference_style is None else reference_style
     for ax, j in zip(panels, joints, strict=True):
@@ -207,7 +277,6 @@ def joint_panels(
             ax.plot(t, overlay[:, j - 1], label=label, gid=f"overlay:{label}", **line_style)
         # a fixed title height (y=1) spares matplotlib placing it above the tick labels
         ax.set_title(panel_title.format(j=j), fontsize=9, pad=3, y=1.0)
-        style_axes(ax)
     if robust:
         columns = [j - 1 for j in joints]
         drawn = [values[:, columns], *(o[:, columns] for o in overlays.values())]
@@ -218,8 +287,8 @@ def joint_panels(
         if clipped:
             for ax, j in zip(panels, joints, strict=True):
                 mark_clipped(ax, t, values=values[:, j - 1], limits=(low, high), unit=unit)
-    fig.supylabel(f"{symbol} [{unit}]", fontsize=10)
-    fig.suptitle(title, fontsize=11)
+    fig.supylabel(f"{symbol} [{unit}]", fontsize=10, gid="supylabel")
+    fig.suptitle(title, fontsize=11, gid="suptitle")
     legend = figure_legend(fig, panels[0])
     nrows, ncols = _grid_shape(len(panels))
     # the title's lines and the panel titles above, the time labels and the legend below

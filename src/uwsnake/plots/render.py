@@ -19,6 +19,7 @@ from __future__ import annotations
 import io
 import os
 import pickle
+import select
 import signal
 import traceback
 from collections.abc import Callable, Sequence
@@ -69,15 +70,20 @@ def _draw_share(
     extra: Sequence[FigureMaker],
 ) -> list[dict[str, bytes]]:
     """Jobs ``k, k + count, ...`` of ``figure_jobs`` (``share = (k, count)``) as PNG bytes."""
+    from uwsnake.plots import templates
     from uwsnake.plots.figures import figure_jobs, note_decimation
 
     k, count = share
+    jobs = figure_jobs(result, running_mean_period, extra=extra)
+    standard = len(jobs) - len(extra)  # a scenario's own figures are never reused
     drawn = []
-    for job in figure_jobs(result, running_mean_period, extra=extra)[k::count]:
+    for j in range(k, len(jobs), count):
         pngs = {}
-        for name, figure in job(result).items():
+        for name, figure in jobs[j](result).items():
             note_decimation(figure, step, points=len(result.time))
             pngs[name] = png_bytes(figure)
+            if j < standard:
+                templates.recycle(figure)  # its axes serve the next figure of its layout
         drawn.append(pngs)
     return drawn
 
@@ -141,30 +147,52 @@ def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -
     return shares + [_receive(pid, fd) for pid, fd in forked]
 
 
+def _prepare(joints: int, requests: int) -> None:
+    """Make the standard figures' empty grids ahead (plots/templates.py) until a request."""
+    from uwsnake.plots.panels import prepare_grid
+
+    for prepare in (partial(prepare_grid, joints),):
+        if select.select([requests], [], [], 0)[0]:  # the run is done (or the renderer closed)
+            return
+        prepare()
+
+
 def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) -> None:
-    """The renderer's process: warm up, read ``(result, step)``, draw it, answer, exit."""
+    """The renderer's process: warm up, prepare, read ``(result, step)``, draw, answer, exit."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once
 
     def work() -> list[Any]:
+        from uwsnake.plots import templates
+
+        templates.enable()  # figures are reused in this process and the ones it forks
         _warm_up()
-        with os.fdopen(requests, "rb") as pipe:
-            request = pipe.read()
-        if not request:  # the renderer was closed without a result
-            os._exit(0)
-        result, step = pickle.loads(request)
-        return _draw_all(result, step, processes, draw)
+        while (message := _read_message(requests)) is not None:
+            kind, payload = message
+            if kind == "prepare":
+                joints, extra = payload
+                if extra is not None:
+                    draw["extra"] = extra
+                _prepare(joints, requests)
+            else:  # the result: draw it
+                result, step = payload
+                return _draw_all(result, step, processes, draw)
+        os._exit(0)  # the renderer was closed without a result
 
     _answer(answers, work)
 
 
 class FigureRenderer:
-    """Processes that draw a run's standard figures, started before the run ends.
+    """Processes that draw a run's standard figures, started before the run.
 
-    Use it as a context manager around the simulation: one process is forked when it is
-    made, imports matplotlib and warms up while the run runs; :meth:`render` hands it the
-    result, and it forks ``processes - 1`` more (warm already) to draw the figures in
-    ``processes`` shares. Leaving the block ends it if it has not answered. Without
-    ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this process.
+    Use it as a context manager around the work that makes the run (as early as can be:
+    ``uwsnake run`` makes it before loading the scenario): one process is forked when it is
+    made, imports matplotlib and warms up meanwhile; :meth:`prepare` tells it the robot, and
+    it builds the figures' empty axes ahead (:mod:`uwsnake.plots.templates`); :meth:`render`
+    hands it the result, and it forks ``processes - 1`` more (warm already) to draw the
+    figures in ``processes`` shares, each process reusing the axes of a figure it has
+    written for the next of the same layout. Leaving the block ends it if it has not
+    answered. Without ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this
+    process.
 
     Parameters
     ----------
@@ -172,7 +200,7 @@ class FigureRenderer:
         Passed to :func:`~uwsnake.plots.figures.plot_heading` [s].
     extra : sequence of callables, optional
         A scenario's own figure makers (``result -> {name: Figure}``), as in
-        :func:`~uwsnake.plots.figures.standard_figures`.
+        :func:`~uwsnake.plots.figures.standard_figures`; :meth:`prepare` may give them later.
     processes : int
         Processes drawing the figures (>= 0); 2 for a machine's two cores.
 
@@ -189,10 +217,14 @@ class FigureRenderer:
         extra: Sequence[FigureMaker] = (),
         processes: int = 2,
     ) -> None:
-        processes = check_integer("processes", processes, minimum=0)
+        self._processes = check_integer("processes", processes, minimum=0)
         self._draw: dict[str, Any] = {"running_mean_period": running_mean_period, "extra": extra}
         self._child: tuple[int, int, int] | None = None  # pid, request fd, answer fd
-        if processes == 0 or not hasattr(os, "fork"):
+        self._start()
+
+    def _start(self) -> None:
+        """Fork the renderer's process (unless ``processes`` is 0 or there is no fork)."""
+        if self._processes == 0 or not hasattr(os, "fork"):
             return
         request_read, request_write = os.pipe()
         answer_read, answer_write = os.pipe()
@@ -200,7 +232,7 @@ class FigureRenderer:
         if pid == 0:  # pragma: no cover - the renderer's process
             os.close(request_write)
             os.close(answer_read)
-            _serve(request_read, answer_write, processes, self._draw)
+            _serve(request_read, answer_write, self._processes, self._draw)
         os.close(request_read)
         os.close(answer_write)
         self._child = (pid, request_write, answer_read)
@@ -222,6 +254,35 @@ class FigureRenderer:
             os.close(answer)
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
+
+    def prepare(self, *, joints: int, extra: Sequence[FigureMaker] | None = None) -> None:
+        """Say what the run will be, so that its figures' empty axes are made ahead.
+
+        Parameters
+        ----------
+        joints : int
+            The robot's joints (n - 1): the panels of the per-joint figures (>= 1).
+        extra : sequence of callables, optional
+            A scenario's own figure makers, replacing the ones given when the renderer was
+            made. Makers that cannot be pickled are taken by forking the renderer anew.
+
+        Raises
+        ------
+        ValueError
+            For ``joints < 1``.
+        """
+        joints = check_integer("joints", joints, minimum=1)
+        if extra is not None:
+            self._draw["extra"] = extra
+        if self._child is None:
+            return
+        try:
+            message = _message(("prepare", (joints, extra)))
+        except (pickle.PicklingError, AttributeError, TypeError):  # e.g. a lambda
+            self.close()  # a new renderer inherits them instead
+            self._start()
+            message = _message(("prepare", (joints, None)))
+        _write_all(self._child[1], message)
 
     def render(self, result: Result) -> dict[str, bytes]:
         """The figures of ``result`` as PNG bytes, by name (once per renderer).
@@ -246,20 +307,52 @@ class FigureRenderer:
             return _merge([_draw_share(*figure_result(result), share=(0, 1), **self._draw)])
         pid, request, answer = self._child
         self._child = None
-        _send(request, pickle.dumps(figure_result(result), protocol=pickle.HIGHEST_PROTOCOL))
+        try:
+            _write_all(request, _message(("render", figure_result(result))))
+        finally:
+            os.close(request)  # a process that failed reads nothing: its answer says why
         return _merge(_receive(pid, answer))  # the shares of its processes
 
 
-def _send(fd: int, data: bytes) -> None:
-    """Write ``data`` to the pipe ``fd`` and close it (a process that failed reads nothing)."""
+#: Bytes of the length that precedes each message to the renderer's process.
+_HEADER = 8
+
+
+def _message(message: object) -> bytes:
+    """``message`` pickled, after its length (what :func:`_read_message` reads)."""
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    return len(data).to_bytes(_HEADER, "little") + data
+
+
+def _read_exactly(fd: int, size: int) -> bytes:
+    """``size`` bytes from the pipe ``fd``, or fewer if it is closed first."""
+    chunks, left = [], size
+    while left:
+        chunk = os.read(fd, min(left, 1 << 20))
+        if not chunk:
+            break
+        chunks.append(chunk)
+        left -= len(chunk)
+    return b"".join(chunks)
+
+
+def _read_message(fd: int) -> Any:
+    """The next message on ``fd`` (:func:`_message`), or None once the pipe is closed."""
+    header = _read_exactly(fd, _HEADER)
+    if len(header) < _HEADER:
+        return None
+    data = _read_exactly(fd, int.from_bytes(header, "little"))
+    return pickle.loads(data)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    """Write ``data`` to the pipe ``fd`` (a process that failed reads nothing: no error)."""
     view = memoryview(data)
     try:
         while view:
             view = view[os.write(fd, view) :]
     except BrokenPipeError:  # it failed before reading: its answer says why
         pass
-    finally:
-        os.close(fd)
 
 
 def _merge(shares: list[list[dict[str, bytes]]]) -> dict[str, bytes]:
