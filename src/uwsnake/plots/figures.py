@@ -41,8 +41,7 @@ from uwsnake.plots.style import (
     Margins,
     axes_legend,
     check_result,
-    fixed_figure,
-    style_axes,
+    take_rows,
 )
 from uwsnake.plots.trajectory import plot_trajectory
 from uwsnake.sim.result import Result
@@ -215,9 +214,8 @@ def plot_joint_detail(
     (j,) = select_joints(result, int(joint))
     angle_overlays = check_overlays(result, overlays, defaults=_DEFAULT_ANGLE_OVERLAYS)
     u_overlays = check_overlays(result, torque_overlays, defaults=_DEFAULT_TORQUE_OVERLAYS)
-    fig = fixed_figure(4.6)
+    fig, (top, bottom) = take_rows(4.6, 2)
     Margins(hspace=0.42).apply(fig, nrows=2)
-    top, bottom = fig.subplots(2, 1, sharex=True)
     t = result.time
     top.plot(t, result.joint_angles[:, j - 1], label="measured", gid="measured", **MEASURED)
     if result.joint_references is not None:
@@ -241,7 +239,6 @@ def plot_joint_detail(
     if clipped:
         mark_clipped(bottom, t, values=result.torques[:, j - 1], limits=(low, high), unit="N m")
     for ax in (top, bottom):
-        style_axes(ax)
         axes_legend(ax)
     return fig
 
@@ -262,9 +259,8 @@ def plot_cm_velocity(result: Result) -> Figure:
         legend.
     """
     result = check_result(result)
-    fig = fixed_figure(4.2)
+    fig, axes = take_rows(4.2, 2)
     Margins(hspace=0.42).apply(fig, nrows=2)
-    axes = fig.subplots(2, 1, sharex=True)
     t = result.time
     half = result.after(t[0] + 0.5 * (t[-1] - t[0]))
     t_half = t[half]
@@ -280,7 +276,6 @@ def plot_cm_velocity(result: Result) -> Figure:
             **MEAN,
         )
         ax.set_ylabel(rf"$\dot p_{name}$ [m/s]")
-        style_axes(ax)
         axes_legend(ax)
     axes[0].set_title("CM velocity", fontsize=11, loc="left", y=1.0)  # fixed: cheaper draw
     axes[1].set_xlabel("time $t$ [s]")

@@ -17,8 +17,7 @@ from uwsnake.plots.style import (
     Margins,
     axes_legend,
     check_result,
-    fixed_figure,
-    style_axes,
+    take_rows,
 )
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_real
@@ -111,9 +110,8 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
         For a non-positive period or one longer than the run.
     """
     result = check_result(result)
-    fig = fixed_figure(3.0)
+    fig, (ax,) = take_rows(3.0)
     Margins().apply(fig)
-    ax = fig.subplots()
     t = result.time
     heading = result.heading
     ax.plot(t, heading, label=r"heading $\varphi$", gid="measured", **MEASURED)
@@ -132,6 +130,5 @@ def plot_heading(result: Result, running_mean_period: float | None = None) -> Fi
     ax.set_xlabel("time $t$ [s]")
     ax.set_ylabel(r"$\varphi$ [rad]")
     ax.set_title("Heading", fontsize=11, loc="left", y=1.0)  # a fixed height: cheaper draw
-    style_axes(ax)
     axes_legend(ax)
     return fig

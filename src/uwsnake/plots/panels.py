@@ -10,7 +10,7 @@ the steady band with the peaks beyond it marked (:mod:`uwsnake.plots.scale`).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from functools import partial
 
 import numpy as np
@@ -36,7 +36,7 @@ __all__ = [
     "check_overlays",
     "grid",
     "joint_panels",
-    "prepare_grid",
+    "preparing_grid",
     "select_joints",
     "take_grid",
 ]
@@ -208,15 +208,20 @@ def take_grid(count: int) -> tuple[Figure, list[Axes]]:
     return fig, panels
 
 
-def prepare_grid(count: int) -> None:
+def preparing_grid(count: int) -> Iterator[None]:
     """Make one empty figure of ``count`` panels ahead of its data, for :func:`take_grid`.
 
     Parameters
     ----------
     count : int
         Number of panels (the robot's joints, for the standard figures).
+
+    Yields
+    ------
+    None
+        After each step (:func:`uwsnake.plots.templates.preparing`).
     """
-    templates.prepare(("joint grid", count), partial(_empty_grid, count))
+    return templates.preparing(("joint grid", count), partial(_empty_grid, count))
 
 
 def joint_panels(

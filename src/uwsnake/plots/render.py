@@ -17,6 +17,7 @@ imports matplotlib only in the processes that draw.
 from __future__ import annotations
 
 import io
+import itertools
 import os
 import pickle
 import select
@@ -26,7 +27,9 @@ from collections.abc import Callable, Sequence
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
-from uwsnake.io.png import DPI
+import numpy as np
+
+from uwsnake.io.png import DPI, encode_png
 from uwsnake.plots.sampling import figure_result  # a run on disk: read in windows
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer
@@ -46,10 +49,13 @@ FigureMaker = Callable[[Result], "dict[str, Figure]"]
 def png_bytes(figure: Figure) -> bytes:
     """``figure`` as PNG bytes at :data:`uwsnake.io.png.DPI`, zlib level :data:`PNG_COMPRESSION`.
 
+    Drawn by Agg (``savefig`` to raw RGBA) and encoded by :func:`uwsnake.io.png.encode_png`
+    (RGB for an opaque figure).
+
     Parameters
     ----------
     figure : matplotlib.figure.Figure
-        The figure (drawn on an Agg canvas).
+        The figure.
 
     Returns
     -------
@@ -57,8 +63,11 @@ def png_bytes(figure: Figure) -> bytes:
         The PNG file.
     """
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
-    return buffer.getvalue()
+    figure.savefig(buffer, format="rgba", dpi=DPI)
+    width = int(figure.get_figwidth() * DPI)  # Agg's canvas: int(size * dpi) pixels
+    height = int(figure.get_figheight() * DPI)
+    pixels = np.frombuffer(buffer.getbuffer(), dtype=np.uint8).reshape(height, width, 4)
+    return encode_png(pixels, dpi=DPI, level=PNG_COMPRESSION)
 
 
 def _draw_share(
@@ -148,13 +157,23 @@ def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -
 
 
 def _prepare(joints: int, requests: int) -> None:
-    """Make the standard figures' empty grids ahead (plots/templates.py) until a request."""
-    from uwsnake.plots.panels import prepare_grid
+    """Make the standard figures' empty axes ahead (plots/templates.py) until a request.
 
-    for prepare in (partial(prepare_grid, joints),):
+    The per-joint grid first (five of the standard figures), then the one- and two-row
+    figures; between steps of a few milliseconds it looks whether the result has come.
+    """
+    from uwsnake.plots.panels import preparing_grid
+    from uwsnake.plots.style import preparing_rows
+
+    steps = itertools.chain(
+        preparing_grid(joints),
+        preparing_rows(1),  # heading
+        preparing_rows(1, tight_x=False),  # trajectory
+        preparing_rows(2),  # CM velocity, joint detail
+    )
+    for _ in steps:
         if select.select([requests], [], [], 0)[0]:  # the run is done (or the renderer closed)
             return
-        prepare()
 
 
 def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) -> None:

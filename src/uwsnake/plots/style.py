@@ -7,12 +7,16 @@ in ``C1`` dotted, further overlays in ``C2``, ``C3``, ... with other dash patter
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import partial
 from typing import TypedDict
 
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from uwsnake.plots import templates
 from uwsnake.plots.sampling import check_result
 
 __all__ = [
@@ -29,7 +33,9 @@ __all__ = [
     "figure_legend",
     "fixed_figure",
     "new_figure",
+    "preparing_rows",
     "style_axes",
+    "take_rows",
 ]
 
 
@@ -138,7 +144,9 @@ class Margins:
 def fixed_figure(height: float, width: float = WIDTH) -> Figure:
     """A new figure of ``width`` x ``height`` [in] without a layout engine (no pyplot).
 
-    Its axes are placed by :meth:`Margins.apply`.
+    Its axes are placed by :meth:`Margins.apply`. It is drawn on its own Agg canvas, whose
+    renderer (and with it the renderer's caches of text sizes and parsed mathtext) serves
+    every PNG drawn from the figure at one size.
 
     Parameters
     ----------
@@ -152,7 +160,63 @@ def fixed_figure(height: float, width: float = WIDTH) -> Figure:
     matplotlib.figure.Figure
         The figure (not registered with pyplot).
     """
-    return Figure(figsize=(width, height))
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)  # becomes fig.canvas
+    return fig
+
+
+def _empty_rows(nrows: int, tight_x: bool) -> tuple[Figure, list[Axes]]:
+    """A figure of ``nrows`` styled empty axes sharing x, one above the other."""
+    fig = fixed_figure(1.0 + 1.6 * nrows)  # resized by take_rows
+    axes = list(fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0])
+    for ax in axes:
+        style_axes(ax, tight_x=tight_x)
+    return fig, axes
+
+
+def take_rows(height: float, nrows: int = 1, *, tight_x: bool = True) -> tuple[Figure, list[Axes]]:
+    """A figure ``height`` [in] high of ``nrows`` empty axes sharing x, one above the other.
+
+    In a figure process of :mod:`uwsnake.plots.render` it is made ahead
+    (:func:`preparing_rows`); elsewhere it is new. Lay it out with :meth:`Margins.apply`.
+
+    Parameters
+    ----------
+    height : float
+        Figure height [in]; the width is :data:`WIDTH`.
+    nrows : int
+        Axes, top to bottom.
+    tight_x : bool
+        Passed to :func:`style_axes`, which every axes gets.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        The figure.
+    axes : list of matplotlib.axes.Axes
+        Its axes, top first.
+    """
+    fig, axes = templates.take(("rows", nrows, tight_x), partial(_empty_rows, nrows, tight_x))
+    fig.set_size_inches(WIDTH, height)
+    return fig, axes
+
+
+def preparing_rows(nrows: int = 1, *, tight_x: bool = True) -> Iterator[None]:
+    """Make one empty figure for :func:`take_rows` ahead of its data, step by step.
+
+    Parameters
+    ----------
+    nrows : int
+        Axes, top to bottom.
+    tight_x : bool
+        Passed to :func:`style_axes`.
+
+    Yields
+    ------
+    None
+        After each step (:func:`uwsnake.plots.templates.preparing`).
+    """
+    return templates.preparing(("rows", nrows, tight_x), partial(_empty_rows, nrows, tight_x))
 
 
 def style_axes(ax: Axes, *, tight_x: bool = True) -> None:

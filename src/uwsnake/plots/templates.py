@@ -2,25 +2,32 @@
 
 Most of the time of a run figure goes to what does not depend on the data: making its axes
 (each with its ticks, tick labels, grid lines and spines: matplotlib objects made one by one
-in Python) and laying out their fonts at the first draw. A figure maker asks :func:`take`
+in Python, the ticks at the first draw). A figure maker asks :func:`take`
 for its empty figure by a key naming the layout, with the function that builds one and the
 one that empties one again. In a process that has called :func:`enable` (the figure
 processes of :mod:`uwsnake.plots.render`) the figure comes from a stock: filled by
-:func:`prepare` before the data exists (while the simulation runs), and refilled by
-:func:`recycle` with figures whose PNG is written, emptied. Elsewhere (and for a layout with
+:func:`prepare` (or step by step, :func:`preparing`) before the data exists, while the
+simulation runs, and refilled by :func:`recycle` with figures whose PNG is written,
+emptied (for the layouts that say how to empty them). Elsewhere (and for a layout with
 nothing in stock) :func:`take` builds a new figure, and nothing is kept. A figure from the
 stock is the same figure as a new one: the PNG bytes drawn from either are equal (tested).
 """
 
 from __future__ import annotations
 
-import io
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Iterator
 from typing import Any
 
-from uwsnake.io.png import DPI
-
-__all__ = ["TICKS_PER_AXIS", "clear", "enable", "prepare", "recycle", "stock", "take"]
+__all__ = [
+    "TICKS_PER_AXIS",
+    "clear",
+    "enable",
+    "prepare",
+    "preparing",
+    "recycle",
+    "stock",
+    "take",
+]
 
 #: Major ticks made ahead on every axis of a prepared figure (a run figure's axes show 4-7,
 #: counting the ones just outside the view that matplotlib also makes).
@@ -41,7 +48,7 @@ def enable() -> None:
     _ENABLED[0] = True
 
 
-def take(key: Hashable, build: Build, *, reset: Reset) -> tuple[Any, ...]:
+def take(key: Hashable, build: Build, *, reset: Reset | None = None) -> tuple[Any, ...]:
     """An empty figure of layout ``key``: from the stock if it holds one, else ``build()``.
 
     Parameters
@@ -50,9 +57,10 @@ def take(key: Hashable, build: Build, *, reset: Reset) -> tuple[Any, ...]:
         The layout's name (the same for every figure ``build`` makes).
     build : callable
         ``build() -> (figure, axes...)``: makes a new empty figure.
-    reset : callable
+    reset : callable, optional
         ``reset(figure, axes...)``: takes every artist the figure maker adds away again, and
-        every property it sets back, so that the figure is as ``build`` made it.
+        every property it sets back, so that the figure is as ``build`` made it; without
+        it the figure is used once.
 
     Returns
     -------
@@ -61,17 +69,44 @@ def take(key: Hashable, build: Build, *, reset: Reset) -> tuple[Any, ...]:
     """
     ready = _STOCK.get(key)
     made = ready.pop() if ready else build()
-    if _ENABLED[0]:
+    if _ENABLED[0] and reset is not None:
         _TAKEN[id(made[0])] = (key, reset, made)
     return made
 
 
-def prepare(key: Hashable, build: Build) -> None:
-    """Make one empty figure of layout ``key`` for a later :func:`take`; draw it once.
+def preparing(key: Hashable, build: Build) -> Iterator[None]:
+    """Make one empty figure of layout ``key`` for a later :func:`take`, step by step.
 
-    The draw makes the ticks (:data:`TICKS_PER_AXIS` on each axis) and lays out the fonts of
-    what the figure holds already, so that neither waits for the data. Nothing is kept
-    unless :func:`enable` was called.
+    The figure is built (and put in the stock) in the first step, then its ticks are made,
+    :data:`TICKS_PER_AXIS` on each axis, one axes a step, so that the caller can stop
+    between steps (what is made by then is used). Nothing is made unless :func:`enable`
+    was called.
+
+    Parameters
+    ----------
+    key : hashable
+        The layout's name.
+    build : callable
+        ``build() -> (figure, axes...)``, as for :func:`take`.
+
+    Yields
+    ------
+    None
+        After each step.
+    """
+    if not _ENABLED[0]:
+        return
+    made = build()
+    _STOCK.setdefault(key, []).append(made)
+    yield
+    for ax in made[0].axes:
+        ax.xaxis.get_major_ticks(TICKS_PER_AXIS)
+        ax.yaxis.get_major_ticks(TICKS_PER_AXIS)
+        yield
+
+
+def prepare(key: Hashable, build: Build) -> None:
+    """Make one empty figure of layout ``key`` with its ticks (all of :func:`preparing`).
 
     Parameters
     ----------
@@ -80,14 +115,8 @@ def prepare(key: Hashable, build: Build) -> None:
     build : callable
         ``build() -> (figure, axes...)``, as for :func:`take`.
     """
-    if not _ENABLED[0]:
-        return
-    made = build()
-    for ax in made[0].axes:
-        for axis in (ax.xaxis, ax.yaxis):
-            axis.get_major_ticks(TICKS_PER_AXIS)
-    made[0].savefig(io.BytesIO(), format="rgba", dpi=DPI)
-    _STOCK.setdefault(key, []).append(made)
+    for _ in preparing(key, build):
+        pass
 
 
 def recycle(figure: Any) -> bool:
@@ -101,7 +130,7 @@ def recycle(figure: Any) -> bool:
     Returns
     -------
     bool
-        Whether it was taken by :func:`take` in this process (and is now in the stock).
+        Whether :func:`take` gave it in this process with a ``reset`` (it is now in stock).
     """
     entry = _TAKEN.pop(id(figure), None)
     if entry is None:

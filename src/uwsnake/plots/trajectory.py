@@ -19,7 +19,7 @@ from uwsnake.plots.robot import (
     draw_current,
     robot_pose,
 )
-from uwsnake.plots.style import MEASURED, WIDTH, Margins, check_result, fixed_figure, style_axes
+from uwsnake.plots.style import MEASURED, WIDTH, Margins, check_result, take_rows
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer, check_real
 
@@ -89,9 +89,8 @@ def plot_trajectory(
     extent = hi - lo
     # size the figure to the data so equal axes fill it: axes ~ (WIDTH - 0.9) in wide
     height = float(np.clip((WIDTH - 0.9) * extent[1] / extent[0] + 1.3, 2.4, 7.5))
-    fig = fixed_figure(height)
+    fig, (ax,) = take_rows(height, tight_x=False)
     Margins(top=0.55).apply(fig)  # the legend, then the title, above the axes
-    ax = fig.subplots()
     ax.plot(cm[:, 0], cm[:, 1], label="CM path", gid="cm_path", **MEASURED)
     shades = np.linspace(0.65, 0.15, len(indices)) if len(indices) > 1 else [0.25]
     for k, (index, body) in enumerate(zip(indices, bodies, strict=True)):
@@ -126,6 +125,5 @@ def plot_trajectory(
     ax.set_xlabel("$x$ [m]")
     ax.set_ylabel("$y$ [m]")
     ax.set_title("Trajectory", fontsize=11, y=1.0)  # a fixed height: cheaper draw
-    style_axes(ax, tight_x=False)
     fig.legend(loc="outside upper center", ncols=4, fontsize=9, frameon=False)
     return fig
