@@ -49,6 +49,8 @@ from uwsnake.sim.result import Result
 __all__ = [
     "DPI",
     "FIGURE_ROWS",
+    "PER_JOINT_FIGURES",
+    "drawing_order",
     "figure_jobs",
     "figure_result",
     "note_decimation",
@@ -286,9 +288,45 @@ def plot_cm_velocity(result: Result) -> Figure:
 FigureJob = Callable[[Result], dict[str, Figure]]
 
 
-def _one(name: str, make: Callable[[Result], Figure]) -> FigureJob:
-    """The job that makes the one figure ``name``."""
-    return lambda result: {name: make(result)}
+class _One:
+    """The job that makes the one figure ``name`` (its ``name`` attribute)."""
+
+    def __init__(self, name: str, make: Callable[[Result], Figure]) -> None:
+        self.name, self._make = name, make
+
+    def __call__(self, result: Result) -> dict[str, Figure]:
+        return {self.name: self._make(result)}
+
+
+#: The standard figures with one panel per joint: the costly ones, drawn first when the
+#: figures are shared out among processes (:func:`drawing_order`).
+PER_JOINT_FIGURES = frozenset(
+    {"joint_angles", "torques", "ideal_deviation", "uncertainty_matched", "uncertainty_unmatched"}
+)
+
+
+def drawing_order(jobs: Sequence[FigureJob]) -> list[int]:
+    """The numbers of ``jobs`` (:func:`figure_jobs`) in the order processes should take them.
+
+    The per-joint figures first, then the others (each a fraction of one of those), then a
+    scenario's own: processes that take the next job when done end close together.
+
+    Parameters
+    ----------
+    jobs : sequence of callables
+        The jobs, as :func:`figure_jobs` returns them.
+
+    Returns
+    -------
+    list of int
+        A permutation of ``range(len(jobs))``.
+    """
+
+    def rank(j: int) -> int:
+        name = getattr(jobs[j], "name", None)
+        return 0 if name in PER_JOINT_FIGURES else 1 if name is not None else 2
+
+    return sorted(range(len(jobs)), key=rank)
 
 
 def figure_jobs(
@@ -318,15 +356,15 @@ def figure_jobs(
         ``job(result) -> {name: Figure}``.
     """
     jobs = [
-        _one("joint_angles", plot_joint_angles),
-        _one("torques", plot_torques),
-        _one("trajectory", plot_trajectory),
-        _one("heading", lambda r: plot_heading(r, running_mean_period)),
-        _one("cm_velocity", plot_cm_velocity),
+        _One("joint_angles", plot_joint_angles),
+        _One("torques", plot_torques),
+        _One("trajectory", plot_trajectory),
+        _One("heading", lambda r: plot_heading(r, running_mean_period)),
+        _One("cm_velocity", plot_cm_velocity),
     ]
     if "y_id" in result.signals and result.n_links > 2:
-        jobs.append(_one("joint2_detail", lambda r: plot_joint_detail(r, 2)))
-    jobs += [_one(name, make) for name, make in l1_figure_makers(result).items()]
+        jobs.append(_One("joint2_detail", lambda r: plot_joint_detail(r, 2)))
+    jobs += [_One(name, make) for name, make in l1_figure_makers(result).items()]
     return jobs + list(extra)
 
 

@@ -154,6 +154,9 @@ def grid(fig: Figure, count: int) -> list[Axes]:
         if k + ncols >= count:
             ax.xaxis.set_tick_params(labelbottom=True)
             ax.set_xlabel("time $t$ [s]", fontsize=10)
+        else:  # no x label: nothing to place below the tick labels at each draw
+            ax.xaxis.set_label_coords(0.5, 0.0)
+        ax.yaxis.set_label_coords(0.0, 0.5)  # the figure's y label (supylabel) stands for all
     return panels
 
 

@@ -70,31 +70,52 @@ def png_bytes(figure: Figure) -> bytes:
     return encode_png(pixels, dpi=DPI, level=PNG_COMPRESSION)
 
 
-def _draw_share(
+def _draw_jobs(
     result: Result,
     step: int,
     *,
-    share: tuple[int, int],
+    next_job: Callable[[], int | None],
     running_mean_period: float | None,
     extra: Sequence[FigureMaker],
-) -> list[dict[str, bytes]]:
-    """Jobs ``k, k + count, ...`` of ``figure_jobs`` (``share = (k, count)``) as PNG bytes."""
+) -> dict[int, dict[str, bytes]]:
+    """The jobs of ``figure_jobs`` that ``next_job()`` names, until None, as PNG bytes."""
     from uwsnake.plots import templates
     from uwsnake.plots.figures import figure_jobs, note_decimation
 
-    k, count = share
     jobs = figure_jobs(result, running_mean_period, extra=extra)
     standard = len(jobs) - len(extra)  # a scenario's own figures are never reused
-    drawn = []
-    for j in range(k, len(jobs), count):
+    drawn = {}
+    while (j := next_job()) is not None and j < len(jobs):
         pngs = {}
         for name, figure in jobs[j](result).items():
             note_decimation(figure, step, points=len(result.time))
             pngs[name] = png_bytes(figure)
             if j < standard:
                 templates.recycle(figure)  # its axes serve the next figure of its layout
-        drawn.append(pngs)
+        drawn[j] = pngs
     return drawn
+
+
+#: Bytes of a job number in the queue the figure processes share (:func:`_job_queue`).
+_JOB_BYTES = 2
+
+
+def _job_queue(order: Sequence[int]) -> Callable[[], int | None]:
+    """A queue of the job numbers ``order`` that forked processes share.
+
+    The numbers are written to a pipe at once (each a read of :data:`_JOB_BYTES` bytes, atomic
+    for a pipe; a pipe holds 64 KiB, thousands of jobs); each process takes the next when it
+    is done with one, so that the figures spread over the processes as their costs say.
+    """
+    read_fd, write_fd = os.pipe()
+    _write_all(write_fd, b"".join(j.to_bytes(_JOB_BYTES, "little") for j in order))
+    os.close(write_fd)
+
+    def next_job() -> int | None:
+        data = os.read(read_fd, _JOB_BYTES)
+        return int.from_bytes(data, "little") if data else None
+
+    return next_job
 
 
 def _warm_up() -> None:
@@ -142,17 +163,21 @@ def _receive(pid: int, fd: int) -> Any:
 
 
 def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -> list[Any]:
-    """Draw every share: ``processes - 1`` forks of this warm process, and share 0 here."""
+    """Draw every job: here and in ``processes - 1`` forks of this warm process, sharing them."""
+    from uwsnake.plots.figures import drawing_order, figure_jobs
+
+    jobs = figure_jobs(result, draw["running_mean_period"], extra=draw["extra"])
+    next_job = _job_queue(drawing_order(jobs))
     forked = []
-    for k in range(1, processes):
+    for _ in range(1, processes):
         read_fd, write_fd = os.pipe()
         pid = os.fork()
         if pid == 0:  # pragma: no cover - a forked drawer
             os.close(read_fd)
-            _answer(write_fd, partial(_draw_share, result, step, share=(k, processes), **draw))
+            _answer(write_fd, partial(_draw_jobs, result, step, next_job=next_job, **draw))
         os.close(write_fd)
         forked.append((pid, read_fd))
-    shares = [_draw_share(result, step, share=(0, processes), **draw)]
+    shares = [_draw_jobs(result, step, next_job=next_job, **draw)]
     return shares + [_receive(pid, fd) for pid, fd in forked]
 
 
@@ -323,7 +348,9 @@ class FigureRenderer:
             If a process fails (with its traceback) or ends without an answer.
         """
         if self._child is None:
-            return _merge([_draw_share(*figure_result(result), share=(0, 1), **self._draw)])
+            jobs = iter(itertools.count())
+            drawn = _draw_jobs(*figure_result(result), next_job=partial(next, jobs), **self._draw)
+            return _merge([drawn])
         pid, request, answer = self._child
         self._child = None
         try:
@@ -374,11 +401,12 @@ def _write_all(fd: int, data: bytes) -> None:
         pass
 
 
-def _merge(shares: list[list[dict[str, bytes]]]) -> dict[str, bytes]:
-    """The shares' figures in job order: job j is the (j // P)-th of share j % P."""
-    count, figures = len(shares), {}
-    for j in range(sum(len(share) for share in shares)):
-        figures.update(shares[j % count][j // count])
+def _merge(shares: list[dict[int, dict[str, bytes]]]) -> dict[str, bytes]:
+    """The figures of every process's share, by job number (the order of ``figure_jobs``)."""
+    drawn = {j: pngs for share in shares for j, pngs in share.items()}
+    figures: dict[str, bytes] = {}
+    for j in sorted(drawn):
+        figures.update(drawn[j])
     return figures
 
 
