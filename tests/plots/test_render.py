@@ -90,3 +90,27 @@ def test_workers_is_checked(run):
         render_figures(run, workers=0)
     with pytest.raises(ValueError, match="processes"):
         FigureRenderer(processes=-1)
+
+
+def _extra_a(result) -> dict[str, Figure]:
+    """A scenario's own figure maker that pickles (a module-level function)."""
+    return _panel("extra_a")(result)
+
+
+def test_a_renderer_told_the_robot_ahead_draws_the_same_bytes(run):
+    here = render_figures(run, extra=[_extra_a], workers=1)
+    before = _children()
+    with FigureRenderer(processes=2) as renderer:  # made before the run, as uwsnake run does
+        (forked,) = _children() - before
+        renderer.prepare(joints=run.n_links - 1, extra=[_extra_a])  # sent to it
+        assert _children() - before == {forked}
+        assert renderer.render(run) == here
+    with FigureRenderer(processes=2) as renderer:
+        (forked,) = _children() - before
+        renderer.prepare(joints=run.n_links - 1, extra=[lambda result: _extra_a(result)])
+        (again,) = _children() - before  # a lambda does not pickle: a new renderer has it
+        assert again != forked
+        assert renderer.render(run) == here
+    assert _children() <= before
+    with pytest.raises(ValueError, match="joints"), FigureRenderer(processes=0) as renderer:
+        renderer.prepare(joints=0)

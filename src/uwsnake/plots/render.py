@@ -1,17 +1,22 @@
-"""Render a run's figures to PNG bytes in forked processes, started before the run ends.
+"""Render a run's figures to PNG bytes in forked processes, started before the run.
 
 A run's figures are independent (:func:`uwsnake.plots.figures.figure_jobs`); importing
 matplotlib, drawing and encoding them is most of what ``uwsnake run`` spends after the
-simulation. A :class:`FigureRenderer` forks one process at once, before the simulation: it
-imports matplotlib and draws a small figure (fonts, mathtext) while the run runs on the other
-core, then waits for the result. :meth:`FigureRenderer.render` sends it the (decimated)
-result; it forks ``P - 1`` copies of itself (warm already: one import for all), process ``k``
-of ``P`` draws the jobs ``k, k + P, ...``, and their PNG bytes come back through pipes. The
-bytes do not depend on the process that drew them, nor on ``P``: the dictionary is the same,
-in the same order, as drawing every figure in one
-process (:func:`render_figures` with ``workers=1``). A process's error is raised here with
-its traceback; leaving the renderer's block ends its process if it has not answered. This module
-imports matplotlib only in the processes that draw.
+simulation. A :class:`FigureRenderer` forks one process at once (``uwsnake run`` makes it
+before it loads the scenario): it imports matplotlib and draws a small figure (fonts,
+mathtext) while the command's own modules load and the run runs on the other core.
+:meth:`FigureRenderer.prepare` tells it the robot: it then builds the standard figures' empty
+axes and ticks ahead (:mod:`uwsnake.plots.templates`), in steps, until the result comes.
+:meth:`FigureRenderer.render` sends it the (decimated) result; it forks ``P - 1`` copies of
+itself (warm already: one import for all), and the ``P`` processes take the figures from a
+shared queue, the per-joint ones first (:func:`uwsnake.plots.figures.drawing_order`), each
+when done with the last, reusing the axes of a figure it has written for the next of the same
+layout; the PNG bytes (:func:`png_bytes`) come back through pipes. The bytes do not depend on
+the process that drew them, nor on ``P``, nor on the figures made ahead: the dictionary is the
+same, in the same order, as drawing every figure in one process (:func:`render_figures` with
+``workers=1``). A process's error is raised here with its traceback; leaving the renderer's
+block ends its process if it has not answered. This module imports matplotlib only in the
+processes that draw.
 """
 
 from __future__ import annotations
