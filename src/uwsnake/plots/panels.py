@@ -28,6 +28,7 @@ from uwsnake.plots.style import (
     Margins,
     figure_legend,
     fixed_figure,
+    share_ticks,
     style_axes,
 )
 from uwsnake.sim.result import Result
@@ -168,6 +169,7 @@ def _empty_grid(count: int) -> tuple[Figure, list[Axes]]:
     """A figure of ``count`` styled empty panels (:func:`grid`, :func:`style_axes`)."""
     fig = fixed_figure(4.0)
     panels = grid(fig, count)
+    share_ticks(panels[0])  # one locator and formatter per direction for every panel
     for ax in panels:
         style_axes(ax)
     return fig, panels

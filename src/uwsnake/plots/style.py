@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 
 from uwsnake.plots import templates
 from uwsnake.plots.sampling import check_result
+from uwsnake.plots.ticking import RepeatingFormatter, RepeatingLocator
 
 __all__ = [
     "MEAN",
@@ -34,6 +35,7 @@ __all__ = [
     "fixed_figure",
     "new_figure",
     "preparing_rows",
+    "share_ticks",
     "style_axes",
     "take_rows",
 ]
@@ -170,8 +172,26 @@ def _empty_rows(nrows: int, tight_x: bool) -> tuple[Figure, list[Axes]]:
     fig = fixed_figure(1.0 + 1.6 * nrows)  # resized by take_rows
     axes = list(fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0])
     for ax in axes:
+        share_ticks(ax)
         style_axes(ax, tight_x=tight_x)
     return fig, axes
+
+
+def share_ticks(ax: Axes) -> None:
+    """Give ``ax`` (and the axes sharing its ticker) ticks worked out once per view.
+
+    The locator and formatter are matplotlib's defaults that repeat their last answer
+    (:mod:`uwsnake.plots.ticking`): the same ticks and labels, found once for all the panels
+    that share them.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes; with ``sharex``/``sharey`` the axes sharing them get the same.
+    """
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(RepeatingLocator())
+        axis.set_major_formatter(RepeatingFormatter())
 
 
 def take_rows(height: float, nrows: int = 1, *, tight_x: bool = True) -> tuple[Figure, list[Axes]]:
