@@ -93,3 +93,26 @@ def test_drawing_order_puts_the_per_joint_figures_first(run):
         "uncertainty_unmatched",
     ]
     assert names[-1] is None  # a scenario's own figure last
+
+
+def test_repeating_ticks_are_matplotlibs_and_follow_the_view():
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import AutoLocator, ScalarFormatter
+
+    from uwsnake.plots.ticking import RepeatingFormatter, RepeatingLocator
+
+    fig = Figure(figsize=(4, 3))
+    ours, theirs = fig.subplots(1, 2)
+    ours.xaxis.set_major_locator(RepeatingLocator())
+    ours.xaxis.set_major_formatter(RepeatingFormatter())
+    theirs.xaxis.set_major_locator(AutoLocator())
+    theirs.xaxis.set_major_formatter(ScalarFormatter())
+    for low, high in [(0.0, 20.0), (0.0, 20.0), (-3e-4, 7e-4), (1000.0, 1000.5), (0.0, 20.0)]:
+        for ax in (ours, theirs):
+            ax.set_xlim(low, high)
+        locs = ours.xaxis.get_majorticklocs()
+        assert np.array_equal(locs, theirs.xaxis.get_majorticklocs())
+        assert ours.xaxis.major.formatter.format_ticks(locs) == (
+            theirs.xaxis.major.formatter.format_ticks(locs)
+        )
+        assert ours.xaxis.major.formatter.get_offset() == theirs.xaxis.major.formatter.get_offset()
