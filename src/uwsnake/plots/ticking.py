@@ -25,7 +25,7 @@ class RepeatingLocator(AutoLocator):
         super().__init__()
         self._last: tuple[Any, np.ndarray] | None = None
 
-    def __call__(self) -> np.ndarray:
+    def __call__(self) -> Any:
         """The tick locations of the axis's view (those of the last call if it is the same).
 
         Returns
@@ -33,8 +33,11 @@ class RepeatingLocator(AutoLocator):
         ndarray
             Tick locations in data units.
         """
-        vmin, vmax = self.axis.get_view_interval()
-        key = (float(vmin), float(vmax), self.axis.get_tick_space())
+        axis = self.axis
+        if axis is None:  # not attached to an axis: nothing to repeat
+            return super().__call__()
+        vmin, vmax = axis.get_view_interval()
+        key = (float(vmin), float(vmax), axis.get_tick_space())
         if self._last is None or self._last[0] != key:
             self._last = (key, np.asarray(self.tick_values(vmin, vmax)))
         return self._last[1].copy()
@@ -60,6 +63,8 @@ class RepeatingFormatter(ScalarFormatter):
         list of str
             Their labels; the offset text (:meth:`get_offset`) is the one they were made with.
         """
+        if self.axis is None:  # not attached to an axis: nothing to repeat
+            return super().format_ticks(values)
         key = (tuple(np.asarray(values, dtype=float)), tuple(self.axis.get_view_interval()))
         if self._last is None or self._last[0] != key:
             self._last = (key, super().format_ticks(values))
