@@ -41,8 +41,7 @@ from uwsnake.plots.style import (
     Margins,
     axes_legend,
     check_result,
-    fixed_figure,
-    style_axes,
+    take_rows,
 )
 from uwsnake.plots.trajectory import plot_trajectory
 from uwsnake.sim.result import Result
@@ -50,6 +49,8 @@ from uwsnake.sim.result import Result
 __all__ = [
     "DPI",
     "FIGURE_ROWS",
+    "PER_JOINT_FIGURES",
+    "drawing_order",
     "figure_jobs",
     "figure_result",
     "note_decimation",
@@ -215,9 +216,8 @@ def plot_joint_detail(
     (j,) = select_joints(result, int(joint))
     angle_overlays = check_overlays(result, overlays, defaults=_DEFAULT_ANGLE_OVERLAYS)
     u_overlays = check_overlays(result, torque_overlays, defaults=_DEFAULT_TORQUE_OVERLAYS)
-    fig = fixed_figure(4.6)
+    fig, (top, bottom) = take_rows(4.6, 2)
     Margins(hspace=0.42).apply(fig, nrows=2)
-    top, bottom = fig.subplots(2, 1, sharex=True)
     t = result.time
     top.plot(t, result.joint_angles[:, j - 1], label="measured", gid="measured", **MEASURED)
     if result.joint_references is not None:
@@ -241,7 +241,6 @@ def plot_joint_detail(
     if clipped:
         mark_clipped(bottom, t, values=result.torques[:, j - 1], limits=(low, high), unit="N m")
     for ax in (top, bottom):
-        style_axes(ax)
         axes_legend(ax)
     return fig
 
@@ -262,9 +261,8 @@ def plot_cm_velocity(result: Result) -> Figure:
         legend.
     """
     result = check_result(result)
-    fig = fixed_figure(4.2)
+    fig, axes = take_rows(4.2, 2)
     Margins(hspace=0.42).apply(fig, nrows=2)
-    axes = fig.subplots(2, 1, sharex=True)
     t = result.time
     half = result.after(t[0] + 0.5 * (t[-1] - t[0]))
     t_half = t[half]
@@ -280,7 +278,6 @@ def plot_cm_velocity(result: Result) -> Figure:
             **MEAN,
         )
         ax.set_ylabel(rf"$\dot p_{name}$ [m/s]")
-        style_axes(ax)
         axes_legend(ax)
     axes[0].set_title("CM velocity", fontsize=11, loc="left", y=1.0)  # fixed: cheaper draw
     axes[1].set_xlabel("time $t$ [s]")
@@ -291,9 +288,45 @@ def plot_cm_velocity(result: Result) -> Figure:
 FigureJob = Callable[[Result], dict[str, Figure]]
 
 
-def _one(name: str, make: Callable[[Result], Figure]) -> FigureJob:
-    """The job that makes the one figure ``name``."""
-    return lambda result: {name: make(result)}
+class _One:
+    """The job that makes the one figure ``name`` (its ``name`` attribute)."""
+
+    def __init__(self, name: str, make: Callable[[Result], Figure]) -> None:
+        self.name, self._make = name, make
+
+    def __call__(self, result: Result) -> dict[str, Figure]:
+        return {self.name: self._make(result)}
+
+
+#: The standard figures with one panel per joint: the costly ones, drawn first when the
+#: figures are shared out among processes (:func:`drawing_order`).
+PER_JOINT_FIGURES = frozenset(
+    {"joint_angles", "torques", "ideal_deviation", "uncertainty_matched", "uncertainty_unmatched"}
+)
+
+
+def drawing_order(jobs: Sequence[FigureJob]) -> list[int]:
+    """The numbers of ``jobs`` (:func:`figure_jobs`) in the order processes should take them.
+
+    The per-joint figures first, then the others (each a fraction of one of those), then a
+    scenario's own: processes that take the next job when done end close together.
+
+    Parameters
+    ----------
+    jobs : sequence of callables
+        The jobs, as :func:`figure_jobs` returns them.
+
+    Returns
+    -------
+    list of int
+        A permutation of ``range(len(jobs))``.
+    """
+
+    def rank(j: int) -> int:
+        name = getattr(jobs[j], "name", None)
+        return 0 if name in PER_JOINT_FIGURES else 1 if name is not None else 2
+
+    return sorted(range(len(jobs)), key=rank)
 
 
 def figure_jobs(
@@ -323,15 +356,15 @@ def figure_jobs(
         ``job(result) -> {name: Figure}``.
     """
     jobs = [
-        _one("joint_angles", plot_joint_angles),
-        _one("torques", plot_torques),
-        _one("trajectory", plot_trajectory),
-        _one("heading", lambda r: plot_heading(r, running_mean_period)),
-        _one("cm_velocity", plot_cm_velocity),
+        _One("joint_angles", plot_joint_angles),
+        _One("torques", plot_torques),
+        _One("trajectory", plot_trajectory),
+        _One("heading", lambda r: plot_heading(r, running_mean_period)),
+        _One("cm_velocity", plot_cm_velocity),
     ]
     if "y_id" in result.signals and result.n_links > 2:
-        jobs.append(_one("joint2_detail", lambda r: plot_joint_detail(r, 2)))
-    jobs += [_one(name, make) for name, make in l1_figure_makers(result).items()]
+        jobs.append(_One("joint2_detail", lambda r: plot_joint_detail(r, 2)))
+    jobs += [_One(name, make) for name, make in l1_figure_makers(result).items()]
     return jobs + list(extra)
 
 

@@ -1,31 +1,40 @@
-"""Render a run's figures to PNG bytes in forked processes, started before the run ends.
+"""Render a run's figures to PNG bytes in forked processes, started before the run.
 
 A run's figures are independent (:func:`uwsnake.plots.figures.figure_jobs`); importing
 matplotlib, drawing and encoding them is most of what ``uwsnake run`` spends after the
-simulation. A :class:`FigureRenderer` forks one process at once, before the simulation: it
-imports matplotlib and draws a small figure (fonts, mathtext) while the run runs on the other
-core, then waits for the result. :meth:`FigureRenderer.render` sends it the (decimated)
-result; it forks ``P - 1`` copies of itself (warm already: one import for all), process ``k``
-of ``P`` draws the jobs ``k, k + P, ...``, and their PNG bytes come back through pipes. The
-bytes do not depend on the process that drew them, nor on ``P``: the dictionary is the same,
-in the same order, as drawing every figure in one
-process (:func:`render_figures` with ``workers=1``). A process's error is raised here with
-its traceback; leaving the renderer's block ends its process if it has not answered. This module
-imports matplotlib only in the processes that draw.
+simulation. A :class:`FigureRenderer` forks one process at once (``uwsnake run`` makes it
+before it loads the scenario): it imports matplotlib and draws a small figure (fonts,
+mathtext) while the command's own modules load and the run runs on the other core.
+:meth:`FigureRenderer.prepare` tells it the robot: it then builds the standard figures' empty
+axes and ticks ahead (:mod:`uwsnake.plots.templates`), in steps, until the result comes.
+:meth:`FigureRenderer.render` sends it the (decimated) result; it forks ``P - 1`` copies of
+itself (warm already: one import for all), and the ``P`` processes take the figures from a
+shared queue, the per-joint ones first (:func:`uwsnake.plots.figures.drawing_order`), each
+when done with the last, reusing the axes of a figure it has written for the next of the same
+layout; the PNG bytes (:func:`png_bytes`) come back through pipes. The bytes do not depend on
+the process that drew them, nor on ``P``, nor on the figures made ahead: the dictionary is the
+same, in the same order, as drawing every figure in one process (:func:`render_figures` with
+``workers=1``). A process's error is raised here with its traceback; leaving the renderer's
+block ends its process if it has not answered. This module imports matplotlib only in the
+processes that draw.
 """
 
 from __future__ import annotations
 
 import io
+import itertools
 import os
 import pickle
+import select
 import signal
 import traceback
 from collections.abc import Callable, Sequence
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
-from uwsnake.io.png import DPI
+import numpy as np
+
+from uwsnake.io.png import DPI, encode_png
 from uwsnake.plots.sampling import figure_result  # a run on disk: read in windows
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer
@@ -45,10 +54,13 @@ FigureMaker = Callable[[Result], "dict[str, Figure]"]
 def png_bytes(figure: Figure) -> bytes:
     """``figure`` as PNG bytes at :data:`uwsnake.io.png.DPI`, zlib level :data:`PNG_COMPRESSION`.
 
+    Drawn by Agg (``savefig`` to raw RGBA) and encoded by :func:`uwsnake.io.png.encode_png`
+    (RGB for an opaque figure).
+
     Parameters
     ----------
     figure : matplotlib.figure.Figure
-        The figure (drawn on an Agg canvas).
+        The figure.
 
     Returns
     -------
@@ -56,30 +68,59 @@ def png_bytes(figure: Figure) -> bytes:
         The PNG file.
     """
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
-    return buffer.getvalue()
+    figure.savefig(buffer, format="rgba", dpi=DPI)
+    width = int(figure.get_figwidth() * DPI)  # Agg's canvas: int(size * dpi) pixels
+    height = int(figure.get_figheight() * DPI)
+    pixels = np.frombuffer(buffer.getbuffer(), dtype=np.uint8).reshape(height, width, 4)
+    return encode_png(pixels, dpi=DPI, level=PNG_COMPRESSION)
 
 
-def _draw_share(
+def _draw_jobs(
     result: Result,
     step: int,
     *,
-    share: tuple[int, int],
+    next_job: Callable[[], int | None],
     running_mean_period: float | None,
     extra: Sequence[FigureMaker],
-) -> list[dict[str, bytes]]:
-    """Jobs ``k, k + count, ...`` of ``figure_jobs`` (``share = (k, count)``) as PNG bytes."""
+) -> dict[int, dict[str, bytes]]:
+    """The jobs of ``figure_jobs`` that ``next_job()`` names, until None, as PNG bytes."""
+    from uwsnake.plots import templates
     from uwsnake.plots.figures import figure_jobs, note_decimation
 
-    k, count = share
-    drawn = []
-    for job in figure_jobs(result, running_mean_period, extra=extra)[k::count]:
+    jobs = figure_jobs(result, running_mean_period, extra=extra)
+    standard = len(jobs) - len(extra)  # a scenario's own figures are never reused
+    drawn = {}
+    while (j := next_job()) is not None and j < len(jobs):
         pngs = {}
-        for name, figure in job(result).items():
+        for name, figure in jobs[j](result).items():
             note_decimation(figure, step, points=len(result.time))
             pngs[name] = png_bytes(figure)
-        drawn.append(pngs)
+            if j < standard:
+                templates.recycle(figure)  # its axes serve the next figure of its layout
+        drawn[j] = pngs
     return drawn
+
+
+#: Bytes of a job number in the queue the figure processes share (:func:`_job_queue`).
+_JOB_BYTES = 2
+
+
+def _job_queue(order: Sequence[int]) -> Callable[[], int | None]:
+    """A queue of the job numbers ``order`` that forked processes share.
+
+    The numbers are written to a pipe at once (each a read of :data:`_JOB_BYTES` bytes, atomic
+    for a pipe; a pipe holds 64 KiB, thousands of jobs); each process takes the next when it
+    is done with one, so that the figures spread over the processes as their costs say.
+    """
+    read_fd, write_fd = os.pipe()
+    _write_all(write_fd, b"".join(j.to_bytes(_JOB_BYTES, "little") for j in order))
+    os.close(write_fd)
+
+    def next_job() -> int | None:
+        data = os.read(read_fd, _JOB_BYTES)
+        return int.from_bytes(data, "little") if data else None
+
+    return next_job
 
 
 def _warm_up() -> None:
@@ -127,44 +168,80 @@ def _receive(pid: int, fd: int) -> Any:
 
 
 def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -> list[Any]:
-    """Draw every share: ``processes - 1`` forks of this warm process, and share 0 here."""
+    """Draw every job: here and in ``processes - 1`` forks of this warm process, sharing them."""
+    from uwsnake.plots.figures import drawing_order, figure_jobs
+
+    jobs = figure_jobs(result, draw["running_mean_period"], extra=draw["extra"])
+    next_job = _job_queue(drawing_order(jobs))
     forked = []
-    for k in range(1, processes):
+    for _ in range(1, processes):
         read_fd, write_fd = os.pipe()
         pid = os.fork()
         if pid == 0:  # pragma: no cover - a forked drawer
             os.close(read_fd)
-            _answer(write_fd, partial(_draw_share, result, step, share=(k, processes), **draw))
+            _answer(write_fd, partial(_draw_jobs, result, step, next_job=next_job, **draw))
         os.close(write_fd)
         forked.append((pid, read_fd))
-    shares = [_draw_share(result, step, share=(0, processes), **draw)]
+    shares = [_draw_jobs(result, step, next_job=next_job, **draw)]
     return shares + [_receive(pid, fd) for pid, fd in forked]
 
 
+def _prepare(joints: int, requests: int) -> None:
+    """Make the standard figures' empty axes ahead (plots/templates.py) until a request.
+
+    The per-joint grid first (five of the standard figures), then the one- and two-row
+    figures; between steps of a few milliseconds it looks whether the result has come.
+    """
+    from uwsnake.plots.panels import preparing_grid
+    from uwsnake.plots.style import preparing_rows
+
+    steps = itertools.chain(
+        preparing_grid(joints),
+        preparing_rows(1),  # heading
+        preparing_rows(1, tight_x=False),  # trajectory
+        preparing_rows(2),  # CM velocity, joint detail
+    )
+    for _ in steps:
+        if select.select([requests], [], [], 0)[0]:  # the run is done (or the renderer closed)
+            return
+
+
 def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) -> None:
-    """The renderer's process: warm up, read ``(result, step)``, draw it, answer, exit."""
+    """The renderer's process: warm up, prepare, read ``(result, step)``, draw, answer, exit."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it at once
 
     def work() -> list[Any]:
+        from uwsnake.plots import templates
+
+        templates.enable()  # figures are reused in this process and the ones it forks
         _warm_up()
-        with os.fdopen(requests, "rb") as pipe:
-            request = pipe.read()
-        if not request:  # the renderer was closed without a result
-            os._exit(0)
-        result, step = pickle.loads(request)
-        return _draw_all(result, step, processes, draw)
+        while (message := _read_message(requests)) is not None:
+            kind, payload = message
+            if kind == "prepare":
+                joints, extra = payload
+                if extra is not None:
+                    draw["extra"] = extra
+                _prepare(joints, requests)
+            else:  # the result: draw it
+                result, step = payload
+                return _draw_all(result, step, processes, draw)
+        os._exit(0)  # the renderer was closed without a result
 
     _answer(answers, work)
 
 
 class FigureRenderer:
-    """Processes that draw a run's standard figures, started before the run ends.
+    """Processes that draw a run's standard figures, started before the run.
 
-    Use it as a context manager around the simulation: one process is forked when it is
-    made, imports matplotlib and warms up while the run runs; :meth:`render` hands it the
-    result, and it forks ``processes - 1`` more (warm already) to draw the figures in
-    ``processes`` shares. Leaving the block ends it if it has not answered. Without
-    ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this process.
+    Use it as a context manager around the work that makes the run (as early as can be:
+    ``uwsnake run`` makes it before loading the scenario): one process is forked when it is
+    made, imports matplotlib and warms up meanwhile; :meth:`prepare` tells it the robot, and
+    it builds the figures' empty axes ahead (:mod:`uwsnake.plots.templates`); :meth:`render`
+    hands it the result, and it forks ``processes - 1`` more (warm already) to draw the
+    figures in ``processes`` shares, each process reusing the axes of a figure it has
+    written for the next of the same layout. Leaving the block ends it if it has not
+    answered. Without ``os.fork`` (or with ``processes=0``) :meth:`render` draws in this
+    process.
 
     Parameters
     ----------
@@ -172,7 +249,7 @@ class FigureRenderer:
         Passed to :func:`~uwsnake.plots.figures.plot_heading` [s].
     extra : sequence of callables, optional
         A scenario's own figure makers (``result -> {name: Figure}``), as in
-        :func:`~uwsnake.plots.figures.standard_figures`.
+        :func:`~uwsnake.plots.figures.standard_figures`; :meth:`prepare` may give them later.
     processes : int
         Processes drawing the figures (>= 0); 2 for a machine's two cores.
 
@@ -189,10 +266,14 @@ class FigureRenderer:
         extra: Sequence[FigureMaker] = (),
         processes: int = 2,
     ) -> None:
-        processes = check_integer("processes", processes, minimum=0)
+        self._processes = check_integer("processes", processes, minimum=0)
         self._draw: dict[str, Any] = {"running_mean_period": running_mean_period, "extra": extra}
         self._child: tuple[int, int, int] | None = None  # pid, request fd, answer fd
-        if processes == 0 or not hasattr(os, "fork"):
+        self._start()
+
+    def _start(self) -> None:
+        """Fork the renderer's process (unless ``processes`` is 0 or there is no fork)."""
+        if self._processes == 0 or not hasattr(os, "fork"):
             return
         request_read, request_write = os.pipe()
         answer_read, answer_write = os.pipe()
@@ -200,7 +281,7 @@ class FigureRenderer:
         if pid == 0:  # pragma: no cover - the renderer's process
             os.close(request_write)
             os.close(answer_read)
-            _serve(request_read, answer_write, processes, self._draw)
+            _serve(request_read, answer_write, self._processes, self._draw)
         os.close(request_read)
         os.close(answer_write)
         self._child = (pid, request_write, answer_read)
@@ -223,6 +304,35 @@ class FigureRenderer:
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
 
+    def prepare(self, *, joints: int, extra: Sequence[FigureMaker] | None = None) -> None:
+        """Say what the run will be, so that its figures' empty axes are made ahead.
+
+        Parameters
+        ----------
+        joints : int
+            The robot's joints (n - 1): the panels of the per-joint figures (>= 1).
+        extra : sequence of callables, optional
+            A scenario's own figure makers, replacing the ones given when the renderer was
+            made. Makers that cannot be pickled are taken by forking the renderer anew.
+
+        Raises
+        ------
+        ValueError
+            For ``joints < 1``.
+        """
+        joints = check_integer("joints", joints, minimum=1)
+        if extra is not None:
+            self._draw["extra"] = extra
+        if self._child is None:
+            return
+        try:
+            message = _message(("prepare", (joints, extra)))
+        except (pickle.PicklingError, AttributeError, TypeError):  # e.g. a lambda
+            self.close()  # a new renderer inherits them instead
+            self._start()
+            message = _message(("prepare", (joints, None)))
+        _write_all(self._child[1], message)
+
     def render(self, result: Result) -> dict[str, bytes]:
         """The figures of ``result`` as PNG bytes, by name (once per renderer).
 
@@ -243,30 +353,65 @@ class FigureRenderer:
             If a process fails (with its traceback) or ends without an answer.
         """
         if self._child is None:
-            return _merge([_draw_share(*figure_result(result), share=(0, 1), **self._draw)])
+            jobs = iter(itertools.count())
+            drawn = _draw_jobs(*figure_result(result), next_job=partial(next, jobs), **self._draw)
+            return _merge([drawn])
         pid, request, answer = self._child
         self._child = None
-        _send(request, pickle.dumps(figure_result(result), protocol=pickle.HIGHEST_PROTOCOL))
+        try:
+            _write_all(request, _message(("render", figure_result(result))))
+        finally:
+            os.close(request)  # a process that failed reads nothing: its answer says why
         return _merge(_receive(pid, answer))  # the shares of its processes
 
 
-def _send(fd: int, data: bytes) -> None:
-    """Write ``data`` to the pipe ``fd`` and close it (a process that failed reads nothing)."""
+#: Bytes of the length that precedes each message to the renderer's process.
+_HEADER = 8
+
+
+def _message(message: object) -> bytes:
+    """``message`` pickled, after its length (what :func:`_read_message` reads)."""
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    return len(data).to_bytes(_HEADER, "little") + data
+
+
+def _read_exactly(fd: int, size: int) -> bytes:
+    """``size`` bytes from the pipe ``fd``, or fewer if it is closed first."""
+    chunks, left = [], size
+    while left:
+        chunk = os.read(fd, min(left, 1 << 20))
+        if not chunk:
+            break
+        chunks.append(chunk)
+        left -= len(chunk)
+    return b"".join(chunks)
+
+
+def _read_message(fd: int) -> Any:
+    """The next message on ``fd`` (:func:`_message`), or None once the pipe is closed."""
+    header = _read_exactly(fd, _HEADER)
+    if len(header) < _HEADER:
+        return None
+    data = _read_exactly(fd, int.from_bytes(header, "little"))
+    return pickle.loads(data)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    """Write ``data`` to the pipe ``fd`` (a process that failed reads nothing: no error)."""
     view = memoryview(data)
     try:
         while view:
             view = view[os.write(fd, view) :]
     except BrokenPipeError:  # it failed before reading: its answer says why
         pass
-    finally:
-        os.close(fd)
 
 
-def _merge(shares: list[list[dict[str, bytes]]]) -> dict[str, bytes]:
-    """The shares' figures in job order: job j is the (j // P)-th of share j % P."""
-    count, figures = len(shares), {}
-    for j in range(sum(len(share) for share in shares)):
-        figures.update(shares[j % count][j // count])
+def _merge(shares: list[dict[int, dict[str, bytes]]]) -> dict[str, bytes]:
+    """The figures of every process's share, by job number (the order of ``figure_jobs``)."""
+    drawn = {j: pngs for share in shares for j, pngs in share.items()}
+    figures: dict[str, bytes] = {}
+    for j in sorted(drawn):
+        figures.update(drawn[j])
     return figures
 
 
