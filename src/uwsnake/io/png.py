@@ -82,7 +82,7 @@ def encode_png(pixels: np.ndarray, *, dpi: float = DPI, level: int = 1) -> bytes
     dpi : float
         Resolution written in the file's ``pHYs`` chunk [dots per inch].
     level : int
-        zlib compression level, 0 (none) to 9 (smallest).
+        The zlib compression level, 0 (none) to 9 (smallest).
 
     Returns
     -------

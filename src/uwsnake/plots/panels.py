@@ -221,10 +221,10 @@ def preparing_grid(count: int) -> Iterator[None]:
     count : int
         Number of panels (the robot's joints, for the standard figures).
 
-    Yields
-    ------
-    None
-        After each step (:func:`uwsnake.plots.templates.preparing`).
+    Returns
+    -------
+    Iterator of None
+        One item after each step (:func:`uwsnake.plots.templates.preparing`).
     """
     return templates.preparing(("joint grid", count), partial(_empty_grid, count))
 

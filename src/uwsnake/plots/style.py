@@ -231,10 +231,10 @@ def preparing_rows(nrows: int = 1, *, tight_x: bool = True) -> Iterator[None]:
     tight_x : bool
         Passed to :func:`style_axes`.
 
-    Yields
-    ------
-    None
-        After each step (:func:`uwsnake.plots.templates.preparing`).
+    Returns
+    -------
+    Iterator of None
+        One item after each step (:func:`uwsnake.plots.templates.preparing`).
     """
     return templates.preparing(("rows", nrows, tight_x), partial(_empty_rows, nrows, tight_x))
 
