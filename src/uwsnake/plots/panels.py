@@ -192,7 +192,7 @@ def take_grid(count: int) -> tuple[Figure, list[Axes]]:
     """An empty figure of ``count`` panels (:func:`grid`), from the figure stock or new.
 
     In a figure process of :mod:`uwsnake.plots.render` the figure is prepared ahead
-    (:func:`prepare_grid`) or is the emptied figure of an earlier one
+    (:func:`preparing_grid`) or is the emptied figure of an earlier one
     (:func:`uwsnake.plots.templates.recycle`); elsewhere it is new.
 
     Parameters

@@ -61,7 +61,7 @@ class RepeatingFormatter(ScalarFormatter):
         Returns
         -------
         list of str
-            Their labels; the offset text (:meth:`get_offset`) is the one they were made with.
+            Their labels; the offset text (``get_offset()``) is the one they were made with.
         """
         if self.axis is None:  # not attached to an axis: nothing to repeat
             return super().format_ticks(values)
