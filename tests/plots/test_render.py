@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import subprocess
+import sys
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
@@ -12,7 +15,10 @@ from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
 from uwsnake.control import JointPD
 from uwsnake.io.rundir import write_run
 from uwsnake.plots.figures import standard_figures
-from uwsnake.plots.render import FigureRenderer, png_bytes, render_figures
+from uwsnake.plots.render import FigureRenderer, _figures_input, png_bytes, render_figures
+from uwsnake.plots.robot import robot_pose
+from uwsnake.plots.sampling import body_indices
+from uwsnake.plots.trajectory import plot_trajectory
 
 ROBOT = dataclasses.replace(SnakeParams.paper(), n_links=3)  # 2 joints: cheap figures
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -114,3 +120,45 @@ def test_a_renderer_told_the_robot_ahead_draws_the_same_bytes(run):
     assert _children() <= before
     with pytest.raises(ValueError, match="joints"), FigureRenderer(processes=0) as renderer:
         renderer.prepare(joints=0)
+
+
+#: Made in a new interpreter: a renderer forked first (as ``uwsnake run`` does), a run made
+#: after; its probe figure fails in a figure process that holds the model's kernels.
+_NO_MODEL_SCRIPT = """
+import dataclasses, sys
+from uwsnake.plots.render import FigureRenderer
+HEAVY = ("numba", "llvmlite", "scipy", "uwsnake.models.full", "uwsnake._compiled")
+def probe(result):
+    if heavy := [name for name in HEAVY if name in sys.modules]:
+        raise RuntimeError(f"the figure process imported {heavy}")
+    return {}
+with FigureRenderer(extra=[probe], processes=2) as renderer:
+    from uwsnake import FullModel, LateralUndulation, SnakeParams, simulate
+    from uwsnake.control import JointPD
+    robot = dataclasses.replace(SnakeParams.paper(), n_links=3)
+    run = simulate(FullModel(robot), JointPD(3, 0.01), LateralUndulation(2), duration=0.2)
+    assert "numba" in sys.modules  # this process has the model
+    renderer.prepare(joints=2)
+    print(sorted(renderer.render(run)))
+"""
+
+
+def test_the_figure_processes_never_import_the_model():
+    environment = {**os.environ, "MPLBACKEND": "Agg"}
+    done = subprocess.run(
+        [sys.executable, "-c", _NO_MODEL_SCRIPT], capture_output=True, text=True, env=environment
+    )
+    assert done.returncode == 0, done.stderr
+    assert "trajectory" in done.stdout
+
+
+def test_the_bodies_sent_are_those_the_trajectory_figure_computes(run):
+    decimated, step, bodies = _figures_input(run)
+    assert decimated is run and step == 1
+    old_indices = np.unique(np.rint(np.linspace(0, run.time.size - 1, 6)).astype(int))
+    assert np.array_equal(body_indices(run.time), old_indices)
+    model_bodies = robot_pose(FullModel(ROBOT), run.states[old_indices]).body
+    assert bodies.tobytes() == model_bodies.tobytes()  # bit for bit
+    assert png_bytes(plot_trajectory(run, bodies=bodies)) == png_bytes(plot_trajectory(run))
+    with pytest.raises(ValueError, match=r"bodies has shape \(5, 4, 2\)"):
+        plot_trajectory(run, bodies=bodies[1:])

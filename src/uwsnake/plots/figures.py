@@ -22,6 +22,7 @@ head.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from functools import partial
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -334,6 +335,7 @@ def figure_jobs(
     running_mean_period: float | None = None,
     *,
     extra: Sequence[FigureJob] = (),
+    bodies: np.ndarray | None = None,
 ) -> list[FigureJob]:
     """The figures of :func:`standard_figures` as independent jobs, in its order.
 
@@ -349,6 +351,9 @@ def figure_jobs(
         Passed to :func:`plot_heading`.
     extra : sequence of callables, optional
         A scenario's own figure makers, each one job.
+    bodies : ndarray, shape (B, n + 1, 2), optional
+        The trajectory figure's bodies (:func:`uwsnake.plots.sampling.trajectory_bodies` of
+        ``result``); computed by that job if not given.
 
     Returns
     -------
@@ -358,7 +363,7 @@ def figure_jobs(
     jobs = [
         _One("joint_angles", plot_joint_angles),
         _One("torques", plot_torques),
-        _One("trajectory", plot_trajectory),
+        _One("trajectory", partial(plot_trajectory, bodies=bodies)),
         _One("heading", lambda r: plot_heading(r, running_mean_period)),
         _One("cm_velocity", plot_cm_velocity),
     ]

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uwsnake.io.png import DPI, encode_png
-from uwsnake.plots.sampling import figure_result  # a run on disk: read in windows
+from uwsnake.plots.sampling import figure_result, trajectory_bodies
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer
 
@@ -75,9 +75,20 @@ def png_bytes(figure: Figure) -> bytes:
     return encode_png(pixels, dpi=DPI, level=PNG_COMPRESSION)
 
 
+def _figures_input(result: Result) -> tuple[Result, int, np.ndarray]:
+    """What the figure processes draw: the decimated run, its step, the trajectory's bodies.
+
+    The bodies come from the model here (:func:`~uwsnake.plots.sampling.trajectory_bodies`),
+    in the process that ran the simulation, so that the figure processes never import it.
+    """
+    decimated, step = figure_result(result)  # a run on disk: read in windows
+    return decimated, step, trajectory_bodies(decimated)
+
+
 def _draw_jobs(
     result: Result,
     step: int,
+    bodies: np.ndarray,
     *,
     next_job: Callable[[], int | None],
     running_mean_period: float | None,
@@ -87,7 +98,7 @@ def _draw_jobs(
     from uwsnake.plots import templates
     from uwsnake.plots.figures import figure_jobs, note_decimation
 
-    jobs = figure_jobs(result, running_mean_period, extra=extra)
+    jobs = figure_jobs(result, running_mean_period, extra=extra, bodies=bodies)
     standard = len(jobs) - len(extra)  # a scenario's own figures are never reused
     drawn = {}
     while (j := next_job()) is not None and j < len(jobs):
@@ -167,10 +178,13 @@ def _receive(pid: int, fd: int) -> Any:
     return payload
 
 
-def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -> list[Any]:
+def _draw_all(
+    drawn: tuple[Result, int, np.ndarray], processes: int, draw: dict[str, Any]
+) -> list[Any]:
     """Draw every job: here and in ``processes - 1`` forks of this warm process, sharing them."""
     from uwsnake.plots.figures import drawing_order, figure_jobs
 
+    result, step, bodies = drawn
     jobs = figure_jobs(result, draw["running_mean_period"], extra=draw["extra"])
     next_job = _job_queue(drawing_order(jobs))
     forked = []
@@ -179,10 +193,10 @@ def _draw_all(result: Result, step: int, processes: int, draw: dict[str, Any]) -
         pid = os.fork()
         if pid == 0:  # pragma: no cover - a forked drawer
             os.close(read_fd)
-            _answer(write_fd, partial(_draw_jobs, result, step, next_job=next_job, **draw))
+            _answer(write_fd, partial(_draw_jobs, *drawn, next_job=next_job, **draw))
         os.close(write_fd)
         forked.append((pid, read_fd))
-    shares = [_draw_jobs(result, step, next_job=next_job, **draw)]
+    shares = [_draw_jobs(*drawn, next_job=next_job, **draw)]
     return shares + [_receive(pid, fd) for pid, fd in forked]
 
 
@@ -223,8 +237,7 @@ def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) ->
                     draw["extra"] = extra
                 _prepare(joints, requests)
             else:  # the result: draw it
-                result, step = payload
-                return _draw_all(result, step, processes, draw)
+                return _draw_all(payload, processes, draw)
         os._exit(0)  # the renderer was closed without a result
 
     _answer(answers, work)
@@ -354,12 +367,12 @@ class FigureRenderer:
         """
         if self._child is None:
             jobs = iter(itertools.count())
-            drawn = _draw_jobs(*figure_result(result), next_job=partial(next, jobs), **self._draw)
+            drawn = _draw_jobs(*_figures_input(result), next_job=partial(next, jobs), **self._draw)
             return _merge([drawn])
         pid, request, answer = self._child
         self._child = None
         try:
-            _write_all(request, _message(("render", figure_result(result))))
+            _write_all(request, _message(("render", _figures_input(result))))
         finally:
             os.close(request)  # a process that failed reads nothing: its answer says why
         return _merge(_receive(pid, answer))  # the shares of its processes

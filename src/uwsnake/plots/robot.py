@@ -15,14 +15,15 @@ Nothing here imports pyplot: the drawer works on any :class:`matplotlib.axes.Axe
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 from matplotlib.text import Annotation
 
-from uwsnake.models import FullModel
+if TYPE_CHECKING:  # the model's compiled kernels are not imported with the drawer
+    from uwsnake.models import FullModel
 
 __all__ = [
     "CurrentArrowStyle",

@@ -1,27 +1,22 @@
 """The trajectory figure of a run: the CM path in the plane with the body drawn along it.
 
 Like every run figure it is a new :class:`matplotlib.figure.Figure` built without pyplot.
+The bodies' link end points come from the model (:func:`uwsnake.plots.sampling.trajectory_bodies`)
+unless the caller gives them: the figure processes of :mod:`uwsnake.plots.render` are given
+them, and never import the model.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from uwsnake.models import FullModel
-from uwsnake.plots.robot import (
-    CurrentArrowStyle,
-    RobotDrawer,
-    RobotStyle,
-    draw_current,
-    robot_pose,
-)
+from uwsnake.plots.robot import CurrentArrowStyle, RobotDrawer, RobotStyle, draw_current
+from uwsnake.plots.sampling import body_indices, trajectory_bodies
 from uwsnake.plots.style import MEASURED, WIDTH, Margins, check_result, take_rows
 from uwsnake.sim.result import Result
-from uwsnake.validation import check_integer, check_real
 
 __all__ = ["plot_trajectory"]
 
@@ -38,21 +33,12 @@ _BODY_STYLE = RobotStyle(
 _CURRENT_ARROW = CurrentArrowStyle(anchor=(0.06, 0.9), length=28.0, linewidth=1.8, fontsize=8)
 
 
-def _body_indices(result: Result, body_every: float | None, n_bodies: int) -> np.ndarray:
-    t = result.time
-    if body_every is not None:
-        body_every = check_real("body_every", body_every, positive=True, unit="s")
-        span = t[-1] - t[0]
-        instants = t[0] + body_every * np.arange(math.floor(span / body_every + 1e-9) + 1)
-        indices = np.clip(np.searchsorted(t, instants - 1e-9 * max(1.0, span)), 0, t.size - 1)
-    else:
-        n_bodies = check_integer("n_bodies", n_bodies, minimum=1)
-        indices = np.rint(np.linspace(0, t.size - 1, n_bodies)).astype(int)
-    return np.unique(indices)
-
-
 def plot_trajectory(
-    result: Result, *, body_every: float | None = None, n_bodies: int = 6
+    result: Result,
+    *,
+    body_every: float | None = None,
+    n_bodies: int = 6,
+    bodies: np.ndarray | None = None,
 ) -> Figure:
     """CM path in the plane with the robot's body drawn at regular instants.
 
@@ -64,6 +50,10 @@ def plot_trajectory(
         Draw the body every ``body_every`` seconds from the first sample on [s].
     n_bodies : int
         Otherwise draw it at this many evenly spaced samples, first and last included.
+    bodies : ndarray, shape (B, n + 1, 2), optional
+        The link end points at those B samples [m], as
+        :func:`~uwsnake.plots.sampling.trajectory_bodies` computes them with the same
+        ``body_every`` and ``n_bodies``; computed here if not given.
 
     Returns
     -------
@@ -76,11 +66,16 @@ def plot_trajectory(
     Raises
     ------
     ValueError
-        For ``body_every <= 0`` or ``n_bodies < 1``.
+        For ``body_every <= 0`` or ``n_bodies < 1``, or ``bodies`` of another shape.
     """
     result = check_result(result)
-    indices = _body_indices(result, body_every, n_bodies)
-    bodies = robot_pose(FullModel(result.params), result.states[indices]).body  # (B, n + 1, 2)
+    indices = body_indices(result.time, body_every=body_every, n_bodies=n_bodies)
+    if bodies is None:
+        bodies = trajectory_bodies(result, body_every=body_every, n_bodies=n_bodies)
+    bodies = np.asarray(bodies, dtype=float)
+    expected = (len(indices), result.params.n_links + 1, 2)
+    if bodies.shape != expected:
+        raise ValueError(f"bodies has shape {bodies.shape}; expected {expected} (B, n + 1, 2)")
     cm = result.cm_position
     points = np.concatenate([cm, bodies.reshape(-1, 2)])
     lo, hi = points.min(axis=0), points.max(axis=0)
