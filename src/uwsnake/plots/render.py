@@ -21,6 +21,7 @@ processes that draw.
 
 from __future__ import annotations
 
+import gc
 import io
 import itertools
 import os
@@ -229,6 +230,7 @@ def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) ->
 
         templates.enable()  # figures are reused in this process and the ones it forks
         _warm_up()
+        gc.freeze()  # what is imported is never collected: the collector skips it
         while (message := _read_message(requests)) is not None:
             kind, payload = message
             if kind == "prepare":
@@ -236,7 +238,8 @@ def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) ->
                 if extra is not None:
                     draw["extra"] = extra
                 _prepare(joints, requests)
-            else:  # the result: draw it
+            else:  # the result: draw it, without the cyclic collector (the processes end after)
+                gc.disable()
                 return _draw_all(payload, processes, draw)
         os._exit(0)  # the renderer was closed without a result
 
