@@ -475,11 +475,26 @@ def rows(figures: dict) -> list[dict]:
             )
         )
     single = figures["lane_single_rk4_step_us"]
-    for batch in LANE_BATCHES:
-        lane = figures[f"lane_rk4_step_us_b{batch}"]
+    lane_modes = [(batch, "libm") for batch in LANE_BATCHES]
+    lane_modes += [(batch, "polynomial") for batch in POLYNOMIAL_BATCHES]
+    for batch, mode in lane_modes:
+        if mode == "libm":
+            lane = figures[f"lane_rk4_step_us_b{batch}"]
+            kind = " (`rk4_lanes`)"
+            accuracy = "each run bit-identical to it alone (tests/models/test_lanes.py)"
+        else:
+            lane = figures[f"lane_polynomial_rk4_step_us_b{batch}"]
+            gap = figures[f"lane_polynomial_max_difference_b{batch}"]
+            timed = figures[f"lane_polynomial_timed_steps_b{batch}"]
+            kind = ", polynomial sine/cosine (`sincos=1`)"
+            accuracy = (
+                f"max state difference from the C library's sine/cosine (`sincos=0`) after "
+                f"the timed {timed} steps of 0.1 ms: {gap:.1e} (each sine/cosine within 1 ulp "
+                "of it; 2 s of swimming: 5e-13, tests/models/test_lanes.py)"
+            )
         out.append(
             row(
-                f"one RK4 step per run, n = 9, B = {batch} runs in vector lanes (`rk4_lanes`), "
+                f"one RK4 step per run, n = 9, B = {batch} runs in vector lanes{kind}, "
                 "interleaved best of 10",
                 lane,
                 "us",
@@ -488,28 +503,7 @@ def rows(figures: dict) -> list[dict]:
                 ratio=lane / single,
                 target="<= 0.35x" if batch == 16 else None,
                 holds=bool(lane / single <= 0.35) if batch == 16 else None,
-                accuracy="each run bit-identical to it alone (tests/models/test_lanes.py)",
-            )
-        )
-    for batch in POLYNOMIAL_BATCHES:
-        lane = figures[f"lane_polynomial_rk4_step_us_b{batch}"]
-        gap = figures[f"lane_polynomial_max_difference_b{batch}"]
-        timed = figures[f"lane_polynomial_timed_steps_b{batch}"]
-        out.append(
-            row(
-                f"one RK4 step per run, n = 9, B = {batch} runs in vector lanes, polynomial "
-                "sine/cosine (`sincos=1`), interleaved best of 10",
-                lane,
-                "us",
-                peer="one run alone (`rk4_interval`)",
-                peer_value=single,
-                ratio=lane / single,
-                target="<= 0.35x" if batch == 16 else None,
-                holds=bool(lane / single <= 0.35) if batch == 16 else None,
-                accuracy=f"max state difference from the C library's sine/cosine "
-                f"(`sincos=0`) after the timed {timed} steps of 0.1 ms: {gap:.1e} (each "
-                "sine/cosine within 1 ulp of it; 2 s of swimming: 5e-13, "
-                "tests/models/test_lanes.py)",
+                accuracy=accuracy,
             )
         )
     cost = figures["pd20_wall_s_n50"] / figures["pd20_wall_s_n9"]

@@ -37,7 +37,8 @@ The last argument, ``sincos``, chooses the links' sines and cosines: ``SINCOS_MO
 ``SINCOS_MODES["polynomial"]`` = 1, a polynomial that runs in the vector lanes too, within 1
 ulp of the library's sine and cosine (about 3 % of them differ, by that ulp), so a run's
 result differs from the library mode's by the integration's rounding (docs/model.md, "Sines
-and cosines in the lanes"); in both modes a run's bits do not depend on its batch, lane or B.
+and cosines in the vector lanes"); in both modes a run's bits do not depend on its batch,
+lane or B.
 The polynomial mode costs less than half as much per run (a run in lanes at n = 9 about 0.14
 of a run alone, against 0.35): for throughput (the vector env, large sweeps), not for results
 that must match a single run's.
