@@ -26,7 +26,7 @@ from uwsnake.experiments import load_scenario
 from uwsnake.experiments.assembly import setup_run
 from uwsnake.experiments.budget import rk4_step_seconds
 from uwsnake.models import _full_kernel as kernel
-from uwsnake.models.compiled import SINCOS_MODES, rk4_interval, rk4_lanes
+from uwsnake.models.compiled import SINCOS_MODES, libm_vectorised, rk4_interval, rk4_lanes
 from uwsnake.models.simplified import SimplifiedModel
 from uwsnake.sim import run_simulation
 
@@ -329,6 +329,7 @@ def lane_costs(n_links: int = 9, rounds: int = 2 * TARGET_REPEATS) -> dict:
             figures[f"lane_polynomial_max_difference_b{batch}"] = float(gap)
             figures[f"lane_polynomial_timed_steps_b{batch}"] = lane_steps
     figures["lane_single_rk4_step_us"] = 1e6 * single_best
+    figures["lane_libm_vectorised"] = libm_vectorised()
     print(
         "  one RK4 step per run in vector lanes, n = 9: "
         + ", ".join(f"B = {b}: {figures[f'lane_rk4_step_us_b{b}']:.3f} us" for b in LANE_BATCHES)
@@ -480,7 +481,8 @@ def rows(figures: dict) -> list[dict]:
     for batch, mode in lane_modes:
         if mode == "libm":
             lane = figures[f"lane_rk4_step_us_b{batch}"]
-            kind = " (`rk4_lanes`)"
+            how = "vectorised" if figures.get("lane_libm_vectorised") else "called"
+            kind = f" (`rk4_lanes`, the C library's sine/cosine {how})"
             accuracy = "each run bit-identical to it alone (tests/models/test_lanes.py)"
         else:
             lane = figures[f"lane_polynomial_rk4_step_us_b{batch}"]

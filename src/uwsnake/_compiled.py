@@ -21,19 +21,23 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import re
 from collections.abc import Callable, Iterator
 from functools import cache
 from pathlib import Path
 from typing import Any, TypeVar, overload
 
 import numba
+from numba.core import cgutils, types
 from numba.core.caching import FunctionCache
 from numba.core.runtime import rtsys
+from numba.np.arrayobj import make_array, populate_array
 
 __all__ = ["cache_directory", "njit"]
 
 _PACKAGE = Path(__file__).resolve().parent
-_MARKER = "from uwsnake._compiled import njit"
+#: A module that compiles with :func:`njit` imports it so (the line the cache key looks for).
+_MARKER = re.compile(rb"^from uwsnake\._compiled import [\w, ]*\bnjit\b", re.MULTILINE)
 
 
 @cache
@@ -42,7 +46,7 @@ def cache_directory() -> Path:
     digest = hashlib.sha256()
     for path in sorted(_PACKAGE.rglob("*.py")):
         text = path.read_bytes()
-        if _MARKER.encode() in text:
+        if path == _PACKAGE / "_compiled.py" or _MARKER.search(text):  # and its own helpers
             digest.update(path.relative_to(_PACKAGE).as_posix().encode() + b"\0" + text)
     base = os.environ.get("NUMBA_CACHE_DIR")
     if base:
@@ -150,3 +154,40 @@ def _compile_with_slp(dispatcher) -> None:
             numba.config.SLP_VECTORIZE = previous
 
     dispatcher.compile = compile_vectorised
+
+
+def borrowed_array(
+    context: Any, builder: Any, array_type: Any, data: Any, shape: list, strides: list
+) -> Any:
+    """An array of ``array_type`` over memory it does not own, for numba intrinsics.
+
+    It carries no reference count (no meminfo): ``data`` must outlive it (the caller's
+    stack, another array's buffer, a symbol's memory).
+
+    Parameters
+    ----------
+    context, builder : numba's target context and LLVM IR builder
+        Those the intrinsic's code generator receives.
+    array_type : numba.types.Array
+        The array's type.
+    data : llvmlite value
+        Pointer to its first element.
+    shape, strides : list of llvmlite values
+        Its extent and its steps in bytes along each dimension (``intp``).
+
+    Returns
+    -------
+    llvmlite value
+        The array's value, to return from the code generator.
+    """
+    item = context.get_abi_sizeof(context.get_data_type(array_type.dtype))
+    array = make_array(array_type)(context, builder)
+    populate_array(
+        array,
+        data=data,
+        shape=cgutils.pack_array(builder, shape),
+        strides=cgutils.pack_array(builder, strides),
+        itemsize=context.get_constant(types.intp, item),
+        meminfo=None,
+    )
+    return array._getvalue()

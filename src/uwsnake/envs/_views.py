@@ -17,10 +17,10 @@ from typing import Any
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
-from numba.np.arrayobj import make_array, populate_array
+from numba.np.arrayobj import make_array
 
 # compiled into its callers: the import marks the module for the cache key (uwsnake._compiled)
-from uwsnake._compiled import njit  # noqa: F401
+from uwsnake._compiled import borrowed_array, njit  # noqa: F401
 
 __all__ = ["borrowed", "row_of", "stack_vector"]
 
@@ -41,16 +41,7 @@ def _typed_row_of(typingctx: Any, array: Any, index: Any) -> tuple[Any, Any] | N
         offset = builder.mul(index, strides[0])  # bytes
         data = builder.bitcast(source.data, cgutils.voidptr_t)
         data = builder.bitcast(builder.gep(data, [offset]), source.data.type)
-        row = make_array(row_type)(context, builder)
-        populate_array(
-            row,
-            data=data,
-            shape=cgutils.pack_array(builder, shapes[1:]),
-            strides=cgutils.pack_array(builder, strides[1:]),
-            itemsize=source.itemsize,
-            meminfo=None,
-        )
-        return row._getvalue()
+        return borrowed_array(context, builder, row_type, data, shapes[1:], strides[1:])
 
     return row_type(array, index), codegen
 
@@ -66,16 +57,9 @@ def _typed_borrowed(typingctx: Any, array: Any) -> tuple[Any, Any] | None:
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         source = make_array(signature.args[0])(context, builder, args[0])
-        view = make_array(signature.return_type)(context, builder)
-        populate_array(
-            view,
-            data=source.data,
-            shape=source.shape,
-            strides=source.strides,
-            itemsize=source.itemsize,
-            meminfo=None,
-        )
-        return view._getvalue()
+        shape = cgutils.unpack_tuple(builder, source.shape)
+        strides = cgutils.unpack_tuple(builder, source.strides)
+        return borrowed_array(context, builder, signature.return_type, source.data, shape, strides)
 
     return array(array), codegen
 
@@ -96,16 +80,7 @@ def _typed_stack_vector(typingctx: Any, count: Any) -> tuple[Any, Any] | None:
         length = context.cast(builder, args[0], signature.args[0], types.intp)
         itemsize = context.get_constant(types.intp, 8)
         data = builder.alloca(context.get_value_type(types.float64), size=length)
-        vector = make_array(vector_type)(context, builder)
-        populate_array(
-            vector,
-            data=data,
-            shape=cgutils.pack_array(builder, [length]),
-            strides=cgutils.pack_array(builder, [itemsize]),
-            itemsize=itemsize,
-            meminfo=None,
-        )
-        return vector._getvalue()
+        return borrowed_array(context, builder, vector_type, data, [length], [itemsize])
 
     return vector_type(count), codegen
 

@@ -104,9 +104,11 @@ def rk4_lanes(
         The runs to advance.
     sincos : int, optional
         The sines and cosines of the links' angles: 0 (default) the C library's, each run
-        bit-identical to ``rk4_interval``; 1 a vectorised polynomial within 1 ulp of them
-        (:mod:`uwsnake.models._sincos`), faster, each run's result still independent of its
-        batch, lane and B. ``uwsnake.models.compiled.SINCOS_MODES`` names them.
+        bit-identical to ``rk4_interval`` (computed in the lanes where
+        :mod:`uwsnake.models._glibc_sincos` reproduces them, else called); 1 a vectorised
+        polynomial within 1 ulp of them (:mod:`uwsnake.models._sincos`), a little faster,
+        each run's result still independent of its batch, lane and B.
+        ``uwsnake.models.compiled.SINCOS_MODES`` names them.
     """
     mode = _sincos_mode(sincos)
     for start in range(0, x.shape[1], LANES):

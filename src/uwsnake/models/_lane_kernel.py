@@ -10,8 +10,9 @@ relative velocities, the block Thomas algorithm's ``E_j`` and ``z_j``), are the 
 kernel's, held per run in ``carry[row, run]``. No fastmath flag (as in the single-run kernel):
 without reassociation or contraction each lane rounds exactly as the single-run kernel does,
 so a run's result does not depend on its batch, its lane or B (tests/test_lanes.py checks it
-bit for bit). The sines and cosines stay scalar library calls, one per link and run (the same
-calls as the single-run kernel; a vector sine would round differently).
+bit for bit). The sines and cosines are the C library's, which the single-run kernel calls:
+computed in the lanes by :mod:`uwsnake.models._glibc_sincos` where it reproduces them bit for
+bit (glibc's FMA build, checked at import), else one scalar call per link and run.
 
 The equations, their sources and the order of elimination are in the single-run kernel's
 module docstring (Newton-Euler per link, Kelasidi et al. 2014; block Thomas algorithm,
@@ -25,12 +26,11 @@ from typing import Any
 
 import numpy as np
 from numba import types
-from numba.core import cgutils
 from numba.extending import intrinsic
-from numba.np.arrayobj import make_array, populate_array
+from numba.np.arrayobj import make_array
 from numpy.typing import NDArray
 
-from uwsnake._compiled import njit
+from uwsnake._compiled import borrowed_array, njit
 from uwsnake.models._full_kernel import (
     _COS,
     _E00,
@@ -58,6 +58,7 @@ from uwsnake.models._full_kernel import (
     COEF_VX,
     COEF_VY,
 )
+from uwsnake.models._glibc_sincos import SCRATCH_ROWS, library_sin_cos_into, shared_table
 from uwsnake.models._sincos import sin_cos_into
 
 _FAST: dict[str, Any] = {"error_model": "numpy"}
@@ -88,7 +89,8 @@ _BT, _BN, _INVJ, _GAMMA = range(4)
     _FRX,
     _FRY,
 ) = range(4, 24)
-_CARRY_ROWS = 24
+_SCRATCH = 24  # rows _SCRATCH ...: library_sin_cos_into's scratch
+_CARRY_ROWS = _SCRATCH + SCRATCH_ROWS
 
 
 #: Runs per block: two AVX-512 registers of doubles, so that the two halves' chains (the
@@ -115,16 +117,8 @@ def _typed_lane_rows(typingctx: Any, rows: Any) -> tuple[Any, Any]:
         data = builder.alloca(
             context.get_value_type(types.float64), size=builder.mul(count, lanes)
         )
-        array = make_array(array_type)(context, builder)
-        populate_array(
-            array,
-            data=data,
-            shape=cgutils.pack_array(builder, [count, lanes]),
-            strides=cgutils.pack_array(builder, [builder.mul(lanes, itemsize), itemsize]),
-            itemsize=itemsize,
-            meminfo=None,
-        )
-        return array._getvalue()
+        strides = [builder.mul(lanes, itemsize), itemsize]
+        return borrowed_array(context, builder, array_type, data, [count, lanes], strides)
 
     return array_type(types.intp), codegen
 
@@ -143,16 +137,9 @@ def _typed_lane_flat(typingctx: Any, rows: Any, first: Any, count: Any) -> tuple
         source = make_array(signature.args[0])(context, builder, args[0])
         lanes = context.get_constant(types.intp, LANES)
         itemsize = context.get_constant(types.intp, 8)
-        flat = make_array(flat_type)(context, builder)
-        populate_array(
-            flat,
-            data=builder.gep(source.data, [builder.mul(args[1], lanes)]),
-            shape=cgutils.pack_array(builder, [builder.mul(args[2], lanes)]),
-            strides=cgutils.pack_array(builder, [itemsize]),
-            itemsize=itemsize,
-            meminfo=None,
-        )
-        return flat._getvalue()
+        data = builder.gep(source.data, [builder.mul(args[1], lanes)])
+        length = builder.mul(args[2], lanes)
+        return borrowed_array(context, builder, flat_type, data, [length], [itemsize])
 
     return flat_type(rows, types.intp, types.intp), codegen
 
@@ -190,7 +177,7 @@ def lane_derivative(
 
     ``coef`` (N_COEF, LANES) holds each run's coefficients, ``half`` the links' half-length,
     ``awake`` (1, LANES) is 0.0 for a lane whose result is not kept (an idle run, padding:
-    it skips the C library's sines and cosines, a third of a lane's cost), ``work`` and
+    it skips the C library's sines and cosines where they are calls), ``work`` and
     ``carry`` the scratch of :func:`_lane_workspace`, ``sincos`` the sine and cosine (0: the C
     library's, 1: :func:`~uwsnake.models._sincos.sin_cos_into`; :func:`_lane_loads`).
     """
@@ -226,13 +213,16 @@ def _lane_loads(
 ) -> None:
     """cos, sin, the fluid force ``f_i`` and the torque ``tau_i`` of every link and run.
 
-    ``sincos`` 0: the C library's scalar sine and cosine (the single-run kernel's calls),
+    ``sincos`` 0: the C library's sine and cosine (the single-run kernel's), vectorised by
+    :func:`~uwsnake.models._glibc_sincos.library_sin_cos_into` where
+    :func:`~uwsnake.models._glibc_sincos.shared_table`'s switch is on, else scalar calls
     skipped in idle lanes; 1: the vectorised polynomial of :mod:`uwsnake.models._sincos`
-    (within 1 ulp of the library's), in every lane (an idle lane's values are dropped, and
-    skipping them would cost a select).
+    (within 1 ulp of the library's). Vectorised, every lane is computed (an idle lane's
+    values are dropped, and skipping them would cost a select).
     """
     n = work.shape[0] // _WORK_ROWS
-    if sincos == 0:
+    table = shared_table()
+    if sincos == 0 and table[-1] == 0.0:  # the library's, called: no reproduction here
         for i in range(n):
             for b in range(LANES):
                 if awake[0, b] != 0.0:
@@ -241,6 +231,15 @@ def _lane_loads(
                 else:  # a lane whose result is dropped: any finite angle
                     work[i * _WORK_ROWS + _COS, b] = 1.0
                     work[i * _WORK_ROWS + _SIN, b] = 0.0
+    elif sincos == 0:  # the library's, reproduced in the lanes
+        for i in range(n):
+            library_sin_cos_into(
+                lane_flat(x, i, 1),
+                lane_flat(work, i * _WORK_ROWS + _SIN, 1),
+                lane_flat(work, i * _WORK_ROWS + _COS, 1),
+                lane_flat(carry, _SCRATCH, SCRATCH_ROWS),
+                table,
+            )
     else:
         for i in range(n):
             sin_cos_into(

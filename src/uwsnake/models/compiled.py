@@ -33,15 +33,19 @@ a batch is best a multiple of ``LANES``, as the last block is padded with idle l
     :func:`dopri_interval` of every active run, ``x`` and ``h`` (B,) advanced in place.
 
 The last argument, ``sincos``, chooses the links' sines and cosines: ``SINCOS_MODES["libm"]``
-= 0, the default, the C library's (the single-run kernels' calls, hence their bits);
-``SINCOS_MODES["polynomial"]`` = 1, a polynomial that runs in the vector lanes too, within 1
-ulp of the library's sine and cosine (about 3 % of them differ, by that ulp), so a run's
-result differs from the library mode's by the integration's rounding (docs/model.md, "Sines
-and cosines in the vector lanes"); in both modes a run's bits do not depend on its batch,
-lane or B.
-The polynomial mode costs less than half as much per run (a run in lanes at n = 9 about 0.14
-of a run alone, against 0.35): for throughput (the vector env, large sweeps), not for results
-that must match a single run's.
+= 0, the default, the C library's (the single-run kernels' calls, hence their bits), which
+the lanes compute in vector registers where glibc's algorithm is reproduced bit for bit
+(:func:`libm_vectorised`; else they call the library, at about twice the cost per run);
+``SINCOS_MODES["polynomial"]`` = 1, a polynomial within 1 ulp of the library's sine and
+cosine (about 3 % of them differ, by that ulp), so a run's result differs from the library
+mode's by the integration's rounding (docs/model.md, "Sines and cosines in the vector
+lanes"); in both modes a run's bits do not depend on its batch, lane or B.
+At n = 9 a run in lanes costs about 0.19 of a run alone in the library mode (vectorised),
+0.14 in the polynomial mode and 0.38 where the library is called.
+
+``libm_vectorised() -> bool``
+    Whether the library mode computes the sines and cosines in the lanes on this machine
+    (x86-64 glibc 2.28 or later with FMA, measured at import), not by calling the library.
 """
 
 from uwsnake.models._full_integrators import dopri_interval, rk4_interval
@@ -52,11 +56,27 @@ from uwsnake.models._full_kernel import (
     max_abs,
     state_derivative,
 )
+from uwsnake.models._glibc_sincos import reproduces_library
 from uwsnake.models._lane_integrators import dopri_lanes, rk4_lanes
 from uwsnake.models._lane_kernel import LANES, MAX_LANE_LINKS
 
 #: The lane kernels' sine and cosine, by name: the value to pass as their ``sincos``.
 SINCOS_MODES: dict[str, int] = {"libm": 0, "polynomial": 1}
+
+
+def libm_vectorised() -> bool:
+    """Whether the lanes compute the C library's sines and cosines here, not call them.
+
+    True where glibc's ``sincos`` is reproduced bit for bit (x86-64, glibc 2.28 or later, a
+    processor with FMA; measured once per process on about 17 000 angles).
+
+    Returns
+    -------
+    bool
+        True if ``SINCOS_MODES["libm"]`` runs in the vector lanes on this machine.
+    """
+    return reproduces_library()
+
 
 __all__ = [
     "LANES",
@@ -67,6 +87,7 @@ __all__ = [
     "accelerations_along",
     "dopri_interval",
     "dopri_lanes",
+    "libm_vectorised",
     "max_abs",
     "rk4_interval",
     "rk4_lanes",
