@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import llvmlite.binding
+import numba
 import numpy as np
 from llvmlite import ir
 from numba.core import types
@@ -420,7 +421,8 @@ def reproduces_library() -> bool:
     """Whether :func:`library_sin_cos_into` gives the loaded library's bits on this machine.
 
     Measured once per process on :func:`_probe_angles` (about 17 000 angles): True on x86-64
-    glibc 2.28 or later with FMA; False where the table is missing or any bit differs.
+    glibc 2.28 or later with FMA; False where the table is missing or any bit differs, and
+    under ``NUMBA_DISABLE_JIT`` (nothing is compiled).
 
     Returns
     -------
@@ -428,7 +430,9 @@ def reproduces_library() -> bool:
         True if every probe's sine and cosine are the library's, bit for bit.
     """
     table = library_table()
-    return bool(table.any()) and _disagreements(_probe_angles(), table) == 0
+    if numba.config.DISABLE_JIT or not table.any():
+        return False
+    return _disagreements(_probe_angles(), table) == 0
 
 
 def _install() -> None:
