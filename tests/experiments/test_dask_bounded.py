@@ -113,6 +113,20 @@ _NO_UWSNAKE_WORKER = (
 )
 
 
+def _stop(process):
+    """End a helper process: SIGTERM, then SIGKILL if it has not exited in 10 s.
+
+    A worker that is compiling numba kernels (a cold cache) handles SIGTERM only when the
+    compilation returns.
+    """
+    process.terminate()
+    try:
+        process.wait(10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
 @contextlib.contextmanager
 def scheduler_process(tmp_path):
     """A Dask scheduler in its own process on 127.0.0.1 (no worker); its address."""
@@ -130,8 +144,7 @@ def scheduler_process(tmp_path):
         time.sleep(0.1)  # the file is written whole, then the scheduler listens
         yield json.loads(info.read_text())["address"]
     finally:
-        process.terminate()
-        process.wait(10)
+        _stop(process)
 
 
 def test_a_worker_without_uwsnake_is_named_before_the_first_task(tmp_path):
@@ -153,8 +166,7 @@ def test_a_worker_without_uwsnake_is_named_before_the_first_task(tmp_path):
             assert "cannot import uwsnake" in message and "Dask worker tcp://" in message
             assert "\n" not in message
         finally:
-            worker.terminate()
-            worker.wait(10)
+            _stop(worker)
 
 
 def test_a_scheduler_without_workers_ends_in_bounded_time(tmp_path):

@@ -202,30 +202,6 @@ def _assembled(
     return (x if tiny else s), (1.0 if tiny else c)
 
 
-@njit(cache=True, inline="always")
-def library_sin_cos(x: float, table: NDArray[np.float64]) -> tuple[float, float]:
-    """``(sin x, cos x)`` as glibc's ``sincos`` for ``|x| < 105414350`` (one angle).
-
-    Past 105414350 and for inf and NaN the result is not the library's:
-    :func:`library_sin_cos_into` replaces it there.
-
-    Parameters
-    ----------
-    x : float
-        The angle [rad].
-    table : ndarray, shape (440,)
-        :func:`library_table`'s rows, flat.
-
-    Returns
-    -------
-    sin, cos : float
-        Its sine and cosine, bit for bit the library's where :func:`reproduces_library`.
-    """
-    a, da = _reduced(x)
-    k = _table_row(a)
-    return _assembled(x, a, da, table[k], table[k + 1], table[k + 2], table[k + 3])
-
-
 #: Rows of :func:`library_sin_cos_into`'s scratch (a, da, the table row and its 4 values).
 SCRATCH_ROWS = 7
 _A, _DA, _ROW, _SN, _SSN, _CS, _CCS = range(SCRATCH_ROWS)
