@@ -45,8 +45,9 @@ import llvmlite.binding
 import numba
 import numpy as np
 from llvmlite import ir
-from numba.core import types
+from numba.core import cgutils, types
 from numba.extending import intrinsic
+from numba.np.arrayobj import make_array
 from numpy.typing import NDArray
 
 from uwsnake._compiled import borrowed_array, njit
@@ -205,6 +206,53 @@ def _assembled(
 #: Rows of :func:`library_sin_cos_into`'s scratch (a, da, the table row and its 4 values).
 SCRATCH_ROWS = 7
 _A, _DA, _ROW, _SN, _SSN, _CS, _CCS = range(SCRATCH_ROWS)
+_WIDTH = 8  # angles a register holds (AVX-512 doubles)
+
+
+def _typed_table_loads(typingctx: Any, table: Any, scratch: Any, m: Any) -> tuple[Any, Any]:  # noqa: ARG001
+    """The table rows of the first ``m - m % 8`` angles into the scratch, 8 at a time.
+
+    For each 8 angles: one vector load of their row indices, 32 scalar loads from the table
+    gathered into 4 registers, 4 vector stores. In memory (scalar stores read back as
+    vectors) the same loads stall on store-to-load forwarding: 1.7 ns an angle, the most
+    of the function's cost; LLVM will not vectorise them itself (gathers are slow here).
+    """
+    signature = types.void(table, scratch, types.intp)
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:  # noqa: ARG001
+        source = make_array(sig.args[0])(context, builder, args[0]).data
+        rows = make_array(sig.args[1])(context, builder, args[1]).data
+        count = args[2]
+        index, lane = ir.IntType(64), ir.IntType(32)
+        vector = ir.VectorType(ir.DoubleType(), _WIDTH)
+        chunks = builder.sdiv(count, ir.Constant(index, _WIDTH))
+        with cgutils.for_range(builder, chunks) as loop:
+            first = builder.mul(loop.index, ir.Constant(index, _WIDTH))
+
+            def at(row: int) -> Any:  # the first of this chunk's 8 entries of scratch row
+                offset = builder.add(builder.mul(ir.Constant(index, row), count), first)
+                return builder.bitcast(builder.gep(rows, [offset]), vector.as_pointer())
+
+            table_rows = builder.fptosi(
+                builder.load(at(_ROW), align=8), ir.VectorType(index, _WIDTH)
+            )
+            for column in range(4):
+                values = ir.Constant(vector, ir.Undefined)
+                for j in range(_WIDTH):
+                    row = builder.extract_element(table_rows, ir.Constant(lane, j))
+                    entry = builder.gep(source, [builder.add(row, ir.Constant(index, column))])
+                    values = builder.insert_element(
+                        values, builder.load(entry), ir.Constant(lane, j)
+                    )
+                builder.store(values, at(_SN + column), align=8)
+        return context.get_dummy_value()
+
+    return signature, codegen
+
+
+_table_loads: Callable[[NDArray[np.float64], NDArray[np.float64], int], None] = intrinsic(
+    _typed_table_loads
+)
 
 
 @njit(cache=True, inline="always")
@@ -217,9 +265,10 @@ def library_sin_cos_into(
 ) -> None:
     """``sines[k], cosines[k] = sin(angles[k]), cos(angles[k])`` as glibc's, vectorised.
 
-    Three loops: the arguments and table rows (vector), the table loads (scalar: gathers
-    keep LLVM from vectorising), the sines and cosines (vector); then, only if an angle is
-    past 105414350 or not finite, the library's values for those (a fourth, scalar loop).
+    Three loops: the arguments and table rows (vector), the table loads (8 angles' loads
+    gathered into registers, :func:`_typed_table_loads`), the sines and cosines (vector);
+    then, only if an angle is past 105414350 or not finite, the library's values for those
+    (a fourth, scalar loop).
 
     Parameters
     ----------
@@ -240,7 +289,8 @@ def library_sin_cos_into(
         scratch[_DA * m + k] = da
         scratch[_ROW * m + k] = _table_row(a)
         far |= not abs(angles[k]) < _REDUCIBLE
-    for k in range(m):
+    _table_loads(table, scratch, m)
+    for k in range(m - m % _WIDTH, m):
         row = int(scratch[_ROW * m + k])
         scratch[_SN * m + k] = table[row]
         scratch[_SSN * m + k] = table[row + 1]
