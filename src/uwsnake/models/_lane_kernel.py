@@ -9,7 +9,7 @@ vector lanes; the loops over links and joints, and the carries along them (the c
 relative velocities, the block Thomas algorithm's ``E_j`` and ``z_j``), are the single-run
 kernel's, held per run in ``carry[row, run]``. No fastmath flag (as in the single-run kernel):
 without reassociation or contraction each lane rounds exactly as the single-run kernel does,
-so a run's result does not depend on its batch, its lane or B (tests/test_lanes.py checks it
+so a run's result does not depend on its batch, its lane or B (tests/models/test_lanes.py checks it
 bit for bit). The sines and cosines are the C library's, which the single-run kernel calls:
 computed in the lanes by :mod:`uwsnake.models._glibc_sincos` where it reproduces them bit for
 bit (glibc's FMA build, checked at import), else one scalar call per link and run.
