@@ -13,10 +13,10 @@ from functools import partial
 from typing import TypedDict
 
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from uwsnake.plots import templates
+from uwsnake.plots.canvas import SharedRendererCanvas
 from uwsnake.plots.sampling import check_result
 from uwsnake.plots.ticking import RepeatingFormatter, RepeatingLocator
 
@@ -163,7 +163,7 @@ def fixed_figure(height: float, width: float = WIDTH) -> Figure:
         The figure (not registered with pyplot).
     """
     fig = Figure(figsize=(width, height))
-    FigureCanvasAgg(fig)  # becomes fig.canvas
+    SharedRendererCanvas(fig)  # becomes fig.canvas
     return fig
 
 
