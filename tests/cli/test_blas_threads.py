@@ -1,4 +1,4 @@
-"""``uwsnake sweep`` starts OpenBLAS with one thread: its processes use one each."""
+"""``uwsnake sweep`` and ``run`` start OpenBLAS with one thread: their processes use one each."""
 
 import os
 import subprocess
@@ -17,12 +17,15 @@ def no_thread_choice(monkeypatch):
     return monkeypatch
 
 
-def test_a_sweep_asks_for_one_openblas_thread(no_thread_choice):
-    _one_blas_thread_for(["sweep", "paper-case1", "--samples", "4"])
+@pytest.mark.parametrize(
+    "argv", [["sweep", "paper-case1", "--samples", "4"], ["run", "paper-case1", "--no-plots"]]
+)
+def test_a_sweep_or_a_run_asks_for_one_openblas_thread(no_thread_choice, argv):
+    _one_blas_thread_for(argv)
     assert os.environ["OPENBLAS_NUM_THREADS"] == "1"
 
 
-@pytest.mark.parametrize("argv", [["run", "paper-case1"], ["--version"], []])
+@pytest.mark.parametrize("argv", [["list"], ["--version"], []])
 def test_other_commands_keep_openblas_default(no_thread_choice, argv):
     _one_blas_thread_for(argv)
     assert "OPENBLAS_NUM_THREADS" not in os.environ

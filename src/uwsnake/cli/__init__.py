@@ -120,8 +120,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 #: Commands whose processes each use one BLAS thread (the worker processes are the
-#: parallelism: :mod:`uwsnake.experiments.parallel`); :func:`console` starts OpenBLAS so.
-_ONE_BLAS_THREAD_COMMANDS = frozenset({"sweep"})
+#: parallelism: :mod:`uwsnake.experiments.parallel`, and the figure processes of ``run``,
+#: :mod:`uwsnake.plots.render`, on the other core); :func:`console` starts OpenBLAS so.
+_ONE_BLAS_THREAD_COMMANDS = frozenset({"sweep", "run"})
 #: The variables that choose OpenBLAS's threads (pthreads build); one set is left alone.
 _BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
 
@@ -132,8 +133,11 @@ def _one_blas_thread_for(argv: list[str]) -> None:
     OpenBLAS starts its threads when numpy (and scipy, with its own copy) loads it, and an
     idle thread spins for a while before it sleeps, at its start and after each call (on 2
     cores, 0.4 s of CPU of a 2-sample sweep's 1.3 s). A sweep's processes use one BLAS
-    thread each anyway (its workers, and the parent while it runs the tasks itself), so
-    here none is started: before numpy is imported, unless the environment chooses.
+    thread each anyway (its workers, and the parent while it runs the tasks itself); a
+    run's matrices (a robot's links) are far below the size OpenBLAS splits between
+    threads, and its figure processes draw on the other core, where the spinning threads
+    of numpy's and scipy's OpenBLAS took about 0.3 s of CPU of paper-case1's run. So here
+    none is started: before numpy is imported, unless the environment chooses.
 
     Parameters
     ----------
@@ -150,8 +154,9 @@ def _one_blas_thread_for(argv: list[str]) -> None:
 def console() -> int:
     """The ``uwsnake`` command: :func:`main`, its process then ending without a final sweep.
 
-    A sweep's process starts OpenBLAS with one thread (``_ONE_BLAS_THREAD_COMMANDS``; not
-    when ``OPENBLAS_NUM_THREADS``, ``GOTO_NUM_THREADS`` or ``OMP_NUM_THREADS`` is set):
+    A sweep's or a run's process starts OpenBLAS with one thread
+    (``_ONE_BLAS_THREAD_COMMANDS``; not when ``OPENBLAS_NUM_THREADS``, ``GOTO_NUM_THREADS``
+    or ``OMP_NUM_THREADS`` is set):
     its processes use one each, and idle OpenBLAS threads spin. The interpreter's last
     garbage collection walks every object left (numba's compiler objects: about 0.1 s); the
     process ends right after, so they go to the permanent generation (:func:`gc.freeze`)
