@@ -232,6 +232,26 @@ def test_a_failed_write_leaves_the_old_run_and_no_temporary_directory(run, tmp_p
     assert _siblings(target) == []
 
 
+def test_figures_given_as_a_call_are_asked_for_after_the_data_files(run, tmp_path):
+    target = tmp_path / "run"
+    written_before = []
+
+    def figures():  # e.g. FigureRenderer.render_later's: waits for figures drawn meanwhile
+        (partial,) = [p for p in _siblings(target) if ".partial-" in p.name]
+        written_before.append(sorted(p.name for p in partial.iterdir()))
+        return {"late": b"\x89PNG late"}
+
+    write_run(run, target, figures=figures)
+    assert written_before == [["summary.json", "timeseries.csv"]]
+    assert (target / "late.png").read_bytes() == b"\x89PNG late"
+    assert "late.png" in json.loads((target / "manifest.json").read_text())["files"]
+    before = {p.name: p.read_bytes() for p in target.iterdir()}
+    with pytest.raises(ValueError, match="'late.png' is not a free"):  # named as a figure
+        write_run(run, target, figures=lambda: {"late": b"x"}, extra_files={"late.png": print})
+    assert {p.name: p.read_bytes() for p in target.iterdir()} == before
+    assert _siblings(target) == []
+
+
 def test_a_failed_second_rename_puts_the_old_run_back(run, tmp_path, monkeypatch):
     target = tmp_path / "run"
     write_run(run, target, extra_files={"first.txt": lambda p: p.write_text("1")})

@@ -68,6 +68,16 @@ def test_forked_figures_are_the_figures_drawn_here(run, tmp_path):
         assert (tmp_path / "out" / f"{name}.png").read_bytes() == png
 
 
+def test_figures_rendered_later_are_written_after_the_data_files(run, tmp_path):
+    here = render_figures(run, workers=1)
+    with FigureRenderer(processes=2) as renderer:  # draws while the data files are written
+        write_run(run, tmp_path / "out", figures=renderer.render_later(run))
+    for name, png in here.items():
+        assert (tmp_path / "out" / f"{name}.png").read_bytes() == png
+    with FigureRenderer(processes=0) as renderer:  # no processes: drawn at once, here
+        assert renderer.render_later(run)() == here
+
+
 def test_an_extra_figure_replaces_the_standard_one_of_its_name(run):
     figures = render_figures(run, extra=[_panel("heading")], workers=2)
     assert figures["heading"] == png_bytes(_panel("heading")(run)["heading"])

@@ -113,7 +113,8 @@ def _simulate_and_write(args, setup, out: Path, partial: Path | None, renderer) 
     extra_metrics = {}
     for metric in setup.metrics:
         extra_metrics.update(metric(result))
-    figures = {} if renderer is None else renderer.render(result)
+    # drawn by the figure processes while the data files are written
+    figures = {} if renderer is None else renderer.render_later(result)
     summary = write_run(
         result,
         out,

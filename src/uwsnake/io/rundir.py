@@ -216,11 +216,14 @@ def write_run(
     scenario : ScenarioRecord, optional
         Written as ``scenario.toml`` (every key as run); its name and description go into
         ``summary.json``.
-    figures : dict of str to matplotlib.figure.Figure or bytes, optional
+    figures : dict of str to matplotlib.figure.Figure or bytes, or callable, optional
         The figures, each written as ``<key>.png``: a Figure by
         :func:`uwsnake.io.png.save_figure`, bytes (a PNG file already encoded) as they are.
         The standard ones are :func:`uwsnake.plots.figures.standard_figures`, or as PNG bytes
-        :func:`uwsnake.plots.render.render_figures`.
+        :func:`uwsnake.plots.render.render_figures`. A callable ``figures() -> dict`` is
+        called once the data files are written (e.g.
+        :meth:`uwsnake.plots.render.FigureRenderer.render_later`'s, which waits for figures
+        drawn meanwhile in other processes).
     plots : bool
         Write ``figures``; False writes none (the data files only).
     extra_metrics : dict, optional
@@ -253,16 +256,8 @@ def write_run(
     """
     target = resolve_target(out_dir, force=force)
     extra_files = dict(extra_files or {})
-    reserved = {*RUN_FILES, "scenario.toml"} | {f"{name}.png" for name in (figures or {})}
-    for name in extra_files:
-        if (
-            name in reserved
-            or series_name(name) is not None  # a recorded array
-            or Path(name).name != name
-            or name.startswith(".")
-            or not name
-        ):
-            raise ValueError(f"extra_files: {name!r} is not a free, plain file name")
+    if not callable(figures):  # a callable's names are checked when it answers
+        _check_extra_names(extra_files, figures or {})
     streamed = _series_in(result, partial)
     summary = summarise(result, scenario, **(extra_metrics or {}))
     if streamed:  # the order of the logged signals, which the file names lose
@@ -283,6 +278,20 @@ def write_run(
     return summary
 
 
+def _check_extra_names(extra_files: Mapping[str, object], figures: Mapping[str, object]) -> None:
+    """Refuse an extra file named as a run file, a recorded array, a figure or not plainly."""
+    reserved = {*RUN_FILES, "scenario.toml"} | {f"{name}.png" for name in figures}
+    for name in extra_files:
+        if (
+            name in reserved
+            or series_name(name) is not None  # a recorded array
+            or Path(name).name != name
+            or name.startswith(".")
+            or not name
+        ):
+            raise ValueError(f"extra_files: {name!r} is not a free, plain file name")
+
+
 def _write_into(
     partial: Path,
     target: Path,
@@ -290,14 +299,14 @@ def _write_into(
     result: Result | None,
     summary: dict,
     scenario: ScenarioRecord | None,
-    figures: Mapping[str, object],
+    figures: Mapping[str, object] | Callable[[], Mapping[str, object]],
     extra_files: Mapping[str, Callable[[Path], object]],
 ) -> None:
     """Write the files of a run into ``partial``, then put it at ``target``.
 
     ``result`` is written as ``timeseries.csv`` (None: its arrays are in ``partial``
-    already). On any error ``partial`` is removed; an :class:`OSError` becomes a ValueError
-    naming ``target``.
+    already); a callable ``figures`` is called after the data files. On any error
+    ``partial`` is removed; an :class:`OSError` becomes a ValueError naming ``target``.
     """
     try:
         if result is not None:
@@ -306,6 +315,9 @@ def _write_into(
         if scenario is not None:
             with atomic_write(partial / "scenario.toml") as handle:
                 handle.write(scenario.to_toml())
+        if callable(figures):  # drawn meanwhile (uwsnake.plots.render): wait for them now
+            figures = figures()
+            _check_extra_names(extra_files, figures)
         for name, figure in figures.items():
             if isinstance(figure, bytes):  # encoded already (uwsnake.plots.render)
                 with atomic_write(partial / f"{name}.png", "wb") as handle:

@@ -29,7 +29,7 @@ _LOCAL = threading.local()  # .renderers: OrderedDict of (w, h, dpi) -> Renderer
 
 
 def _renderer(width: int, height: int, dpi: float) -> RendererAgg:
-    """This thread's renderer of ``width`` x ``height`` pixels at ``dpi``, made once."""
+    """The calling thread's renderer of ``width`` x ``height`` pixels at ``dpi``, made once."""
     renderers = getattr(_LOCAL, "renderers", None)
     if renderers is None:
         renderers = _LOCAL.renderers = OrderedDict()

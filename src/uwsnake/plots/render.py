@@ -7,16 +7,16 @@ before it loads the scenario): it imports matplotlib and draws a small figure (f
 mathtext) while the command's own modules load and the run runs on the other core.
 :meth:`FigureRenderer.prepare` tells it the robot: it then builds the standard figures' empty
 axes and ticks ahead (:mod:`uwsnake.plots.templates`), in steps, until the result comes.
-:meth:`FigureRenderer.render` sends it the (decimated) result; it forks ``P - 1`` copies of
-itself (warm already: one import for all), and the ``P`` processes take the figures from a
-shared queue, the per-joint ones first (:func:`uwsnake.plots.figures.drawing_order`), each
-when done with the last, reusing the axes of a figure it has written for the next of the same
-layout; the PNG bytes (:func:`png_bytes`) come back through pipes. The bytes do not depend on
-the process that drew them, nor on ``P``, nor on the figures made ahead: the dictionary is the
-same, in the same order, as drawing every figure in one process (:func:`render_figures` with
-``workers=1``). A process's error is raised here with its traceback; leaving the renderer's
-block ends its process if it has not answered. This module imports matplotlib only in the
-processes that draw.
+:meth:`FigureRenderer.render` (or ``render_later``) sends it the (decimated) result; it
+forks ``P - 1`` copies of itself (warm already: one import for all), and the ``P`` processes
+take the figures from a shared queue, the per-joint ones first
+(:func:`uwsnake.plots.figures.drawing_order`), each when done with the last, reusing the axes
+of a figure it has written for the next of the same layout; the PNG bytes (:func:`png_bytes`)
+come back through pipes. The bytes do not depend on the process that drew them, nor on ``P``,
+nor on the figures made ahead: the dictionary is the same, in the same order, as drawing
+every figure in one process (:func:`render_figures` with ``workers=1``). A process's error is
+raised here with its traceback; leaving the renderer's block ends its process if it has not
+answered. This module imports matplotlib only in the processes that draw.
 """
 
 from __future__ import annotations
@@ -368,17 +368,42 @@ class FigureRenderer:
         RuntimeError
             If a process fails (with its traceback) or ends without an answer.
         """
+        return self.render_later(result)()
+
+    def render_later(self, result: Result) -> Callable[[], dict[str, bytes]]:
+        """Hand ``result`` to the figure processes; the figures come from the returned call.
+
+        The processes draw while the caller goes on (writes the data files: ``write_run``
+        of :mod:`uwsnake.io.rundir` takes the call as ``figures``). Once per renderer, like
+        :meth:`render`; without processes the figures are drawn here, now.
+
+        Parameters
+        ----------
+        result : Result
+            The run; decimated as :func:`~uwsnake.plots.sampling.figure_result` says.
+
+        Returns
+        -------
+        callable
+            ``figures() -> dict of str to bytes``: waits for the processes and returns
+            what :meth:`render` returns (``name -> PNG file``).
+
+        Raises
+        ------
+        RuntimeError
+            From the call: if a process fails (with its traceback) or ends unanswered.
+        """
         if self._child is None:
             jobs = iter(itertools.count())
             drawn = _draw_jobs(*_figures_input(result), next_job=partial(next, jobs), **self._draw)
-            return _merge([drawn])
+            return partial(_merge, [drawn])
         pid, request, answer = self._child
         self._child = None
         try:
             _write_all(request, _message(("render", _figures_input(result))))
         finally:
             os.close(request)  # a process that failed reads nothing: its answer says why
-        return _merge(_receive(pid, answer))  # the shares of its processes
+        return lambda: _merge(_receive(pid, answer))  # the shares of its processes
 
 
 #: Bytes of the length that precedes each message to the renderer's process.
