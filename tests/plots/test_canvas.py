@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import threading
 
 import numpy as np
@@ -57,3 +58,20 @@ def test_a_thread_keeps_the_renderers_of_its_last_sizes():
         figure.canvas.get_renderer()
     assert figures[0].canvas.get_renderer() is not first  # the least recent was dropped
     assert isinstance(fixed_figure(2.0).canvas, SharedRendererCanvas)  # the run figures'
+
+
+def test_a_forked_process_starts_without_the_parents_renderers():
+    figure = _figure(SharedRendererCanvas, r"\phi")
+    parent = figure.canvas.get_renderer()
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child
+        fresh = figure.canvas.get_renderer()
+        same = fresh is parent or fresh.mathtext_parser is parent.mathtext_parser
+        os.write(write_fd, b"same" if same else b"new")
+        os._exit(0)
+    os.close(write_fd)
+    answer = os.read(read_fd, 8)
+    os.waitpid(pid, 0)
+    os.close(read_fd)
+    assert answer == b"new"  # its parsed mathtext held the parent's FreeType fonts

@@ -10,11 +10,15 @@ figure after figure, so that every figure measured and parsed them anew. A
 size and dpi in the calling thread (kept for the last :data:`RENDERERS_KEPT` sizes), whose
 mathtext parser is one for all of them: a text measured or parsed for one figure is not
 measured or parsed again for the next. Agg clears the renderer before each draw, and what
-it draws depends only on the figure: the pixels are those of a new renderer.
+it draws depends only on the figure: the pixels are those of a new renderer. A forked
+process starts with none of them: parsed mathtext holds the parent's FreeType fonts, which
+cannot be used across a fork (matplotlib empties its own font cache in a forked child for
+that reason; drawing them in two forked processes failed with FreeType errors).
 """
 
 from __future__ import annotations
 
+import os
 import threading
 from collections import OrderedDict
 
@@ -26,6 +30,16 @@ __all__ = ["RENDERERS_KEPT", "SharedRendererCanvas"]
 RENDERERS_KEPT = 8
 
 _LOCAL = threading.local()  # .renderers: OrderedDict of (w, h, dpi) -> RendererAgg; .parser
+
+
+def _forget() -> None:
+    """Drop the renderers and the mathtext parser (in a forked child: the parent's)."""
+    global _LOCAL
+    _LOCAL = threading.local()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget)
 
 
 def _renderer(width: int, height: int, dpi: float) -> RendererAgg:

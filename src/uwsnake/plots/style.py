@@ -146,9 +146,11 @@ class Margins:
 def fixed_figure(height: float, width: float = WIDTH) -> Figure:
     """A new figure of ``width`` x ``height`` [in] without a layout engine (no pyplot).
 
-    Its axes are placed by :meth:`Margins.apply`. It is drawn on its own Agg canvas, whose
+    Its axes are placed by :meth:`Margins.apply`. It is drawn on an Agg canvas whose
     renderer (and with it the renderer's caches of text sizes and parsed mathtext) serves
-    every PNG drawn from the figure at one size.
+    every figure of its pixel size drawn in the calling thread
+    (:class:`~uwsnake.plots.canvas.SharedRendererCanvas`): read its pixels (``savefig``)
+    before another figure of that size is drawn.
 
     Parameters
     ----------
