@@ -10,7 +10,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from uwsnake.plots.canvas import RENDERERS_KEPT, SharedRendererCanvas
-from uwsnake.plots.style import fixed_figure
+from uwsnake.plots.render import png_bytes
 
 
 def _figure(canvas, label: str, size=(3.0, 2.0)) -> Figure:
@@ -57,7 +57,13 @@ def test_a_thread_keeps_the_renderers_of_its_last_sizes():
     for figure in figures[1 : RENDERERS_KEPT + 1]:
         figure.canvas.get_renderer()
     assert figures[0].canvas.get_renderer() is not first  # the least recent was dropped
-    assert isinstance(fixed_figure(2.0).canvas, SharedRendererCanvas)  # the run figures'
+
+
+def test_png_bytes_draws_on_the_shared_renderer():
+    figure, again = _figure(FigureCanvasAgg, "x"), _figure(FigureCanvasAgg, "x")
+    assert png_bytes(figure) == png_bytes(again)
+    assert isinstance(figure.canvas, SharedRendererCanvas)
+    assert figure.canvas.get_renderer() is again.canvas.get_renderer()
 
 
 def test_a_forked_process_starts_without_the_parents_renderers():

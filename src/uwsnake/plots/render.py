@@ -55,8 +55,9 @@ FigureMaker = Callable[[Result], "dict[str, Figure]"]
 def png_bytes(figure: Figure) -> bytes:
     """``figure`` as PNG bytes at :data:`uwsnake.io.png.DPI`, zlib level :data:`PNG_COMPRESSION`.
 
-    Drawn by Agg (``savefig`` to raw RGBA) and encoded by :func:`uwsnake.io.png.encode_png`
-    (RGB for an opaque figure).
+    Drawn by Agg (``savefig`` to raw RGBA) on the thread's renderer of its pixel size (its
+    canvas becomes a :class:`~uwsnake.plots.canvas.SharedRendererCanvas`), encoded by
+    :func:`uwsnake.io.png.encode_png` (RGB for an opaque figure).
 
     Parameters
     ----------
@@ -68,6 +69,10 @@ def png_bytes(figure: Figure) -> bytes:
     bytes
         The PNG file.
     """
+    from uwsnake.plots.canvas import SharedRendererCanvas  # matplotlib: where figures are
+
+    if not isinstance(figure.canvas, SharedRendererCanvas):
+        SharedRendererCanvas(figure)  # becomes figure.canvas
     buffer = io.BytesIO()
     figure.savefig(buffer, format="rgba", dpi=DPI)
     width = int(figure.get_figwidth() * DPI)  # Agg's canvas: int(size * dpi) pixels
@@ -450,10 +455,7 @@ def _write_all(fd: int, data: bytes) -> None:
 def _merge(shares: list[dict[int, dict[str, bytes]]]) -> dict[str, bytes]:
     """The figures of every process's share, by job number (the order of ``figure_jobs``)."""
     drawn = {j: pngs for share in shares for j, pngs in share.items()}
-    figures: dict[str, bytes] = {}
-    for j in sorted(drawn):
-        figures.update(drawn[j])
-    return figures
+    return {name: png for j in sorted(drawn) for name, png in drawn[j].items()}
 
 
 def render_figures(

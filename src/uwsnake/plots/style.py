@@ -13,10 +13,10 @@ from functools import partial
 from typing import TypedDict
 
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from uwsnake.plots import templates
-from uwsnake.plots.canvas import SharedRendererCanvas
 from uwsnake.plots.sampling import check_result
 from uwsnake.plots.ticking import RepeatingFormatter, RepeatingLocator
 
@@ -146,11 +146,9 @@ class Margins:
 def fixed_figure(height: float, width: float = WIDTH) -> Figure:
     """A new figure of ``width`` x ``height`` [in] without a layout engine (no pyplot).
 
-    Its axes are placed by :meth:`Margins.apply`. It is drawn on an Agg canvas whose
+    Its axes are placed by :meth:`Margins.apply`. It is drawn on its own Agg canvas, whose
     renderer (and with it the renderer's caches of text sizes and parsed mathtext) serves
-    every figure of its pixel size drawn in the calling thread
-    (:class:`~uwsnake.plots.canvas.SharedRendererCanvas`): read its pixels (``savefig``)
-    before another figure of that size is drawn.
+    every PNG drawn from the figure at one size.
 
     Parameters
     ----------
@@ -165,7 +163,7 @@ def fixed_figure(height: float, width: float = WIDTH) -> Figure:
         The figure (not registered with pyplot).
     """
     fig = Figure(figsize=(width, height))
-    SharedRendererCanvas(fig)  # becomes fig.canvas
+    FigureCanvasAgg(fig)  # becomes fig.canvas
     return fig
 
 
