@@ -68,6 +68,11 @@ class SharedRendererCanvas(FigureCanvasAgg):
 
     Made like ``FigureCanvasAgg(figure)`` (it becomes ``figure.canvas``); ``savefig`` and
     ``draw`` behave as with matplotlib's canvas and give the same pixels.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure, optional
+        The figure to draw (matplotlib's ``FigureCanvasBase`` argument; a new one if None).
     """
 
     def get_renderer(self) -> RendererAgg:
