@@ -20,14 +20,15 @@ own, as numba compiles without contraction.
 
 The table (110 rows of ``sin(k/128)`` and ``cos(k/128)``, each as a double and its rounding
 remainder) is the library's own, read from the loaded ``libm`` file
-(:func:`library_table`): about 20 remainders differ from correctly rounded ones (the table
-holds each value to about 2^-106), and the bits of the results depend on them. Whether the
-reproduction holds on this machine is measured at import, not assumed
+(:func:`library_table`): 18 of its 220 remainders differ from correctly rounded ones, by up
+to 39 units in their last place (the table holds each value to about 2^-106), and the
+bits of the results depend on them. Whether the reproduction holds on this machine is
+measured at import, not assumed
 (:func:`reproduces_library`); the table and that switch sit in memory the compiled kernels
 read at run time (:func:`shared_table`), and where the switch is off (another C library, an
 older glibc, no FMA) the lane kernels call the library.
 
-Past 105414350 the library reduces with a 1200-bit multiple of 2/pi (``__branred``); there,
+Past 105414350 the library reduces with a many-word expansion of 2/pi (``__branred``); there,
 and for inf and NaN, the lanes take the library's values (a second, scalar pass over the
 angles, only when one needs it).
 """
