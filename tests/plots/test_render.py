@@ -101,6 +101,14 @@ def test_leaving_the_block_ends_the_processes_that_did_not_draw():
     assert _children() <= before
 
 
+def test_figures_handed_over_but_never_collected_end_with_the_block(run):
+    before = _children()
+    with pytest.raises(OSError), FigureRenderer(processes=2) as renderer:
+        renderer.render_later(run)
+        raise OSError("disk full")  # e.g. writing the data files failed
+    assert _children() <= before  # the process drawing them ended and reaped
+
+
 def test_workers_is_checked(run):
     with pytest.raises(ValueError, match="workers"):
         render_figures(run, workers=0)

@@ -28,7 +28,6 @@ import os
 import pickle
 import select
 import signal
-import traceback
 from collections.abc import Callable, Sequence
 from functools import partial
 from typing import TYPE_CHECKING, Any
@@ -36,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uwsnake.io.png import DPI, encode_png
+from uwsnake.plots import _pipes as pipes
 from uwsnake.plots.sampling import figure_result, trajectory_bodies
 from uwsnake.sim.result import Result
 from uwsnake.validation import check_integer
@@ -130,7 +130,7 @@ def _job_queue(order: Sequence[int]) -> Callable[[], int | None]:
     is done with one, so that the figures spread over the processes as their costs say.
     """
     read_fd, write_fd = os.pipe()
-    _write_all(write_fd, b"".join(j.to_bytes(_JOB_BYTES, "little") for j in order))
+    pipes.write_all(write_fd, b"".join(j.to_bytes(_JOB_BYTES, "little") for j in order))
     os.close(write_fd)
 
     def next_job() -> int | None:
@@ -155,35 +155,6 @@ def _warm_up() -> None:
     png_bytes(figure)
 
 
-def _answer(fd: int, work: Callable[[], object]) -> None:
-    """In a forked process: send ``(True, work())`` or ``(False, traceback)`` to ``fd``; exit."""
-    status = 0
-    try:
-        message: tuple[bool, object] = (True, work())
-    except BaseException as error:  # sent to the parent, which raises it
-        message, status = (False, f"{type(error).__name__}: {error}\n{traceback.format_exc()}"), 1
-    try:
-        with os.fdopen(fd, "wb") as pipe:
-            pickle.dump(message, pipe, protocol=pickle.HIGHEST_PROTOCOL)
-    finally:
-        os._exit(status)
-
-
-def _receive(pid: int, fd: int) -> Any:
-    """The answer of the forked process ``pid`` on ``fd`` (:func:`_answer`; unpickled), reaped."""
-    try:
-        with os.fdopen(fd, "rb") as pipe:
-            data = pipe.read()
-    finally:
-        _, status = os.waitpid(pid, 0)
-    if not data:
-        raise RuntimeError(f"a figure process ended without an answer (status {status})")
-    ok, payload = pickle.loads(data)
-    if not ok:
-        raise RuntimeError(f"drawing the figures in a forked process failed: {payload}")
-    return payload
-
-
 def _draw_all(
     drawn: tuple[Result, int, np.ndarray], processes: int, draw: dict[str, Any]
 ) -> list[Any]:
@@ -199,11 +170,11 @@ def _draw_all(
         pid = os.fork()
         if pid == 0:  # pragma: no cover - a forked drawer
             os.close(read_fd)
-            _answer(write_fd, partial(_draw_jobs, *drawn, next_job=next_job, **draw))
+            pipes.answer(write_fd, partial(_draw_jobs, *drawn, next_job=next_job, **draw))
         os.close(write_fd)
         forked.append((pid, read_fd))
     shares = [_draw_jobs(*drawn, next_job=next_job, **draw)]
-    return shares + [_receive(pid, fd) for pid, fd in forked]
+    return shares + [pipes.receive(pid, fd) for pid, fd in forked]
 
 
 def _prepare(joints: int, requests: int) -> None:
@@ -236,7 +207,7 @@ def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) ->
         templates.enable()  # figures are reused in this process and the ones it forks
         _warm_up()
         gc.freeze()  # what is imported is never collected: the collector skips it
-        while (message := _read_message(requests)) is not None:
+        while (message := pipes.read_message(requests)) is not None:
             kind, payload = message
             if kind == "prepare":
                 joints, extra = payload
@@ -248,7 +219,7 @@ def _serve(requests: int, answers: int, processes: int, draw: dict[str, Any]) ->
                 return _draw_all(payload, processes, draw)
         os._exit(0)  # the renderer was closed without a result
 
-    _answer(answers, work)
+    pipes.answer(answers, work)
 
 
 class FigureRenderer:
@@ -290,6 +261,7 @@ class FigureRenderer:
         self._processes = check_integer("processes", processes, minimum=0)
         self._draw: dict[str, Any] = {"running_mean_period": running_mean_period, "extra": extra}
         self._child: tuple[int, int, int] | None = None  # pid, request fd, answer fd
+        self._drawing: tuple[int, int] | None = None  # pid, answer fd: handed the result
         self._start()
 
     def _start(self) -> None:
@@ -318,12 +290,17 @@ class FigureRenderer:
     def close(self) -> None:
         """End the renderer's process if it has not answered, and release its pipes."""
         child, self._child = self._child, None
+        drawing, self._drawing = self._drawing, None
         if child is not None:
             pid, request, answer = child
             os.close(request)
-            os.close(answer)
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
+        elif drawing is not None:  # handed the result, its figures never collected
+            pid, answer = drawing
+        else:
+            return
+        os.close(answer)
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
 
     def prepare(self, *, joints: int, extra: Sequence[FigureMaker] | None = None) -> None:
         """Say what the run will be, so that its figures' empty axes are made ahead.
@@ -347,12 +324,12 @@ class FigureRenderer:
         if self._child is None:
             return
         try:
-            message = _message(("prepare", (joints, extra)))
+            message = pipes.message_bytes(("prepare", (joints, extra)))
         except (pickle.PicklingError, AttributeError, TypeError):  # e.g. a lambda
             self.close()  # a new renderer inherits them instead
             self._start()
-            message = _message(("prepare", (joints, None)))
-        _write_all(self._child[1], message)
+            message = pipes.message_bytes(("prepare", (joints, None)))
+        pipes.write_all(self._child[1], message)
 
     def render(self, result: Result) -> dict[str, bytes]:
         """The figures of ``result`` as PNG bytes, by name (once per renderer).
@@ -403,53 +380,19 @@ class FigureRenderer:
             drawn = _draw_jobs(*_figures_input(result), next_job=partial(next, jobs), **self._draw)
             return partial(_merge, [drawn])
         pid, request, answer = self._child
-        self._child = None
+        self._child, self._drawing = None, (pid, answer)  # close() ends it if never collected
         try:
-            _write_all(request, _message(("render", _figures_input(result))))
+            pipes.write_all(request, pipes.message_bytes(("render", _figures_input(result))))
         finally:
             os.close(request)  # a process that failed reads nothing: its answer says why
-        return lambda: _merge(_receive(pid, answer))  # the shares of its processes
+        return self._collect
 
-
-#: Bytes of the length that precedes each message to the renderer's process.
-_HEADER = 8
-
-
-def _message(message: object) -> bytes:
-    """``message`` pickled, after its length (what :func:`_read_message` reads)."""
-    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-    return len(data).to_bytes(_HEADER, "little") + data
-
-
-def _read_exactly(fd: int, size: int) -> bytes:
-    """``size`` bytes from the pipe ``fd``, or fewer if it is closed first."""
-    chunks, left = [], size
-    while left:
-        chunk = os.read(fd, min(left, 1 << 20))
-        if not chunk:
-            break
-        chunks.append(chunk)
-        left -= len(chunk)
-    return b"".join(chunks)
-
-
-def _read_message(fd: int) -> Any:
-    """The next message on ``fd`` (:func:`_message`), or None once the pipe is closed."""
-    header = _read_exactly(fd, _HEADER)
-    if len(header) < _HEADER:
-        return None
-    data = _read_exactly(fd, int.from_bytes(header, "little"))
-    return pickle.loads(data)
-
-
-def _write_all(fd: int, data: bytes) -> None:
-    """Write ``data`` to the pipe ``fd`` (a process that failed reads nothing: no error)."""
-    view = memoryview(data)
-    try:
-        while view:
-            view = view[os.write(fd, view) :]
-    except BrokenPipeError:  # it failed before reading: its answer says why
-        pass
+    def _collect(self) -> dict[str, bytes]:
+        """The figures of the process handed the result (:meth:`render_later`), reaped."""
+        drawing, self._drawing = self._drawing, None
+        if drawing is None:
+            raise RuntimeError("the figures were collected already, or the renderer closed")
+        return _merge(pipes.receive(*drawing))  # the shares of its processes
 
 
 def _merge(shares: list[dict[int, dict[str, bytes]]]) -> dict[str, bytes]:
