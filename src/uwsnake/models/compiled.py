@@ -40,8 +40,8 @@ the lanes compute in vector registers where glibc's algorithm is reproduced bit 
 cosine (about 3 % of them differ, by that ulp), so a run's result differs from the library
 mode's by the integration's rounding (docs/model.md, "Sines and cosines in the vector
 lanes"); in both modes a run's bits do not depend on its batch, lane or B.
-At n = 9 a run in lanes costs about 0.18 of a run alone in the library mode (vectorised),
-0.15 in the polynomial mode and 0.38 where the library is called.
+At n = 9 a run in lanes costs 0.15-0.18 of a run alone in the library mode (vectorised),
+0.12-0.15 in the polynomial mode and 0.35-0.41 where the library is called.
 
 ``libm_vectorised() -> bool``
     Whether the library mode computes the sines and cosines in the lanes on this machine
