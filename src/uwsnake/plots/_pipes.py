@@ -17,7 +17,15 @@ __all__ = ["answer", "message_bytes", "read_message", "receive", "write_all"]
 
 
 def answer(fd: int, work: Callable[[], object]) -> None:
-    """In a forked process: send ``(True, work())`` or ``(False, traceback)`` to ``fd``; exit."""
+    """In a forked process: send ``(True, work())`` or ``(False, traceback)`` to ``fd``; exit.
+
+    Parameters
+    ----------
+    fd : int
+        The write end of the pipe to the parent (closed here).
+    work : callable
+        ``work() -> value``, the value pickled for the parent.
+    """
     status = 0
     try:
         message: tuple[bool, object] = (True, work())
@@ -31,7 +39,25 @@ def answer(fd: int, work: Callable[[], object]) -> None:
 
 
 def receive(pid: int, fd: int) -> Any:
-    """The answer of the forked process ``pid`` on ``fd`` (:func:`answer`; unpickled), reaped."""
+    """The answer of the forked process ``pid`` on ``fd`` (:func:`answer`; unpickled), reaped.
+
+    Parameters
+    ----------
+    pid : int
+        The forked process, waited for once its answer is read.
+    fd : int
+        The read end of the pipe it answers on (closed here).
+
+    Returns
+    -------
+    object
+        The value of its ``work()``.
+
+    Raises
+    ------
+    RuntimeError
+        If it ended without an answer, or its work raised (with the traceback).
+    """
     try:
         with os.fdopen(fd, "rb") as pipe:
             data = pipe.read()
@@ -77,7 +103,15 @@ def read_message(fd: int) -> Any:
 
 
 def write_all(fd: int, data: bytes) -> None:
-    """Write ``data`` to the pipe ``fd`` (a process that failed reads nothing: no error)."""
+    """Write ``data`` to the pipe ``fd`` (a process that failed reads nothing: no error).
+
+    Parameters
+    ----------
+    fd : int
+        The write end of the pipe.
+    data : bytes
+        What to write, all of it.
+    """
     view = memoryview(data)
     try:
         while view:
